@@ -1,0 +1,178 @@
+//! Edit commands: the one path by which a clip changes, so undo/redo, keyboard shortcuts,
+//! scripts and tests share it. Applying a command returns its inverse; `History` keeps the undo
+//! and redo stacks and refuses an edit that would make the clip invalid.
+
+use super::model::{Character, Clip, Episode, NonVerbal, PhonemeTrack};
+use super::validate::validate;
+use thiserror::Error;
+
+/// One edit of a clip.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EditCommand {
+    /// Insert an episode at `index` (clamped to the end).
+    AddEpisode {
+        /// Position.
+        index: usize,
+        /// The episode.
+        episode: Episode,
+    },
+    /// Remove the episode at `index`.
+    RemoveEpisode {
+        /// Position.
+        index: usize,
+    },
+    /// Replace the episode at `index`.
+    ReplaceEpisode {
+        /// Position.
+        index: usize,
+        /// The new episode.
+        episode: Episode,
+    },
+    /// Set beta.
+    SetBeta(f64),
+    /// Set g.
+    SetGamma(f64),
+    /// Set the frame rate.
+    SetFps(f64),
+    /// Set the seed.
+    SetSeed(u64),
+    /// Replace the phoneme track.
+    SetPhonemes(PhonemeTrack),
+    /// Replace the character.
+    SetCharacter(Character),
+    /// Replace the non-verbal settings.
+    SetNonVerbal(NonVerbal),
+    /// Replace the whole clip (the script editor applying a valid text).
+    ReplaceClip(Box<Clip>),
+}
+
+/// Why an edit was refused.
+#[derive(Debug, Error, PartialEq)]
+pub enum EditError {
+    /// The index names no episode.
+    #[error("there is no episode {index} (the clip has {count})")]
+    NoSuchEpisode {
+        /// Asked for.
+        index: usize,
+        /// How many there are.
+        count: usize,
+    },
+    /// The edit would make the clip invalid.
+    #[error("edit refused: {0}")]
+    Invalid(String),
+    /// Nothing to undo or redo.
+    #[error("nothing to {0}")]
+    Empty(&'static str),
+}
+
+impl EditCommand {
+    /// Applies the command and returns the command that undoes it.
+    pub fn apply(self, clip: &mut Clip) -> Result<EditCommand, EditError> {
+        let missing = |index: usize, clip: &Clip| EditError::NoSuchEpisode { index, count: clip.episodes.len() };
+        Ok(match self {
+            EditCommand::AddEpisode { index, episode } => {
+                let index = index.min(clip.episodes.len());
+                clip.episodes.insert(index, episode);
+                EditCommand::RemoveEpisode { index }
+            }
+            EditCommand::RemoveEpisode { index } => {
+                if index >= clip.episodes.len() {
+                    return Err(missing(index, clip));
+                }
+                let episode = clip.episodes.remove(index);
+                EditCommand::AddEpisode { index, episode }
+            }
+            EditCommand::ReplaceEpisode { index, episode } => {
+                let slot = clip.episodes.get_mut(index).ok_or(EditError::NoSuchEpisode { index, count: 0 })?;
+                let old = std::mem::replace(slot, episode);
+                EditCommand::ReplaceEpisode { index, episode: old }
+            }
+            EditCommand::SetBeta(v) => EditCommand::SetBeta(std::mem::replace(&mut clip.beta, v)),
+            EditCommand::SetGamma(v) => EditCommand::SetGamma(std::mem::replace(&mut clip.gamma, v)),
+            EditCommand::SetFps(v) => EditCommand::SetFps(std::mem::replace(&mut clip.fps, v)),
+            EditCommand::SetSeed(v) => EditCommand::SetSeed(std::mem::replace(&mut clip.seed, v)),
+            EditCommand::SetPhonemes(p) => EditCommand::SetPhonemes(std::mem::replace(&mut clip.phonemes, p)),
+            EditCommand::SetCharacter(c) => EditCommand::SetCharacter(std::mem::replace(&mut clip.character, c)),
+            EditCommand::SetNonVerbal(n) => EditCommand::SetNonVerbal(std::mem::replace(&mut clip.nonverbal, n)),
+            EditCommand::ReplaceClip(c) => EditCommand::ReplaceClip(Box::new(std::mem::replace(clip, *c))),
+        })
+    }
+}
+
+/// Undo and redo stacks over one clip.
+#[derive(Debug, Default)]
+pub struct History {
+    undo: Vec<EditCommand>,
+    redo: Vec<EditCommand>,
+}
+
+impl History {
+    /// Applies an edit if the result is valid; on refusal the clip is unchanged.
+    pub fn apply(&mut self, clip: &mut Clip, command: EditCommand) -> Result<(), EditError> {
+        let inverse = command.apply(clip)?;
+        let report = validate(clip);
+        if let Some(first) = report.errors.first() {
+            let message = format!("{}: {}", first.path_text(), first.message);
+            // The inverse of a successful edit always applies.
+            let _ = inverse.apply(clip);
+            return Err(EditError::Invalid(message));
+        }
+        self.undo.push(inverse);
+        self.redo.clear();
+        Ok(())
+    }
+
+    /// Undoes the last edit.
+    pub fn undo(&mut self, clip: &mut Clip) -> Result<(), EditError> {
+        let cmd = self.undo.pop().ok_or(EditError::Empty("undo"))?;
+        self.redo.push(cmd.apply(clip)?);
+        Ok(())
+    }
+
+    /// Redoes the last undone edit.
+    pub fn redo(&mut self, clip: &mut Clip) -> Result<(), EditError> {
+        let cmd = self.redo.pop().ok_or(EditError::Empty("redo"))?;
+        self.undo.push(cmd.apply(clip)?);
+        Ok(())
+    }
+
+    /// Whether there is something to undo.
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    /// Whether there is something to redo.
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clip::model::EmotionSpec;
+
+    #[test]
+    fn adding_an_episode_then_undoing_restores_the_clip() {
+        let mut clip = Clip::new(25.0);
+        let before = clip.clone();
+        let mut h = History::default();
+        let ep = Episode::at(EmotionSpec::Named("joy".into()), 0.0, 0.2, 1.0, 0.3);
+        h.apply(&mut clip, EditCommand::AddEpisode { index: 0, episode: ep }).unwrap();
+        assert_eq!(clip.episodes.len(), 1);
+        h.undo(&mut clip).unwrap();
+        assert_eq!(clip, before);
+        h.redo(&mut clip).unwrap();
+        assert_eq!(clip.episodes.len(), 1);
+        assert_eq!(h.redo(&mut clip), Err(EditError::Empty("redo")));
+    }
+
+    #[test]
+    fn an_invalid_edit_is_refused_and_changes_nothing() {
+        let mut clip = Clip::new(25.0);
+        let mut h = History::default();
+        assert!(matches!(h.apply(&mut clip, EditCommand::SetBeta(2.0)), Err(EditError::Invalid(_))));
+        assert_eq!(clip.beta, 0.65);
+        assert!(!h.can_undo());
+    }
+}

@@ -1,0 +1,184 @@
+//! Clip files on disk: loading a script and the phoneme file it references (with located
+//! errors and a size bound), and saving atomically (write a temporary file beside the target,
+//! flush it, rename it over the target) so a crash never leaves a half-written clip.
+
+use super::model::{Clip, PhonemeSegment};
+use super::script::{parse_clip, write_clip};
+use super::validate::segment_problem;
+use crate::diagnostics::SourceError;
+use crate::mpeg4::PhoneAlphabet;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Largest clip script or phoneme file read (text formats; anything bigger is not a clip).
+pub const MAX_TEXT_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Errors of loading or saving a clip.
+#[derive(Debug, Error)]
+pub enum ClipError {
+    /// The file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is larger than any clip.
+    #[error("{}: file is {bytes} bytes, more than the {MAX_TEXT_BYTES}-byte limit for text files", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+    },
+    /// The script or its phoneme file has errors (all of them, located).
+    #[error("{}", format_errors(.0))]
+    Invalid(Vec<SourceError>),
+}
+
+fn format_errors(errors: &[SourceError]) -> String {
+    errors.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n")
+}
+
+/// A clip read from disk, with its phonemes resolved.
+#[derive(Clone, Debug)]
+pub struct LoadedClip {
+    /// The clip as written in the script.
+    pub clip: Clip,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// The phoneme track: inline segments or the referenced file's.
+    pub phonemes: Vec<PhonemeSegment>,
+    /// Lint warnings, located.
+    pub warnings: Vec<SourceError>,
+}
+
+impl LoadedClip {
+    /// The folder relative paths in the clip are resolved against.
+    pub fn dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+
+    /// The audio file, resolved.
+    pub fn audio_path(&self) -> Option<PathBuf> {
+        self.clip.audio.as_ref().map(|a| self.dir().join(a))
+    }
+}
+
+/// Reads a text file with the size bound.
+pub fn read_text(path: &Path) -> Result<String, ClipError> {
+    let io = |source| ClipError::Io { path: path.to_path_buf(), source };
+    let bytes = std::fs::metadata(path).map_err(io)?.len();
+    if bytes > MAX_TEXT_BYTES {
+        return Err(ClipError::TooLarge { path: path.to_path_buf(), bytes });
+    }
+    let raw = std::fs::read(path).map_err(io)?;
+    String::from_utf8(raw).map_err(|e| {
+        let prefix = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let text = String::from_utf8_lossy(prefix);
+        ClipError::Invalid(vec![SourceError::at_offset(&text, text.len(), "the file is not UTF-8 text").with_path(path)])
+    })
+}
+
+/// Loads a clip script and its phoneme file.
+pub fn load_clip(path: &Path) -> Result<LoadedClip, ClipError> {
+    let text = read_text(path)?;
+    let parsed =
+        parse_clip(&text).map_err(|errs| ClipError::Invalid(errs.into_iter().map(|e| e.with_path(path)).collect()))?;
+    let clip = parsed.clip;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let phonemes = match &clip.phonemes.file {
+        Some(file) => {
+            let ppath = dir.join(file);
+            let ptext = read_text(&ppath)?;
+            parse_phoneme_tsv(&ptext, clip.phonemes.alphabet).map_err(|e| ClipError::Invalid(vec![e.with_path(&ppath)]))?
+        }
+        None => clip.phonemes.segments.clone(),
+    };
+    let warnings = parsed.warnings.into_iter().map(|w| w.with_path(path)).collect();
+    Ok(LoadedClip { clip, path: path.to_path_buf(), phonemes, warnings })
+}
+
+/// Parses a plain `start end phone` phoneme file (tabs or spaces, `#` comments).
+pub fn parse_phoneme_tsv(text: &str, alphabet: PhoneAlphabet) -> Result<Vec<PhonemeSegment>, SourceError> {
+    let mut out: Vec<PhonemeSegment> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let content = line.split('#').next().unwrap_or("");
+        let fields: Vec<&str> = content.split_whitespace().collect();
+        if fields.is_empty() {
+            continue;
+        }
+        let n = i + 1;
+        let col_of = |k: usize| content.find(fields[k]).map_or(1, |b| content[..b].chars().count() + 1);
+        if fields.len() != 3 {
+            return Err(SourceError::new(n, 1, format!("expected 'start end phone', found {} fields", fields.len())));
+        }
+        let num = |k: usize| {
+            fields[k]
+                .parse::<f64>()
+                .map_err(|_| SourceError::new(n, col_of(k), format!("expected a time in seconds, found '{}'", fields[k])))
+        };
+        let (start, end) = (num(0)?, num(1)?);
+        let prev_end = out.last().map_or(f64::NEG_INFINITY, |s| s.1);
+        if let Some(msg) = segment_problem(alphabet, start, end, fields[2], prev_end) {
+            return Err(SourceError::new(n, 1, msg));
+        }
+        out.push(PhonemeSegment(start, end, fields[2].to_string()));
+    }
+    Ok(out)
+}
+
+/// Writes `contents` to `path` atomically: a temporary file in the same folder, flushed and
+/// synced, then renamed over the target.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), ClipError> {
+    let io = |source| ClipError::Io { path: path.to_path_buf(), source };
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+/// Saves a clip script atomically.
+pub fn save_clip(path: &Path, clip: &Clip) -> Result<(), ClipError> {
+    write_atomic(path, write_clip(clip).as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phoneme_files_parse_with_located_errors() {
+        let ok = parse_phoneme_tsv("# t\n0.0\t0.1\tSIL\n0.1 0.2 HH\n", PhoneAlphabet::Arpabet).unwrap();
+        assert_eq!(ok.len(), 2);
+        let e = parse_phoneme_tsv("0.0 0.1 SIL\n0.1 x AA\n", PhoneAlphabet::Arpabet).unwrap_err();
+        assert_eq!((e.line, e.column), (2, 5));
+        let e = parse_phoneme_tsv("0.0 0.1 SIL\n0.05 0.2 QQ\n", PhoneAlphabet::Arpabet).unwrap_err();
+        assert_eq!(e.line, 2);
+    }
+
+    #[test]
+    fn atomic_save_replaces_the_file_and_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("dynafex-io-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("c.toml");
+        save_clip(&p, &Clip::new(25.0)).unwrap();
+        save_clip(&p, &Clip::new(30.0)).unwrap();
+        let loaded = load_clip(&p).unwrap();
+        assert_eq!(loaded.clip.fps, 30.0);
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names.len(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,398 @@
+//! The authored document: `Clip` and its parts, exactly as a clip script (TOML) spells them.
+//! Serde field order is the canonical file order; `script` reads and writes it, `validate`
+//! checks what serde cannot, `compile` (in `synth`) turns it into something fast to sample.
+
+use crate::emotion::{AffectLayer, CurveShape, EmotionError, EmotionVector, EpisodeMode, parse_name};
+use crate::mpeg4::PhoneAlphabet;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// The clip format version this build reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+
+fn default_beta() -> f64 {
+    0.65
+}
+fn default_gamma() -> f64 {
+    crate::emotion::DEFAULT_GAMMA
+}
+fn default_intensity() -> f64 {
+    1.0
+}
+fn default_transition() -> f64 {
+    0.4
+}
+fn default_instability() -> f64 {
+    1.0
+}
+fn default_true() -> bool {
+    true
+}
+fn default_blink_rate() -> f64 {
+    17.0
+}
+fn default_one() -> f64 {
+    1.0
+}
+fn default_onset() -> f64 {
+    0.25
+}
+fn default_decay() -> f64 {
+    0.5
+}
+
+/// A whole clip: settings, character, emotion episodes, phonemes and non-verbal settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Clip {
+    /// Script format version; must be [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// A display name.
+    #[serde(default)]
+    pub name: String,
+    /// Frames per second of the animation.
+    pub fps: f64,
+    /// Length; when absent, the end of the last episode or phoneme.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_secs: Option<f64>,
+    /// Viseme weight beta of the second blend stage, 0..=1 (paper section 7).
+    #[serde(default = "default_beta")]
+    pub beta: f64,
+    /// Hypercube bound g >= 1.
+    #[serde(default = "default_gamma")]
+    pub gamma: f64,
+    /// Seed of every random non-verbal motion.
+    #[serde(default)]
+    pub seed: u64,
+    /// Audio file, relative to the clip file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub audio: Option<String>,
+    /// How emotions and visemes are blended.
+    #[serde(default)]
+    pub synthesis: SynthesisSettings,
+    /// The character's affective pattern.
+    #[serde(default)]
+    pub character: Character,
+    /// Emotion episodes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub episodes: Vec<Episode>,
+    /// The phoneme track.
+    #[serde(default)]
+    pub phonemes: PhonemeTrack,
+    /// Blinks, head and gaze motion.
+    #[serde(default)]
+    pub nonverbal: NonVerbal,
+}
+
+impl Clip {
+    /// An empty clip at `fps` with default settings.
+    pub fn new(fps: f64) -> Clip {
+        Clip {
+            format_version: FORMAT_VERSION,
+            name: String::new(),
+            fps,
+            duration_secs: None,
+            beta: default_beta(),
+            gamma: default_gamma(),
+            seed: 0,
+            audio: None,
+            synthesis: SynthesisSettings::default(),
+            character: Character::default(),
+            episodes: Vec::new(),
+            phonemes: PhonemeTrack::default(),
+            nonverbal: NonVerbal::default(),
+        }
+    }
+}
+
+/// How derived emotions combine into one FAP vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DerivedBlend {
+    /// The paper's rule: the plain mean of the scaled profiles of every present axis.
+    PaperMean,
+    /// Each present axis weighted by its share of the total intensity: continuous when an axis
+    /// fades in or out (the paper's mean halves the face the moment a second axis appears).
+    #[default]
+    IntensityWeighted,
+}
+
+/// The second-stage (emotion x viseme) rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BlendRule {
+    /// Section 7 exactly: a mouth FAP is (1 - beta) emotion + beta viseme whenever any emotion
+    /// is present, the viseme alone when none is.
+    #[default]
+    Paper,
+    /// As `paper`, but the emotion's share of the mouth fades in with the emotion's strength
+    /// (full at 0.25), so the mouth does not jump when an emotion starts or ends.
+    Smooth,
+}
+
+/// Blend settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthesisSettings {
+    /// Derived-emotion rule.
+    #[serde(default)]
+    pub derived_blend: DerivedBlend,
+    /// Emotion/viseme rule.
+    #[serde(default)]
+    pub blend_rule: BlendRule,
+    /// Crossfade time between consecutive `blend` episodes.
+    #[serde(default = "default_transition")]
+    pub transition_secs: f64,
+    /// Opposite families swapped faster than this are reported as instability.
+    #[serde(default = "default_instability")]
+    pub instability_secs: f64,
+}
+
+impl Default for SynthesisSettings {
+    fn default() -> Self {
+        SynthesisSettings {
+            derived_blend: DerivedBlend::default(),
+            blend_rule: BlendRule::default(),
+            transition_secs: default_transition(),
+            instability_secs: default_instability(),
+        }
+    }
+}
+
+/// The character's affective pattern: personality, then mood, then environment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Character {
+    /// Personality layer (usually `big-five`).
+    #[serde(default)]
+    pub personality: AffectLayer,
+    /// Mood layer (usually `thayer`).
+    #[serde(default)]
+    pub mood: AffectLayer,
+    /// Environment layer (`formal`, `intimate`).
+    #[serde(default)]
+    pub environment: AffectLayer,
+    /// Changes over time: each key sets some layers at a time; layers interpolate between keys.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub keys: Vec<AffectKey>,
+}
+
+/// A keyframe of the affective pattern.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AffectKey {
+    /// When the layers given here are fully in force.
+    pub time_secs: f64,
+    /// New personality.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub personality: Option<AffectLayer>,
+    /// New mood.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mood: Option<AffectLayer>,
+    /// New environment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<AffectLayer>,
+}
+
+/// An emotion given by name or by vector.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EmotionSpec {
+    /// A name from Tables 1/2 or the composite grammar ("love with a hint of surprise").
+    Named(String),
+    /// A point (ax, ay, az, aw) of H.
+    Vector([f64; 4]),
+}
+
+impl EmotionSpec {
+    /// The vector (names use their canonical intensities). Range is checked by validation.
+    pub fn vector(&self) -> Result<EmotionVector, EmotionError> {
+        match self {
+            EmotionSpec::Named(n) => parse_name(n),
+            EmotionSpec::Vector(a) => Ok(EmotionVector(a.map(|x| x as f32))),
+        }
+    }
+
+    /// The four values as given (names resolved).
+    pub fn axes(&self) -> Result<[f64; 4], EmotionError> {
+        match self {
+            EmotionSpec::Named(n) => Ok(parse_name(n)?.axes().map(f64::from)),
+            EmotionSpec::Vector(a) => Ok(*a),
+        }
+    }
+}
+
+impl Serialize for EmotionSpec {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            EmotionSpec::Named(n) => s.serialize_str(n),
+            EmotionSpec::Vector(a) => a.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for EmotionSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Name(String),
+            Vector(Vec<f64>),
+        }
+        match Raw::deserialize(d).map_err(|_| {
+            serde::de::Error::custom("expected an emotion name (\"joy\", \"love\") or a vector of 4 numbers [x, y, z, w]")
+        })? {
+            Raw::Name(n) => {
+                parse_name(&n).map_err(serde::de::Error::custom)?;
+                Ok(EmotionSpec::Named(n))
+            }
+            Raw::Vector(v) => {
+                let arr: [f64; 4] = v.as_slice().try_into().map_err(|_| {
+                    serde::de::Error::custom(format!("an emotion vector needs 4 numbers [x, y, z, w], got {}", v.len()))
+                })?;
+                Ok(EmotionSpec::Vector(arr))
+            }
+        }
+    }
+}
+
+/// One emotion episode with its reaction curve. Timing is either `start_secs` + `sustain_secs`,
+/// or a frame range `frames = [first, end)` whose span the curve fills.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Episode {
+    /// Optional label shown on the timeline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// The emotion.
+    pub emotion: EmotionSpec,
+    /// Scales the emotion vector.
+    #[serde(default = "default_intensity")]
+    pub intensity: f64,
+    /// Start time (with `sustain_secs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_secs: Option<f64>,
+    /// Frame range [first, end) (instead of `start_secs`/`sustain_secs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<[u64; 2]>,
+    /// Rise time.
+    #[serde(default = "default_onset")]
+    pub onset_secs: f64,
+    /// Hold time (with `start_secs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sustain_secs: Option<f64>,
+    /// Fall time.
+    #[serde(default = "default_decay")]
+    pub decay_secs: f64,
+    /// Ramp shape.
+    #[serde(default)]
+    pub shape: CurveShape,
+    /// Blend with (replace) or add to the emotions before it.
+    #[serde(default)]
+    pub mode: EpisodeMode,
+}
+
+impl Episode {
+    /// An episode of `emotion` starting at `start_secs`.
+    pub fn at(emotion: EmotionSpec, start_secs: f64, onset_secs: f64, sustain_secs: f64, decay_secs: f64) -> Episode {
+        Episode {
+            label: None,
+            emotion,
+            intensity: 1.0,
+            start_secs: Some(start_secs),
+            frames: None,
+            onset_secs,
+            sustain_secs: Some(sustain_secs),
+            decay_secs,
+            shape: CurveShape::default(),
+            mode: EpisodeMode::default(),
+        }
+    }
+
+    /// (start, sustain) in seconds at `fps`, whichever timing form is used. `None` when the
+    /// timing is incomplete (validation reports it).
+    pub fn start_and_sustain(&self, fps: f64) -> Option<(f64, f64)> {
+        match (self.start_secs, self.frames, self.sustain_secs) {
+            (Some(start), None, Some(sustain)) => Some((start, sustain)),
+            (None, Some([a, b]), None) => {
+                let span = (b.saturating_sub(a)) as f64 / fps;
+                Some((a as f64 / fps, (span - self.onset_secs - self.decay_secs).max(0.0)))
+            }
+            _ => None,
+        }
+    }
+
+    /// End time in seconds.
+    pub fn end_secs(&self, fps: f64) -> Option<f64> {
+        self.start_and_sustain(fps).map(|(s, sus)| s + self.onset_secs + sus + self.decay_secs)
+    }
+}
+
+/// One timed phoneme: `[start_secs, end_secs, "PHONE"]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhonemeSegment(pub f64, pub f64, pub String);
+
+impl PhonemeSegment {
+    /// Start.
+    pub fn start_secs(&self) -> f64 {
+        self.0
+    }
+    /// End.
+    pub fn end_secs(&self) -> f64 {
+        self.1
+    }
+    /// Symbol.
+    pub fn phone(&self) -> &str {
+        &self.2
+    }
+}
+
+/// The phoneme track: inline segments or a referenced `start end phone` file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PhonemeTrack {
+    /// Alphabet of the symbols.
+    #[serde(default)]
+    pub alphabet: PhoneAlphabet,
+    /// A phoneme file relative to the clip (used when `segments` is empty).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Inline segments, in time order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<PhonemeSegment>,
+}
+
+/// Non-verbal motion settings. All motion is deterministic from the clip's seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NonVerbal {
+    /// Automatic blinks.
+    #[serde(default = "default_true")]
+    pub blinks: bool,
+    /// Mean blink rate of a calm face (people blink about 15-20 times a minute).
+    #[serde(default = "default_blink_rate")]
+    pub blink_rate_per_min: f64,
+    /// Blinks added by hand.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub extra_blinks_secs: Vec<f64>,
+    /// Automatic blinks removed by hand (any automatic blink within 0.2 s of one of these).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub removed_blinks_secs: Vec<f64>,
+    /// Scale of the idle head motion (0 = still).
+    #[serde(default = "default_one")]
+    pub head_motion: f64,
+    /// Gaze saccades.
+    #[serde(default = "default_true")]
+    pub gaze: bool,
+}
+
+impl Default for NonVerbal {
+    fn default() -> Self {
+        NonVerbal {
+            blinks: true,
+            blink_rate_per_min: default_blink_rate(),
+            extra_blinks_secs: Vec::new(),
+            removed_blinks_secs: Vec::new(),
+            head_motion: 1.0,
+            gaze: true,
+        }
+    }
+}

@@ -1,0 +1,325 @@
+//! Checks on a parsed `Clip` that serde cannot make: ranges, timing forms, monotonic patterns,
+//! vectors inside H, phoneme order and symbols (errors), and lints such as emotional instability
+//! (warnings). Every finding names the place in the script by a path like
+//! `episodes[2].onset_secs`, which `script` turns into line:column.
+
+use super::model::{Clip, Episode};
+use crate::emotion::dynamics::find_instability;
+use crate::emotion::{EmotionVector, Hypercube, names::name_of};
+use crate::mpeg4::viseme::viseme_for;
+
+/// A path into the script: keys and array indices.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PathPart {
+    /// A table key.
+    Key(String),
+    /// An array index.
+    Index(usize),
+}
+
+/// One finding: where, and what.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finding {
+    /// Where in the script.
+    pub path: Vec<PathPart>,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl Finding {
+    fn new(path: Vec<PathPart>, message: impl Into<String>) -> Self {
+        Finding { path, message: message.into() }
+    }
+
+    /// The path as text: `episodes[2].onset_secs`.
+    pub fn path_text(&self) -> String {
+        let mut s = String::new();
+        for p in &self.path {
+            match p {
+                PathPart::Key(k) => {
+                    if !s.is_empty() {
+                        s.push('.');
+                    }
+                    s.push_str(k);
+                }
+                PathPart::Index(i) => s.push_str(&format!("[{i}]")),
+            }
+        }
+        s
+    }
+}
+
+fn key(k: &str) -> PathPart {
+    PathPart::Key(k.to_string())
+}
+
+fn at(parts: &[PathPart], k: &str) -> Vec<PathPart> {
+    let mut v = parts.to_vec();
+    v.push(key(k));
+    v
+}
+
+/// Errors and warnings of a clip.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Report {
+    /// Problems that stop synthesis.
+    pub errors: Vec<Finding>,
+    /// Lints: the clip works but may not be what was meant.
+    pub warnings: Vec<Finding>,
+}
+
+struct Checker<'a> {
+    report: &'a mut Report,
+}
+
+impl Checker<'_> {
+    fn finite_at_least(&mut self, path: Vec<PathPart>, value: f64, min: f64, what: &str) {
+        if !value.is_finite() {
+            self.report.errors.push(Finding::new(path, format!("{what} must be a finite number, got {value}")));
+        } else if value < min {
+            self.report.errors.push(Finding::new(path, format!("{what} must be at least {min}, got {value}")));
+        }
+    }
+
+    fn within(&mut self, path: Vec<PathPart>, value: f64, lo: f64, hi: f64, what: &str) {
+        if !value.is_finite() || value < lo || value > hi {
+            self.report.errors.push(Finding::new(path, format!("{what} must lie in [{lo}, {hi}], got {value}")));
+        }
+    }
+}
+
+/// Validates a clip. `external_phonemes` is the count of segments loaded from `phonemes.file`
+/// (those are checked where they are read).
+pub fn validate(clip: &Clip) -> Report {
+    let mut report = Report::default();
+    let mut c = Checker { report: &mut report };
+    if clip.format_version != super::model::FORMAT_VERSION {
+        c.report.errors.push(Finding::new(
+            vec![key("format_version")],
+            format!("unsupported format_version {} (this build reads version {})", clip.format_version, super::model::FORMAT_VERSION),
+        ));
+    }
+    c.within(vec![key("fps")], clip.fps, 1.0, 1000.0, "fps");
+    if let Some(d) = clip.duration_secs {
+        c.finite_at_least(vec![key("duration_secs")], d, 0.0, "duration_secs");
+    }
+    c.within(vec![key("beta")], clip.beta, 0.0, 1.0, "beta (the viseme weight)");
+    let cube = match Hypercube::new(clip.gamma) {
+        Ok(h) => Some(h),
+        Err(e) => {
+            c.report.errors.push(Finding::new(vec![key("gamma")], e.to_string()));
+            None
+        }
+    };
+    let gamma = clip.gamma.max(1.0);
+    let syn = vec![key("synthesis")];
+    c.finite_at_least(at(&syn, "transition_secs"), clip.synthesis.transition_secs, 0.0, "transition_secs");
+    c.finite_at_least(at(&syn, "instability_secs"), clip.synthesis.instability_secs, 0.0, "instability_secs");
+
+    // Character.
+    let ch = vec![key("character")];
+    for (name, layer) in [
+        ("personality", &clip.character.personality),
+        ("mood", &clip.character.mood),
+        ("environment", &clip.character.environment),
+    ] {
+        if let Err(e) = layer.pattern(gamma) {
+            c.report.errors.push(Finding::new(at(&ch, name), e.to_string()));
+        }
+    }
+    let mut last_key = f64::NEG_INFINITY;
+    for (i, k) in clip.character.keys.iter().enumerate() {
+        let kp = vec![key("character"), key("keys"), PathPart::Index(i)];
+        c.finite_at_least(at(&kp, "time_secs"), k.time_secs, 0.0, "time_secs");
+        if k.time_secs <= last_key {
+            c.report.errors.push(Finding::new(at(&kp, "time_secs"), "affect keys must be in increasing time order"));
+        }
+        last_key = k.time_secs;
+        for (name, layer) in [("personality", &k.personality), ("mood", &k.mood), ("environment", &k.environment)] {
+            if let Some(layer) = layer
+                && let Err(e) = layer.pattern(gamma)
+            {
+                c.report.errors.push(Finding::new(at(&kp, name), e.to_string()));
+            }
+        }
+    }
+
+    // Episodes.
+    let mut timed: Vec<(f32, EmotionVector)> = Vec::new();
+    for (i, e) in clip.episodes.iter().enumerate() {
+        let ep = vec![key("episodes"), PathPart::Index(i)];
+        check_episode(&mut c, clip, cube, &ep, e);
+        if let (Some((start, _)), Ok(v)) = (e.start_and_sustain(clip.fps), e.emotion.vector()) {
+            timed.push((start as f32, v.scaled(e.intensity as f32)));
+        }
+    }
+    if timed.len() == clip.episodes.len() {
+        for inst in find_instability(&timed, clip.synthesis.instability_secs as f32) {
+            let (a, b) = (timed[inst.first].1, timed[inst.second].1);
+            c.report.warnings.push(Finding::new(
+                vec![key("episodes"), PathPart::Index(inst.second)],
+                format!(
+                    "emotional instability: {} (episode {}) swaps to the opposite family {} (episode {}) on axis {} after only {:.2} s (threshold {} s)",
+                    name_of(a),
+                    inst.first,
+                    name_of(b),
+                    inst.second,
+                    inst.axis.letter(),
+                    inst.gap_secs,
+                    clip.synthesis.instability_secs
+                ),
+            ));
+        }
+    }
+
+    // Phonemes.
+    let ph = vec![key("phonemes")];
+    if clip.phonemes.file.is_some() && !clip.phonemes.segments.is_empty() {
+        c.report.errors.push(Finding::new(at(&ph, "file"), "give either phonemes.file or inline phonemes.segments, not both"));
+    }
+    let mut prev_end = f64::NEG_INFINITY;
+    for (i, s) in clip.phonemes.segments.iter().enumerate() {
+        let sp = vec![key("phonemes"), key("segments"), PathPart::Index(i)];
+        if let Some(msg) = segment_problem(clip.phonemes.alphabet, s.0, s.1, &s.2, prev_end) {
+            c.report.errors.push(Finding::new(sp, msg));
+        }
+        prev_end = s.1;
+    }
+
+    // Non-verbal.
+    let nv = vec![key("nonverbal")];
+    c.within(at(&nv, "blink_rate_per_min"), clip.nonverbal.blink_rate_per_min, 0.0, 120.0, "blink_rate_per_min");
+    c.within(at(&nv, "head_motion"), clip.nonverbal.head_motion, 0.0, 5.0, "head_motion");
+    for (name, list) in [("extra_blinks_secs", &clip.nonverbal.extra_blinks_secs), ("removed_blinks_secs", &clip.nonverbal.removed_blinks_secs)] {
+        for (i, t) in list.iter().enumerate() {
+            let mut p = at(&nv, name);
+            p.push(PathPart::Index(i));
+            c.finite_at_least(p, *t, 0.0, "a blink time");
+        }
+    }
+
+    // Lints against the stated duration.
+    if let Some(d) = clip.duration_secs.filter(|d| d.is_finite()) {
+        for (i, e) in clip.episodes.iter().enumerate() {
+            if let Some(end) = e.end_secs(clip.fps)
+                && end > d + 1e-9
+            {
+                report.warnings.push(Finding::new(
+                    vec![key("episodes"), PathPart::Index(i)],
+                    format!("episode ends at {end:.3} s, after the clip's duration_secs {d}"),
+                ));
+            }
+        }
+    }
+    report
+}
+
+/// What is wrong with one phoneme segment, if anything.
+pub fn segment_problem(alphabet: crate::mpeg4::PhoneAlphabet, start: f64, end: f64, phone: &str, prev_end: f64) -> Option<String> {
+    if !(start.is_finite() && end.is_finite()) || start < 0.0 {
+        return Some(format!("phoneme times must be finite and >= 0, got [{start}, {end}]"));
+    }
+    if end < start {
+        return Some(format!("phoneme '{phone}' ends ({end}) before it starts ({start})"));
+    }
+    if start + 1e-6 < prev_end {
+        return Some(format!("phoneme '{phone}' starts at {start}, before the previous one ends at {prev_end}: segments must be in order and not overlap"));
+    }
+    if viseme_for(alphabet, phone).is_none() {
+        return Some(format!("unknown {alphabet:?} phoneme '{phone}'"));
+    }
+    None
+}
+
+fn check_episode(c: &mut Checker<'_>, clip: &Clip, cube: Option<Hypercube>, ep: &[PathPart], e: &Episode) {
+    c.finite_at_least(at(ep, "intensity"), e.intensity, 0.0, "intensity");
+    c.finite_at_least(at(ep, "onset_secs"), e.onset_secs, 0.0, "onset_secs");
+    c.finite_at_least(at(ep, "decay_secs"), e.decay_secs, 0.0, "decay_secs");
+    match (e.start_secs, e.frames, e.sustain_secs) {
+        (Some(start), None, Some(sustain)) => {
+            c.finite_at_least(at(ep, "start_secs"), start, 0.0, "start_secs");
+            c.finite_at_least(at(ep, "sustain_secs"), sustain, 0.0, "sustain_secs");
+        }
+        (None, Some([a, b]), None) => {
+            if b <= a {
+                c.report.errors.push(Finding::new(at(ep, "frames"), format!("frame range [{a}, {b}) is empty: the end must be after the first frame")));
+            } else if clip.fps.is_finite() && clip.fps > 0.0 {
+                let span = (b - a) as f64 / clip.fps;
+                if e.onset_secs + e.decay_secs > span + 1e-9 {
+                    c.report.errors.push(Finding::new(
+                        at(ep, "frames"),
+                        format!("frames [{a}, {b}) last {span:.3} s, shorter than onset + decay = {:.3} s", e.onset_secs + e.decay_secs),
+                    ));
+                }
+            }
+        }
+        (Some(_), None, None) => c.report.errors.push(Finding::new(ep.to_vec(), "an episode with start_secs needs sustain_secs")),
+        (None, None, _) => c.report.errors.push(Finding::new(ep.to_vec(), "an episode needs start_secs and sustain_secs, or frames = [first, end]")),
+        _ => c.report.errors.push(Finding::new(ep.to_vec(), "give either start_secs + sustain_secs or frames, not both")),
+    }
+    match e.emotion.axes() {
+        Ok(axes) => {
+            if let Some(cube) = cube {
+                let scaled = axes.map(|a| a * e.intensity);
+                if let Err(err) = cube.vector(scaled) {
+                    let what = if e.intensity == 1.0 { String::new() } else { format!(" (emotion x intensity {})", e.intensity) };
+                    c.report.errors.push(Finding::new(at(ep, "emotion"), format!("{err}{what}")));
+                }
+            }
+        }
+        Err(err) => c.report.errors.push(Finding::new(at(ep, "emotion"), err.to_string())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clip::model::{EmotionSpec, Episode};
+
+    fn clip_with(episodes: Vec<Episode>) -> Clip {
+        let mut c = Clip::new(25.0);
+        c.episodes = episodes;
+        c
+    }
+
+    #[test]
+    fn a_default_clip_is_valid() {
+        assert_eq!(validate(&Clip::new(25.0)), Report::default());
+    }
+
+    #[test]
+    fn vectors_outside_h_are_errors_at_the_emotion() {
+        let mut c = clip_with(vec![Episode::at(EmotionSpec::Vector([2.5, 0.0, 0.0, 0.0]), 0.0, 0.1, 1.0, 0.1)]);
+        let r = validate(&c);
+        assert_eq!(r.errors.len(), 1);
+        assert_eq!(r.errors[0].path_text(), "episodes[0].emotion");
+        c.gamma = 3.0;
+        assert!(validate(&c).errors.is_empty());
+        c.gamma = 1.0;
+        c.episodes[0].emotion = EmotionSpec::Named("ecstasy".into());
+        assert!(validate(&c).errors[0].message.contains("outside the hypercube"));
+    }
+
+    #[test]
+    fn fast_swaps_between_opposite_families_warn() {
+        let c = clip_with(vec![
+            Episode::at(EmotionSpec::Named("joy".into()), 0.0, 0.1, 0.2, 0.1),
+            Episode::at(EmotionSpec::Named("sadness".into()), 0.4, 0.1, 0.2, 0.1),
+        ]);
+        let r = validate(&c);
+        assert!(r.errors.is_empty());
+        assert_eq!(r.warnings.len(), 1);
+        assert!(r.warnings[0].message.contains("instability"), "{}", r.warnings[0].message);
+    }
+
+    #[test]
+    fn incomplete_timing_and_bad_ranges_are_errors() {
+        let mut e = Episode::at(EmotionSpec::Named("joy".into()), 0.0, 0.1, 1.0, 0.1);
+        e.sustain_secs = None;
+        let mut c = clip_with(vec![e]);
+        c.beta = 1.5;
+        let r = validate(&c);
+        let paths: Vec<String> = r.errors.iter().map(Finding::path_text).collect();
+        assert_eq!(paths, vec!["beta", "episodes[0]"]);
+    }
+}
