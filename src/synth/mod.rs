@@ -1,1 +1,363 @@
-//! synth
+//! Synthesis, the blending core: a clip becomes one `FapFrame` per frame. `Synthesizer::new`
+//! compiles a validated clip once (episodes sorted and modulated, patterns built, phonemes turned
+//! into a coarticulated viseme track, blink and gaze schedules drawn from the seed); after that
+//! the frame at time t is a pure function of (clip, t):
+//!
+//! 1. u(t) = the episodes combined in H (emotion::dynamics), clamped to H;
+//! 2. u~(t) = the affective pattern in force at t applied to u(t);
+//! 3. emotion FAPs from the basic-emotion profiles (profiles), stage 1 of the blend;
+//! 4. viseme FAPs from the coarticulated phoneme track (coarticulation), stage 2 with beta;
+//! 5. blinks, gaze and head motion (nonverbal).
+
+pub mod blend;
+pub mod coarticulation;
+pub mod nonverbal;
+pub mod profiles;
+pub mod viseme_profiles;
+
+use crate::clip::model::{BlendRule, Clip, DerivedBlend, PhonemeSegment};
+use crate::clip::validate::validate;
+use crate::emotion::dynamics::{ReactionCurve, TimedEpisode, combine, dominant_axis, modulation_factor};
+use crate::emotion::pattern::{AffectivePattern, lerp_apply};
+use crate::emotion::{EmotionVector, Hypercube};
+use crate::mpeg4::fap::{FAP_COUNT, MOUTH_FAPS};
+use crate::mpeg4::frame::FapFrame;
+use crate::mpeg4::viseme::viseme_for;
+use coarticulation::CoarticulatedTrack;
+use nonverbal::{NonVerbalCursor, NonVerbalSettings, NonVerbalTrack};
+use profiles::ProfileBank;
+use thiserror::Error;
+
+/// Why a clip cannot be synthesised.
+#[derive(Debug, Error, PartialEq)]
+pub enum SynthError {
+    /// The clip does not validate.
+    #[error("the clip is not valid: {path}: {message}")]
+    Invalid {
+        /// Where.
+        path: String,
+        /// What.
+        message: String,
+    },
+}
+
+/// One layer's patterns over time: (time, pattern) keys, the first at time 0.
+#[derive(Clone, Debug)]
+struct LayerTrack {
+    keys: Vec<(f32, AffectivePattern)>,
+}
+
+impl LayerTrack {
+    fn is_identity(&self) -> bool {
+        self.keys.iter().all(|(_, p)| p.axes.iter().all(|w| w.is_identity()))
+    }
+
+    fn apply(&self, u: EmotionVector, t: f32, gamma: f32) -> EmotionVector {
+        let k = self.keys.partition_point(|(kt, _)| *kt <= t).saturating_sub(1);
+        match (self.keys.get(k), self.keys.get(k + 1)) {
+            (Some((t0, p0)), Some((t1, p1))) if t > *t0 => lerp_apply(p0, p1, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0), u, gamma),
+            (Some((_, p0)), _) => p0.apply(u, gamma),
+            (None, _) => u,
+        }
+    }
+}
+
+/// The time-varying affective pattern: personality, then mood, then environment.
+#[derive(Clone, Debug)]
+struct AffectTimeline {
+    layers: Vec<LayerTrack>,
+}
+
+impl AffectTimeline {
+    fn new(clip: &Clip) -> Result<Self, SynthError> {
+        let c = &clip.character;
+        let invalid = |path: &str, e: crate::emotion::PatternError| SynthError::Invalid { path: path.into(), message: e.to_string() };
+        let mut layers = Vec::new();
+        for (name, base, pick) in [
+            ("personality", &c.personality, 0usize),
+            ("mood", &c.mood, 1),
+            ("environment", &c.environment, 2),
+        ] {
+            let mut keys = vec![(0.0f32, base.pattern(clip.gamma).map_err(|e| invalid(name, e))?)];
+            for key in &c.keys {
+                let layer = [&key.personality, &key.mood, &key.environment][pick];
+                if let Some(layer) = layer {
+                    let p = layer.pattern(clip.gamma).map_err(|e| invalid(name, e))?;
+                    if key.time_secs <= 0.0 {
+                        keys[0].1 = p;
+                    } else {
+                        keys.push((key.time_secs as f32, p));
+                    }
+                }
+            }
+            let track = LayerTrack { keys };
+            if !track.is_identity() {
+                layers.push(track);
+            }
+        }
+        Ok(AffectTimeline { layers })
+    }
+
+    fn apply(&self, u: EmotionVector, t: f32, gamma: f32) -> EmotionVector {
+        self.layers.iter().fold(u, |u, layer| layer.apply(u, t, gamma))
+    }
+}
+
+/// Cursors that make sequential sampling O(1) per frame. Any cursor gives the same frames.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameCursor {
+    phoneme: usize,
+    nonverbal: NonVerbalCursor,
+}
+
+/// A compiled clip that samples frames.
+#[derive(Clone, Debug)]
+pub struct Synthesizer {
+    fps: f64,
+    frame_count: u64,
+    beta: f32,
+    cube: Hypercube,
+    transition_secs: f32,
+    derived_blend: DerivedBlend,
+    blend_rule: BlendRule,
+    episodes: Vec<TimedEpisode>,
+    affect: AffectTimeline,
+    bank: ProfileBank,
+    speech: CoarticulatedTrack,
+    nonverbal: NonVerbalTrack,
+}
+
+/// Everything computed for one frame, for inspection (the UI's curve view, tests).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameDetail {
+    /// u(t), before the affective pattern.
+    pub raw_emotion: EmotionVector,
+    /// u~(t), after it.
+    pub emotion: EmotionVector,
+    /// The final frame.
+    pub frame: FapFrame,
+}
+
+impl Synthesizer {
+    /// Compiles a clip whose phoneme track is `phonemes` (the clip's inline segments or those of
+    /// its phoneme file). Fails with the first validation error.
+    pub fn new(clip: &Clip, phonemes: &[PhonemeSegment]) -> Result<Synthesizer, SynthError> {
+        let report = validate(clip);
+        if let Some(first) = report.errors.first() {
+            return Err(SynthError::Invalid { path: first.path_text(), message: first.message.clone() });
+        }
+        let cube = Hypercube::new(clip.gamma).map_err(|e| SynthError::Invalid { path: "gamma".into(), message: e.to_string() })?;
+        let gamma = cube.gamma();
+        let affect = AffectTimeline::new(clip)?;
+
+        let mut episodes = Vec::with_capacity(clip.episodes.len());
+        for (i, e) in clip.episodes.iter().enumerate() {
+            let invalid = |m: String| SynthError::Invalid { path: format!("episodes[{i}]"), message: m };
+            let (start, sustain) = e.start_and_sustain(clip.fps).ok_or_else(|| invalid("incomplete timing".into()))?;
+            let target = e.emotion.vector().map_err(|err| invalid(err.to_string()))?.scaled(e.intensity as f32);
+            let m = match dominant_axis(target) {
+                Some(axis) => {
+                    let mut only = [0.0f32; 4];
+                    only[axis as usize] = target.get(axis);
+                    let warped = affect.apply(EmotionVector(only), start as f32, gamma);
+                    modulation_factor(target.get(axis), warped.get(axis))
+                }
+                None => 1.0,
+            };
+            episodes.push(TimedEpisode {
+                start_secs: start as f32,
+                curve: ReactionCurve {
+                    onset_secs: e.onset_secs as f32,
+                    sustain_secs: sustain as f32 * m,
+                    decay_secs: e.decay_secs as f32 * m,
+                    shape: e.shape,
+                },
+                target,
+                mode: e.mode,
+            });
+        }
+        episodes.sort_by(|a, b| a.start_secs.total_cmp(&b.start_secs));
+
+        let alphabet = clip.phonemes.alphabet;
+        let speech = CoarticulatedTrack::new(phonemes.iter().filter_map(|p| {
+            viseme_for(alphabet, p.phone()).map(|v| (p.start_secs() as f32, p.end_secs() as f32, v))
+        }));
+
+        let content_end = episodes.iter().map(TimedEpisode::end_secs).fold(speech.end_secs(), f32::max) as f64;
+        let duration = clip.duration_secs.unwrap_or(content_end).max(0.0);
+        let frame_count = ((duration * clip.fps).round() as u64).max(1);
+
+        let mut synth = Synthesizer {
+            fps: clip.fps,
+            frame_count,
+            beta: clip.beta as f32,
+            cube,
+            transition_secs: clip.synthesis.transition_secs as f32,
+            derived_blend: clip.synthesis.derived_blend,
+            blend_rule: clip.synthesis.blend_rule,
+            episodes,
+            affect,
+            bank: ProfileBank::new(),
+            speech,
+            nonverbal: NonVerbalTrack::default(),
+        };
+        let nv = &clip.nonverbal;
+        let settings = NonVerbalSettings {
+            seed: clip.seed,
+            blinks: nv.blinks,
+            blink_rate_per_min: nv.blink_rate_per_min as f32,
+            extra_blinks_secs: nv.extra_blinks_secs.iter().map(|t| *t as f32).collect(),
+            removed_blinks_secs: nv.removed_blinks_secs.iter().map(|t| *t as f32).collect(),
+            head_motion: nv.head_motion as f32,
+            gaze: nv.gaze,
+        };
+        synth.nonverbal = NonVerbalTrack::new(&settings, (frame_count as f64 / clip.fps) as f32, |t| synth.emotion_at(t).1);
+        Ok(synth)
+    }
+
+    /// Frames per second.
+    pub fn fps(&self) -> f64 {
+        self.fps
+    }
+
+    /// Number of frames in the clip.
+    pub fn frame_count(&self) -> u64 {
+        self.frame_count
+    }
+
+    /// Length in seconds.
+    pub fn duration_secs(&self) -> f64 {
+        self.frame_count as f64 / self.fps
+    }
+
+    /// Time of a frame.
+    pub fn frame_time_secs(&self, frame_index: u64) -> f64 {
+        frame_index as f64 / self.fps
+    }
+
+    /// Blink start times (for the timeline).
+    pub fn blink_times_secs(&self) -> &[f32] {
+        self.nonverbal.blinks()
+    }
+
+    /// (u(t), u~(t)): the combined emotion before and after the affective pattern.
+    pub fn emotion_at(&self, t_secs: f32) -> (EmotionVector, EmotionVector) {
+        let raw = self.cube.clamp(combine(&self.episodes, t_secs, self.transition_secs));
+        let warped = self.affect.apply(raw, t_secs, self.cube.gamma());
+        (raw, warped)
+    }
+
+    /// The frame at `t_secs` with its intermediate values.
+    pub fn detail_at(&self, t_secs: f32, cursor: &mut FrameCursor) -> FrameDetail {
+        let (raw, u) = self.emotion_at(t_secs);
+        let emo_faps = self.bank.emotion_faps(u, self.derived_blend);
+        let stage1 = blend::stage1_combined(emo_faps.as_ref());
+        let mouth = self.speech.sample(t_secs, &mut cursor.phoneme);
+        let (mut frame, speech_weight) = match self.blend_rule {
+            BlendRule::Paper => {
+                let vis = mouth.filter(|m| m.in_speech).map(|m| {
+                    let mut v = [0.0f32; FAP_COUNT];
+                    for (k, &fap) in MOUTH_FAPS.iter().enumerate() {
+                        v[fap as usize - 1] = m.shape[k];
+                    }
+                    v
+                });
+                (blend::stage2(&stage1, vis.as_ref(), self.beta), mouth.map_or(0.0, |m| m.speech_weight))
+            }
+            BlendRule::Smooth => {
+                let strength = u.axes().iter().fold(0.0f32, |a, x| a.max(x.abs()));
+                let f = blend::stage2_smooth(&stage1, mouth.as_ref().map(|m| (&m.speech_shape, m.speech_weight)), self.beta, strength);
+                (f, mouth.map_or(0.0, |m| m.speech_weight))
+            }
+        };
+        self.nonverbal.apply(&mut frame, t_secs, u, speech_weight, &mut cursor.nonverbal);
+        self.bank.clamp(&mut frame.values);
+        FrameDetail { raw_emotion: raw, emotion: u, frame }
+    }
+
+    /// The frame at `t_secs`.
+    pub fn frame_at(&self, t_secs: f32, cursor: &mut FrameCursor) -> FapFrame {
+        self.detail_at(t_secs, cursor).frame
+    }
+
+    /// The frame with index `frame_index` (time = index / fps).
+    pub fn frame(&self, frame_index: u64) -> FapFrame {
+        self.frame_at(self.frame_time_secs(frame_index) as f32, &mut FrameCursor::default())
+    }
+
+    /// Every frame of the clip, in order, into `out` (cleared first).
+    pub fn render_into(&self, out: &mut Vec<FapFrame>) {
+        out.clear();
+        out.reserve(self.frame_count as usize);
+        let mut cursor = FrameCursor::default();
+        for i in 0..self.frame_count {
+            out.push(self.frame_at(self.frame_time_secs(i) as f32, &mut cursor));
+        }
+    }
+
+    /// Every frame of the clip.
+    pub fn render(&self) -> Vec<FapFrame> {
+        let mut out = Vec::new();
+        self.render_into(&mut out);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clip::model::{EmotionSpec, Episode};
+    use crate::mpeg4::FapId;
+
+    fn fap(n: u8) -> usize {
+        FapId::new(n).unwrap().index()
+    }
+
+    fn clip() -> Clip {
+        let mut c = Clip::new(25.0);
+        c.nonverbal.blinks = false;
+        c.nonverbal.gaze = false;
+        c.nonverbal.head_motion = 0.0;
+        c
+    }
+
+    #[test]
+    fn joy_raises_the_lip_corners_during_its_sustain() {
+        let mut c = clip();
+        c.episodes.push(Episode::at(EmotionSpec::Named("joy".into()), 0.5, 0.2, 1.0, 0.3));
+        let s = Synthesizer::new(&c, &[]).unwrap();
+        assert_eq!(s.frame_count(), 50);
+        assert_eq!(s.frame(0).values[fap(12)], 0.0);
+        assert_eq!(s.frame(25).values[fap(12)], 156.0);
+    }
+
+    #[test]
+    fn random_access_equals_sequential_rendering() {
+        let mut c = Clip::new(25.0);
+        c.seed = 11;
+        c.episodes.push(Episode::at(EmotionSpec::Named("love".into()), 0.2, 0.3, 2.0, 0.5));
+        let phonemes: Vec<PhonemeSegment> = ["SIL", "HH", "AH", "L", "OW", "SIL"]
+            .iter()
+            .enumerate()
+            .map(|(i, p)| PhonemeSegment(i as f64 * 0.15, (i + 1) as f64 * 0.15, p.to_string()))
+            .collect();
+        let s = Synthesizer::new(&c, &phonemes).unwrap();
+        let all = s.render();
+        for i in (0..all.len()).rev() {
+            assert_eq!(s.frame(i as u64), all[i], "frame {i}");
+        }
+    }
+
+    #[test]
+    fn the_affective_pattern_warps_the_emotion() {
+        let mut c = clip();
+        c.episodes.push(Episode::at(EmotionSpec::Named("joy".into()), 0.0, 0.1, 2.0, 0.1));
+        c.character.environment = crate::emotion::AffectLayer::Formal { level: 1.0 };
+        let s = Synthesizer::new(&c, &[]).unwrap();
+        let (raw, warped) = s.emotion_at(1.0);
+        assert_eq!(raw.axes()[0], 1.0);
+        assert!((warped.axes()[0] - 0.4).abs() < 1e-5);
+        // Attenuated emotions linger less: sustain x 0.5 (clamped), so it ends earlier.
+        assert_eq!(s.emotion_at(1.3).0.axes()[0], 0.0);
+    }
+}

@@ -1,0 +1,215 @@
+//! Coarticulation: how the viseme targets of neighbouring phonemes blend into one mouth shape at
+//! each instant, with a dominance-function model in the spirit of Cohen and Massaro (1993).
+//!
+//! Each segment j has a target T_j (its viseme's mouth shape), a centre c_j and a hold
+//! half-width h_j = max(0.3 (end - start), MIN_HOLD_SECS / 2): within c_j +- h_j its dominance is
+//! at its peak alpha_v, so every phoneme, however short, shows its shape for a minimum time.
+//! Outside, dominance falls as alpha_v exp(-theta d), d the distance beyond the hold, with a rate
+//! theta_before for times before the segment (anticipation: rounding for u/w/ch starts early)
+//! and theta_after after it (carry-over). The mouth is sum D_j T_j / sum D_j over the segment
+//! under t and its three neighbours on each side. Bilabials and labiodentals (p b m f v) dominate
+//! strongly so the lips really close; tongue consonants (t d k g n l) dominate weakly and take
+//! their lip shape from the vowels around them.
+
+use super::viseme_profiles::all_shapes;
+use crate::mpeg4::viseme::{VISEME_COUNT, Viseme};
+
+/// Every segment shows its shape for at least this long.
+pub const MIN_HOLD_SECS: f32 = 0.06;
+
+/// Neighbours considered on each side.
+const WINDOW: usize = 3;
+
+/// (alpha, theta_before, theta_after) per viseme, rates in 1/s.
+const DOMINANCE: [(f32, f32, f32); VISEME_COUNT] = [
+    (0.6, 22.0, 22.0),  // sil
+    (5.0, 45.0, 45.0),  // PP
+    (3.0, 40.0, 40.0),  // FF
+    (1.5, 35.0, 35.0),  // TH
+    (0.8, 35.0, 35.0),  // DD
+    (0.6, 35.0, 35.0),  // kk
+    (2.0, 18.0, 30.0),  // CH
+    (1.2, 35.0, 35.0),  // SS
+    (0.8, 35.0, 35.0),  // nn
+    (1.5, 20.0, 30.0),  // RR
+    (1.2, 25.0, 25.0),  // aa
+    (1.0, 25.0, 25.0),  // E
+    (1.0, 25.0, 25.0),  // ih
+    (1.5, 15.0, 25.0),  // oh
+    (2.0, 12.0, 22.0),  // ou
+];
+
+#[derive(Clone, Copy, Debug)]
+struct Segment {
+    start: f32,
+    end: f32,
+    centre: f32,
+    hold: f32,
+    viseme: u8,
+}
+
+/// The mouth of speech at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeechMouth {
+    /// The coarticulated shape including silence's pull to neutral (sum D T / sum D).
+    pub shape: [f32; 26],
+    /// The shape over speech segments only (sum D T / sum over non-silent D).
+    pub speech_shape: [f32; 26],
+    /// Share of dominance held by speech, 0 (silence) ..= 1.
+    pub speech_weight: f32,
+    /// Whether the segment under t is a non-silent phoneme.
+    pub in_speech: bool,
+}
+
+/// A phoneme track compiled for fast sampling.
+#[derive(Clone, Debug, Default)]
+pub struct CoarticulatedTrack {
+    segments: Vec<Segment>,
+    shapes: Vec<[f32; 26]>,
+}
+
+impl CoarticulatedTrack {
+    /// Compiles (start, end, viseme) segments, in time order.
+    pub fn new(segments: impl IntoIterator<Item = (f32, f32, Viseme)>) -> Self {
+        let segments = segments
+            .into_iter()
+            .map(|(start, end, v)| Segment {
+                start,
+                end,
+                centre: 0.5 * (start + end),
+                hold: (0.3 * (end - start)).max(0.5 * MIN_HOLD_SECS),
+                viseme: v.number(),
+            })
+            .collect();
+        CoarticulatedTrack { segments, shapes: all_shapes().to_vec() }
+    }
+
+    /// Whether there are no segments.
+    pub fn is_empty(&self) -> bool {
+        self.segments.is_empty()
+    }
+
+    /// End of the last segment.
+    pub fn end_secs(&self) -> f32 {
+        self.segments.last().map_or(0.0, |s| s.end)
+    }
+
+    /// The index of the segment under `t` (or the nearest one), updating `cursor` so sequential
+    /// sampling is O(1) per frame.
+    fn locate(&self, t: f32, cursor: &mut usize) -> usize {
+        let n = self.segments.len();
+        let fits = |i: usize| self.segments[i].start <= t && (i + 1 >= n || self.segments[i + 1].start > t);
+        let mut i = (*cursor).min(n - 1);
+        if !fits(i) {
+            i = if i + 1 < n && fits(i + 1) {
+                i + 1
+            } else {
+                self.segments.partition_point(|s| s.start <= t).saturating_sub(1)
+            };
+        }
+        *cursor = i;
+        i
+    }
+
+    /// The mouth at `t`, or `None` when there is no track or `t` lies outside it.
+    pub fn sample(&self, t: f32, cursor: &mut usize) -> Option<SpeechMouth> {
+        if self.segments.is_empty() {
+            return None;
+        }
+        let (first, last) = (self.segments[0].start, self.end_secs());
+        if t < first || t >= last {
+            return None;
+        }
+        let i = self.locate(t, cursor);
+        let lo = i.saturating_sub(WINDOW);
+        let hi = (i + WINDOW + 1).min(self.segments.len());
+        let mut num = [0.0f32; 26];
+        let mut den_all = 0.0f32;
+        let mut den_speech = 0.0f32;
+        for s in &self.segments[lo..hi] {
+            let (alpha, before, after) = DOMINANCE[s.viseme as usize];
+            let offset = t - s.centre;
+            let d = offset.abs() - s.hold;
+            let dom = if d <= 0.0 { alpha } else { alpha * (-(if offset < 0.0 { before } else { after }) * d).exp() };
+            den_all += dom;
+            if s.viseme != 0 {
+                den_speech += dom;
+                let shape = &self.shapes[s.viseme as usize];
+                for k in 0..26 {
+                    num[k] += dom * shape[k];
+                }
+            }
+        }
+        let in_speech = self.segments[i].viseme != 0 && t < self.segments[i].end;
+        if den_all <= 0.0 {
+            return Some(SpeechMouth { shape: [0.0; 26], speech_shape: [0.0; 26], speech_weight: 0.0, in_speech });
+        }
+        let inv_all = 1.0 / den_all;
+        let inv_speech = if den_speech > 0.0 { 1.0 / den_speech } else { 0.0 };
+        Some(SpeechMouth {
+            shape: num.map(|x| x * inv_all),
+            speech_shape: num.map(|x| x * inv_speech),
+            speech_weight: den_speech * inv_all,
+            in_speech,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::viseme_profiles::mouth_shape;
+
+    fn track(list: &[(f32, f32, Viseme)]) -> CoarticulatedTrack {
+        CoarticulatedTrack::new(list.iter().copied())
+    }
+
+    /// Inner-lip gap at the middle: -FAP 4 - FAP 5 (columns 1 and 2).
+    fn gap(shape: &[f32; 26]) -> f32 {
+        -shape[1] - shape[2]
+    }
+
+    #[test]
+    fn a_bilabial_between_open_vowels_still_closes_the_lips() {
+        let t = track(&[(0.0, 0.2, Viseme::AA), (0.2, 0.26, Viseme::PP), (0.26, 0.5, Viseme::AA)]);
+        let mut c = 0;
+        let m = t.sample(0.23, &mut c).unwrap();
+        assert!(gap(&m.shape) <= 0.0, "lips must touch during p: gap {}", gap(&m.shape));
+        let open = t.sample(0.1, &mut c).unwrap();
+        assert!(gap(&open.shape) > 0.8 * gap(mouth_shape(Viseme::AA)));
+    }
+
+    #[test]
+    fn rounding_is_anticipated_across_a_consonant() {
+        // "s-t-u": the protrusion of u (push_t_lip, column 14) begins during t.
+        let t = track(&[(0.0, 0.1, Viseme::SS), (0.1, 0.16, Viseme::DD), (0.16, 0.4, Viseme::OU)]);
+        let mut c = 0;
+        let during_t = t.sample(0.13, &mut c).unwrap().shape[14];
+        assert!(during_t > 0.2 * mouth_shape(Viseme::OU)[14], "{during_t}");
+    }
+
+    #[test]
+    fn motion_is_continuous_not_a_step_per_phoneme() {
+        let t = track(&[(0.0, 0.15, Viseme::AA), (0.15, 0.3, Viseme::IH), (0.3, 0.45, Viseme::OU)]);
+        let mut c = 0;
+        let mut prev = t.sample(0.0, &mut c).unwrap().shape;
+        for i in 1..450 {
+            let now = t.sample(i as f32 * 0.001, &mut c).unwrap().shape;
+            let jump = prev.iter().zip(&now).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+            assert!(jump < 15.0, "jump of {jump} FAPU in 1 ms at {}", i as f32 * 0.001);
+            prev = now;
+        }
+    }
+
+    #[test]
+    fn silence_and_outside_the_track() {
+        let t = track(&[(0.0, 1.0, Viseme::Sil), (1.0, 1.2, Viseme::AA), (1.2, 2.0, Viseme::Sil)]);
+        let mut c = 0;
+        let quiet = t.sample(0.3, &mut c).unwrap();
+        assert!(!quiet.in_speech && quiet.speech_weight < 0.01);
+        let talking = t.sample(1.1, &mut c).unwrap();
+        assert!(talking.in_speech && talking.speech_weight > 0.5);
+        assert!(t.sample(2.5, &mut c).is_none());
+        assert!(CoarticulatedTrack::default().sample(0.0, &mut 0).is_none());
+    }
+}

@@ -1,0 +1,308 @@
+//! Non-verbal motion (paper section 5, g: (H, t) -> F): blinks, gaze saccades and idle head
+//! motion, all deterministic from the clip's seed and modulated by the emotion.
+//!
+//! - Blinks: a schedule made once per clip. Each interval is the mean interval (60 / rate)
+//!   times a uniform factor in [0.4, 1.6], at least 0.8 s; the rate is scaled by the emotion at
+//!   that moment: x (1 + 0.6 fear + 0.3 anger + 0.2 sadness - 0.4 surprise - 0.4 anticipation),
+//!   clamped to [0.3, 2.5] (people blink more when anxious or aroused, less when staring or
+//!   concentrating). A blink closes in 80 ms, stays shut 40 ms and opens in 150 ms; the upper
+//!   lid travels to meet the lower lid wherever the emotion put it.
+//! - Gaze: fixations of mean 1.6 s (x 0.5 with fear, x 1.8 with anticipation), 60% of them back
+//!   near the listener (within 2 degrees), the others within 7 degrees left/right and 4 up/down;
+//!   sadness looks down. Saccades take 40 ms.
+//! - Head: three slow sinusoids per axis (0.1-0.5 Hz, seeded phases) of about 1.5 degrees yaw,
+//!   1 degree pitch and 0.6 degrees roll, times `head_motion`, times (1 + 0.6 arousal) with
+//!   arousal = max(|y|, |w|, joy), plus up to 40% more while speaking.
+
+use crate::emotion::EmotionVector;
+use crate::mpeg4::fap::FapId;
+use crate::mpeg4::frame::FapFrame;
+
+/// SplitMix64: a tiny, fixed, well-distributed generator. Hand-written on purpose so a clip's
+/// motion never changes when a dependency updates its algorithms.
+#[derive(Clone, Debug)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A generator from a seed and a stream id (different motions use different streams).
+    pub fn new(seed: u64, stream: u64) -> Self {
+        SplitMix64(seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03))
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// Blink timing.
+pub const BLINK_CLOSE_SECS: f32 = 0.08;
+/// Time fully closed.
+pub const BLINK_HOLD_SECS: f32 = 0.04;
+/// Time to open again.
+pub const BLINK_OPEN_SECS: f32 = 0.15;
+const BLINK_SECS: f32 = BLINK_CLOSE_SECS + BLINK_HOLD_SECS + BLINK_OPEN_SECS;
+const SACCADE_SECS: f32 = 0.04;
+
+/// Settings of the non-verbal generators (from the clip).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NonVerbalSettings {
+    /// Seed.
+    pub seed: u64,
+    /// Automatic blinks on.
+    pub blinks: bool,
+    /// Calm blink rate.
+    pub blink_rate_per_min: f32,
+    /// Hand-placed blinks.
+    pub extra_blinks_secs: Vec<f32>,
+    /// Automatic blinks to drop.
+    pub removed_blinks_secs: Vec<f32>,
+    /// Head sway scale.
+    pub head_motion: f32,
+    /// Saccades on.
+    pub gaze: bool,
+}
+
+/// The blink-rate factor of an emotion (module docs).
+pub fn blink_rate_factor(u: EmotionVector) -> f32 {
+    let [x, y, _, w] = u.axes();
+    (1.0 + 0.6 * (-y).max(0.0) + 0.3 * y.max(0.0) + 0.2 * (-x).max(0.0) - 0.4 * w.max(0.0) - 0.4 * (-w).max(0.0))
+        .clamp(0.3, 2.5)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Fixation {
+    start: f32,
+    yaw_au: f32,
+    pitch_au: f32,
+}
+
+/// The compiled non-verbal motion of one clip.
+#[derive(Clone, Debug, Default)]
+pub struct NonVerbalTrack {
+    blink_starts: Vec<f32>,
+    fixations: Vec<Fixation>,
+    head: [[(f32, f32, f32); 3]; 3],
+    head_scale: f32,
+}
+
+/// Per-frame cursors for sequential sampling.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NonVerbalCursor {
+    blink: usize,
+    fixation: usize,
+}
+
+impl NonVerbalTrack {
+    /// Builds the schedules over [0, duration) given the emotion over time.
+    pub fn new(settings: &NonVerbalSettings, duration_secs: f32, emotion_at: impl Fn(f32) -> EmotionVector) -> Self {
+        let mut blink_starts = Vec::new();
+        if settings.blinks && settings.blink_rate_per_min > 0.0 {
+            let mut rng = SplitMix64::new(settings.seed, 1);
+            let mean = 60.0 / settings.blink_rate_per_min;
+            let mut t = rng.range(0.3, 1.0) * mean;
+            while t < duration_secs {
+                let removed = settings.removed_blinks_secs.iter().any(|r| (r - t).abs() < 0.2);
+                if !removed {
+                    blink_starts.push(t);
+                }
+                let rate = blink_rate_factor(emotion_at(t));
+                t += (mean / rate * rng.range(0.4, 1.6)).max(0.8);
+            }
+        }
+        blink_starts.extend(settings.extra_blinks_secs.iter().copied().filter(|t| t.is_finite()));
+        blink_starts.sort_by(f32::total_cmp);
+        blink_starts.dedup_by(|a, b| (*a - *b).abs() < BLINK_SECS * 0.5);
+
+        let mut fixations = vec![Fixation { start: 0.0, yaw_au: 0.0, pitch_au: 0.0 }];
+        if settings.gaze {
+            let mut rng = SplitMix64::new(settings.seed, 2);
+            let deg = 1745.33f32; // AU per degree (1e-5 rad units).
+            let mut t = rng.range(0.5, 1.5) * 1.6;
+            while t < duration_secs {
+                let [x, y, _, w] = emotion_at(t).axes();
+                let (yaw, pitch) = if rng.unit() < 0.6 {
+                    (rng.range(-2.0, 2.0) * deg, rng.range(-1.5, 1.5) * deg)
+                } else {
+                    (rng.range(-7.0, 7.0) * deg, rng.range(-4.0, 4.0) * deg)
+                };
+                // Positive pitch looks down; sadness lowers the gaze by up to 8 degrees.
+                let pitch = pitch + 8.0 * deg * (-x).clamp(0.0, 1.0);
+                fixations.push(Fixation { start: t, yaw_au: yaw, pitch_au: pitch });
+                let factor = (1.0 - 0.5 * (-y).clamp(0.0, 1.0)) * (1.0 + 0.8 * (-w).clamp(0.0, 1.0));
+                t += rng.range(0.5, 1.5) * 1.6 * factor;
+            }
+        }
+
+        let mut rng = SplitMix64::new(settings.seed, 3);
+        let amplitudes_deg = [1.0f32, 1.5, 0.6]; // pitch, yaw, roll
+        let head = std::array::from_fn(|axis| {
+            std::array::from_fn(|k| {
+                let freq = rng.range(0.1, 0.5);
+                let phase = rng.range(0.0, std::f32::consts::TAU);
+                let amp = amplitudes_deg[axis] * 1745.33 * [0.6, 0.3, 0.15][k];
+                (std::f32::consts::TAU * freq, phase, amp)
+            })
+        });
+        NonVerbalTrack { blink_starts, fixations, head, head_scale: settings.head_motion }
+    }
+
+    /// Blink start times.
+    pub fn blinks(&self) -> &[f32] {
+        &self.blink_starts
+    }
+
+    /// How closed the lids are from blinking at `t`, 0..=1.
+    pub fn blink_closure(&self, t: f32, cursor: &mut NonVerbalCursor) -> f32 {
+        let b = &self.blink_starts;
+        if b.is_empty() {
+            return 0.0;
+        }
+        let mut i = cursor.blink.min(b.len() - 1);
+        if b[i] > t || (i + 1 < b.len() && b[i + 1] <= t) {
+            i = b.partition_point(|s| *s <= t).saturating_sub(1);
+        }
+        cursor.blink = i;
+        let local = t - b[i];
+        if local < 0.0 || local >= BLINK_SECS {
+            0.0
+        } else if local < BLINK_CLOSE_SECS {
+            let s = local / BLINK_CLOSE_SECS;
+            s * s * (3.0 - 2.0 * s)
+        } else if local < BLINK_CLOSE_SECS + BLINK_HOLD_SECS {
+            1.0
+        } else {
+            let s = (local - BLINK_CLOSE_SECS - BLINK_HOLD_SECS) / BLINK_OPEN_SECS;
+            1.0 - s * s * (3.0 - 2.0 * s)
+        }
+    }
+
+    fn gaze(&self, t: f32, cursor: &mut NonVerbalCursor) -> (f32, f32) {
+        let f = &self.fixations;
+        let mut i = cursor.fixation.min(f.len() - 1);
+        if f[i].start > t || (i + 1 < f.len() && f[i + 1].start <= t) {
+            i = f.partition_point(|x| x.start <= t).saturating_sub(1);
+        }
+        cursor.fixation = i;
+        let cur = f[i];
+        let prev = if i > 0 { f[i - 1] } else { cur };
+        let s = ((t - cur.start) / SACCADE_SECS).clamp(0.0, 1.0);
+        let s = s * s * (3.0 - 2.0 * s);
+        (prev.yaw_au + s * (cur.yaw_au - prev.yaw_au), prev.pitch_au + s * (cur.pitch_au - prev.pitch_au))
+    }
+
+    /// Adds blinks, gaze and head motion to a blended frame.
+    pub fn apply(&self, frame: &mut FapFrame, t: f32, u: EmotionVector, speech_weight: f32, cursor: &mut NonVerbalCursor) {
+        let closure = self.blink_closure(t, cursor);
+        if closure > 0.0 {
+            for (upper, lower) in [(19u8, 21u8), (20, 22)] {
+                let (ui, li) = (upper as usize - 1, lower as usize - 1);
+                let target = 1024.0 - frame.values[li];
+                frame.values[ui] += closure * (target - frame.values[ui]);
+            }
+        }
+        for n in [19u8, 20, 21, 22] {
+            if let Some(id) = FapId::new(n) {
+                frame.mask.set(id, true);
+            }
+        }
+        if !self.fixations.is_empty() {
+            let (yaw, pitch) = self.gaze(t, cursor);
+            for (n, v) in [(23u8, yaw), (24, yaw), (25, pitch), (26, pitch)] {
+                let i = n as usize - 1;
+                frame.values[i] += v;
+                if let Some(id) = FapId::new(n) {
+                    frame.mask.set(id, true);
+                }
+            }
+        }
+        if self.head_scale > 0.0 {
+            let [x, y, _, w] = u.axes();
+            let arousal = y.abs().max(w.abs()).max(x.max(0.0)).min(2.0);
+            let scale = self.head_scale * (1.0 + 0.6 * arousal) * (1.0 + 0.4 * speech_weight.clamp(0.0, 1.0));
+            for (axis, n) in [(0usize, 48u8), (1, 49), (2, 50)] {
+                let v: f32 = self.head[axis].iter().map(|(omega, phase, amp)| amp * (omega * t + phase).sin()).sum();
+                frame.values[n as usize - 1] += scale * v;
+                if let Some(id) = FapId::new(n) {
+                    frame.mask.set(id, true);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings() -> NonVerbalSettings {
+        NonVerbalSettings {
+            seed: 7,
+            blinks: true,
+            blink_rate_per_min: 17.0,
+            extra_blinks_secs: vec![],
+            removed_blinks_secs: vec![],
+            head_motion: 1.0,
+            gaze: true,
+        }
+    }
+
+    #[test]
+    fn blink_rate_is_plausible_and_rises_with_fear() {
+        let calm = NonVerbalTrack::new(&settings(), 600.0, |_| EmotionVector::NEUTRAL);
+        let per_min = calm.blinks().len() as f32 / 10.0;
+        assert!((12.0..=22.0).contains(&per_min), "{per_min} blinks/min");
+        let afraid = NonVerbalTrack::new(&settings(), 600.0, |_| EmotionVector::from_family(crate::emotion::Family::Fear, 1.0));
+        assert!(afraid.blinks().len() as f32 > 1.3 * calm.blinks().len() as f32);
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_motion_and_another_seed_does_not() {
+        let a = NonVerbalTrack::new(&settings(), 60.0, |_| EmotionVector::NEUTRAL);
+        let b = NonVerbalTrack::new(&settings(), 60.0, |_| EmotionVector::NEUTRAL);
+        assert_eq!(a.blinks(), b.blinks());
+        let mut other = settings();
+        other.seed = 8;
+        assert_ne!(NonVerbalTrack::new(&other, 60.0, |_| EmotionVector::NEUTRAL).blinks(), a.blinks());
+    }
+
+    #[test]
+    fn a_blink_closes_the_upper_lid_onto_the_lower_lid() {
+        let mut s = settings();
+        s.blinks = false;
+        s.extra_blinks_secs = vec![1.0];
+        let track = NonVerbalTrack::new(&s, 5.0, |_| EmotionVector::NEUTRAL);
+        let mut frame = FapFrame::NEUTRAL;
+        frame.values[20] = 100.0; // lower left lid raised by the emotion
+        let mut c = NonVerbalCursor::default();
+        track.apply(&mut frame, 1.0 + BLINK_CLOSE_SECS + 0.01, EmotionVector::NEUTRAL, 0.0, &mut c);
+        assert!((frame.values[18] + frame.values[20] - 1024.0).abs() < 1e-3);
+        let mut open = FapFrame::NEUTRAL;
+        track.apply(&mut open, 2.0, EmotionVector::NEUTRAL, 0.0, &mut c);
+        assert_eq!(open.values[18], 0.0);
+    }
+
+    #[test]
+    fn removed_blinks_are_dropped() {
+        let all = NonVerbalTrack::new(&settings(), 30.0, |_| EmotionVector::NEUTRAL);
+        let first = all.blinks()[0];
+        let mut s = settings();
+        s.removed_blinks_secs = vec![first];
+        let fewer = NonVerbalTrack::new(&s, 30.0, |_| EmotionVector::NEUTRAL);
+        assert!(!fewer.blinks().contains(&first));
+    }
+}
