@@ -1,1 +1,302 @@
-//! cli
+//! The command line: `export-fap`, `emotion`, `info`, `check`. Parses arguments with clap, turns
+//! library errors into messages with context, and maps failures to exit codes: 0 ok, 1 runtime
+//! error (I/O, synthesis), 2 bad input (invalid files or arguments).
+
+use crate::clip::io::{ClipError, LoadedClip, load_clip, read_text, write_atomic};
+use crate::emotion::{Axis, EmotionVector, Hypercube, name_of, names, parse_name};
+use crate::mpeg4::{FapFile, FapId, FapRecord};
+use crate::synth::Synthesizer;
+use anyhow::{Context as _, anyhow};
+use clap::{Parser, Subcommand};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// DynaFeX: emotional, lip-synced MPEG-4 talking heads.
+#[derive(Debug, Parser)]
+#[command(name = "dynafex", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Synthesise a clip and write its frames as an MPEG-4 ASCII FAP file (version 2.1).
+    ExportFap {
+        /// The clip script (.toml).
+        clip: PathBuf,
+        /// Output .fap file (written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Only frames A..B (end exclusive), e.g. 0..250.
+        #[arg(long, value_parser = parse_range)]
+        frames: Option<(u64, u64)>,
+    },
+    /// Name an emotion vector ("emotion 0.8 0 1 0") or give the vector of a name ("emotion love").
+    #[command(allow_negative_numbers = true)]
+    Emotion {
+        /// Four axis values x y z w (joy/sadness, anger/fear, trust/disgust, surprise/anticipation),
+        /// or an emotion name.
+        #[arg(required_unless_present = "list", num_args = 1..)]
+        input: Vec<String>,
+        /// Hypercube bound g used to check the vector.
+        #[arg(long, default_value_t = crate::emotion::DEFAULT_GAMMA)]
+        gamma: f64,
+        /// List every name of Tables 1 and 2 with its vector.
+        #[arg(long)]
+        list: bool,
+    },
+    /// Summarise a clip script or a .fap file.
+    Info {
+        /// A .toml clip or a .fap file.
+        file: PathBuf,
+    },
+    /// Validate a clip: errors (exit 2) and lint warnings such as emotional instability.
+    Check {
+        /// The clip script.
+        clip: PathBuf,
+    },
+    /// Rewrite a clip script in its canonical form (the form the app saves).
+    Format {
+        /// The clip script.
+        clip: PathBuf,
+        /// Write here instead of replacing the clip (atomically).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+}
+
+fn parse_range(s: &str) -> Result<(u64, u64), String> {
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("'{s}' is not a range A..B"))?;
+    let a: u64 = a.trim().parse().map_err(|_| format!("'{a}' is not a frame number"))?;
+    let b: u64 = b.trim().parse().map_err(|_| format!("'{b}' is not a frame number"))?;
+    if b <= a {
+        return Err(format!("range {a}..{b} is empty"));
+    }
+    Ok((a, b))
+}
+
+/// A failure with its exit code.
+#[derive(Debug)]
+pub struct Failure {
+    /// 1 runtime, 2 bad input.
+    pub code: i32,
+    /// The error with its context.
+    pub error: anyhow::Error,
+}
+
+impl Failure {
+    fn bad_input(error: anyhow::Error) -> Self {
+        Failure { code: 2, error }
+    }
+    fn runtime(error: anyhow::Error) -> Self {
+        Failure { code: 1, error }
+    }
+}
+
+impl From<ClipError> for Failure {
+    fn from(e: ClipError) -> Self {
+        match e {
+            ClipError::Io { .. } => Failure::runtime(e.into()),
+            ClipError::TooLarge { .. } | ClipError::Invalid(_) => Failure::bad_input(e.into()),
+        }
+    }
+}
+
+/// Runs the CLI on the process arguments and returns the exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let mut out = std::io::stdout().lock();
+    match run(cli.command, &mut out) {
+        Ok(()) => 0,
+        Err(f) => {
+            let _ = out.flush();
+            eprintln!("error: {:#}", f.error);
+            f.code
+        }
+    }
+}
+
+/// Runs one command, writing results to `out`.
+pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    match command {
+        Command::ExportFap { clip, output, frames } => export_fap(&clip, &output, frames, out),
+        Command::Emotion { input, gamma, list } => emotion(&input, gamma, list, out),
+        Command::Info { file } => info(&file, out),
+        Command::Check { clip } => check(&clip, out),
+        Command::Format { clip, output } => {
+            let loaded = load_clip(&clip)?;
+            let target = output.unwrap_or(clip);
+            crate::clip::save_clip(&target, &loaded.clip)?;
+            write_out(out, &format!("wrote {}\n", target.display()))
+        }
+    }
+}
+
+fn write_out(out: &mut dyn std::io::Write, text: &str) -> Result<(), Failure> {
+    out.write_all(text.as_bytes()).context("could not write to standard output").map_err(Failure::runtime)
+}
+
+/// Loads and compiles a clip.
+pub fn load_synth(path: &Path) -> Result<(LoadedClip, Synthesizer), Failure> {
+    let loaded = load_clip(path)?;
+    let synth = Synthesizer::new(&loaded.clip, &loaded.phonemes)
+        .with_context(|| format!("cannot synthesise {}", path.display()))
+        .map_err(Failure::bad_input)?;
+    Ok((loaded, synth))
+}
+
+/// The `.fap` file of a synthesised clip (low-level FAPs; frames A..B when given).
+pub fn fap_file_of(name: &str, synth: &Synthesizer, frames: Option<(u64, u64)>) -> FapFile {
+    let (a, b) = frames.unwrap_or((0, synth.frame_count()));
+    let b = b.min(synth.frame_count());
+    let all = synth.render();
+    let records = (a..b).filter_map(|i| all.get(i as usize).map(|f| FapRecord::low_level(i, f))).collect();
+    FapFile { name: name.to_string(), fps: synth.fps(), frames: records }
+}
+
+fn export_fap(clip: &Path, output: &Path, frames: Option<(u64, u64)>, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    let (loaded, synth) = load_synth(clip)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some((a, _)) = frames
+        && a >= synth.frame_count()
+    {
+        return Err(Failure::bad_input(anyhow!("frame {a} is past the clip's last frame {}", synth.frame_count() - 1)));
+    }
+    let name = if loaded.clip.name.is_empty() {
+        clip.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "dynafex".into())
+    } else {
+        loaded.clip.name.clone()
+    };
+    let file = fap_file_of(&name, &synth, frames);
+    write_atomic(output, file.write().as_bytes()).map_err(Failure::from)?;
+    write_out(
+        out,
+        &format!(
+            "wrote {} frames ({:.2} s at {} fps) to {}\n",
+            file.frames.len(),
+            file.frames.len() as f64 / synth.fps(),
+            synth.fps(),
+            output.display()
+        ),
+    )
+}
+
+fn describe_vector(v: EmotionVector) -> String {
+    let name = name_of(v);
+    let mut s = format!("{name}\n");
+    for axis in Axis::ALL {
+        let a = v.get(axis);
+        let family = axis.family(a >= 0.0);
+        let (label, part) = match names::Band::of(a) {
+            Some(band) => (family.name().to_string(), format!("{} ({:?})", names::table1_name(family, band), band).to_lowercase()),
+            None => (format!("{}/{}", axis.family(true).name(), axis.family(false).name()), "absent".to_string()),
+        };
+        s.push_str(&format!("  {} = {:>6.3}  {:<21} {}\n", axis.letter(), a, label, part));
+    }
+    s
+}
+
+fn emotion(input: &[String], gamma: f64, list: bool, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    let cube = Hypercube::new(gamma).context("--gamma").map_err(Failure::bad_input)?;
+    if list {
+        let mut s = String::new();
+        for n in names::all_names() {
+            let v = parse_name(&n).map_err(|e| Failure::runtime(e.into()))?;
+            s.push_str(&format!("{n:<28} {v}\n"));
+        }
+        return write_out(out, &s);
+    }
+    let numbers: Vec<Option<f64>> = input.iter().map(|s| s.parse::<f64>().ok()).collect();
+    if numbers.iter().all(Option::is_some) {
+        let values: Vec<f64> = numbers.into_iter().flatten().collect();
+        let arr: [f64; 4] = values
+            .as_slice()
+            .try_into()
+            .map_err(|_| Failure::bad_input(anyhow!("give 4 axis values x y z w, got {}", values.len())))?;
+        let v = cube.vector(arr).map_err(|e| Failure::bad_input(e.into()))?;
+        return write_out(out, &describe_vector(v));
+    }
+    let name = input.join(" ");
+    let v = parse_name(&name).map_err(|e| Failure::bad_input(e.into()))?;
+    let checked = cube.vector(v.axes().map(f64::from)).map_err(|e| Failure::bad_input(e.into()))?;
+    let [x, y, z, w] = checked.axes();
+    write_out(out, &format!("{x} {y} {z} {w}\n{}", describe_vector(checked)))
+}
+
+fn info(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    let is_fap = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("fap"));
+    if is_fap {
+        let text = read_text(path)?;
+        let f = FapFile::parse(&text).map_err(|e| Failure::bad_input(e.with_path(path).into()))?;
+        let mut used = crate::mpeg4::FapMask::NONE;
+        for r in &f.frames {
+            used = used.union(r.frame.mask);
+        }
+        let mut s = format!(
+            "{}: MPEG-4 FAP file '{}'\n  frames: {} at {} fps ({:.2} s)\n  FAPs used: {}\n",
+            path.display(),
+            f.name,
+            f.frames.len(),
+            f.fps,
+            f.frames.len() as f64 / f.fps,
+            used.count()
+        );
+        for fap in used.iter().filter(|f| !f.is_high_level()) {
+            let (lo, hi) = f.frames.iter().map(|r| r.frame.value(fap)).fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            s.push_str(&format!("    {:>2} {:<22} {:>8} .. {:<8}\n", fap.number(), fap.info().name, lo, hi));
+        }
+        if used.contains(FapId::VISEME) || used.contains(FapId::EXPRESSION) {
+            s.push_str("  high-level FAPs present (viseme and/or expression)\n");
+        }
+        return write_out(out, &s);
+    }
+    let (loaded, synth) = load_synth(path)?;
+    let c = &loaded.clip;
+    let mut s = format!(
+        "{}: DynaFeX clip '{}'\n  {} frames at {} fps ({:.2} s), beta {}, g {}, seed {}\n",
+        path.display(),
+        c.name,
+        synth.frame_count(),
+        c.fps,
+        synth.duration_secs(),
+        c.beta,
+        c.gamma,
+        c.seed
+    );
+    if let Some(audio) = loaded.audio_path() {
+        let state = if audio.exists() { "found" } else { "MISSING" };
+        s.push_str(&format!("  audio: {} ({state})\n", audio.display()));
+    }
+    s.push_str(&format!(
+        "  character: personality {}, mood {}, environment {}, {} keys\n",
+        c.character.personality.label(),
+        c.character.mood.label(),
+        c.character.environment.label(),
+        c.character.keys.len()
+    ));
+    s.push_str(&format!("  episodes: {}\n", c.episodes.len()));
+    for (i, e) in c.episodes.iter().enumerate() {
+        let v = e.emotion.vector().map(|v| v.scaled(e.intensity as f32)).unwrap_or_default();
+        let (start, _) = e.start_and_sustain(c.fps).unwrap_or((0.0, 0.0));
+        let end = e.end_secs(c.fps).unwrap_or(start);
+        s.push_str(&format!("    [{i}] {:>6.2}-{:<6.2} s  {}  {}\n", start, end, name_of(v), v));
+    }
+    s.push_str(&format!("  phonemes: {} segments\n  blinks: {}\n", loaded.phonemes.len(), synth.blink_times_secs().len()));
+    s.push_str(&format!("  warnings: {}\n", loaded.warnings.len()));
+    write_out(out, &s)
+}
+
+fn check(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    let (loaded, _) = load_synth(path)?;
+    let mut s = String::new();
+    for w in &loaded.warnings {
+        s.push_str(&format!("warning: {w}\n"));
+    }
+    s.push_str(&format!("{}: ok ({} warnings)\n", path.display(), loaded.warnings.len()));
+    write_out(out, &s)
+}

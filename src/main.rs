@@ -1,1 +1,5 @@
-fn main(){}
+//! The `dynafex` binary: everything lives in the library; this only runs the CLI.
+
+fn main() {
+    std::process::exit(dynafex::cli::main());
+}

@@ -121,11 +121,13 @@ pub enum DerivedBlend {
 #[serde(rename_all = "kebab-case")]
 pub enum BlendRule {
     /// Section 7 exactly: a mouth FAP is (1 - beta) emotion + beta viseme whenever any emotion
-    /// is present, the viseme alone when none is.
-    #[default]
+    /// is present and a phoneme is spoken, the viseme alone when no emotion is, the emotion alone
+    /// in silence. The mouth jumps at every pause and at every emotion onset.
     Paper,
-    /// As `paper`, but the emotion's share of the mouth fades in with the emotion's strength
-    /// (full at 0.25), so the mouth does not jump when an emotion starts or ends.
+    /// The same rule made continuous (the default): the viseme's share fades with the speech
+    /// share of the coarticulation and the emotion's share with its strength (full at 0.25), so
+    /// steady speech blends exactly as `paper` does and nothing jumps.
+    #[default]
     Smooth,
 }
 

@@ -70,7 +70,15 @@ fn span_of(doc: &Spanned<DeValue<'_>>, path: &[PathPart]) -> usize {
 pub fn write_clip(clip: &Clip) -> String {
     // Serialising plain data (strings, numbers, tables, arrays) to TOML cannot fail; the fallback
     // keeps this total without a panic path.
-    let body = toml::to_string_pretty(clip).unwrap_or_else(|e| format!("# could not write clip: {e}\n"));
+    let body = toml::to_string(clip).unwrap_or_else(|e| format!("# could not write clip: {e}\n"));
+    // One phoneme segment per line keeps long tracks readable and diffable.
+    let body: String = body
+        .lines()
+        .map(|line| match line.strip_prefix("segments = [[").and_then(|l| l.strip_suffix("]]")) {
+            Some(inner) => format!("segments = [\n    [{}],\n]\n", inner.split("], [").collect::<Vec<_>>().join("],\n    [")),
+            None => format!("{line}\n"),
+        })
+        .collect();
     format!("# DynaFeX clip script (format version {}). Times are in seconds unless a key says frames.\n{body}", clip.format_version)
 }
 

@@ -185,7 +185,7 @@ impl Synthesizer {
 
         let content_end = episodes.iter().map(TimedEpisode::end_secs).fold(speech.end_secs(), f32::max) as f64;
         let duration = clip.duration_secs.unwrap_or(content_end).max(0.0);
-        let frame_count = ((duration * clip.fps).round() as u64).max(1);
+        let frame_count = ((duration * clip.fps - 1e-6).ceil() as u64).max(1);
 
         let mut synth = Synthesizer {
             fps: clip.fps,
