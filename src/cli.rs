@@ -157,7 +157,12 @@ pub fn fap_file_of(name: &str, synth: &Synthesizer, frames: Option<(u64, u64)>) 
     FapFile { name: name.to_string(), fps: synth.fps(), frames: records }
 }
 
-fn export_fap(clip: &Path, output: &Path, frames: Option<(u64, u64)>, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+fn export_fap(
+    clip: &Path,
+    output: &Path,
+    frames: Option<(u64, u64)>,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
     let (loaded, synth) = load_synth(clip)?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
@@ -193,7 +198,9 @@ fn describe_vector(v: EmotionVector) -> String {
         let a = v.get(axis);
         let family = axis.family(a >= 0.0);
         let (label, part) = match names::Band::of(a) {
-            Some(band) => (family.name().to_string(), format!("{} ({:?})", names::table1_name(family, band), band).to_lowercase()),
+            Some(band) => {
+                (family.name().to_string(), format!("{} ({:?})", names::table1_name(family, band), band).to_lowercase())
+            }
             None => (format!("{}/{}", axis.family(true).name(), axis.family(false).name()), "absent".to_string()),
         };
         s.push_str(&format!("  {} = {:>6.3}  {:<21} {}\n", axis.letter(), a, label, part));
@@ -247,7 +254,11 @@ fn info(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
             used.count()
         );
         for fap in used.iter().filter(|f| !f.is_high_level()) {
-            let (lo, hi) = f.frames.iter().map(|r| r.frame.value(fap)).fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            let (lo, hi) = f
+                .frames
+                .iter()
+                .map(|r| r.frame.value(fap))
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
             s.push_str(&format!("    {:>2} {:<22} {:>8} .. {:<8}\n", fap.number(), fap.info().name, lo, hi));
         }
         if used.contains(FapId::VISEME) || used.contains(FapId::EXPRESSION) {
@@ -286,7 +297,11 @@ fn info(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
         let end = e.end_secs(c.fps).unwrap_or(start);
         s.push_str(&format!("    [{i}] {:>6.2}-{:<6.2} s  {}  {}\n", start, end, name_of(v), v));
     }
-    s.push_str(&format!("  phonemes: {} segments\n  blinks: {}\n", loaded.phonemes.len(), synth.blink_times_secs().len()));
+    s.push_str(&format!(
+        "  phonemes: {} segments\n  blinks: {}\n",
+        loaded.phonemes.len(),
+        synth.blink_times_secs().len()
+    ));
     s.push_str(&format!("  warnings: {}\n", loaded.warnings.len()));
     write_out(out, &s)
 }

@@ -78,7 +78,9 @@ pub fn read_text(path: &Path) -> Result<String, ClipError> {
     String::from_utf8(raw).map_err(|e| {
         let prefix = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         let text = String::from_utf8_lossy(prefix);
-        ClipError::Invalid(vec![SourceError::at_offset(&text, text.len(), "the file is not UTF-8 text").with_path(path)])
+        ClipError::Invalid(vec![
+            SourceError::at_offset(&text, text.len(), "the file is not UTF-8 text").with_path(path),
+        ])
     })
 }
 
@@ -93,7 +95,8 @@ pub fn load_clip(path: &Path) -> Result<LoadedClip, ClipError> {
         Some(file) => {
             let ppath = dir.join(file);
             let ptext = read_text(&ppath)?;
-            parse_phoneme_tsv(&ptext, clip.phonemes.alphabet).map_err(|e| ClipError::Invalid(vec![e.with_path(&ppath)]))?
+            parse_phoneme_tsv(&ptext, clip.phonemes.alphabet)
+                .map_err(|e| ClipError::Invalid(vec![e.with_path(&ppath)]))?
         }
         None => clip.phonemes.segments.clone(),
     };
@@ -116,9 +119,9 @@ pub fn parse_phoneme_tsv(text: &str, alphabet: PhoneAlphabet) -> Result<Vec<Phon
             return Err(SourceError::new(n, 1, format!("expected 'start end phone', found {} fields", fields.len())));
         }
         let num = |k: usize| {
-            fields[k]
-                .parse::<f64>()
-                .map_err(|_| SourceError::new(n, col_of(k), format!("expected a time in seconds, found '{}'", fields[k])))
+            fields[k].parse::<f64>().map_err(|_| {
+                SourceError::new(n, col_of(k), format!("expected a time in seconds, found '{}'", fields[k]))
+            })
         };
         let (start, end) = (num(0)?, num(1)?);
         let prev_end = out.last().map_or(f64::NEG_INFINITY, |s| s.1);

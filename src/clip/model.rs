@@ -240,7 +240,9 @@ impl<'de> Deserialize<'de> for EmotionSpec {
             Vector(Vec<f64>),
         }
         match Raw::deserialize(d).map_err(|_| {
-            serde::de::Error::custom("expected an emotion name (\"joy\", \"love\") or a vector of 4 numbers [x, y, z, w]")
+            serde::de::Error::custom(
+                "expected an emotion name (\"joy\", \"love\") or a vector of 4 numbers [x, y, z, w]",
+            )
         })? {
             Raw::Name(n) => {
                 parse_name(&n).map_err(serde::de::Error::custom)?;

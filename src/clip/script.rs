@@ -75,18 +75,24 @@ pub fn write_clip(clip: &Clip) -> String {
     let body: String = body
         .lines()
         .map(|line| match line.strip_prefix("segments = [[").and_then(|l| l.strip_suffix("]]")) {
-            Some(inner) => format!("segments = [\n    [{}],\n]\n", inner.split("], [").collect::<Vec<_>>().join("],\n    [")),
+            Some(inner) => {
+                format!("segments = [\n    [{}],\n]\n", inner.split("], [").collect::<Vec<_>>().join("],\n    ["))
+            }
             None => format!("{line}\n"),
         })
         .collect();
-    format!("# DynaFeX clip script (format version {}). Times are in seconds unless a key says frames.\n{body}", clip.format_version)
+    format!(
+        "# DynaFeX clip script (format version {}). Times are in seconds unless a key says frames.\n{body}",
+        clip.format_version
+    )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const MINIMAL: &str = "format_version = 1\nfps = 25\n\n[[episodes]]\nemotion = \"joy\"\nstart_secs = 0.5\nsustain_secs = 1.0\n";
+    const MINIMAL: &str =
+        "format_version = 1\nfps = 25\n\n[[episodes]]\nemotion = \"joy\"\nstart_secs = 0.5\nsustain_secs = 1.0\n";
 
     #[test]
     fn a_minimal_script_parses_and_its_canonical_form_round_trips() {

@@ -96,7 +96,11 @@ pub fn validate(clip: &Clip) -> Report {
     if clip.format_version != super::model::FORMAT_VERSION {
         c.report.errors.push(Finding::new(
             vec![key("format_version")],
-            format!("unsupported format_version {} (this build reads version {})", clip.format_version, super::model::FORMAT_VERSION),
+            format!(
+                "unsupported format_version {} (this build reads version {})",
+                clip.format_version,
+                super::model::FORMAT_VERSION
+            ),
         ));
     }
     c.within(vec![key("fps")], clip.fps, 1.0, 1000.0, "fps");
@@ -175,7 +179,9 @@ pub fn validate(clip: &Clip) -> Report {
     // Phonemes.
     let ph = vec![key("phonemes")];
     if clip.phonemes.file.is_some() && !clip.phonemes.segments.is_empty() {
-        c.report.errors.push(Finding::new(at(&ph, "file"), "give either phonemes.file or inline phonemes.segments, not both"));
+        c.report
+            .errors
+            .push(Finding::new(at(&ph, "file"), "give either phonemes.file or inline phonemes.segments, not both"));
     }
     let mut prev_end = f64::NEG_INFINITY;
     for (i, s) in clip.phonemes.segments.iter().enumerate() {
@@ -190,7 +196,10 @@ pub fn validate(clip: &Clip) -> Report {
     let nv = vec![key("nonverbal")];
     c.within(at(&nv, "blink_rate_per_min"), clip.nonverbal.blink_rate_per_min, 0.0, 120.0, "blink_rate_per_min");
     c.within(at(&nv, "head_motion"), clip.nonverbal.head_motion, 0.0, 5.0, "head_motion");
-    for (name, list) in [("extra_blinks_secs", &clip.nonverbal.extra_blinks_secs), ("removed_blinks_secs", &clip.nonverbal.removed_blinks_secs)] {
+    for (name, list) in [
+        ("extra_blinks_secs", &clip.nonverbal.extra_blinks_secs),
+        ("removed_blinks_secs", &clip.nonverbal.removed_blinks_secs),
+    ] {
         for (i, t) in list.iter().enumerate() {
             let mut p = at(&nv, name);
             p.push(PathPart::Index(i));
@@ -215,7 +224,13 @@ pub fn validate(clip: &Clip) -> Report {
 }
 
 /// What is wrong with one phoneme segment, if anything.
-pub fn segment_problem(alphabet: crate::mpeg4::PhoneAlphabet, start: f64, end: f64, phone: &str, prev_end: f64) -> Option<String> {
+pub fn segment_problem(
+    alphabet: crate::mpeg4::PhoneAlphabet,
+    start: f64,
+    end: f64,
+    phone: &str,
+    prev_end: f64,
+) -> Option<String> {
     if !(start.is_finite() && end.is_finite()) || start < 0.0 {
         return Some(format!("phoneme times must be finite and >= 0, got [{start}, {end}]"));
     }
@@ -223,7 +238,9 @@ pub fn segment_problem(alphabet: crate::mpeg4::PhoneAlphabet, start: f64, end: f
         return Some(format!("phoneme '{phone}' ends ({end}) before it starts ({start})"));
     }
     if start + 1e-6 < prev_end {
-        return Some(format!("phoneme '{phone}' starts at {start}, before the previous one ends at {prev_end}: segments must be in order and not overlap"));
+        return Some(format!(
+            "phoneme '{phone}' starts at {start}, before the previous one ends at {prev_end}: segments must be in order and not overlap"
+        ));
     }
     if viseme_for(alphabet, phone).is_none() {
         return Some(format!("unknown {alphabet:?} phoneme '{phone}'"));
@@ -242,27 +259,44 @@ fn check_episode(c: &mut Checker<'_>, clip: &Clip, cube: Option<Hypercube>, ep: 
         }
         (None, Some([a, b]), None) => {
             if b <= a {
-                c.report.errors.push(Finding::new(at(ep, "frames"), format!("frame range [{a}, {b}) is empty: the end must be after the first frame")));
+                c.report.errors.push(Finding::new(
+                    at(ep, "frames"),
+                    format!("frame range [{a}, {b}) is empty: the end must be after the first frame"),
+                ));
             } else if clip.fps.is_finite() && clip.fps > 0.0 {
                 let span = (b - a) as f64 / clip.fps;
                 if e.onset_secs + e.decay_secs > span + 1e-9 {
                     c.report.errors.push(Finding::new(
                         at(ep, "frames"),
-                        format!("frames [{a}, {b}) last {span:.3} s, shorter than onset + decay = {:.3} s", e.onset_secs + e.decay_secs),
+                        format!(
+                            "frames [{a}, {b}) last {span:.3} s, shorter than onset + decay = {:.3} s",
+                            e.onset_secs + e.decay_secs
+                        ),
                     ));
                 }
             }
         }
-        (Some(_), None, None) => c.report.errors.push(Finding::new(ep.to_vec(), "an episode with start_secs needs sustain_secs")),
-        (None, None, _) => c.report.errors.push(Finding::new(ep.to_vec(), "an episode needs start_secs and sustain_secs, or frames = [first, end]")),
-        _ => c.report.errors.push(Finding::new(ep.to_vec(), "give either start_secs + sustain_secs or frames, not both")),
+        (Some(_), None, None) => {
+            c.report.errors.push(Finding::new(ep.to_vec(), "an episode with start_secs needs sustain_secs"))
+        }
+        (None, None, _) => c
+            .report
+            .errors
+            .push(Finding::new(ep.to_vec(), "an episode needs start_secs and sustain_secs, or frames = [first, end]")),
+        _ => {
+            c.report.errors.push(Finding::new(ep.to_vec(), "give either start_secs + sustain_secs or frames, not both"))
+        }
     }
     match e.emotion.axes() {
         Ok(axes) => {
             if let Some(cube) = cube {
                 let scaled = axes.map(|a| a * e.intensity);
                 if let Err(err) = cube.vector(scaled) {
-                    let what = if e.intensity == 1.0 { String::new() } else { format!(" (emotion x intensity {})", e.intensity) };
+                    let what = if e.intensity == 1.0 {
+                        String::new()
+                    } else {
+                        format!(" (emotion x intensity {})", e.intensity)
+                    };
                     c.report.errors.push(Finding::new(at(ep, "emotion"), format!("{err}{what}")));
                 }
             }

@@ -39,10 +39,13 @@ impl CurveShape {
         match self {
             CurveShape::Linear => s,
             CurveShape::Smoothstep => s * s * (3.0 - 2.0 * s),
-            CurveShape::Exponential => (1.0 - (-5.0 * s).exp()) / (1.0 - (-5.0f32).exp()),
+            CurveShape::Exponential => ((1.0 - (-5.0 * s).exp()) * EXP_RAMP_NORM).min(1.0),
         }
     }
 }
+
+/// 1 / (1 - e^-5), the normaliser of the exponential ramp.
+const EXP_RAMP_NORM: f32 = 1.006_783_7;
 
 /// Whether an episode replaces the current emotion or layers on it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -132,7 +135,8 @@ impl TimedEpisode {
 /// The dominant axis of a vector (largest magnitude; `None` when all are zero).
 pub fn dominant_axis(v: EmotionVector) -> Option<Axis> {
     let a = v.axes();
-    let (i, m) = a.iter().enumerate().fold((0, 0.0f32), |best, (i, x)| if x.abs() > best.1 { (i, x.abs()) } else { best });
+    let (i, m) =
+        a.iter().enumerate().fold((0, 0.0f32), |best, (i, x)| if x.abs() > best.1 { (i, x.abs()) } else { best });
     (m > 0.0).then(|| Axis::ALL[i])
 }
 
@@ -143,12 +147,14 @@ pub fn modulation_factor(raw: f32, warped: f32) -> f32 {
 }
 
 /// The combined, un-warped state at `t_secs` of episodes sorted by start. `transition_secs` is
-/// the crossfade time of blend episodes. Returns the raw sum (not yet clamped to H).
-pub fn combine(episodes: &[TimedEpisode], t_secs: f32, transition_secs: f32) -> [f32; 4] {
+/// the crossfade time of blend episodes; `longest_secs` bounds every episode's duration, so only
+/// episodes that can still be active are visited. Returns the raw sum (not yet clamped to H).
+pub fn combine(episodes: &[TimedEpisode], t_secs: f32, transition_secs: f32, longest_secs: f32) -> [f32; 4] {
     let mut sum = [0.0f32; 4];
     let mut keep = 1.0f32;
     let upto = episodes.partition_point(|e| e.start_secs <= t_secs);
-    for e in episodes[..upto].iter().rev() {
+    let from = episodes[..upto].partition_point(|e| e.start_secs < t_secs - longest_secs);
+    for e in episodes[from..upto].iter().rev() {
         let local = t_secs - e.start_secs;
         let r = e.curve.value(local);
         match e.mode {
@@ -162,7 +168,8 @@ pub fn combine(episodes: &[TimedEpisode], t_secs: f32, transition_secs: f32) -> 
                     add_scaled(&mut sum, e.target, r * keep);
                 }
                 if local < e.curve.duration_secs() {
-                    let rise = if transition_secs > 0.0 { CurveShape::Smoothstep.ramp(local / transition_secs) } else { 1.0 };
+                    let rise =
+                        if transition_secs > 0.0 { CurveShape::Smoothstep.ramp(local / transition_secs) } else { 1.0 };
                     let cover = rise.min(e.curve.decay_envelope(local));
                     keep *= 1.0 - cover;
                 }
@@ -232,7 +239,12 @@ mod tests {
     }
 
     fn ep(start: f32, v: [f32; 4], mode: EpisodeMode) -> TimedEpisode {
-        TimedEpisode { start_secs: start, curve: curve(0.2, 1.0, 0.5, CurveShape::Linear), target: EmotionVector(v), mode }
+        TimedEpisode {
+            start_secs: start,
+            curve: curve(0.2, 1.0, 0.5, CurveShape::Linear),
+            target: EmotionVector(v),
+            mode,
+        }
     }
 
     #[test]
@@ -252,17 +264,18 @@ mod tests {
     #[test]
     fn opposite_families_cancel_when_added() {
         let eps = [ep(0.0, [1.0, 0.0, 0.0, 0.0], EpisodeMode::Add), ep(0.0, [-1.0, 0.0, 0.0, 0.0], EpisodeMode::Add)];
-        assert_eq!(combine(&eps, 0.5, 0.3)[0], 0.0);
+        assert_eq!(combine(&eps, 0.5, 0.3, 10.0)[0], 0.0);
     }
 
     #[test]
     fn a_new_blend_episode_replaces_the_old_over_the_transition() {
-        let eps = [ep(0.0, [1.0, 0.0, 0.0, 0.0], EpisodeMode::Blend), ep(0.6, [0.0, 0.0, 1.0, 0.0], EpisodeMode::Blend)];
-        let before = combine(&eps, 0.55, 0.3);
+        let eps =
+            [ep(0.0, [1.0, 0.0, 0.0, 0.0], EpisodeMode::Blend), ep(0.6, [0.0, 0.0, 1.0, 0.0], EpisodeMode::Blend)];
+        let before = combine(&eps, 0.55, 0.3, 10.0);
         assert_eq!(before, [1.0, 0.0, 0.0, 0.0]);
-        let mid = combine(&eps, 0.75, 0.3);
+        let mid = combine(&eps, 0.75, 0.3, 10.0);
         assert!(mid[0] > 0.0 && mid[0] < 1.0 && mid[2] > 0.0);
-        let after = combine(&eps, 1.0, 0.3);
+        let after = combine(&eps, 1.0, 0.3, 10.0);
         assert_eq!(after[0], 0.0);
         assert_eq!(after[2], 1.0);
     }

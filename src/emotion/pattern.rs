@@ -29,7 +29,9 @@ pub enum PatternError {
         expected: &'static str,
     },
     /// A drawn curve goes down somewhere.
-    #[error("curve point {index} ({x}, {y}) makes the curve decrease: affective warps must be monotonic (non-decreasing)")]
+    #[error(
+        "curve point {index} ({x}, {y}) makes the curve decrease: affective warps must be monotonic (non-decreasing)"
+    )]
     NotMonotonic {
         /// The offending point.
         index: usize,
@@ -244,6 +246,105 @@ impl AffectivePattern {
     }
 }
 
+/// One axis warp in the form synthesis evaluates every frame: f32 parameters, gains and side
+/// gains merged into one linear form, no allocation except a drawn curve's points.
+#[derive(Clone, Debug, PartialEq)]
+enum FastWarp {
+    Identity,
+    Linear { positive: f32, negative: f32 },
+    Power { p: f32 },
+    Bias { b: f32 },
+    Curve(Vec<[f32; 2]>),
+}
+
+impl FastWarp {
+    fn new(w: &AxisWarp) -> FastWarp {
+        match w {
+            AxisWarp::Identity => FastWarp::Identity,
+            AxisWarp::Gain { k } => FastWarp::Linear { positive: *k as f32, negative: *k as f32 },
+            AxisWarp::SideGain { positive, negative } => {
+                FastWarp::Linear { positive: *positive as f32, negative: *negative as f32 }
+            }
+            AxisWarp::Power { p } => FastWarp::Power { p: *p as f32 },
+            AxisWarp::Bias { b } => FastWarp::Bias { b: *b as f32 },
+            AxisWarp::Curve { points } => FastWarp::Curve(points.iter().map(|[x, y]| [*x as f32, *y as f32]).collect()),
+        }
+    }
+
+    #[inline]
+    fn apply(&self, a: f32, gamma: f32) -> f32 {
+        let out = match self {
+            FastWarp::Identity => return a,
+            FastWarp::Linear { positive, negative } => a * if a >= 0.0 { *positive } else { *negative },
+            FastWarp::Power { p } => a.signum() * gamma * (a.abs() / gamma).powf(*p),
+            FastWarp::Bias { b } => a + b * (gamma * gamma - a * a) / (2.0 * gamma),
+            FastWarp::Curve(points) => {
+                let (Some(first), Some(last)) = (points.first(), points.last()) else {
+                    return a;
+                };
+                if a <= first[0] {
+                    first[1]
+                } else if a >= last[0] {
+                    last[1]
+                } else {
+                    let i = points.partition_point(|p| p[0] < a).max(1);
+                    let ([x0, y0], [x1, y1]) = (points[i - 1], points[i]);
+                    y0 + (a - x0) / (x1 - x0) * (y1 - y0)
+                }
+            }
+        };
+        let out = if out < -gamma { -gamma } else { out };
+        if out > gamma { gamma } else { out }
+    }
+}
+
+/// An affective pattern prepared for per-frame evaluation; gives the same values as
+/// [`AffectivePattern::apply`] (a test checks it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompiledPattern {
+    axes: [FastWarp; 4],
+    identity: bool,
+}
+
+impl CompiledPattern {
+    /// Prepares a (validated) pattern.
+    pub fn new(p: &AffectivePattern) -> Self {
+        CompiledPattern {
+            axes: std::array::from_fn(|i| FastWarp::new(&p.axes[i])),
+            identity: p.axes.iter().all(AxisWarp::is_identity),
+        }
+    }
+
+    /// Whether every axis is the identity.
+    pub fn is_identity(&self) -> bool {
+        self.identity
+    }
+
+    /// u~ = f(u).
+    #[inline]
+    pub fn apply(&self, u: EmotionVector, gamma: f32) -> EmotionVector {
+        if self.identity {
+            return u;
+        }
+        let [x, y, z, w] = u.axes();
+        let [fx, fy, fz, fw] = &self.axes;
+        EmotionVector([fx.apply(x, gamma), fy.apply(y, gamma), fz.apply(z, gamma), fw.apply(w, gamma)])
+    }
+
+    /// (1 - s) f0(u) + s f1(u), see [`lerp_apply`].
+    #[inline]
+    pub fn lerp_apply(&self, other: &CompiledPattern, s: f32, u: EmotionVector, gamma: f32) -> EmotionVector {
+        let a = self.apply(u, gamma).axes();
+        let b = other.apply(u, gamma).axes();
+        EmotionVector([
+            a[0] + s * (b[0] - a[0]),
+            a[1] + s * (b[1] - a[1]),
+            a[2] + s * (b[2] - a[2]),
+            a[3] + s * (b[3] - a[3]),
+        ])
+    }
+}
+
 /// Interpolates two patterns at s in [0, 1]: f_s(a) = (1 - s) f_0(a) + s f_1(a). A convex
 /// combination of non-decreasing maps into [-g, g] is again one, so keyframed patterns stay valid.
 pub fn lerp_apply(p0: &AffectivePattern, p1: &AffectivePattern, s: f32, u: EmotionVector, gamma: f32) -> EmotionVector {
@@ -304,6 +405,22 @@ mod tests {
         assert!(w.apply(0.0, 2.0) > 0.0);
         assert!((w.apply(2.0, 2.0) - 2.0).abs() < 1e-6);
         assert!((w.apply(-2.0, 2.0) + 2.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn compiled_patterns_evaluate_like_the_script_form() {
+        for w in all_warps() {
+            let p = AffectivePattern::uniform(w.clone());
+            let c = CompiledPattern::new(&p);
+            for i in 0..=80 {
+                let a = -2.0 + i as f32 * 0.05;
+                let u = EmotionVector([a, -a, a * 0.5, 0.0]);
+                let (x, y) = (p.apply(u, 2.0).axes(), c.apply(u, 2.0).axes());
+                for k in 0..4 {
+                    assert!((x[k] - y[k]).abs() < 1e-5, "{w:?} at {a}: {} vs {}", x[k], y[k]);
+                }
+            }
+        }
     }
 
     #[test]

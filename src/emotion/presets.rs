@@ -136,8 +136,13 @@ impl AffectLayer {
                 ] {
                     in_range(what, v, 0.0, 1.0, "a Big Five trait lies in [0, 1], 0.5 is average")?;
                 }
-                let (d_o, d_c, d_e, d_a, d_n) =
-                    (openness - 0.5, conscientiousness - 0.5, extraversion - 0.5, agreeableness - 0.5, neuroticism - 0.5);
+                let (d_o, d_c, d_e, d_a, d_n) = (
+                    openness - 0.5,
+                    conscientiousness - 0.5,
+                    extraversion - 0.5,
+                    agreeableness - 0.5,
+                    neuroticism - 0.5,
+                );
                 AffectivePattern {
                     axes: [
                         side(1.0 + 1.2 * d_e, 1.0 + 1.2 * d_n),
@@ -167,7 +172,9 @@ impl AffectLayer {
                 in_range("level", *level, 0.0, 1.0, "an environment level lies in [0, 1]")?;
                 AffectivePattern::uniform(AxisWarp::Gain { k: 1.0 + 0.6 * level })
             }
-            AffectLayer::Custom { x, y, z, w } => AffectivePattern { axes: [x.clone(), y.clone(), z.clone(), w.clone()] },
+            AffectLayer::Custom { x, y, z, w } => {
+                AffectivePattern { axes: [x.clone(), y.clone(), z.clone(), w.clone()] }
+            }
         };
         pattern.validate(gamma).map_err(|(_, e)| e)?;
         Ok(pattern)

@@ -146,7 +146,9 @@ pub enum EmotionError {
         gamma: f64,
     },
     /// A name that is not in Table 1, Table 2 or the composite grammar.
-    #[error("unknown emotion '{0}' (try a basic emotion such as joy, a Table 1 name such as serenity, a derived name such as love, or 'love with a hint of surprise')")]
+    #[error(
+        "unknown emotion '{0}' (try a basic emotion such as joy, a Table 1 name such as serenity, a derived name such as love, or 'love with a hint of surprise')"
+    )]
     UnknownName(String),
     /// A composite name that sets one axis twice.
     #[error("'{name}' sets axis {axis} twice")]

@@ -49,7 +49,9 @@ impl Expression {
             Expression::Neutral => "no expression",
             Expression::Joy => "brows relaxed; mouth open with the corners pulled back toward the ears",
             Expression::Sadness => "inner brows bent upward; eyes slightly closed; mouth relaxed",
-            Expression::Anger => "inner brows pulled down and together; eyes wide open; lips pressed together or opened to show the teeth",
+            Expression::Anger => {
+                "inner brows pulled down and together; eyes wide open; lips pressed together or opened to show the teeth"
+            }
             Expression::Fear => "brows raised and pulled together; inner brows bent upward; eyes tense and alert",
             Expression::Disgust => "brows and eyelids relaxed; upper lip raised and curled, often asymmetrically",
             Expression::Surprise => "brows raised; upper lids wide open, lower lids relaxed; jaw opened",

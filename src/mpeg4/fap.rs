@@ -19,20 +19,12 @@ impl FapId {
 
     /// A FAP by its 1-based number; `None` outside 1..=68.
     pub const fn new(number: u8) -> Option<FapId> {
-        if number >= 1 && number as usize <= FAP_COUNT {
-            Some(FapId(number))
-        } else {
-            None
-        }
+        if number >= 1 && number as usize <= FAP_COUNT { Some(FapId(number)) } else { None }
     }
 
     /// A FAP from its 0-based index into a frame vector; `None` outside 0..68.
     pub const fn from_index(index: usize) -> Option<FapId> {
-        if index < FAP_COUNT {
-            Some(FapId(index as u8 + 1))
-        } else {
-            None
-        }
+        if index < FAP_COUNT { Some(FapId(index as u8 + 1)) } else { None }
     }
 
     /// The 1-based number.
@@ -105,6 +97,7 @@ pub struct FapInfo {
     pub max_magnitude: f32,
 }
 
+#[allow(clippy::too_many_arguments)] // one argument per table column
 const fn row(
     number: u8,
     name: &'static str,
@@ -194,9 +187,8 @@ pub static FAPS: [FapInfo; FAP_COUNT] = [
 ];
 
 /// The 26 FAPs of the mouth region (groups 2 and 8) that visemes drive, in FAP order.
-pub const MOUTH_FAPS: [u8; 26] = [
-    3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60,
-];
+pub const MOUTH_FAPS: [u8; 26] =
+    [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60];
 
 /// Whether a FAP is one of the 26 mouth FAPs.
 pub fn is_mouth_fap(fap: FapId) -> bool {

@@ -19,7 +19,8 @@ pub type ExpressionFields = [i32; 6];
 pub struct FapRecord {
     /// The frame number written on the value line.
     pub frame_number: u64,
-    /// Mask and low-level values (FAP 1 and 2 values are 0 here; see the fields below).
+    /// Mask and low-level values. The FAP 1/2 mask bits are set exactly when `viseme` /
+    /// `expression` are present; their `values` slots stay 0.
     pub frame: FapFrame,
     /// FAP 1 when masked in.
     pub viseme: Option<VisemeFields>,
@@ -95,19 +96,21 @@ impl FapFile {
         }
         let (vcol, version) = header[0];
         if !matches!(version, "2.0" | "2.1" | "2.2") {
-            return Err(SourceError::new(hline, vcol, format!("unsupported FAP file version '{version}' (expected 2.0, 2.1 or 2.2)")));
+            return Err(SourceError::new(
+                hline,
+                vcol,
+                format!("unsupported FAP file version '{version}' (expected 2.0, 2.1 or 2.2)"),
+            ));
         }
         let name = header[1].1.to_string();
         let (fcol, fps_tok) = header[2];
-        let fps: f64 = fps_tok
-            .parse()
-            .ok()
-            .filter(|f: &f64| f.is_finite() && *f > 0.0)
-            .ok_or_else(|| SourceError::new(hline, fcol, format!("frame rate must be a positive number, found '{fps_tok}'")))?;
+        let fps: f64 = fps_tok.parse().ok().filter(|f: &f64| f.is_finite() && *f > 0.0).ok_or_else(|| {
+            SourceError::new(hline, fcol, format!("frame rate must be a positive number, found '{fps_tok}'"))
+        })?;
         let (ncol, n_tok) = header[3];
-        let declared: u64 = n_tok
-            .parse()
-            .map_err(|_| SourceError::new(hline, ncol, format!("number of frames must be a non-negative integer, found '{n_tok}'")))?;
+        let declared: u64 = n_tok.parse().map_err(|_| {
+            SourceError::new(hline, ncol, format!("number of frames must be a non-negative integer, found '{n_tok}'"))
+        })?;
         if header.len() > 4 {
             let (c, t) = header[4];
             return Err(SourceError::new(hline, c, format!("unexpected '{t}' after the header's 4 fields")));
@@ -117,7 +120,11 @@ impl FapFile {
         let mut last_line = hline;
         while let Some((mline, mask_toks)) = lines.next() {
             if frames.len() as u64 >= declared {
-                return Err(SourceError::new(mline, 1, format!("header declares {declared} frames but the file has more")));
+                return Err(SourceError::new(
+                    mline,
+                    1,
+                    format!("header declares {declared} frames but the file has more"),
+                ));
             }
             if mask_toks.len() < FAP_COUNT {
                 return Err(SourceError::new(
@@ -132,7 +139,13 @@ impl FapFile {
                 let on = match tok {
                     "0" => false,
                     "1" => true,
-                    _ => return Err(SourceError::new(mline, col, format!("mask entries must be 0 or 1, found '{tok}'"))),
+                    _ => {
+                        return Err(SourceError::new(
+                            mline,
+                            col,
+                            format!("mask entries must be 0 or 1, found '{tok}'"),
+                        ));
+                    }
                 };
                 if i < FAP_COUNT {
                     flags[i] = on;
@@ -155,7 +168,9 @@ impl FapFile {
             };
             let frame_number: u64 = ntok
                 .parse::<u64>()
-                .or_else(|_| ntok.parse::<f64>().ok().filter(|f| f.fract() == 0.0 && *f >= 0.0).map(|f| f as u64).ok_or(()))
+                .or_else(|_| {
+                    ntok.parse::<f64>().ok().filter(|f| f.fract() == 0.0 && *f >= 0.0).map(|f| f as u64).ok_or(())
+                })
                 .map_err(|_| SourceError::new(vline, ncol, format!("expected a frame number, found '{ntok}'")))?;
             if let Some(prev) = frames.last()
                 && frame_number <= prev.frame_number

@@ -120,7 +120,10 @@ mod tests {
 
     #[test]
     fn zero_or_nan_distances_are_rejected() {
-        assert!(matches!(FapuDistances::new(0.0, 1.0, 1.0, 1.0, 1.0), Err(FapuError::NotPositive { name: "IRISD0", .. })));
+        assert!(matches!(
+            FapuDistances::new(0.0, 1.0, 1.0, 1.0, 1.0),
+            Err(FapuError::NotPositive { name: "IRISD0", .. })
+        ));
         assert!(FapuDistances::new(1.0, 1.0, f32::NAN, 1.0, 1.0).is_err());
     }
 }

@@ -13,6 +13,8 @@ impl FapMask {
     pub const NONE: FapMask = FapMask(0);
     /// All 68 FAPs.
     pub const ALL: FapMask = FapMask((1u128 << FAP_COUNT) - 1);
+    /// The 26 mouth FAPs, computed once at compile time.
+    pub const MOUTH: FapMask = FapMask::mouth();
 
     /// The 26 mouth FAPs (groups 2 and 8).
     pub const fn mouth() -> FapMask {
@@ -81,7 +83,13 @@ impl FapMask {
 
     /// The mask as 68 flags, index = FAP number - 1.
     pub fn to_flags(self) -> [bool; FAP_COUNT] {
-        std::array::from_fn(|i| self.contains_index(i))
+        let mut bits = self.0;
+        let mut flags = [false; FAP_COUNT];
+        for f in &mut flags {
+            *f = bits & 1 != 0;
+            bits >>= 1;
+        }
+        flags
     }
 
     /// A mask from 68 flags.

@@ -218,7 +218,8 @@ pub static ESPEAK_TO_ARPABET: [(&str, &[&str]); 56] = [
 ];
 
 /// espeak-ng symbols not in the main table (rare vowels), mapped to ARPAbet.
-static ESPEAK_EXTRA: [(&str, &str); 6] = [("u:", "UW"), ("U", "UH"), ("O", "AO"), ("o@", "AO"), ("IR", "IH"), ("i@3", "IH")];
+static ESPEAK_EXTRA: [(&str, &str); 6] =
+    [("u:", "UW"), ("U", "UH"), ("O", "AO"), ("o@", "AO"), ("IR", "IH"), ("i@3", "IH")];
 
 /// Strips stress digits and upper-cases an ARPAbet symbol (`ah0` -> `AH`).
 pub fn normalize_arpabet(symbol: &str) -> String {

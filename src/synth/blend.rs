@@ -16,33 +16,24 @@
 //! e) with s the speech share of the coarticulation dominance and e = min(1, |u|_max / 0.25), and
 //! the speech-only viseme shape: it equals the paper's rule in steady speech and is continuous.
 
-use crate::mpeg4::fap::{FAP_COUNT, FapId, MOUTH_FAPS};
+use crate::mpeg4::fap::{FAP_COUNT, FapId};
 use crate::mpeg4::frame::{FapFrame, FapMask};
 
-/// Output of stage 1: the emotion FAPs and their mask.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EmotionStage {
-    /// FAP_emo.
-    pub values: [f32; FAP_COUNT],
-    /// MASK_emo.
-    pub mask: FapMask,
-}
+/// Output of stage 1: the emotion FAPs (FAP_emo) and their mask (MASK_emo). Values outside the
+/// mask are 0.
+pub type EmotionStage = FapFrame;
 
 /// The stage-1 mask when no emotion vector is given.
-pub const fn neutral_emotion_mask() -> FapMask {
-    FapMask::mouth().complement().without(FapId::VISEME)
-}
+pub const NEUTRAL_EMOTION_MASK: FapMask = FapMask::MOUTH.complement().without(FapId::VISEME);
 
 /// The stage-1 mask when one or more vectors are given.
-pub const fn emotion_mask() -> FapMask {
-    FapMask::ALL.without(FapId::VISEME)
-}
+pub const EMOTION_MASK: FapMask = FapMask::ALL.without(FapId::VISEME);
 
 /// Stage 1 over 0, 1, 2 (or more) emotion FAP vectors.
 pub fn stage1(vectors: &[&[f32; FAP_COUNT]]) -> EmotionStage {
     match vectors {
-        [] => EmotionStage { values: [0.0; FAP_COUNT], mask: neutral_emotion_mask() },
-        [one] => EmotionStage { values: **one, mask: emotion_mask() },
+        [] => EmotionStage { values: [0.0; FAP_COUNT], mask: NEUTRAL_EMOTION_MASK },
+        [one] => EmotionStage { values: **one, mask: EMOTION_MASK },
         many => {
             let n = many.len() as f32;
             let mut values = [0.0; FAP_COUNT];
@@ -53,74 +44,95 @@ pub fn stage1(vectors: &[&[f32; FAP_COUNT]]) -> EmotionStage {
             }
             values[FapId::VISEME.index()] = 0.0;
             values[FapId::EXPRESSION.index()] = 0.0;
-            EmotionStage { values, mask: emotion_mask() }
+            EmotionStage { values, mask: EMOTION_MASK }
         }
     }
 }
 
-/// Stage 1 for an already combined emotion vector (`None` = no emotion).
-pub fn stage1_combined(combined: Option<&[f32; FAP_COUNT]>) -> EmotionStage {
+/// Stage 1 for an already combined emotion vector (`None` = no emotion), written into `out`.
+pub fn stage1_combined_into(combined: Option<&[f32; FAP_COUNT]>, out: &mut EmotionStage) {
     match combined {
-        None => stage1(&[]),
+        None => {
+            out.values = [0.0; FAP_COUNT];
+            out.mask = NEUTRAL_EMOTION_MASK;
+        }
         Some(v) => {
-            let mut s = stage1(&[v]);
-            s.values[FapId::VISEME.index()] = 0.0;
-            s.values[FapId::EXPRESSION.index()] = 0.0;
-            s
+            out.values = *v;
+            out.values[FapId::VISEME.index()] = 0.0;
+            out.values[FapId::EXPRESSION.index()] = 0.0;
+            out.mask = EMOTION_MASK;
         }
     }
 }
 
 /// Stage 2, the paper's rule. `viseme` is a 68-FAP vector whose mouth FAPs carry the viseme.
 pub fn stage2(emo: &EmotionStage, viseme: Option<&[f32; FAP_COUNT]>, beta: f32) -> FapFrame {
-    let vis_mask = if viseme.is_some() { FapMask::mouth() } else { FapMask::NONE };
+    let vis_mask = if viseme.is_some() { FapMask::MOUTH } else { FapMask::NONE };
+    let emo_flags = emo.mask.to_flags();
+    let vis_flags = vis_mask.to_flags();
+    let zeros = [0.0f32; FAP_COUNT];
+    let vis = viseme.unwrap_or(&zeros);
     let mut out = [0.0f32; FAP_COUNT];
-    for (i, slot) in out.iter_mut().enumerate() {
-        let m_emo = if emo.mask.contains_index(i) { 1.0 } else { 0.0 };
-        let e = m_emo * emo.values[i];
-        *slot = match viseme {
-            Some(vis) if vis_mask.contains_index(i) => {
-                if m_emo == 0.0 {
-                    vis[i]
-                } else {
-                    (1.0 - beta) * e + beta * vis[i]
-                }
-            }
-            _ => e,
+    for i in 0..FAP_COUNT {
+        let m_emo = if emo_flags[i] { 1.0 } else { 0.0 };
+        let m_vis = if vis_flags[i] { 1.0 } else { 0.0 };
+        out[i] = if m_vis == 0.0 {
+            m_emo * emo.values[i]
+        } else if m_emo == 0.0 {
+            m_vis * vis[i]
+        } else {
+            (1.0 - beta) * m_emo * emo.values[i] + beta * m_vis * vis[i]
         };
     }
     FapFrame { values: out, mask: emo.mask.union(vis_mask) }
 }
 
-/// Stage 2, the continuous variant (module docs). `speech_shape` is in [`MOUTH_FAPS`] order.
+/// Stage 2, the continuous variant (module docs), in place: `frame` holds stage 1's output and
+/// receives the result. `speech_shape` is in [`crate::mpeg4::MOUTH_FAPS`] order.
+pub fn stage2_smooth_in_place(
+    frame: &mut FapFrame,
+    speech_shape: Option<(&[f32; 26], f32)>,
+    beta: f32,
+    emotion_strength: f32,
+) {
+    // Stage 1 leaves every value outside its mask at 0, so the emotion FAPs pass as they are.
+    let Some((shape, speech)) = speech_shape else {
+        return;
+    };
+    let e = (emotion_strength / 0.25).clamp(0.0, 1.0);
+    let b = speech.clamp(0.0, 1.0) * (1.0 - (1.0 - beta) * e);
+    // The mouth FAPs are two runs, 3..=18 and 51..=60 (indices 2..18 and 50..60).
+    let (inner, outer) = shape.split_at(16);
+    for (v, s) in frame.values[2..18].iter_mut().zip(inner) {
+        *v = (1.0 - b) * *v + b * s;
+    }
+    for (v, s) in frame.values[50..60].iter_mut().zip(outer) {
+        *v = (1.0 - b) * *v + b * s;
+    }
+    frame.mask = frame.mask.union(FapMask::MOUTH);
+}
+
+/// Stage 2, the continuous variant, returning a new frame.
 pub fn stage2_smooth(
     emo: &EmotionStage,
     speech_shape: Option<(&[f32; 26], f32)>,
     beta: f32,
     emotion_strength: f32,
 ) -> FapFrame {
-    let mut frame = FapFrame { values: emo.values, mask: emo.mask };
-    for i in 0..FAP_COUNT {
-        if !emo.mask.contains_index(i) {
-            frame.values[i] = 0.0;
-        }
-    }
-    let Some((shape, speech)) = speech_shape else {
-        return frame;
-    };
-    let e = (emotion_strength / 0.25).clamp(0.0, 1.0);
-    let b = speech.clamp(0.0, 1.0) * (1.0 - (1.0 - beta) * e);
-    for (k, &fap) in MOUTH_FAPS.iter().enumerate() {
-        let i = fap as usize - 1;
-        frame.values[i] = (1.0 - b) * frame.values[i] + b * shape[k];
-    }
-    frame.mask = frame.mask.union(FapMask::mouth());
+    let mut frame = *emo;
+    stage2_smooth_in_place(&mut frame, speech_shape, beta, emotion_strength);
     frame
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_mouth_faps_are_the_two_runs_the_smooth_rule_assumes() {
+        let runs: Vec<u8> = (3..=18).chain(51..=60).collect();
+        assert_eq!(runs, crate::mpeg4::MOUTH_FAPS.to_vec());
+    }
 
     fn mouth_index() -> usize {
         FapId::new(3).unwrap().index()

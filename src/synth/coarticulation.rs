@@ -13,30 +13,31 @@
 
 use super::viseme_profiles::all_shapes;
 use crate::mpeg4::viseme::{VISEME_COUNT, Viseme};
+use wide::f32x8;
 
 /// Every segment shows its shape for at least this long.
 pub const MIN_HOLD_SECS: f32 = 0.06;
 
-/// Neighbours considered on each side.
+/// Neighbours considered on each side (the window of 7 fits one 8-lane vector).
 const WINDOW: usize = 3;
 
 /// (alpha, theta_before, theta_after) per viseme, rates in 1/s.
 const DOMINANCE: [(f32, f32, f32); VISEME_COUNT] = [
-    (0.6, 22.0, 22.0),  // sil
-    (5.0, 45.0, 45.0),  // PP
-    (3.0, 40.0, 40.0),  // FF
-    (1.5, 35.0, 35.0),  // TH
-    (0.8, 35.0, 35.0),  // DD
-    (0.6, 35.0, 35.0),  // kk
-    (2.0, 18.0, 30.0),  // CH
-    (1.2, 35.0, 35.0),  // SS
-    (0.8, 35.0, 35.0),  // nn
-    (1.5, 20.0, 30.0),  // RR
-    (1.2, 25.0, 25.0),  // aa
-    (1.0, 25.0, 25.0),  // E
-    (1.0, 25.0, 25.0),  // ih
-    (1.5, 15.0, 25.0),  // oh
-    (2.0, 12.0, 22.0),  // ou
+    (0.6, 22.0, 22.0), // sil
+    (5.0, 45.0, 45.0), // PP
+    (3.0, 40.0, 40.0), // FF
+    (1.5, 35.0, 35.0), // TH
+    (0.8, 35.0, 35.0), // DD
+    (0.6, 35.0, 35.0), // kk
+    (2.0, 18.0, 30.0), // CH
+    (1.2, 35.0, 35.0), // SS
+    (0.8, 35.0, 35.0), // nn
+    (1.5, 20.0, 30.0), // RR
+    (1.2, 25.0, 25.0), // aa
+    (1.0, 25.0, 25.0), // E
+    (1.0, 25.0, 25.0), // ih
+    (1.5, 15.0, 25.0), // oh
+    (2.0, 12.0, 22.0), // ou
 ];
 
 #[derive(Clone, Copy, Debug)]
@@ -45,8 +46,14 @@ struct Segment {
     end: f32,
     centre: f32,
     hold: f32,
+    alpha: f32,
+    rate_before: f32,
+    rate_after: f32,
     viseme: u8,
 }
+
+/// Shapes are padded to 32 lanes so the accumulation vectorises cleanly.
+type Lanes = [f32; 32];
 
 /// The mouth of speech at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,7 +72,7 @@ pub struct SpeechMouth {
 #[derive(Clone, Debug, Default)]
 pub struct CoarticulatedTrack {
     segments: Vec<Segment>,
-    shapes: Vec<[f32; 26]>,
+    shapes: Vec<Lanes>,
 }
 
 impl CoarticulatedTrack {
@@ -73,15 +80,29 @@ impl CoarticulatedTrack {
     pub fn new(segments: impl IntoIterator<Item = (f32, f32, Viseme)>) -> Self {
         let segments = segments
             .into_iter()
-            .map(|(start, end, v)| Segment {
-                start,
-                end,
-                centre: 0.5 * (start + end),
-                hold: (0.3 * (end - start)).max(0.5 * MIN_HOLD_SECS),
-                viseme: v.number(),
+            .map(|(start, end, v)| {
+                let (alpha, rate_before, rate_after) = DOMINANCE[v as usize];
+                Segment {
+                    start,
+                    end,
+                    centre: 0.5 * (start + end),
+                    hold: (0.3 * (end - start)).max(0.5 * MIN_HOLD_SECS),
+                    alpha,
+                    rate_before,
+                    rate_after,
+                    viseme: v.number(),
+                }
             })
             .collect();
-        CoarticulatedTrack { segments, shapes: all_shapes().to_vec() }
+        let shapes = all_shapes()
+            .iter()
+            .map(|s| {
+                let mut lanes = [0.0; 32];
+                lanes[..26].copy_from_slice(s);
+                lanes
+            })
+            .collect();
+        CoarticulatedTrack { segments, shapes }
     }
 
     /// Whether there are no segments.
@@ -123,20 +144,34 @@ impl CoarticulatedTrack {
         let i = self.locate(t, cursor);
         let lo = i.saturating_sub(WINDOW);
         let hi = (i + WINDOW + 1).min(self.segments.len());
-        let mut num = [0.0f32; 26];
-        let mut den_all = 0.0f32;
-        let mut den_speech = 0.0f32;
-        for s in &self.segments[lo..hi] {
-            let (alpha, before, after) = DOMINANCE[s.viseme as usize];
+        let window = &self.segments[lo..hi];
+        // Dominance of each neighbour: exponents first, then one vectorisable pass of exp.
+        let mut rate_d = [f32::INFINITY; 8];
+        let mut alpha = [0.0f32; 8];
+        for (k, s) in window.iter().enumerate() {
             let offset = t - s.centre;
             let d = offset.abs() - s.hold;
-            let dom = if d <= 0.0 { alpha } else { alpha * (-(if offset < 0.0 { before } else { after }) * d).exp() };
+            let rate = if offset < 0.0 { s.rate_before } else { s.rate_after };
+            rate_d[k] = if d <= 0.0 { 0.0 } else { rate * d };
+            alpha[k] = s.alpha;
+        }
+        // Beyond 12 (6e-6 of the peak) a neighbour cannot move the mouth measurably: weight 0.
+        let rate = f32x8::from(rate_d).min(f32x8::splat(13.0));
+        let weights = f32x8::from(alpha) * super::simd::exp_neg(rate);
+        let dom = rate.simd_gt(f32x8::splat(12.0)).bitselect(f32x8::ZERO, weights).to_array();
+        let mut num: Lanes = [0.0; 32];
+        let mut den_all = 0.0f32;
+        let mut den_speech = 0.0f32;
+        for (s, &dom) in window.iter().zip(&dom) {
+            if dom == 0.0 {
+                continue;
+            }
             den_all += dom;
             if s.viseme != 0 {
                 den_speech += dom;
                 let shape = &self.shapes[s.viseme as usize];
-                for k in 0..26 {
-                    num[k] += dom * shape[k];
+                for (n, x) in num.iter_mut().zip(shape) {
+                    *n += dom * x;
                 }
             }
         }
@@ -146,12 +181,13 @@ impl CoarticulatedTrack {
         }
         let inv_all = 1.0 / den_all;
         let inv_speech = if den_speech > 0.0 { 1.0 / den_speech } else { 0.0 };
-        Some(SpeechMouth {
-            shape: num.map(|x| x * inv_all),
-            speech_shape: num.map(|x| x * inv_speech),
-            speech_weight: den_speech * inv_all,
-            in_speech,
-        })
+        let mut shape = [0.0f32; 26];
+        let mut speech_shape = [0.0f32; 26];
+        for ((s, p), n) in shape.iter_mut().zip(&mut speech_shape).zip(&num) {
+            *s = n * inv_all;
+            *p = n * inv_speech;
+        }
+        Some(SpeechMouth { shape, speech_shape, speech_weight: den_speech * inv_all, in_speech })
     }
 }
 

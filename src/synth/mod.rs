@@ -13,12 +13,13 @@ pub mod blend;
 pub mod coarticulation;
 pub mod nonverbal;
 pub mod profiles;
+pub mod simd;
 pub mod viseme_profiles;
 
 use crate::clip::model::{BlendRule, Clip, DerivedBlend, PhonemeSegment};
 use crate::clip::validate::validate;
 use crate::emotion::dynamics::{ReactionCurve, TimedEpisode, combine, dominant_axis, modulation_factor};
-use crate::emotion::pattern::{AffectivePattern, lerp_apply};
+use crate::emotion::pattern::CompiledPattern;
 use crate::emotion::{EmotionVector, Hypercube};
 use crate::mpeg4::fap::{FAP_COUNT, MOUTH_FAPS};
 use crate::mpeg4::frame::FapFrame;
@@ -44,18 +45,20 @@ pub enum SynthError {
 /// One layer's patterns over time: (time, pattern) keys, the first at time 0.
 #[derive(Clone, Debug)]
 struct LayerTrack {
-    keys: Vec<(f32, AffectivePattern)>,
+    keys: Vec<(f32, CompiledPattern)>,
 }
 
 impl LayerTrack {
     fn is_identity(&self) -> bool {
-        self.keys.iter().all(|(_, p)| p.axes.iter().all(|w| w.is_identity()))
+        self.keys.iter().all(|(_, p)| p.is_identity())
     }
 
     fn apply(&self, u: EmotionVector, t: f32, gamma: f32) -> EmotionVector {
         let k = self.keys.partition_point(|(kt, _)| *kt <= t).saturating_sub(1);
         match (self.keys.get(k), self.keys.get(k + 1)) {
-            (Some((t0, p0)), Some((t1, p1))) if t > *t0 => lerp_apply(p0, p1, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0), u, gamma),
+            (Some((t0, p0)), Some((t1, p1))) if t > *t0 => {
+                p0.lerp_apply(p1, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0), u, gamma)
+            }
             (Some((_, p0)), _) => p0.apply(u, gamma),
             (None, _) => u,
         }
@@ -71,18 +74,20 @@ struct AffectTimeline {
 impl AffectTimeline {
     fn new(clip: &Clip) -> Result<Self, SynthError> {
         let c = &clip.character;
-        let invalid = |path: &str, e: crate::emotion::PatternError| SynthError::Invalid { path: path.into(), message: e.to_string() };
+        let invalid = |path: &str, e: crate::emotion::PatternError| SynthError::Invalid {
+            path: path.into(),
+            message: e.to_string(),
+        };
         let mut layers = Vec::new();
-        for (name, base, pick) in [
-            ("personality", &c.personality, 0usize),
-            ("mood", &c.mood, 1),
-            ("environment", &c.environment, 2),
-        ] {
-            let mut keys = vec![(0.0f32, base.pattern(clip.gamma).map_err(|e| invalid(name, e))?)];
+        for (name, base, pick) in
+            [("personality", &c.personality, 0usize), ("mood", &c.mood, 1), ("environment", &c.environment, 2)]
+        {
+            let mut keys =
+                vec![(0.0f32, CompiledPattern::new(&base.pattern(clip.gamma).map_err(|e| invalid(name, e))?))];
             for key in &c.keys {
                 let layer = [&key.personality, &key.mood, &key.environment][pick];
                 if let Some(layer) = layer {
-                    let p = layer.pattern(clip.gamma).map_err(|e| invalid(name, e))?;
+                    let p = CompiledPattern::new(&layer.pattern(clip.gamma).map_err(|e| invalid(name, e))?);
                     if key.time_secs <= 0.0 {
                         keys[0].1 = p;
                     } else {
@@ -121,6 +126,7 @@ pub struct Synthesizer {
     derived_blend: DerivedBlend,
     blend_rule: BlendRule,
     episodes: Vec<TimedEpisode>,
+    longest_episode_secs: f32,
     affect: AffectTimeline,
     bank: ProfileBank,
     speech: CoarticulatedTrack,
@@ -146,7 +152,8 @@ impl Synthesizer {
         if let Some(first) = report.errors.first() {
             return Err(SynthError::Invalid { path: first.path_text(), message: first.message.clone() });
         }
-        let cube = Hypercube::new(clip.gamma).map_err(|e| SynthError::Invalid { path: "gamma".into(), message: e.to_string() })?;
+        let cube = Hypercube::new(clip.gamma)
+            .map_err(|e| SynthError::Invalid { path: "gamma".into(), message: e.to_string() })?;
         let gamma = cube.gamma();
         let affect = AffectTimeline::new(clip)?;
 
@@ -179,9 +186,10 @@ impl Synthesizer {
         episodes.sort_by(|a, b| a.start_secs.total_cmp(&b.start_secs));
 
         let alphabet = clip.phonemes.alphabet;
-        let speech = CoarticulatedTrack::new(phonemes.iter().filter_map(|p| {
-            viseme_for(alphabet, p.phone()).map(|v| (p.start_secs() as f32, p.end_secs() as f32, v))
-        }));
+        let speech =
+            CoarticulatedTrack::new(phonemes.iter().filter_map(|p| {
+                viseme_for(alphabet, p.phone()).map(|v| (p.start_secs() as f32, p.end_secs() as f32, v))
+            }));
 
         let content_end = episodes.iter().map(TimedEpisode::end_secs).fold(speech.end_secs(), f32::max) as f64;
         let duration = clip.duration_secs.unwrap_or(content_end).max(0.0);
@@ -195,6 +203,7 @@ impl Synthesizer {
             transition_secs: clip.synthesis.transition_secs as f32,
             derived_blend: clip.synthesis.derived_blend,
             blend_rule: clip.synthesis.blend_rule,
+            longest_episode_secs: episodes.iter().map(|e| e.curve.duration_secs()).fold(0.0, f32::max) + 1e-3,
             episodes,
             affect,
             bank: ProfileBank::new(),
@@ -211,7 +220,8 @@ impl Synthesizer {
             head_motion: nv.head_motion as f32,
             gaze: nv.gaze,
         };
-        synth.nonverbal = NonVerbalTrack::new(&settings, (frame_count as f64 / clip.fps) as f32, |t| synth.emotion_at(t).1);
+        synth.nonverbal =
+            NonVerbalTrack::new(&settings, (frame_count as f64 / clip.fps) as f32, |t| synth.emotion_at(t).1);
         Ok(synth)
     }
 
@@ -242,18 +252,24 @@ impl Synthesizer {
 
     /// (u(t), u~(t)): the combined emotion before and after the affective pattern.
     pub fn emotion_at(&self, t_secs: f32) -> (EmotionVector, EmotionVector) {
-        let raw = self.cube.clamp(combine(&self.episodes, t_secs, self.transition_secs));
+        let raw = self.cube.clamp(combine(&self.episodes, t_secs, self.transition_secs, self.longest_episode_secs));
         let warped = self.affect.apply(raw, t_secs, self.cube.gamma());
         (raw, warped)
     }
 
-    /// The frame at `t_secs` with its intermediate values.
-    pub fn detail_at(&self, t_secs: f32, cursor: &mut FrameCursor) -> FrameDetail {
+    /// Synthesises the frame at `t_secs` into `out`; returns (u(t), u~(t)).
+    pub fn synthesize_into(
+        &self,
+        t_secs: f32,
+        cursor: &mut FrameCursor,
+        out: &mut FapFrame,
+    ) -> (EmotionVector, EmotionVector) {
         let (raw, u) = self.emotion_at(t_secs);
         let emo_faps = self.bank.emotion_faps(u, self.derived_blend);
-        let stage1 = blend::stage1_combined(emo_faps.as_ref());
+        blend::stage1_combined_into(emo_faps.as_ref(), out);
         let mouth = self.speech.sample(t_secs, &mut cursor.phoneme);
-        let (mut frame, speech_weight) = match self.blend_rule {
+        let speech_weight = mouth.as_ref().map_or(0.0, |m| m.speech_weight);
+        match self.blend_rule {
             BlendRule::Paper => {
                 let vis = mouth.filter(|m| m.in_speech).map(|m| {
                     let mut v = [0.0f32; FAP_COUNT];
@@ -262,22 +278,31 @@ impl Synthesizer {
                     }
                     v
                 });
-                (blend::stage2(&stage1, vis.as_ref(), self.beta), mouth.map_or(0.0, |m| m.speech_weight))
+                *out = blend::stage2(out, vis.as_ref(), self.beta);
             }
             BlendRule::Smooth => {
                 let strength = u.axes().iter().fold(0.0f32, |a, x| a.max(x.abs()));
-                let f = blend::stage2_smooth(&stage1, mouth.as_ref().map(|m| (&m.speech_shape, m.speech_weight)), self.beta, strength);
-                (f, mouth.map_or(0.0, |m| m.speech_weight))
+                let speech = mouth.as_ref().map(|m| (&m.speech_shape, m.speech_weight));
+                blend::stage2_smooth_in_place(out, speech, self.beta, strength);
             }
-        };
-        self.nonverbal.apply(&mut frame, t_secs, u, speech_weight, &mut cursor.nonverbal);
-        self.bank.clamp(&mut frame.values);
-        FrameDetail { raw_emotion: raw, emotion: u, frame }
+        }
+        self.nonverbal.apply(out, t_secs, u, speech_weight, &mut cursor.nonverbal);
+        self.bank.clamp(&mut out.values);
+        (raw, u)
+    }
+
+    /// The frame at `t_secs` with its intermediate values.
+    pub fn detail_at(&self, t_secs: f32, cursor: &mut FrameCursor) -> FrameDetail {
+        let mut frame = FapFrame::NEUTRAL;
+        let (raw_emotion, emotion) = self.synthesize_into(t_secs, cursor, &mut frame);
+        FrameDetail { raw_emotion, emotion, frame }
     }
 
     /// The frame at `t_secs`.
     pub fn frame_at(&self, t_secs: f32, cursor: &mut FrameCursor) -> FapFrame {
-        self.detail_at(t_secs, cursor).frame
+        let mut frame = FapFrame::NEUTRAL;
+        self.synthesize_into(t_secs, cursor, &mut frame);
+        frame
     }
 
     /// The frame with index `frame_index` (time = index / fps).
@@ -288,10 +313,10 @@ impl Synthesizer {
     /// Every frame of the clip, in order, into `out` (cleared first).
     pub fn render_into(&self, out: &mut Vec<FapFrame>) {
         out.clear();
-        out.reserve(self.frame_count as usize);
+        out.resize(self.frame_count as usize, FapFrame::NEUTRAL);
         let mut cursor = FrameCursor::default();
-        for i in 0..self.frame_count {
-            out.push(self.frame_at(self.frame_time_secs(i) as f32, &mut cursor));
+        for (i, frame) in out.iter_mut().enumerate() {
+            self.synthesize_into(self.frame_time_secs(i as u64) as f32, &mut cursor, frame);
         }
     }
 

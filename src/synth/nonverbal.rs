@@ -17,6 +17,7 @@
 use crate::emotion::EmotionVector;
 use crate::mpeg4::fap::FapId;
 use crate::mpeg4::frame::FapFrame;
+use wide::f32x8;
 
 /// SplitMix64: a tiny, fixed, well-distributed generator. Hand-written on purpose so a clip's
 /// motion never changes when a dependency updates its algorithms.
@@ -96,7 +97,11 @@ struct Fixation {
 pub struct NonVerbalTrack {
     blink_starts: Vec<f32>,
     fixations: Vec<Fixation>,
-    head: [[(f32, f32, f32); 3]; 3],
+    /// Head sway: angular frequency, phase and amplitude of 9 sinusoids (pitch x3, yaw x3,
+    /// roll x3), padded to 16 lanes for two 8-lane vectors.
+    head_omega: [f32; 16],
+    head_phase: [f32; 16],
+    head_amp: [f32; 16],
     head_scale: f32,
 }
 
@@ -150,7 +155,7 @@ impl NonVerbalTrack {
 
         let mut rng = SplitMix64::new(settings.seed, 3);
         let amplitudes_deg = [1.0f32, 1.5, 0.6]; // pitch, yaw, roll
-        let head = std::array::from_fn(|axis| {
+        let head: [[(f32, f32, f32); 3]; 3] = std::array::from_fn(|axis| {
             std::array::from_fn(|k| {
                 let freq = rng.range(0.1, 0.5);
                 let phase = rng.range(0.0, std::f32::consts::TAU);
@@ -158,7 +163,16 @@ impl NonVerbalTrack {
                 (std::f32::consts::TAU * freq, phase, amp)
             })
         });
-        NonVerbalTrack { blink_starts, fixations, head, head_scale: settings.head_motion }
+        let flat: Vec<(f32, f32, f32)> = head.iter().flatten().copied().collect::<Vec<_>>();
+        let lane = |k: usize| flat.get(k).copied().unwrap_or((0.0, 0.0, 0.0));
+        NonVerbalTrack {
+            blink_starts,
+            fixations,
+            head_omega: std::array::from_fn(|k| lane(k).0),
+            head_phase: std::array::from_fn(|k| lane(k).1),
+            head_amp: std::array::from_fn(|k| lane(k).2),
+            head_scale: settings.head_motion,
+        }
     }
 
     /// Blink start times.
@@ -178,7 +192,7 @@ impl NonVerbalTrack {
         }
         cursor.blink = i;
         let local = t - b[i];
-        if local < 0.0 || local >= BLINK_SECS {
+        if !(0.0..BLINK_SECS).contains(&local) {
             0.0
         } else if local < BLINK_CLOSE_SECS {
             let s = local / BLINK_CLOSE_SECS;
@@ -206,7 +220,14 @@ impl NonVerbalTrack {
     }
 
     /// Adds blinks, gaze and head motion to a blended frame.
-    pub fn apply(&self, frame: &mut FapFrame, t: f32, u: EmotionVector, speech_weight: f32, cursor: &mut NonVerbalCursor) {
+    pub fn apply(
+        &self,
+        frame: &mut FapFrame,
+        t: f32,
+        u: EmotionVector,
+        speech_weight: f32,
+        cursor: &mut NonVerbalCursor,
+    ) {
         let closure = self.blink_closure(t, cursor);
         if closure > 0.0 {
             for (upper, lower) in [(19u8, 21u8), (20, 22)] {
@@ -234,8 +255,17 @@ impl NonVerbalTrack {
             let [x, y, _, w] = u.axes();
             let arousal = y.abs().max(w.abs()).max(x.max(0.0)).min(2.0);
             let scale = self.head_scale * (1.0 + 0.6 * arousal) * (1.0 + 0.4 * speech_weight.clamp(0.0, 1.0));
+            let mut waves = [0.0f32; 16];
+            for half in 0..2 {
+                let lanes = half * 8..half * 8 + 8;
+                let omega = f32x8::from(&self.head_omega[lanes.clone()]);
+                let phase = f32x8::from(&self.head_phase[lanes.clone()]);
+                let amp = f32x8::from(&self.head_amp[lanes.clone()]);
+                let sin = super::simd::sin(omega * f32x8::splat(t) + phase);
+                waves[lanes].copy_from_slice(&(amp * sin).to_array());
+            }
             for (axis, n) in [(0usize, 48u8), (1, 49), (2, 50)] {
-                let v: f32 = self.head[axis].iter().map(|(omega, phase, amp)| amp * (omega * t + phase).sin()).sum();
+                let v = waves[3 * axis] + waves[3 * axis + 1] + waves[3 * axis + 2];
                 frame.values[n as usize - 1] += scale * v;
                 if let Some(id) = FapId::new(n) {
                     frame.mask.set(id, true);
@@ -266,7 +296,8 @@ mod tests {
         let calm = NonVerbalTrack::new(&settings(), 600.0, |_| EmotionVector::NEUTRAL);
         let per_min = calm.blinks().len() as f32 / 10.0;
         assert!((12.0..=22.0).contains(&per_min), "{per_min} blinks/min");
-        let afraid = NonVerbalTrack::new(&settings(), 600.0, |_| EmotionVector::from_family(crate::emotion::Family::Fear, 1.0));
+        let afraid =
+            NonVerbalTrack::new(&settings(), 600.0, |_| EmotionVector::from_family(crate::emotion::Family::Fear, 1.0));
         assert!(afraid.blinks().len() as f32 > 1.3 * calm.blinks().len() as f32);
     }
 

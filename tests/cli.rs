@@ -1,0 +1,138 @@
+//! The `dynafex` binary end to end: outputs, files and exit codes (0 ok, 1 runtime, 2 bad input).
+#![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dynafex(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dynafex")).args(args).output().unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn demo() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo/demo.toml").display().to_string()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dynafex-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn emotion_names_a_vector_and_gives_the_vector_of_a_name() {
+    let o = dynafex(&["emotion", "0.8", "0", "1", "0"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stdout(&o).starts_with("love\n"), "{}", stdout(&o));
+    let o = dynafex(&["emotion", "-0.3", "-1.7", "0", "0.4"]);
+    assert!(stdout(&o).contains("terror"), "{}", stdout(&o));
+    let o = dynafex(&["emotion", "love"]);
+    assert!(stdout(&o).starts_with("1 0 1 0\n"), "{}", stdout(&o));
+    let o = dynafex(&["emotion", "mild", "contempt"]);
+    assert!(stdout(&o).starts_with("0 0.5 -0.5 0\n"), "{}", stdout(&o));
+}
+
+#[test]
+fn emotion_rejects_bad_input_with_exit_2() {
+    let o = dynafex(&["emotion", "hunger"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown emotion"));
+    let o = dynafex(&["emotion", "3", "0", "0", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("outside the hypercube"));
+    let o = dynafex(&["emotion", "1", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = dynafex(&["emotion", "--list"]);
+    assert_eq!(stdout(&o).lines().count(), 97);
+}
+
+#[test]
+fn export_fap_writes_a_readable_file_and_info_reads_it() {
+    let dir = scratch("export");
+    let out = dir.join("demo.fap");
+    let o = dynafex(&["export-fap", &demo(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("wrote 229 frames"));
+    let o = dynafex(&["info", out.to_str().unwrap()]);
+    assert!(stdout(&o).contains("frames: 229 at 25 fps"), "{}", stdout(&o));
+    let part = dir.join("part.fap");
+    let o = dynafex(&["export-fap", &demo(), "-o", part.to_str().unwrap(), "--frames", "10..20"]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = std::fs::read_to_string(&part).unwrap();
+    assert!(text.starts_with("2.1 demo 25 10\n"));
+    assert!(text.lines().nth(2).unwrap().starts_with("10 "));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn info_and_check_summarise_the_demo() {
+    let o = dynafex(&["info", &demo()]);
+    assert_eq!(o.status.code(), Some(0));
+    let s = stdout(&o);
+    assert!(s.contains("229 frames at 25 fps") && s.contains("episodes: 6") && s.contains("love"), "{s}");
+    let o = dynafex(&["check", &demo()]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stdout(&o).contains("ok (0 warnings)"));
+}
+
+#[test]
+fn a_bad_clip_reports_file_line_column_and_exits_2() {
+    let dir = scratch("bad");
+    let clip = dir.join("bad.toml");
+    std::fs::write(
+        &clip,
+        "format_version = 1\nfps = 25\n\n[[episodes]]\nemotion = \"joy\"\nstart_secs = 0.0\nsustain_secs = -1.0\n",
+    )
+    .unwrap();
+    let o = dynafex(&["check", clip.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let expected = format!("{}:7:16: episodes[0].sustain_secs", clip.display());
+    assert!(stderr(&o).contains(&expected), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_missing_file_is_a_runtime_error_and_a_bad_fap_file_is_bad_input() {
+    let o = dynafex(&["info", "/nonexistent/clip.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    let dir = scratch("fap");
+    let fap = dir.join("x.fap");
+    std::fs::write(&fap, "2.1 x 25 3\n").unwrap();
+    let o = dynafex(&["info", fap.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("x.fap:2:1: truncated"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_warning_is_printed_but_the_clip_still_checks() {
+    let dir = scratch("warn");
+    let clip = dir.join("unstable.toml");
+    std::fs::write(
+        &clip,
+        "format_version = 1\nfps = 25\n\n[[episodes]]\nemotion = \"joy\"\nstart_secs = 0.0\nsustain_secs = 0.2\n\n[[episodes]]\nemotion = \"grief\"\nstart_secs = 0.3\nsustain_secs = 0.2\n",
+    )
+    .unwrap();
+    let o = dynafex(&["check", clip.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stdout(&o).contains("emotional instability"), "{}", stdout(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn help_is_available_everywhere() {
+    for sub in
+        [&["--help"][..], &["export-fap", "--help"], &["emotion", "--help"], &["info", "--help"], &["check", "--help"]]
+    {
+        let o = dynafex(sub);
+        assert_eq!(o.status.code(), Some(0), "{sub:?}");
+        assert!(stdout(&o).contains("Usage"));
+    }
+}

@@ -1,0 +1,22 @@
+//! The pure core (emotion, mpeg4, clip, synth) imports no UI, GPU or audio-device crate.
+#![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
+
+#[test]
+fn the_core_imports_no_egui_wgpu_or_rodio() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut checked = 0;
+    for dir in ["emotion", "mpeg4", "clip", "synth"] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            for banned in ["egui", "eframe", "wgpu", "rodio", "winit"] {
+                for (n, line) in text.lines().enumerate() {
+                    let code = line.split("//").next().unwrap_or("");
+                    assert!(!code.contains(banned), "{}:{} uses {banned}", path.display(), n + 1);
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 15, "only {checked} files checked");
+}

@@ -1,0 +1,56 @@
+//! Whole-clip synthesis: never NaN, always in range (property test over generated clips), and
+//! the demo clip's export matches the recorded `.fap` (re-record with UPDATE_SNAPSHOTS=1).
+#![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
+
+mod common;
+
+use dynafex::clip::load_clip;
+use dynafex::mpeg4::fap::plausible_range;
+use dynafex::mpeg4::{FapFile, FapId};
+use dynafex::synth::Synthesizer;
+use proptest::prelude::*;
+use std::path::Path;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn synthesis_never_yields_nan_and_stays_in_range(c in common::clip()) {
+        let phonemes = c.phonemes.segments.clone();
+        let s = Synthesizer::new(&c, &phonemes).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        for frame in s.render().iter().take(2000) {
+            prop_assert!(frame.is_finite());
+            for f in FapId::all() {
+                let v = frame.value(f);
+                let (lo, hi) = plausible_range(f);
+                prop_assert!(v >= lo && v <= hi, "{} = {}", f, v);
+                if !frame.mask.contains(f) {
+                    prop_assert_eq!(v, 0.0);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_demo_export_matches_the_recording() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let loaded = load_clip(&root.join("assets/demo/demo.toml")).unwrap();
+    let synth = Synthesizer::new(&loaded.clip, &loaded.phonemes).unwrap();
+    let text = dynafex::cli::fap_file_of("demo", &synth, None).write();
+    let recorded_path = root.join("tests/data/demo.fap");
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        std::fs::write(&recorded_path, &text).unwrap();
+    }
+    let recorded =
+        std::fs::read_to_string(&recorded_path).expect("tests/data/demo.fap missing: run with UPDATE_SNAPSHOTS=1");
+    if text != recorded {
+        let line = text.lines().zip(recorded.lines()).position(|(a, b)| a != b).unwrap_or(0);
+        panic!(
+            "demo export differs from tests/data/demo.fap at line {} (re-record with UPDATE_SNAPSHOTS=1 if intended)",
+            line + 1
+        );
+    }
+    let parsed = FapFile::parse(&recorded).unwrap();
+    assert_eq!(parsed.frames.len() as u64, synth.frame_count());
+    assert_eq!(parsed.fps, 25.0);
+}
