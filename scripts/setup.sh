@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Shared set-up for scripts/test and scripts/run: checks the Rust toolchain and installs the
+# Debian packages the project needs (apt-get when run as root, otherwise prints the command).
+# Sourced, not run: `source scripts/setup.sh`.
+
+# Debian packages the build and the tests need. The core (issue #2) needs none beyond the Rust
+# toolchain; later parts (audio, speech, rendering) add theirs here.
+DYNAFEX_DEB_PACKAGES=(${DYNAFEX_DEB_PACKAGES_EXTRA:-})
+
+dynafex_setup() {
+    if ! command -v cargo >/dev/null 2>&1; then
+        echo "error: cargo is not on PATH. Install Rust 1.95 (rustup) and try again." >&2
+        return 1
+    fi
+    local missing_components=()
+    cargo fmt --version >/dev/null 2>&1 || missing_components+=(rustfmt)
+    cargo clippy --version >/dev/null 2>&1 || missing_components+=(clippy)
+    if [ ${#missing_components[@]} -gt 0 ]; then
+        if command -v rustup >/dev/null 2>&1; then
+            rustup component add "${missing_components[@]}"
+        else
+            echo "error: missing Rust components: ${missing_components[*]} (install them with rustup)" >&2
+            return 1
+        fi
+    fi
+    local missing=()
+    local pkg
+    for pkg in "${DYNAFEX_DEB_PACKAGES[@]}"; do
+        dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+    done
+    if [ ${#missing[@]} -gt 0 ]; then
+        if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+            echo "installing Debian packages: ${missing[*]}"
+            apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
+        else
+            echo "error: missing Debian packages. Run: sudo apt-get install -y ${missing[*]}" >&2
+            return 1
+        fi
+    fi
+}
