@@ -271,13 +271,24 @@ impl FastWarp {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn apply(&self, a: f32, gamma: f32) -> f32 {
         let out = match self {
             FastWarp::Identity => return a,
             FastWarp::Linear { positive, negative } => a * if a >= 0.0 { *positive } else { *negative },
-            FastWarp::Power { p } => a.signum() * gamma * (a.abs() / gamma).powf(*p),
             FastWarp::Bias { b } => a + b * (gamma * gamma - a * a) / (2.0 * gamma),
+            other => other.apply_rare(a, gamma),
+        };
+        let out = if out < -gamma { -gamma } else { out };
+        if out > gamma { gamma } else { out }
+    }
+
+    /// Power curves and drawn curves, kept out of line so the common warps inline.
+    #[cold]
+    #[inline(never)]
+    fn apply_rare(&self, a: f32, gamma: f32) -> f32 {
+        match self {
+            FastWarp::Power { p } => a.signum() * gamma * (a.abs() / gamma).powf(*p),
             FastWarp::Curve(points) => {
                 let (Some(first), Some(last)) = (points.first(), points.last()) else {
                     return a;
@@ -292,9 +303,10 @@ impl FastWarp {
                     y0 + (a - x0) / (x1 - x0) * (y1 - y0)
                 }
             }
-        };
-        let out = if out < -gamma { -gamma } else { out };
-        if out > gamma { gamma } else { out }
+            FastWarp::Identity => a,
+            FastWarp::Linear { positive, negative } => a * if a >= 0.0 { *positive } else { *negative },
+            FastWarp::Bias { b } => a + b * (gamma * gamma - a * a) / (2.0 * gamma),
+        }
     }
 }
 

@@ -49,19 +49,17 @@ pub fn stage1(vectors: &[&[f32; FAP_COUNT]]) -> EmotionStage {
     }
 }
 
-/// Stage 1 for an already combined emotion vector (`None` = no emotion), written into `out`.
-pub fn stage1_combined_into(combined: Option<&[f32; FAP_COUNT]>, out: &mut EmotionStage) {
-    match combined {
-        None => {
-            out.values = [0.0; FAP_COUNT];
-            out.mask = NEUTRAL_EMOTION_MASK;
-        }
-        Some(v) => {
-            out.values = *v;
-            out.values[FapId::VISEME.index()] = 0.0;
-            out.values[FapId::EXPRESSION.index()] = 0.0;
-            out.mask = EMOTION_MASK;
-        }
+/// Stage 1 in place for an emotion already combined into `out.values` (`present`) or for no
+/// emotion (`!present`): sets the mask and FAPs 1 and 2 (or the neutral values).
+#[inline]
+pub fn stage1_in_place(present: bool, out: &mut EmotionStage) {
+    if present {
+        out.values[FapId::VISEME.index()] = 0.0;
+        out.values[FapId::EXPRESSION.index()] = 0.0;
+        out.mask = EMOTION_MASK;
+    } else {
+        out.values = [0.0; FAP_COUNT];
+        out.mask = NEUTRAL_EMOTION_MASK;
     }
 }
 

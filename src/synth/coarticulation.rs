@@ -52,8 +52,8 @@ struct Segment {
     viseme: u8,
 }
 
-/// Shapes are padded to 32 lanes so the accumulation vectorises cleanly.
-type Lanes = [f32; 32];
+/// A mouth shape padded to 32 lanes: four 8-lane vectors.
+type Lanes = [f32x8; 4];
 
 /// The mouth of speech at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,9 +97,9 @@ impl CoarticulatedTrack {
         let shapes = all_shapes()
             .iter()
             .map(|s| {
-                let mut lanes = [0.0; 32];
-                lanes[..26].copy_from_slice(s);
-                lanes
+                let mut padded = [0.0f32; 32];
+                padded[..26].copy_from_slice(s);
+                std::array::from_fn(|q| f32x8::from(&padded[8 * q..8 * q + 8]))
             })
             .collect();
         CoarticulatedTrack { segments, shapes }
@@ -155,11 +155,12 @@ impl CoarticulatedTrack {
             rate_d[k] = if d <= 0.0 { 0.0 } else { rate * d };
             alpha[k] = s.alpha;
         }
-        // Beyond 12 (6e-6 of the peak) a neighbour cannot move the mouth measurably: weight 0.
-        let rate = f32x8::from(rate_d).min(f32x8::splat(13.0));
+        // Past e^-9 (1.2e-4 of its peak) a neighbour moves the mouth by well under 0.1 FAPU:
+        // weight 0, and its shape is not accumulated.
+        let rate = f32x8::from(rate_d).min(f32x8::splat(10.0));
         let weights = f32x8::from(alpha) * super::simd::exp_neg(rate);
-        let dom = rate.simd_gt(f32x8::splat(12.0)).bitselect(f32x8::ZERO, weights).to_array();
-        let mut num: Lanes = [0.0; 32];
+        let dom = rate.simd_gt(f32x8::splat(9.0)).bitselect(f32x8::ZERO, weights).to_array();
+        let mut num: Lanes = [f32x8::ZERO; 4];
         let mut den_all = 0.0f32;
         let mut den_speech = 0.0f32;
         for (s, &dom) in window.iter().zip(&dom) {
@@ -170,8 +171,9 @@ impl CoarticulatedTrack {
             if s.viseme != 0 {
                 den_speech += dom;
                 let shape = &self.shapes[s.viseme as usize];
+                let d = f32x8::splat(dom);
                 for (n, x) in num.iter_mut().zip(shape) {
-                    *n += dom * x;
+                    *n += d * *x;
                 }
             }
         }
@@ -181,12 +183,17 @@ impl CoarticulatedTrack {
         }
         let inv_all = 1.0 / den_all;
         let inv_speech = if den_speech > 0.0 { 1.0 / den_speech } else { 0.0 };
+        let (all, speech) = (f32x8::splat(inv_all), f32x8::splat(inv_speech));
+        let mut shape_lanes = [0.0f32; 32];
+        let mut speech_lanes = [0.0f32; 32];
+        for (q, n) in num.iter().enumerate() {
+            shape_lanes[8 * q..8 * q + 8].copy_from_slice(&(*n * all).to_array());
+            speech_lanes[8 * q..8 * q + 8].copy_from_slice(&(*n * speech).to_array());
+        }
         let mut shape = [0.0f32; 26];
         let mut speech_shape = [0.0f32; 26];
-        for ((s, p), n) in shape.iter_mut().zip(&mut speech_shape).zip(&num) {
-            *s = n * inv_all;
-            *p = n * inv_speech;
-        }
+        shape.copy_from_slice(&shape_lanes[..26]);
+        speech_shape.copy_from_slice(&speech_lanes[..26]);
         Some(SpeechMouth { shape, speech_shape, speech_weight: den_speech * inv_all, in_speech })
     }
 }

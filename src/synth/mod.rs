@@ -265,8 +265,8 @@ impl Synthesizer {
         out: &mut FapFrame,
     ) -> (EmotionVector, EmotionVector) {
         let (raw, u) = self.emotion_at(t_secs);
-        let emo_faps = self.bank.emotion_faps(u, self.derived_blend);
-        blend::stage1_combined_into(emo_faps.as_ref(), out);
+        let present = self.bank.emotion_faps_into(u, self.derived_blend, &mut out.values);
+        blend::stage1_in_place(present, out);
         let mouth = self.speech.sample(t_secs, &mut cursor.phoneme);
         let speech_weight = mouth.as_ref().map_or(0.0, |m| m.speech_weight);
         match self.blend_rule {
@@ -287,7 +287,9 @@ impl Synthesizer {
             }
         }
         self.nonverbal.apply(out, t_secs, u, speech_weight, &mut cursor.nonverbal);
-        self.bank.clamp(&mut out.values);
+        // Emotion FAPs come clamped and every blend is a convex combination of in-range values,
+        // so only the FAPs non-verbal motion adds to (lids, eyes, head) can leave their range.
+        self.bank.clamp_nonverbal(&mut out.values);
         (raw, u)
     }
 
@@ -313,11 +315,15 @@ impl Synthesizer {
     /// Every frame of the clip, in order, into `out` (cleared first).
     pub fn render_into(&self, out: &mut Vec<FapFrame>) {
         out.clear();
-        out.resize(self.frame_count as usize, FapFrame::NEUTRAL);
+        out.reserve(self.frame_count as usize);
         let mut cursor = FrameCursor::default();
-        for (i, frame) in out.iter_mut().enumerate() {
-            self.synthesize_into(self.frame_time_secs(i as u64) as f32, &mut cursor, frame);
-        }
+        // Each frame is written to the buffer once (no zero-fill first): long clips are bound by
+        // memory traffic as much as by arithmetic.
+        out.extend((0..self.frame_count).map(|i| {
+            let mut frame = FapFrame::NEUTRAL;
+            self.synthesize_into(self.frame_time_secs(i) as f32, &mut cursor, &mut frame);
+            frame
+        }));
     }
 
     /// Every frame of the clip.

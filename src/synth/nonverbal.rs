@@ -10,14 +10,14 @@
 //! - Gaze: fixations of mean 1.6 s (x 0.5 with fear, x 1.8 with anticipation), 60% of them back
 //!   near the listener (within 2 degrees), the others within 7 degrees left/right and 4 up/down;
 //!   sadness looks down. Saccades take 40 ms.
-//! - Head: three slow sinusoids per axis (0.1-0.5 Hz, seeded phases) of about 1.5 degrees yaw,
-//!   1 degree pitch and 0.6 degrees roll, times `head_motion`, times (1 + 0.6 arousal) with
-//!   arousal = max(|y|, |w|, joy), plus up to 40% more while speaking.
+//! - Head: smooth value noise per axis (Catmull-Rom through seeded random knots 0.9 s apart for
+//!   pitch, 1.3 s for yaw, 1.7 s for roll) of up to about 1.2 degrees pitch, 1.8 degrees yaw and
+//!   0.7 degrees roll, times `head_motion`, times (1 + 0.6 arousal) with arousal =
+//!   max(|y|, |w|, joy), plus up to 40% more while speaking.
 
 use crate::emotion::EmotionVector;
 use crate::mpeg4::fap::FapId;
 use crate::mpeg4::frame::FapFrame;
-use wide::f32x8;
 
 /// SplitMix64: a tiny, fixed, well-distributed generator. Hand-written on purpose so a clip's
 /// motion never changes when a dependency updates its algorithms.
@@ -59,6 +59,32 @@ pub const BLINK_OPEN_SECS: f32 = 0.15;
 const BLINK_SECS: f32 = BLINK_CLOSE_SECS + BLINK_HOLD_SECS + BLINK_OPEN_SECS;
 const SACCADE_SECS: f32 = 0.04;
 
+/// Smooth deterministic noise: a Catmull-Rom spline through random knots in [-amp, amp].
+#[derive(Clone, Debug, Default)]
+struct ValueNoise {
+    knots: Vec<f32>,
+    inv_spacing: f32,
+}
+
+impl ValueNoise {
+    fn new(rng: &mut SplitMix64, spacing_secs: f32, amp: f32, duration_secs: f32) -> Self {
+        let count = (duration_secs.max(0.0) / spacing_secs) as usize + 4;
+        ValueNoise { knots: (0..count).map(|_| rng.range(-amp, amp)).collect(), inv_spacing: 1.0 / spacing_secs }
+    }
+
+    #[inline]
+    fn at(&self, t: f32) -> f32 {
+        let u = (t * self.inv_spacing).max(0.0);
+        let i = u as usize;
+        let f = u - i as f32;
+        let last = self.knots.len().saturating_sub(1);
+        let k = |j: usize| self.knots.get(j.min(last)).copied().unwrap_or(0.0);
+        let (p0, p1, p2, p3) = (k(i.saturating_sub(1)), k(i), k(i + 1), k(i + 2));
+        // Catmull-Rom: passes through the knots with continuous slope.
+        0.5 * (2.0 * p1 + f * (p2 - p0 + f * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + f * (3.0 * (p1 - p2) + p3 - p0))))
+    }
+}
+
 /// Settings of the non-verbal generators (from the clip).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NonVerbalSettings {
@@ -97,11 +123,8 @@ struct Fixation {
 pub struct NonVerbalTrack {
     blink_starts: Vec<f32>,
     fixations: Vec<Fixation>,
-    /// Head sway: angular frequency, phase and amplitude of 9 sinusoids (pitch x3, yaw x3,
-    /// roll x3), padded to 16 lanes for two 8-lane vectors.
-    head_omega: [f32; 16],
-    head_phase: [f32; 16],
-    head_amp: [f32; 16],
+    /// Head sway: one value-noise curve per axis (pitch, yaw, roll).
+    head: [ValueNoise; 3],
     head_scale: f32,
 }
 
@@ -154,25 +177,10 @@ impl NonVerbalTrack {
         }
 
         let mut rng = SplitMix64::new(settings.seed, 3);
-        let amplitudes_deg = [1.0f32, 1.5, 0.6]; // pitch, yaw, roll
-        let head: [[(f32, f32, f32); 3]; 3] = std::array::from_fn(|axis| {
-            std::array::from_fn(|k| {
-                let freq = rng.range(0.1, 0.5);
-                let phase = rng.range(0.0, std::f32::consts::TAU);
-                let amp = amplitudes_deg[axis] * 1745.33 * [0.6, 0.3, 0.15][k];
-                (std::f32::consts::TAU * freq, phase, amp)
-            })
-        });
-        let flat: Vec<(f32, f32, f32)> = head.iter().flatten().copied().collect::<Vec<_>>();
-        let lane = |k: usize| flat.get(k).copied().unwrap_or((0.0, 0.0, 0.0));
-        NonVerbalTrack {
-            blink_starts,
-            fixations,
-            head_omega: std::array::from_fn(|k| lane(k).0),
-            head_phase: std::array::from_fn(|k| lane(k).1),
-            head_amp: std::array::from_fn(|k| lane(k).2),
-            head_scale: settings.head_motion,
-        }
+        let deg = 1745.33f32; // AU per degree
+        let head = [(0.9f32, 1.2f32), (1.3, 1.8), (1.7, 0.7)]
+            .map(|(spacing_secs, amp_deg)| ValueNoise::new(&mut rng, spacing_secs, amp_deg * deg, duration_secs));
+        NonVerbalTrack { blink_starts, fixations, head, head_scale: settings.head_motion }
     }
 
     /// Blink start times.
@@ -255,18 +263,8 @@ impl NonVerbalTrack {
             let [x, y, _, w] = u.axes();
             let arousal = y.abs().max(w.abs()).max(x.max(0.0)).min(2.0);
             let scale = self.head_scale * (1.0 + 0.6 * arousal) * (1.0 + 0.4 * speech_weight.clamp(0.0, 1.0));
-            let mut waves = [0.0f32; 16];
-            for half in 0..2 {
-                let lanes = half * 8..half * 8 + 8;
-                let omega = f32x8::from(&self.head_omega[lanes.clone()]);
-                let phase = f32x8::from(&self.head_phase[lanes.clone()]);
-                let amp = f32x8::from(&self.head_amp[lanes.clone()]);
-                let sin = super::simd::sin(omega * f32x8::splat(t) + phase);
-                waves[lanes].copy_from_slice(&(amp * sin).to_array());
-            }
-            for (axis, n) in [(0usize, 48u8), (1, 49), (2, 50)] {
-                let v = waves[3 * axis] + waves[3 * axis + 1] + waves[3 * axis + 2];
-                frame.values[n as usize - 1] += scale * v;
+            for (noise, n) in self.head.iter().zip([48u8, 49, 50]) {
+                frame.values[n as usize - 1] += scale * noise.at(t);
                 if let Some(id) = FapId::new(n) {
                     frame.mask.set(id, true);
                 }

@@ -334,15 +334,40 @@ impl ProfileBank {
         }
     }
 
+    /// Clamps the FAPs that non-verbal motion moves: eyelids and eyeballs (19-26) and the head
+    /// (48-50).
+    #[inline]
+    pub fn clamp_nonverbal(&self, v: &mut [f32; FAP_COUNT]) {
+        for i in (18..26).chain(47..50) {
+            let y = if v[i] < self.lo[i] { self.lo[i] } else { v[i] };
+            v[i] = if y > self.hi[i] { self.hi[i] } else { y };
+        }
+    }
+
     /// The emotion FAP vector of u, or `None` when no axis is present (|a| < 1e-3).
     pub fn emotion_faps(&self, u: EmotionVector, blend: DerivedBlend) -> Option<[f32; FAP_COUNT]> {
-        let a = u.axes();
-        let total: f32 = a.iter().map(|x| x.abs()).filter(|m| *m >= PRESENT_FROM).sum();
-        let count = a.iter().filter(|x| x.abs() >= PRESENT_FROM).count();
-        if count == 0 {
-            return None;
-        }
         let mut out = [0.0f32; FAP_COUNT];
+        self.emotion_faps_into(u, blend, &mut out).then_some(out)
+    }
+
+    /// Writes the emotion FAP vector of u into `out` and returns true, or returns false (and
+    /// leaves `out` alone) when no axis is present.
+    #[inline]
+    pub fn emotion_faps_into(&self, u: EmotionVector, blend: DerivedBlend, out: &mut [f32; FAP_COUNT]) -> bool {
+        let a = u.axes();
+        let mut total = 0.0f32;
+        let mut count = 0usize;
+        for x in a {
+            if x.abs() >= PRESENT_FROM {
+                total += x.abs();
+                count += 1;
+            }
+        }
+        if count == 0 {
+            return false;
+        }
+        let mut first = true;
+        let mut weight_sum = 0.0f32;
         for (axis, &value) in a.iter().enumerate() {
             let m = value.abs();
             if m < PRESENT_FROM {
@@ -352,13 +377,25 @@ impl ProfileBank {
                 DerivedBlend::PaperMean => m / count as f32,
                 DerivedBlend::IntensityWeighted => m * m / total,
             };
+            weight_sum += w;
             let p = &self.profiles[axis][usize::from(value < 0.0)];
-            for (o, x) in out.iter_mut().zip(p) {
-                *o += w * x;
+            if first {
+                for (o, x) in out.iter_mut().zip(p) {
+                    *o = w * x;
+                }
+                first = false;
+            } else {
+                for (o, x) in out.iter_mut().zip(p) {
+                    *o += w * x;
+                }
             }
         }
-        self.clamp(&mut out);
-        Some(out)
+        // Every profile lies inside the FAP ranges and every range holds 0, so a combination with
+        // weights summing to at most 1 does too: only extrapolation needs the clamp.
+        if weight_sum > 1.0 {
+            self.clamp(out);
+        }
+        true
     }
 }
 

@@ -1,4 +1,4 @@
-//! Eight-lane e^(-x) and sin(x) for the per-frame path (coarticulation dominance, head sway),
+//! Eight-lane e^(-x) for the per-frame path (the coarticulation dominance of 7 neighbours),
 //! written with `wide`'s portable SIMD types. Plain polynomials: no special cases beyond what the
 //! callers need, accurate far beyond what a FAP value can show, and independent of the system's
 //! libm so every machine of one architecture synthesises the same frames.
@@ -25,22 +25,6 @@ pub fn exp_neg(x: f32x8) -> f32x8 {
     wide::bytemuck::cast::<i32x8, f32x8>(bits) * p
 }
 
-/// sin(x) per lane for |x| < 2^31, to within 4e-6: subtract the nearest whole turn, fold
-/// [-pi, pi] onto [-pi/2, pi/2] (sin(pi - x) = sin(x) = sin(-pi - x)), Taylor series to x^9.
-#[inline]
-pub fn sin(x: f32x8) -> f32x8 {
-    use std::f32::consts::{PI, TAU};
-    let turns = x * f32x8::splat(1.0 / TAU);
-    let half = turns.simd_lt(f32x8::ZERO).bitselect(f32x8::splat(-0.5), f32x8::splat(0.5));
-    let nearest = (turns + half).trunc_int().round_float();
-    let x = x - nearest * f32x8::splat(TAU);
-    let x = x.min(f32x8::splat(PI) - x);
-    let x = x.max(f32x8::splat(-PI) - x);
-    let x2 = x * x;
-    let c = |v: f32| f32x8::splat(v);
-    x * (c(1.0) + x2 * (c(-1.0 / 6.0) + x2 * (c(1.0 / 120.0) + x2 * (c(-1.0 / 5040.0) + x2 * c(1.0 / 362_880.0)))))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -54,18 +38,6 @@ mod tests {
             for (x, f) in lanes.iter().zip(fast) {
                 let exact = (-x.min(80.0)).exp();
                 assert!((f - exact).abs() <= (2e-6 + 1e-7 * x) * exact, "{x}: {f} vs {exact}");
-            }
-        }
-    }
-
-    #[test]
-    fn sin_matches_sin() {
-        for i in -500..500 {
-            let x0 = i as f32 * 0.2;
-            let lanes: [f32; 8] = std::array::from_fn(|k| x0 + k as f32 * 0.025);
-            let fast = sin(f32x8::from(lanes)).to_array();
-            for (x, f) in lanes.iter().zip(fast) {
-                assert!((f - x.sin()).abs() < 1e-5, "{x}: {f} vs {}", x.sin());
             }
         }
     }
