@@ -2,10 +2,10 @@
 //! library errors into messages with context, and maps failures to exit codes: 0 ok, 1 runtime
 //! error (I/O, synthesis), 2 bad input (invalid files or arguments).
 
-use crate::clip::io::{ClipError, LoadedClip, load_clip, read_text, write_atomic};
+use crate::clip::io::{ClipError, LoadedClip, load_clip, read_text, write_atomic_with};
 use crate::emotion::{Axis, EmotionVector, Hypercube, name_of, names, parse_name};
-use crate::mpeg4::{FapFile, FapId, FapRecord};
-use crate::synth::Synthesizer;
+use crate::mpeg4::{FapFile, FapId, FapRecord, FapWriter};
+use crate::synth::{FrameCursor, Synthesizer};
 use anyhow::{Context as _, anyhow};
 use clap::{Parser, Subcommand};
 use std::io::Write as _;
@@ -148,13 +148,17 @@ pub fn load_synth(path: &Path) -> Result<(LoadedClip, Synthesizer), Failure> {
     Ok((loaded, synth))
 }
 
-/// The `.fap` file of a synthesised clip (low-level FAPs; frames A..B when given).
-pub fn fap_file_of(name: &str, synth: &Synthesizer, frames: Option<(u64, u64)>) -> FapFile {
+/// The `.fap` records of frames A..B (end clipped to the clip), synthesised in order.
+pub fn fap_records(synth: &Synthesizer, frames: Option<(u64, u64)>) -> impl Iterator<Item = FapRecord> + '_ {
     let (a, b) = frames.unwrap_or((0, synth.frame_count()));
     let b = b.min(synth.frame_count());
-    let all = synth.render();
-    let records = (a..b).filter_map(|i| all.get(i as usize).map(|f| FapRecord::low_level(i, f))).collect();
-    FapFile { name: name.to_string(), fps: synth.fps(), frames: records }
+    let mut cursor = FrameCursor::default();
+    (a..b).map(move |i| FapRecord::low_level(i, &synth.frame_at(synth.frame_time_secs(i) as f32, &mut cursor)))
+}
+
+/// The whole `.fap` file of a synthesised clip (low-level FAPs; frames A..B when given).
+pub fn fap_file_of(name: &str, synth: &Synthesizer, frames: Option<(u64, u64)>) -> FapFile {
+    FapFile { name: name.to_string(), fps: synth.fps(), frames: fap_records(synth, frames).collect() }
 }
 
 fn export_fap(
@@ -177,14 +181,22 @@ fn export_fap(
     } else {
         loaded.clip.name.clone()
     };
-    let file = fap_file_of(&name, &synth, frames);
-    write_atomic(output, file.write().as_bytes()).map_err(Failure::from)?;
+    let (a, b) = frames.unwrap_or((0, synth.frame_count()));
+    let count = b.min(synth.frame_count()) - a;
+    write_atomic_with(output, |w| {
+        let mut writer = FapWriter::new(w, &name, synth.fps(), count)?;
+        for rec in fap_records(&synth, frames) {
+            writer.write(&rec)?;
+        }
+        writer.finish().map(|_| ())
+    })
+    .map_err(Failure::from)?;
     write_out(
         out,
         &format!(
             "wrote {} frames ({:.2} s at {} fps) to {}\n",
-            file.frames.len(),
-            file.frames.len() as f64 / synth.fps(),
+            count,
+            count as f64 / synth.fps(),
             synth.fps(),
             output.display()
         ),

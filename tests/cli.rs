@@ -72,6 +72,14 @@ fn export_fap_writes_a_readable_file_and_info_reads_it() {
 }
 
 #[test]
+fn an_unwritable_output_is_a_runtime_error_and_leaves_no_file() {
+    let o = dynafex(&["export-fap", &demo(), "-o", "/nonexistent-dir/out.fap"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/nonexistent-dir/out.fap"), "{}", stderr(&o));
+    assert!(!Path::new("/nonexistent-dir").exists());
+}
+
+#[test]
 fn info_and_check_summarise_the_demo() {
     let o = dynafex(&["info", &demo()]);
     assert_eq!(o.status.code(), Some(0));

@@ -136,13 +136,23 @@ pub fn parse_phoneme_tsv(text: &str, alphabet: PhoneAlphabet) -> Result<Vec<Phon
 /// Writes `contents` to `path` atomically: a temporary file in the same folder, flushed and
 /// synced, then renamed over the target.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), ClipError> {
+    write_atomic_with(path, |w| w.write_all(contents))
+}
+
+/// Writes a file atomically by streaming into a buffered temporary file, then renaming it over
+/// the target. On any error the temporary file is removed and the target is untouched.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), ClipError> {
     let io = |source| ClipError::Io { path: path.to_path_buf(), source };
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        write(&mut w)?;
+        let f = w.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();

@@ -8,6 +8,9 @@ use crate::emotion::dynamics::find_instability;
 use crate::emotion::{EmotionVector, Hypercube, names::name_of};
 use crate::mpeg4::viseme::viseme_for;
 
+/// The most frames a clip may have.
+pub const MAX_FRAMES: u64 = 5_000_000;
+
 /// A path into the script: keys and array indices.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum PathPart {
@@ -207,6 +210,27 @@ pub fn validate(clip: &Clip) -> Report {
         }
     }
 
+    // Length: a clip longer than this is not a clip (and would not fit in memory as frames).
+    if clip.fps.is_finite() && clip.fps > 0.0 {
+        let content_end = clip
+            .episodes
+            .iter()
+            .filter_map(|e| e.end_secs(clip.fps))
+            .chain(clip.phonemes.segments.last().map(|s| s.1))
+            .fold(0.0f64, f64::max);
+        let length = clip.duration_secs.unwrap_or(content_end);
+        if length.is_finite() && length * clip.fps > MAX_FRAMES as f64 {
+            let path = if clip.duration_secs.is_some() { vec![key("duration_secs")] } else { vec![key("episodes")] };
+            report.errors.push(Finding::new(
+                path,
+                format!(
+                    "the clip would have {:.0} frames; the limit is {MAX_FRAMES} (about 55 hours at 25 fps)",
+                    length * clip.fps
+                ),
+            ));
+        }
+    }
+
     // Lints against the stated duration.
     if let Some(d) = clip.duration_secs.filter(|d| d.is_finite()) {
         for (i, e) in clip.episodes.iter().enumerate() {
@@ -344,6 +368,15 @@ mod tests {
         assert!(r.errors.is_empty());
         assert_eq!(r.warnings.len(), 1);
         assert!(r.warnings[0].message.contains("instability"), "{}", r.warnings[0].message);
+    }
+
+    #[test]
+    fn absurdly_long_clips_are_refused() {
+        let mut c = Clip::new(25.0);
+        c.duration_secs = Some(1e12);
+        assert_eq!(validate(&c).errors[0].path_text(), "duration_secs");
+        let c = clip_with(vec![Episode::at(EmotionSpec::Named("joy".into()), 1e15, 0.1, 1.0, 0.1)]);
+        assert!(validate(&c).errors[0].message.contains("limit"));
     }
 
     #[test]

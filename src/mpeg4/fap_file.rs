@@ -252,14 +252,58 @@ impl FapFile {
     /// whenever values are integers.
     pub fn write(&self) -> String {
         let mut out = String::with_capacity(64 + self.frames.len() * 400);
-        let name = if self.name.is_empty() { "dynafex" } else { &self.name };
-        let name: String = name.chars().map(|c| if c.is_whitespace() || c == '#' { '_' } else { c }).collect();
-        let _ = writeln!(out, "2.1 {} {} {}", name, format_fps(self.fps), self.frames.len());
+        write_header(&mut out, &self.name, self.fps, self.frames.len() as u64);
         for rec in &self.frames {
             write_record(&mut out, rec);
         }
         out
     }
+}
+
+/// Writes a `.fap` file frame by frame, so exporting a long clip never holds it all in memory.
+/// The output is byte-for-byte what [`FapFile::write`] gives for the same frames.
+pub struct FapWriter<W: std::io::Write> {
+    inner: W,
+    buf: String,
+    declared: u64,
+    written: u64,
+}
+
+impl<W: std::io::Write> FapWriter<W> {
+    /// Starts a file that will hold exactly `frame_count` frames.
+    pub fn new(mut inner: W, name: &str, fps: f64, frame_count: u64) -> std::io::Result<Self> {
+        let mut buf = String::new();
+        write_header(&mut buf, name, fps, frame_count);
+        inner.write_all(buf.as_bytes())?;
+        buf.clear();
+        Ok(FapWriter { inner, buf, declared: frame_count, written: 0 })
+    }
+
+    /// Writes one frame.
+    pub fn write(&mut self, rec: &FapRecord) -> std::io::Result<()> {
+        self.buf.clear();
+        write_record(&mut self.buf, rec);
+        self.written += 1;
+        self.inner.write_all(self.buf.as_bytes())
+    }
+
+    /// Flushes and returns the writer; fails if the frame count differs from the header's.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        if self.written != self.declared {
+            return Err(std::io::Error::other(format!(
+                "FAP writer: header declares {} frames but {} were written",
+                self.declared, self.written
+            )));
+        }
+        self.inner.flush()?;
+        Ok(self.inner)
+    }
+}
+
+fn write_header(out: &mut String, name: &str, fps: f64, frame_count: u64) {
+    let name = if name.is_empty() { "dynafex" } else { name };
+    let name: String = name.chars().map(|c| if c.is_whitespace() || c == '#' { '_' } else { c }).collect();
+    let _ = writeln!(out, "2.1 {} {} {}", name, format_fps(fps), frame_count);
 }
 
 fn format_fps(fps: f64) -> String {
@@ -328,6 +372,28 @@ mod tests {
         assert_eq!(f.frames[0].expression, Some([1, 2, 3, 4, 5, 6]));
         assert_eq!(f.frames[0].frame.value(FapId::new(3).unwrap()), -7.0);
         assert_eq!(f.write(), text);
+    }
+
+    #[test]
+    fn the_streaming_writer_matches_the_whole_file_writer() {
+        let text = format!("2.1 t 25 2\n{}\n0 5\n{}\n1 6\n", mask_line(&[3], 68), mask_line(&[3], 68));
+        let f = FapFile::parse(&text).unwrap();
+        let mut w = FapWriter::new(Vec::new(), "t", 25.0, 2).unwrap();
+        for r in &f.frames {
+            w.write(r).unwrap();
+        }
+        assert_eq!(String::from_utf8(w.finish().unwrap()).unwrap(), f.write());
+        let short = FapWriter::new(Vec::new(), "t", 25.0, 3).unwrap();
+        assert!(short.finish().is_err());
+    }
+
+    #[test]
+    fn greta_69_entry_masks_are_read() {
+        let text = format!("2.1 greta 25 1\n{}\n0 120\n", mask_line(&[3], 69));
+        let f = FapFile::parse(&text).unwrap();
+        assert_eq!(f.frames[0].frame.value(FapId::new(3).unwrap()), 120.0);
+        let with_extra = format!("2.1 greta 25 1\n{}\n0 120 7\n", mask_line(&[3, 69], 69));
+        assert_eq!(FapFile::parse(&with_extra).unwrap().frames[0].frame.value(FapId::new(3).unwrap()), 120.0);
     }
 
     #[test]

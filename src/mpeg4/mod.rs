@@ -12,7 +12,7 @@ pub mod viseme;
 
 pub use expression::Expression;
 pub use fap::{FAP_COUNT, FAPS, FapId, FapInfo, MOUTH_FAPS};
-pub use fap_file::{FapFile, FapRecord};
+pub use fap_file::{FapFile, FapRecord, FapWriter};
 pub use fapu::{Fapu, FapuDistances};
 pub use feature_points::{FEATURE_POINTS, FeaturePointId};
 pub use frame::{FapFrame, FapMask};
