@@ -150,11 +150,44 @@ pub fn modulation_factor(raw: f32, warped: f32) -> f32 {
 /// the crossfade time of blend episodes; `longest_secs` bounds every episode's duration, so only
 /// episodes that can still be active are visited. Returns the raw sum (not yet clamped to H).
 pub fn combine(episodes: &[TimedEpisode], t_secs: f32, transition_secs: f32, longest_secs: f32) -> [f32; 4] {
+    let mut range = (0, 0);
+    active_range(episodes, t_secs, longest_secs, &mut range);
+    combine_range(&episodes[range.0..range.1], t_secs, transition_secs)
+}
+
+/// The indices [from, upto) of the episodes that can be active at `t_secs` (started, and started
+/// less than `longest_secs` ago). `range` holds the previous answer: for increasing times it is
+/// advanced in place, otherwise it is found again by binary search; either way the result is the
+/// same.
+#[inline]
+pub fn active_range(episodes: &[TimedEpisode], t_secs: f32, longest_secs: f32, range: &mut (usize, usize)) {
+    let n = episodes.len();
+    let (mut from, mut upto) = *range;
+    let oldest = t_secs - longest_secs;
+    let valid = from <= upto
+        && upto <= n
+        && (from == 0 || episodes[from - 1].start_secs < oldest)
+        && (upto == 0 || episodes[upto - 1].start_secs <= t_secs);
+    if !valid {
+        upto = episodes.partition_point(|e| e.start_secs <= t_secs);
+        from = episodes[..upto].partition_point(|e| e.start_secs < oldest);
+    } else {
+        while upto < n && episodes[upto].start_secs <= t_secs {
+            upto += 1;
+        }
+        while from < upto && episodes[from].start_secs < oldest {
+            from += 1;
+        }
+    }
+    *range = (from, upto);
+}
+
+/// [`combine`] over episodes already narrowed to those that can be active.
+#[inline]
+pub fn combine_range(episodes: &[TimedEpisode], t_secs: f32, transition_secs: f32) -> [f32; 4] {
     let mut sum = [0.0f32; 4];
     let mut keep = 1.0f32;
-    let upto = episodes.partition_point(|e| e.start_secs <= t_secs);
-    let from = episodes[..upto].partition_point(|e| e.start_secs < t_secs - longest_secs);
-    for e in episodes[from..upto].iter().rev() {
+    for e in episodes.iter().rev() {
         let local = t_secs - e.start_secs;
         let r = e.curve.value(local);
         match e.mode {
@@ -278,6 +311,20 @@ mod tests {
         let after = combine(&eps, 1.0, 0.3, 10.0);
         assert_eq!(after[0], 0.0);
         assert_eq!(after[2], 1.0);
+    }
+
+    #[test]
+    fn the_active_range_cursor_agrees_with_binary_search() {
+        let eps: Vec<TimedEpisode> =
+            (0..50).map(|i| ep(i as f32 * 0.37, [1.0, 0.0, 0.0, 0.0], EpisodeMode::Add)).collect();
+        let mut range = (0, 0);
+        for k in (0..400).chain((0..400).rev()).chain([17, 3, 399, 0]) {
+            let t = k as f32 * 0.05;
+            active_range(&eps, t, 1.7, &mut range);
+            let upto = eps.partition_point(|e| e.start_secs <= t);
+            let from = eps[..upto].partition_point(|e| e.start_secs < t - 1.7);
+            assert_eq!(range, (from, upto), "t = {t}");
+        }
     }
 
     #[test]

@@ -6,6 +6,7 @@
 use super::vector::{Axis, EmotionVector};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+use wide::f32x4;
 
 /// Why a warp was rejected.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -311,18 +312,42 @@ impl FastWarp {
 }
 
 /// An affective pattern prepared for per-frame evaluation; gives the same values as
-/// [`AffectivePattern::apply`] (a test checks it).
+/// [`AffectivePattern::apply`] (a test checks it). Identity, gains, side gains and biases are
+/// one formula, f(a) = clamp(a k(a) + b (g^2 - a^2) / (2g)) with k(a) the positive or negative
+/// gain, evaluated on the four axes at once; power and drawn curves take the general path.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompiledPattern {
-    axes: [FastWarp; 4],
+    positive: f32x4,
+    negative: f32x4,
+    bias: f32x4,
+    general: Option<[FastWarp; 4]>,
     identity: bool,
 }
 
 impl CompiledPattern {
     /// Prepares a (validated) pattern.
     pub fn new(p: &AffectivePattern) -> Self {
+        let axes: [FastWarp; 4] = std::array::from_fn(|i| FastWarp::new(&p.axes[i]));
+        let mut positive = [1.0f32; 4];
+        let mut negative = [1.0f32; 4];
+        let mut bias = [0.0f32; 4];
+        let mut simple = true;
+        for (i, w) in axes.iter().enumerate() {
+            match w {
+                FastWarp::Identity => {}
+                FastWarp::Linear { positive: kp, negative: kn } => {
+                    positive[i] = *kp;
+                    negative[i] = *kn;
+                }
+                FastWarp::Bias { b } => bias[i] = *b,
+                FastWarp::Power { .. } | FastWarp::Curve(_) => simple = false,
+            }
+        }
         CompiledPattern {
-            axes: std::array::from_fn(|i| FastWarp::new(&p.axes[i])),
+            positive: f32x4::from(positive),
+            negative: f32x4::from(negative),
+            bias: f32x4::from(bias),
+            general: (!simple).then_some(axes),
             identity: p.axes.iter().all(AxisWarp::is_identity),
         }
     }
@@ -332,28 +357,39 @@ impl CompiledPattern {
         self.identity
     }
 
+    #[inline]
+    fn apply_lanes(&self, u: f32x4, gamma: f32) -> f32x4 {
+        if let Some(axes) = &self.general {
+            let a = u.to_array();
+            return f32x4::from([
+                axes[0].apply(a[0], gamma),
+                axes[1].apply(a[1], gamma),
+                axes[2].apply(a[2], gamma),
+                axes[3].apply(a[3], gamma),
+            ]);
+        }
+        let g = f32x4::splat(gamma);
+        let k = u.simd_lt(f32x4::ZERO).bitselect(self.negative, self.positive);
+        let out = u * k + self.bias * (g * g - u * u) * f32x4::splat(0.5 / gamma);
+        out.max(-g).min(g)
+    }
+
     /// u~ = f(u).
     #[inline]
     pub fn apply(&self, u: EmotionVector, gamma: f32) -> EmotionVector {
         if self.identity {
             return u;
         }
-        let [x, y, z, w] = u.axes();
-        let [fx, fy, fz, fw] = &self.axes;
-        EmotionVector([fx.apply(x, gamma), fy.apply(y, gamma), fz.apply(z, gamma), fw.apply(w, gamma)])
+        EmotionVector(self.apply_lanes(f32x4::from(u.axes()), gamma).to_array())
     }
 
     /// (1 - s) f0(u) + s f1(u), see [`lerp_apply`].
     #[inline]
     pub fn lerp_apply(&self, other: &CompiledPattern, s: f32, u: EmotionVector, gamma: f32) -> EmotionVector {
-        let a = self.apply(u, gamma).axes();
-        let b = other.apply(u, gamma).axes();
-        EmotionVector([
-            a[0] + s * (b[0] - a[0]),
-            a[1] + s * (b[1] - a[1]),
-            a[2] + s * (b[2] - a[2]),
-            a[3] + s * (b[3] - a[3]),
-        ])
+        let lanes = f32x4::from(u.axes());
+        let a = self.apply_lanes(lanes, gamma);
+        let b = other.apply_lanes(lanes, gamma);
+        EmotionVector((a + f32x4::splat(s) * (b - a)).to_array())
     }
 }
 

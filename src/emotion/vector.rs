@@ -205,7 +205,19 @@ impl Hypercube {
 
     /// Clamps a computed (not user-given) vector into H: used after sums of episodes.
     pub fn clamp(self, v: [f32; 4]) -> EmotionVector {
-        EmotionVector(v.map(|a| if a.is_finite() { a.clamp(-self.gamma, self.gamma) } else { 0.0 }))
+        let g = self.gamma;
+        let c = |a: f32| {
+            if a.is_nan() {
+                0.0
+            } else if a < -g {
+                -g
+            } else if a > g {
+                g
+            } else {
+                a
+            }
+        };
+        EmotionVector([c(v[0]), c(v[1]), c(v[2]), c(v[3])])
     }
 }
 

@@ -134,52 +134,70 @@ impl CoarticulatedTrack {
 
     /// The mouth at `t`, or `None` when there is no track or `t` lies outside it.
     pub fn sample(&self, t: f32, cursor: &mut usize) -> Option<SpeechMouth> {
+        let mut mouth = SpeechMouth { shape: [0.0; 26], speech_shape: [0.0; 26], speech_weight: 0.0, in_speech: false };
+        self.sample_into(t, cursor, &mut mouth).then_some(mouth)
+    }
+
+    /// [`Self::sample`] into a caller's buffer (no copy of the shapes); false when there is no
+    /// track or `t` lies outside it (`out` is then unchanged).
+    #[inline]
+    pub fn sample_into(&self, t: f32, cursor: &mut usize, out: &mut SpeechMouth) -> bool {
         if self.segments.is_empty() {
-            return None;
+            return false;
         }
         let (first, last) = (self.segments[0].start, self.end_secs());
         if t < first || t >= last {
-            return None;
+            return false;
         }
         let i = self.locate(t, cursor);
         let lo = i.saturating_sub(WINDOW);
         let hi = (i + WINDOW + 1).min(self.segments.len());
         let window = &self.segments[lo..hi];
-        // Dominance of each neighbour: exponents first, then one vectorisable pass of exp.
-        let mut rate_d = [f32::INFINITY; 8];
+        // Dominance of each neighbour, computed for all 8 lanes without branches (branches on
+        // per-frame data mispredict and cost more than the arithmetic they would skip).
+        let mut offset = [0.0f32; 8];
+        let mut hold = [f32::INFINITY; 8];
+        let mut before = [0.0f32; 8];
+        let mut after = [0.0f32; 8];
         let mut alpha = [0.0f32; 8];
+        let mut speech = [0.0f32; 8];
         for (k, s) in window.iter().enumerate() {
-            let offset = t - s.centre;
-            let d = offset.abs() - s.hold;
-            let rate = if offset < 0.0 { s.rate_before } else { s.rate_after };
-            rate_d[k] = if d <= 0.0 { 0.0 } else { rate * d };
+            offset[k] = t - s.centre;
+            hold[k] = s.hold;
+            before[k] = s.rate_before;
+            after[k] = s.rate_after;
             alpha[k] = s.alpha;
+            speech[k] = if s.viseme != 0 { 1.0 } else { 0.0 };
         }
+        let offset = f32x8::from(offset);
+        let d = (offset.abs() - f32x8::from(hold)).max(f32x8::ZERO);
+        let rate = offset.simd_lt(f32x8::ZERO).bitselect(f32x8::from(before), f32x8::from(after));
         // Past e^-9 (1.2e-4 of its peak) a neighbour moves the mouth by well under 0.1 FAPU:
-        // weight 0, and its shape is not accumulated.
-        let rate = f32x8::from(rate_d).min(f32x8::splat(10.0));
-        let weights = f32x8::from(alpha) * super::simd::exp_neg(rate);
-        let dom = rate.simd_gt(f32x8::splat(9.0)).bitselect(f32x8::ZERO, weights).to_array();
+        // weight 0.
+        let exponent = (rate * d).min(f32x8::splat(10.0));
+        let weights = f32x8::from(alpha) * super::simd::exp_neg(exponent);
+        let dom = exponent.simd_gt(f32x8::splat(9.0)).bitselect(f32x8::ZERO, weights);
+        let den_all = dom.reduce_add();
+        let dom_speech = dom * f32x8::from(speech);
+        let den_speech = dom_speech.reduce_add();
+        let dom_speech = dom_speech.to_array();
+        // Silence's shape is all zeros, so only speech lanes need accumulating; unused lanes
+        // carry weight 0 and point at the silence shape.
         let mut num: Lanes = [f32x8::ZERO; 4];
-        let mut den_all = 0.0f32;
-        let mut den_speech = 0.0f32;
-        for (s, &dom) in window.iter().zip(&dom) {
-            if dom == 0.0 {
-                continue;
-            }
-            den_all += dom;
-            if s.viseme != 0 {
-                den_speech += dom;
-                let shape = &self.shapes[s.viseme as usize];
-                let d = f32x8::splat(dom);
-                for (n, x) in num.iter_mut().zip(shape) {
-                    *n += d * *x;
-                }
+        for (s, &w) in window.iter().zip(&dom_speech) {
+            let shape = &self.shapes[s.viseme as usize];
+            let w = f32x8::splat(w);
+            for (n, x) in num.iter_mut().zip(shape) {
+                *n += w * *x;
             }
         }
         let in_speech = self.segments[i].viseme != 0 && t < self.segments[i].end;
+        out.in_speech = in_speech;
         if den_all <= 0.0 {
-            return Some(SpeechMouth { shape: [0.0; 26], speech_shape: [0.0; 26], speech_weight: 0.0, in_speech });
+            out.shape = [0.0; 26];
+            out.speech_shape = [0.0; 26];
+            out.speech_weight = 0.0;
+            return true;
         }
         let inv_all = 1.0 / den_all;
         let inv_speech = if den_speech > 0.0 { 1.0 / den_speech } else { 0.0 };
@@ -190,11 +208,10 @@ impl CoarticulatedTrack {
             shape_lanes[8 * q..8 * q + 8].copy_from_slice(&(*n * all).to_array());
             speech_lanes[8 * q..8 * q + 8].copy_from_slice(&(*n * speech).to_array());
         }
-        let mut shape = [0.0f32; 26];
-        let mut speech_shape = [0.0f32; 26];
-        shape.copy_from_slice(&shape_lanes[..26]);
-        speech_shape.copy_from_slice(&speech_lanes[..26]);
-        Some(SpeechMouth { shape, speech_shape, speech_weight: den_speech * inv_all, in_speech })
+        out.shape.copy_from_slice(&shape_lanes[..26]);
+        out.speech_shape.copy_from_slice(&speech_lanes[..26]);
+        out.speech_weight = den_speech * inv_all;
+        true
     }
 }
 

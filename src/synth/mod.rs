@@ -18,13 +18,15 @@ pub mod viseme_profiles;
 
 use crate::clip::model::{BlendRule, Clip, DerivedBlend, PhonemeSegment};
 use crate::clip::validate::validate;
-use crate::emotion::dynamics::{ReactionCurve, TimedEpisode, combine, dominant_axis, modulation_factor};
+use crate::emotion::dynamics::{
+    ReactionCurve, TimedEpisode, active_range, combine_range, dominant_axis, modulation_factor,
+};
 use crate::emotion::pattern::CompiledPattern;
 use crate::emotion::{EmotionVector, Hypercube};
 use crate::mpeg4::fap::{FAP_COUNT, MOUTH_FAPS};
 use crate::mpeg4::frame::FapFrame;
 use crate::mpeg4::viseme::viseme_for;
-use coarticulation::CoarticulatedTrack;
+use coarticulation::{CoarticulatedTrack, SpeechMouth};
 use nonverbal::{NonVerbalCursor, NonVerbalSettings, NonVerbalTrack};
 use profiles::ProfileBank;
 use thiserror::Error;
@@ -112,6 +114,7 @@ impl AffectTimeline {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FrameCursor {
     phoneme: usize,
+    episodes: (usize, usize),
     nonverbal: NonVerbalCursor,
 }
 
@@ -252,7 +255,13 @@ impl Synthesizer {
 
     /// (u(t), u~(t)): the combined emotion before and after the affective pattern.
     pub fn emotion_at(&self, t_secs: f32) -> (EmotionVector, EmotionVector) {
-        let raw = self.cube.clamp(combine(&self.episodes, t_secs, self.transition_secs, self.longest_episode_secs));
+        self.emotion_at_with(t_secs, &mut FrameCursor::default())
+    }
+
+    fn emotion_at_with(&self, t_secs: f32, cursor: &mut FrameCursor) -> (EmotionVector, EmotionVector) {
+        active_range(&self.episodes, t_secs, self.longest_episode_secs, &mut cursor.episodes);
+        let (from, upto) = cursor.episodes;
+        let raw = self.cube.clamp(combine_range(&self.episodes[from..upto], t_secs, self.transition_secs));
         let warped = self.affect.apply(raw, t_secs, self.cube.gamma());
         (raw, warped)
     }
@@ -264,11 +273,13 @@ impl Synthesizer {
         cursor: &mut FrameCursor,
         out: &mut FapFrame,
     ) -> (EmotionVector, EmotionVector) {
-        let (raw, u) = self.emotion_at(t_secs);
+        let (raw, u) = self.emotion_at_with(t_secs, cursor);
         let present = self.bank.emotion_faps_into(u, self.derived_blend, &mut out.values);
         blend::stage1_in_place(present, out);
-        let mouth = self.speech.sample(t_secs, &mut cursor.phoneme);
-        let speech_weight = mouth.as_ref().map_or(0.0, |m| m.speech_weight);
+        let mut sampled =
+            SpeechMouth { shape: [0.0; 26], speech_shape: [0.0; 26], speech_weight: 0.0, in_speech: false };
+        let mouth = self.speech.sample_into(t_secs, &mut cursor.phoneme, &mut sampled).then_some(&sampled);
+        let speech_weight = mouth.map_or(0.0, |m| m.speech_weight);
         match self.blend_rule {
             BlendRule::Paper => {
                 let vis = mouth.filter(|m| m.in_speech).map(|m| {
@@ -282,7 +293,7 @@ impl Synthesizer {
             }
             BlendRule::Smooth => {
                 let strength = u.axes().iter().fold(0.0f32, |a, x| a.max(x.abs()));
-                let speech = mouth.as_ref().map(|m| (&m.speech_shape, m.speech_weight));
+                let speech = mouth.map(|m| (&m.speech_shape, m.speech_weight));
                 blend::stage2_smooth_in_place(out, speech, self.beta, strength);
             }
         }

@@ -17,7 +17,7 @@
 
 use crate::emotion::EmotionVector;
 use crate::mpeg4::fap::FapId;
-use crate::mpeg4::frame::FapFrame;
+use crate::mpeg4::frame::{FapFrame, FapMask};
 
 /// SplitMix64: a tiny, fixed, well-distributed generator. Hand-written on purpose so a clip's
 /// motion never changes when a dependency updates its algorithms.
@@ -84,6 +84,25 @@ impl ValueNoise {
         0.5 * (2.0 * p1 + f * (p2 - p0 + f * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + f * (3.0 * (p1 - p2) + p3 - p0))))
     }
 }
+
+const fn fap_mask(numbers: &[u8]) -> FapMask {
+    let mut m = FapMask::NONE;
+    let mut k = 0;
+    while k < numbers.len() {
+        if let Some(id) = FapId::new(numbers[k]) {
+            m = m.with(id);
+        }
+        k += 1;
+    }
+    m
+}
+
+/// The eyelids (FAPs 19-22): always driven, so a blink can close them.
+const LID_MASK: FapMask = fap_mask(&[19, 20, 21, 22]);
+/// The eyeballs' yaw and pitch (FAPs 23-26).
+const EYE_MASK: FapMask = fap_mask(&[23, 24, 25, 26]);
+/// Head pitch, yaw, roll (FAPs 48-50).
+const HEAD_MASK: FapMask = fap_mask(&[48, 49, 50]);
 
 /// Settings of the non-verbal generators (from the clip).
 #[derive(Clone, Debug, PartialEq)]
@@ -238,38 +257,33 @@ impl NonVerbalTrack {
     ) {
         let closure = self.blink_closure(t, cursor);
         if closure > 0.0 {
-            for (upper, lower) in [(19u8, 21u8), (20, 22)] {
-                let (ui, li) = (upper as usize - 1, lower as usize - 1);
-                let target = 1024.0 - frame.values[li];
-                frame.values[ui] += closure * (target - frame.values[ui]);
+            for (upper, lower) in [(18usize, 20usize), (19, 21)] {
+                // FAPs 19/20 (upper lids) close onto 21/22 (lower lids): 1024 IRISD = one iris.
+                let target = 1024.0 - frame.values[lower];
+                frame.values[upper] += closure * (target - frame.values[upper]);
             }
         }
-        for n in [19u8, 20, 21, 22] {
-            if let Some(id) = FapId::new(n) {
-                frame.mask.set(id, true);
-            }
-        }
+        let mut mask = LID_MASK;
         if !self.fixations.is_empty() {
             let (yaw, pitch) = self.gaze(t, cursor);
-            for (n, v) in [(23u8, yaw), (24, yaw), (25, pitch), (26, pitch)] {
-                let i = n as usize - 1;
-                frame.values[i] += v;
-                if let Some(id) = FapId::new(n) {
-                    frame.mask.set(id, true);
-                }
-            }
+            // FAPs 23/24 yaw and 25/26 pitch of both eyes.
+            frame.values[22] += yaw;
+            frame.values[23] += yaw;
+            frame.values[24] += pitch;
+            frame.values[25] += pitch;
+            mask = mask.union(EYE_MASK);
         }
         if self.head_scale > 0.0 {
             let [x, y, _, w] = u.axes();
             let arousal = y.abs().max(w.abs()).max(x.max(0.0)).min(2.0);
             let scale = self.head_scale * (1.0 + 0.6 * arousal) * (1.0 + 0.4 * speech_weight.clamp(0.0, 1.0));
-            for (noise, n) in self.head.iter().zip([48u8, 49, 50]) {
-                frame.values[n as usize - 1] += scale * noise.at(t);
-                if let Some(id) = FapId::new(n) {
-                    frame.mask.set(id, true);
-                }
+            // FAPs 48-50: head pitch, yaw, roll.
+            for (noise, i) in self.head.iter().zip(47..50) {
+                frame.values[i] += scale * noise.at(t);
             }
+            mask = mask.union(HEAD_MASK);
         }
+        frame.mask = frame.mask.union(mask);
     }
 }
 

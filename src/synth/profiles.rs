@@ -18,6 +18,7 @@
 use crate::clip::model::DerivedBlend;
 use crate::emotion::{EmotionVector, Family};
 use crate::mpeg4::fap::{FAP_COUNT, FapId, plausible_range};
+use wide::f32x8;
 
 /// Greta's joy (AU6 cheek raiser + AU12 lip corner puller).
 const JOY: &[(u8, f32)] = &[
@@ -290,11 +291,20 @@ pub fn profile(family: Family) -> [f32; FAP_COUNT] {
     v
 }
 
+/// 68 FAP values padded to 72 lanes: nine 8-lane vectors.
+type Lanes = [f32x8; 9];
+
+fn to_lanes(v: &[f32; FAP_COUNT]) -> Lanes {
+    let mut padded = [0.0f32; 72];
+    padded[..FAP_COUNT].copy_from_slice(v);
+    std::array::from_fn(|q| f32x8::from(&padded[8 * q..8 * q + 8]))
+}
+
 /// Precomputed dense profiles and clamp ranges, for the per-frame path.
 #[derive(Clone, Debug)]
 pub struct ProfileBank {
-    /// Index: [axis][0 = positive family, 1 = negative family].
-    profiles: [[[f32; FAP_COUNT]; 2]; 4],
+    /// Index: [axis][0 = positive family, 1 = negative family]; 68 FAPs padded to 9 vectors.
+    profiles: [[Lanes; 2]; 4],
     lo: [f32; FAP_COUNT],
     hi: [f32; FAP_COUNT],
 }
@@ -313,7 +323,7 @@ impl ProfileBank {
     pub fn new() -> Self {
         let profiles = std::array::from_fn(|axis| {
             let axis = crate::emotion::Axis::ALL[axis];
-            [profile(axis.family(true)), profile(axis.family(false))]
+            [to_lanes(&profile(axis.family(true))), to_lanes(&profile(axis.family(false)))]
         });
         let mut lo = [0.0; FAP_COUNT];
         let mut hi = [0.0; FAP_COUNT];
@@ -366,7 +376,7 @@ impl ProfileBank {
         if count == 0 {
             return false;
         }
-        let mut first = true;
+        let mut acc: Lanes = [f32x8::ZERO; 9];
         let mut weight_sum = 0.0f32;
         for (axis, &value) in a.iter().enumerate() {
             let m = value.abs();
@@ -378,18 +388,16 @@ impl ProfileBank {
                 DerivedBlend::IntensityWeighted => m * m / total,
             };
             weight_sum += w;
-            let p = &self.profiles[axis][usize::from(value < 0.0)];
-            if first {
-                for (o, x) in out.iter_mut().zip(p) {
-                    *o = w * x;
-                }
-                first = false;
-            } else {
-                for (o, x) in out.iter_mut().zip(p) {
-                    *o += w * x;
-                }
+            let wv = f32x8::splat(w);
+            for (o, x) in acc.iter_mut().zip(&self.profiles[axis][usize::from(value < 0.0)]) {
+                *o += wv * *x;
             }
         }
+        let mut padded = [0.0f32; 72];
+        for (q, v) in acc.iter().enumerate() {
+            padded[8 * q..8 * q + 8].copy_from_slice(&v.to_array());
+        }
+        out.copy_from_slice(&padded[..FAP_COUNT]);
         // Every profile lies inside the FAP ranges and every range holds 0, so a combination with
         // weights summing to at most 1 does too: only extrapolation needs the clamp.
         if weight_sum > 1.0 {
