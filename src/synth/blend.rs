@@ -93,19 +93,26 @@ pub fn stage2_smooth_in_place(
     beta: f32,
     emotion_strength: f32,
 ) {
+    if let Some((shape, speech)) = speech_shape {
+        blend_mouth(frame, shape, 1.0, speech, beta, emotion_strength);
+    }
+}
+
+/// The mouth part of the continuous rule: mouth FAP k becomes (1 - b) emotion + b scale
+/// shape[k], b = speech (1 - (1 - beta) e). `shape` holds at least the 26 mouth FAPs.
+#[inline]
+pub fn blend_mouth(frame: &mut FapFrame, shape: &[f32], scale: f32, speech: f32, beta: f32, emotion_strength: f32) {
     // Stage 1 leaves every value outside its mask at 0, so the emotion FAPs pass as they are.
-    let Some((shape, speech)) = speech_shape else {
-        return;
-    };
     let e = (emotion_strength / 0.25).clamp(0.0, 1.0);
     let b = speech.clamp(0.0, 1.0) * (1.0 - (1.0 - beta) * e);
+    let bs = b * scale;
     // The mouth FAPs are two runs, 3..=18 and 51..=60 (indices 2..18 and 50..60).
     let (inner, outer) = shape.split_at(16);
     for (v, s) in frame.values[2..18].iter_mut().zip(inner) {
-        *v = (1.0 - b) * *v + b * s;
+        *v = (1.0 - b) * *v + bs * s;
     }
     for (v, s) in frame.values[50..60].iter_mut().zip(outer) {
-        *v = (1.0 - b) * *v + b * s;
+        *v = (1.0 - b) * *v + bs * s;
     }
     frame.mask = frame.mask.union(FapMask::MOUTH);
 }

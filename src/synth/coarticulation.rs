@@ -55,23 +55,92 @@ struct Segment {
 /// A mouth shape padded to 32 lanes: four 8-lane vectors.
 type Lanes = [f32x8; 4];
 
-/// The mouth of speech at one instant.
+/// The mouth of speech at one instant, kept unnormalised so a caller scales it once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpeechMouth {
-    /// The coarticulated shape including silence's pull to neutral (sum D T / sum D).
-    pub shape: [f32; 26],
-    /// The shape over speech segments only (sum D T / sum over non-silent D).
-    pub speech_shape: [f32; 26],
-    /// Share of dominance held by speech, 0 (silence) ..= 1.
-    pub speech_weight: f32,
+    /// sum D_j T_j over the window (silence contributes no shape), in [`MOUTH_FAPS`] order,
+    /// padded to 32 lanes.
+    ///
+    /// [`MOUTH_FAPS`]: crate::mpeg4::MOUTH_FAPS
+    pub sum: [f32; 32],
+    /// sum D_j over all segments of the window.
+    pub den_all: f32,
+    /// sum D_j over its non-silent segments.
+    pub den_speech: f32,
     /// Whether the segment under t is a non-silent phoneme.
     pub in_speech: bool,
+}
+
+impl SpeechMouth {
+    /// Nothing spoken.
+    pub const SILENT: SpeechMouth = SpeechMouth { sum: [0.0; 32], den_all: 0.0, den_speech: 0.0, in_speech: false };
+
+    /// 1 / sum D over all segments (0 when there is no dominance at all).
+    pub fn inv_all(&self) -> f32 {
+        if self.den_all > 0.0 { 1.0 / self.den_all } else { 0.0 }
+    }
+
+    /// 1 / sum D over speech segments (0 in silence).
+    pub fn inv_speech(&self) -> f32 {
+        if self.den_speech > 0.0 { 1.0 / self.den_speech } else { 0.0 }
+    }
+
+    /// Share of dominance held by speech, 0 (silence) ..= 1.
+    pub fn speech_weight(&self) -> f32 {
+        self.den_speech * self.inv_all()
+    }
+
+    /// The coarticulated shape including silence's pull to neutral (sum D T / sum D).
+    pub fn shape(&self) -> [f32; 26] {
+        let k = self.inv_all();
+        std::array::from_fn(|i| self.sum[i] * k)
+    }
+
+    /// The shape over speech segments only (sum D T / sum over non-silent D).
+    pub fn speech_shape(&self) -> [f32; 26] {
+        let k = self.inv_speech();
+        std::array::from_fn(|i| self.sum[i] * k)
+    }
+}
+
+/// Lane masks: `LANE_MASKS[n]` keeps the first n of 8 lanes.
+const LANE_MASKS: [[f32; 8]; 9] = {
+    let mut m = [[0.0f32; 8]; 9];
+    let mut n = 0;
+    while n <= 8 {
+        let mut k = 0;
+        while k < n {
+            m[n][k] = 1.0;
+            k += 1;
+        }
+        n += 1;
+    }
+    m
+};
+
+/// The segments as columns, padded with 8 inert entries, so a window of 8 neighbours is one
+/// contiguous load per field.
+#[derive(Clone, Debug, Default)]
+struct Columns {
+    centre: Vec<f32>,
+    hold: Vec<f32>,
+    before: Vec<f32>,
+    after: Vec<f32>,
+    alpha: Vec<f32>,
+    speech: Vec<f32>,
+}
+
+fn lanes_at(v: &[f32], at: usize) -> f32x8 {
+    let mut lane = [0.0f32; 8];
+    lane.copy_from_slice(&v[at..at + 8]);
+    f32x8::from(lane)
 }
 
 /// A phoneme track compiled for fast sampling.
 #[derive(Clone, Debug, Default)]
 pub struct CoarticulatedTrack {
     segments: Vec<Segment>,
+    columns: Columns,
     shapes: Vec<Lanes>,
 }
 
@@ -102,7 +171,19 @@ impl CoarticulatedTrack {
                 std::array::from_fn(|q| f32x8::from(&padded[8 * q..8 * q + 8]))
             })
             .collect();
-        CoarticulatedTrack { segments, shapes }
+        let segments: Vec<Segment> = segments;
+        let pad = |f: &dyn Fn(&Segment) -> f32, fill: f32| -> Vec<f32> {
+            segments.iter().map(f).chain(std::iter::repeat_n(fill, 8)).collect()
+        };
+        let columns = Columns {
+            centre: pad(&|s| s.centre, 0.0),
+            hold: pad(&|s| s.hold, f32::INFINITY),
+            before: pad(&|s| s.rate_before, 0.0),
+            after: pad(&|s| s.rate_after, 0.0),
+            alpha: pad(&|s| s.alpha, 0.0),
+            speech: pad(&|s| if s.viseme != 0 { 1.0 } else { 0.0 }, 0.0),
+        };
+        CoarticulatedTrack { segments, columns, shapes }
     }
 
     /// Whether there are no segments.
@@ -134,12 +215,12 @@ impl CoarticulatedTrack {
 
     /// The mouth at `t`, or `None` when there is no track or `t` lies outside it.
     pub fn sample(&self, t: f32, cursor: &mut usize) -> Option<SpeechMouth> {
-        let mut mouth = SpeechMouth { shape: [0.0; 26], speech_shape: [0.0; 26], speech_weight: 0.0, in_speech: false };
+        let mut mouth = SpeechMouth::SILENT;
         self.sample_into(t, cursor, &mut mouth).then_some(mouth)
     }
 
-    /// [`Self::sample`] into a caller's buffer (no copy of the shapes); false when there is no
-    /// track or `t` lies outside it (`out` is then unchanged).
+    /// [`Self::sample`] into a caller's buffer; false when there is no track or `t` lies
+    /// outside it (`out` is then unchanged).
     #[inline]
     pub fn sample_into(&self, t: f32, cursor: &mut usize, out: &mut SpeechMouth) -> bool {
         if self.segments.is_empty() {
@@ -152,65 +233,35 @@ impl CoarticulatedTrack {
         let i = self.locate(t, cursor);
         let lo = i.saturating_sub(WINDOW);
         let hi = (i + WINDOW + 1).min(self.segments.len());
-        let window = &self.segments[lo..hi];
-        // Dominance of each neighbour, computed for all 8 lanes without branches (branches on
+        // Dominance of the (up to 7) neighbours in one 8-lane pass without branches (branches on
         // per-frame data mispredict and cost more than the arithmetic they would skip).
-        let mut offset = [0.0f32; 8];
-        let mut hold = [f32::INFINITY; 8];
-        let mut before = [0.0f32; 8];
-        let mut after = [0.0f32; 8];
-        let mut alpha = [0.0f32; 8];
-        let mut speech = [0.0f32; 8];
-        for (k, s) in window.iter().enumerate() {
-            offset[k] = t - s.centre;
-            hold[k] = s.hold;
-            before[k] = s.rate_before;
-            after[k] = s.rate_after;
-            alpha[k] = s.alpha;
-            speech[k] = if s.viseme != 0 { 1.0 } else { 0.0 };
-        }
-        let offset = f32x8::from(offset);
-        let d = (offset.abs() - f32x8::from(hold)).max(f32x8::ZERO);
-        let rate = offset.simd_lt(f32x8::ZERO).bitselect(f32x8::from(before), f32x8::from(after));
+        let c = &self.columns;
+        let offset = f32x8::splat(t) - lanes_at(&c.centre, lo);
+        let d = (offset.abs() - lanes_at(&c.hold, lo)).max(f32x8::ZERO);
+        let rate = offset.simd_lt(f32x8::ZERO).bitselect(lanes_at(&c.before, lo), lanes_at(&c.after, lo));
         // Past e^-9 (1.2e-4 of its peak) a neighbour moves the mouth by well under 0.1 FAPU:
         // weight 0.
         let exponent = (rate * d).min(f32x8::splat(10.0));
-        let weights = f32x8::from(alpha) * super::simd::exp_neg(exponent);
+        let in_window = f32x8::from(LANE_MASKS[hi - lo]);
+        let weights = lanes_at(&c.alpha, lo) * super::simd::exp_neg(exponent) * in_window;
         let dom = exponent.simd_gt(f32x8::splat(9.0)).bitselect(f32x8::ZERO, weights);
-        let den_all = dom.reduce_add();
-        let dom_speech = dom * f32x8::from(speech);
-        let den_speech = dom_speech.reduce_add();
-        let dom_speech = dom_speech.to_array();
-        // Silence's shape is all zeros, so only speech lanes need accumulating; unused lanes
-        // carry weight 0 and point at the silence shape.
+        let dom_speech = dom * lanes_at(&c.speech, lo);
+        // Silence's shape is all zeros, so only the weights of speech lanes matter.
+        let weights = dom_speech.to_array();
         let mut num: Lanes = [f32x8::ZERO; 4];
-        for (s, &w) in window.iter().zip(&dom_speech) {
+        for (s, &w) in self.segments[lo..hi].iter().zip(&weights) {
             let shape = &self.shapes[s.viseme as usize];
             let w = f32x8::splat(w);
             for (n, x) in num.iter_mut().zip(shape) {
                 *n += w * *x;
             }
         }
-        let in_speech = self.segments[i].viseme != 0 && t < self.segments[i].end;
-        out.in_speech = in_speech;
-        if den_all <= 0.0 {
-            out.shape = [0.0; 26];
-            out.speech_shape = [0.0; 26];
-            out.speech_weight = 0.0;
-            return true;
-        }
-        let inv_all = 1.0 / den_all;
-        let inv_speech = if den_speech > 0.0 { 1.0 / den_speech } else { 0.0 };
-        let (all, speech) = (f32x8::splat(inv_all), f32x8::splat(inv_speech));
-        let mut shape_lanes = [0.0f32; 32];
-        let mut speech_lanes = [0.0f32; 32];
         for (q, n) in num.iter().enumerate() {
-            shape_lanes[8 * q..8 * q + 8].copy_from_slice(&(*n * all).to_array());
-            speech_lanes[8 * q..8 * q + 8].copy_from_slice(&(*n * speech).to_array());
+            out.sum[8 * q..8 * q + 8].copy_from_slice(&n.to_array());
         }
-        out.shape.copy_from_slice(&shape_lanes[..26]);
-        out.speech_shape.copy_from_slice(&speech_lanes[..26]);
-        out.speech_weight = den_speech * inv_all;
+        out.den_all = dom.reduce_add();
+        out.den_speech = dom_speech.reduce_add();
+        out.in_speech = self.segments[i].viseme != 0 && t < self.segments[i].end;
         true
     }
 }
@@ -234,9 +285,9 @@ mod tests {
         let t = track(&[(0.0, 0.2, Viseme::AA), (0.2, 0.26, Viseme::PP), (0.26, 0.5, Viseme::AA)]);
         let mut c = 0;
         let m = t.sample(0.23, &mut c).unwrap();
-        assert!(gap(&m.shape) <= 0.0, "lips must touch during p: gap {}", gap(&m.shape));
+        assert!(gap(&m.shape()) <= 0.0, "lips must touch during p: gap {}", gap(&m.shape()));
         let open = t.sample(0.1, &mut c).unwrap();
-        assert!(gap(&open.shape) > 0.8 * gap(mouth_shape(Viseme::AA)));
+        assert!(gap(&open.shape()) > 0.8 * gap(mouth_shape(Viseme::AA)));
     }
 
     #[test]
@@ -244,7 +295,7 @@ mod tests {
         // "s-t-u": the protrusion of u (push_t_lip, column 14) begins during t.
         let t = track(&[(0.0, 0.1, Viseme::SS), (0.1, 0.16, Viseme::DD), (0.16, 0.4, Viseme::OU)]);
         let mut c = 0;
-        let during_t = t.sample(0.13, &mut c).unwrap().shape[14];
+        let during_t = t.sample(0.13, &mut c).unwrap().shape()[14];
         assert!(during_t > 0.2 * mouth_shape(Viseme::OU)[14], "{during_t}");
     }
 
@@ -252,9 +303,9 @@ mod tests {
     fn motion_is_continuous_not_a_step_per_phoneme() {
         let t = track(&[(0.0, 0.15, Viseme::AA), (0.15, 0.3, Viseme::IH), (0.3, 0.45, Viseme::OU)]);
         let mut c = 0;
-        let mut prev = t.sample(0.0, &mut c).unwrap().shape;
+        let mut prev = t.sample(0.0, &mut c).unwrap().shape();
         for i in 1..450 {
-            let now = t.sample(i as f32 * 0.001, &mut c).unwrap().shape;
+            let now = t.sample(i as f32 * 0.001, &mut c).unwrap().shape();
             let jump = prev.iter().zip(&now).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
             assert!(jump < 15.0, "jump of {jump} FAPU in 1 ms at {}", i as f32 * 0.001);
             prev = now;
@@ -266,9 +317,9 @@ mod tests {
         let t = track(&[(0.0, 1.0, Viseme::Sil), (1.0, 1.2, Viseme::AA), (1.2, 2.0, Viseme::Sil)]);
         let mut c = 0;
         let quiet = t.sample(0.3, &mut c).unwrap();
-        assert!(!quiet.in_speech && quiet.speech_weight < 0.01);
+        assert!(!quiet.in_speech && quiet.speech_weight() < 0.01);
         let talking = t.sample(1.1, &mut c).unwrap();
-        assert!(talking.in_speech && talking.speech_weight > 0.5);
+        assert!(talking.in_speech && talking.speech_weight() > 0.5);
         assert!(t.sample(2.5, &mut c).is_none());
         assert!(CoarticulatedTrack::default().sample(0.0, &mut 0).is_none());
     }

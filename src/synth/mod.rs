@@ -276,16 +276,16 @@ impl Synthesizer {
         let (raw, u) = self.emotion_at_with(t_secs, cursor);
         let present = self.bank.emotion_faps_into(u, self.derived_blend, &mut out.values);
         blend::stage1_in_place(present, out);
-        let mut sampled =
-            SpeechMouth { shape: [0.0; 26], speech_shape: [0.0; 26], speech_weight: 0.0, in_speech: false };
+        let mut sampled = SpeechMouth::SILENT;
         let mouth = self.speech.sample_into(t_secs, &mut cursor.phoneme, &mut sampled).then_some(&sampled);
-        let speech_weight = mouth.map_or(0.0, |m| m.speech_weight);
+        let speech_weight = mouth.map_or(0.0, SpeechMouth::speech_weight);
         match self.blend_rule {
             BlendRule::Paper => {
                 let vis = mouth.filter(|m| m.in_speech).map(|m| {
+                    let shape = m.shape();
                     let mut v = [0.0f32; FAP_COUNT];
                     for (k, &fap) in MOUTH_FAPS.iter().enumerate() {
-                        v[fap as usize - 1] = m.shape[k];
+                        v[fap as usize - 1] = shape[k];
                     }
                     v
                 });
@@ -293,8 +293,9 @@ impl Synthesizer {
             }
             BlendRule::Smooth => {
                 let strength = u.axes().iter().fold(0.0f32, |a, x| a.max(x.abs()));
-                let speech = mouth.map(|m| (&m.speech_shape, m.speech_weight));
-                blend::stage2_smooth_in_place(out, speech, self.beta, strength);
+                if let Some(m) = mouth {
+                    blend::blend_mouth(out, &m.sum, m.inv_speech(), speech_weight, self.beta, strength);
+                }
             }
         }
         self.nonverbal.apply(out, t_secs, u, speech_weight, &mut cursor.nonverbal);

@@ -376,7 +376,11 @@ impl ProfileBank {
         if count == 0 {
             return false;
         }
-        let mut acc: Lanes = [f32x8::ZERO; 9];
+        // Present axes first, then one pass over the FAPs eight at a time (one accumulator
+        // live, no spills), each chunk stored straight into the frame.
+        let mut weights = [f32x8::ZERO; 4];
+        let mut profiles: [&Lanes; 4] = [&self.profiles[0][0]; 4];
+        let mut present = 0;
         let mut weight_sum = 0.0f32;
         for (axis, &value) in a.iter().enumerate() {
             let m = value.abs();
@@ -388,16 +392,20 @@ impl ProfileBank {
                 DerivedBlend::IntensityWeighted => m * m / total,
             };
             weight_sum += w;
-            let wv = f32x8::splat(w);
-            for (o, x) in acc.iter_mut().zip(&self.profiles[axis][usize::from(value < 0.0)]) {
-                *o += wv * *x;
+            weights[present] = f32x8::splat(w);
+            profiles[present] = &self.profiles[axis][usize::from(value < 0.0)];
+            present += 1;
+        }
+        for q in 0..9 {
+            let mut acc = f32x8::ZERO;
+            for k in 0..present {
+                acc += weights[k] * profiles[k][q];
             }
+            let lanes = acc.to_array();
+            let start = 8 * q;
+            let end = (start + 8).min(FAP_COUNT);
+            out[start..end].copy_from_slice(&lanes[..end - start]);
         }
-        let mut padded = [0.0f32; 72];
-        for (q, v) in acc.iter().enumerate() {
-            padded[8 * q..8 * q + 8].copy_from_slice(&v.to_array());
-        }
-        out.copy_from_slice(&padded[..FAP_COUNT]);
         // Every profile lies inside the FAP ranges and every range holds 0, so a combination with
         // weights summing to at most 1 does too: only extrapolation needs the clamp.
         if weight_sum > 1.0 {
