@@ -398,8 +398,8 @@ impl ProfileBank {
         }
         for q in 0..9 {
             let mut acc = f32x8::ZERO;
-            for k in 0..present {
-                acc += weights[k] * profiles[k][q];
+            for (w, p) in weights[..present].iter().zip(&profiles[..present]) {
+                acc += *w * p[q];
             }
             let lanes = acc.to_array();
             let start = 8 * q;
