@@ -58,6 +58,28 @@ pub enum Command {
         /// The clip script.
         clip: PathBuf,
     },
+    /// Put a phoneme track into a clip: Rhubarb TSV/JSON/XML, Papagayo/Moho .dat, Praat TextGrid
+    /// (MFA), HTK/festival .lab or `start end phone` TSV. The clip is saved atomically.
+    ImportPhonemes {
+        /// The clip script to update.
+        clip: PathBuf,
+        /// The phoneme file (format from its extension).
+        file: PathBuf,
+        /// Frame rate of Moho frame numbers (default: the clip's fps).
+        #[arg(long)]
+        fps: Option<f64>,
+        /// TextGrid tier to read (default: "phones", else the first interval tier).
+        #[arg(long)]
+        tier: Option<String>,
+    },
+    /// Write a clip's phoneme track as TSV (start_s end_s PHONE), JSON or Moho .dat.
+    ExportPhonemes {
+        /// The clip script.
+        clip: PathBuf,
+        /// Output file: .tsv, .json or .dat (written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
         /// The clip script.
@@ -126,6 +148,10 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::Emotion { input, gamma, list } => emotion(&input, gamma, list, out),
         Command::Info { file } => info(&file, out),
         Command::Check { clip } => check(&clip, out),
+        Command::ImportPhonemes { clip, file, fps, tier } => {
+            import_phonemes_cmd(&clip, &file, fps, tier.as_deref(), out)
+        }
+        Command::ExportPhonemes { clip, output } => export_phonemes_cmd(&clip, &output, out),
         Command::Format { clip, output } => {
             let loaded = load_clip(&clip)?;
             let target = output.unwrap_or(clip);
@@ -326,4 +352,75 @@ fn check(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
     }
     s.push_str(&format!("{}: ok ({} warnings)\n", path.display(), loaded.warnings.len()));
     write_out(out, &s)
+}
+
+fn phoneme_format(path: &Path) -> Result<crate::speech::PhonemeFormat, Failure> {
+    crate::speech::PhonemeFormat::from_path(path).ok_or_else(|| {
+        Failure::bad_input(anyhow!(
+            "{}: unknown phoneme file type (expected .tsv, .txt, .json, .xml, .dat, .TextGrid or .lab)",
+            path.display()
+        ))
+    })
+}
+
+fn import_phonemes_cmd(
+    clip_path: &Path,
+    file: &Path,
+    fps: Option<f64>,
+    tier: Option<&str>,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    use crate::clip::model::{PhonemeSegment, PhonemeTrack};
+    use crate::clip::{EditCommand, History};
+    let format = phoneme_format(file)?;
+    let mut loaded = load_clip(clip_path)?;
+    let text = read_text(file)?;
+    let phones = crate::speech::import_phonemes(&text, format, fps.unwrap_or(loaded.clip.fps), tier)
+        .map_err(|e| Failure::bad_input(e.with_path(file).into()))?;
+    let track = PhonemeTrack {
+        alphabet: crate::mpeg4::PhoneAlphabet::Arpabet,
+        file: None,
+        segments: phones.iter().map(|p| PhonemeSegment(p.start_secs, p.end_secs, p.phone.clone())).collect(),
+    };
+    History::default()
+        .apply(&mut loaded.clip, EditCommand::SetPhonemes(track))
+        .with_context(|| format!("cannot put {} into {}", file.display(), clip_path.display()))
+        .map_err(Failure::bad_input)?;
+    crate::clip::save_clip(clip_path, &loaded.clip)?;
+    let end = phones.last().map_or(0.0, |p| p.end_secs);
+    write_out(
+        out,
+        &format!("put {} phonemes ({end:.2} s) from {} into {}\n", phones.len(), file.display(), clip_path.display()),
+    )
+}
+
+fn export_phonemes_cmd(clip_path: &Path, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::mpeg4::viseme::{PhoneAlphabet, arpabet_for_espeak, normalize_arpabet};
+    let format = phoneme_format(output)?;
+    let loaded = load_clip(clip_path)?;
+    let alphabet = loaded.clip.phonemes.alphabet;
+    let phones: Vec<crate::speech::TimedPhone> = loaded
+        .phonemes
+        .iter()
+        .map(|p| {
+            let phone = match alphabet {
+                PhoneAlphabet::Arpabet => normalize_arpabet(p.phone()),
+                PhoneAlphabet::Festival => match p.phone().trim() {
+                    "pau" | "h#" | "#" | "brth" => "SIL".to_string(),
+                    "ax" => "AH".to_string(),
+                    "axr" => "ER".to_string(),
+                    other => normalize_arpabet(other),
+                },
+                // r-coloured espeak vowels are two ARPAbet phones; the track keeps the first.
+                PhoneAlphabet::Espeak => arpabet_for_espeak(p.phone())
+                    .and_then(|v| v.first().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "SIL".into()),
+            };
+            crate::speech::TimedPhone { start_secs: p.start_secs(), end_secs: p.end_secs(), phone }
+        })
+        .collect();
+    let text =
+        crate::speech::export_phonemes(&phones, format, loaded.clip.fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
+    crate::clip::io::write_atomic(output, text.as_bytes())?;
+    write_out(out, &format!("wrote {} phonemes to {}\n", phones.len(), output.display()))
 }

@@ -10,4 +10,5 @@ pub mod clip;
 pub mod diagnostics;
 pub mod emotion;
 pub mod mpeg4;
+pub mod speech;
 pub mod synth;

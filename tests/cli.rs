@@ -144,3 +144,32 @@ fn help_is_available_everywhere() {
         assert!(stdout(&o).contains("Usage"));
     }
 }
+
+#[test]
+fn phonemes_export_and_import_through_every_writable_format() {
+    let dir = scratch("phonemes");
+    for f in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, dir.join(f.file_name().unwrap())).unwrap();
+    }
+    let clip = dir.join("demo.toml");
+    for ext in ["tsv", "json", "dat"] {
+        let track = dir.join(format!("track.{ext}"));
+        let o = dynafex(&["export-phonemes", clip.to_str().unwrap(), "-o", track.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{ext}: {}", stderr(&o));
+        let o = dynafex(&["import-phonemes", clip.to_str().unwrap(), track.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{ext}: {}", stderr(&o));
+        assert!(stdout(&o).starts_with("put "), "{}", stdout(&o));
+        let o = dynafex(&["check", clip.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{ext}: {}", stderr(&o));
+    }
+    let text = std::fs::read_to_string(&clip).unwrap();
+    assert!(text.contains("alphabet = \"arpabet\"") && text.contains("segments = ["));
+    let bad = dir.join("bad.lab");
+    std::fs::write(&bad, "0 100 sil\n100 x aa\n").unwrap();
+    let o = dynafex(&["import-phonemes", clip.to_str().unwrap(), bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bad.lab:2:5"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&clip).unwrap(), text, "a failed import leaves the clip as it was");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -7,6 +7,7 @@ use super::script::{parse_clip, write_clip};
 use super::validate::segment_problem;
 use crate::diagnostics::SourceError;
 use crate::mpeg4::PhoneAlphabet;
+use crate::speech::{PhonemeFormat, import_phonemes};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -95,8 +96,17 @@ pub fn load_clip(path: &Path) -> Result<LoadedClip, ClipError> {
         Some(file) => {
             let ppath = dir.join(file);
             let ptext = read_text(&ppath)?;
-            parse_phoneme_tsv(&ptext, clip.phonemes.alphabet)
-                .map_err(|e| ClipError::Invalid(vec![e.with_path(&ppath)]))?
+            let located = |e: SourceError| ClipError::Invalid(vec![e.with_path(&ppath)]);
+            match (clip.phonemes.alphabet, PhonemeFormat::from_path(&ppath)) {
+                // ARPAbet tracks may come in any format lip-sync tools write (at the clip's fps
+                // for Moho frame numbers); espeak and festival symbols in plain TSV.
+                (PhoneAlphabet::Arpabet, Some(format)) => import_phonemes(&ptext, format, clip.fps, None)
+                    .map_err(located)?
+                    .into_iter()
+                    .map(|p| PhonemeSegment(p.start_secs, p.end_secs, p.phone))
+                    .collect(),
+                _ => parse_phoneme_tsv(&ptext, clip.phonemes.alphabet).map_err(located)?,
+            }
         }
         None => clip.phonemes.segments.clone(),
     };

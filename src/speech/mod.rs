@@ -1,0 +1,7 @@
+//! Speech analysis: timed phonemes and the file formats lip-sync tools exchange them in.
+//! Pure: text in, timed phones out (no audio device, no UI). Audio decoding, recognition and
+//! forced alignment will live here too.
+
+pub mod phoneme_files;
+
+pub use phoneme_files::{PhonemeFormat, TimedPhone, export_phonemes, import_phonemes};

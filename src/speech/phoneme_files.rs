@@ -1,0 +1,828 @@
+//! Phoneme timing files: import from Rhubarb Lip Sync (TSV, JSON, XML), Papagayo/Moho switch
+//! files (`.dat`, MohoSwitch1), Praat TextGrid (long and short text forms, as the Montreal Forced
+//! Aligner writes them), HTK and festival label files (`.lab`) and plain `start end phone` TSV;
+//! export to TSV, JSON and Moho `.dat`. Errors say the line and column; the caller adds the path.
+//!
+//! Phones come out in ARPAbet (upper case, `SIL` for silence). Rhubarb and Moho files carry
+//! mouth shapes, not phonemes; each shape becomes a representative phone of its viseme:
+//! Rhubarb A M, B T, C EH, D AA, E AO, F UW, G F, H L, X SIL; Preston Blair (Moho) AI AA, E EH,
+//! etc T, FV F, L L, MBP M, O AO, rest SIL, U UW, WQ W.
+
+use crate::diagnostics::SourceError;
+use crate::mpeg4::viseme::{PhoneAlphabet, Viseme, normalize_arpabet, viseme_for};
+use std::fmt::Write as _;
+
+/// One timed phone.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimedPhone {
+    /// Start in seconds.
+    pub start_secs: f64,
+    /// End in seconds.
+    pub end_secs: f64,
+    /// The phone, ARPAbet upper case, `SIL` for silence.
+    pub phone: String,
+}
+
+impl TimedPhone {
+    fn new(start_secs: f64, end_secs: f64, phone: impl Into<String>) -> Self {
+        TimedPhone { start_secs, end_secs, phone: phone.into() }
+    }
+}
+
+/// The supported formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PhonemeFormat {
+    /// `start end phone`, tab or space separated.
+    Tsv,
+    /// Rhubarb's `start<TAB>shape` cues.
+    RhubarbTsv,
+    /// Rhubarb's JSON (`mouthCues`).
+    RhubarbJson,
+    /// Rhubarb's XML (`<mouthCue start end>`).
+    RhubarbXml,
+    /// Our JSON: `{"phonemes": [{"start": s, "end": s, "phone": "AA"}]}`.
+    Json,
+    /// Papagayo / Moho `MohoSwitch1` frame file.
+    MohoDat,
+    /// Praat TextGrid, long or short text form.
+    TextGrid,
+    /// HTK (`start end label`, 100 ns units) or festival (`end colour label` after a `#` line).
+    Lab,
+}
+
+impl PhonemeFormat {
+    /// The format a file name suggests; `None` for unknown extensions. `.tsv`/`.txt` and
+    /// `.json` are refined by content in [`import_phonemes`].
+    pub fn from_path(path: &std::path::Path) -> Option<PhonemeFormat> {
+        let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "tsv" | "txt" => PhonemeFormat::Tsv,
+            "json" => PhonemeFormat::Json,
+            "xml" => PhonemeFormat::RhubarbXml,
+            "dat" => PhonemeFormat::MohoDat,
+            "textgrid" => PhonemeFormat::TextGrid,
+            "lab" => PhonemeFormat::Lab,
+            _ => return None,
+        })
+    }
+}
+
+fn rhubarb_phone(shape: &str) -> Option<&'static str> {
+    Some(match shape {
+        "A" => "M",
+        "B" => "T",
+        "C" => "EH",
+        "D" => "AA",
+        "E" => "AO",
+        "F" => "UW",
+        "G" => "F",
+        "H" => "L",
+        "X" => "SIL",
+        _ => return None,
+    })
+}
+
+fn moho_phone(shape: &str) -> Option<&'static str> {
+    Some(match shape {
+        "AI" => "AA",
+        "E" => "EH",
+        "etc" => "T",
+        "FV" => "F",
+        "L" => "L",
+        "MBP" => "M",
+        "O" => "AO",
+        "rest" => "SIL",
+        "U" => "UW",
+        "WQ" => "W",
+        _ => return None,
+    })
+}
+
+/// The Preston Blair (Moho) mouth of a viseme, for export.
+pub fn moho_shape(v: Viseme) -> &'static str {
+    match v {
+        Viseme::Sil => "rest",
+        Viseme::PP => "MBP",
+        Viseme::FF => "FV",
+        Viseme::NN => "L",
+        Viseme::AA => "AI",
+        Viseme::E | Viseme::IH => "E",
+        Viseme::OH => "O",
+        Viseme::OU => "U",
+        Viseme::RR => "WQ",
+        Viseme::TH | Viseme::DD | Viseme::KK | Viseme::CH | Viseme::SS => "etc",
+    }
+}
+
+/// Normalises a phone of any common spelling to ARPAbet: stress digits dropped, upper case, and
+/// the usual silence labels (`sil`, `sp`, `spn`, `pau`, `h#`, empty) to `SIL`.
+fn arpabet(label: &str) -> Option<String> {
+    let t = label.trim();
+    if t.is_empty() || matches!(t.to_ascii_lowercase().as_str(), "sil" | "sp" | "spn" | "pau" | "h#" | "#" | "<sil>") {
+        return Some("SIL".into());
+    }
+    let n = normalize_arpabet(t);
+    if viseme_for(PhoneAlphabet::Arpabet, &n).is_some() {
+        return Some(n);
+    }
+    // festival's radio phone set adds ax and axr.
+    match n.as_str() {
+        "AX" => Some("AH".into()),
+        "AXR" => Some("ER".into()),
+        _ => None,
+    }
+}
+
+fn col_of(line: &str, token: &str) -> usize {
+    line.find(token).map_or(1, |b| line[..b].chars().count() + 1)
+}
+
+fn number(line_no: usize, line: &str, token: &str, what: &str) -> Result<f64, SourceError> {
+    token
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| SourceError::new(line_no, col_of(line, token), format!("expected {what}, found '{token}'")))
+}
+
+fn content_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines().enumerate().map(|(i, l)| (i + 1, l)).filter(|(_, l)| {
+        let t = l.trim();
+        !t.is_empty() && !t.starts_with('#')
+    })
+}
+
+/// Checks order and sanity of an imported track; `at` gives the line of each phone.
+fn check_track(phones: &[TimedPhone], lines: &[usize]) -> Result<(), SourceError> {
+    let mut prev_end = f64::NEG_INFINITY;
+    for (p, &line) in phones.iter().zip(lines) {
+        if p.start_secs < 0.0 || p.end_secs < p.start_secs {
+            return Err(SourceError::new(
+                line,
+                1,
+                format!(
+                    "'{}' has times [{}, {}]: times must be >= 0 and end after start",
+                    p.phone, p.start_secs, p.end_secs
+                ),
+            ));
+        }
+        if p.start_secs + 1e-6 < prev_end {
+            return Err(SourceError::new(
+                line,
+                1,
+                format!("'{}' starts at {} before the previous phone ends at {prev_end}", p.phone, p.start_secs),
+            ));
+        }
+        prev_end = p.end_secs;
+    }
+    Ok(())
+}
+
+/// Turns (start, label) cues into phones that end where the next starts; the last ends at
+/// `end` (or lasts `min_last` seconds).
+fn cues_to_phones(cues: Vec<(f64, String, usize)>, end: Option<f64>) -> (Vec<TimedPhone>, Vec<usize>) {
+    let mut phones = Vec::with_capacity(cues.len());
+    let mut lines = Vec::with_capacity(cues.len());
+    for (k, (start, phone, line)) in cues.iter().enumerate() {
+        let stop = cues.get(k + 1).map(|c| c.0).or(end).unwrap_or(start + 0.1);
+        phones.push(TimedPhone::new(*start, stop, phone.clone()));
+        lines.push(*line);
+    }
+    (phones, lines)
+}
+
+fn parse_tsv(text: &str) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    let mut phones = Vec::new();
+    let mut lines = Vec::new();
+    for (n, line) in content_lines(text) {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.len() != 3 {
+            return Err(SourceError::new(n, 1, format!("expected 'start end phone', found {} fields", f.len())));
+        }
+        let (start, end) =
+            (number(n, line, f[0], "a start time in seconds")?, number(n, line, f[1], "an end time in seconds")?);
+        let phone = arpabet(f[2])
+            .ok_or_else(|| SourceError::new(n, col_of(line, f[2]), format!("unknown phone '{}'", f[2])))?;
+        phones.push(TimedPhone::new(start, end, phone));
+        lines.push(n);
+    }
+    Ok((phones, lines))
+}
+
+fn parse_rhubarb_tsv(text: &str) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    let mut cues = Vec::new();
+    for (n, line) in content_lines(text) {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.len() != 2 {
+            return Err(SourceError::new(n, 1, format!("expected 'start shape', found {} fields", f.len())));
+        }
+        let start = number(n, line, f[0], "a cue time in seconds")?;
+        let phone = rhubarb_phone(f[1]).ok_or_else(|| {
+            SourceError::new(
+                n,
+                col_of(line, f[1]),
+                format!("unknown Rhubarb mouth shape '{}' (expected A-H or X)", f[1]),
+            )
+        })?;
+        cues.push((start, phone.to_string(), n));
+    }
+    // Rhubarb ends with an X cue at the end of the audio; it gets a short tail.
+    Ok(cues_to_phones(cues, None))
+}
+
+fn json_error(text: &str, e: &serde_json::Error) -> SourceError {
+    let _ = text;
+    SourceError::new(e.line().max(1), e.column().max(1), e.to_string())
+}
+
+fn parse_json(text: &str) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    #[derive(serde::Deserialize)]
+    struct Cue {
+        start: f64,
+        end: f64,
+        value: String,
+    }
+    #[derive(serde::Deserialize)]
+    struct Phone {
+        start: f64,
+        end: f64,
+        phone: String,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(untagged)]
+    enum Doc {
+        Rhubarb {
+            #[serde(rename = "mouthCues")]
+            mouth_cues: Vec<Cue>,
+        },
+        Ours {
+            phonemes: Vec<Phone>,
+        },
+    }
+    let doc: Doc = serde_json::from_str(text).map_err(|e| json_error(text, &e))?;
+    let mut phones = Vec::new();
+    match doc {
+        Doc::Rhubarb { mouth_cues } => {
+            for c in mouth_cues {
+                let p = rhubarb_phone(&c.value).ok_or_else(|| {
+                    SourceError::new(1, 1, format!("unknown Rhubarb mouth shape '{}' (expected A-H or X)", c.value))
+                })?;
+                phones.push(TimedPhone::new(c.start, c.end, p));
+            }
+        }
+        Doc::Ours { phonemes } => {
+            for p in phonemes {
+                let phone =
+                    arpabet(&p.phone).ok_or_else(|| SourceError::new(1, 1, format!("unknown phone '{}'", p.phone)))?;
+                phones.push(TimedPhone::new(p.start, p.end, phone));
+            }
+        }
+    }
+    let lines = vec![1; phones.len()];
+    Ok((phones, lines))
+}
+
+fn parse_rhubarb_xml(text: &str) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| {
+        let pos = e.pos();
+        SourceError::new(pos.row as usize, pos.col as usize, e.to_string())
+    })?;
+    let mut phones = Vec::new();
+    let mut lines = Vec::new();
+    let mut seen_cues = false;
+    for node in doc.descendants().filter(|n| n.has_tag_name("mouthCue")) {
+        seen_cues = true;
+        let pos = doc.text_pos_at(node.range().start);
+        let (line, col) = (pos.row as usize, pos.col as usize);
+        let attr = |name: &str| -> Result<f64, SourceError> {
+            let v = node
+                .attribute(name)
+                .ok_or_else(|| SourceError::new(line, col, format!("<mouthCue> needs a '{name}' attribute")))?;
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| SourceError::new(line, col, format!("'{name}' must be a time in seconds, found '{v}'")))
+        };
+        let shape = node.text().unwrap_or("").trim();
+        let phone = rhubarb_phone(shape).ok_or_else(|| {
+            SourceError::new(line, col, format!("unknown Rhubarb mouth shape '{shape}' (expected A-H or X)"))
+        })?;
+        phones.push(TimedPhone::new(attr("start")?, attr("end")?, phone));
+        lines.push(line);
+    }
+    if !seen_cues {
+        return Err(SourceError::new(1, 1, "no <mouthCue> elements: not a Rhubarb XML file"));
+    }
+    Ok((phones, lines))
+}
+
+fn parse_moho(text: &str, fps: f64) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    let mut lines_iter = content_lines(text);
+    match lines_iter.next() {
+        Some((_, l)) if l.trim() == "MohoSwitch1" => {}
+        Some((n, _)) => return Err(SourceError::new(n, 1, "a Moho switch file starts with 'MohoSwitch1'")),
+        None => return Err(SourceError::new(1, 1, "empty file: expected 'MohoSwitch1'")),
+    }
+    let mut cues = Vec::new();
+    for (n, line) in lines_iter {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.len() != 2 {
+            return Err(SourceError::new(n, 1, format!("expected 'frame mouth', found {} fields", f.len())));
+        }
+        let frame: u64 = f[0].parse().map_err(|_| {
+            SourceError::new(n, col_of(line, f[0]), format!("expected a frame number, found '{}'", f[0]))
+        })?;
+        let phone = moho_phone(f[1]).ok_or_else(|| {
+            SourceError::new(
+                n,
+                col_of(line, f[1]),
+                format!("unknown mouth '{}' (expected AI E etc FV L MBP O rest U WQ)", f[1]),
+            )
+        })?;
+        // Moho frames count from 1.
+        cues.push((frame.saturating_sub(1) as f64 / fps, phone.to_string(), n));
+    }
+    let last = cues.last().map(|c| c.0 + 1.0 / fps);
+    Ok(cues_to_phones(cues, last))
+}
+
+/// A token of a Praat text file: a number or a string, with its line.
+enum PraatToken {
+    Number(f64),
+    Text(String),
+}
+
+fn praat_tokens(text: &str) -> Result<Vec<(PraatToken, usize, usize)>, SourceError> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let n = i + 1;
+        let chars: Vec<char> = line.chars().collect();
+        let mut k = 0;
+        while k < chars.len() {
+            let c = chars[k];
+            if c == '"' {
+                let col = k + 1;
+                let mut s = String::new();
+                k += 1;
+                loop {
+                    match chars.get(k) {
+                        Some('"') if chars.get(k + 1) == Some(&'"') => {
+                            s.push('"');
+                            k += 2;
+                        }
+                        Some('"') => {
+                            k += 1;
+                            break;
+                        }
+                        Some(ch) => {
+                            s.push(*ch);
+                            k += 1;
+                        }
+                        None => {
+                            return Err(SourceError::new(
+                                n,
+                                col,
+                                "unterminated string (Praat strings may not span lines here)",
+                            ));
+                        }
+                    }
+                }
+                out.push((PraatToken::Text(s), n, col));
+            } else if c == '[' {
+                // Long-form indices such as `item [1]:` are labels, not data.
+                while k < chars.len() && chars[k] != ']' {
+                    k += 1;
+                }
+                k += 1;
+            } else if c == '!' {
+                break; // comment to end of line
+            } else if c.is_ascii_digit()
+                || ((c == '-' || c == '.') && chars.get(k + 1).is_some_and(|d| d.is_ascii_digit() || *d == '.'))
+            {
+                let start = k;
+                while k < chars.len() && (chars[k].is_ascii_alphanumeric() || matches!(chars[k], '.' | '-' | '+')) {
+                    k += 1;
+                }
+                let tok: String = chars[start..k].iter().collect();
+                let v = tok
+                    .parse::<f64>()
+                    .map_err(|_| SourceError::new(n, start + 1, format!("expected a number, found '{tok}'")))?;
+                out.push((PraatToken::Number(v), n, start + 1));
+            } else if c == '<' {
+                let start = k;
+                while k < chars.len() && chars[k] != '>' {
+                    k += 1;
+                }
+                k += 1;
+                let tok: String = chars[start..k.min(chars.len())].iter().collect();
+                out.push((PraatToken::Text(tok), n, start + 1));
+            } else if c.is_alphabetic() || c == '_' {
+                // Labels of the long form (`xmin =`, `intervals: size =`, `class =`).
+                while k < chars.len() && (chars[k].is_alphanumeric() || matches!(chars[k], '_' | '?')) {
+                    k += 1;
+                }
+            } else {
+                k += 1;
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn parse_textgrid(text: &str, tier: Option<&str>) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    if !text.contains("TextGrid") {
+        return Err(SourceError::new(1, 1, "not a Praat TextGrid (expected 'Object class = \"TextGrid\"')"));
+    }
+    let tokens = praat_tokens(text)?;
+    let mut it = tokens.into_iter().peekable();
+    let eof =
+        |what: &str| SourceError::new(text.lines().count().max(1), 1, format!("truncated TextGrid: expected {what}"));
+    // Header strings: "ooTextFile", "TextGrid".
+    let mut strings_seen = 0;
+    while let Some((PraatToken::Text(_), _, _)) = it.peek() {
+        it.next();
+        strings_seen += 1;
+        if strings_seen == 2 {
+            break;
+        }
+    }
+    let num = |what: &str,
+               it: &mut std::iter::Peekable<std::vec::IntoIter<(PraatToken, usize, usize)>>|
+     -> Result<(f64, usize), SourceError> {
+        match it.next() {
+            Some((PraatToken::Number(v), line, _)) => Ok((v, line)),
+            Some((PraatToken::Text(s), line, col)) => {
+                Err(SourceError::new(line, col, format!("expected {what}, found \"{s}\"")))
+            }
+            None => Err(eof(what)),
+        }
+    };
+    let _xmin = num("the TextGrid's xmin", &mut it)?;
+    let _xmax = num("the TextGrid's xmax", &mut it)?;
+    match it.next() {
+        Some((PraatToken::Text(t), _, _)) if t == "<exists>" => {}
+        Some((_, line, col)) => {
+            return Err(SourceError::new(line, col, "expected <exists> (a TextGrid without tiers has no phones)"));
+        }
+        None => return Err(eof("<exists>")),
+    }
+    let (tier_count, _) = num("the number of tiers", &mut it)?;
+    // The chosen tier's intervals, labels still raw: a fallback tier may be replaced by the
+    // "phones" tier found later, and only the tier kept must hold known phones.
+    type Raw = Vec<(f64, f64, String, usize)>;
+    let mut best: Option<(String, Raw, bool)> = None;
+    for _ in 0..(tier_count.max(0.0) as u64).min(10_000) {
+        let (class, cline, ccol) = match it.next() {
+            Some((PraatToken::Text(s), l, c)) => (s, l, c),
+            Some((_, l, c)) => {
+                return Err(SourceError::new(l, c, "expected a tier class (\"IntervalTier\" or \"TextTier\")"));
+            }
+            None => return Err(eof("a tier")),
+        };
+        let name = match it.next() {
+            Some((PraatToken::Text(s), _, _)) => s,
+            Some((_, l, c)) => return Err(SourceError::new(l, c, "expected a tier name")),
+            None => return Err(eof("a tier name")),
+        };
+        let _ = num("the tier's xmin", &mut it)?;
+        let _ = num("the tier's xmax", &mut it)?;
+        let (count, _) = num("the number of intervals", &mut it)?;
+        let interval = class == "IntervalTier";
+        if !interval && class != "TextTier" {
+            return Err(SourceError::new(cline, ccol, format!("unknown tier class \"{class}\"")));
+        }
+        let mut phones = Vec::new();
+        let mut lines = Vec::new();
+        for _ in 0..(count.max(0.0) as u64).min(10_000_000) {
+            let (a, line) = num("an interval start", &mut it)?;
+            let b = if interval { num("an interval end", &mut it)?.0 } else { a };
+            let label = match it.next() {
+                Some((PraatToken::Text(s), _, _)) => s,
+                Some((_, l, c)) => return Err(SourceError::new(l, c, "expected an interval label")),
+                None => return Err(eof("an interval label")),
+            };
+            if interval {
+                phones.push((a, b, label, line));
+            }
+            lines.push(line);
+        }
+        if !interval {
+            continue;
+        }
+        let wanted = match tier {
+            Some(t) => name == t,
+            None => matches!(name.to_ascii_lowercase().as_str(), "phones" | "phone" | "phonemes" | "phoneme"),
+        };
+        let take = wanted || (tier.is_none() && best.is_none());
+        if take {
+            best = Some((name, phones, wanted));
+            if wanted {
+                break;
+            }
+        }
+    }
+    match best {
+        Some((name, raw, _)) => {
+            let mut phones = Vec::with_capacity(raw.len());
+            let mut lines = Vec::with_capacity(raw.len());
+            for (a, b, label, line) in raw {
+                let phone = arpabet(&label).ok_or_else(|| {
+                    SourceError::new(line, 1, format!("unknown phone \"{label}\" in tier \"{name}\""))
+                })?;
+                phones.push(TimedPhone::new(a, b, phone));
+                lines.push(line);
+            }
+            Ok((phones, lines))
+        }
+        None => Err(SourceError::new(
+            1,
+            1,
+            match tier {
+                Some(t) => format!("no interval tier named \"{t}\""),
+                None => "no interval tier in the TextGrid".to_string(),
+            },
+        )),
+    }
+}
+
+fn parse_lab(text: &str) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    let festival = text.lines().any(|l| l.trim() == "#");
+    let mut phones = Vec::new();
+    let mut lines = Vec::new();
+    if festival {
+        let mut prev_end = 0.0;
+        let mut in_body = false;
+        for (i, line) in text.lines().enumerate() {
+            let n = i + 1;
+            if !in_body {
+                in_body = line.trim() == "#";
+                continue;
+            }
+            let f: Vec<&str> = line.split_whitespace().collect();
+            if f.is_empty() {
+                continue;
+            }
+            if f.len() < 3 {
+                return Err(SourceError::new(n, 1, format!("expected 'end colour label', found {} fields", f.len())));
+            }
+            let end = number(n, line, f[0], "an end time in seconds")?;
+            let phone = arpabet(f[2])
+                .ok_or_else(|| SourceError::new(n, col_of(line, f[2]), format!("unknown phone '{}'", f[2])))?;
+            phones.push(TimedPhone::new(prev_end, end, phone));
+            lines.push(n);
+            prev_end = end;
+        }
+    } else {
+        for (n, line) in content_lines(text) {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            if f.len() < 3 {
+                return Err(SourceError::new(
+                    n,
+                    1,
+                    format!("expected 'start end label' (HTK, 100 ns units), found {} fields", f.len()),
+                ));
+            }
+            // HTK times are integers in 100 ns; decimals mean seconds (as some tools write).
+            let divisor = if f[0].contains('.') || f[1].contains('.') { 1.0 } else { 1e7 };
+            let start = number(n, line, f[0], "a start time")? / divisor;
+            let end = number(n, line, f[1], "an end time")? / divisor;
+            let phone = arpabet(f[2])
+                .ok_or_else(|| SourceError::new(n, col_of(line, f[2]), format!("unknown phone '{}'", f[2])))?;
+            phones.push(TimedPhone::new(start, end, phone));
+            lines.push(n);
+        }
+    }
+    Ok((phones, lines))
+}
+
+/// Reads a phoneme file. `fps` is the frame rate of Moho frame numbers (Papagayo's default is
+/// 24); `tier` picks a TextGrid tier by name (default: "phones", else the first interval tier).
+/// Adjacent phones with a gap get no filler; `SIL` is what the file says it is.
+pub fn import_phonemes(
+    text: &str,
+    format: PhonemeFormat,
+    fps: f64,
+    tier: Option<&str>,
+) -> Result<Vec<TimedPhone>, SourceError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let format = match format {
+        // Two columns (time, shape) is Rhubarb's TSV; three is a phone list.
+        PhonemeFormat::Tsv => match content_lines(text).next() {
+            Some((_, l)) if l.split_whitespace().count() == 2 => PhonemeFormat::RhubarbTsv,
+            _ => PhonemeFormat::Tsv,
+        },
+        other => other,
+    };
+    let (phones, lines) = match format {
+        PhonemeFormat::Tsv => parse_tsv(text)?,
+        PhonemeFormat::RhubarbTsv => parse_rhubarb_tsv(text)?,
+        PhonemeFormat::RhubarbJson | PhonemeFormat::Json => parse_json(text)?,
+        PhonemeFormat::RhubarbXml => parse_rhubarb_xml(text)?,
+        PhonemeFormat::MohoDat => {
+            if !(fps.is_finite() && fps > 0.0) {
+                return Err(SourceError::new(1, 1, format!("a frame rate is needed to read Moho frames, got {fps}")));
+            }
+            parse_moho(text, fps)?
+        }
+        PhonemeFormat::TextGrid => parse_textgrid(text, tier)?,
+        PhonemeFormat::Lab => parse_lab(text)?,
+    };
+    check_track(&phones, &lines)?;
+    Ok(phones)
+}
+
+/// Writes a track as TSV (`start_s<TAB>end_s<TAB>PHONE`), our JSON, or a Moho switch file at
+/// `fps`. Other formats are import-only.
+pub fn export_phonemes(phones: &[TimedPhone], format: PhonemeFormat, fps: f64) -> Result<String, String> {
+    let mut out = String::new();
+    match format {
+        PhonemeFormat::Tsv => {
+            for p in phones {
+                let _ = writeln!(out, "{:.3}\t{:.3}\t{}", p.start_secs, p.end_secs, p.phone);
+            }
+        }
+        PhonemeFormat::Json => {
+            let list: Vec<serde_json::Value> = phones
+                .iter()
+                .map(|p| serde_json::json!({ "start": p.start_secs, "end": p.end_secs, "phone": p.phone }))
+                .collect();
+            out = serde_json::to_string_pretty(&serde_json::json!({ "phonemes": list })).map_err(|e| e.to_string())?;
+            out.push('\n');
+        }
+        PhonemeFormat::MohoDat => {
+            if !(fps.is_finite() && fps > 0.0) {
+                return Err(format!("a frame rate is needed to write Moho frames, got {fps}"));
+            }
+            out.push_str("MohoSwitch1\n");
+            let mut last: Option<&str> = None;
+            for p in phones {
+                let v = viseme_for(PhoneAlphabet::Arpabet, &p.phone).unwrap_or(Viseme::Sil);
+                let shape = moho_shape(v);
+                if last != Some(shape) {
+                    let _ = writeln!(out, "{} {}", (p.start_secs * fps).round() as u64 + 1, shape);
+                    last = Some(shape);
+                }
+            }
+        }
+        other => return Err(format!("{other:?} is an import-only format; export TSV, JSON or Moho .dat")),
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn phones(list: &[(f64, f64, &str)]) -> Vec<TimedPhone> {
+        list.iter().map(|(a, b, p)| TimedPhone::new(*a, *b, *p)).collect()
+    }
+
+    #[test]
+    fn plain_tsv_reads_arpabet_with_stress_and_silence_labels() {
+        let got =
+            import_phonemes("# x\n0.0\t0.3\tsil\n0.3 0.4 AH0\n0.4 0.5 sp\n", PhonemeFormat::Tsv, 24.0, None).unwrap();
+        assert_eq!(got, phones(&[(0.0, 0.3, "SIL"), (0.3, 0.4, "AH"), (0.4, 0.5, "SIL")]));
+        let e = import_phonemes("0.0 0.3 SIL\n0.3 x AA\n", PhonemeFormat::Tsv, 24.0, None).unwrap_err();
+        assert_eq!((e.line, e.column), (2, 5));
+        let e = import_phonemes("0.0 0.3 SIL\n0.2 0.4 QQ\n", PhonemeFormat::Tsv, 24.0, None).unwrap_err();
+        assert_eq!((e.line, e.column), (2, 9));
+        assert!(
+            import_phonemes("0.0 0.3 SIL\n0.2 0.4 AA\n", PhonemeFormat::Tsv, 24.0, None)
+                .unwrap_err()
+                .message
+                .contains("before the previous")
+        );
+    }
+
+    #[test]
+    fn rhubarb_tsv_json_and_xml_agree() {
+        let tsv = "0.00\tX\n0.05\tD\n0.27\tC\n0.31\tX\n";
+        let json = r#"{"metadata": {"duration": 0.41}, "mouthCues": [
+            {"start": 0.00, "end": 0.05, "value": "X"}, {"start": 0.05, "end": 0.27, "value": "D"},
+            {"start": 0.27, "end": 0.31, "value": "C"}, {"start": 0.31, "end": 0.41, "value": "X"}]}"#;
+        let xml = r#"<?xml version="1.0" encoding="utf-8"?>
+<rhubarbResult><metadata><duration>0.41</duration></metadata><mouthCues>
+<mouthCue start="0.00" end="0.05">X</mouthCue><mouthCue start="0.05" end="0.27">D</mouthCue>
+<mouthCue start="0.27" end="0.31">C</mouthCue><mouthCue start="0.31" end="0.41">X</mouthCue>
+</mouthCues></rhubarbResult>"#;
+        let a = import_phonemes(tsv, PhonemeFormat::Tsv, 24.0, None).unwrap();
+        let b = import_phonemes(json, PhonemeFormat::Json, 24.0, None).unwrap();
+        let c = import_phonemes(xml, PhonemeFormat::RhubarbXml, 24.0, None).unwrap();
+        assert_eq!(b, phones(&[(0.0, 0.05, "SIL"), (0.05, 0.27, "AA"), (0.27, 0.31, "EH"), (0.31, 0.41, "SIL")]));
+        assert_eq!(c, b);
+        assert_eq!(a[..3], b[..3]);
+        let e = import_phonemes("0.00\tX\n0.05\tQ\n", PhonemeFormat::Tsv, 24.0, None).unwrap_err();
+        assert_eq!((e.line, e.column), (2, 6));
+        let e = import_phonemes(
+            "<a>\n<mouthCue start=\"x\" end=\"1\">A</mouthCue></a>",
+            PhonemeFormat::RhubarbXml,
+            24.0,
+            None,
+        )
+        .unwrap_err();
+        assert_eq!(e.line, 2);
+    }
+
+    #[test]
+    fn moho_switch_files_convert_frames_with_the_frame_rate() {
+        let got = import_phonemes("MohoSwitch1\n1 rest\n13 MBP\n16 AI\n25 rest\n", PhonemeFormat::MohoDat, 24.0, None)
+            .unwrap();
+        assert_eq!(got[1], TimedPhone::new(0.5, 0.625, "M"));
+        assert_eq!(got[2].phone, "AA");
+        let e = import_phonemes("MohoSwitch1\n1 rest\n5 XYZ\n", PhonemeFormat::MohoDat, 24.0, None).unwrap_err();
+        assert_eq!((e.line, e.column), (3, 3));
+        assert!(import_phonemes("1 rest\n", PhonemeFormat::MohoDat, 24.0, None).is_err());
+    }
+
+    const LONG_TEXTGRID: &str = r#"File type = "ooTextFile"
+Object class = "TextGrid"
+
+xmin = 0
+xmax = 0.6
+tiers? <exists>
+size = 2
+item []:
+    item [1]:
+        class = "IntervalTier"
+        name = "words"
+        xmin = 0
+        xmax = 0.6
+        intervals: size = 2
+        intervals [1]:
+            xmin = 0
+            xmax = 0.2
+            text = ""
+        intervals [2]:
+            xmin = 0.2
+            xmax = 0.6
+            text = "hi"
+    item [2]:
+        class = "IntervalTier"
+        name = "phones"
+        xmin = 0
+        xmax = 0.6
+        intervals: size = 3
+        intervals [1]:
+            xmin = 0
+            xmax = 0.2
+            text = ""
+        intervals [2]:
+            xmin = 0.2
+            xmax = 0.35
+            text = "HH"
+        intervals [3]:
+            xmin = 0.35
+            xmax = 0.6
+            text = "AY1"
+"#;
+
+    #[test]
+    fn textgrids_in_long_and_short_form_read_the_phones_tier() {
+        let long = import_phonemes(LONG_TEXTGRID, PhonemeFormat::TextGrid, 24.0, None).unwrap();
+        assert_eq!(long, phones(&[(0.0, 0.2, "SIL"), (0.2, 0.35, "HH"), (0.35, 0.6, "AY")]));
+        let short = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\n0\n0.6\n<exists>\n1\n\"IntervalTier\"\n\"phones\"\n0\n0.6\n3\n0\n0.2\n\"\"\n0.2\n0.35\n\"HH\"\n0.35\n0.6\n\"AY1\"\n";
+        assert_eq!(import_phonemes(short, PhonemeFormat::TextGrid, 24.0, None).unwrap(), long);
+        let e = import_phonemes(&short.replace("\"AY1\"", "\"QQ\""), PhonemeFormat::TextGrid, 24.0, None).unwrap_err();
+        assert_eq!(e.line, 19, "{e}");
+        assert!(
+            import_phonemes(&short[..short.len() - 10], PhonemeFormat::TextGrid, 24.0, None)
+                .unwrap_err()
+                .message
+                .contains("truncated")
+        );
+        let words = import_phonemes(LONG_TEXTGRID, PhonemeFormat::TextGrid, 24.0, Some("nope"));
+        assert!(words.is_err());
+    }
+
+    #[test]
+    fn htk_and_festival_labels() {
+        let htk =
+            import_phonemes("0 2000000 sil\n2000000 3500000 hh\n3500000 6000000 ay\n", PhonemeFormat::Lab, 24.0, None)
+                .unwrap();
+        assert_eq!(htk, phones(&[(0.0, 0.2, "SIL"), (0.2, 0.35, "HH"), (0.35, 0.6, "AY")]));
+        let fest = import_phonemes(
+            "separator ;\nnfields 1\n#\n0.200 125 pau\n0.350 125 hh\n0.600 125 ay\n",
+            PhonemeFormat::Lab,
+            24.0,
+            None,
+        )
+        .unwrap();
+        assert_eq!(fest, htk);
+        let e = import_phonemes("separator ;\n#\n0.2 125 pau\nx 125 hh\n", PhonemeFormat::Lab, 24.0, None).unwrap_err();
+        assert_eq!((e.line, e.column), (4, 1));
+    }
+
+    #[test]
+    fn exports_read_back() {
+        let track = phones(&[(0.0, 0.2, "SIL"), (0.2, 0.35, "HH"), (0.35, 0.6, "AY"), (0.6, 0.7, "M")]);
+        for f in [PhonemeFormat::Tsv, PhonemeFormat::Json] {
+            let text = export_phonemes(&track, f, 24.0).unwrap();
+            assert_eq!(import_phonemes(&text, f, 24.0, None).unwrap(), track, "{f:?}");
+        }
+        let dat = export_phonemes(&track, PhonemeFormat::MohoDat, 24.0).unwrap();
+        assert!(dat.starts_with("MohoSwitch1\n1 rest\n6 etc\n9 AI\n15 MBP\n"), "{dat}");
+        assert!(import_phonemes(&dat, PhonemeFormat::MohoDat, 24.0, None).is_ok());
+        assert!(export_phonemes(&track, PhonemeFormat::TextGrid, 24.0).is_err());
+    }
+}
