@@ -3,9 +3,9 @@
 # Debian packages the project needs (apt-get when run as root, otherwise prints the command).
 # Sourced, not run: `source scripts/setup.sh`.
 
-# Debian packages the build and the tests need. The core (issue #2) needs none beyond the Rust
-# toolchain; later parts (audio, speech, rendering) add theirs here.
-DYNAFEX_DEB_PACKAGES=(${DYNAFEX_DEB_PACKAGES_EXTRA:-})
+# Debian packages the build and the tests need. espeak-ng (loaded at run time by `dynafex say`)
+# is the only one so far; later parts (audio, speech, rendering) add theirs here.
+DYNAFEX_DEB_PACKAGES=(libespeak-ng1 espeak-ng-data ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
 
 dynafex_setup() {
     if ! command -v cargo >/dev/null 2>&1; then

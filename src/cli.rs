@@ -80,6 +80,24 @@ pub enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Make a talking-head clip from text with espeak-ng: DIR/clip.toml, DIR/speech.wav and exact
+    /// phoneme timings, with an emotion over the whole line.
+    Say {
+        /// What to say.
+        text: String,
+        /// Output folder (created if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The emotion: a name ("joy", "mild love") or a vector "x y z w".
+        #[arg(long, default_value = "serenity")]
+        emotion: String,
+        /// Scales the emotion.
+        #[arg(long, default_value_t = 1.0)]
+        intensity: f64,
+        /// espeak-ng voice.
+        #[arg(long, default_value = "en-us")]
+        voice: String,
+    },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
         /// The clip script.
@@ -152,6 +170,9 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
             import_phonemes_cmd(&clip, &file, fps, tier.as_deref(), out)
         }
         Command::ExportPhonemes { clip, output } => export_phonemes_cmd(&clip, &output, out),
+        Command::Say { text, output, emotion, intensity, voice } => {
+            say(&text, &output, &emotion, intensity, &voice, out)
+        }
         Command::Format { clip, output } => {
             let loaded = load_clip(&clip)?;
             let target = output.unwrap_or(clip);
@@ -423,4 +444,117 @@ fn export_phonemes_cmd(clip_path: &Path, output: &Path, out: &mut dyn std::io::W
         crate::speech::export_phonemes(&phones, format, loaded.clip.fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
     crate::clip::io::write_atomic(output, text.as_bytes())?;
     write_out(out, &format!("wrote {} phonemes to {}\n", phones.len(), output.display()))
+}
+
+fn say(
+    text: &str,
+    dir: &Path,
+    emotion: &str,
+    intensity: f64,
+    voice: &str,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    use crate::clip::model::{Clip, EmotionSpec, Episode, PhonemeSegment, PhonemeTrack};
+    use crate::mpeg4::viseme::arpabet_for_espeak_lossy;
+    use crate::speech::tts::{TtsError, synthesize};
+    let numbers: Vec<f64> = emotion.split_whitespace().filter_map(|s| s.parse().ok()).collect();
+    let spec = if numbers.len() == 4 && emotion.split_whitespace().count() == 4 {
+        EmotionSpec::Vector([numbers[0], numbers[1], numbers[2], numbers[3]])
+    } else {
+        parse_name(emotion).map_err(|e| Failure::bad_input(anyhow!("--emotion: {e}")))?;
+        EmotionSpec::Named(emotion.trim().to_string())
+    };
+    let utterance = synthesize(text, voice, 0.3).map_err(|e| match e {
+        TtsError::BadText(_) | TtsError::UnknownVoice(_) => Failure::bad_input(e.into()),
+        _ => Failure::runtime(e.into()),
+    })?;
+    // espeak symbols to ARPAbet; an r-coloured vowel (two phones) splits its time in half.
+    let mut segments = Vec::new();
+    for (a, b, sym) in &utterance.phonemes {
+        let phones = arpabet_for_espeak_lossy(sym);
+        let step = (b - a) / phones.len() as f64;
+        for (k, p) in phones.iter().enumerate() {
+            segments.push(PhonemeSegment(a + k as f64 * step, a + (k + 1) as f64 * step, p.to_string()));
+        }
+    }
+    let duration = utterance.samples.len() as f64 / utterance.sample_rate as f64;
+    let speech: Vec<&PhonemeSegment> = segments.iter().filter(|s| s.2 != "SIL").collect();
+    let (first, last) = match (speech.first(), speech.last()) {
+        (Some(f), Some(l)) => (f.0, l.1),
+        _ => return Err(Failure::bad_input(anyhow!("espeak-ng produced no phonemes for {text:?}"))),
+    };
+    let mut clip = Clip::new(25.0);
+    clip.name = short_name(text);
+    clip.duration_secs = Some((duration * 1000.0).round() / 1000.0);
+    clip.audio = Some("speech.wav".into());
+    // FNV-1a of the text, kept within TOML's signed 64-bit integers.
+    clip.seed = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3)) >> 1;
+    let start = (first - 0.2).max(0.0);
+    let (onset, decay) = (0.3, 0.5);
+    let sustain = (last + 0.3 - start - onset - decay).max(0.0);
+    let mut episode = Episode::at(spec, round_ms(start), onset, round_ms(sustain), decay);
+    episode.intensity = intensity;
+    episode.label = Some(text.trim().to_string());
+    clip.episodes.push(episode);
+    clip.phonemes = PhonemeTrack {
+        segments: segments.into_iter().map(|s| PhonemeSegment(round_ms(s.0), round_ms(s.1), s.2)).collect(),
+        ..PhonemeTrack::default()
+    };
+    // Check the clip synthesises before writing anything.
+    Synthesizer::new(&clip, &clip.phonemes.segments)
+        .with_context(|| format!("the clip made from {text:?} is not valid"))
+        .map_err(Failure::bad_input)?;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create {}", dir.display()))
+        .map_err(Failure::runtime)?;
+    let wav = dir.join("speech.wav");
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: utterance.sample_rate,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    write_atomic_with(&wav, |w| {
+        let mut writer = hound::WavWriter::new(w, spec).map_err(std::io::Error::other)?;
+        for s in &utterance.samples {
+            writer.write_sample(*s).map_err(std::io::Error::other)?;
+        }
+        writer.finalize().map_err(std::io::Error::other)
+    })
+    .map_err(Failure::from)?;
+    let clip_path = dir.join("clip.toml");
+    crate::clip::save_clip(&clip_path, &clip)?;
+    write_out(
+        out,
+        &format!(
+            "wrote {} and {} ({:.2} s, {} phonemes, {})\nexport it with: dynafex export-fap {} -o {}\n",
+            clip_path.display(),
+            wav.display(),
+            duration,
+            clip.phonemes.segments.len(),
+            crate::emotion::name_of(clip.episodes[0].emotion.vector().unwrap_or_default().scaled(intensity as f32)),
+            clip_path.display(),
+            dir.join("clip.fap").display()
+        ),
+    )
+}
+
+/// The first words of a text, at most about 40 characters.
+fn short_name(text: &str) -> String {
+    let mut name = String::new();
+    for word in text.split_whitespace() {
+        if !name.is_empty() && name.len() + word.len() > 40 {
+            name.push_str(" ...");
+            break;
+        }
+        if !name.is_empty() {
+            name.push(' ');
+        }
+        name.push_str(word);
+    }
+    name
+}
+
+fn round_ms(t: f64) -> f64 {
+    (t * 1000.0).round() / 1000.0
 }

@@ -173,3 +173,31 @@ fn phonemes_export_and_import_through_every_writable_format() {
     assert_eq!(std::fs::read_to_string(&clip).unwrap(), text, "a failed import leaves the clip as it was");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn say_makes_a_clip_that_checks_and_exports() {
+    let probe = dynafex(&["say", "probe", "-o", scratch("say-probe").to_str().unwrap()]);
+    if probe.status.code() == Some(1) && stderr(&probe).contains("not installed") {
+        assert!(std::env::var_os("CI").is_none(), "espeak-ng must be installed in CI");
+        eprintln!("skipped: espeak-ng is not installed here");
+        return;
+    }
+    let dir = scratch("say");
+    let o = dynafex(&["say", "I love you, my friend.", "--emotion", "love", "-o", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let clip = dir.join("clip.toml");
+    let o = dynafex(&["check", clip.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&clip).unwrap();
+    assert!(text.contains("emotion = \"love\"") && text.contains("audio = \"speech.wav\""), "{text}");
+    let wav = std::fs::read(dir.join("speech.wav")).unwrap();
+    assert!(wav.starts_with(b"RIFF") && wav.len() > 20_000);
+    let fap = dir.join("clip.fap");
+    let o = dynafex(&["export-fap", clip.to_str().unwrap(), "-o", fap.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = dynafex(&["say", "hello", "--emotion", "hunger", "-o", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = dynafex(&["say", "hello", "--voice", "xx-nope", "-o", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -248,6 +248,35 @@ pub fn arpabet_for_espeak(symbol: &str) -> Option<Vec<&'static str>> {
     ESPEAK_EXTRA.iter().find(|(e, _)| *e == s).map(|(_, a)| vec![*a])
 }
 
+/// ARPAbet for any espeak-ng symbol, never failing: the table first, then the symbol without
+/// stress, length and variant marks, then by its first letter (vowels to their nearest ARPAbet
+/// vowel, anything else to T, a neutral tongue consonant). espeak emits more symbols than any
+/// table lists (language variants, rare vowels), and text to speech must not fail on one.
+pub fn arpabet_for_espeak_lossy(symbol: &str) -> Vec<&'static str> {
+    if let Some(p) = arpabet_for_espeak(symbol) {
+        return p;
+    }
+    let core: String = symbol
+        .trim()
+        .trim_start_matches(['\'', ','])
+        .trim_end_matches(|c: char| c == ':' || c == '#' || c == '/' || c.is_ascii_digit())
+        .to_string();
+    if let Some(p) = arpabet_for_espeak(&core) {
+        return p;
+    }
+    let phone = match core.chars().next() {
+        None | Some('_') => "SIL",
+        Some('a' | 'A') => "AA",
+        Some('e' | 'E') => "EH",
+        Some('i' | 'I' | 'y' | 'Y') => "IH",
+        Some('o' | 'O' | '0') => "AO",
+        Some('u' | 'U') => "UH",
+        Some('@' | '3' | 'V') => "AH",
+        Some(_) => "T",
+    };
+    vec![phone]
+}
+
 /// The viseme of a symbol in any supported alphabet.
 pub fn viseme_for(alphabet: PhoneAlphabet, symbol: &str) -> Option<Viseme> {
     match alphabet {
@@ -295,6 +324,18 @@ mod tests {
             for p in phones {
                 assert!(viseme_for_arpabet(p).is_some(), "{p}");
             }
+        }
+    }
+
+    #[test]
+    fn unknown_espeak_symbols_still_get_a_phone() {
+        assert_eq!(arpabet_for_espeak_lossy("A@"), vec!["AA", "R"]);
+        assert_eq!(arpabet_for_espeak_lossy("'i:"), vec!["IY"]);
+        assert_eq!(arpabet_for_espeak_lossy("aI@"), vec!["AA"]);
+        assert_eq!(arpabet_for_espeak_lossy("l/"), vec!["L"]);
+        assert_eq!(arpabet_for_espeak_lossy("x"), vec!["T"]);
+        for p in ["a:", "e#", "o@2", "_!", "?"] {
+            assert!(arpabet_for_espeak_lossy(p).iter().all(|a| viseme_for_arpabet(a).is_some()), "{p}");
         }
     }
 

@@ -3,5 +3,6 @@
 //! forced alignment will live here too.
 
 pub mod phoneme_files;
+pub mod tts;
 
 pub use phoneme_files::{PhonemeFormat, TimedPhone, export_phonemes, import_phonemes};
