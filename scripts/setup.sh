@@ -3,9 +3,10 @@
 # Debian packages the project needs (apt-get when run as root, otherwise prints the command).
 # Sourced, not run: `source scripts/setup.sh`.
 
-# Debian packages the build and the tests need. espeak-ng (loaded at run time by `dynafex say`)
-# is the only one so far; later parts (audio, speech, rendering) add theirs here.
-DYNAFEX_DEB_PACKAGES=(libespeak-ng1 espeak-ng-data ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
+# Debian packages the build and the tests need. espeak-ng (text to speech, `dynafex say`) and
+# PocketSphinx with its US English model (`dynafex lipsync`) are loaded at run time, so the
+# crate builds without them; the tests and the app use them. Rendering adds its own later.
+DYNAFEX_DEB_PACKAGES=(libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
 
 dynafex_setup() {
     if ! command -v cargo >/dev/null 2>&1; then

@@ -98,6 +98,34 @@ pub enum Command {
         #[arg(long, default_value = "en-us")]
         voice: String,
     },
+    /// Timed phonemes from speech with PocketSphinx: forced alignment of a transcript, or phone
+    /// recognition without one. Writes TSV (start_s end_s PHONE), JSON or Moho .dat.
+    Lipsync {
+        /// WAV, MP3, Ogg Vorbis or FLAC.
+        audio: PathBuf,
+        /// The transcript.
+        #[arg(long, conflicts_with = "text_file")]
+        text: Option<String>,
+        /// A file holding the transcript.
+        #[arg(long)]
+        text_file: Option<PathBuf>,
+        /// Output .tsv, .json or .dat (written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Frame rate of a .dat output.
+        #[arg(long, default_value_t = 24.0)]
+        fps: f64,
+    },
+    /// Score lip-sync against ground truth: every sNN.wav under DIR with sNN.arpa.tsv (and
+    /// sNN.txt for the transcript mode). Prints frame accuracy in viseme space, silence accuracy,
+    /// median boundary error and real-time factor.
+    EvalLipsync {
+        /// The evaluation folder.
+        dir: PathBuf,
+        /// transcript (forced alignment), phones (recognition) or both.
+        #[arg(long, default_value = "both")]
+        mode: String,
+    },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
         /// The clip script.
@@ -173,6 +201,10 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::Say { text, output, emotion, intensity, voice } => {
             say(&text, &output, &emotion, intensity, &voice, out)
         }
+        Command::Lipsync { audio, text, text_file, output, fps } => {
+            lipsync_cmd(&audio, text, text_file.as_deref(), &output, fps, out)
+        }
+        Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::Format { clip, output } => {
             let loaded = load_clip(&clip)?;
             let target = output.unwrap_or(clip);
@@ -557,4 +589,114 @@ fn short_name(text: &str) -> String {
 
 fn round_ms(t: f64) -> f64 {
     (t * 1000.0).round() / 1000.0
+}
+
+fn run_lipsync(samples: &[f32], transcript: Option<&str>) -> Result<Vec<crate::speech::TimedPhone>, Failure> {
+    use crate::speech::sphinx::SphinxError;
+    let result = match transcript {
+        Some(t) => crate::speech::align::align(samples, t),
+        None => crate::speech::align::recognize(samples),
+    };
+    result.map_err(|e| match e {
+        SphinxError::NotInstalled(_) => Failure::runtime(e.into()),
+        _ => Failure::bad_input(e.into()),
+    })
+}
+
+fn lipsync_cmd(
+    audio: &Path,
+    text: Option<String>,
+    text_file: Option<&Path>,
+    output: &Path,
+    fps: f64,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    let format = phoneme_format(output)?;
+    let transcript = match (text, text_file) {
+        (Some(t), _) => Some(t),
+        (None, Some(f)) => Some(read_text(f)?),
+        (None, None) => None,
+    };
+    let started = std::time::Instant::now();
+    let samples = crate::speech::audio::read_for_analysis(audio).map_err(|e| match e {
+        crate::speech::audio::AudioError::Io { .. } => Failure::runtime(e.into()),
+        _ => Failure::bad_input(e.into()),
+    })?;
+    let phones = run_lipsync(&samples, transcript.as_deref())?;
+    let text = crate::speech::export_phonemes(&phones, format, fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
+    crate::clip::io::write_atomic(output, text.as_bytes())?;
+    let secs = samples.len() as f64 / crate::speech::audio::ANALYSIS_RATE as f64;
+    let rtf = started.elapsed().as_secs_f64() / secs.max(1e-9);
+    write_out(
+        out,
+        &format!("wrote {} phonemes for {secs:.2} s of audio to {} (RTF {rtf:.3})\n", phones.len(), output.display()),
+    )
+}
+
+fn eval_lipsync_cmd(dir: &Path, mode: &str, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::speech::eval::{Score, score};
+    let modes: Vec<bool> = match mode {
+        "transcript" => vec![true],
+        "phones" => vec![false],
+        "both" => vec![true, false],
+        other => return Err(Failure::bad_input(anyhow!("--mode {other}: expected transcript, phones or both"))),
+    };
+    let mut wavs = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let entries =
+            std::fs::read_dir(&d).with_context(|| format!("cannot read {}", d.display())).map_err(Failure::runtime)?;
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "wav") {
+                let truth = p.with_extension("arpa.tsv");
+                if truth.exists() {
+                    wavs.push(p);
+                }
+            }
+        }
+    }
+    wavs.sort();
+    if wavs.is_empty() {
+        return Err(Failure::bad_input(anyhow!("{}: no sNN.wav with a sNN.arpa.tsv beside it", dir.display())));
+    }
+    let mut report = String::from(
+        "| mode | set | files | viseme frame accuracy | silence accuracy | median boundary error (ms) | RTF |\n|---|---|---|---|---|---|---|\n",
+    );
+    for with_text in modes {
+        let mode_name = if with_text { "transcript" } else { "phones" };
+        let mut groups: std::collections::BTreeMap<String, (Score, f64, f64, usize)> = Default::default();
+        for wav in &wavs {
+            let truth_text = read_text(&wav.with_extension("arpa.tsv"))?;
+            let truth = crate::speech::import_phonemes(&truth_text, crate::speech::PhonemeFormat::Tsv, 100.0, None)
+                .map_err(|e| Failure::bad_input(e.with_path(&wav.with_extension("arpa.tsv")).into()))?;
+            let transcript = if with_text { Some(read_text(&wav.with_extension("txt"))?) } else { None };
+            let started = std::time::Instant::now();
+            let samples = crate::speech::audio::read_for_analysis(wav).map_err(|e| Failure::bad_input(e.into()))?;
+            let hyp = run_lipsync(&samples, transcript.as_deref())?;
+            let elapsed = started.elapsed().as_secs_f64();
+            let s = score(&truth, &hyp);
+            let set =
+                wav.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            for key in [set, "pooled".to_string()] {
+                let g = groups.entry(key).or_default();
+                g.0.add(&s);
+                g.1 += elapsed;
+                g.2 += samples.len() as f64 / 16_000.0;
+                g.3 += 1;
+            }
+        }
+        for (set, (s, secs, audio, files)) in &groups {
+            report.push_str(&format!(
+                "| {mode_name} | {set} | {files} | {:.3} | {:.3} | {:.0} | {:.3} |\n",
+                s.accuracy(),
+                s.silence_accuracy(),
+                s.median_boundary_error_secs() * 1000.0,
+                secs / audio.max(1e-9)
+            ));
+        }
+    }
+    write_out(out, &report)
 }

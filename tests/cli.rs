@@ -201,3 +201,28 @@ fn say_makes_a_clip_that_checks_and_exports() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn lipsync_writes_a_tsv_covering_the_whole_file() {
+    let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/espeak/s03.wav");
+    if !wav.exists() {
+        return;
+    }
+    let dir = scratch("lipsync");
+    let out = dir.join("s03.tsv");
+    let text = std::fs::read_to_string(wav.with_extension("txt")).unwrap();
+    let o = dynafex(&["lipsync", wav.to_str().unwrap(), "--text", &text, "-o", out.to_str().unwrap()]);
+    if o.status.code() == Some(1) && stderr(&o).contains("not installed") {
+        assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+        return;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let tsv = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<&str>> = tsv.lines().map(|l| l.split('\t').collect()).collect();
+    assert!(rows.iter().all(|r| r.len() == 3 && r[2].chars().all(|c| c.is_ascii_uppercase())), "{tsv}");
+    assert_eq!(rows[0][0], "0.000");
+    assert_eq!(rows.last().unwrap()[2], "SIL");
+    let o = dynafex(&["lipsync", "/nonexistent.wav", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

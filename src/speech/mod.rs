@@ -2,8 +2,11 @@
 //! Pure: text in, timed phones out (no audio device, no UI). Audio decoding, recognition and
 //! forced alignment will live here too.
 
+pub mod align;
 pub mod audio;
+pub mod eval;
 pub mod phoneme_files;
+pub mod sphinx;
 pub mod tts;
 
 pub use phoneme_files::{PhonemeFormat, TimedPhone, export_phonemes, import_phonemes};

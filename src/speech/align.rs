@@ -1,0 +1,391 @@
+//! Lip-sync from audio: timed ARPAbet phones from speech, with PocketSphinx.
+//!
+//! With a transcript: forced alignment. The words are normalised (numbers spelt out, "7:15" as
+//! "seven fifteen"), each gets its CMU-dictionary pronunciations, or letter-to-sound from
+//! espeak-ng when it is not in the dictionary, or a rough spelling-based guess without espeak;
+//! a JSGF grammar whose words are single phones spells out the alternatives with optional silence
+//! between words and at both ends, and the decoder finds the best path through it.
+//! Without a transcript: phone recognition with the allphone search and the phonetic language
+//! model. Both decode the whole utterance at once with `-remove_silence no`, so frames stay audio
+//! time (shared/reference/speech.md).
+
+use super::phoneme_files::TimedPhone;
+use super::sphinx::{Decoder, MODEL_DIR, Segment, SphinxError};
+use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+/// The CMU dictionary: word -> pronunciations (ARPAbet, stress removed).
+fn cmudict() -> &'static HashMap<String, Vec<Vec<String>>> {
+    static DICT: OnceLock<HashMap<String, Vec<Vec<String>>>> = OnceLock::new();
+    DICT.get_or_init(|| {
+        let mut map: HashMap<String, Vec<Vec<String>>> = HashMap::new();
+        let Ok(text) = std::fs::read_to_string(format!("{MODEL_DIR}/cmudict-en-us.dict")) else {
+            return map;
+        };
+        for line in text.lines() {
+            let mut parts = line.split_whitespace();
+            let Some(word) = parts.next() else { continue };
+            let word = word.split('(').next().unwrap_or(word).to_string();
+            let pron: Vec<String> = parts.map(normalize_arpabet).collect();
+            if !pron.is_empty() {
+                map.entry(word).or_default().push(pron);
+            }
+        }
+        map
+    })
+}
+
+const ONES: [&str; 20] = [
+    "zero",
+    "one",
+    "two",
+    "three",
+    "four",
+    "five",
+    "six",
+    "seven",
+    "eight",
+    "nine",
+    "ten",
+    "eleven",
+    "twelve",
+    "thirteen",
+    "fourteen",
+    "fifteen",
+    "sixteen",
+    "seventeen",
+    "eighteen",
+    "nineteen",
+];
+const TENS: [&str; 10] = ["", "", "twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety"];
+
+/// English words for a whole number below a billion.
+pub fn number_words(n: u64) -> Vec<String> {
+    fn below_thousand(n: u64, out: &mut Vec<String>) {
+        if n >= 100 {
+            out.push(ONES[(n / 100) as usize].to_string());
+            out.push("hundred".into());
+        }
+        let r = n % 100;
+        if r >= 20 {
+            out.push(TENS[(r / 10) as usize].to_string());
+            if !r.is_multiple_of(10) {
+                out.push(ONES[(r % 10) as usize].to_string());
+            }
+        } else if r > 0 || n == 0 {
+            out.push(ONES[r as usize].to_string());
+        }
+    }
+    let mut out = Vec::new();
+    if n >= 1_000_000_000 {
+        return n.to_string().chars().filter_map(|c| c.to_digit(10)).map(|d| ONES[d as usize].to_string()).collect();
+    }
+    for (scale, name) in [(1_000_000, "million"), (1_000, "thousand")] {
+        if n >= scale && !(n / scale).is_multiple_of(1000) {
+            below_thousand((n / scale) % 1000, &mut out);
+            out.push(name.into());
+        }
+    }
+    if !n.is_multiple_of(1000) || n == 0 {
+        below_thousand(n % 1000, &mut out);
+    }
+    out
+}
+
+/// The words of a transcript as the dictionary spells them: lower case, punctuation dropped
+/// (apostrophes kept), numbers spelt out, times ("7:15") read as two numbers.
+pub fn transcript_words(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for raw in text.split(|c: char| c.is_whitespace() || c == '-' || c == '/') {
+        let token: String = raw.chars().filter(|c| c.is_alphanumeric() || *c == '\'' || *c == ':').collect();
+        let token = token.trim_matches('\'').to_lowercase();
+        if token.is_empty() {
+            continue;
+        }
+        for part in token.split(':').filter(|p| !p.is_empty()) {
+            let digits: String = part.chars().take_while(|c| c.is_ascii_digit()).collect();
+            if !digits.is_empty() {
+                if let Ok(n) = digits.parse::<u64>() {
+                    out.extend(number_words(n));
+                }
+                let rest = &part[digits.len()..];
+                if !rest.is_empty() && !matches!(rest, "st" | "nd" | "rd" | "th" | "s") {
+                    out.push(rest.to_string());
+                }
+            } else {
+                out.push(part.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// Pronunciations of a word: the dictionary, else espeak-ng, else a spelling-based guess.
+pub fn pronunciations(word: &str) -> Vec<Vec<String>> {
+    if let Some(p) = cmudict().get(word) {
+        return p.clone();
+    }
+    if let Ok(u) = super::tts::synthesize(word, "en-us", 0.0) {
+        let phones: Vec<String> = u
+            .phonemes
+            .iter()
+            .flat_map(|(_, _, s)| arpabet_for_espeak_lossy(s))
+            .filter(|p| *p != "SIL")
+            .map(String::from)
+            .collect();
+        if !phones.is_empty() {
+            return vec![phones];
+        }
+    }
+    // No espeak: one phone per letter group, crude but never a failure.
+    let guess: Vec<String> = word
+        .chars()
+        .filter(|c| c.is_alphabetic())
+        .map(|c| {
+            match c {
+                'a' => "AE",
+                'e' => "EH",
+                'i' | 'y' => "IH",
+                'o' => "AA",
+                'u' => "AH",
+                'b' => "B",
+                'c' | 'k' | 'q' => "K",
+                'd' => "D",
+                'f' => "F",
+                'g' => "G",
+                'h' => "HH",
+                'j' => "JH",
+                'l' => "L",
+                'm' => "M",
+                'n' => "N",
+                'p' => "P",
+                'r' => "R",
+                's' => "S",
+                't' => "T",
+                'v' => "V",
+                'w' => "W",
+                'x' => "K",
+                'z' => "Z",
+                _ => "AH",
+            }
+            .to_string()
+        })
+        .collect();
+    vec![if guess.is_empty() { vec!["AH".to_string()] } else { guess }]
+}
+
+/// A dictionary in which every phone is a one-phone word (lower case), written once.
+fn phone_dictionary() -> Result<&'static PathBuf, SphinxError> {
+    static PATH: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    PATH.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("dynafex-sphinx-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+        let path = dir.join("phones.dict");
+        let mut text = String::new();
+        for (p, _) in ARPABET.iter().filter(|(p, _)| *p != "SIL") {
+            text.push_str(&format!("{} {}\n", p.to_lowercase(), p));
+        }
+        text.push_str("sil SIL\n");
+        std::fs::write(&path, text).map_err(|e| e.to_string())?;
+        Ok(path)
+    })
+    .as_ref()
+    .map_err(|e| SphinxError::Config(format!("cannot write the phone dictionary: {e}")))
+}
+
+/// The JSGF grammar of a transcript's pronunciations.
+pub fn alignment_grammar(words: &[String]) -> String {
+    let mut body = String::from("[ sil ]");
+    for w in words {
+        let alts: Vec<String> = pronunciations(w)
+            .iter()
+            .map(|p| p.iter().map(|x| x.to_lowercase()).collect::<Vec<_>>().join(" "))
+            .collect();
+        body.push_str(&format!(" ( {} ) [ sil ]", alts.join(" | ")));
+    }
+    format!("#JSGF V1.0;\ngrammar align;\npublic <utterance> = {body};\n")
+}
+
+fn to_i16(samples: &[f32]) -> Vec<i16> {
+    samples.iter().map(|x| (x.clamp(-1.0, 1.0) * 32767.0) as i16).collect()
+}
+
+/// Turns decoder segments into a contiguous track over [0, duration]: phones as ARPAbet, noise
+/// and fillers as SIL, gaps filled with SIL, neighbouring silences merged.
+fn segments_to_track(segments: &[Segment], duration_secs: f64) -> Vec<TimedPhone> {
+    let mut out: Vec<TimedPhone> = Vec::new();
+    let mut push = |start: f64, end: f64, phone: &str| {
+        if end - start < 1e-6 {
+            return;
+        }
+        if let Some(last) = out.last_mut()
+            && last.phone == phone
+            && phone == "SIL"
+        {
+            last.end_secs = end;
+            return;
+        }
+        out.push(TimedPhone { start_secs: start, end_secs: end, phone: phone.to_string() });
+    };
+    let mut t = 0.0;
+    for s in segments {
+        let start = (s.start_frame.max(0) as f64 * 0.01).min(duration_secs);
+        let end = ((s.end_frame + 1).max(0) as f64 * 0.01).min(duration_secs);
+        if start > t {
+            push(t, start, "SIL");
+        }
+        let upper = normalize_arpabet(&s.word);
+        let phone = if ARPABET.iter().any(|(p, _)| *p == upper) { upper } else { "SIL".to_string() };
+        let start = start.max(t);
+        push(start, end, &phone);
+        t = t.max(end);
+    }
+    if t < duration_secs {
+        push(t, duration_secs, "SIL");
+    }
+    out
+}
+
+/// Forced alignment of `transcript` to 16 kHz mono `samples`.
+pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
+    let words = transcript_words(transcript);
+    let duration = samples.len() as f64 / 16_000.0;
+    if words.is_empty() {
+        return recognize(samples);
+    }
+    let dict = phone_dictionary()?;
+    let dict = dict.to_string_lossy().into_owned();
+    let grammar = alignment_grammar(&words);
+    let pcm = to_i16(samples);
+    // The default beams, then wide ones: a grammar path the pruning lost is found again.
+    for (beam, wbeam) in [("1e-48", "7e-29"), ("1e-80", "1e-60")] {
+        let mut decoder = Decoder::new(&[
+            ("-dict", &dict),
+            ("-remove_silence", "no"),
+            ("-samprate", "16000"),
+            ("-beam", beam),
+            ("-pbeam", beam),
+            ("-wbeam", wbeam),
+        ])?;
+        decoder.set_jsgf("align", &grammar)?;
+        let segments = decoder.decode(&pcm)?;
+        if segments.iter().any(|s| ARPABET.iter().any(|(p, _)| *p != "SIL" && *p == normalize_arpabet(&s.word))) {
+            return Ok(segments_to_track(&segments, duration));
+        }
+    }
+    Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))
+}
+
+/// Phone recognition without a transcript (allphone search).
+pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
+    let lm = format!("{MODEL_DIR}/en-us-phone.lm.bin");
+    let mut decoder = Decoder::new(&[
+        ("-allphone", &lm),
+        ("-backtrace", "yes"),
+        ("-beam", "1e-10"),
+        ("-pbeam", "1e-10"),
+        ("-lw", "2.0"),
+        ("-remove_silence", "no"),
+        ("-samprate", "16000"),
+    ])?;
+    let segments = decoder.decode(&to_i16(samples))?;
+    Ok(segments_to_track(&segments, samples.len() as f64 / 16_000.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_and_times_are_spelt_out() {
+        assert_eq!(number_words(0), vec!["zero"]);
+        assert_eq!(number_words(42), vec!["forty", "two"]);
+        assert_eq!(number_words(1015), vec!["one", "thousand", "fifteen"]);
+        assert_eq!(number_words(300_000), vec!["three", "hundred", "thousand"]);
+        assert_eq!(
+            transcript_words("Meet me at 7:15, bring 3 tickets!"),
+            vec!["meet", "me", "at", "seven", "fifteen", "bring", "three", "tickets"]
+        );
+        assert_eq!(transcript_words("It's the 3rd time."), vec!["it's", "the", "three", "time"]);
+    }
+
+    #[test]
+    fn segments_become_a_contiguous_track() {
+        let segs = vec![
+            Segment { word: "sil".into(), start_frame: 0, end_frame: 29 },
+            Segment { word: "hh".into(), start_frame: 30, end_frame: 35 },
+            Segment { word: "(NULL)".into(), start_frame: 36, end_frame: 35 },
+            Segment { word: "ay".into(), start_frame: 38, end_frame: 60 },
+            Segment { word: "+NSN+".into(), start_frame: 61, end_frame: 70 },
+        ];
+        let track = segments_to_track(&segs, 0.8);
+        let phones: Vec<&str> = track.iter().map(|p| p.phone.as_str()).collect();
+        assert_eq!(phones, vec!["SIL", "HH", "SIL", "AY", "SIL"]);
+        assert_eq!(track[0].start_secs, 0.0);
+        assert!((track.last().unwrap().end_secs - 0.8).abs() < 1e-9);
+        assert!(track.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
+    }
+
+    fn eval_file(name: &str) -> Option<(Vec<f32>, String, Vec<TimedPhone>)> {
+        let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev").join(name);
+        let wav = base.with_extension("wav");
+        if !wav.exists() {
+            return None;
+        }
+        let samples = crate::speech::audio::read_for_analysis(&wav).ok()?;
+        let text = std::fs::read_to_string(base.with_extension("txt")).ok()?;
+        let truth_text = std::fs::read_to_string(base.with_extension("arpa.tsv")).ok()?;
+        let truth = crate::speech::import_phonemes(&truth_text, crate::speech::PhonemeFormat::Tsv, 100.0, None).ok()?;
+        Some((samples, text, truth))
+    }
+
+    fn recogniser_or_skip() -> bool {
+        if super::super::sphinx::available() {
+            return true;
+        }
+        assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+        eprintln!("skipped: PocketSphinx is not installed here");
+        false
+    }
+
+    #[test]
+    fn alignment_follows_the_transcript_and_recognition_works_without_one() {
+        if !recogniser_or_skip() {
+            return;
+        }
+        let Some((samples, text, truth)) = eval_file("festival_kal/s02") else { return };
+        let aligned = align(&samples, &text).unwrap();
+        let s = crate::speech::eval::score(&truth, &aligned);
+        assert!(s.accuracy() > 0.8, "aligned accuracy {}", s.accuracy());
+        assert!(s.median_boundary_error_secs() < 0.03);
+        let recognised = recognize(&samples).unwrap();
+        let r = crate::speech::eval::score(&truth, &recognised);
+        assert!(r.accuracy() > 0.55, "recognised accuracy {}", r.accuracy());
+        // The track covers the whole file, contiguously.
+        assert_eq!(aligned.first().map(|p| p.start_secs), Some(0.0));
+        assert!((aligned.last().unwrap().end_secs - samples.len() as f64 / 16_000.0).abs() < 1e-6);
+        assert!(aligned.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_transcript_with_unknown_words_and_numbers_still_aligns() {
+        if !recogniser_or_skip() {
+            return;
+        }
+        let Some((samples, _, _)) = eval_file("espeak/s01") else { return };
+        // Not what is said, but alignable: out-of-dictionary words get a pronunciation.
+        let track = align(&samples, "The birchwoodx canoe slid on 2 smooth planks.").unwrap();
+        assert!(track.iter().filter(|p| p.phone != "SIL").count() > 15);
+    }
+
+    #[test]
+    fn the_grammar_spells_out_alternative_pronunciations() {
+        if cmudict().is_empty() {
+            return; // no dictionary on this machine (CI installs pocketsphinx-en-us)
+        }
+        let g = alignment_grammar(&["a".to_string(), "birch".to_string()]);
+        assert!(g.contains("( ah | ey ) [ sil ]") && g.contains("( b er ch ) [ sil ]"), "{g}");
+    }
+}

@@ -1,0 +1,216 @@
+//! PocketSphinx (Debian's 0.8+5prealpha: `libpocketsphinx.so.3`, `libsphinxbase.so.3`, the
+//! `pocketsphinx-en-us` model), loaded at run time behind a small safe wrapper: a `Decoder` built
+//! from command-line style options, fed 16 kHz mono audio as one utterance, giving timed segments.
+//! Loading at run time keeps the crate building on machines without it.
+#![allow(unsafe_code)] // FFI to PocketSphinx: every unsafe block states what it relies on.
+
+use libloading::Library;
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::sync::OnceLock;
+use thiserror::Error;
+
+/// Where Debian's package puts the US English model.
+pub const MODEL_DIR: &str = "/usr/share/pocketsphinx/model/en-us";
+
+/// Errors of the recogniser.
+#[derive(Debug, Error)]
+pub enum SphinxError {
+    /// The library or model is missing.
+    #[error(
+        "PocketSphinx is not installed ({0}); install it with: sudo apt-get install libpocketsphinx3 pocketsphinx-en-us"
+    )]
+    NotInstalled(String),
+    /// The options were refused.
+    #[error("PocketSphinx refused its configuration: {0}")]
+    Config(String),
+    /// A grammar or search could not be set.
+    #[error("PocketSphinx could not set up the search: {0}")]
+    Search(String),
+    /// Decoding failed.
+    #[error("PocketSphinx failed to decode: {0}")]
+    Decode(String),
+}
+
+/// One recognised segment: a word of the search (a phone, in our searches) and its frames
+/// (10 ms each, end inclusive).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// The word.
+    pub word: String,
+    /// First frame.
+    pub start_frame: i32,
+    /// Last frame (inclusive).
+    pub end_frame: i32,
+}
+
+struct Api {
+    _sphinxbase: Library,
+    _pocketsphinx: Library,
+    ps_args: unsafe extern "C" fn() -> *const c_void,
+    cmd_ln_parse_r: unsafe extern "C" fn(*mut c_void, *const c_void, i32, *mut *mut c_char, i32) -> *mut c_void,
+    cmd_ln_free_r: unsafe extern "C" fn(*mut c_void) -> c_int,
+    ps_init: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
+    ps_free: unsafe extern "C" fn(*mut c_void) -> c_int,
+    ps_set_jsgf_string: unsafe extern "C" fn(*mut c_void, *const c_char, *const c_char) -> c_int,
+    ps_set_search: unsafe extern "C" fn(*mut c_void, *const c_char) -> c_int,
+    ps_start_utt: unsafe extern "C" fn(*mut c_void) -> c_int,
+    ps_process_raw: unsafe extern "C" fn(*mut c_void, *const i16, usize, c_int, c_int) -> c_int,
+    ps_end_utt: unsafe extern "C" fn(*mut c_void) -> c_int,
+    ps_seg_iter: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
+    ps_seg_next: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
+    ps_seg_word: unsafe extern "C" fn(*mut c_void) -> *const c_char,
+    ps_seg_frames: unsafe extern "C" fn(*mut c_void, *mut c_int, *mut c_int),
+}
+
+fn api() -> Result<&'static Api, SphinxError> {
+    static API: OnceLock<Result<Api, String>> = OnceLock::new();
+    API.get_or_init(|| {
+        // SAFETY: loading the libraries runs their constructors only; each symbol is looked up
+        // with the signature pocketsphinx.h / cmd_ln.h / err.h declare for it, and the function
+        // pointers stay valid because the libraries are kept in the same struct.
+        unsafe {
+            let sphinxbase = Library::new("libsphinxbase.so.3").map_err(|e| e.to_string())?;
+            let pocketsphinx = Library::new("libpocketsphinx.so.3").map_err(|e| e.to_string())?;
+            macro_rules! sym {
+                ($lib:expr, $name:literal) => {
+                    *$lib.get(concat!($name, "\0").as_bytes()).map_err(|e| e.to_string())?
+                };
+            }
+            let err_set_logfp: unsafe extern "C" fn(*mut c_void) -> *mut c_void = sym!(sphinxbase, "err_set_logfp");
+            err_set_logfp(std::ptr::null_mut());
+            let api = Api {
+                ps_args: sym!(pocketsphinx, "ps_args"),
+                cmd_ln_parse_r: sym!(sphinxbase, "cmd_ln_parse_r"),
+                cmd_ln_free_r: sym!(sphinxbase, "cmd_ln_free_r"),
+                ps_init: sym!(pocketsphinx, "ps_init"),
+                ps_free: sym!(pocketsphinx, "ps_free"),
+                ps_set_jsgf_string: sym!(pocketsphinx, "ps_set_jsgf_string"),
+                ps_set_search: sym!(pocketsphinx, "ps_set_search"),
+                ps_start_utt: sym!(pocketsphinx, "ps_start_utt"),
+                ps_process_raw: sym!(pocketsphinx, "ps_process_raw"),
+                ps_end_utt: sym!(pocketsphinx, "ps_end_utt"),
+                ps_seg_iter: sym!(pocketsphinx, "ps_seg_iter"),
+                ps_seg_next: sym!(pocketsphinx, "ps_seg_next"),
+                ps_seg_word: sym!(pocketsphinx, "ps_seg_word"),
+                ps_seg_frames: sym!(pocketsphinx, "ps_seg_frames"),
+                _sphinxbase: sphinxbase,
+                _pocketsphinx: pocketsphinx,
+            };
+            Ok(api)
+        }
+    })
+    .as_ref()
+    .map_err(|e| SphinxError::NotInstalled(e.clone()))
+}
+
+/// Whether the library and the model are present.
+pub fn available() -> bool {
+    api().is_ok() && std::path::Path::new(MODEL_DIR).join("en-us").is_dir()
+}
+
+/// A configured decoder. Not shared between threads; make one per job.
+pub struct Decoder {
+    api: &'static Api,
+    config: *mut c_void,
+    ps: *mut c_void,
+}
+
+// SAFETY: a decoder is used by one thread at a time (methods take &mut self); PocketSphinx keeps
+// no thread-local state in it.
+unsafe impl Send for Decoder {}
+
+impl Decoder {
+    /// A decoder from `-name value` options (the model path is added when absent).
+    pub fn new(options: &[(&str, &str)]) -> Result<Decoder, SphinxError> {
+        let api = api()?;
+        if !std::path::Path::new(MODEL_DIR).join("en-us").is_dir() {
+            return Err(SphinxError::NotInstalled(format!("no acoustic model in {MODEL_DIR}")));
+        }
+        let mut args: Vec<CString> = vec![CString::new("dynafex").map_err(|e| SphinxError::Config(e.to_string()))?];
+        let mut add = |k: &str, v: &str| -> Result<(), SphinxError> {
+            args.push(CString::new(k).map_err(|e| SphinxError::Config(e.to_string()))?);
+            args.push(CString::new(v).map_err(|e| SphinxError::Config(e.to_string()))?);
+            Ok(())
+        };
+        if !options.iter().any(|(k, _)| *k == "-hmm") {
+            add("-hmm", &format!("{MODEL_DIR}/en-us"))?;
+        }
+        for (k, v) in options {
+            add(k, v)?;
+        }
+        let mut argv: Vec<*mut c_char> = args.iter().map(|a| a.as_ptr() as *mut c_char).collect();
+        // SAFETY: argv points at NUL-terminated strings that outlive the call (cmd_ln copies
+        // them); ps_args returns the static option table.
+        let config = unsafe {
+            (api.cmd_ln_parse_r)(std::ptr::null_mut(), (api.ps_args)(), argv.len() as i32, argv.as_mut_ptr(), 1)
+        };
+        if config.is_null() {
+            return Err(SphinxError::Config(format!("{options:?}")));
+        }
+        // SAFETY: config is a valid cmd_ln_t; ps_init takes its own reference.
+        let ps = unsafe { (api.ps_init)(config) };
+        if ps.is_null() {
+            // SAFETY: config came from cmd_ln_parse_r and is freed once.
+            unsafe { (api.cmd_ln_free_r)(config) };
+            return Err(SphinxError::Config("ps_init failed (missing model files?)".into()));
+        }
+        Ok(Decoder { api, config, ps })
+    }
+
+    /// Adds a JSGF grammar search under `name` and makes it active.
+    pub fn set_jsgf(&mut self, name: &str, jsgf: &str) -> Result<(), SphinxError> {
+        let name_c = CString::new(name).map_err(|e| SphinxError::Search(e.to_string()))?;
+        let jsgf_c = CString::new(jsgf).map_err(|e| SphinxError::Search(e.to_string()))?;
+        // SAFETY: self.ps is a live decoder; the strings are NUL-terminated and copied.
+        unsafe {
+            if (self.api.ps_set_jsgf_string)(self.ps, name_c.as_ptr(), jsgf_c.as_ptr()) != 0 {
+                return Err(SphinxError::Search("the grammar was refused".into()));
+            }
+            if (self.api.ps_set_search)(self.ps, name_c.as_ptr()) != 0 {
+                return Err(SphinxError::Search(format!("cannot activate search {name}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Decodes 16 kHz mono samples as one utterance and returns the best path's segments.
+    pub fn decode(&mut self, samples: &[i16]) -> Result<Vec<Segment>, SphinxError> {
+        let mut out = Vec::new();
+        // SAFETY: self.ps is a live decoder; `samples` is valid for its length during the call;
+        // the segment iterator is walked to its end (which frees it) or freed explicitly, and
+        // each word pointer is copied before the next call.
+        unsafe {
+            if (self.api.ps_start_utt)(self.ps) < 0 {
+                return Err(SphinxError::Decode("cannot start the utterance".into()));
+            }
+            if (self.api.ps_process_raw)(self.ps, samples.as_ptr(), samples.len(), 0, 1) < 0 {
+                (self.api.ps_end_utt)(self.ps);
+                return Err(SphinxError::Decode("processing the audio failed".into()));
+            }
+            if (self.api.ps_end_utt)(self.ps) < 0 {
+                return Err(SphinxError::Decode("the utterance could not be ended".into()));
+            }
+            let mut seg = (self.api.ps_seg_iter)(self.ps);
+            while !seg.is_null() {
+                let word = (self.api.ps_seg_word)(seg);
+                let word =
+                    if word.is_null() { String::new() } else { CStr::from_ptr(word).to_string_lossy().into_owned() };
+                let (mut sf, mut ef) = (0, 0);
+                (self.api.ps_seg_frames)(seg, &mut sf, &mut ef);
+                out.push(Segment { word, start_frame: sf, end_frame: ef });
+                seg = (self.api.ps_seg_next)(seg);
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl Drop for Decoder {
+    fn drop(&mut self) {
+        // SAFETY: ps and config were created in `new` and are freed exactly once here.
+        unsafe {
+            (self.api.ps_free)(self.ps);
+            (self.api.cmd_ln_free_r)(self.config);
+        }
+    }
+}
