@@ -98,8 +98,8 @@ pub enum Command {
         #[arg(long, default_value = "en-us")]
         voice: String,
     },
-    /// Timed phonemes from speech with PocketSphinx: forced alignment of a transcript, or phone
-    /// recognition without one. Writes TSV (start_s end_s PHONE), JSON or Moho .dat.
+    /// Timed phonemes from speech with PocketSphinx: forced alignment of a transcript, or word
+    /// recognition then alignment without one. Writes TSV (start_s end_s PHONE), JSON or Moho .dat.
     Lipsync {
         /// WAV, MP3, Ogg Vorbis or FLAC.
         audio: PathBuf,
@@ -122,7 +122,7 @@ pub enum Command {
     EvalLipsync {
         /// The evaluation folder.
         dir: PathBuf,
-        /// transcript (forced alignment), phones (recognition) or both.
+        /// transcript (forced alignment of sNN.txt), recognition (no transcript) or both.
         #[arg(long, default_value = "both")]
         mode: String,
     },
@@ -637,9 +637,9 @@ fn eval_lipsync_cmd(dir: &Path, mode: &str, out: &mut dyn std::io::Write) -> Res
     use crate::speech::eval::{Score, score};
     let modes: Vec<bool> = match mode {
         "transcript" => vec![true],
-        "phones" => vec![false],
+        "recognition" => vec![false],
         "both" => vec![true, false],
-        other => return Err(Failure::bad_input(anyhow!("--mode {other}: expected transcript, phones or both"))),
+        other => return Err(Failure::bad_input(anyhow!("--mode {other}: expected transcript, recognition or both"))),
     };
     let mut wavs = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -666,7 +666,7 @@ fn eval_lipsync_cmd(dir: &Path, mode: &str, out: &mut dyn std::io::Write) -> Res
         "| mode | set | files | viseme frame accuracy | silence accuracy | median boundary error (ms) | RTF |\n|---|---|---|---|---|---|---|\n",
     );
     for with_text in modes {
-        let mode_name = if with_text { "transcript" } else { "phones" };
+        let mode_name = if with_text { "transcript" } else { "recognition" };
         let mut groups: std::collections::BTreeMap<String, (Score, f64, f64, usize)> = Default::default();
         for wav in &wavs {
             let truth_text = read_text(&wav.with_extension("arpa.tsv"))?;

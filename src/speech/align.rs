@@ -5,8 +5,8 @@
 //! espeak-ng when it is not in the dictionary, or a rough spelling-based guess without espeak;
 //! a JSGF grammar whose words are single phones spells out the alternatives with optional silence
 //! between words and at both ends, and the decoder finds the best path through it.
-//! Without a transcript: phone recognition with the allphone search and the phonetic language
-//! model. Both decode the whole utterance at once with `-remove_silence no`, so frames stay audio
+//! Without a transcript: the words are recognised with the US English language model and then
+//! aligned like a transcript (the allphone search is the fallback). Both decode the whole utterance at once with `-remove_silence no`, so frames stay audio
 //! time (shared/reference/speech.md).
 
 use super::phoneme_files::TimedPhone;
@@ -14,7 +14,7 @@ use super::sphinx::{Decoder, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
 use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 /// The CMU dictionary: word -> pronunciations (ARPAbet, stress removed).
 fn cmudict() -> &'static HashMap<String, Vec<Vec<String>>> {
@@ -284,8 +284,56 @@ pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, Sphin
     Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))
 }
 
-/// Phone recognition without a transcript (allphone search).
+/// The word recogniser (US English language model and CMU dictionary), loaded once per process:
+/// loading the model costs more than decoding a line.
+fn word_decoder() -> Result<&'static Mutex<Decoder>, SphinxError> {
+    static DECODER: OnceLock<Result<Mutex<Decoder>, String>> = OnceLock::new();
+    DECODER
+        .get_or_init(|| {
+            let lm = format!("{MODEL_DIR}/en-us.lm.bin");
+            let dict = format!("{MODEL_DIR}/cmudict-en-us.dict");
+            // One forward pass without the flat-lexicon and lattice passes, and a cap on active
+            // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
+            // gave 0.751 at RTF 0.23).
+            Decoder::new(&[
+                ("-lm", &lm),
+                ("-dict", &dict),
+                ("-remove_silence", "no"),
+                ("-samprate", "16000"),
+                ("-fwdflat", "no"),
+                ("-bestpath", "no"),
+                ("-maxhmmpf", "2000"),
+            ])
+            .map(Mutex::new)
+            .map_err(|e| e.to_string())
+        })
+        .as_ref()
+        .map_err(|e| SphinxError::NotInstalled(e.clone()))
+}
+
+/// Phone timings without a transcript: the words are recognised first, then their
+/// pronunciations aligned as if they were the transcript. When no word is recognised (noise,
+/// another language) the allphone search labels the phones directly.
 pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
+    let segments = {
+        let mut decoder = word_decoder()?.lock().unwrap_or_else(|p| p.into_inner());
+        decoder.decode(&to_i16(samples))?
+    };
+    let words: Vec<String> = segments
+        .iter()
+        .map(|s| s.word.split('(').next().unwrap_or("").to_string())
+        .filter(|w| !w.is_empty() && !w.starts_with('<') && !w.starts_with('[') && !w.starts_with('+'))
+        .collect();
+    if !words.is_empty()
+        && let Ok(track) = align(samples, &words.join(" "))
+    {
+        return Ok(track);
+    }
+    recognize_phones(samples)
+}
+
+/// Phone recognition with the allphone search and the phonetic language model.
+pub fn recognize_phones(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
     let lm = format!("{MODEL_DIR}/en-us-phone.lm.bin");
     let mut decoder = Decoder::new(&[
         ("-allphone", &lm),
@@ -368,7 +416,9 @@ mod tests {
         assert!(s.median_boundary_error_secs() < 0.03);
         let recognised = recognize(&samples).unwrap();
         let r = crate::speech::eval::score(&truth, &recognised);
-        assert!(r.accuracy() > 0.55, "recognised accuracy {}", r.accuracy());
+        assert!(r.accuracy() > 0.6, "recognised accuracy {}", r.accuracy());
+        let phones = recognize_phones(&samples).unwrap();
+        assert!(crate::speech::eval::score(&truth, &phones).accuracy() > 0.5);
         // The track covers the whole file, contiguously.
         assert_eq!(aligned.first().map(|p| p.start_secs), Some(0.0));
         assert!((aligned.last().unwrap().end_secs - samples.len() as f64 / 16_000.0).abs() < 1e-6);
