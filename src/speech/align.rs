@@ -127,17 +127,10 @@ pub fn pronunciations(word: &str) -> Vec<Vec<String>> {
     if let Some(p) = cmudict().get(word) {
         return p.clone();
     }
-    if let Ok(u) = super::tts::synthesize(word, "en-us", 0.0) {
-        let phones: Vec<String> = u
-            .phonemes
-            .iter()
-            .flat_map(|(_, _, s)| arpabet_for_espeak_lossy(s))
-            .filter(|p| *p != "SIL")
-            .map(String::from)
-            .collect();
-        if !phones.is_empty() {
-            return vec![phones];
-        }
+    if let Some(phones) = espeak_pronunciations(&[word.to_string()]).and_then(|mut w| w.pop())
+        && !phones.is_empty()
+    {
+        return vec![phones];
     }
     // No espeak: one phone per letter group, crude but never a failure.
     let guess: Vec<String> = word
@@ -174,6 +167,26 @@ pub fn pronunciations(word: &str) -> Vec<Vec<String>> {
         })
         .collect();
     vec![if guess.is_empty() { vec!["AH".to_string()] } else { guess }]
+}
+
+/// espeak-ng's pronunciation of each word (ARPAbet), word by word (espeak joins small words such
+/// as "on the" into one when it reads a phrase), when espeak is installed.
+fn espeak_pronunciations(words: &[String]) -> Option<Vec<Vec<String>>> {
+    words
+        .iter()
+        .map(|w| {
+            let phonemes = super::tts::text_to_phonemes(w, "en-us").ok()?;
+            Some(
+                phonemes
+                    .iter()
+                    .flatten()
+                    .flat_map(|s| arpabet_for_espeak_lossy(s))
+                    .filter(|p| *p != "SIL")
+                    .map(String::from)
+                    .collect(),
+            )
+        })
+        .collect()
 }
 
 /// A dictionary in which every phone is a one-phone word (lower case), written once.

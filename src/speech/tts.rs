@@ -206,6 +206,48 @@ pub fn synthesize(text: &str, voice: &str, pad_secs: f64) -> Result<Utterance, T
     Ok(Utterance { sample_rate: rate, phonemes: phoneme_track(&state.events, pad_secs.max(0.0), total_secs), samples })
 }
 
+/// espeak-ng's pronunciation of each word of `text` as espeak phoneme symbols (no audio is
+/// made: `espeak_TextToPhonemes` with a separator between phonemes).
+pub fn text_to_phonemes(text: &str, voice: &str) -> Result<Vec<Vec<String>>, TtsError> {
+    let c_text = CString::new(text).map_err(|_| TtsError::BadText("the text contains a NUL byte".into()))?;
+    let c_voice = CString::new(voice).map_err(|_| TtsError::UnknownVoice(voice.into()))?;
+    let engine = engine()?;
+    let guard = engine.lock().unwrap_or_else(|p| p.into_inner());
+    let mut words = Vec::new();
+    // SAFETY: the symbols have these C signatures in speak_lib.h. espeak_TextToPhonemes advances
+    // `ptr` through our NUL-terminated copy of the text (to NULL at the end) and returns a
+    // pointer to its own buffer, copied before the next call; the engine mutex is held.
+    unsafe {
+        let set_voice: Symbol<unsafe extern "C" fn(*const c_char) -> c_int> =
+            guard.lib.get(b"espeak_SetVoiceByName\0").map_err(|e| TtsError::NotInstalled(e.to_string()))?;
+        if set_voice(c_voice.as_ptr()) != 0 {
+            return Err(TtsError::UnknownVoice(voice.into()));
+        }
+        let to_phonemes: Symbol<unsafe extern "C" fn(*mut *const c_void, c_int, c_int) -> *const c_char> =
+            guard.lib.get(b"espeak_TextToPhonemes\0").map_err(|e| TtsError::NotInstalled(e.to_string()))?;
+        let mut ptr = c_text.as_ptr() as *const c_void;
+        let separator = (b'|' as c_int) << 8;
+        while !ptr.is_null() {
+            let out = to_phonemes(&mut ptr, CHARS_UTF8 as c_int, separator);
+            if out.is_null() {
+                break;
+            }
+            let clause = std::ffi::CStr::from_ptr(out).to_string_lossy().into_owned();
+            for word in clause.split_whitespace() {
+                let phones: Vec<String> = word
+                    .split('|')
+                    .map(|p| p.trim_start_matches(['\'', ',']).to_string())
+                    .filter(|p| !p.is_empty())
+                    .collect();
+                if !phones.is_empty() {
+                    words.push(phones);
+                }
+            }
+        }
+    }
+    Ok(words)
+}
+
 /// Turns (audio position ms, symbol) events into a track covering [0, total): each phoneme runs
 /// to the next event; pauses and the padding are `_`.
 fn phoneme_track(events: &[(i32, String)], pad_secs: f64, total_secs: f64) -> Vec<(f64, f64, String)> {
@@ -271,6 +313,9 @@ mod tests {
         };
         assert!(rms(0.0, 0.18) < 1.0 && rms(first, first + 0.3) > 300.0);
         assert!(matches!(synthesize("hi", "no-such-voice", 0.0), Err(TtsError::UnknownVoice(_))));
+        let words = text_to_phonemes("the birch canoe", "en-us").unwrap();
+        assert_eq!(words.len(), 3, "{words:?}");
+        assert!(words[1].iter().any(|p| p == "b") && words[1].iter().any(|p| p == "tS"), "{words:?}");
         assert!(matches!(synthesize("  ", "en-us", 0.0), Err(TtsError::BadText(_))));
     }
 }
