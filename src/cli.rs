@@ -591,16 +591,18 @@ fn round_ms(t: f64) -> f64 {
     (t * 1000.0).round() / 1000.0
 }
 
-fn run_lipsync(samples: &[f32], transcript: Option<&str>) -> Result<Vec<crate::speech::TimedPhone>, Failure> {
+fn lipsync_failure(e: crate::speech::lipsync::LipsyncError) -> Failure {
+    use crate::speech::lipsync::LipsyncError;
     use crate::speech::sphinx::SphinxError;
-    let result = match transcript {
-        Some(t) => crate::speech::align::align(samples, t),
-        None => crate::speech::align::recognize(samples),
-    };
-    result.map_err(|e| match e {
-        SphinxError::NotInstalled(_) => Failure::runtime(e.into()),
+    match e {
+        LipsyncError::Sphinx(SphinxError::NotInstalled(_)) | LipsyncError::Cancelled => Failure::runtime(e.into()),
         _ => Failure::bad_input(e.into()),
-    })
+    }
+}
+
+fn run_lipsync(samples: &[f32], transcript: Option<&str>) -> Result<Vec<crate::speech::TimedPhone>, Failure> {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    crate::speech::lipsync::lipsync(samples, transcript, &mut |_| {}, &never).map_err(lipsync_failure)
 }
 
 fn lipsync_cmd(
@@ -622,10 +624,30 @@ fn lipsync_cmd(
         crate::speech::audio::AudioError::Io { .. } => Failure::runtime(e.into()),
         _ => Failure::bad_input(e.into()),
     })?;
-    let phones = run_lipsync(&samples, transcript.as_deref())?;
+    let secs = samples.len() as f64 / crate::speech::audio::ANALYSIS_RATE as f64;
+    // A background job with a progress bar (shown on a terminal only); Ctrl-C cancels it and
+    // nothing is written.
+    let job = crate::speech::lipsync::LipsyncJob::spawn(samples, transcript)
+        .context("cannot start the lip-sync thread")
+        .map_err(Failure::runtime)?;
+    let flag = job.cancel_flag();
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    let bar = indicatif::ProgressBar::new((secs * 1000.0) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message("lip-sync");
+    let phones = loop {
+        match job.events.recv() {
+            Ok(crate::speech::lipsync::JobEvent::Progress(p)) => bar.set_position((p.done_secs * 1000.0) as u64),
+            Ok(crate::speech::lipsync::JobEvent::Done(r)) => break r.map_err(lipsync_failure)?,
+            Err(_) => return Err(Failure::runtime(anyhow!("the lip-sync thread stopped unexpectedly"))),
+        }
+    };
+    bar.finish_and_clear();
     let text = crate::speech::export_phonemes(&phones, format, fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
     crate::clip::io::write_atomic(output, text.as_bytes())?;
-    let secs = samples.len() as f64 / crate::speech::audio::ANALYSIS_RATE as f64;
     let rtf = started.elapsed().as_secs_f64() / secs.max(1e-9);
     write_out(
         out,

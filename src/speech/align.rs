@@ -328,21 +328,26 @@ fn word_decoder() -> Result<&'static Mutex<Decoder>, SphinxError> {
 /// pronunciations aligned as if they were the transcript. When no word is recognised (noise,
 /// another language) the allphone search labels the phones directly.
 pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
-    let segments = {
-        let mut decoder = word_decoder()?.lock().unwrap_or_else(|p| p.into_inner());
-        decoder.decode(&to_i16(samples))?
-    };
-    let words: Vec<String> = segments
-        .iter()
-        .map(|s| s.word.split('(').next().unwrap_or("").to_string())
-        .filter(|w| !w.is_empty() && !w.starts_with('<') && !w.starts_with('[') && !w.starts_with('+'))
-        .collect();
+    let words = recognize_words(samples)?;
     if !words.is_empty()
         && let Ok(track) = align(samples, &words.join(" "))
     {
         return Ok(track);
     }
     recognize_phones(samples)
+}
+
+/// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped.
+pub fn recognize_words(samples: &[f32]) -> Result<Vec<String>, SphinxError> {
+    let segments = {
+        let mut decoder = word_decoder()?.lock().unwrap_or_else(|p| p.into_inner());
+        decoder.decode(&to_i16(samples))?
+    };
+    Ok(segments
+        .iter()
+        .map(|s| s.word.split('(').next().unwrap_or("").to_string())
+        .filter(|w| !w.is_empty() && !w.starts_with('<') && !w.starts_with('[') && !w.starts_with('+'))
+        .collect())
 }
 
 /// Phone recognition with the allphone search and the phonetic language model.

@@ -4,7 +4,9 @@
 
 pub mod align;
 pub mod audio;
+pub mod chunks;
 pub mod eval;
+pub mod lipsync;
 pub mod phoneme_files;
 pub mod sphinx;
 pub mod tts;

@@ -643,11 +643,23 @@ pub fn export_phonemes(phones: &[TimedPhone], format: PhonemeFormat, fps: f64) -
             }
         }
         PhonemeFormat::Json => {
-            let list: Vec<serde_json::Value> = phones
-                .iter()
-                .map(|p| serde_json::json!({ "start": p.start_secs, "end": p.end_secs, "phone": p.phone }))
-                .collect();
-            out = serde_json::to_string_pretty(&serde_json::json!({ "phonemes": list })).map_err(|e| e.to_string())?;
+            #[derive(serde::Serialize)]
+            struct Phone<'a> {
+                start: f64,
+                end: f64,
+                phone: &'a str,
+            }
+            #[derive(serde::Serialize)]
+            struct Doc<'a> {
+                phonemes: Vec<Phone<'a>>,
+            }
+            let doc = Doc {
+                phonemes: phones
+                    .iter()
+                    .map(|p| Phone { start: p.start_secs, end: p.end_secs, phone: &p.phone })
+                    .collect(),
+            };
+            out = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
             out.push('\n');
         }
         PhonemeFormat::MohoDat => {
