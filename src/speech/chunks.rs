@@ -20,7 +20,7 @@ pub fn split_at_pauses(samples: &[f32], max_secs: f64) -> Vec<Range<usize>> {
     let max_frames = ((max_secs * 100.0) as usize).max(100);
     let rms = frame_rms(samples);
     if rms.len() <= max_frames {
-        return vec![0..samples.len()];
+        return std::iter::once(0..samples.len()).collect();
     }
     let loudest = rms.iter().fold(0.0f32, |m, x| m.max(*x));
     let quiet = (loudest * 0.01).max(0.001);
@@ -75,7 +75,7 @@ mod tests {
     #[test]
     fn short_audio_is_one_piece() {
         let s = speech_with_pauses(&[(3.0, true)]);
-        assert_eq!(split_at_pauses(&s, 30.0), vec![0..s.len()]);
+        assert_eq!(split_at_pauses(&s, 30.0), std::iter::once(0..s.len()).collect::<Vec<_>>());
     }
 
     #[test]
