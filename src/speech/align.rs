@@ -269,6 +269,11 @@ fn segments_to_track(segments: &[Segment], duration_secs: f64) -> Vec<TimedPhone
 
 /// Forced alignment of `transcript` to 16 kHz mono `samples`.
 pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
+    align_with(samples, transcript, &[])
+}
+
+/// [`align`] with extra decoder options (for tuning experiments).
+pub fn align_with(samples: &[f32], transcript: &str, extra: &[(&str, &str)]) -> Result<Vec<TimedPhone>, SphinxError> {
     let words = transcript_words(transcript);
     let duration = samples.len() as f64 / 16_000.0;
     if words.is_empty() {
@@ -280,14 +285,16 @@ pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, Sphin
     let pcm = to_i16(samples);
     // The default beams, then wide ones: a grammar path the pruning lost is found again.
     for (beam, wbeam) in [("1e-48", "7e-29"), ("1e-80", "1e-60")] {
-        let mut decoder = Decoder::new(&[
-            ("-dict", &dict),
+        let mut options = vec![
+            ("-dict", dict.as_str()),
             ("-remove_silence", "no"),
             ("-samprate", "16000"),
             ("-beam", beam),
             ("-pbeam", beam),
             ("-wbeam", wbeam),
-        ])?;
+        ];
+        options.extend_from_slice(extra);
+        let mut decoder = Decoder::new(&options)?;
         decoder.set_jsgf("align", &grammar)?;
         let segments = decoder.decode(&pcm)?;
         if segments.iter().any(|s| ARPABET.iter().any(|(p, _)| *p != "SIL" && *p == normalize_arpabet(&s.word))) {
