@@ -126,6 +126,14 @@ pub enum Command {
         #[arg(long, default_value = "both")]
         mode: String,
     },
+    /// Summarise a face mesh (OBJ) and, with its feature-point map, the FAPUs measured on it.
+    FaceInfo {
+        /// The OBJ file.
+        obj: PathBuf,
+        /// Feature-point map JSON (`{"2.1": vertex, ...}`).
+        #[arg(long)]
+        map: Option<PathBuf>,
+    },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
         /// The clip script.
@@ -205,6 +213,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
             lipsync_cmd(&audio, text, text_file.as_deref(), &output, fps, out)
         }
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
+        Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::Format { clip, output } => {
             let loaded = load_clip(&clip)?;
             let target = output.unwrap_or(clip);
@@ -721,4 +730,35 @@ fn eval_lipsync_cmd(dir: &Path, mode: &str, out: &mut dyn std::io::Write) -> Res
         }
     }
     write_out(out, &report)
+}
+
+fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::face::{FeaturePointMap, parse_obj};
+    let text = read_text(obj)?;
+    let mesh = parse_obj(&text).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?;
+    let mut s = format!("{}: {} vertices, {} triangles\n", obj.display(), mesh.positions.len(), mesh.triangles.len());
+    for g in &mesh.groups {
+        s.push_str(&format!(
+            "  group {:<16} {:>6} triangles {:>6} vertices\n",
+            g.name,
+            g.triangles.len(),
+            mesh.group_vertices(&g.name).len()
+        ));
+    }
+    if let Some(map_path) = map {
+        let map_text = read_text(map_path)?;
+        let located = |e: crate::face::FaceError| match e {
+            crate::face::FaceError::Map(se) => Failure::bad_input(se.with_path(map_path).into()),
+            other => Failure::bad_input(anyhow!("{}: {other}", map_path.display())),
+        };
+        let fp = FeaturePointMap::parse(&map_text).map_err(located)?;
+        fp.validate(&mesh).map_err(located)?;
+        s.push_str(&format!("  feature points: {} of 84\n", fp.points.len()));
+        let f = fp.measure_fapu(&mesh).map_err(located)?;
+        s.push_str(&format!(
+            "  FAPU reference distances: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",
+            f.es0, f.irisd0, f.ens0, f.mns0, f.mw0
+        ));
+    }
+    write_out(out, &s)
 }

@@ -9,6 +9,7 @@ pub mod cli;
 pub mod clip;
 pub mod diagnostics;
 pub mod emotion;
+pub mod face;
 pub mod mpeg4;
 pub mod speech;
 pub mod synth;

@@ -226,3 +226,23 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
     assert_eq!(o.status.code(), Some(1));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn face_info_reads_the_makehuman_head_and_measures_its_fapu() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    if !dir.exists() {
+        return;
+    }
+    let obj = dir.join("makehuman_head.obj");
+    let map = dir.join("makehuman_head.fp.json");
+    let o = dynafex(&["face-info", obj.to_str().unwrap(), "--map", map.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let s = stdout(&o);
+    assert!(s.contains("5704 vertices") && s.contains("group eye_l"), "{s}");
+    assert!(s.contains("ES0 0.6155") && s.contains("IRISD0 0.0917") && s.contains("MW0 0.5336"), "{s}");
+    let bad = scratch("face").join("bad.json");
+    std::fs::write(&bad, "{\"2.1\": 999999}").unwrap();
+    let o = dynafex(&["face-info", obj.to_str().unwrap(), "--map", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("2.1 names vertex 999999"), "{}", stderr(&o));
+}

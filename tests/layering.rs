@@ -1,11 +1,11 @@
-//! The pure core (emotion, mpeg4, clip, synth, speech) imports no UI, GPU or audio-device crate.
+//! The pure core (emotion, mpeg4, clip, synth, speech, face) imports no UI, GPU or audio-device crate.
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
 #[test]
 fn the_core_imports_no_egui_wgpu_or_rodio() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut checked = 0;
-    for dir in ["emotion", "mpeg4", "clip", "synth", "speech"] {
+    for dir in ["emotion", "mpeg4", "clip", "synth", "speech", "face"] {
         for entry in std::fs::read_dir(root.join(dir)).unwrap() {
             let path = entry.unwrap().path();
             let text = std::fs::read_to_string(&path).unwrap();

@@ -1,0 +1,198 @@
+//! Wavefront OBJ reading that keeps the file's vertex numbering: feature-point maps name
+//! vertices by their index in the OBJ's `v` list, and tobj renumbers vertices per group (checked
+//! on the MakeHuman head), so faces are read here directly. Reads `v`, `vt`, `f` (any of the
+//! `v`, `v/vt`, `v//vn`, `v/vt/vn` forms, negative indices, polygons fanned into triangles) and
+//! `g`/`o` groups; other statements are skipped. Errors give line and column; the size is bounded.
+
+use crate::diagnostics::SourceError;
+
+/// The largest OBJ accepted (a face, even a dense one, is far smaller).
+pub const MAX_OBJ_BYTES: usize = 512 * 1024 * 1024;
+
+/// A named group of triangles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjGroup {
+    /// The `g` or `o` name ("default" before any).
+    pub name: String,
+    /// Indices into `ObjMesh::triangles`.
+    pub triangles: std::ops::Range<usize>,
+}
+
+/// The geometry of an OBJ file, in the file's vertex numbering (0-based).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ObjMesh {
+    /// Vertex positions, `v` lines in order.
+    pub positions: Vec<[f32; 3]>,
+    /// Texture coordinates, `vt` lines in order.
+    pub texcoords: Vec<[f32; 2]>,
+    /// Triangles as position indices.
+    pub triangles: Vec<[u32; 3]>,
+    /// Per triangle corner, the texture coordinate index (when the face gave one).
+    pub triangle_texcoords: Vec<[Option<u32>; 3]>,
+    /// Groups, in file order; together they cover every triangle.
+    pub groups: Vec<ObjGroup>,
+}
+
+fn floats<const N: usize>(line_no: usize, line: &str, fields: &[&str], what: &str) -> Result<[f32; N], SourceError> {
+    let mut out = [0.0f32; N];
+    for (k, slot) in out.iter_mut().enumerate() {
+        let Some(tok) = fields.get(k + 1) else {
+            return Err(SourceError::new(line_no, line.len() + 1, format!("{what} needs {N} numbers")));
+        };
+        let col = line.find(tok).map_or(1, |b| line[..b].chars().count() + 1);
+        *slot = tok
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| SourceError::new(line_no, col, format!("expected a number in {what}, found '{tok}'")))?;
+    }
+    Ok(out)
+}
+
+/// Resolves a 1-based (or negative, relative) OBJ index against `count` items.
+fn resolve(index: &str, count: usize, line_no: usize, col: usize, what: &str) -> Result<u32, SourceError> {
+    let i: i64 = index
+        .parse()
+        .map_err(|_| SourceError::new(line_no, col, format!("expected a {what} index, found '{index}'")))?;
+    let resolved = if i > 0 { i - 1 } else { count as i64 + i };
+    if i == 0 || resolved < 0 || resolved >= count as i64 {
+        return Err(SourceError::new(
+            line_no,
+            col,
+            format!("{what} index {i} does not exist ({count} defined so far)"),
+        ));
+    }
+    Ok(resolved as u32)
+}
+
+/// Parses OBJ text.
+pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
+    if text.len() > MAX_OBJ_BYTES {
+        return Err(SourceError::new(1, 1, format!("the file is larger than {MAX_OBJ_BYTES} bytes")));
+    }
+    let mut mesh = ObjMesh::default();
+    let mut group_name = "default".to_string();
+    let mut group_start = 0usize;
+    for (i, raw) in text.lines().enumerate() {
+        let n = i + 1;
+        let line = raw.split('#').next().unwrap_or("");
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        let Some(&keyword) = fields.first() else { continue };
+        match keyword {
+            "v" => mesh.positions.push(floats::<3>(n, line, &fields, "a vertex")?),
+            "vt" => {
+                let uv = floats::<2>(n, line, &fields, "a texture coordinate")?;
+                mesh.texcoords.push(uv);
+            }
+            "f" => {
+                if fields.len() < 4 {
+                    return Err(SourceError::new(
+                        n,
+                        1,
+                        format!("a face needs at least 3 corners, found {}", fields.len() - 1),
+                    ));
+                }
+                let mut corners = Vec::with_capacity(fields.len() - 1);
+                for tok in &fields[1..] {
+                    let col = line.find(tok).map_or(1, |b| line[..b].chars().count() + 1);
+                    let mut parts = tok.split('/');
+                    let v = resolve(parts.next().unwrap_or(""), mesh.positions.len(), n, col, "vertex")?;
+                    let vt = match parts.next() {
+                        Some(t) if !t.is_empty() => {
+                            Some(resolve(t, mesh.texcoords.len(), n, col, "texture coordinate")?)
+                        }
+                        _ => None,
+                    };
+                    corners.push((v, vt));
+                }
+                for k in 1..corners.len() - 1 {
+                    let (a, b, c) = (corners[0], corners[k], corners[k + 1]);
+                    mesh.triangles.push([a.0, b.0, c.0]);
+                    mesh.triangle_texcoords.push([a.1, b.1, c.1]);
+                }
+            }
+            "g" | "o" => {
+                if mesh.triangles.len() > group_start {
+                    mesh.groups
+                        .push(ObjGroup { name: group_name.clone(), triangles: group_start..mesh.triangles.len() });
+                }
+                group_name = fields.get(1).map_or("default", |s| s).to_string();
+                group_start = mesh.triangles.len();
+            }
+            _ => {}
+        }
+    }
+    if mesh.triangles.len() > group_start {
+        mesh.groups.push(ObjGroup { name: group_name, triangles: group_start..mesh.triangles.len() });
+    }
+    if mesh.positions.is_empty() || mesh.triangles.is_empty() {
+        return Err(SourceError::new(text.lines().count().max(1), 1, "the OBJ has no faces"));
+    }
+    Ok(mesh)
+}
+
+impl ObjMesh {
+    /// The vertices a group's triangles use, sorted.
+    pub fn group_vertices(&self, name: &str) -> Vec<u32> {
+        let mut v: Vec<u32> = self
+            .groups
+            .iter()
+            .filter(|g| g.name == name)
+            .flat_map(|g| self.triangles[g.triangles.clone()].iter().flatten().copied())
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    /// Area-weighted vertex normals (OBJ normals are not trusted: many faces ship none).
+    pub fn vertex_normals(&self) -> Vec<[f32; 3]> {
+        let mut acc = vec![[0.0f32; 3]; self.positions.len()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+            for &i in t {
+                for k in 0..3 {
+                    acc[i as usize][k] += n[k];
+                }
+            }
+        }
+        acc.into_iter()
+            .map(|n| {
+                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                if len > 0.0 { [n[0] / len, n[1] / len, n[2] / len] } else { [0.0, 0.0, 1.0] }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faces_keep_the_file_numbering_and_polygons_become_fans() {
+        let obj =
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\ng quad\nf 1/1 2/2 3/3 4\ng tri\nf -4 -3 -1\n";
+        let m = parse_obj(obj).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 1, 3]]);
+        assert_eq!(m.triangle_texcoords[0], [Some(0), Some(1), Some(2)]);
+        assert_eq!(m.groups.iter().map(|g| g.name.as_str()).collect::<Vec<_>>(), vec!["quad", "tri"]);
+        assert_eq!(m.group_vertices("quad"), vec![0, 1, 2, 3]);
+        let n = m.vertex_normals();
+        assert!(n.iter().all(|v| (v[2] - 1.0).abs() < 1e-6), "{n:?}");
+    }
+
+    #[test]
+    fn bad_files_are_located() {
+        let e = parse_obj("v 0 0 0\nv 1 x 0\n").unwrap_err();
+        assert_eq!((e.line, e.column), (2, 5));
+        let e = parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n").unwrap_err();
+        assert_eq!((e.line, e.column), (4, 7));
+        assert!(e.message.contains("does not exist"));
+        assert!(parse_obj("v 0 0 0\n").unwrap_err().message.contains("no faces"));
+        assert!(parse_obj("v 0 0 0\nv 1 0 0\nf 1 2\n").is_err());
+    }
+}
