@@ -134,6 +134,20 @@ pub enum Command {
         #[arg(long)]
         map: Option<PathBuf>,
     },
+    /// Pose a face mesh with FAP values and write the deformed mesh as OBJ (to check a rig).
+    FacePose {
+        /// The OBJ file.
+        obj: PathBuf,
+        /// Its feature-point map.
+        #[arg(long)]
+        map: PathBuf,
+        /// FAP values, e.g. "3=600,12=200,19=1024" (FAP number = value in FAPU).
+        #[arg(long)]
+        faps: String,
+        /// Output OBJ (written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
         /// The clip script.
@@ -214,6 +228,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         }
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
+        Command::FacePose { obj, map, faps, output } => face_pose(&obj, &map, &faps, &output, out),
         Command::Format { clip, output } => {
             let loaded = load_clip(&clip)?;
             let target = output.unwrap_or(clip);
@@ -761,4 +776,32 @@ fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::Write) -> Re
         ));
     }
     write_out(out, &s)
+}
+
+fn face_pose(obj: &Path, map: &Path, faps: &str, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::face::{FaceRig, FeaturePointMap, parse_obj};
+    let mut frame = crate::mpeg4::FapFrame::NEUTRAL;
+    for item in faps.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let bad = || Failure::bad_input(anyhow!("--faps: '{item}' is not FAP=VALUE (e.g. 3=600)"));
+        let (n, v) = item.split_once('=').ok_or_else(bad)?;
+        let id = n.trim().parse::<u8>().ok().and_then(FapId::new).filter(|f| !f.is_high_level()).ok_or_else(bad)?;
+        let v: f32 = v.trim().parse().ok().filter(|v: &f32| v.is_finite()).ok_or_else(bad)?;
+        frame.set(id, v);
+    }
+    let mesh = parse_obj(&read_text(obj)?).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?;
+    let fp =
+        FeaturePointMap::parse(&read_text(map)?).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let rig = FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let mut posed = Vec::new();
+    rig.deform(&frame, &mut posed);
+    crate::clip::io::write_atomic(output, mesh.write_with_positions(&posed).as_bytes())?;
+    write_out(
+        out,
+        &format!(
+            "wrote {} ({} FAPs set, {} influences in the rig)\n",
+            output.display(),
+            frame.mask.count(),
+            rig.influence_count()
+        ),
+    )
 }

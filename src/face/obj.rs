@@ -132,6 +132,38 @@ pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
 }
 
 impl ObjMesh {
+    /// Writes the mesh as OBJ text with `positions` in place of its own (same numbering,
+    /// groups and texture coordinates), e.g. a deformed pose to inspect in a 3D tool.
+    pub fn write_with_positions(&self, positions: &[[f32; 3]]) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::from("# written by dynafex\n");
+        for p in positions {
+            let _ = writeln!(out, "v {} {} {}", p[0], p[1], p[2]);
+        }
+        for t in &self.texcoords {
+            let _ = writeln!(out, "vt {} {}", t[0], t[1]);
+        }
+        for g in &self.groups {
+            let _ = writeln!(out, "g {}", g.name);
+            for k in g.triangles.clone() {
+                out.push('f');
+                for c in 0..3 {
+                    let v = self.triangles[k][c] + 1;
+                    match self.triangle_texcoords.get(k).and_then(|t| t[c]) {
+                        Some(t) => {
+                            let _ = write!(out, " {v}/{}", t + 1);
+                        }
+                        None => {
+                            let _ = write!(out, " {v}");
+                        }
+                    }
+                }
+                out.push('\n');
+            }
+        }
+        out
+    }
+
     /// The vertices a group's triangles use, sorted.
     pub fn group_vertices(&self, name: &str) -> Vec<u32> {
         let mut v: Vec<u32> = self
@@ -147,24 +179,32 @@ impl ObjMesh {
 
     /// Area-weighted vertex normals (OBJ normals are not trusted: many faces ship none).
     pub fn vertex_normals(&self) -> Vec<[f32; 3]> {
-        let mut acc = vec![[0.0f32; 3]; self.positions.len()];
-        for t in &self.triangles {
-            let [a, b, c] = t.map(|i| self.positions[i as usize]);
-            let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-            let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
-            for &i in t {
-                for k in 0..3 {
-                    acc[i as usize][k] += n[k];
-                }
-            }
+        let mut out = Vec::new();
+        vertex_normals_into(&self.positions, &self.triangles, &mut out);
+        out
+    }
+}
+
+/// Area-weighted normals of `positions` over `triangles`, into `out` (resized; no other
+/// allocation), unit length, +z where a vertex has no area around it.
+pub fn vertex_normals_into(positions: &[[f32; 3]], triangles: &[[u32; 3]], out: &mut Vec<[f32; 3]>) {
+    out.clear();
+    out.resize(positions.len(), [0.0; 3]);
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+        for &i in t {
+            let o = &mut out[i as usize];
+            o[0] += n[0];
+            o[1] += n[1];
+            o[2] += n[2];
         }
-        acc.into_iter()
-            .map(|n| {
-                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                if len > 0.0 { [n[0] / len, n[1] / len, n[2] / len] } else { [0.0, 0.0, 1.0] }
-            })
-            .collect()
+    }
+    for n in out.iter_mut() {
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        *n = if len > 0.0 { [n[0] / len, n[1] / len, n[2] / len] } else { [0.0, 0.0, 1.0] };
     }
 }
 
@@ -183,6 +223,14 @@ mod tests {
         assert_eq!(m.group_vertices("quad"), vec![0, 1, 2, 3]);
         let n = m.vertex_normals();
         assert!(n.iter().all(|v| (v[2] - 1.0).abs() < 1e-6), "{n:?}");
+    }
+
+    #[test]
+    fn a_written_mesh_reads_back_the_same() {
+        let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\ng quad\nf 1/1 2/2 3/3 4\n";
+        let m = parse_obj(obj).unwrap();
+        let again = parse_obj(&m.write_with_positions(&m.positions)).unwrap();
+        assert_eq!(again, m);
     }
 
     #[test]

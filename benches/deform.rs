@@ -1,0 +1,59 @@
+//! CPU deformation speed (criterion): the MakeHuman head from shared/faces (5,704 vertices) made
+//! compliant from its feature-point map, deformed by a frame with jaw, lips, lids, brows, eyes
+//! and head all active. Throughput is reported in frames.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use dynafex::face::{FaceRig, FeaturePointMap, parse_obj};
+use dynafex::mpeg4::{FapFrame, FapId};
+use std::hint::black_box;
+use std::path::Path;
+
+fn bench(c: &mut Criterion) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    let (Ok(obj), Ok(map)) = (
+        std::fs::read_to_string(dir.join("makehuman_head.obj")),
+        std::fs::read_to_string(dir.join("makehuman_head.fp.json")),
+    ) else {
+        eprintln!("shared/faces is not beside the checkout: nothing to measure");
+        return;
+    };
+    let mesh = parse_obj(&obj).unwrap();
+    let rig = FaceRig::new(&mesh, &FeaturePointMap::parse(&map).unwrap()).unwrap();
+    let mut frame = FapFrame::NEUTRAL;
+    for (n, v) in [
+        (3u8, 500.0f32),
+        (5, -200.0),
+        (12, 150.0),
+        (13, 150.0),
+        (19, 600.0),
+        (20, 600.0),
+        (23, 5000.0),
+        (31, 100.0),
+        (48, 2000.0),
+        (59, 200.0),
+    ] {
+        frame.set(FapId::new(n).unwrap(), v);
+    }
+    let mut out = Vec::new();
+    let mut normals = Vec::new();
+    let mut group = c.benchmark_group("deform");
+    group.throughput(Throughput::Elements(1));
+    group.bench_function("makehuman_5704_vertices", |b| {
+        b.iter(|| {
+            rig.deform(black_box(&frame), &mut out);
+            black_box(&out);
+        })
+    });
+    group.bench_function("makehuman_with_normals", |b| {
+        b.iter(|| {
+            rig.deform(black_box(&frame), &mut out);
+            rig.normals_into(&out, &mut normals);
+            black_box(&normals);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,566 @@
+//! FAP-driven deformation on the CPU (the reference the GPU path will be checked against).
+//!
+//! Parts. Every vertex belongs to one part. Eyeballs, teeth and tongue come from the mesh's
+//! groups (names containing eye+l/r, teeth/tooth+upper/lower, tongue). Skin vertices are split
+//! by the face's landmarks: the upper and lower lips are the skin within 0.6 MW0 of the mouth
+//! centre, above and below the lip line (the height of the inner lip corners 2.4/2.5); the jaw is
+//! the skin below the lip line and in front of the ears; eyelids are the skin within 0.3 ES0 of
+//! each pupil, above or below it. Eyelid FAPs move the whole lid margin across the eye (tapering
+//! to the corners) and fade to nothing at the edge of the lid, so a blink covers the eye without
+//! tearing the skin around it.
+//!
+//! Influence. Each low-level FAP with a feature point moves the vertices of its parts within a
+//! radius R of that point with the raised-cosine weight 0.5 (1 + cos(pi d / R)), so the feature
+//! point itself moves by exactly FAP x FAPU along the FAP's direction (Xface's direction table,
+//! mpeg4-fa.md 8.3). Opening the jaw (FAP 3) moves the jaw, the lower lip, the lower teeth and
+//! half the tongue, weighted by height from the lip line (0) to the chin (1); it never drags the
+//! upper lip. Eyeball yaw and pitch (23-26) turn the eye groups about their centres; head pitch,
+//! yaw and roll (48-50) turn everything about the top of the spine (FP 7.1, or a point between
+//! the ears and below them when the map lacks it). The table is a sparse list per FAP, one
+//! matrix-vector product per frame; normals are recomputed after deformation.
+
+use super::feature_map::{FaceError, FeaturePointMap};
+use super::obj::ObjMesh;
+use crate::mpeg4::fap::{FAP_COUNT, FapId};
+use crate::mpeg4::{FapFrame, FapuDistances, FeaturePointId};
+
+/// What a vertex belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Part {
+    /// Skin not in another part.
+    Skin,
+    /// Upper lip skin.
+    UpperLip,
+    /// Lower lip skin.
+    LowerLip,
+    /// Skin of the jaw and chin.
+    Jaw,
+    /// Upper eyelid, face's left / right.
+    UpperLid(Side),
+    /// Lower eyelid.
+    LowerLid(Side),
+    /// Eyeball.
+    Eye(Side),
+    /// Upper teeth.
+    UpperTeeth,
+    /// Lower teeth.
+    LowerTeeth,
+    /// Tongue.
+    Tongue,
+}
+
+/// The face's own left or right.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// +x.
+    Left,
+    /// -x.
+    Right,
+}
+
+fn fp(g: u8, i: u8) -> FeaturePointId {
+    FeaturePointId { group: g, index: i }
+}
+
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dist(a: [f32; 3], b: [f32; 3]) -> f32 {
+    let d = sub(a, b);
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// The line between the lips: at each x, halfway between the inner upper and inner lower lip
+/// contours (through the corners 2.4/2.5, the midpoints 2.6-2.9 and the middle 2.2/2.3), flat
+/// beyond the corners. Real lips are not level (the middle sits lower than the corners), so one
+/// height for the whole mouth would put the upper lip's middle on the wrong side.
+#[derive(Clone, Debug)]
+struct LipLine {
+    points: Vec<(f32, f32)>,
+}
+
+impl LipLine {
+    fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<LipLine, FaceError> {
+        let p = |id| map.position(mesh, id);
+        let mid = |a: [f32; 3], b: [f32; 3]| (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]));
+        let mut points = vec![
+            (p(fp(2, 5))?[0], p(fp(2, 5))?[1]),
+            (p(fp(2, 4))?[0], p(fp(2, 4))?[1]),
+            mid(p(fp(2, 2))?, p(fp(2, 3))?),
+        ];
+        for (upper, lower) in [(fp(2, 6), fp(2, 8)), (fp(2, 7), fp(2, 9))] {
+            if let (Ok(a), Ok(b)) = (p(upper), p(lower)) {
+                points.push(mid(a, b));
+            }
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(LipLine { points })
+    }
+
+    fn y_at(&self, x: f32) -> f32 {
+        let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else { return 0.0 };
+        if x <= first.0 {
+            return first.1;
+        }
+        if x >= last.0 {
+            return last.1;
+        }
+        let i = self.points.partition_point(|p| p.0 < x).max(1);
+        let ((x0, y0), (x1, y1)) = (self.points[i - 1], self.points[i]);
+        y0 + (x - x0) / (x1 - x0).max(1e-9) * (y1 - y0)
+    }
+}
+
+fn group_part(name: &str) -> Option<Part> {
+    let n = name.to_ascii_lowercase();
+    let side = |n: &str| if n.ends_with("_r") || n.contains("right") { Side::Right } else { Side::Left };
+    if n.contains("eye") {
+        Some(Part::Eye(side(&n)))
+    } else if n.contains("teeth") || n.contains("tooth") {
+        Some(if n.contains("low") || n.contains("bottom") { Part::LowerTeeth } else { Part::UpperTeeth })
+    } else if n.contains("tongue") {
+        Some(Part::Tongue)
+    } else {
+        None
+    }
+}
+
+/// The part of every vertex (see the module docs for the rules).
+pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances) -> Result<Vec<Part>, FaceError> {
+    let mut parts = vec![Part::Skin; mesh.positions.len()];
+    for g in &mesh.groups {
+        if let Some(part) = group_part(&g.name) {
+            for v in mesh.group_vertices(&g.name) {
+                parts[v as usize] = part;
+            }
+        }
+    }
+    let p = |id| map.position(mesh, id);
+    let (corner_l, corner_r) = (p(fp(2, 4))?, p(fp(2, 5))?);
+    let line = LipLine::new(mesh, map)?;
+    let mouth_x = 0.5 * (corner_l[0] + corner_r[0]);
+    let mouth = [mouth_x, line.y_at(mouth_x), 0.5 * (corner_l[2] + corner_r[2])];
+    let chin = p(fp(2, 1))?;
+    let ear_z =
+        [fp(10, 1), fp(10, 2)].iter().filter_map(|id| p(*id).ok()).map(|e| e[2]).fold(f32::NEG_INFINITY, f32::max);
+    let ear_z = if ear_z.is_finite() { ear_z } else { mouth[2] - fapu.mw0 * 2.0 };
+    let pupils = [(Side::Left, p(fp(3, 5))?), (Side::Right, p(fp(3, 6))?)];
+    for (v, part) in parts.iter_mut().enumerate() {
+        if *part != Part::Skin {
+            continue;
+        }
+        let x = mesh.positions[v];
+        let lip_y = line.y_at(x[0]);
+        if dist(x, mouth) < 0.6 * fapu.mw0 && x[1] > chin[1] {
+            *part = if x[1] >= lip_y { Part::UpperLip } else { Part::LowerLip };
+            continue;
+        }
+        if x[1] < lip_y && x[2] > ear_z && x[1] > chin[1] - fapu.mns0 * 3.0 {
+            *part = Part::Jaw;
+            continue;
+        }
+        for (side, pupil) in pupils {
+            if dist(x, pupil) < LID_RADIUS * fapu.es0 {
+                *part = if x[1] >= pupil[1] { Part::UpperLid(side) } else { Part::LowerLid(side) };
+            }
+        }
+    }
+    Ok(parts)
+}
+
+/// Eyelids are the skin within this many ES0 of the pupil.
+const LID_RADIUS: f32 = 0.3;
+
+fn lid_radius(
+    map: &FeaturePointMap,
+    mesh: &ObjMesh,
+    centre: [f32; 3],
+    pupil: FeaturePointId,
+    f: &FapuDistances,
+) -> Option<f32> {
+    let p = map.position(mesh, pupil).ok()?;
+    Some((LID_RADIUS * f.es0 - dist(centre, p)).max(0.05 * f.es0))
+}
+
+/// Xface's direction of a positive FAP value (model axes: +x the face's left, +y up, +z out).
+fn direction(fap: u8) -> [f32; 3] {
+    match fap {
+        3 | 4 | 8 | 9 | 19 | 20 | 51 | 55 | 56 => [0.0, -1.0, 0.0],
+        5 | 10..=13 | 18 | 21 | 22 | 31..=36 | 41 | 42 | 44 | 46 | 52 | 57..=60 | 63 | 65 | 66 => [0.0, 1.0, 0.0],
+        6 | 39 | 53 | 61 | 67 => [1.0, 0.0, 0.0],
+        7 | 15 | 40 | 43 | 54 | 62 | 64 | 68 => [-1.0, 0.0, 0.0],
+        37 => [-1.0, 0.0, 0.0],
+        38 => [1.0, 0.0, 0.0],
+        14 | 16 | 17 | 27 | 28 | 45 => [0.0, 0.0, 1.0],
+        _ => [0.0, 0.0, 0.0],
+    }
+}
+
+/// The parts a FAP may move and its radius, as a multiple of a FAPU distance.
+fn reach(fap: u8, f: &FapuDistances) -> Option<(&'static [Part], f32)> {
+    use Part::*;
+    const UPPER: &[Part] = &[UpperLip];
+    const LOWER: &[Part] = &[LowerLip];
+    const SKIN: &[Part] = &[Skin];
+    const JAW: &[Part] = &[Jaw, LowerLip];
+    Some(match fap {
+        4 | 8 | 9 | 17 | 51 | 55 | 56 => (UPPER, 0.4 * f.mw0),
+        5 | 10 | 11 | 16 | 52 | 57 | 58 => (LOWER, 0.4 * f.mw0),
+        // The corners carry the cheeks along (no crease where the lips end).
+        6 | 7 | 12 | 13 | 53 | 54 | 59 | 60 => (&[UpperLip, LowerLip, Skin, Jaw], 0.45 * f.mw0),
+        18 => (JAW, 0.4 * f.mw0),
+        19 => (&[UpperLid(Side::Left)], 0.35 * f.es0),
+        20 => (&[UpperLid(Side::Right)], 0.35 * f.es0),
+        21 => (&[LowerLid(Side::Left)], 0.35 * f.es0),
+        22 => (&[LowerLid(Side::Right)], 0.35 * f.es0),
+        // Brows lift the skin of the upper lids with them; lids never move the brows.
+        31..=38 => (&[Skin, UpperLid(Side::Left), UpperLid(Side::Right)], 0.4 * f.es0),
+        39..=42 => (SKIN, 0.3 * f.es0),
+        43..=46 => (&[Tongue], 0.6 * f.mw0),
+        61..=64 => (SKIN, 0.2 * f.ens0),
+        65..=68 => (SKIN, 0.35 * f.ens0),
+        _ => return None,
+    })
+}
+
+/// One FAP's effect: unit direction times model units per FAP unit, and the weighted vertices.
+#[derive(Clone, Debug)]
+struct Column {
+    fap: usize,
+    step: [f32; 3],
+    vertices: Vec<(u32, f32)>,
+}
+
+/// A rigid part turned about a pivot by two FAPs.
+#[derive(Clone, Debug)]
+struct Eyeball {
+    centre: [f32; 3],
+    vertices: Vec<u32>,
+    yaw: usize,
+    pitch: usize,
+}
+
+/// A mesh made MPEG-4 compliant: rest positions, influence table, rigid parts.
+#[derive(Clone, Debug)]
+pub struct FaceRig {
+    rest: Vec<[f32; 3]>,
+    triangles: Vec<[u32; 3]>,
+    /// The part of each vertex.
+    pub parts: Vec<Part>,
+    columns: Vec<Column>,
+    eyes: Vec<Eyeball>,
+    head_pivot: [f32; 3],
+}
+
+impl FaceRig {
+    /// Builds the rig of a mesh from its feature-point map (parts, FAPU, influence table).
+    pub fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<FaceRig, FaceError> {
+        map.validate(mesh)?;
+        let fapu = map.measure_fapu(mesh)?;
+        let parts = derive_parts(mesh, map, &fapu)?;
+        let mut columns = Vec::new();
+        for fap in FapId::all().filter(|f| !f.is_high_level()) {
+            let n = fap.number();
+            let Some(unit) = fap.info().unit else { continue };
+            let dir = direction(n);
+            if dir == [0.0; 3] {
+                continue;
+            }
+            let scale = fapu.unit_value(unit);
+            let step = dir.map(|d| d * scale);
+            if n == 3 {
+                columns.push(Column { fap: fap.index(), step, vertices: jaw_weights(mesh, map, &parts)? });
+                continue;
+            }
+            if (19..=22).contains(&n) {
+                continue; // eyelids turn about the eyeballs, below
+            }
+            let Some((allowed, radius)) = reach(n, &fapu) else { continue };
+            let Some(point) = fap.info().feature_point.split_whitespace().next().and_then(|s| s.parse().ok()) else {
+                continue;
+            };
+            let Ok(centre) = map.position(mesh, point) else { continue };
+            // Eyelid regions end inside the lid part (a disc of LID_RADIUS ES0 about the pupil),
+            // so the weight is zero where the lid meets the skin around it: no tear.
+            let radius = match n {
+                19 | 21 => lid_radius(map, mesh, centre, fp(3, 5), &fapu).unwrap_or(radius),
+                20 | 22 => lid_radius(map, mesh, centre, fp(3, 6), &fapu).unwrap_or(radius),
+                _ => radius,
+            };
+            let vertices: Vec<(u32, f32)> = mesh
+                .positions
+                .iter()
+                .enumerate()
+                .filter(|(v, _)| allowed.contains(&parts[*v]))
+                .filter_map(|(v, x)| {
+                    let d = dist(*x, centre);
+                    (d < radius).then(|| (v as u32, 0.5 * (1.0 + (std::f32::consts::PI * d / radius).cos())))
+                })
+                .collect();
+            if !vertices.is_empty() {
+                columns.push(Column { fap: fap.index(), step, vertices });
+            }
+        }
+        let mut eyes = Vec::new();
+        for (side, yaw, pitch) in [(Side::Left, 22, 24), (Side::Right, 23, 25)] {
+            let vertices: Vec<u32> =
+                (0..parts.len() as u32).filter(|v| parts[*v as usize] == Part::Eye(side)).collect();
+            if vertices.is_empty() {
+                continue;
+            }
+            let mut c = [0.0f32; 3];
+            for v in &vertices {
+                for (ck, pk) in c.iter_mut().zip(mesh.positions[*v as usize]) {
+                    *ck += pk;
+                }
+            }
+            let centre = c.map(|x| x / vertices.len() as f32);
+            eyes.push(Eyeball { centre, vertices, yaw, pitch });
+        }
+        // Eyelids: the margin (3.1-3.4) moves by FAP x IRISD; across the eye the whole margin
+        // moves, tapering at the corners (3.7-3.12), and up the lid the weight fades to 0
+        // at the edge of the lid part, so nothing tears where the lid meets the skin.
+        for (fap_number, margin, pupil_fp, corners, side, upper) in [
+            (19u8, fp(3, 1), fp(3, 5), [fp(3, 7), fp(3, 11)], Side::Left, true),
+            (20, fp(3, 2), fp(3, 6), [fp(3, 8), fp(3, 12)], Side::Right, true),
+            (21, fp(3, 3), fp(3, 5), [fp(3, 7), fp(3, 11)], Side::Left, false),
+            (22, fp(3, 4), fp(3, 6), [fp(3, 8), fp(3, 12)], Side::Right, false),
+        ] {
+            let (Ok(m), Ok(pupil)) = (map.position(mesh, margin), map.position(mesh, pupil_fp)) else { continue };
+            // Half the eye's width, from its corners when the map has them.
+            let half_width = match (map.position(mesh, corners[0]), map.position(mesh, corners[1])) {
+                (Ok(a), Ok(b)) => 0.5 * (a[0] - b[0]).abs(),
+                _ => 0.2 * fapu.es0,
+            };
+            let part = if upper { Part::UpperLid(side) } else { Part::LowerLid(side) };
+            let inner = dist(m, pupil);
+            let edge = LID_RADIUS * fapu.es0;
+            let rc = |t: f32| 0.5 * (1.0 + (std::f32::consts::PI * t.clamp(0.0, 1.0)).cos());
+            let vertices: Vec<(u32, f32)> = mesh
+                .positions
+                .iter()
+                .enumerate()
+                .filter(|(v, _)| parts[*v] == part)
+                .filter_map(|(v, x)| {
+                    // Flat across 80% of the eye, then down to 0 just past the corner.
+                    let across = ((x[0] - m[0]).abs() - 0.8 * half_width).max(0.0) / (0.3 * half_width);
+                    let away = (dist(*x, pupil) - inner).max(0.0) / (edge - inner).max(1e-6);
+                    let w = rc(across) * rc(away);
+                    (w > 1e-4).then_some((v as u32, w))
+                })
+                .collect();
+            let step = direction(fap_number).map(|d| d * fapu.unit_value(crate::mpeg4::Fapu::Irisd));
+            columns.push(Column { fap: fap_number as usize - 1, step, vertices });
+        }
+        let head_pivot = match map.position(mesh, fp(7, 1)) {
+            Ok(p) => p,
+            Err(_) => {
+                let ears: Vec<[f32; 3]> =
+                    [fp(10, 1), fp(10, 2)].iter().filter_map(|id| map.position(mesh, *id).ok()).collect();
+                let chin = map.position(mesh, fp(2, 1))?;
+                match ears.as_slice() {
+                    [a, b] => [0.5 * (a[0] + b[0]), chin[1], 0.5 * (a[2] + b[2])],
+                    _ => [chin[0], chin[1], chin[2] - fapu.mw0 * 2.0],
+                }
+            }
+        };
+        Ok(FaceRig {
+            rest: mesh.positions.clone(),
+            triangles: mesh.triangles.clone(),
+            parts,
+            columns,
+            eyes,
+            head_pivot,
+        })
+    }
+
+    /// Rest (neutral) positions.
+    pub fn rest(&self) -> &[[f32; 3]] {
+        &self.rest
+    }
+
+    /// Number of (vertex, FAP) influences in the table.
+    pub fn influence_count(&self) -> usize {
+        self.columns.iter().map(|c| c.vertices.len()).sum()
+    }
+
+    /// Deformed positions for a frame into `out` (resized to the vertex count).
+    pub fn deform(&self, frame: &FapFrame, out: &mut Vec<[f32; 3]>) {
+        out.clear();
+        out.extend_from_slice(&self.rest);
+        let values: &[f32; FAP_COUNT] = &frame.values;
+        for c in &self.columns {
+            let v = values[c.fap];
+            if v == 0.0 || !frame.mask.contains_index(c.fap) {
+                continue;
+            }
+            let d = c.step.map(|s| s * v);
+            for &(i, w) in &c.vertices {
+                let p = &mut out[i as usize];
+                p[0] += d[0] * w;
+                p[1] += d[1] * w;
+                p[2] += d[2] * w;
+            }
+        }
+        for e in &self.eyes {
+            // Yaw about +y (positive: toward the face's left), pitch about +x (positive: down).
+            let yaw = values[e.yaw] * crate::mpeg4::fapu::AU_RAD;
+            let pitch = values[e.pitch] * crate::mpeg4::fapu::AU_RAD;
+            if yaw == 0.0 && pitch == 0.0 {
+                continue;
+            }
+            let (sy, cy) = yaw.sin_cos();
+            let (sp, cp) = pitch.sin_cos();
+            for &i in &e.vertices {
+                let r = sub(out[i as usize], e.centre);
+                // Pitch down: +z turns toward -y.
+                let r = [r[0], r[1] * cp - r[2] * sp, r[1] * sp + r[2] * cp];
+                // Yaw left: +z turns toward +x.
+                let r = [r[0] * cy + r[2] * sy, r[1], -r[0] * sy + r[2] * cy];
+                out[i as usize] = [e.centre[0] + r[0], e.centre[1] + r[1], e.centre[2] + r[2]];
+            }
+        }
+        let (pitch, yaw, roll) = (values[47], values[48], values[49]);
+        if pitch != 0.0 || yaw != 0.0 || roll != 0.0 {
+            let a = crate::mpeg4::fapu::AU_RAD;
+            let (sp, cp) = (pitch * a).sin_cos();
+            let (sy, cy) = (yaw * a).sin_cos();
+            let (sr, cr) = (roll * a).sin_cos();
+            let c = self.head_pivot;
+            for p in out.iter_mut() {
+                let r = sub(*p, c);
+                let r = [r[0], r[1] * cp - r[2] * sp, r[1] * sp + r[2] * cp];
+                let r = [r[0] * cy + r[2] * sy, r[1], -r[0] * sy + r[2] * cy];
+                // Roll toward the face's right: +y turns toward -x.
+                let r = [r[0] * cr - r[1] * sr, r[0] * sr + r[1] * cr, r[2]];
+                *p = [c[0] + r[0], c[1] + r[1], c[2] + r[2]];
+            }
+        }
+    }
+
+    /// Area-weighted normals of deformed positions.
+    pub fn normals(&self, positions: &[[f32; 3]]) -> Vec<[f32; 3]> {
+        let mut out = Vec::new();
+        self.normals_into(positions, &mut out);
+        out
+    }
+
+    /// Area-weighted normals of deformed positions into a reused buffer.
+    pub fn normals_into(&self, positions: &[[f32; 3]], out: &mut Vec<[f32; 3]>) {
+        super::obj::vertex_normals_into(positions, &self.triangles, out);
+    }
+}
+
+/// open_jaw's weights: 0 at the lip line rising to 1 at the chin (smoothstep), on the jaw, the
+/// lower lip, the lower teeth (1) and the tongue (0.5).
+fn jaw_weights(mesh: &ObjMesh, map: &FeaturePointMap, parts: &[Part]) -> Result<Vec<(u32, f32)>, FaceError> {
+    let line = LipLine::new(mesh, map)?;
+    let chin_point = map.position(mesh, fp(2, 1))?;
+    let chin = chin_point[1];
+    let span = (line.y_at(chin_point[0]) - chin).max(1e-6);
+    Ok(parts
+        .iter()
+        .enumerate()
+        .filter_map(|(v, part)| {
+            let w = match part {
+                Part::LowerTeeth => 1.0,
+                Part::Tongue => 0.5,
+                Part::Jaw | Part::LowerLip => {
+                    let x = mesh.positions[v];
+                    let s = ((line.y_at(x[0]) - x[1]) / span).clamp(0.0, 1.0);
+                    s * s * (3.0 - 2.0 * s)
+                }
+                _ => 0.0,
+            };
+            (w > 0.0).then_some((v as u32, w))
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::face::obj::parse_obj;
+    use std::path::Path;
+
+    fn rig() -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+        let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?).ok()?;
+        let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?).ok()?;
+        let rig = FaceRig::new(&mesh, &map).unwrap();
+        Some((mesh, map, rig))
+    }
+
+    fn frame(faps: &[(u8, f32)]) -> FapFrame {
+        let mut f = FapFrame::NEUTRAL;
+        for (n, v) in faps {
+            f.set(FapId::new(*n).unwrap(), *v);
+        }
+        f
+    }
+
+    fn moved(rig: &FaceRig, map: &FeaturePointMap, f: &FapFrame, point: &str) -> [f32; 3] {
+        let mut out = Vec::new();
+        rig.deform(f, &mut out);
+        let v = map.points[&point.parse::<FeaturePointId>().unwrap()] as usize;
+        sub(out[v], rig.rest()[v])
+    }
+
+    #[test]
+    fn the_neutral_frame_leaves_the_mesh_at_rest() {
+        let Some((_, _, rig)) = rig() else { return };
+        let mut out = Vec::new();
+        rig.deform(&FapFrame::NEUTRAL, &mut out);
+        assert_eq!(out, rig.rest());
+        assert!(rig.influence_count() > 1000);
+    }
+
+    #[test]
+    fn opening_the_jaw_lowers_the_chin_by_its_fapu_and_leaves_the_upper_lip() {
+        let Some((mesh, map, rig)) = rig() else { return };
+        let fapu = map.measure_fapu(&mesh).unwrap();
+        let f = frame(&[(3, 512.0)]);
+        let chin = moved(&rig, &map, &f, "2.1");
+        assert!((chin[1] + 0.5 * fapu.mns0).abs() < 1e-4, "{chin:?}");
+        assert_eq!(moved(&rig, &map, &f, "2.2"), [0.0; 3], "the upper lip stays");
+        assert!(moved(&rig, &map, &f, "2.3")[1] < 0.0, "the lower lip goes with the jaw");
+    }
+
+    #[test]
+    fn closing_an_eyelid_moves_the_lid_not_the_brow() {
+        let Some((mesh, map, rig)) = rig() else { return };
+        let fapu = map.measure_fapu(&mesh).unwrap();
+        let f = frame(&[(19, 1024.0)]);
+        let lid = moved(&rig, &map, &f, "3.1");
+        assert!((lid[1] + fapu.irisd0).abs() < 1e-4, "{lid:?} vs {}", fapu.irisd0);
+        assert_eq!(moved(&rig, &map, &f, "4.3"), [0.0; 3]);
+        assert_eq!(moved(&rig, &map, &f, "3.2"), [0.0; 3], "the other eye stays open");
+    }
+
+    #[test]
+    fn a_smile_raises_the_lip_corners_and_eyes_turn_about_their_centres() {
+        let Some((_, map, rig)) = rig() else { return };
+        let smile = moved(&rig, &map, &frame(&[(12, 200.0), (59, 200.0)]), "8.3");
+        assert!(smile[1] > 0.0);
+        let look = frame(&[(23, 20_000.0)]); // 0.2 rad to the left
+        let pupil = moved(&rig, &map, &look, "3.5");
+        assert!(pupil[0] > 0.0, "{pupil:?}");
+        let mut out = Vec::new();
+        rig.deform(&look, &mut out);
+        let e = &rig.eyes[0];
+        for &v in e.vertices.iter().take(50) {
+            let (a, b) = (dist(rig.rest()[v as usize], e.centre), dist(out[v as usize], e.centre));
+            assert!((a - b).abs() < 1e-5, "rotation keeps the radius");
+        }
+    }
+
+    #[test]
+    fn deformed_normals_stay_unit_length() {
+        let Some((_, _, rig)) = rig() else { return };
+        let mut out = Vec::new();
+        rig.deform(&frame(&[(3, 800.0), (48, 5000.0)]), &mut out);
+        let n = rig.normals(&out);
+        assert!(n.iter().all(|v| ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-4));
+    }
+}
