@@ -142,8 +142,17 @@ pub enum Command {
         #[arg(long)]
         map: PathBuf,
         /// FAP values, e.g. "3=600,12=200,19=1024" (FAP number = value in FAPU).
-        #[arg(long)]
+        #[arg(long, default_value = "", required_unless_present_any = ["emotion", "clip"])]
         faps: String,
+        /// Pose the face with an emotion instead: a name or "x y z w" (no speech, no motion).
+        #[arg(long, conflicts_with = "clip")]
+        emotion: Option<String>,
+        /// Pose the face with a frame of a clip.
+        #[arg(long)]
+        clip: Option<PathBuf>,
+        /// The clip's frame number.
+        #[arg(long, default_value_t = 0)]
+        frame: u64,
         /// Output OBJ (written atomically).
         #[arg(short, long)]
         output: PathBuf,
@@ -228,7 +237,23 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         }
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
-        Command::FacePose { obj, map, faps, output } => face_pose(&obj, &map, &faps, &output, out),
+        Command::FacePose { obj, map, faps, emotion, clip, frame, output } => {
+            let pose = match (emotion, clip) {
+                (Some(e), _) => emotion_frame(&e)?,
+                (None, Some(c)) => {
+                    let (_, synth) = load_synth(&c)?;
+                    if frame >= synth.frame_count() {
+                        return Err(Failure::bad_input(anyhow!(
+                            "frame {frame} is past the clip's last frame {}",
+                            synth.frame_count() - 1
+                        )));
+                    }
+                    synth.frame(frame)
+                }
+                (None, None) => crate::mpeg4::FapFrame::NEUTRAL,
+            };
+            face_pose(&obj, &map, &faps, pose, &output, out)
+        }
         Command::Format { clip, output } => {
             let loaded = load_clip(&clip)?;
             let target = output.unwrap_or(clip);
@@ -778,9 +803,36 @@ fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::Write) -> Re
     write_out(out, &s)
 }
 
-fn face_pose(obj: &Path, map: &Path, faps: &str, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+/// The FAP frame of an emotion alone (the clip machinery with one long episode, no speech, no
+/// non-verbal motion), sampled in its sustain.
+fn emotion_frame(emotion: &str) -> Result<crate::mpeg4::FapFrame, Failure> {
+    use crate::clip::{Clip, EmotionSpec, Episode};
+    let numbers: Vec<f64> = emotion.split_whitespace().filter_map(|s| s.parse().ok()).collect();
+    let spec = if numbers.len() == 4 && emotion.split_whitespace().count() == 4 {
+        EmotionSpec::Vector([numbers[0], numbers[1], numbers[2], numbers[3]])
+    } else {
+        parse_name(emotion).map_err(|e| Failure::bad_input(anyhow!("--emotion: {e}")))?;
+        EmotionSpec::Named(emotion.to_string())
+    };
+    let mut clip = Clip::new(25.0);
+    clip.nonverbal.blinks = false;
+    clip.nonverbal.gaze = false;
+    clip.nonverbal.head_motion = 0.0;
+    clip.episodes.push(Episode::at(spec, 0.0, 0.01, 2.0, 0.01));
+    let synth = Synthesizer::new(&clip, &[]).map_err(|e| Failure::bad_input(anyhow!("--emotion: {e}")))?;
+    Ok(synth.frame(25))
+}
+
+fn face_pose(
+    obj: &Path,
+    map: &Path,
+    faps: &str,
+    base: crate::mpeg4::FapFrame,
+    output: &Path,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
     use crate::face::{FaceRig, FeaturePointMap, parse_obj};
-    let mut frame = crate::mpeg4::FapFrame::NEUTRAL;
+    let mut frame = base;
     for item in faps.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let bad = || Failure::bad_input(anyhow!("--faps: '{item}' is not FAP=VALUE (e.g. 3=600)"));
         let (n, v) = item.split_once('=').ok_or_else(bad)?;

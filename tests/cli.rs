@@ -246,3 +246,41 @@ fn face_info_reads_the_makehuman_head_and_measures_its_fapu() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("2.1 names vertex 999999"), "{}", stderr(&o));
 }
+
+#[test]
+fn face_pose_with_an_emotion_moves_the_face_the_right_way() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    if !dir.exists() {
+        return;
+    }
+    let (obj, map) = (dir.join("makehuman_head.obj"), dir.join("makehuman_head.fp.json"));
+    let out = scratch("pose");
+    let pose = |args: &[&str], name: &str| {
+        let path = out.join(name);
+        let mut all =
+            vec!["face-pose", obj.to_str().unwrap(), "--map", map.to_str().unwrap(), "-o", path.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let o = dynafex(&all);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        dynafex::face::parse_obj(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let neutral = pose(&["--faps", ""], "neutral.obj");
+    let joy = pose(&["--emotion", "joy"], "joy.obj");
+    let surprise = pose(&["--emotion", "surprise"], "surprise.obj");
+    let fp = dynafex::face::FeaturePointMap::parse(&std::fs::read_to_string(&map).unwrap()).unwrap();
+    let y = |m: &dynafex::face::ObjMesh, id: &str| m.positions[fp.points[&id.parse().unwrap()] as usize][1];
+    assert!(y(&joy, "8.3") > y(&neutral, "8.3"), "joy raises the lip corners");
+    assert!(y(&surprise, "4.3") > y(&neutral, "4.3"), "surprise raises the brows");
+    assert!(y(&surprise, "2.1") < y(&neutral, "2.1"), "surprise drops the jaw");
+    let o = dynafex(&[
+        "face-pose",
+        obj.to_str().unwrap(),
+        "--map",
+        map.to_str().unwrap(),
+        "--faps",
+        "3=x",
+        "-o",
+        "/tmp/never.obj",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
