@@ -52,6 +52,21 @@ fn bench(c: &mut Criterion) {
             black_box(&normals);
         })
     });
+    match dynafex::render::GpuContext::new_headless() {
+        Ok(gpu) => {
+            let deformer = dynafex::render::GpuDeformer::new(&gpu, &rig);
+            group.bench_function(
+                format!("gpu_{}", gpu.adapter_name.split_whitespace().next().unwrap_or("adapter")),
+                |b| {
+                    b.iter(|| {
+                        deformer.deform(&gpu, &rig, black_box(&frame));
+                        gpu.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+                    })
+                },
+            );
+        }
+        Err(e) => eprintln!("no GPU benchmark: {e}"),
+    }
     group.finish();
 }
 

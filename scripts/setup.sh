@@ -5,10 +5,17 @@
 
 # Debian packages the build and the tests need. espeak-ng (text to speech, `dynafex say`) and
 # PocketSphinx with its US English model (`dynafex lipsync`) are loaded at run time, so the
-# crate builds without them; the tests and the app use them. Rendering adds its own later.
-DYNAFEX_DEB_PACKAGES=(libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
+# crate builds without them; the tests and the app use them. Mesa's software Vulkan (lavapipe)
+# gives the GPU tests an adapter on machines without a GPU.
+DYNAFEX_DEB_PACKAGES=(libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us mesa-vulkan-drivers libvulkan1 ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
 
 dynafex_setup() {
+    # Mesa wants a private runtime folder; without one it warns on every GPU test.
+    if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
+        XDG_RUNTIME_DIR="$(mktemp -d -t dynafex-xdg.XXXXXX)"
+        chmod 700 "$XDG_RUNTIME_DIR"
+        export XDG_RUNTIME_DIR
+    fi
     if ! command -v cargo >/dev/null 2>&1; then
         echo "error: cargo is not on PATH. Install Rust 1.95 (rustup) and try again." >&2
         return 1

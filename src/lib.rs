@@ -11,5 +11,6 @@ pub mod diagnostics;
 pub mod emotion;
 pub mod face;
 pub mod mpeg4;
+pub mod render;
 pub mod speech;
 pub mod synth;

@@ -380,6 +380,53 @@ impl FaceRig {
         &self.rest
     }
 
+    /// The rig as flat tables for a GPU: per vertex, its influences (FAP index, weight) in CSR
+    /// form, and which eyeball it turns with (0 none, 1 + index into the eyes).
+    pub fn gpu_tables(&self) -> GpuTables {
+        let n = self.rest.len();
+        let mut per_vertex: Vec<Vec<(u32, f32)>> = vec![Vec::new(); n];
+        for c in &self.columns {
+            for &(v, w) in &c.vertices {
+                per_vertex[v as usize].push((c.fap as u32, w));
+            }
+        }
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut influences = Vec::new();
+        offsets.push(0u32);
+        for list in per_vertex {
+            influences.extend(list);
+            offsets.push(influences.len() as u32);
+        }
+        let mut eye_of_vertex = vec![0u32; n];
+        for (k, e) in self.eyes.iter().enumerate() {
+            for &v in &e.vertices {
+                eye_of_vertex[v as usize] = k as u32 + 1;
+            }
+        }
+        GpuTables { rest: self.rest.clone(), offsets, influences, eye_of_vertex }
+    }
+
+    /// What one frame does, in the form a GPU applies it: a displacement per FAP, then the
+    /// eyeballs' rotations about their centres, then the head's about its pivot (the order of
+    /// [`Self::deform`]).
+    pub fn frame_transforms(&self, frame: &FapFrame) -> FrameTransforms {
+        let mut displacement = [[0.0f32; 3]; FAP_COUNT];
+        for c in &self.columns {
+            let v = frame.values[c.fap];
+            if v != 0.0 && frame.mask.contains_index(c.fap) {
+                displacement[c.fap] = c.step.map(|s| s * v);
+            }
+        }
+        let a = crate::mpeg4::fapu::AU_RAD;
+        let eyes = self
+            .eyes
+            .iter()
+            .map(|e| (rotation(0.0, frame.values[e.yaw] * a, frame.values[e.pitch] * a), e.centre))
+            .collect();
+        let head = rotation(frame.values[49] * a, frame.values[48] * a, frame.values[47] * a);
+        FrameTransforms { displacement, eyes, head: (head, self.head_pivot) }
+    }
+
     /// Number of (vertex, FAP) influences in the table.
     pub fn influence_count(&self) -> usize {
         self.columns.iter().map(|c| c.vertices.len()).sum()
@@ -450,6 +497,51 @@ impl FaceRig {
     pub fn normals_into(&self, positions: &[[f32; 3]], out: &mut Vec<[f32; 3]>) {
         super::obj::vertex_normals_into(positions, &self.triangles, out);
     }
+}
+
+/// Flat tables of a rig for a GPU (see [`FaceRig::gpu_tables`]).
+#[derive(Clone, Debug)]
+pub struct GpuTables {
+    /// Rest positions.
+    pub rest: Vec<[f32; 3]>,
+    /// Vertex v's influences are `influences[offsets[v]..offsets[v + 1]]`.
+    pub offsets: Vec<u32>,
+    /// (FAP index, weight).
+    pub influences: Vec<(u32, f32)>,
+    /// 0, or 1 + the index of the eyeball the vertex turns with.
+    pub eye_of_vertex: Vec<u32>,
+}
+
+/// Per-frame transforms (see [`FaceRig::frame_transforms`]); rotations are row-major 3x3.
+#[derive(Clone, Debug)]
+pub struct FrameTransforms {
+    /// Displacement per FAP (model units).
+    pub displacement: [[f32; 3]; FAP_COUNT],
+    /// (rotation, centre) per eyeball.
+    pub eyes: Vec<([[f32; 3]; 3], [f32; 3])>,
+    /// (rotation, pivot) of the head.
+    pub head: ([[f32; 3]; 3], [f32; 3]),
+}
+
+/// The rotation the CPU path applies as pitch (about +x, down), then yaw (about +y, toward the
+/// face's left), then roll (about +z, toward its right), as one row-major matrix.
+fn rotation(roll: f32, yaw: f32, pitch: f32) -> [[f32; 3]; 3] {
+    let (sp, cp) = pitch.sin_cos();
+    let (sy, cy) = yaw.sin_cos();
+    let (sr, cr) = roll.sin_cos();
+    let rx = [[1.0, 0.0, 0.0], [0.0, cp, -sp], [0.0, sp, cp]];
+    let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
+    let rz = [[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]];
+    let mul = |a: [[f32; 3]; 3], b: [[f32; 3]; 3]| {
+        let mut m = [[0.0f32; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                m[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+            }
+        }
+        m
+    };
+    mul(rz, mul(ry, rx))
 }
 
 /// open_jaw's weights: 0 at the lip line rising to 1 at the chin (smoothstep), on the jaw, the

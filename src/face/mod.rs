@@ -7,6 +7,6 @@ pub mod deform;
 pub mod feature_map;
 pub mod obj;
 
-pub use deform::{FaceRig, Part, Side};
+pub use deform::{FaceRig, FrameTransforms, GpuTables, Part, Side};
 pub use feature_map::{FaceError, FeaturePointMap};
 pub use obj::{ObjMesh, parse_obj};

@@ -1,0 +1,43 @@
+//! A headless wgpu device: any adapter wgpu finds (on a machine without a GPU, Mesa's lavapipe
+//! Vulkan or llvmpipe GL), or a clear error saying what to install.
+
+use thiserror::Error;
+
+/// Errors of the GPU layer.
+#[derive(Debug, Error)]
+pub enum RenderError {
+    /// No adapter at all.
+    #[error(
+        "no GPU adapter found ({0}); on a machine without a GPU install software Vulkan: sudo apt-get install mesa-vulkan-drivers libvulkan1"
+    )]
+    NoAdapter(String),
+    /// The adapter refused a device.
+    #[error("the GPU adapter refused a device: {0}")]
+    NoDevice(String),
+    /// Reading results back failed.
+    #[error("reading from the GPU failed: {0}")]
+    Readback(String),
+}
+
+/// A device and its queue.
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// What the adapter is ("llvmpipe (LLVM ...)", a GPU's name).
+    pub adapter_name: String,
+}
+
+impl GpuContext {
+    /// Opens the default adapter without a window (WGPU_BACKEND picks a backend).
+    pub fn new_headless() -> Result<GpuContext, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+            .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let adapter_name = adapter.get_info().name;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
+            .map_err(|e| RenderError::NoDevice(e.to_string()))?;
+        Ok(GpuContext { device, queue, adapter_name })
+    }
+}

@@ -1,0 +1,9 @@
+//! wgpu: the GPU side of the pipeline. A headless `GpuContext` (software Vulkan or GL where
+//! there is no GPU), and the face deformation as a compute shader (`shaders/deform.wgsl`) fed by
+//! the CPU rig's tables. Depends on the core (`face`, `mpeg4`); nothing in the core depends on it.
+
+pub mod deform_gpu;
+pub mod gpu;
+
+pub use deform_gpu::GpuDeformer;
+pub use gpu::{GpuContext, RenderError};
