@@ -157,6 +157,30 @@ pub enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Render a face mesh posed by FAPs, an emotion or a clip frame to PNG (wgpu; software Vulkan
+    /// works). `--contact-sheet` draws the eight basic emotions at intensity 1 instead.
+    FaceRender {
+        /// The OBJ file.
+        obj: PathBuf,
+        /// Its feature-point map.
+        #[arg(long)]
+        map: PathBuf,
+        /// FAP values, e.g. "3=600,12=200".
+        #[arg(long, default_value = "")]
+        faps: String,
+        /// An emotion name or "x y z w".
+        #[arg(long)]
+        emotion: Option<String>,
+        /// The eight basic emotions in a 4x2 sheet.
+        #[arg(long)]
+        contact_sheet: bool,
+        /// Image size, WxH.
+        #[arg(long, default_value = "512x512", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Output PNG (written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
         /// The clip script.
@@ -165,6 +189,16 @@ pub enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}' is not WxH"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("'{w}' is not a width"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("'{h}' is not a height"))?;
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(format!("{w}x{h}: sizes run from 16 to 8192 pixels"));
+    }
+    Ok((w, h))
 }
 
 fn parse_range(s: &str) -> Result<(u64, u64), String> {
@@ -237,6 +271,9 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         }
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
+        Command::FaceRender { obj, map, faps, emotion, contact_sheet, size, output } => {
+            face_render(&obj, &map, &faps, emotion.as_deref(), contact_sheet, size, &output, out)
+        }
         Command::FacePose { obj, map, faps, emotion, clip, frame, output } => {
             let pose = match (emotion, clip) {
                 (Some(e), _) => emotion_frame(&e)?,
@@ -823,6 +860,68 @@ fn emotion_frame(emotion: &str) -> Result<crate::mpeg4::FapFrame, Failure> {
     Ok(synth.frame(25))
 }
 
+/// Adds "FAP=VALUE,..." settings to a frame.
+fn apply_fap_list(frame: &mut crate::mpeg4::FapFrame, faps: &str) -> Result<(), Failure> {
+    for item in faps.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let bad = || Failure::bad_input(anyhow!("--faps: '{item}' is not FAP=VALUE (e.g. 3=600)"));
+        let (n, v) = item.split_once('=').ok_or_else(bad)?;
+        let id = n.trim().parse::<u8>().ok().and_then(FapId::new).filter(|f| !f.is_high_level()).ok_or_else(bad)?;
+        let v: f32 = v.trim().parse().ok().filter(|v: &f32| v.is_finite()).ok_or_else(bad)?;
+        frame.set(id, v);
+    }
+    Ok(())
+}
+
+/// Reads a mesh and its feature-point map.
+fn load_face(obj: &Path, map: &Path) -> Result<(crate::face::ObjMesh, crate::face::FeaturePointMap), Failure> {
+    let mesh = crate::face::parse_obj(&read_text(obj)?).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?;
+    let fp = crate::face::FeaturePointMap::parse(&read_text(map)?)
+        .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    Ok((mesh, fp))
+}
+
+#[allow(clippy::too_many_arguments)] // one per command-line option
+fn face_render(
+    obj: &Path,
+    map: &Path,
+    faps: &str,
+    emotion: Option<&str>,
+    contact_sheet: bool,
+    (width, height): (u32, u32),
+    output: &Path,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    use crate::render::{FaceRenderer, FaceView, GpuContext};
+    let (mesh, fp) = load_face(obj, map)?;
+    let view = FaceView::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
+    let renderer = FaceRenderer::new(&gpu, width, height);
+    let image = if contact_sheet {
+        let names = ["joy", "sadness", "anger", "fear", "disgust", "surprise", "trust", "anticipation"];
+        let mut sheet = image::RgbaImage::new(width * 4, height * 2);
+        for (k, name) in names.iter().enumerate() {
+            let tile = view.render(&gpu, &renderer, &emotion_frame(name)?).map_err(|e| Failure::runtime(e.into()))?;
+            image::imageops::overlay(&mut sheet, &tile, (k as u32 % 4 * width) as i64, (k as u32 / 4 * height) as i64);
+        }
+        sheet
+    } else {
+        let mut frame = match emotion {
+            Some(e) => emotion_frame(e)?,
+            None => crate::mpeg4::FapFrame::NEUTRAL,
+        };
+        apply_fap_list(&mut frame, faps)?;
+        view.render(&gpu, &renderer, &frame).map_err(|e| Failure::runtime(e.into()))?
+    };
+    let mut png = Vec::new();
+    image::DynamicImage::ImageRgba8(image)
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .context("encoding the PNG")
+        .map_err(Failure::runtime)?;
+    crate::clip::io::write_atomic(output, &png)?;
+    let what = if contact_sheet { "8 emotions" } else { "1 pose" };
+    write_out(out, &format!("wrote {} ({what} on {})\n", output.display(), gpu.adapter_name))
+}
+
 fn face_pose(
     obj: &Path,
     map: &Path,
@@ -831,18 +930,10 @@ fn face_pose(
     output: &Path,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    use crate::face::{FaceRig, FeaturePointMap, parse_obj};
+    use crate::face::FaceRig;
     let mut frame = base;
-    for item in faps.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let bad = || Failure::bad_input(anyhow!("--faps: '{item}' is not FAP=VALUE (e.g. 3=600)"));
-        let (n, v) = item.split_once('=').ok_or_else(bad)?;
-        let id = n.trim().parse::<u8>().ok().and_then(FapId::new).filter(|f| !f.is_high_level()).ok_or_else(bad)?;
-        let v: f32 = v.trim().parse().ok().filter(|v: &f32| v.is_finite()).ok_or_else(bad)?;
-        frame.set(id, v);
-    }
-    let mesh = parse_obj(&read_text(obj)?).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?;
-    let fp =
-        FeaturePointMap::parse(&read_text(map)?).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    apply_fap_list(&mut frame, faps)?;
+    let (mesh, fp) = load_face(obj, map)?;
     let rig = FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     let mut posed = Vec::new();
     rig.deform(&frame, &mut posed);

@@ -3,7 +3,11 @@
 //! the CPU rig's tables. Depends on the core (`face`, `mpeg4`); nothing in the core depends on it.
 
 pub mod deform_gpu;
+pub mod face_renderer;
+pub mod face_view;
 pub mod gpu;
 
 pub use deform_gpu::GpuDeformer;
+pub use face_renderer::{Camera, FaceRenderer};
+pub use face_view::FaceView;
 pub use gpu::{GpuContext, RenderError};

@@ -1,0 +1,171 @@
+//! A face ready to draw: per-vertex colours from the rig's parts (skin, lips, teeth, tongue,
+//! sclera with an iris and pupil around the pupil feature point, sized from IRISD0 as the
+//! standard defines: the iris spans the neutral lid gap, the pupil a third of it) and a camera
+//! that frames the face from its feature points.
+
+use super::face_renderer::{Camera, FaceRenderer};
+use super::gpu::{GpuContext, RenderError};
+use crate::face::{FaceError, FaceRig, FeaturePointMap, ObjMesh, Part};
+use crate::mpeg4::{FapFrame, FeaturePointId};
+
+/// Mesh, rig, colours and camera of one face.
+pub struct FaceView {
+    /// The rig.
+    pub rig: FaceRig,
+    triangles: Vec<[u32; 3]>,
+    colours: Vec<[f32; 4]>,
+    /// The camera framing the face.
+    pub camera: Camera,
+}
+
+fn fp(g: u8, i: u8) -> FeaturePointId {
+    FeaturePointId { group: g, index: i }
+}
+
+impl FaceView {
+    /// Rigs a mesh and prepares it for drawing.
+    pub fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<FaceView, FaceError> {
+        let rig = FaceRig::new(mesh, map)?;
+        let fapu = map.measure_fapu(mesh)?;
+        let pupils = [map.position(mesh, fp(3, 5))?, map.position(mesh, fp(3, 6))?];
+        let iris = 0.5 * fapu.irisd0;
+        // The lips proper: inside the ellipse through the outer lip contour (8.1 above, 8.2
+        // below, the corners 8.3/8.4 at the sides). Skin behind the lips inside the mouth is the
+        // mouth's dark interior.
+        let (top, bottom) = (map.position(mesh, fp(8, 1))?, map.position(mesh, fp(8, 2))?);
+        let (corner_l, corner_r) = (map.position(mesh, fp(8, 3))?, map.position(mesh, fp(8, 4))?);
+        let centre = [0.5 * (corner_l[0] + corner_r[0]), 0.5 * (top[1] + bottom[1]), 0.5 * (top[2] + bottom[2])];
+        let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.1);
+        let inner_z = map.position(mesh, fp(2, 2))?[2] - 0.25 * fapu.mns0;
+        let in_lips =
+            |p: &[f32; 3]| ((p[0] - centre[0]) / half_w).powi(2) + ((p[1] - centre[1]) / half_h).powi(2) <= 1.0;
+        let colours = rig
+            .parts
+            .iter()
+            .zip(&mesh.positions)
+            .map(|(part, p)| match part {
+                Part::Eye(side) => {
+                    let c = pupils[usize::from(*side == crate::face::Side::Right)];
+                    let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
+                    if d < iris / 3.0 {
+                        [0.01, 0.01, 0.01, 1.0]
+                    } else if d < iris {
+                        [0.16, 0.08, 0.03, 1.0]
+                    } else {
+                        [0.75, 0.72, 0.68, 1.0]
+                    }
+                }
+                Part::UpperTeeth | Part::LowerTeeth => [0.78, 0.74, 0.62, 0.8],
+                Part::Tongue => [0.45, 0.10, 0.10, 0.6],
+                Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin if p[2] < inner_z && in_lips(p) => {
+                    [0.09, 0.02, 0.02, 0.2]
+                }
+                Part::UpperLip | Part::LowerLip if in_lips(p) => [0.50, 0.22, 0.19, 0.35],
+                _ => [0.62, 0.38, 0.28, 0.0],
+            })
+            .collect();
+        let chin = map.position(mesh, fp(2, 1))?;
+        let eyes_y = 0.5 * (pupils[0][1] + pupils[1][1]);
+        let height = (eyes_y - chin[1]) * 2.1;
+        let target = [0.5 * (pupils[0][0] + pupils[1][0]), eyes_y - 0.4 * (eyes_y - chin[1]), pupils[0][2]];
+        let fov_y = 25f32.to_radians();
+        let distance = 0.5 * height / (0.5 * fov_y).tan();
+        let camera = Camera {
+            eye: [target[0], target[1] + 0.05 * height, target[2] + distance],
+            target,
+            fov_y,
+            background: [0.05, 0.06, 0.08, 1.0],
+        };
+        Ok(FaceView { rig, triangles: mesh.triangles.clone(), colours, camera })
+    }
+
+    /// Deforms the face by `frame` (CPU) and draws it.
+    pub fn render(
+        &self,
+        gpu: &GpuContext,
+        renderer: &FaceRenderer,
+        frame: &FapFrame,
+    ) -> Result<image::RgbaImage, RenderError> {
+        let mut positions = Vec::new();
+        self.rig.deform(frame, &mut positions);
+        let normals = self.rig.normals(&positions);
+        renderer.render(gpu, &self.camera, &self.triangles, &positions, &normals, &self.colours)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::face::parse_obj;
+    use crate::mpeg4::FapId;
+
+    fn setup() -> Option<(GpuContext, FaceView, ObjMesh, FeaturePointMap)> {
+        let gpu = match GpuContext::new_headless() {
+            Ok(g) => g,
+            Err(e) => {
+                assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan: {e}");
+                return None;
+            }
+        };
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+        let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?).ok()?;
+        let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?).ok()?;
+        let view = FaceView::new(&mesh, &map).unwrap();
+        Some((gpu, view, mesh, map))
+    }
+
+    fn luma(img: &image::RgbaImage, x: f32, y: f32, r: i32) -> f32 {
+        let mut sum = 0.0;
+        let mut n = 0.0;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let px = img.get_pixel((x as i32 + dx) as u32, (y as i32 + dy) as u32);
+                sum += 0.3 * px[0] as f32 + 0.59 * px[1] as f32 + 0.11 * px[2] as f32;
+                n += 1.0;
+            }
+        }
+        sum / n
+    }
+
+    #[test]
+    fn a_blink_covers_the_pupil_and_an_open_jaw_darkens_the_mouth() {
+        let Some((gpu, view, mesh, map)) = setup() else { return };
+        let renderer = FaceRenderer::new(&gpu, 256, 256);
+        let neutral = view.render(&gpu, &renderer, &FapFrame::NEUTRAL).unwrap();
+        let mut blink = FapFrame::NEUTRAL;
+        blink.set(FapId::new(19).unwrap(), 1024.0);
+        blink.set(FapId::new(20).unwrap(), 1024.0);
+        let closed = view.render(&gpu, &renderer, &blink).unwrap();
+        let pupil = map.position(&mesh, fp(3, 5)).unwrap();
+        let (px, py) = view.camera.project(pupil, 256, 256);
+        let (open_l, closed_l) = (luma(&neutral, px, py, 1), luma(&closed, px, py, 1));
+        assert!(open_l < 110.0, "the open iris and pupil are dark: {open_l}");
+        assert!(closed_l > open_l + 50.0, "the closed lid is skin: {open_l} -> {closed_l}");
+
+        let mut jaw = FapFrame::NEUTRAL;
+        jaw.set(FapId::new(3).unwrap(), 900.0);
+        jaw.set(FapId::new(5).unwrap(), -500.0);
+        jaw.set(FapId::new(52).unwrap(), -500.0);
+        let open = view.render(&gpu, &renderer, &jaw).unwrap();
+        // In the mouth's box (between the outer lip corners, from the top of the upper lip to the
+        // chin boss) dark pixels appear as the inside of the mouth shows.
+        let (l, r) = (map.position(&mesh, fp(8, 3)).unwrap(), map.position(&mesh, fp(8, 4)).unwrap());
+        let (top, low) = (map.position(&mesh, fp(8, 1)).unwrap(), map.position(&mesh, fp(2, 10)).unwrap());
+        let (x0, y0) = view.camera.project([r[0], top[1], top[2]], 256, 256);
+        let (x1, y1) = view.camera.project([l[0], low[1], top[2]], 256, 256);
+        let mean = |img: &image::RgbaImage| {
+            let (mut sum, mut n) = (0.0, 0.0);
+            for y in y0.min(y1) as u32..=y0.max(y1) as u32 {
+                for x in x0.min(x1) as u32..=x0.max(x1) as u32 {
+                    let px = img.get_pixel(x, y);
+                    let l = 0.3 * px[0] as f32 + 0.59 * px[1] as f32 + 0.11 * px[2] as f32;
+                    sum += if l < 70.0 { 1.0 } else { 0.0 };
+                    n += 1.0;
+                }
+            }
+            sum / n
+        };
+        let (shut, gaping) = (mean(&neutral), mean(&open));
+        assert!(gaping > shut + 0.01, "dark share of the mouth box: {shut} -> {gaping}");
+    }
+}
