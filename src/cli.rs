@@ -181,6 +181,30 @@ pub enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Render a clip to a PNG sequence (OUT is a folder) or an MP4 with the clip's audio (OUT ends
+    /// in .mp4; needs ffmpeg on PATH), on a face mesh made compliant by its feature-point map.
+    Render {
+        /// The clip script.
+        clip: PathBuf,
+        /// Output folder for frame_00000.png ..., or a .mp4 file.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The face mesh (OBJ).
+        #[arg(long)]
+        face: PathBuf,
+        /// Its feature-point map.
+        #[arg(long)]
+        map: PathBuf,
+        /// Image size, WxH.
+        #[arg(long, default_value = "512x512", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Only frames A..B (end exclusive), so a render farm can split a clip.
+        #[arg(long, value_parser = parse_range)]
+        frames: Option<(u64, u64)>,
+        /// Render this .fap file instead of synthesising the clip (its frame rate is used).
+        #[arg(long)]
+        fap: Option<PathBuf>,
+    },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
         /// The clip script.
@@ -271,6 +295,9 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         }
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
+        Command::Render { clip, output, face, map, size, frames, fap } => {
+            render_cmd(&clip, &output, &face, &map, size, frames, fap.as_deref(), out)
+        }
         Command::FaceRender { obj, map, faps, emotion, contact_sheet, size, output } => {
             face_render(&obj, &map, &faps, emotion.as_deref(), contact_sheet, size, &output, out)
         }
@@ -946,5 +973,131 @@ fn face_pose(
             frame.mask.count(),
             rig.influence_count()
         ),
+    )
+}
+
+#[allow(clippy::too_many_arguments)] // one per command-line option
+fn render_cmd(
+    clip: &Path,
+    output: &Path,
+    face: &Path,
+    map: &Path,
+    (width, height): (u32, u32),
+    frames: Option<(u64, u64)>,
+    fap: Option<&Path>,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    use crate::render::{FaceRenderer, FaceView, GpuContext};
+    use std::io::Write as _;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let (loaded, synth) = load_synth(clip)?;
+    // Frames come from the clip, or from a .fap file made by any MPEG-4 system.
+    let fap_file = match fap {
+        Some(p) => Some(FapFile::parse(&read_text(p)?).map_err(|e| Failure::bad_input(e.with_path(p).into()))?),
+        None => None,
+    };
+    let (fps, total) = match &fap_file {
+        Some(f) => (f.fps, f.frames.len() as u64),
+        None => (synth.fps(), synth.frame_count()),
+    };
+    let (a, b) = frames.unwrap_or((0, total));
+    let b = b.min(total);
+    if a >= b {
+        return Err(Failure::bad_input(anyhow!("no frames to render in {a}..{b} (the clip has {total})")));
+    }
+    let (mesh, fp) = load_face(face, map)?;
+    let view = FaceView::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
+    let renderer = FaceRenderer::new(&gpu, width, height);
+    let mp4 = output.extension().is_some_and(|e| e.eq_ignore_ascii_case("mp4"));
+    let cancel = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let bar = indicatif::ProgressBar::new(b - a);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message("render");
+    let frame_at = |i: u64| match &fap_file {
+        Some(f) => f.frames[i as usize].frame,
+        None => synth.frame(i),
+    };
+    if mp4 {
+        // Raw RGBA frames into ffmpeg, the clip's audio muxed in, written beside the target and
+        // renamed into place only when complete.
+        let tmp = output.with_extension("partial.mp4");
+        let mut cmd = std::process::Command::new("ffmpeg");
+        cmd.args([
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgba",
+            "-s",
+            &format!("{width}x{height}"),
+            "-r",
+            &fps.to_string(),
+            "-i",
+            "-",
+        ]);
+        let audio = loaded.audio_path().filter(|p| p.exists() && fap_file.is_none());
+        if let Some(audio) = &audio {
+            cmd.args(["-ss", &format!("{}", a as f64 / fps), "-i"]).arg(audio).args(["-shortest", "-c:a", "aac"]);
+        }
+        cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p", "-movflags", "+faststart"]).arg(&tmp);
+        let mut child = cmd.stdin(std::process::Stdio::piped()).spawn().map_err(|e| {
+            Failure::runtime(anyhow!(
+                "cannot run ffmpeg ({e}); install it (sudo apt-get install ffmpeg) or render to a folder of PNGs"
+            ))
+        })?;
+        let mut stdin = child.stdin.take().ok_or_else(|| Failure::runtime(anyhow!("ffmpeg has no input")))?;
+        for i in a..b {
+            if cancel.load(Ordering::Relaxed) {
+                drop(stdin);
+                let _ = child.kill();
+                let _ = std::fs::remove_file(&tmp);
+                return Err(Failure::runtime(anyhow!("cancelled; nothing written")));
+            }
+            let img = view.render(&gpu, &renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
+            stdin.write_all(img.as_raw()).context("writing to ffmpeg").map_err(Failure::runtime)?;
+            bar.inc(1);
+        }
+        drop(stdin);
+        let status = child.wait().context("waiting for ffmpeg").map_err(Failure::runtime)?;
+        if !status.success() {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(Failure::runtime(anyhow!("ffmpeg failed ({status})")));
+        }
+        std::fs::rename(&tmp, output)
+            .with_context(|| format!("cannot move the video to {}", output.display()))
+            .map_err(Failure::runtime)?;
+    } else {
+        std::fs::create_dir_all(output)
+            .with_context(|| format!("cannot create {}", output.display()))
+            .map_err(Failure::runtime)?;
+        for i in a..b {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Failure::runtime(anyhow!(
+                    "cancelled after frame {}; the frames written so far are complete",
+                    i.saturating_sub(1)
+                )));
+            }
+            let img = view.render(&gpu, &renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
+            let mut png = Vec::new();
+            image::DynamicImage::ImageRgba8(img)
+                .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+                .context("encoding a PNG")
+                .map_err(Failure::runtime)?;
+            crate::clip::io::write_atomic(&output.join(format!("frame_{i:05}.png")), &png)?;
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    write_out(
+        out,
+        &format!("rendered frames {a}..{b} ({:.2} s at {fps} fps) to {}\n", (b - a) as f64 / fps, output.display()),
     )
 }

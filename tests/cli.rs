@@ -284,3 +284,34 @@ fn face_pose_with_an_emotion_moves_the_face_the_right_way() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn render_writes_a_png_per_frame_of_the_range() {
+    let head = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    if !head.exists() {
+        return;
+    }
+    let dir = scratch("render");
+    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
+        .args(["render", &demo(), "--face"])
+        .arg(head.join("makehuman_head.obj"))
+        .arg("--map")
+        .arg(head.join("makehuman_head.fp.json"))
+        .args(["--size", "64x64", "--frames", "10..13", "-o"])
+        .arg(&dir)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
+        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+        return;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mut names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, vec!["frame_00010.png", "frame_00011.png", "frame_00012.png"]);
+    let png = std::fs::read(dir.join("frame_00010.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
