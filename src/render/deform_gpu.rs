@@ -144,20 +144,12 @@ impl GpuDeformer {
             gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
         encoder.copy_buffer_to_buffer(&self.deformed, 0, &staging, 0, size);
         gpu.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let view = staging.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
-        let data: &[[f32; 4]] = bytemuck::cast_slice(&view);
-        let out = data.iter().take(self.vertex_count as usize).map(|p| [p[0], p[1], p[2]]).collect();
-        drop(view);
-        staging.unmap();
-        Ok(out)
+        let bytes = gpu.read_mapped(&staging)?;
+        let data: Vec<[f32; 4]> = bytes
+            .chunks_exact(16)
+            .map(|c| std::array::from_fn(|k| f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]])))
+            .collect();
+        Ok(data.iter().take(self.vertex_count as usize).map(|p| [p[0], p[1], p[2]]).collect())
     }
 }
 

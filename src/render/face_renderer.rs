@@ -272,22 +272,12 @@ impl FaceRenderer {
             wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
         );
         gpu.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let view = readback.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
+        let view = gpu.read_mapped(&readback)?;
         let mut pixels = Vec::with_capacity((self.width * self.height * 4) as usize);
         for row in 0..self.height {
             let start = (row * bytes_per_row) as usize;
             pixels.extend_from_slice(&view[start..start + (self.width * 4) as usize]);
         }
-        drop(view);
-        readback.unmap();
         image::RgbaImage::from_raw(self.width, self.height, pixels)
             .ok_or_else(|| RenderError::Readback("image size".into()))
     }

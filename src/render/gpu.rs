@@ -41,3 +41,19 @@ impl GpuContext {
         Ok(GpuContext { device, queue, adapter_name })
     }
 }
+
+impl GpuContext {
+    /// Waits for the submitted work, maps a MAP_READ buffer and returns its bytes (then unmaps).
+    pub fn read_mapped(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        let failed = |e: &dyn std::fmt::Display| RenderError::Readback(e.to_string());
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| failed(&e))?;
+        rx.recv().map_err(|e| failed(&e))?.map_err(|e| failed(&e))?;
+        let bytes = buffer.get_mapped_range(..).map_err(|e| failed(&e))?.to_vec();
+        buffer.unmap();
+        Ok(bytes)
+    }
+}
