@@ -225,14 +225,27 @@ fn to_i16(samples: &[f32]) -> Vec<i16> {
     samples.iter().map(|x| (x.clamp(-1.0, 1.0) * 32767.0) as i16).collect()
 }
 
-/// Where a frame's boundary lies in audio time: PocketSphinx frame k is a 25.6 ms window starting
-/// at 10k ms, so its content is centred one frame later than the window start; boundaries move by
-/// one frame (10 ms). On the dev set this raised aligned viseme accuracy from 0.837 to 0.850.
-const FRAME_CENTRE_OFFSET_SECS: f64 = 0.01;
+/// Alignment decodes 200 frames a second (`-frate 200`) for finer boundaries.
+const ALIGN_FRAME_SECS: f64 = 0.005;
+
+/// Where a frame's boundary lies in audio time: frame k is a 25.6 ms analysis window starting at
+/// k frames, so its content is centred half a window (12.8 ms) later. On the dev set: at 100
+/// frames/s, no offset 0.837, one frame (10 ms) 0.850; at 200 frames/s with 12.8 ms, 0.868.
+const FRAME_CENTRE_OFFSET_SECS: f64 = 0.0128;
 
 /// Turns decoder segments into a contiguous track over [0, duration]: phones as ARPAbet, noise
 /// and fillers as SIL, gaps filled with SIL, neighbouring silences merged.
 fn segments_to_track(segments: &[Segment], duration_secs: f64) -> Vec<TimedPhone> {
+    segments_to_track_at(segments, duration_secs, 0.01, 0.01)
+}
+
+/// [`segments_to_track`] for frames of `frame_secs` whose content is centred `offset_secs` late.
+fn segments_to_track_at(
+    segments: &[Segment],
+    duration_secs: f64,
+    frame_secs: f64,
+    offset_secs: f64,
+) -> Vec<TimedPhone> {
     let mut out: Vec<TimedPhone> = Vec::new();
     let mut push = |start: f64, end: f64, phone: &str| {
         if end - start < 1e-6 {
@@ -249,7 +262,7 @@ fn segments_to_track(segments: &[Segment], duration_secs: f64) -> Vec<TimedPhone
     };
     let mut t = 0.0;
     for s in segments {
-        let shift = |frame: i32| if frame <= 0 { 0.0 } else { frame as f64 * 0.01 + FRAME_CENTRE_OFFSET_SECS };
+        let shift = |frame: i32| if frame <= 0 { 0.0 } else { frame as f64 * frame_secs + offset_secs };
         let start = shift(s.start_frame).min(duration_secs);
         let end = shift(s.end_frame + 1).min(duration_secs);
         if start > t {
@@ -267,38 +280,46 @@ fn segments_to_track(segments: &[Segment], duration_secs: f64) -> Vec<TimedPhone
     out
 }
 
-/// Forced alignment of `transcript` to 16 kHz mono `samples`.
-pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
-    align_with(samples, transcript, &[])
+/// The aligners, loaded once per process (loading the acoustic model costs more than aligning a
+/// line): default beams, and wide beams for a grammar path the pruning lost.
+fn align_decoder(wide: bool) -> Result<&'static Mutex<Decoder>, SphinxError> {
+    static DECODERS: [OnceLock<Result<Mutex<Decoder>, String>>; 2] = [OnceLock::new(), OnceLock::new()];
+    DECODERS[usize::from(wide)]
+        .get_or_init(|| {
+            let dict = phone_dictionary().map_err(|e| e.to_string())?.to_string_lossy().into_owned();
+            let (beam, wbeam) = if wide { ("1e-80", "1e-60") } else { ("1e-48", "7e-29") };
+            Decoder::new(&[
+                ("-dict", &dict),
+                ("-remove_silence", "no"),
+                ("-samprate", "16000"),
+                ("-beam", beam),
+                ("-pbeam", beam),
+                ("-wbeam", wbeam),
+                ("-frate", "200"),
+            ])
+            .map(Mutex::new)
+            .map_err(|e| e.to_string())
+        })
+        .as_ref()
+        .map_err(|e| SphinxError::NotInstalled(e.clone()))
 }
 
-/// [`align`] with extra decoder options (for tuning experiments).
-pub fn align_with(samples: &[f32], transcript: &str, extra: &[(&str, &str)]) -> Result<Vec<TimedPhone>, SphinxError> {
+/// Forced alignment of `transcript` to 16 kHz mono `samples`.
+pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
     let words = transcript_words(transcript);
     let duration = samples.len() as f64 / 16_000.0;
     if words.is_empty() {
         return recognize(samples);
     }
-    let dict = phone_dictionary()?;
-    let dict = dict.to_string_lossy().into_owned();
     let grammar = alignment_grammar(&words);
     let pcm = to_i16(samples);
-    // The default beams, then wide ones: a grammar path the pruning lost is found again.
-    for (beam, wbeam) in [("1e-48", "7e-29"), ("1e-80", "1e-60")] {
-        let mut options = vec![
-            ("-dict", dict.as_str()),
-            ("-remove_silence", "no"),
-            ("-samprate", "16000"),
-            ("-beam", beam),
-            ("-pbeam", beam),
-            ("-wbeam", wbeam),
-        ];
-        options.extend_from_slice(extra);
-        let mut decoder = Decoder::new(&options)?;
+    for wide in [false, true] {
+        let mut decoder = align_decoder(wide)?.lock().unwrap_or_else(|p| p.into_inner());
+        // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
         let segments = decoder.decode(&pcm)?;
         if segments.iter().any(|s| ARPABET.iter().any(|(p, _)| *p != "SIL" && *p == normalize_arpabet(&s.word))) {
-            return Ok(segments_to_track(&segments, duration));
+            return Ok(segments_to_track_at(&segments, duration, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS));
         }
     }
     Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))
