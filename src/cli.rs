@@ -599,16 +599,10 @@ fn say(
     voice: &str,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    use crate::clip::model::{Clip, EmotionSpec, Episode, PhonemeSegment, PhonemeTrack};
+    use crate::clip::model::{Clip, Episode, PhonemeSegment, PhonemeTrack};
     use crate::mpeg4::viseme::arpabet_for_espeak_lossy;
     use crate::speech::tts::{TtsError, synthesize};
-    let numbers: Vec<f64> = emotion.split_whitespace().filter_map(|s| s.parse().ok()).collect();
-    let spec = if numbers.len() == 4 && emotion.split_whitespace().count() == 4 {
-        EmotionSpec::Vector([numbers[0], numbers[1], numbers[2], numbers[3]])
-    } else {
-        parse_name(emotion).map_err(|e| Failure::bad_input(anyhow!("--emotion: {e}")))?;
-        EmotionSpec::Named(emotion.trim().to_string())
-    };
+    let spec = emotion_arg(emotion)?;
     let utterance = synthesize(text, voice, 0.3).map_err(|e| match e {
         TtsError::BadText(_) | TtsError::UnknownVoice(_) => Failure::bad_input(e.into()),
         _ => Failure::runtime(e.into()),
@@ -867,17 +861,22 @@ fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::Write) -> Re
     write_out(out, &s)
 }
 
+/// An `--emotion` argument: four numbers "x y z w", or any emotion name.
+fn emotion_arg(emotion: &str) -> Result<crate::clip::EmotionSpec, Failure> {
+    use crate::clip::EmotionSpec;
+    let numbers: Vec<f64> = emotion.split_whitespace().filter_map(|s| s.parse().ok()).collect();
+    if numbers.len() == 4 && emotion.split_whitespace().count() == 4 {
+        return Ok(EmotionSpec::Vector([numbers[0], numbers[1], numbers[2], numbers[3]]));
+    }
+    parse_name(emotion).map_err(|e| Failure::bad_input(anyhow!("--emotion: {e}")))?;
+    Ok(EmotionSpec::Named(emotion.trim().to_string()))
+}
+
 /// The FAP frame of an emotion alone (the clip machinery with one long episode, no speech, no
 /// non-verbal motion), sampled in its sustain.
 fn emotion_frame(emotion: &str) -> Result<crate::mpeg4::FapFrame, Failure> {
-    use crate::clip::{Clip, EmotionSpec, Episode};
-    let numbers: Vec<f64> = emotion.split_whitespace().filter_map(|s| s.parse().ok()).collect();
-    let spec = if numbers.len() == 4 && emotion.split_whitespace().count() == 4 {
-        EmotionSpec::Vector([numbers[0], numbers[1], numbers[2], numbers[3]])
-    } else {
-        parse_name(emotion).map_err(|e| Failure::bad_input(anyhow!("--emotion: {e}")))?;
-        EmotionSpec::Named(emotion.to_string())
-    };
+    use crate::clip::{Clip, Episode};
+    let spec = emotion_arg(emotion)?;
     let mut clip = Clip::new(25.0);
     clip.nonverbal.blinks = false;
     clip.nonverbal.gaze = false;

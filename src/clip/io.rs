@@ -117,28 +117,12 @@ pub fn load_clip(path: &Path) -> Result<LoadedClip, ClipError> {
 /// Parses a plain `start end phone` phoneme file (tabs or spaces, `#` comments).
 pub fn parse_phoneme_tsv(text: &str, alphabet: PhoneAlphabet) -> Result<Vec<PhonemeSegment>, SourceError> {
     let mut out: Vec<PhonemeSegment> = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let content = line.split('#').next().unwrap_or("");
-        let fields: Vec<&str> = content.split_whitespace().collect();
-        if fields.is_empty() {
-            continue;
-        }
-        let n = i + 1;
-        let col_of = |k: usize| content.find(fields[k]).map_or(1, |b| content[..b].chars().count() + 1);
-        if fields.len() != 3 {
-            return Err(SourceError::new(n, 1, format!("expected 'start end phone', found {} fields", fields.len())));
-        }
-        let num = |k: usize| {
-            fields[k].parse::<f64>().map_err(|_| {
-                SourceError::new(n, col_of(k), format!("expected a time in seconds, found '{}'", fields[k]))
-            })
-        };
-        let (start, end) = (num(0)?, num(1)?);
+    for row in crate::speech::phoneme_files::tsv_rows(text)? {
         let prev_end = out.last().map_or(f64::NEG_INFINITY, |s| s.1);
-        if let Some(msg) = segment_problem(alphabet, start, end, fields[2], prev_end) {
-            return Err(SourceError::new(n, 1, msg));
+        if let Some(msg) = segment_problem(alphabet, row.start_secs, row.end_secs, row.phone, prev_end) {
+            return Err(SourceError::new(row.line, 1, msg));
         }
-        out.push(PhonemeSegment(start, end, fields[2].to_string()));
+        out.push(PhonemeSegment(row.start_secs, row.end_secs, row.phone.to_string()));
     }
     Ok(out)
 }

@@ -91,8 +91,7 @@ impl Checker<'_> {
     }
 }
 
-/// Validates a clip. `external_phonemes` is the count of segments loaded from `phonemes.file`
-/// (those are checked where they are read).
+/// Validates a clip. Segments loaded from `phonemes.file` are checked where they are read.
 pub fn validate(clip: &Clip) -> Report {
     let mut report = Report::default();
     let mut c = Checker { report: &mut report };

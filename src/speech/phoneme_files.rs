@@ -191,20 +191,48 @@ fn cues_to_phones(cues: Vec<(f64, String, usize)>, end: Option<f64>) -> (Vec<Tim
     (phones, lines)
 }
 
-fn parse_tsv(text: &str) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
-    let mut phones = Vec::new();
-    let mut lines = Vec::new();
-    for (n, line) in content_lines(text) {
+/// One row of a `start end phone` file, the symbol as written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TsvRow<'a> {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column of the symbol.
+    pub phone_column: usize,
+    /// Start in seconds.
+    pub start_secs: f64,
+    /// End in seconds.
+    pub end_secs: f64,
+    /// The symbol.
+    pub phone: &'a str,
+}
+
+/// The rows of a `start end phone` file (tabs or spaces, `#` comments, blank lines skipped);
+/// symbols are returned as written, for the caller to check against its alphabet.
+pub fn tsv_rows(text: &str) -> Result<Vec<TsvRow<'_>>, SourceError> {
+    let mut rows = Vec::new();
+    for (n, raw) in content_lines(text) {
+        // A comment starts at a '#' that begins a field (espeak symbols such as "t#" contain one).
+        let cut = raw.char_indices().find(|&(i, c)| c == '#' && (i == 0 || raw[..i].ends_with(char::is_whitespace)));
+        let line = cut.map_or(raw, |(i, _)| &raw[..i]);
         let f: Vec<&str> = line.split_whitespace().collect();
         if f.len() != 3 {
             return Err(SourceError::new(n, 1, format!("expected 'start end phone', found {} fields", f.len())));
         }
-        let (start, end) =
-            (number(n, line, f[0], "a start time in seconds")?, number(n, line, f[1], "an end time in seconds")?);
-        let phone = arpabet(f[2])
-            .ok_or_else(|| SourceError::new(n, col_of(line, f[2]), format!("unknown phone '{}'", f[2])))?;
-        phones.push(TimedPhone::new(start, end, phone));
-        lines.push(n);
+        let start_secs = number(n, line, f[0], "a start time in seconds")?;
+        let end_secs = number(n, line, f[1], "an end time in seconds")?;
+        rows.push(TsvRow { line: n, phone_column: col_of(line, f[2]), start_secs, end_secs, phone: f[2] });
+    }
+    Ok(rows)
+}
+
+fn parse_tsv(text: &str) -> Result<(Vec<TimedPhone>, Vec<usize>), SourceError> {
+    let mut phones = Vec::new();
+    let mut lines = Vec::new();
+    for row in tsv_rows(text)? {
+        let phone = arpabet(row.phone)
+            .ok_or_else(|| SourceError::new(row.line, row.phone_column, format!("unknown phone '{}'", row.phone)))?;
+        phones.push(TimedPhone::new(row.start_secs, row.end_secs, phone));
+        lines.push(row.line);
     }
     Ok((phones, lines))
 }
@@ -705,6 +733,12 @@ mod tests {
                 .message
                 .contains("before the previous")
         );
+    }
+
+    #[test]
+    fn hash_inside_a_symbol_is_not_a_comment() {
+        let rows = tsv_rows("0.0 0.1 t# # a comment\n0.1 0.2 _\n").unwrap();
+        assert_eq!(rows.iter().map(|r| r.phone).collect::<Vec<_>>(), vec!["t#", "_"]);
     }
 
     #[test]
