@@ -921,12 +921,13 @@ fn face_render(
     let (mesh, fp) = load_face(obj, map)?;
     let view = FaceView::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
-    let renderer = FaceRenderer::new(&gpu, width, height);
+    let mut renderer = FaceRenderer::new(&gpu, width, height);
     let image = if contact_sheet {
         let names = ["joy", "sadness", "anger", "fear", "disgust", "surprise", "trust", "anticipation"];
         let mut sheet = image::RgbaImage::new(width * 4, height * 2);
         for (k, name) in names.iter().enumerate() {
-            let tile = view.render(&gpu, &renderer, &emotion_frame(name)?).map_err(|e| Failure::runtime(e.into()))?;
+            let tile =
+                view.render(&gpu, &mut renderer, &emotion_frame(name)?).map_err(|e| Failure::runtime(e.into()))?;
             image::imageops::overlay(&mut sheet, &tile, (k as u32 % 4 * width) as i64, (k as u32 / 4 * height) as i64);
         }
         sheet
@@ -936,7 +937,7 @@ fn face_render(
             None => crate::mpeg4::FapFrame::NEUTRAL,
         };
         apply_fap_list(&mut frame, faps)?;
-        view.render(&gpu, &renderer, &frame).map_err(|e| Failure::runtime(e.into()))?
+        view.render(&gpu, &mut renderer, &frame).map_err(|e| Failure::runtime(e.into()))?
     };
     let mut png = Vec::new();
     image::DynamicImage::ImageRgba8(image)
@@ -1007,7 +1008,7 @@ fn render_cmd(
     let (mesh, fp) = load_face(face, map)?;
     let view = FaceView::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
-    let renderer = FaceRenderer::new(&gpu, width, height);
+    let mut renderer = FaceRenderer::new(&gpu, width, height);
     let mp4 = output.extension().is_some_and(|e| e.eq_ignore_ascii_case("mp4"));
     let cancel = std::sync::Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
@@ -1060,7 +1061,7 @@ fn render_cmd(
                 let _ = std::fs::remove_file(&tmp);
                 return Err(Failure::runtime(anyhow!("cancelled; nothing written")));
             }
-            let img = view.render(&gpu, &renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
+            let img = view.render(&gpu, &mut renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
             stdin.write_all(img.as_raw()).context("writing to ffmpeg").map_err(Failure::runtime)?;
             bar.inc(1);
         }
@@ -1084,7 +1085,7 @@ fn render_cmd(
                     i.saturating_sub(1)
                 )));
             }
-            let img = view.render(&gpu, &renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
+            let img = view.render(&gpu, &mut renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
             let mut png = Vec::new();
             image::DynamicImage::ImageRgba8(img)
                 .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)

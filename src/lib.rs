@@ -11,6 +11,8 @@ pub mod diagnostics;
 pub mod emotion;
 pub mod face;
 pub mod mpeg4;
+pub mod playback;
 pub mod render;
 pub mod speech;
 pub mod synth;
+pub mod ui;

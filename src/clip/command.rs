@@ -2,7 +2,7 @@
 //! scripts and tests share it. Applying a command returns its inverse; `History` keeps the undo
 //! and redo stacks and refuses an edit that would make the clip invalid.
 
-use super::model::{Character, Clip, Episode, NonVerbal, PhonemeTrack};
+use super::model::{Character, Clip, Episode, NonVerbal, PhonemeTrack, SynthesisSettings};
 use super::validate::validate;
 use thiserror::Error;
 
@@ -42,6 +42,12 @@ pub enum EditCommand {
     SetCharacter(Character),
     /// Replace the non-verbal settings.
     SetNonVerbal(NonVerbal),
+    /// Set the clip's length (`None`: the end of its last episode or phoneme).
+    SetDuration(Option<f64>),
+    /// Set the audio file (relative to the clip file).
+    SetAudio(Option<String>),
+    /// Set the blend settings.
+    SetSynthesis(SynthesisSettings),
     /// Replace the whole clip (the script editor applying a valid text).
     ReplaceClip(Box<Clip>),
 }
@@ -94,6 +100,9 @@ impl EditCommand {
             EditCommand::SetPhonemes(p) => EditCommand::SetPhonemes(std::mem::replace(&mut clip.phonemes, p)),
             EditCommand::SetCharacter(c) => EditCommand::SetCharacter(std::mem::replace(&mut clip.character, c)),
             EditCommand::SetNonVerbal(n) => EditCommand::SetNonVerbal(std::mem::replace(&mut clip.nonverbal, n)),
+            EditCommand::SetDuration(d) => EditCommand::SetDuration(std::mem::replace(&mut clip.duration_secs, d)),
+            EditCommand::SetAudio(a) => EditCommand::SetAudio(std::mem::replace(&mut clip.audio, a)),
+            EditCommand::SetSynthesis(s) => EditCommand::SetSynthesis(std::mem::replace(&mut clip.synthesis, s)),
             EditCommand::ReplaceClip(c) => EditCommand::ReplaceClip(Box::new(std::mem::replace(clip, *c))),
         })
     }
@@ -104,11 +113,37 @@ impl EditCommand {
 pub struct History {
     undo: Vec<EditCommand>,
     redo: Vec<EditCommand>,
+    /// The gesture (a drag) whose edits merge into the last undo step, until sealed.
+    open_gesture: Option<u64>,
 }
 
 impl History {
     /// Applies an edit if the result is valid; on refusal the clip is unchanged.
     pub fn apply(&mut self, clip: &mut Clip, command: EditCommand) -> Result<(), EditError> {
+        self.open_gesture = None;
+        self.apply_checked(clip, command, false)
+    }
+
+    /// Applies one step of a continuous gesture (a drag): all the steps of gesture `key` until
+    /// [`History::seal`] become one undo step, so undo puts back what was there before the drag.
+    pub fn apply_gesture(&mut self, clip: &mut Clip, command: EditCommand, key: u64) -> Result<(), EditError> {
+        let merge = self.open_gesture == Some(key) && !self.undo.is_empty();
+        self.apply_checked(clip, command, merge)?;
+        self.open_gesture = Some(key);
+        Ok(())
+    }
+
+    /// Ends the open gesture: the next edit is a new undo step.
+    pub fn seal(&mut self) {
+        self.open_gesture = None;
+    }
+
+    /// How many steps can be undone.
+    pub fn undo_len(&self) -> usize {
+        self.undo.len()
+    }
+
+    fn apply_checked(&mut self, clip: &mut Clip, command: EditCommand, merge: bool) -> Result<(), EditError> {
         let inverse = command.apply(clip)?;
         let report = validate(clip);
         if let Some(first) = report.errors.first() {
@@ -117,13 +152,16 @@ impl History {
             let _ = inverse.apply(clip);
             return Err(EditError::Invalid(message));
         }
-        self.undo.push(inverse);
+        if !merge {
+            self.undo.push(inverse);
+        }
         self.redo.clear();
         Ok(())
     }
 
     /// Undoes the last edit.
     pub fn undo(&mut self, clip: &mut Clip) -> Result<(), EditError> {
+        self.open_gesture = None;
         let cmd = self.undo.pop().ok_or(EditError::Empty("undo"))?;
         self.redo.push(cmd.apply(clip)?);
         Ok(())
@@ -131,6 +169,7 @@ impl History {
 
     /// Redoes the last undone edit.
     pub fn redo(&mut self, clip: &mut Clip) -> Result<(), EditError> {
+        self.open_gesture = None;
         let cmd = self.redo.pop().ok_or(EditError::Empty("redo"))?;
         self.undo.push(cmd.apply(clip)?);
         Ok(())
@@ -165,6 +204,22 @@ mod tests {
         h.redo(&mut clip).unwrap();
         assert_eq!(clip.episodes.len(), 1);
         assert_eq!(h.redo(&mut clip), Err(EditError::Empty("redo")));
+    }
+
+    #[test]
+    fn the_steps_of_one_drag_undo_as_one_and_a_new_gesture_starts_a_new_step() {
+        let mut clip = Clip::new(25.0);
+        let mut h = History::default();
+        for beta in [0.5, 0.4, 0.3] {
+            h.apply_gesture(&mut clip, EditCommand::SetBeta(beta), 7).unwrap();
+        }
+        h.seal();
+        h.apply_gesture(&mut clip, EditCommand::SetBeta(0.2), 7).unwrap();
+        assert_eq!(h.undo_len(), 2);
+        h.undo(&mut clip).unwrap();
+        assert_eq!(clip.beta, 0.3);
+        h.undo(&mut clip).unwrap();
+        assert_eq!(clip.beta, 0.65);
     }
 
     #[test]

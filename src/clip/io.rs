@@ -91,8 +91,15 @@ pub fn load_clip(path: &Path) -> Result<LoadedClip, ClipError> {
     let parsed =
         parse_clip(&text).map_err(|errs| ClipError::Invalid(errs.into_iter().map(|e| e.with_path(path)).collect()))?;
     let clip = parsed.clip;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let phonemes = match &clip.phonemes.file {
+    let phonemes = resolve_phonemes(&clip, path.parent().unwrap_or(Path::new(".")))?;
+    let warnings = parsed.warnings.into_iter().map(|w| w.with_path(path)).collect();
+    Ok(LoadedClip { clip, path: path.to_path_buf(), phonemes, warnings })
+}
+
+/// The clip's phonemes: its inline segments, or those of the phoneme file it names (relative
+/// to `dir`, the clip's folder).
+pub fn resolve_phonemes(clip: &Clip, dir: &Path) -> Result<Vec<PhonemeSegment>, ClipError> {
+    Ok(match &clip.phonemes.file {
         Some(file) => {
             let ppath = dir.join(file);
             let ptext = read_text(&ppath)?;
@@ -109,9 +116,7 @@ pub fn load_clip(path: &Path) -> Result<LoadedClip, ClipError> {
             }
         }
         None => clip.phonemes.segments.clone(),
-    };
-    let warnings = parsed.warnings.into_iter().map(|w| w.with_path(path)).collect();
-    Ok(LoadedClip { clip, path: path.to_path_buf(), phonemes, warnings })
+    })
 }
 
 /// Parses a plain `start end phone` phoneme file (tabs or spaces, `#` comments).

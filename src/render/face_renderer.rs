@@ -1,6 +1,7 @@
 //! Drawing a face offscreen: one pipeline (`shaders/face.wgsl`) built once, 4x MSAA with a depth
 //! buffer, fed plain per-frame data (positions, normals, colours) and a camera; the result is
-//! read back as an RGBA image. The same renderer will draw into the editor's viewport.
+//! read back as an RGBA image, or left on the GPU for the editor's viewport. Vertex and index
+//! buffers are kept between frames.
 
 use super::gpu::{GpuContext, RenderError};
 use wgpu::util::DeviceExt as _;
@@ -91,22 +92,76 @@ struct Vertex {
     colour: [f32; 4],
 }
 
-/// The offscreen face renderer.
+/// Render targets of one size: the MSAA colour and depth buffers and the resolved image.
+struct Targets {
+    msaa: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    resolve: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    width: u32,
+    height: u32,
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, width: u32, height: u32) -> Targets {
+        let (width, height) = (width.max(1), height.max(1));
+        let texture = |label: &str, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let msaa = texture("msaa", COLOUR_FORMAT, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
+            .create_view(&Default::default());
+        let depth = texture("depth", DEPTH_FORMAT, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
+            .create_view(&Default::default());
+        let resolve = texture(
+            "resolve",
+            COLOUR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let resolve_view = resolve.create_view(&Default::default());
+        Targets { msaa, depth, resolve, resolve_view, width, height }
+    }
+}
+
+/// Vertex and index buffers kept between frames; re-created only when the mesh grows.
+struct MeshBuffers {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    vertex_capacity: usize,
+    index_capacity: usize,
+    index_count: u32,
+}
+
+/// The face renderer: the pipeline is built once; each frame takes plain data (positions,
+/// normals, colours, a camera). It draws offscreen, either read back as an image (exports) or
+/// left in [`FaceRenderer::image_view`] for the editor's viewport to show.
 pub struct FaceRenderer {
     pipeline: wgpu::RenderPipeline,
     camera: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    msaa: wgpu::TextureView,
-    depth: wgpu::TextureView,
-    resolve: wgpu::Texture,
-    width: u32,
-    height: u32,
+    targets: Targets,
+    mesh: Option<MeshBuffers>,
 }
 
 impl FaceRenderer {
     /// A renderer drawing `width` x `height` images.
     pub fn new(gpu: &GpuContext, width: u32, height: u32) -> FaceRenderer {
-        let device = &gpu.device;
+        FaceRenderer::with_device(&gpu.device, width, height)
+    }
+
+    /// A renderer on any wgpu device (the editor passes egui's).
+    pub fn with_device(device: &wgpu::Device, width: u32, height: u32) -> FaceRenderer {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("face.wgsl"),
             source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/face.wgsl").into()),
@@ -158,35 +213,112 @@ impl FaceRenderer {
             layout: &pipeline.get_bind_group_layout(0),
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: camera.as_entire_binding() }],
         });
-        let texture = |label: &str, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
+        let targets = Targets::new(device, width, height);
+        FaceRenderer { pipeline, camera, bind_group, targets, mesh: None }
+    }
+
+    /// The image size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.targets.width, self.targets.height)
+    }
+
+    /// Changes the image size (the viewport was resized); a no-op at the same size.
+    pub fn resize(&mut self, device: &wgpu::Device, width: u32, height: u32) {
+        if (width.max(1), height.max(1)) != self.size() {
+            self.targets = Targets::new(device, width, height);
+        }
+    }
+
+    /// The last drawn image (`Rgba8Unorm`), for sampling in the viewport.
+    pub fn image_view(&self) -> &wgpu::TextureView {
+        &self.targets.resolve_view
+    }
+
+    /// Uploads one frame of plain data and records its draw into `encoder`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        camera: &Camera,
+        triangles: &[[u32; 3]],
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        colours: &[[f32; 4]],
+    ) {
+        let vertices: Vec<Vertex> = positions
+            .iter()
+            .zip(normals)
+            .zip(colours)
+            .map(|((p, n), c)| Vertex { position: *p, normal: *n, colour: *c })
+            .collect();
+        let fits = self
+            .mesh
+            .as_ref()
+            .is_some_and(|m| m.vertex_capacity >= vertices.len() && m.index_capacity >= triangles.len());
+        if !fits {
+            self.mesh = Some(MeshBuffers {
+                vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("face vertices"),
+                    contents: bytemuck::cast_slice(&vertices),
+                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                }),
+                indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("face indices"),
+                    contents: bytemuck::cast_slice(triangles),
+                    usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+                }),
+                vertex_capacity: vertices.len(),
+                index_capacity: triangles.len(),
+                index_count: (triangles.len() * 3) as u32,
+            });
+        } else if let Some(mesh) = &mut self.mesh {
+            queue.write_buffer(&mesh.vertices, 0, bytemuck::cast_slice(&vertices));
+            queue.write_buffer(&mesh.indices, 0, bytemuck::cast_slice(triangles));
+            mesh.index_count = (triangles.len() * 3) as u32;
+        }
+        let (width, height) = self.size();
+        let u = CameraUniform {
+            view_proj: camera.view_proj(width as f32 / height as f32),
+            eye: [camera.eye[0], camera.eye[1], camera.eye[2], 1.0],
+            background: camera.background,
         };
-        let msaa = texture("msaa", COLOUR_FORMAT, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
-            .create_view(&Default::default());
-        let depth = texture("depth", DEPTH_FORMAT, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
-            .create_view(&Default::default());
-        let resolve = texture(
-            "resolve",
-            COLOUR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        );
-        FaceRenderer { pipeline, camera, bind_group, msaa, depth, resolve, width, height }
+        queue.write_buffer(&self.camera, 0, bytemuck::bytes_of(&u));
+        let [r, g, b, a] = camera.background.map(f64::from);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("face"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.targets.msaa,
+                depth_slice: None,
+                resolve_target: Some(&self.targets.resolve_view),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.targets.depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        if let Some(mesh) = &self.mesh {
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+        }
     }
 
     /// Draws triangles with per-vertex positions, normals and colours (rgb + wetness) and reads
     /// the image back.
     pub fn render(
-        &self,
+        &mut self,
         gpu: &GpuContext,
         camera: &Camera,
         triangles: &[[u32; 3]],
@@ -195,68 +327,19 @@ impl FaceRenderer {
         colours: &[[f32; 4]],
     ) -> Result<image::RgbaImage, RenderError> {
         let device = &gpu.device;
-        let vertices: Vec<Vertex> = positions
-            .iter()
-            .zip(normals)
-            .zip(colours)
-            .map(|((p, n), c)| Vertex { position: *p, normal: *n, colour: *c })
-            .collect();
-        let vbuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("face vertices"),
-            contents: bytemuck::cast_slice(&vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let ibuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("face indices"),
-            contents: bytemuck::cast_slice(triangles),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        let u = CameraUniform {
-            view_proj: camera.view_proj(self.width as f32 / self.height as f32),
-            eye: [camera.eye[0], camera.eye[1], camera.eye[2], 1.0],
-            background: camera.background,
-        };
-        gpu.queue.write_buffer(&self.camera, 0, bytemuck::bytes_of(&u));
-        let bytes_per_row = (self.width * 4).div_ceil(256) * 256;
+        let (width, height) = self.size();
+        let bytes_per_row = (width * 4).div_ceil(256) * 256;
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("image readback"),
-            size: (bytes_per_row * self.height) as u64,
+            size: (bytes_per_row * height) as u64,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let resolve_view = self.resolve.create_view(&Default::default());
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("face") });
-        {
-            let [r, g, b, a] = camera.background.map(f64::from);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("face"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.msaa,
-                    depth_slice: None,
-                    resolve_target: Some(&resolve_view),
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
-                        store: wgpu::StoreOp::Discard,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.set_vertex_buffer(0, vbuf.slice(..));
-            pass.set_index_buffer(ibuf.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..(triangles.len() * 3) as u32, 0, 0..1);
-        }
+        self.encode(device, &gpu.queue, &mut encoder, camera, triangles, positions, normals, colours);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.resolve,
+                texture: &self.targets.resolve,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
@@ -266,19 +349,18 @@ impl FaceRenderer {
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(bytes_per_row),
-                    rows_per_image: Some(self.height),
+                    rows_per_image: Some(height),
                 },
             },
-            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         );
         gpu.queue.submit([encoder.finish()]);
         let view = gpu.read_mapped(&readback)?;
-        let mut pixels = Vec::with_capacity((self.width * self.height * 4) as usize);
-        for row in 0..self.height {
+        let mut pixels = Vec::with_capacity((width * height * 4) as usize);
+        for row in 0..height {
             let start = (row * bytes_per_row) as usize;
-            pixels.extend_from_slice(&view[start..start + (self.width * 4) as usize]);
+            pixels.extend_from_slice(&view[start..start + (width * 4) as usize]);
         }
-        image::RgbaImage::from_raw(self.width, self.height, pixels)
-            .ok_or_else(|| RenderError::Readback("image size".into()))
+        image::RgbaImage::from_raw(width, height, pixels).ok_or_else(|| RenderError::Readback("image size".into()))
     }
 }

@@ -79,11 +79,29 @@ impl FaceView {
         Ok(FaceView { rig, triangles: mesh.triangles.clone(), colours, camera })
     }
 
+    /// Deforms the face by `frame` (CPU) and records its draw seen by `camera` into `encoder`;
+    /// the image stays in the renderer for the editor's viewport.
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        renderer: &mut FaceRenderer,
+        camera: &Camera,
+        frame: &FapFrame,
+    ) {
+        let mut positions = Vec::new();
+        self.rig.deform(frame, &mut positions);
+        let normals = self.rig.normals(&positions);
+        renderer.encode(device, queue, encoder, camera, &self.triangles, &positions, &normals, &self.colours);
+    }
+
     /// Deforms the face by `frame` (CPU) and draws it.
     pub fn render(
         &self,
         gpu: &GpuContext,
-        renderer: &FaceRenderer,
+        renderer: &mut FaceRenderer,
         frame: &FapFrame,
     ) -> Result<image::RgbaImage, RenderError> {
         let mut positions = Vec::new();
@@ -130,12 +148,12 @@ mod tests {
     #[test]
     fn a_blink_covers_the_pupil_and_an_open_jaw_darkens_the_mouth() {
         let Some((gpu, view, mesh, map)) = setup() else { return };
-        let renderer = FaceRenderer::new(&gpu, 256, 256);
-        let neutral = view.render(&gpu, &renderer, &FapFrame::NEUTRAL).unwrap();
+        let mut renderer = FaceRenderer::new(&gpu, 256, 256);
+        let neutral = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
         let mut blink = FapFrame::NEUTRAL;
         blink.set(FapId::new(19).unwrap(), 1024.0);
         blink.set(FapId::new(20).unwrap(), 1024.0);
-        let closed = view.render(&gpu, &renderer, &blink).unwrap();
+        let closed = view.render(&gpu, &mut renderer, &blink).unwrap();
         let pupil = map.position(&mesh, fp(3, 5)).unwrap();
         let (px, py) = view.camera.project(pupil, 256, 256);
         let (open_l, closed_l) = (luma(&neutral, px, py, 1), luma(&closed, px, py, 1));
@@ -146,7 +164,7 @@ mod tests {
         jaw.set(FapId::new(3).unwrap(), 900.0);
         jaw.set(FapId::new(5).unwrap(), -500.0);
         jaw.set(FapId::new(52).unwrap(), -500.0);
-        let open = view.render(&gpu, &renderer, &jaw).unwrap();
+        let open = view.render(&gpu, &mut renderer, &jaw).unwrap();
         // In the mouth's box (between the outer lip corners, from the top of the upper lip to the
         // chin boss) dark pixels appear as the inside of the mouth shows.
         let (l, r) = (map.position(&mesh, fp(8, 3)).unwrap(), map.position(&mesh, fp(8, 4)).unwrap());

@@ -1,0 +1,5 @@
+//! The editor and player (egui/eframe): the outermost layer, wiring the document, the
+//! synthesizer, the renderer and the transport into panels. Nothing below depends on it.
+
+pub mod autosave;
+pub mod document;
