@@ -3,3 +3,7 @@
 
 pub mod autosave;
 pub mod document;
+pub mod theme;
+pub mod timeline;
+pub mod viewport;
+pub mod wheel;

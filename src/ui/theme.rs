@@ -1,0 +1,90 @@
+//! Colours and the light/dark theme: the one place raw colours are made. Emotions get
+//! Plutchik's wheel colours, mixed by the weight of each axis.
+
+use eframe::egui::{self, Color32};
+use serde::{Deserialize, Serialize};
+
+/// The UI theme.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Theme {
+    /// Dark (the default: faces read best on dark grey).
+    #[default]
+    Dark,
+    /// Light.
+    Light,
+}
+
+impl Theme {
+    /// Applies the theme to egui.
+    pub fn apply(self, ctx: &egui::Context) {
+        ctx.set_theme(match self {
+            Theme::Dark => egui::Theme::Dark,
+            Theme::Light => egui::Theme::Light,
+        });
+    }
+}
+
+/// Plutchik's colours: positive then negative family of each axis (x joy/sadness, y
+/// anger/fear, z trust/disgust, w surprise/anticipation).
+pub const FAMILY_COLOURS: [[Color32; 2]; 4] = [
+    [Color32::from_rgb(250, 205, 40), Color32::from_rgb(70, 110, 210)],
+    [Color32::from_rgb(225, 45, 45), Color32::from_rgb(40, 150, 80)],
+    [Color32::from_rgb(150, 210, 70), Color32::from_rgb(150, 80, 190)],
+    [Color32::from_rgb(70, 180, 220), Color32::from_rgb(245, 140, 40)],
+];
+
+/// The colour of an emotion vector: the family colours weighted by |a|; grey when neutral.
+pub fn emotion_colour(axes: [f64; 4]) -> Color32 {
+    let total: f64 = axes.iter().map(|a| a.abs()).sum();
+    if total < 1e-6 {
+        return Color32::from_gray(140);
+    }
+    let mut rgb = [0.0f64; 3];
+    for (axis, a) in axes.iter().enumerate() {
+        let c = FAMILY_COLOURS[axis][usize::from(*a < 0.0)];
+        let w = a.abs() / total;
+        rgb[0] += w * f64::from(c.r());
+        rgb[1] += w * f64::from(c.g());
+        rgb[2] += w * f64::from(c.b());
+    }
+    Color32::from_rgb(rgb[0] as u8, rgb[1] as u8, rgb[2] as u8)
+}
+
+/// Colour of the playhead.
+pub const PLAYHEAD: Color32 = Color32::from_rgb(255, 90, 60);
+/// Colour of a selected item's outline.
+pub const SELECTION: Color32 = Color32::from_rgb(255, 255, 255);
+/// Fill of a selected frame range.
+pub const RANGE_FILL: Color32 = Color32::from_rgba_premultiplied(60, 120, 200, 50);
+/// Waveform colour.
+pub const WAVEFORM: Color32 = Color32::from_rgb(110, 170, 220);
+/// Colours of the FAP curves, in order.
+pub const CURVES: [Color32; 6] = [
+    Color32::from_rgb(240, 110, 90),
+    Color32::from_rgb(110, 200, 120),
+    Color32::from_rgb(100, 160, 240),
+    Color32::from_rgb(230, 190, 70),
+    Color32::from_rgb(200, 120, 220),
+    Color32::from_rgb(90, 210, 210),
+];
+/// Colour of a viseme class on the phoneme track, by class index (0 = silence).
+pub fn viseme_colour(class: u8) -> Color32 {
+    if class == 0 {
+        return Color32::from_gray(70);
+    }
+    let hue = f32::from(class) / 15.0;
+    egui::ecolor::Hsva::new(hue, 0.45, 0.6, 1.0).into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn basic_emotions_take_their_family_colour_and_mixes_blend() {
+        assert_eq!(emotion_colour([1.0, 0.0, 0.0, 0.0]), FAMILY_COLOURS[0][0]);
+        assert_eq!(emotion_colour([0.0, -1.0, 0.0, 0.0]), FAMILY_COLOURS[1][1]);
+        let love = emotion_colour([1.0, 0.0, 1.0, 0.0]);
+        assert!(love != FAMILY_COLOURS[0][0] && love != FAMILY_COLOURS[2][0]);
+    }
+}

@@ -1,0 +1,816 @@
+//! The multi-track timeline: a ruler with the playhead and the selected frame range, the audio
+//! waveform, phonemes (coloured by viseme), emotion episodes (reaction-curve envelopes coloured
+//! and named by their emotion, with handles), affect keys, blinks and FAP curves of the final
+//! frames. It draws from plain inputs and returns [`TimelineAction`]s; the app turns edits into
+//! [`EditCommand`]s on the document, so every timeline edit is undoable.
+//!
+//! Mouse: click or drag in the ruler to scrub, shift-drag to select a frame range; drag an
+//! episode's body to move it, its edges and knees to change start, onset, decay and end; drag a
+//! phoneme boundary; double-click an empty spot to add an episode, a key or a blink. Scroll
+//! pans, Ctrl+scroll zooms. Times snap to frames (hold Alt to place freely).
+
+use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
+
+use super::theme;
+use crate::clip::model::{AffectKey, PhonemeTrack};
+use crate::clip::{Clip, EditCommand, EmotionSpec, Episode, PhonemeSegment};
+use crate::emotion::names::name_of;
+use crate::mpeg4::viseme::viseme_for;
+use crate::mpeg4::{FapFrame, FapId, PhoneAlphabet};
+use crate::speech::audio::Peaks;
+
+const HEADER_WIDTH: f32 = 112.0;
+const RULER_HEIGHT: f32 = 22.0;
+const WAVE_HEIGHT: f32 = 44.0;
+const PHONEME_HEIGHT: f32 = 30.0;
+const LANE_HEIGHT: f32 = 30.0;
+const AFFECT_HEIGHT: f32 = 24.0;
+const BLINK_HEIGHT: f32 = 22.0;
+const CURVE_HEIGHT: f32 = 84.0;
+const HANDLE_PX: f32 = 5.0;
+
+/// What is selected in the timeline (and shown in the inspector).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Selection {
+    /// Nothing.
+    #[default]
+    None,
+    /// An emotion episode, by index.
+    Episode(usize),
+    /// A phoneme segment, by index.
+    Phoneme(usize),
+    /// An affect key, by index.
+    AffectKey(usize),
+    /// A hand-placed blink, by index into `extra_blinks_secs`.
+    ExtraBlink(usize),
+    /// An automatic blink, by its time in milliseconds.
+    AutoBlink(u64),
+}
+
+/// Which part of an episode a drag holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EpisodePart {
+    /// The whole block.
+    Body,
+    /// The start edge (the end stays).
+    Start,
+    /// The knee where the onset ends.
+    Onset,
+    /// The knee where the decay begins.
+    Decay,
+    /// The end edge.
+    End,
+}
+
+#[derive(Clone, Debug)]
+enum Drag {
+    Scrub,
+    Range { anchor_frame: u64 },
+    Episode { index: usize, part: EpisodePart, grab_secs: f64, original: Episode },
+    Boundary { index: usize, original: Vec<PhonemeSegment> },
+    AffectKey { index: usize, grab_secs: f64, original: AffectKey },
+}
+
+/// Zoom and scroll, persisted between runs.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TimelineView {
+    /// Horizontal zoom.
+    pub px_per_sec: f32,
+    /// Time at the left edge.
+    pub scroll_secs: f64,
+}
+
+impl Default for TimelineView {
+    fn default() -> Self {
+        TimelineView { px_per_sec: 120.0, scroll_secs: 0.0 }
+    }
+}
+
+/// Timeline state kept by the app.
+#[derive(Debug)]
+pub struct TimelineState {
+    /// Zoom and scroll.
+    pub view: TimelineView,
+    /// The selected item.
+    pub selection: Selection,
+    /// The selected frame range `[first, end)`.
+    pub range: Option<(u64, u64)>,
+    /// FAPs plotted in the curve track.
+    pub fap_curves: Vec<FapId>,
+    drag: Option<Drag>,
+    gesture_counter: u64,
+}
+
+impl Default for TimelineState {
+    fn default() -> Self {
+        TimelineState {
+            view: TimelineView::default(),
+            selection: Selection::None,
+            range: None,
+            fap_curves: ["open_jaw", "stretch_l_cornerlip", "raise_l_i_eyebrow"]
+                .iter()
+                .filter_map(|n| FapId::from_name(n))
+                .collect(),
+            drag: None,
+            gesture_counter: 0,
+        }
+    }
+}
+
+/// What the timeline reads.
+pub struct TimelineInput<'a> {
+    /// The clip.
+    pub clip: &'a Clip,
+    /// Its phonemes in force.
+    pub phonemes: &'a [PhonemeSegment],
+    /// Waveform peaks of the audio.
+    pub peaks: Option<&'a Peaks>,
+    /// The synthesized frames.
+    pub frames: &'a [FapFrame],
+    /// Automatic blink times.
+    pub blinks_secs: &'a [f32],
+    /// Where the playhead is.
+    pub playhead_secs: f64,
+    /// Length of the clip.
+    pub duration_secs: f64,
+}
+
+/// What the user did.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TimelineAction {
+    /// Move the playhead.
+    Seek(f64),
+    /// Change the clip; a gesture key merges the steps of one drag into one undo step.
+    Edit(EditCommand, Option<u64>),
+}
+
+/// Time to x and back.
+#[derive(Clone, Copy)]
+struct Axis {
+    left: f32,
+    px_per_sec: f32,
+    scroll_secs: f64,
+}
+
+impl Axis {
+    fn x(&self, t: f64) -> f32 {
+        self.left + ((t - self.scroll_secs) as f32) * self.px_per_sec
+    }
+    fn t(&self, x: f32) -> f64 {
+        self.scroll_secs + f64::from((x - self.left) / self.px_per_sec)
+    }
+}
+
+/// Snaps a time to the nearest frame.
+pub fn snap_secs(t: f64, fps: f64) -> f64 {
+    (t * fps).round() / fps
+}
+
+/// Where an episode's corners are: start, end of onset, start of decay, end (seconds).
+pub fn episode_knees(e: &Episode, fps: f64) -> Option<[f64; 4]> {
+    let (start, sustain) = e.start_and_sustain(fps)?;
+    Some([start, start + e.onset_secs, start + e.onset_secs + sustain, start + e.onset_secs + sustain + e.decay_secs])
+}
+
+/// The episode after dragging `part` to time `t` (the pointer started at `grab`). Frame-range
+/// episodes stay frame ranges. Durations never go below zero.
+pub fn drag_episode(original: &Episode, part: EpisodePart, grab: f64, t: f64, fps: f64) -> Episode {
+    let mut e = original.clone();
+    let Some([s, o, d, end]) = episode_knees(original, fps) else { return e };
+    let frame = |x: f64| (x * fps).round().max(0.0) as u64;
+    match part {
+        EpisodePart::Body => {
+            let shift = (t - grab).max(-s);
+            match original.frames {
+                Some([a, b]) => {
+                    let df = (shift * fps).round() as i64;
+                    e.frames = Some([(a as i64 + df).max(0) as u64, (b as i64 + df).max(0) as u64]);
+                }
+                None => e.start_secs = Some(s + shift),
+            }
+        }
+        EpisodePart::Start => {
+            let new_s = t.clamp(0.0, o);
+            match original.frames {
+                Some([_, b]) => {
+                    e.frames = Some([frame(new_s).min(b), b]);
+                }
+                None => {
+                    e.start_secs = Some(new_s);
+                }
+            }
+            // The onset knee stays where it was when possible.
+            e.onset_secs = (o - new_s).max(0.0);
+        }
+        EpisodePart::Onset => {
+            let knee = t.clamp(s, d);
+            e.onset_secs = knee - s;
+            if original.frames.is_none() {
+                e.sustain_secs = Some(d - knee);
+            }
+        }
+        EpisodePart::Decay => {
+            let knee = t.clamp(o, end);
+            e.decay_secs = end - knee;
+            if original.frames.is_none() {
+                e.sustain_secs = Some(knee - o);
+            }
+        }
+        EpisodePart::End => {
+            let new_end = t.max(d);
+            match original.frames {
+                Some([a, _]) => {
+                    let b = frame(new_end).max(a);
+                    e.frames = Some([a, b]);
+                    e.decay_secs = (b as f64 / fps - d).max(0.0);
+                }
+                None => e.decay_secs = new_end - d,
+            }
+        }
+    }
+    e
+}
+
+/// The phonemes after moving the boundary between segment `index` and the next to `t`
+/// (kept inside both segments).
+pub fn move_boundary(segments: &[PhonemeSegment], index: usize, t: f64) -> Vec<PhonemeSegment> {
+    let mut out = segments.to_vec();
+    if index + 1 >= out.len() {
+        return out;
+    }
+    let lo = out[index].0 + 0.005;
+    let hi = out[index + 1].1 - 0.005;
+    if hi <= lo {
+        return out;
+    }
+    let t = t.clamp(lo, hi);
+    out[index].1 = t;
+    out[index + 1].0 = t;
+    out
+}
+
+/// A phoneme track holding `segments` inline (edits from the timeline always inline the track).
+pub fn inline_track(alphabet: PhoneAlphabet, segments: Vec<PhonemeSegment>) -> PhonemeTrack {
+    PhonemeTrack { alphabet, file: None, segments }
+}
+
+/// Assigns episodes to lanes so overlapping blocks stack.
+fn lanes(clip: &Clip) -> (Vec<usize>, usize) {
+    let mut lane_end: Vec<f64> = Vec::new();
+    let mut out = Vec::with_capacity(clip.episodes.len());
+    for e in &clip.episodes {
+        let Some([s, _, _, end]) = episode_knees(e, clip.fps) else {
+            out.push(0);
+            continue;
+        };
+        let lane = lane_end.iter().position(|&le| le <= s + 1e-9).unwrap_or(lane_end.len());
+        if lane == lane_end.len() {
+            lane_end.push(end);
+        } else {
+            lane_end[lane] = end;
+        }
+        out.push(lane);
+    }
+    let count = lane_end.len().max(2);
+    (out, count)
+}
+
+impl TimelineState {
+
+    /// Zooms about time `t` by `factor`.
+    pub fn zoom_about(&mut self, t: f64, factor: f32) {
+        let old = self.view.px_per_sec;
+        let new = (old * factor).clamp(8.0, 4000.0);
+        // Keep t under the same x.
+        self.view.scroll_secs = t - (t - self.view.scroll_secs) * f64::from(old / new);
+        self.view.scroll_secs = self.view.scroll_secs.max(0.0);
+        self.view.px_per_sec = new;
+    }
+
+    /// Fits `duration_secs` into `width_px`.
+    pub fn fit(&mut self, duration_secs: f64, width_px: f32) {
+        let usable = (width_px - HEADER_WIDTH - 16.0).max(50.0);
+        self.view.px_per_sec = (usable / duration_secs.max(0.5) as f32).clamp(8.0, 4000.0);
+        self.view.scroll_secs = 0.0;
+    }
+
+    /// Keeps the playhead visible while playing.
+    pub fn follow(&mut self, t: f64, width_px: f32) {
+        let visible = f64::from((width_px - HEADER_WIDTH).max(50.0) / self.view.px_per_sec);
+        if t < self.view.scroll_secs || t > self.view.scroll_secs + visible * 0.95 {
+            self.view.scroll_secs = (t - visible * 0.1).max(0.0);
+        }
+    }
+
+    /// Draws the timeline and returns what the user did.
+    pub fn ui(&mut self, ui: &mut egui::Ui, input: &TimelineInput<'_>) -> Vec<TimelineAction> {
+        let mut actions = Vec::new();
+        let clip = input.clip;
+        let fps = clip.fps;
+        let (lane_of, lane_count) = lanes(clip);
+        let episodes_height = LANE_HEIGHT * lane_count as f32;
+        let rows: [(&str, f32); 7] = [
+            ("Time", RULER_HEIGHT),
+            ("Audio", WAVE_HEIGHT),
+            ("Phonemes", PHONEME_HEIGHT),
+            ("Emotion", episodes_height),
+            ("Affect", AFFECT_HEIGHT),
+            ("Blinks", BLINK_HEIGHT),
+            ("FAP curves", CURVE_HEIGHT),
+        ];
+        let total_height: f32 = rows.iter().map(|r| r.1).sum();
+        let (rect, response) =
+            ui.allocate_exact_size(Vec2::new(ui.available_width(), total_height), Sense::click_and_drag());
+        let painter = ui.painter_at(rect);
+        let visuals = ui.visuals().clone();
+        painter.rect_filled(rect, 0.0, visuals.extreme_bg_color);
+        let axis = Axis { left: rect.left() + HEADER_WIDTH, px_per_sec: self.view.px_per_sec, scroll_secs: self.view.scroll_secs };
+        let content = Rect::from_min_max(Pos2::new(axis.left, rect.top()), rect.max);
+        let mut row_rects = Vec::new();
+        let mut y = rect.top();
+        for (name, h) in rows {
+            let r = Rect::from_min_size(Pos2::new(rect.left(), y), Vec2::new(rect.width(), h));
+            painter.line_segment([r.left_bottom(), r.right_bottom()], Stroke::new(1.0, visuals.faint_bg_color));
+            painter.text(
+                Pos2::new(r.left() + 6.0, r.center().y),
+                Align2::LEFT_CENTER,
+                name,
+                FontId::proportional(12.0),
+                visuals.text_color(),
+            );
+            row_rects.push(Rect::from_min_max(Pos2::new(axis.left, r.top()), r.max));
+            y += h;
+        }
+        let [ruler, wave, phon, emo, affect, blink, curves] =
+            [0, 1, 2, 3, 4, 5, 6].map(|i| row_rects.get(i).copied().unwrap_or(rect));
+        let content_painter = painter.with_clip_rect(content);
+        let text_colour = visuals.text_color();
+        let weak = visuals.weak_text_color();
+
+        // Ruler ticks: about one label every 80 px.
+        let step = [0.04, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 30.0, 60.0]
+            .into_iter()
+            .find(|s| s * f64::from(axis.px_per_sec) >= 80.0)
+            .unwrap_or(120.0);
+        let first = (axis.scroll_secs / step).floor() as i64;
+        let last = (axis.t(rect.right()) / step).ceil() as i64;
+        for k in first..=last {
+            let t = k as f64 * step;
+            let x = axis.x(t);
+            content_painter.line_segment([Pos2::new(x, ruler.bottom() - 6.0), Pos2::new(x, ruler.bottom())], Stroke::new(1.0, weak));
+            content_painter.text(
+                Pos2::new(x + 3.0, ruler.top() + 2.0),
+                Align2::LEFT_TOP,
+                format!("{t:.2}s  {}", (t * fps).round() as i64),
+                FontId::monospace(10.0),
+                weak,
+            );
+        }
+        // The end of the clip.
+        let end_x = axis.x(input.duration_secs);
+        content_painter.rect_filled(Rect::from_min_max(Pos2::new(end_x, rect.top()), rect.max), 0.0, Color32::from_black_alpha(60));
+
+        // Frame range.
+        if let Some((a, b)) = self.range {
+            let r = Rect::from_x_y_ranges(axis.x(a as f64 / fps)..=axis.x(b as f64 / fps), rect.y_range());
+            content_painter.rect_filled(r, 0.0, theme::RANGE_FILL);
+        }
+
+        // Waveform.
+        if let Some(peaks) = input.peaks {
+            let mid = wave.center().y;
+            let half = wave.height() * 0.45;
+            let x0 = content.left().max(axis.x(0.0));
+            let mut x = x0;
+            while x < content.right() {
+                let (t0, t1) = (axis.t(x), axis.t(x + 1.0));
+                let (i0, i1) = ((t0 / peaks.bucket_secs) as usize, ((t1 / peaks.bucket_secs) as usize).max((t0 / peaks.bucket_secs) as usize + 1));
+                if i0 >= peaks.buckets.len() {
+                    break;
+                }
+                let (lo, hi) = peaks.buckets[i0..i1.min(peaks.buckets.len())]
+                    .iter()
+                    .fold((0f32, 0f32), |(l, h), (a, b)| (l.min(*a), h.max(*b)));
+                content_painter.line_segment([Pos2::new(x, mid - hi * half), Pos2::new(x, mid - lo * half)], Stroke::new(1.0, theme::WAVEFORM));
+                x += 1.0;
+            }
+        } else {
+            content_painter.text(Pos2::new(axis.left + 8.0, wave.center().y), Align2::LEFT_CENTER, "no audio", FontId::proportional(11.0), weak);
+        }
+
+        // Phonemes.
+        for (i, seg) in input.phonemes.iter().enumerate() {
+            let (x0, x1) = (axis.x(seg.0), axis.x(seg.1));
+            if x1 < content.left() || x0 > content.right() {
+                continue;
+            }
+            let class = viseme_for(clip.phonemes.alphabet, seg.phone()).map_or(0, |v| v.number());
+            let r = Rect::from_x_y_ranges(x0..=x1, (phon.top() + 3.0)..=(phon.bottom() - 3.0));
+            content_painter.rect_filled(r, 2.0, theme::viseme_colour(class));
+            if self.selection == Selection::Phoneme(i) {
+                content_painter.rect_stroke(r, 2.0, Stroke::new(1.5, theme::SELECTION), StrokeKind::Inside);
+            }
+            if r.width() > 14.0 {
+                content_painter.text(r.center(), Align2::CENTER_CENTER, seg.phone(), FontId::monospace(10.0), Color32::WHITE);
+            }
+        }
+
+        // Episodes: the reaction-curve envelope, coloured and named by the emotion.
+        for (i, e) in clip.episodes.iter().enumerate() {
+            let Some(k) = episode_knees(e, fps) else { continue };
+            let lane = lane_of.get(i).copied().unwrap_or(0) as f32;
+            let top = emo.top() + lane * LANE_HEIGHT + 3.0;
+            let bottom = top + LANE_HEIGHT - 6.0;
+            let axes = e.emotion.axes().unwrap_or([0.0; 4]).map(|a| a * e.intensity);
+            let colour = theme::emotion_colour(axes);
+            let pts = vec![
+                Pos2::new(axis.x(k[0]), bottom),
+                Pos2::new(axis.x(k[1]), top),
+                Pos2::new(axis.x(k[2]), top),
+                Pos2::new(axis.x(k[3]), bottom),
+            ];
+            let selected = self.selection == Selection::Episode(i);
+            content_painter.add(egui::Shape::convex_polygon(
+                pts.clone(),
+                colour.gamma_multiply(0.75),
+                Stroke::new(if selected { 2.0 } else { 1.0 }, if selected { theme::SELECTION } else { colour }),
+            ));
+            for p in &pts {
+                content_painter.circle_filled(*p, 2.5, colour);
+            }
+            let name = e.label.clone().filter(|l| l.len() < 24).unwrap_or_else(|| {
+                name_of(crate::emotion::EmotionVector(axes.map(|a| a as f32))).primary_text()
+            });
+            let name = match &e.emotion {
+                EmotionSpec::Named(n) if e.label.is_none() && (e.intensity - 1.0).abs() < 1e-9 => n.clone(),
+                _ => name,
+            };
+            content_painter.text(
+                Pos2::new(axis.x(k[1]).max(content.left()) + 4.0, (top + bottom) * 0.5),
+                Align2::LEFT_CENTER,
+                name,
+                FontId::proportional(11.0),
+                Color32::BLACK,
+            );
+        }
+
+        // Affect keys.
+        for (i, key) in clip.character.keys.iter().enumerate() {
+            let c = Pos2::new(axis.x(key.time_secs), affect.center().y);
+            let s = 6.0;
+            let selected = self.selection == Selection::AffectKey(i);
+            content_painter.add(egui::Shape::convex_polygon(
+                vec![c + Vec2::new(0.0, -s), c + Vec2::new(s, 0.0), c + Vec2::new(0.0, s), c + Vec2::new(-s, 0.0)],
+                Color32::from_rgb(200, 170, 90),
+                Stroke::new(if selected { 2.0 } else { 1.0 }, if selected { theme::SELECTION } else { Color32::BLACK }),
+            ));
+        }
+
+        // Blinks: automatic (grey) and placed by hand (white).
+        for t in input.blinks_secs {
+            let x = axis.x(f64::from(*t));
+            let selected = self.selection == Selection::AutoBlink((f64::from(*t) * 1000.0).round() as u64);
+            content_painter.line_segment(
+                [Pos2::new(x, blink.top() + 4.0), Pos2::new(x, blink.bottom() - 4.0)],
+                Stroke::new(if selected { 3.0 } else { 2.0 }, if selected { theme::SELECTION } else { Color32::from_gray(150) }),
+            );
+        }
+        for (i, t) in clip.nonverbal.extra_blinks_secs.iter().enumerate() {
+            let x = axis.x(*t);
+            let selected = self.selection == Selection::ExtraBlink(i);
+            content_painter.circle_filled(Pos2::new(x, blink.center().y), if selected { 5.0 } else { 4.0 }, Color32::WHITE);
+        }
+
+        // FAP curves of the final frames, each scaled to its own largest value.
+        for (ci, fap) in self.fap_curves.iter().enumerate() {
+            let colour = theme::CURVES[ci % theme::CURVES.len()];
+            let idx = fap.index();
+            let max = input.frames.iter().map(|f| f.values[idx].abs()).fold(1e-6f32, f32::max);
+            let pts: Vec<Pos2> = input
+                .frames
+                .iter()
+                .enumerate()
+                .filter_map(|(i, f)| {
+                    let x = axis.x(i as f64 / fps);
+                    (x >= content.left() - 20.0 && x <= content.right() + 20.0)
+                        .then(|| Pos2::new(x, curves.center().y - f.values[idx] / max * curves.height() * 0.45))
+                })
+                .collect();
+            content_painter.add(egui::Shape::line(pts, Stroke::new(1.5, colour)));
+            let name = fap.info().name;
+            painter.text(
+                Pos2::new(rect.left() + 6.0, curves.top() + 22.0 + ci as f32 * 12.0),
+                Align2::LEFT_CENTER,
+                name,
+                FontId::proportional(10.0),
+                colour,
+            );
+        }
+
+        // Playhead.
+        let px = axis.x(input.playhead_secs);
+        content_painter.line_segment([Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())], Stroke::new(2.0, theme::PLAYHEAD));
+        content_painter.text(
+            Pos2::new(px + 4.0, ruler.bottom() - 2.0),
+            Align2::LEFT_BOTTOM,
+            format!("{}", (input.playhead_secs * fps + 1e-9).floor() as i64),
+            FontId::monospace(10.0),
+            text_colour,
+        );
+
+        // Input.
+        let (modifiers, scroll, zoom_delta) = ui.input(|i| (i.modifiers, i.smooth_scroll_delta, i.zoom_delta()));
+        let snap = |t: f64| if modifiers.alt { t.max(0.0) } else { snap_secs(t.max(0.0), fps) };
+        if response.hovered() {
+            if let Some(p) = response.hover_pos() {
+                if modifiers.ctrl || modifiers.command || zoom_delta != 1.0 {
+                    let factor = if zoom_delta != 1.0 { zoom_delta } else { (scroll.y * 0.005).exp() };
+                    if factor != 1.0 {
+                        self.zoom_about(axis.t(p.x), factor);
+                    }
+                } else if scroll != Vec2::ZERO {
+                    let d = if scroll.x != 0.0 { scroll.x } else { scroll.y };
+                    self.view.scroll_secs = (self.view.scroll_secs - f64::from(d / self.view.px_per_sec)).max(0.0);
+                }
+            }
+        }
+        let hit = |p: Pos2| -> Hit {
+            if p.x < axis.left {
+                return Hit::Nothing;
+            }
+            let t = axis.t(p.x);
+            if ruler.contains(p) {
+                return Hit::Ruler;
+            }
+            if emo.contains(p) {
+                for (i, e) in clip.episodes.iter().enumerate().rev() {
+                    let Some(k) = episode_knees(e, fps) else { continue };
+                    let lane = lane_of.get(i).copied().unwrap_or(0) as f32;
+                    let top = emo.top() + lane * LANE_HEIGHT;
+                    if p.y < top || p.y > top + LANE_HEIGHT {
+                        continue;
+                    }
+                    let xs = k.map(|s| axis.x(s));
+                    let near = |x: f32| (p.x - x).abs() <= HANDLE_PX;
+                    let part = if near(xs[0]) {
+                        EpisodePart::Start
+                    } else if near(xs[3]) {
+                        EpisodePart::End
+                    } else if near(xs[1]) {
+                        EpisodePart::Onset
+                    } else if near(xs[2]) {
+                        EpisodePart::Decay
+                    } else if p.x > xs[0] && p.x < xs[3] {
+                        EpisodePart::Body
+                    } else {
+                        continue;
+                    };
+                    return Hit::Episode(i, part);
+                }
+                return Hit::Empty(Row::Emotion, t);
+            }
+            if phon.contains(p) {
+                for (i, pair) in input.phonemes.windows(2).enumerate() {
+                    if (pair[0].1 - pair[1].0).abs() < 1e-6 && (p.x - axis.x(pair[0].1)).abs() <= HANDLE_PX {
+                        return Hit::Boundary(i);
+                    }
+                }
+                if let Some(i) = input.phonemes.iter().position(|s| t >= s.0 && t < s.1) {
+                    return Hit::Phoneme(i);
+                }
+                return Hit::Empty(Row::Phonemes, t);
+            }
+            if affect.contains(p) {
+                if let Some(i) = clip.character.keys.iter().position(|k| (axis.x(k.time_secs) - p.x).abs() <= 7.0) {
+                    return Hit::AffectKey(i);
+                }
+                return Hit::Empty(Row::Affect, t);
+            }
+            if blink.contains(p) {
+                if let Some(i) = clip.nonverbal.extra_blinks_secs.iter().position(|b| (axis.x(*b) - p.x).abs() <= 5.0) {
+                    return Hit::ExtraBlink(i);
+                }
+                if let Some(b) = input.blinks_secs.iter().find(|b| (axis.x(f64::from(**b)) - p.x).abs() <= 4.0) {
+                    return Hit::AutoBlink(f64::from(*b));
+                }
+                return Hit::Empty(Row::Blinks, t);
+            }
+            Hit::Empty(Row::Other, t)
+        };
+
+        if let Some(p) = response.hover_pos() {
+            let cursor = match hit(p) {
+                Hit::Episode(_, EpisodePart::Body) | Hit::AffectKey(_) => Some(egui::CursorIcon::Grab),
+                Hit::Episode(..) | Hit::Boundary(_) => Some(egui::CursorIcon::ResizeHorizontal),
+                _ => None,
+            };
+            if let Some(c) = cursor {
+                ui.ctx().set_cursor_icon(c);
+            }
+        }
+
+        if response.drag_started() {
+            if let Some(p) = response.interact_pointer_pos() {
+                let t = axis.t(p.x);
+                self.drag = match hit(p) {
+                    Hit::Ruler if modifiers.shift => {
+                        let f = (snap(t) * fps).round() as u64;
+                        self.range = Some((f, f + 1));
+                        Some(Drag::Range { anchor_frame: f })
+                    }
+                    Hit::Episode(index, part) => {
+                        self.selection = Selection::Episode(index);
+                        clip.episodes.get(index).map(|e| Drag::Episode { index, part, grab_secs: t, original: e.clone() })
+                    }
+                    Hit::Boundary(index) => Some(Drag::Boundary { index, original: input.phonemes.to_vec() }),
+                    Hit::AffectKey(index) => {
+                        self.selection = Selection::AffectKey(index);
+                        clip.character.keys.get(index).map(|k| Drag::AffectKey { index, grab_secs: t, original: k.clone() })
+                    }
+                    _ => Some(Drag::Scrub),
+                };
+                if matches!(self.drag, Some(Drag::Episode { .. } | Drag::Boundary { .. } | Drag::AffectKey { .. })) {
+                    self.gesture_counter += 1;
+                }
+            }
+        }
+        if let (Some(drag), Some(p)) = (self.drag.clone(), response.interact_pointer_pos()) {
+            let t = axis.t(p.x);
+            let gesture = Some(self.gesture_counter);
+            match drag {
+                Drag::Scrub => actions.push(TimelineAction::Seek(snap(t))),
+                Drag::Range { anchor_frame } => {
+                    let f = (snap(t) * fps).round().max(0.0) as u64;
+                    self.range = Some((anchor_frame.min(f), anchor_frame.max(f).max(anchor_frame.min(f) + 1)));
+                }
+                Drag::Episode { index, part, grab_secs, original } => {
+                    let moved = drag_episode(&original, part, snap(grab_secs), snap(t), fps);
+                    if clip.episodes.get(index) != Some(&moved) {
+                        actions.push(TimelineAction::Edit(EditCommand::ReplaceEpisode { index, episode: moved }, gesture));
+                    }
+                }
+                Drag::Boundary { index, original } => {
+                    let moved = move_boundary(&original, index, snap(t));
+                    if moved.as_slice() != input.phonemes {
+                        let track = inline_track(clip.phonemes.alphabet, moved);
+                        actions.push(TimelineAction::Edit(EditCommand::SetPhonemes(track), gesture));
+                    }
+                }
+                Drag::AffectKey { index, grab_secs, original } => {
+                    let mut character = clip.character.clone();
+                    if let Some(k) = character.keys.get_mut(index) {
+                        k.time_secs = snap(original.time_secs + t - grab_secs).max(0.0);
+                        if *k != clip.character.keys[index] {
+                            character.keys.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
+                            actions.push(TimelineAction::Edit(EditCommand::SetCharacter(character), gesture));
+                        }
+                    }
+                }
+            }
+        }
+        if response.drag_stopped() {
+            self.drag = None;
+        }
+        if response.clicked() {
+            if let Some(p) = response.interact_pointer_pos() {
+                let t = axis.t(p.x);
+                match hit(p) {
+                    Hit::Ruler if !modifiers.shift => {
+                        self.range = None;
+                        actions.push(TimelineAction::Seek(snap(t)));
+                    }
+                    Hit::Episode(i, _) => self.selection = Selection::Episode(i),
+                    Hit::Phoneme(i) => self.selection = Selection::Phoneme(i),
+                    Hit::AffectKey(i) => self.selection = Selection::AffectKey(i),
+                    Hit::ExtraBlink(i) => self.selection = Selection::ExtraBlink(i),
+                    Hit::AutoBlink(b) => self.selection = Selection::AutoBlink((b * 1000.0).round() as u64),
+                    Hit::Empty(..) | Hit::Boundary(_) => {
+                        self.selection = Selection::None;
+                        actions.push(TimelineAction::Seek(snap(t)));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if response.double_clicked() {
+            if let Some(p) = response.interact_pointer_pos() {
+                if let Hit::Empty(row, t) = hit(p) {
+                    let t = snap(t);
+                    match row {
+                        Row::Emotion => {
+                            let episode = Episode::at(EmotionSpec::Named("joy".into()), t, 0.3, 1.0, 0.5);
+                            actions.push(TimelineAction::Edit(
+                                EditCommand::AddEpisode { index: clip.episodes.len(), episode },
+                                None,
+                            ));
+                            self.selection = Selection::Episode(clip.episodes.len());
+                        }
+                        Row::Affect => {
+                            let mut character = clip.character.clone();
+                            character.keys.push(AffectKey {
+                                time_secs: t,
+                                personality: None,
+                                mood: Some(clip.character.mood.clone()),
+                                environment: None,
+                            });
+                            character.keys.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
+                            actions.push(TimelineAction::Edit(EditCommand::SetCharacter(character), None));
+                        }
+                        Row::Blinks => {
+                            let mut nv = clip.nonverbal.clone();
+                            nv.extra_blinks_secs.push(t);
+                            nv.extra_blinks_secs.sort_by(f64::total_cmp);
+                            actions.push(TimelineAction::Edit(EditCommand::SetNonVerbal(nv), None));
+                        }
+                        Row::Phonemes | Row::Other => {}
+                    }
+                }
+            }
+        }
+        // Accessibility: the timeline announces itself and the playhead.
+        response.widget_info(|| {
+            egui::WidgetInfo::labeled(egui::Role::Canvas, true, format!("Timeline at {:.2} s", input.playhead_secs))
+        });
+        actions
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Row {
+    Emotion,
+    Phonemes,
+    Affect,
+    Blinks,
+    Other,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Hit {
+    Nothing,
+    Ruler,
+    Episode(usize, EpisodePart),
+    Boundary(usize),
+    Phoneme(usize),
+    AffectKey(usize),
+    ExtraBlink(usize),
+    AutoBlink(f64),
+    Empty(Row, f64),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn joy() -> Episode {
+        Episode::at(EmotionSpec::Named("joy".into()), 1.0, 0.5, 2.0, 1.0)
+    }
+
+    #[test]
+    fn dragging_an_episode_body_moves_it_and_its_edges_reshape_it() {
+        let e = joy();
+        let moved = drag_episode(&e, EpisodePart::Body, 2.0, 2.5, 25.0);
+        assert_eq!(episode_knees(&moved, 25.0).unwrap(), [1.5, 2.0, 4.0, 5.0]);
+        let start = drag_episode(&e, EpisodePart::Start, 1.0, 0.8, 25.0);
+        let k = episode_knees(&start, 25.0).unwrap();
+        assert!((k[0] - 0.8).abs() < 1e-9 && (k[1] - 1.5).abs() < 1e-9 && (k[3] - 4.5).abs() < 1e-9, "{k:?}");
+        let onset = drag_episode(&e, EpisodePart::Onset, 1.5, 2.0, 25.0);
+        let k = episode_knees(&onset, 25.0).unwrap();
+        assert!((k[1] - 2.0).abs() < 1e-9 && (k[2] - 3.5).abs() < 1e-9, "{k:?}");
+        let end = drag_episode(&e, EpisodePart::End, 4.5, 6.0, 25.0);
+        assert!((episode_knees(&end, 25.0).unwrap()[3] - 6.0).abs() < 1e-9);
+        // Dragging past the other knees clamps instead of making negative times.
+        let crushed = drag_episode(&e, EpisodePart::Decay, 3.5, 0.0, 25.0);
+        assert!(crushed.sustain_secs.unwrap() >= 0.0 && crushed.decay_secs >= 0.0);
+    }
+
+    #[test]
+    fn frame_range_episodes_stay_frame_ranges_when_dragged() {
+        let mut e = joy();
+        e.start_secs = None;
+        e.sustain_secs = None;
+        e.frames = Some([25, 100]);
+        let moved = drag_episode(&e, EpisodePart::Body, 2.0, 3.0, 25.0);
+        assert_eq!(moved.frames, Some([50, 125]));
+        let end = drag_episode(&e, EpisodePart::End, 4.0, 5.0, 25.0);
+        assert_eq!(end.frames, Some([25, 125]));
+    }
+
+    #[test]
+    fn a_phoneme_boundary_moves_within_its_two_segments() {
+        let segs = vec![PhonemeSegment(0.0, 0.2, "HH".into()), PhonemeSegment(0.2, 0.5, "AH".into())];
+        let moved = move_boundary(&segs, 0, 0.3);
+        assert_eq!((moved[0].1, moved[1].0), (0.3, 0.3));
+        let clamped = move_boundary(&segs, 0, 9.0);
+        assert!(clamped[0].1 < 0.5 && clamped[1].0 == clamped[0].1);
+    }
+
+    #[test]
+    fn zooming_keeps_the_time_under_the_pointer() {
+        let mut s = TimelineState::default();
+        s.view.scroll_secs = 1.0;
+        let axis = |s: &TimelineState| Axis { left: 0.0, px_per_sec: s.view.px_per_sec, scroll_secs: s.view.scroll_secs };
+        let x = axis(&s).x(3.0);
+        s.zoom_about(3.0, 2.0);
+        assert!((axis(&s).x(3.0) - x).abs() < 1e-3);
+    }
+}

@@ -1,0 +1,141 @@
+//! The Plutchik wheel: eight petals in Plutchik's order (joy, trust, fear, surprise, sadness,
+//! disgust, anger, anticipation), opposites facing. Click a petal for its basic emotion, drag
+//! between two petals to mix them (the dyad sits midway: love between joy and trust), and the
+//! distance from the centre is the intensity, up to g at the rim. The mapping is pure and tested;
+//! the widget only draws it.
+
+use eframe::egui::{self, Align2, FontId, Pos2, Sense, Shape, Stroke, Vec2};
+
+use super::theme;
+use crate::emotion::Family;
+
+/// Petals clockwise from the top.
+pub const PETALS: [Family; 8] = [
+    Family::Joy,
+    Family::Trust,
+    Family::Fear,
+    Family::Surprise,
+    Family::Sadness,
+    Family::Disgust,
+    Family::Anger,
+    Family::Anticipation,
+];
+
+fn petal_dir(i: usize) -> Vec2 {
+    let a = i as f32 * std::f32::consts::TAU / 8.0;
+    Vec2::new(a.sin(), -a.cos())
+}
+
+fn unit(f: Family) -> [f64; 4] {
+    f.unit_vector().map(f64::from)
+}
+
+/// The emotion at a point of the wheel: `offset` from the centre in units of the radius (the
+/// rim is 1), y down as on screen. Intensity is the distance times `gamma`.
+pub fn vector_at(offset: Vec2, gamma: f64) -> [f64; 4] {
+    let r = f64::from(offset.length().min(1.0));
+    if r < 1e-6 {
+        return [0.0; 4];
+    }
+    // Clockwise angle from the top, in petals.
+    let angle = offset.x.atan2(-offset.y).rem_euclid(std::f32::consts::TAU);
+    let pos = f64::from(angle / (std::f32::consts::TAU / 8.0));
+    let i = pos.floor() as usize % 8;
+    let f = pos - pos.floor();
+    let (wa, wb) = ((2.0 * (1.0 - f)).min(1.0), (2.0 * f).min(1.0));
+    let (a, b) = (unit(PETALS[i]), unit(PETALS[(i + 1) % 8]));
+    let k = r * gamma;
+    std::array::from_fn(|j| k * (wa * a[j] + wb * b[j]))
+}
+
+/// Where a vector shows on the wheel: the sum of its families' petal directions weighted by
+/// their values (exact for one family or two neighbours).
+pub fn position_of(axes: [f64; 4], gamma: f64) -> Vec2 {
+    let mut p = Vec2::ZERO;
+    let mut strongest = 0f64;
+    for (i, family) in PETALS.iter().enumerate() {
+        let u = unit(*family);
+        let v: f64 = (0..4).map(|j| axes[j] * u[j]).sum::<f64>().max(0.0);
+        strongest = strongest.max(v);
+        p += petal_dir(i) * v as f32;
+    }
+    if p.length() < 1e-6 {
+        return Vec2::ZERO;
+    }
+    p.normalized() * (strongest / gamma).min(1.0) as f32
+}
+
+/// Draws the wheel; returns the new vector while the user clicks or drags on it.
+pub fn wheel_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64, diameter: f32) -> egui::Response {
+    let (rect, mut response) = ui.allocate_exact_size(Vec2::splat(diameter), Sense::click_and_drag());
+    let painter = ui.painter_at(rect);
+    let c = rect.center();
+    let radius = diameter * 0.5 - 2.0;
+    for (i, family) in PETALS.iter().enumerate() {
+        let colour = theme::emotion_colour(unit(*family));
+        let d = petal_dir(i);
+        let side = Vec2::new(-d.y, d.x);
+        let petal = vec![
+            c + d * radius * 0.12,
+            c + (d * 0.55 + side * 0.2) * radius,
+            c + d * radius,
+            c + (d * 0.55 - side * 0.2) * radius,
+        ];
+        painter.add(Shape::convex_polygon(petal, colour.gamma_multiply(0.8), Stroke::NONE));
+        painter.text(c + d * radius * 0.62, Align2::CENTER_CENTER, family.name(), FontId::proportional(9.0), egui::Color32::BLACK);
+    }
+    // Band rings: the basic intensity and the attenuated / extrapolated thresholds.
+    for (k, w) in [(0.7, 0.5), (1.0, 1.0), (1.3, 0.5)] {
+        painter.circle_stroke(c, radius * (k / gamma) as f32, Stroke::new(w, ui.visuals().weak_text_color()));
+    }
+    let marker = c + position_of(axes, gamma) * radius;
+    painter.circle(marker, 5.0, theme::SELECTION, Stroke::new(1.5, egui::Color32::BLACK));
+    if let Some(p) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
+        let offset = (p - c) / radius;
+        let mut v = vector_at(offset, gamma);
+        // A click near a petal's middle ring snaps to the basic emotion.
+        if response.clicked() && ((offset.length() * gamma as f32) - 1.0).abs() < 0.15 {
+            v = v.map(|a| if a.abs() > 0.0 { a / v.iter().map(|x| x.abs()).fold(0.0, f64::max) } else { 0.0 });
+        }
+        ui.data_mut(|d| d.insert_temp(response.id, v));
+        response.mark_changed();
+    }
+    response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Slider, true, "Plutchik wheel"));
+    response
+}
+
+/// The vector picked by the last interaction with the wheel whose response is given.
+pub fn picked(ui: &egui::Ui, response: &egui::Response) -> Option<[f64; 4]> {
+    response.changed().then(|| ui.data(|d| d.get_temp::<[f64; 4]>(response.id))).flatten()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn petals_give_their_basic_emotion_and_midway_gives_the_dyad() {
+        // Top petal at the basic ring (r = 1/g).
+        let joy = vector_at(Vec2::new(0.0, -0.5), 2.0);
+        assert!((joy[0] - 1.0).abs() < 1e-6 && joy[1..].iter().all(|a| a.abs() < 1e-6), "{joy:?}");
+        // Between joy (top) and trust (top right): love = joy + trust.
+        let a = std::f32::consts::TAU / 16.0;
+        let love = vector_at(Vec2::new(a.sin(), -a.cos()) * 0.5, 2.0);
+        assert!((love[0] - 1.0).abs() < 1e-5 && (love[2] - 1.0).abs() < 1e-5, "{love:?}");
+        let name = crate::emotion::name_of(crate::emotion::EmotionVector(love.map(|x| x as f32))).primary_text();
+        assert_eq!(name, "love");
+        // Bottom: sadness; the rim is intensity g.
+        let grief = vector_at(Vec2::new(0.0, 1.0), 2.0);
+        assert!((grief[0] + 2.0).abs() < 1e-6, "{grief:?}");
+        assert_eq!(vector_at(Vec2::ZERO, 2.0), [0.0; 4]);
+    }
+
+    #[test]
+    fn a_vector_shows_where_it_was_picked() {
+        for offset in [Vec2::new(0.0, -0.5), Vec2::new(0.7, 0.0), Vec2::new(-0.3, 0.3)] {
+            let v = vector_at(offset, 2.0);
+            let back = position_of(v, 2.0);
+            assert!((back - offset).length() < 0.05, "{offset:?} -> {v:?} -> {back:?}");
+        }
+    }
+}
