@@ -15,9 +15,9 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Parser)]
 #[command(name = "dynafex", version, about, long_about = None)]
 pub struct Cli {
-    /// What to do.
+    /// What to do; without a command the editor opens on the bundled demo clip.
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 /// The subcommands.
@@ -189,12 +189,12 @@ pub enum Command {
         /// Output folder for frame_00000.png ..., or a .mp4 file.
         #[arg(short, long)]
         output: PathBuf,
-        /// The face mesh (OBJ).
-        #[arg(long)]
-        face: PathBuf,
+        /// The face mesh (OBJ); the bundled MakeHuman head when not given.
+        #[arg(long, requires = "map")]
+        face: Option<PathBuf>,
         /// Its feature-point map.
-        #[arg(long)]
-        map: PathBuf,
+        #[arg(long, requires = "face")]
+        map: Option<PathBuf>,
         /// Image size, WxH.
         #[arg(long, default_value = "512x512", value_parser = parse_size)]
         size: (u32, u32),
@@ -204,6 +204,20 @@ pub enum Command {
         /// Render this .fap file instead of synthesising the clip (its frame rate is used).
         #[arg(long)]
         fap: Option<PathBuf>,
+    },
+    /// Open the editor and player (on the bundled demo clip when no clip is given).
+    Edit {
+        /// The clip script to open.
+        clip: Option<PathBuf>,
+        /// A face mesh (OBJ) to show instead of the bundled head.
+        #[arg(long, requires = "map")]
+        face: Option<PathBuf>,
+        /// Its feature-point map.
+        #[arg(long, requires = "face")]
+        map: Option<PathBuf>,
+        /// Start playing at once.
+        #[arg(long)]
+        play: bool,
     },
     /// Rewrite a clip script in its canonical form (the form the app saves).
     Format {
@@ -265,8 +279,9 @@ impl From<ClipError> for Failure {
 /// Runs the CLI on the process arguments and returns the exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
+    let command = cli.command.unwrap_or(Command::Edit { clip: None, face: None, map: None, play: false });
     let mut out = std::io::stdout().lock();
-    match run(cli.command, &mut out) {
+    match run(command, &mut out) {
         Ok(()) => 0,
         Err(f) => {
             let _ = out.flush();
@@ -296,7 +311,12 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::Render { clip, output, face, map, size, frames, fap } => {
+            let (face, map) = face.zip(map).unwrap_or_else(crate::ui::app::bundled_face);
             render_cmd(&clip, &output, &face, &map, size, frames, fap.as_deref(), out)
+        }
+        Command::Edit { clip, face, map, play } => {
+            let options = crate::ui::AppOptions { clip, face: face.zip(map), play, ..Default::default() };
+            crate::ui::run_app(options).map_err(Failure::runtime)
         }
         Command::FaceRender { obj, map, faps, emotion, contact_sheet, size, output } => {
             face_render(&obj, &map, &faps, emotion.as_deref(), contact_sheet, size, &output, out)
@@ -548,10 +568,16 @@ fn import_phonemes_cmd(
         file: None,
         segments: phones.iter().map(|p| PhonemeSegment(p.start_secs, p.end_secs, p.phone.clone())).collect(),
     };
-    History::default()
-        .apply(&mut loaded.clip, EditCommand::SetPhonemes(track))
-        .with_context(|| format!("cannot put {} into {}", file.display(), clip_path.display()))
-        .map_err(Failure::bad_input)?;
+    match History::default().apply(&mut loaded.clip, EditCommand::SetPhonemes(track)) {
+        Ok(()) | Err(crate::clip::command::EditError::Unchanged) => {}
+        Err(e) => {
+            return Err(Failure::bad_input(anyhow::Error::new(e).context(format!(
+                "cannot put {} into {}",
+                file.display(),
+                clip_path.display()
+            ))));
+        }
+    }
     crate::clip::save_clip(clip_path, &loaded.clip)?;
     let end = phones.last().map_or(0.0, |p| p.end_secs);
     write_out(
@@ -561,30 +587,9 @@ fn import_phonemes_cmd(
 }
 
 fn export_phonemes_cmd(clip_path: &Path, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
-    use crate::mpeg4::viseme::{PhoneAlphabet, arpabet_for_espeak, normalize_arpabet};
     let format = phoneme_format(output)?;
     let loaded = load_clip(clip_path)?;
-    let alphabet = loaded.clip.phonemes.alphabet;
-    let phones: Vec<crate::speech::TimedPhone> = loaded
-        .phonemes
-        .iter()
-        .map(|p| {
-            let phone = match alphabet {
-                PhoneAlphabet::Arpabet => normalize_arpabet(p.phone()),
-                PhoneAlphabet::Festival => match p.phone().trim() {
-                    "pau" | "h#" | "#" | "brth" => "SIL".to_string(),
-                    "ax" => "AH".to_string(),
-                    "axr" => "ER".to_string(),
-                    other => normalize_arpabet(other),
-                },
-                // r-coloured espeak vowels are two ARPAbet phones; the track keeps the first.
-                PhoneAlphabet::Espeak => arpabet_for_espeak(p.phone())
-                    .and_then(|v| v.first().map(|s| s.to_string()))
-                    .unwrap_or_else(|| "SIL".into()),
-            };
-            crate::speech::TimedPhone { start_secs: p.start_secs(), end_secs: p.end_secs(), phone }
-        })
-        .collect();
+    let phones = crate::clip::io::arpabet_phones(loaded.clip.phonemes.alphabet, &loaded.phonemes);
     let text =
         crate::speech::export_phonemes(&phones, format, loaded.clip.fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
     crate::clip::io::write_atomic(output, text.as_bytes())?;
@@ -987,8 +992,7 @@ fn render_cmd(
     fap: Option<&Path>,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    use crate::render::{FaceRenderer, FaceView, GpuContext};
-    use std::io::Write as _;
+    use crate::render::{FaceView, GpuContext};
     use std::sync::atomic::{AtomicBool, Ordering};
     let (loaded, synth) = load_synth(clip)?;
     // Frames come from the clip, or from a .fap file made by any MPEG-4 system.
@@ -1008,8 +1012,6 @@ fn render_cmd(
     let (mesh, fp) = load_face(face, map)?;
     let view = FaceView::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
-    let mut renderer = FaceRenderer::new(&gpu, width, height);
-    let mp4 = output.extension().is_some_and(|e| e.eq_ignore_ascii_case("mp4"));
     let cancel = std::sync::Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
@@ -1023,78 +1025,17 @@ fn render_cmd(
         Some(f) => f.frames[i as usize].frame,
         None => synth.frame(i),
     };
-    if mp4 {
-        // Raw RGBA frames into ffmpeg, the clip's audio muxed in, written beside the target and
-        // renamed into place only when complete.
-        let tmp = output.with_extension("partial.mp4");
-        let mut cmd = std::process::Command::new("ffmpeg");
-        cmd.args([
-            "-loglevel",
-            "error",
-            "-y",
-            "-f",
-            "rawvideo",
-            "-pix_fmt",
-            "rgba",
-            "-s",
-            &format!("{width}x{height}"),
-            "-r",
-            &fps.to_string(),
-            "-i",
-            "-",
-        ]);
-        let audio = loaded.audio_path().filter(|p| p.exists() && fap_file.is_none());
-        if let Some(audio) = &audio {
-            cmd.args(["-ss", &format!("{}", a as f64 / fps), "-i"]).arg(audio).args(["-shortest", "-c:a", "aac"]);
-        }
-        cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p", "-movflags", "+faststart"]).arg(&tmp);
-        let mut child = cmd.stdin(std::process::Stdio::piped()).spawn().map_err(|e| {
-            Failure::runtime(anyhow!(
-                "cannot run ffmpeg ({e}); install it (sudo apt-get install ffmpeg) or render to a folder of PNGs"
-            ))
-        })?;
-        let mut stdin = child.stdin.take().ok_or_else(|| Failure::runtime(anyhow!("ffmpeg has no input")))?;
-        for i in a..b {
-            if cancel.load(Ordering::Relaxed) {
-                drop(stdin);
-                let _ = child.kill();
-                let _ = std::fs::remove_file(&tmp);
-                return Err(Failure::runtime(anyhow!("cancelled; nothing written")));
-            }
-            let img = view.render(&gpu, &mut renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
-            stdin.write_all(img.as_raw()).context("writing to ffmpeg").map_err(Failure::runtime)?;
-            bar.inc(1);
-        }
-        drop(stdin);
-        let status = child.wait().context("waiting for ffmpeg").map_err(Failure::runtime)?;
-        if !status.success() {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(Failure::runtime(anyhow!("ffmpeg failed ({status})")));
-        }
-        std::fs::rename(&tmp, output)
-            .with_context(|| format!("cannot move the video to {}", output.display()))
-            .map_err(Failure::runtime)?;
-    } else {
-        std::fs::create_dir_all(output)
-            .with_context(|| format!("cannot create {}", output.display()))
-            .map_err(Failure::runtime)?;
-        for i in a..b {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(Failure::runtime(anyhow!(
-                    "cancelled after frame {}; the frames written so far are complete",
-                    i.saturating_sub(1)
-                )));
-            }
-            let img = view.render(&gpu, &mut renderer, &frame_at(i)).map_err(|e| Failure::runtime(e.into()))?;
-            let mut png = Vec::new();
-            image::DynamicImage::ImageRgba8(img)
-                .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-                .context("encoding a PNG")
-                .map_err(Failure::runtime)?;
-            crate::clip::io::write_atomic(&output.join(format!("frame_{i:05}.png")), &png)?;
-            bar.inc(1);
-        }
-    }
+    let audio = loaded.audio_path().filter(|p| p.exists() && fap_file.is_none());
+    let job = crate::export::VideoExport {
+        face: &view,
+        size_px: (width, height),
+        fps,
+        frames: (a, b),
+        output,
+        audio: audio.as_deref(),
+    };
+    crate::export::export_video(&job, &gpu, &frame_at, &mut |done, _| bar.set_position(done), &cancel)
+        .map_err(|e| Failure::runtime(e.into()))?;
     bar.finish_and_clear();
     write_out(
         out,

@@ -9,6 +9,7 @@ pub mod cli;
 pub mod clip;
 pub mod diagnostics;
 pub mod emotion;
+pub mod export;
 pub mod face;
 pub mod mpeg4;
 pub mod playback;

@@ -66,6 +66,9 @@ pub enum EditError {
     /// The edit would make the clip invalid.
     #[error("edit refused: {0}")]
     Invalid(String),
+    /// The edit changes nothing (not an error for the user; nothing is recorded).
+    #[error("nothing changed")]
+    Unchanged,
     /// Nothing to undo or redo.
     #[error("nothing to {0}")]
     Empty(&'static str),
@@ -144,7 +147,12 @@ impl History {
     }
 
     fn apply_checked(&mut self, clip: &mut Clip, command: EditCommand, merge: bool) -> Result<(), EditError> {
+        let before = clip.clone();
         let inverse = command.apply(clip)?;
+        if *clip == before {
+            // Nothing changed: no undo step, and the document stays clean.
+            return Err(EditError::Unchanged);
+        }
         let report = validate(clip);
         if let Some(first) = report.errors.first() {
             let message = format!("{}: {}", first.path_text(), first.message);

@@ -27,12 +27,14 @@ pub enum ClipError {
         source: std::io::Error,
     },
     /// The file is larger than any clip.
-    #[error("{}: file is {bytes} bytes, more than the {MAX_TEXT_BYTES}-byte limit for text files", path.display())]
+    #[error("{}: file is {bytes} bytes, more than the {limit}-byte limit for this kind of file", path.display())]
     TooLarge {
         /// The file.
         path: PathBuf,
         /// Its size.
         bytes: u64,
+        /// The limit.
+        limit: u64,
     },
     /// The script or its phoneme file has errors (all of them, located).
     #[error("{}", format_errors(.0))]
@@ -70,10 +72,15 @@ impl LoadedClip {
 
 /// Reads a text file with the size bound.
 pub fn read_text(path: &Path) -> Result<String, ClipError> {
+    read_text_bounded(path, MAX_TEXT_BYTES)
+}
+
+/// Reads a text file of at most `max_bytes` (meshes are allowed more than scripts).
+pub fn read_text_bounded(path: &Path, max_bytes: u64) -> Result<String, ClipError> {
     let io = |source| ClipError::Io { path: path.to_path_buf(), source };
     let bytes = std::fs::metadata(path).map_err(io)?.len();
-    if bytes > MAX_TEXT_BYTES {
-        return Err(ClipError::TooLarge { path: path.to_path_buf(), bytes });
+    if bytes > max_bytes {
+        return Err(ClipError::TooLarge { path: path.to_path_buf(), bytes, limit: max_bytes });
     }
     let raw = std::fs::read(path).map_err(io)?;
     String::from_utf8(raw).map_err(|e| {
@@ -117,6 +124,30 @@ pub fn resolve_phonemes(clip: &Clip, dir: &Path) -> Result<Vec<PhonemeSegment>, 
         }
         None => clip.phonemes.segments.clone(),
     })
+}
+
+/// A track's phonemes in ARPAbet (as exports write them): festival's silences become `SIL`,
+/// espeak symbols map to their ARPAbet phone (the first, for r-coloured vowels).
+pub fn arpabet_phones(alphabet: PhoneAlphabet, segments: &[PhonemeSegment]) -> Vec<crate::speech::TimedPhone> {
+    use crate::mpeg4::viseme::{arpabet_for_espeak, normalize_arpabet};
+    segments
+        .iter()
+        .map(|p| {
+            let phone = match alphabet {
+                PhoneAlphabet::Arpabet => normalize_arpabet(p.phone()),
+                PhoneAlphabet::Festival => match p.phone().trim() {
+                    "pau" | "h#" | "#" | "brth" => "SIL".to_string(),
+                    "ax" => "AH".to_string(),
+                    "axr" => "ER".to_string(),
+                    other => normalize_arpabet(other),
+                },
+                PhoneAlphabet::Espeak => arpabet_for_espeak(p.phone())
+                    .and_then(|v| v.first().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "SIL".into()),
+            };
+            crate::speech::TimedPhone { start_secs: p.start_secs(), end_secs: p.end_secs(), phone }
+        })
+        .collect()
 }
 
 /// Parses a plain `start end phone` phoneme file (tabs or spaces, `#` comments).

@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::clip::command::EditError;
 use crate::clip::io::{ClipError, read_text, resolve_phonemes, save_clip};
 use crate::clip::model::PhonemeTrack;
 use crate::clip::{Clip, EditCommand, History, PhonemeSegment, parse_clip};
@@ -17,7 +18,7 @@ pub enum DocumentError {
     Clip(#[from] ClipError),
     /// An edit was refused.
     #[error(transparent)]
-    Edit(#[from] crate::clip::command::EditError),
+    Edit(#[from] EditError),
     /// Save with no file chosen yet.
     #[error("the clip has no file yet: use Save As")]
     Untitled,
@@ -148,16 +149,26 @@ impl Document {
 
     /// Applies one edit as one undo step.
     pub fn apply(&mut self, command: EditCommand) -> Result<(), DocumentError> {
-        self.history.apply(&mut self.clip, command)?;
-        self.changed();
-        Ok(())
+        match self.history.apply(&mut self.clip, command) {
+            Err(EditError::Unchanged) => Ok(()),
+            other => {
+                other?;
+                self.changed();
+                Ok(())
+            }
+        }
     }
 
     /// Applies one step of a drag; the steps of gesture `key` undo together until sealed.
     pub fn apply_gesture(&mut self, command: EditCommand, key: u64) -> Result<(), DocumentError> {
-        self.history.apply_gesture(&mut self.clip, command, key)?;
-        self.changed();
-        Ok(())
+        match self.history.apply_gesture(&mut self.clip, command, key) {
+            Err(EditError::Unchanged) => Ok(()),
+            other => {
+                other?;
+                self.changed();
+                Ok(())
+            }
+        }
     }
 
     /// Ends the current gesture (the mouse was released).

@@ -55,7 +55,7 @@ pub const PLAYHEAD: Color32 = Color32::from_rgb(255, 90, 60);
 /// Colour of a selected item's outline.
 pub const SELECTION: Color32 = Color32::from_rgb(255, 255, 255);
 /// Fill of a selected frame range.
-pub const RANGE_FILL: Color32 = Color32::from_rgba_premultiplied(60, 120, 200, 50);
+pub const RANGE_FILL: Color32 = Color32::from_rgba_premultiplied(12, 24, 40, 50);
 /// Waveform colour.
 pub const WAVEFORM: Color32 = Color32::from_rgb(110, 170, 220);
 /// Colours of the FAP curves, in order.

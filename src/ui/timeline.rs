@@ -141,7 +141,7 @@ pub enum TimelineAction {
     /// Move the playhead.
     Seek(f64),
     /// Change the clip; a gesture key merges the steps of one drag into one undo step.
-    Edit(EditCommand, Option<u64>),
+    Edit(Box<EditCommand>, Option<u64>),
 }
 
 /// Time to x and back.
@@ -276,6 +276,10 @@ fn lanes(clip: &Clip) -> (Vec<usize>, usize) {
 }
 
 impl TimelineState {
+    /// A timeline at a saved zoom and scroll.
+    pub fn with_view(view: TimelineView) -> TimelineState {
+        TimelineState { view, ..TimelineState::default() }
+    }
 
     /// Zooms about time `t` by `factor`.
     pub fn zoom_about(&mut self, t: f64, factor: f32) {
@@ -324,15 +328,20 @@ impl TimelineState {
         let painter = ui.painter_at(rect);
         let visuals = ui.visuals().clone();
         painter.rect_filled(rect, 0.0, visuals.extreme_bg_color);
-        let axis = Axis { left: rect.left() + HEADER_WIDTH, px_per_sec: self.view.px_per_sec, scroll_secs: self.view.scroll_secs };
+        let axis = Axis {
+            left: rect.left() + HEADER_WIDTH,
+            px_per_sec: self.view.px_per_sec,
+            scroll_secs: self.view.scroll_secs,
+        };
         let content = Rect::from_min_max(Pos2::new(axis.left, rect.top()), rect.max);
         let mut row_rects = Vec::new();
         let mut y = rect.top();
         for (name, h) in rows {
             let r = Rect::from_min_size(Pos2::new(rect.left(), y), Vec2::new(rect.width(), h));
             painter.line_segment([r.left_bottom(), r.right_bottom()], Stroke::new(1.0, visuals.faint_bg_color));
+            let label_y = if h > 40.0 { r.top() + 10.0 } else { r.center().y };
             painter.text(
-                Pos2::new(r.left() + 6.0, r.center().y),
+                Pos2::new(r.left() + 6.0, label_y),
                 Align2::LEFT_CENTER,
                 name,
                 FontId::proportional(12.0),
@@ -357,7 +366,10 @@ impl TimelineState {
         for k in first..=last {
             let t = k as f64 * step;
             let x = axis.x(t);
-            content_painter.line_segment([Pos2::new(x, ruler.bottom() - 6.0), Pos2::new(x, ruler.bottom())], Stroke::new(1.0, weak));
+            content_painter.line_segment(
+                [Pos2::new(x, ruler.bottom() - 6.0), Pos2::new(x, ruler.bottom())],
+                Stroke::new(1.0, weak),
+            );
             content_painter.text(
                 Pos2::new(x + 3.0, ruler.top() + 2.0),
                 Align2::LEFT_TOP,
@@ -368,7 +380,11 @@ impl TimelineState {
         }
         // The end of the clip.
         let end_x = axis.x(input.duration_secs);
-        content_painter.rect_filled(Rect::from_min_max(Pos2::new(end_x, rect.top()), rect.max), 0.0, Color32::from_black_alpha(60));
+        content_painter.rect_filled(
+            Rect::from_min_max(Pos2::new(end_x, rect.top()), rect.max),
+            0.0,
+            Color32::from_black_alpha(60),
+        );
 
         // Frame range.
         if let Some((a, b)) = self.range {
@@ -384,18 +400,30 @@ impl TimelineState {
             let mut x = x0;
             while x < content.right() {
                 let (t0, t1) = (axis.t(x), axis.t(x + 1.0));
-                let (i0, i1) = ((t0 / peaks.bucket_secs) as usize, ((t1 / peaks.bucket_secs) as usize).max((t0 / peaks.bucket_secs) as usize + 1));
+                let (i0, i1) = (
+                    (t0 / peaks.bucket_secs) as usize,
+                    ((t1 / peaks.bucket_secs) as usize).max((t0 / peaks.bucket_secs) as usize + 1),
+                );
                 if i0 >= peaks.buckets.len() {
                     break;
                 }
                 let (lo, hi) = peaks.buckets[i0..i1.min(peaks.buckets.len())]
                     .iter()
                     .fold((0f32, 0f32), |(l, h), (a, b)| (l.min(*a), h.max(*b)));
-                content_painter.line_segment([Pos2::new(x, mid - hi * half), Pos2::new(x, mid - lo * half)], Stroke::new(1.0, theme::WAVEFORM));
+                content_painter.line_segment(
+                    [Pos2::new(x, mid - hi * half), Pos2::new(x, mid - lo * half)],
+                    Stroke::new(1.0, theme::WAVEFORM),
+                );
                 x += 1.0;
             }
         } else {
-            content_painter.text(Pos2::new(axis.left + 8.0, wave.center().y), Align2::LEFT_CENTER, "no audio", FontId::proportional(11.0), weak);
+            content_painter.text(
+                Pos2::new(axis.left + 8.0, wave.center().y),
+                Align2::LEFT_CENTER,
+                "no audio",
+                FontId::proportional(11.0),
+                weak,
+            );
         }
 
         // Phonemes.
@@ -411,7 +439,13 @@ impl TimelineState {
                 content_painter.rect_stroke(r, 2.0, Stroke::new(1.5, theme::SELECTION), StrokeKind::Inside);
             }
             if r.width() > 14.0 {
-                content_painter.text(r.center(), Align2::CENTER_CENTER, seg.phone(), FontId::monospace(10.0), Color32::WHITE);
+                content_painter.text(
+                    r.center(),
+                    Align2::CENTER_CENTER,
+                    seg.phone(),
+                    FontId::monospace(10.0),
+                    Color32::WHITE,
+                );
             }
         }
 
@@ -438,9 +472,11 @@ impl TimelineState {
             for p in &pts {
                 content_painter.circle_filled(*p, 2.5, colour);
             }
-            let name = e.label.clone().filter(|l| l.len() < 24).unwrap_or_else(|| {
-                name_of(crate::emotion::EmotionVector(axes.map(|a| a as f32))).primary_text()
-            });
+            let name = e
+                .label
+                .clone()
+                .filter(|l| l.len() < 24)
+                .unwrap_or_else(|| name_of(crate::emotion::EmotionVector(axes.map(|a| a as f32))).primary_text());
             let name = match &e.emotion {
                 EmotionSpec::Named(n) if e.label.is_none() && (e.intensity - 1.0).abs() < 1e-9 => n.clone(),
                 _ => name,
@@ -472,13 +508,20 @@ impl TimelineState {
             let selected = self.selection == Selection::AutoBlink((f64::from(*t) * 1000.0).round() as u64);
             content_painter.line_segment(
                 [Pos2::new(x, blink.top() + 4.0), Pos2::new(x, blink.bottom() - 4.0)],
-                Stroke::new(if selected { 3.0 } else { 2.0 }, if selected { theme::SELECTION } else { Color32::from_gray(150) }),
+                Stroke::new(
+                    if selected { 3.0 } else { 2.0 },
+                    if selected { theme::SELECTION } else { Color32::from_gray(150) },
+                ),
             );
         }
         for (i, t) in clip.nonverbal.extra_blinks_secs.iter().enumerate() {
             let x = axis.x(*t);
             let selected = self.selection == Selection::ExtraBlink(i);
-            content_painter.circle_filled(Pos2::new(x, blink.center().y), if selected { 5.0 } else { 4.0 }, Color32::WHITE);
+            content_painter.circle_filled(
+                Pos2::new(x, blink.center().y),
+                if selected { 5.0 } else { 4.0 },
+                Color32::WHITE,
+            );
         }
 
         // FAP curves of the final frames, each scaled to its own largest value.
@@ -509,7 +552,8 @@ impl TimelineState {
 
         // Playhead.
         let px = axis.x(input.playhead_secs);
-        content_painter.line_segment([Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())], Stroke::new(2.0, theme::PLAYHEAD));
+        content_painter
+            .line_segment([Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())], Stroke::new(2.0, theme::PLAYHEAD));
         content_painter.text(
             Pos2::new(px + 4.0, ruler.bottom() - 2.0),
             Align2::LEFT_BOTTOM,
@@ -521,17 +565,17 @@ impl TimelineState {
         // Input.
         let (modifiers, scroll, zoom_delta) = ui.input(|i| (i.modifiers, i.smooth_scroll_delta, i.zoom_delta()));
         let snap = |t: f64| if modifiers.alt { t.max(0.0) } else { snap_secs(t.max(0.0), fps) };
-        if response.hovered() {
-            if let Some(p) = response.hover_pos() {
-                if modifiers.ctrl || modifiers.command || zoom_delta != 1.0 {
-                    let factor = if zoom_delta != 1.0 { zoom_delta } else { (scroll.y * 0.005).exp() };
-                    if factor != 1.0 {
-                        self.zoom_about(axis.t(p.x), factor);
-                    }
-                } else if scroll != Vec2::ZERO {
-                    let d = if scroll.x != 0.0 { scroll.x } else { scroll.y };
-                    self.view.scroll_secs = (self.view.scroll_secs - f64::from(d / self.view.px_per_sec)).max(0.0);
+        if response.hovered()
+            && let Some(p) = response.hover_pos()
+        {
+            if modifiers.ctrl || modifiers.command || zoom_delta != 1.0 {
+                let factor = if zoom_delta != 1.0 { zoom_delta } else { (scroll.y * 0.005).exp() };
+                if factor != 1.0 {
+                    self.zoom_about(axis.t(p.x), factor);
                 }
+            } else if scroll != Vec2::ZERO {
+                let d = if scroll.x != 0.0 { scroll.x } else { scroll.y };
+                self.view.scroll_secs = (self.view.scroll_secs - f64::from(d / self.view.px_per_sec)).max(0.0);
             }
         }
         let hit = |p: Pos2| -> Hit {
@@ -609,29 +653,29 @@ impl TimelineState {
             }
         }
 
-        if response.drag_started() {
-            if let Some(p) = response.interact_pointer_pos() {
-                let t = axis.t(p.x);
-                self.drag = match hit(p) {
-                    Hit::Ruler if modifiers.shift => {
-                        let f = (snap(t) * fps).round() as u64;
-                        self.range = Some((f, f + 1));
-                        Some(Drag::Range { anchor_frame: f })
-                    }
-                    Hit::Episode(index, part) => {
-                        self.selection = Selection::Episode(index);
-                        clip.episodes.get(index).map(|e| Drag::Episode { index, part, grab_secs: t, original: e.clone() })
-                    }
-                    Hit::Boundary(index) => Some(Drag::Boundary { index, original: input.phonemes.to_vec() }),
-                    Hit::AffectKey(index) => {
-                        self.selection = Selection::AffectKey(index);
-                        clip.character.keys.get(index).map(|k| Drag::AffectKey { index, grab_secs: t, original: k.clone() })
-                    }
-                    _ => Some(Drag::Scrub),
-                };
-                if matches!(self.drag, Some(Drag::Episode { .. } | Drag::Boundary { .. } | Drag::AffectKey { .. })) {
-                    self.gesture_counter += 1;
+        if response.drag_started()
+            && let Some(p) = response.interact_pointer_pos()
+        {
+            let t = axis.t(p.x);
+            self.drag = match hit(p) {
+                Hit::Ruler if modifiers.shift => {
+                    let f = (snap(t) * fps).round() as u64;
+                    self.range = Some((f, f + 1));
+                    Some(Drag::Range { anchor_frame: f })
                 }
+                Hit::Episode(index, part) => {
+                    self.selection = Selection::Episode(index);
+                    clip.episodes.get(index).map(|e| Drag::Episode { index, part, grab_secs: t, original: e.clone() })
+                }
+                Hit::Boundary(index) => Some(Drag::Boundary { index, original: input.phonemes.to_vec() }),
+                Hit::AffectKey(index) => {
+                    self.selection = Selection::AffectKey(index);
+                    clip.character.keys.get(index).map(|k| Drag::AffectKey { index, grab_secs: t, original: k.clone() })
+                }
+                _ => Some(Drag::Scrub),
+            };
+            if matches!(self.drag, Some(Drag::Episode { .. } | Drag::Boundary { .. } | Drag::AffectKey { .. })) {
+                self.gesture_counter += 1;
             }
         }
         if let (Some(drag), Some(p)) = (self.drag.clone(), response.interact_pointer_pos()) {
@@ -646,14 +690,17 @@ impl TimelineState {
                 Drag::Episode { index, part, grab_secs, original } => {
                     let moved = drag_episode(&original, part, snap(grab_secs), snap(t), fps);
                     if clip.episodes.get(index) != Some(&moved) {
-                        actions.push(TimelineAction::Edit(EditCommand::ReplaceEpisode { index, episode: moved }, gesture));
+                        actions.push(TimelineAction::Edit(
+                            Box::new(EditCommand::ReplaceEpisode { index, episode: moved }),
+                            gesture,
+                        ));
                     }
                 }
                 Drag::Boundary { index, original } => {
                     let moved = move_boundary(&original, index, snap(t));
                     if moved.as_slice() != input.phonemes {
                         let track = inline_track(clip.phonemes.alphabet, moved);
-                        actions.push(TimelineAction::Edit(EditCommand::SetPhonemes(track), gesture));
+                        actions.push(TimelineAction::Edit(Box::new(EditCommand::SetPhonemes(track)), gesture));
                     }
                 }
                 Drag::AffectKey { index, grab_secs, original } => {
@@ -662,7 +709,7 @@ impl TimelineState {
                         k.time_secs = snap(original.time_secs + t - grab_secs).max(0.0);
                         if *k != clip.character.keys[index] {
                             character.keys.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
-                            actions.push(TimelineAction::Edit(EditCommand::SetCharacter(character), gesture));
+                            actions.push(TimelineAction::Edit(Box::new(EditCommand::SetCharacter(character)), gesture));
                         }
                     }
                 }
@@ -671,60 +718,59 @@ impl TimelineState {
         if response.drag_stopped() {
             self.drag = None;
         }
-        if response.clicked() {
-            if let Some(p) = response.interact_pointer_pos() {
-                let t = axis.t(p.x);
-                match hit(p) {
-                    Hit::Ruler if !modifiers.shift => {
-                        self.range = None;
-                        actions.push(TimelineAction::Seek(snap(t)));
-                    }
-                    Hit::Episode(i, _) => self.selection = Selection::Episode(i),
-                    Hit::Phoneme(i) => self.selection = Selection::Phoneme(i),
-                    Hit::AffectKey(i) => self.selection = Selection::AffectKey(i),
-                    Hit::ExtraBlink(i) => self.selection = Selection::ExtraBlink(i),
-                    Hit::AutoBlink(b) => self.selection = Selection::AutoBlink((b * 1000.0).round() as u64),
-                    Hit::Empty(..) | Hit::Boundary(_) => {
-                        self.selection = Selection::None;
-                        actions.push(TimelineAction::Seek(snap(t)));
-                    }
-                    _ => {}
+        if response.clicked()
+            && let Some(p) = response.interact_pointer_pos()
+        {
+            let t = axis.t(p.x);
+            match hit(p) {
+                Hit::Ruler if !modifiers.shift => {
+                    self.range = None;
+                    actions.push(TimelineAction::Seek(snap(t)));
                 }
+                Hit::Episode(i, _) => self.selection = Selection::Episode(i),
+                Hit::Phoneme(i) => self.selection = Selection::Phoneme(i),
+                Hit::AffectKey(i) => self.selection = Selection::AffectKey(i),
+                Hit::ExtraBlink(i) => self.selection = Selection::ExtraBlink(i),
+                Hit::AutoBlink(b) => self.selection = Selection::AutoBlink((b * 1000.0).round() as u64),
+                Hit::Empty(..) | Hit::Boundary(_) => {
+                    self.selection = Selection::None;
+                    actions.push(TimelineAction::Seek(snap(t)));
+                }
+                _ => {}
             }
         }
-        if response.double_clicked() {
-            if let Some(p) = response.interact_pointer_pos() {
-                if let Hit::Empty(row, t) = hit(p) {
-                    let t = snap(t);
-                    match row {
-                        Row::Emotion => {
-                            let episode = Episode::at(EmotionSpec::Named("joy".into()), t, 0.3, 1.0, 0.5);
-                            actions.push(TimelineAction::Edit(
-                                EditCommand::AddEpisode { index: clip.episodes.len(), episode },
-                                None,
-                            ));
-                            self.selection = Selection::Episode(clip.episodes.len());
-                        }
-                        Row::Affect => {
-                            let mut character = clip.character.clone();
-                            character.keys.push(AffectKey {
-                                time_secs: t,
-                                personality: None,
-                                mood: Some(clip.character.mood.clone()),
-                                environment: None,
-                            });
-                            character.keys.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
-                            actions.push(TimelineAction::Edit(EditCommand::SetCharacter(character), None));
-                        }
-                        Row::Blinks => {
-                            let mut nv = clip.nonverbal.clone();
-                            nv.extra_blinks_secs.push(t);
-                            nv.extra_blinks_secs.sort_by(f64::total_cmp);
-                            actions.push(TimelineAction::Edit(EditCommand::SetNonVerbal(nv), None));
-                        }
-                        Row::Phonemes | Row::Other => {}
-                    }
+        if response.double_clicked()
+            && let Some(p) = response.interact_pointer_pos()
+            && let Hit::Empty(row, t) = hit(p)
+        {
+            let t = snap(t);
+            match row {
+                Row::Emotion => {
+                    let episode = Episode::at(EmotionSpec::Named("joy".into()), t, 0.3, 1.0, 0.5);
+                    actions.push(TimelineAction::Edit(
+                        Box::new(EditCommand::AddEpisode { index: clip.episodes.len(), episode }),
+                        None,
+                    ));
+                    self.selection = Selection::Episode(clip.episodes.len());
                 }
+                Row::Affect => {
+                    let mut character = clip.character.clone();
+                    character.keys.push(AffectKey {
+                        time_secs: t,
+                        personality: None,
+                        mood: Some(clip.character.mood.clone()),
+                        environment: None,
+                    });
+                    character.keys.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
+                    actions.push(TimelineAction::Edit(Box::new(EditCommand::SetCharacter(character)), None));
+                }
+                Row::Blinks => {
+                    let mut nv = clip.nonverbal.clone();
+                    nv.extra_blinks_secs.push(t);
+                    nv.extra_blinks_secs.sort_by(f64::total_cmp);
+                    actions.push(TimelineAction::Edit(Box::new(EditCommand::SetNonVerbal(nv)), None));
+                }
+                Row::Phonemes | Row::Other => {}
             }
         }
         // Accessibility: the timeline announces itself and the playhead.
@@ -808,7 +854,8 @@ mod tests {
     fn zooming_keeps_the_time_under_the_pointer() {
         let mut s = TimelineState::default();
         s.view.scroll_secs = 1.0;
-        let axis = |s: &TimelineState| Axis { left: 0.0, px_per_sec: s.view.px_per_sec, scroll_secs: s.view.scroll_secs };
+        let axis =
+            |s: &TimelineState| Axis { left: 0.0, px_per_sec: s.view.px_per_sec, scroll_secs: s.view.scroll_secs };
         let x = axis(&s).x(3.0);
         s.zoom_about(3.0, 2.0);
         assert!((axis(&s).x(3.0) - x).abs() < 1e-3);

@@ -212,13 +212,20 @@ pub fn viewport_ui(
             let ppp = ui.ctx().pixels_per_point();
             let size_px = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
             let callback =
-                FaceCallback { face: face.clone(), frame: frame.clone(), camera: orbit.apply(&face.camera), size_px };
+                FaceCallback { face: face.clone(), frame: *frame, camera: orbit.apply(&face.camera), size_px };
             painter.add(egui_wgpu::Callback::new_paint_callback(rect, callback));
         }
         _ => {
             painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
-            let text = note.unwrap_or(if gpu_ready { "No face loaded" } else { "The face viewport needs the wgpu renderer" });
-            painter.text(rect.center(), egui::Align2::CENTER_CENTER, text, egui::FontId::proportional(14.0), ui.visuals().weak_text_color());
+            let text =
+                note.unwrap_or(if gpu_ready { "No face loaded" } else { "The face viewport needs the wgpu renderer" });
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                text,
+                egui::FontId::proportional(14.0),
+                ui.visuals().weak_text_color(),
+            );
         }
     }
 }

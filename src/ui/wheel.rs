@@ -4,7 +4,7 @@
 //! distance from the centre is the intensity, up to g at the rim. The mapping is pure and tested;
 //! the widget only draws it.
 
-use eframe::egui::{self, Align2, FontId, Pos2, Sense, Shape, Stroke, Vec2};
+use eframe::egui::{self, Align2, FontId, Sense, Shape, Stroke, Vec2};
 
 use super::theme;
 use crate::emotion::Family;
@@ -82,7 +82,13 @@ pub fn wheel_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64, diameter: f32) ->
             c + (d * 0.55 - side * 0.2) * radius,
         ];
         painter.add(Shape::convex_polygon(petal, colour.gamma_multiply(0.8), Stroke::NONE));
-        painter.text(c + d * radius * 0.62, Align2::CENTER_CENTER, family.name(), FontId::proportional(9.0), egui::Color32::BLACK);
+        painter.text(
+            c + d * radius * 0.62,
+            Align2::CENTER_CENTER,
+            family.name(),
+            FontId::proportional(9.0),
+            egui::Color32::BLACK,
+        );
     }
     // Band rings: the basic intensity and the attenuated / extrapolated thresholds.
     for (k, w) in [(0.7, 0.5), (1.0, 1.0), (1.3, 0.5)] {

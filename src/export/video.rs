@@ -1,0 +1,147 @@
+//! Rendering frames to a PNG sequence or an MP4 video. Every file appears whole: PNGs are
+//! written atomically, the video goes to a `.partial.mp4` beside the target and is renamed
+//! into place only when ffmpeg finished; a cancel removes the partial file.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::mpeg4::FapFrame;
+use crate::render::{FaceRenderer, FaceView, GpuContext, RenderError};
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The GPU side.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// ffmpeg could not run or failed.
+    #[error("{0}")]
+    Ffmpeg(String),
+    /// A file could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Writing a PNG.
+    #[error(transparent)]
+    Clip(#[from] crate::clip::io::ClipError),
+    /// Stopped by the user.
+    #[error("cancelled after {done} of {total} frames{}", if *.video { "; no video was written" } else { "; the PNGs written so far are complete" })]
+    Cancelled {
+        /// Frames done.
+        done: u64,
+        /// Frames asked for.
+        total: u64,
+        /// Whether the target was a video.
+        video: bool,
+    },
+}
+
+/// What to export.
+pub struct VideoExport<'a> {
+    /// The face to draw.
+    pub face: &'a FaceView,
+    /// Image size in pixels.
+    pub size_px: (u32, u32),
+    /// Frames per second.
+    pub fps: f64,
+    /// Frame indices `[first, end)`.
+    pub frames: (u64, u64),
+    /// A folder (PNG sequence) or an `.mp4` file.
+    pub output: &'a Path,
+    /// Audio to mux into a video (from the first frame's time on).
+    pub audio: Option<&'a Path>,
+}
+
+impl VideoExport<'_> {
+    /// Whether the output is a video file.
+    pub fn is_video(&self) -> bool {
+        self.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("mp4"))
+    }
+}
+
+/// Renders `frame_at(i)` for every frame of the range to the output; `progress(done, total)`
+/// after each frame; stops when `cancel` is set.
+pub fn export_video(
+    job: &VideoExport<'_>,
+    gpu: &GpuContext,
+    frame_at: &dyn Fn(u64) -> FapFrame,
+    progress: &mut dyn FnMut(u64, u64),
+    cancel: &AtomicBool,
+) -> Result<(), ExportError> {
+    let (a, b) = job.frames;
+    let total = b.saturating_sub(a);
+    let (width, height) = job.size_px;
+    let mut renderer = FaceRenderer::new(gpu, width, height);
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| ExportError::Io { path, source }
+    };
+    if job.is_video() {
+        let tmp = job.output.with_extension("partial.mp4");
+        let mut cmd = std::process::Command::new("ffmpeg");
+        cmd.args(["-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgba", "-s"])
+            .arg(format!("{width}x{height}"))
+            .arg("-r")
+            .arg(job.fps.to_string())
+            .args(["-i", "-"]);
+        if let Some(audio) = job.audio {
+            cmd.arg("-ss").arg(format!("{}", a as f64 / job.fps)).arg("-i").arg(audio).args([
+                "-shortest",
+                "-c:a",
+                "aac",
+            ]);
+        }
+        cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p", "-movflags", "+faststart"]).arg(&tmp);
+        let mut child = cmd.stdin(std::process::Stdio::piped()).spawn().map_err(|e| {
+            ExportError::Ffmpeg(format!(
+                "cannot run ffmpeg ({e}); install it (sudo apt-get install ffmpeg) or export a folder of PNGs"
+            ))
+        })?;
+        let Some(mut stdin) = child.stdin.take() else {
+            return Err(ExportError::Ffmpeg("ffmpeg has no input".into()));
+        };
+        for (done, i) in (a..b).enumerate() {
+            if cancel.load(Ordering::Relaxed) {
+                drop(stdin);
+                child.kill().ok();
+                child.wait().ok();
+                std::fs::remove_file(&tmp).ok();
+                return Err(ExportError::Cancelled { done: done as u64, total, video: true });
+            }
+            let img = job.face.render(gpu, &mut renderer, &frame_at(i))?;
+            if let Err(e) = stdin.write_all(img.as_raw()) {
+                child.wait().ok();
+                std::fs::remove_file(&tmp).ok();
+                return Err(ExportError::Ffmpeg(format!("ffmpeg stopped reading frames ({e})")));
+            }
+            progress(done as u64 + 1, total);
+        }
+        drop(stdin);
+        let status = child.wait().map_err(io(&tmp))?;
+        if !status.success() {
+            std::fs::remove_file(&tmp).ok();
+            return Err(ExportError::Ffmpeg(format!("ffmpeg failed ({status})")));
+        }
+        std::fs::rename(&tmp, job.output).map_err(io(job.output))?;
+    } else {
+        std::fs::create_dir_all(job.output).map_err(io(job.output))?;
+        for (done, i) in (a..b).enumerate() {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(ExportError::Cancelled { done: done as u64, total, video: false });
+            }
+            let img = job.face.render(gpu, &mut renderer, &frame_at(i))?;
+            let mut png = Vec::new();
+            image::DynamicImage::ImageRgba8(img)
+                .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+                .map_err(|e| ExportError::Io { path: job.output.to_path_buf(), source: std::io::Error::other(e) })?;
+            crate::clip::io::write_atomic(&job.output.join(format!("frame_{i:05}.png")), &png)?;
+            progress(done as u64 + 1, total);
+        }
+    }
+    Ok(())
+}

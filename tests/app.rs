@@ -1,0 +1,196 @@
+//! The editor driven headless through egui_kittest, by its labels, as a user would: play and
+//! pause, add an episode then undo, edit the script, break the script, save and load, recover
+//! an autosave, and a screenshot of the whole window compared with a recorded one (rendered on
+//! the software Vulkan adapter; `UPDATE_SNAPSHOTS=1` re-records).
+#![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use dynafex::ui::{AppOptions, DynafexApp};
+use eframe::egui;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+
+/// A copy of the demo clip (and its audio and phonemes) in a scratch folder.
+fn scratch_demo(name: &str) -> (PathBuf, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("dynafex-app-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo");
+    for f in ["demo.toml", "demo.wav", "demo.phonemes.tsv"] {
+        std::fs::copy(demo.join(f), dir.join(f)).unwrap();
+    }
+    let autosave = dir.join("autosave");
+    (dir.join("demo.toml"), autosave)
+}
+
+fn harness(clip: &Path, autosave: &Path, wgpu: bool) -> Harness<'static, DynafexApp> {
+    let options = AppOptions {
+        clip: Some(clip.to_path_buf()),
+        autosave_dir: Some(autosave.to_path_buf()),
+        no_audio: true,
+        ..Default::default()
+    };
+    let mut builder = Harness::builder().with_size([1280.0, 800.0]).with_max_steps(50);
+    if wgpu {
+        builder = builder.wgpu();
+    }
+    let mut h = builder.build_eframe(move |cc| DynafexApp::new(cc, options));
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)), "the bundled face loads");
+    h.run_ok();
+    h
+}
+
+#[test]
+fn play_pause_changes_the_state_and_space_toggles_it() {
+    let (clip, autosave) = scratch_demo("play");
+    let mut h = harness(&clip, &autosave, false);
+    assert!(!h.state_mut().is_playing());
+    h.get_by_label("Play").click();
+    h.run_steps(3);
+    assert!(h.state_mut().is_playing());
+    std::thread::sleep(Duration::from_millis(120));
+    h.run_steps(2);
+    assert!(h.state().playhead_secs() > 0.05, "the playhead moves while playing");
+    h.get_by_label("Pause").click();
+    h.run_steps(2);
+    assert!(!h.state_mut().is_playing());
+    let at = h.state().playhead_secs();
+    h.key_press(egui::Key::Space);
+    h.run_steps(2);
+    assert!(h.state_mut().is_playing());
+    h.key_press(egui::Key::Space);
+    h.run_steps(2);
+    assert!(!h.state_mut().is_playing());
+    assert!(h.state().playhead_secs() >= at);
+    // Frame stepping with the arrow keys.
+    let frame = h.state().current_frame_index();
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    assert_eq!(h.state().current_frame_index(), frame + 1);
+    h.key_press(egui::Key::ArrowLeft);
+    h.run_steps(2);
+    assert_eq!(h.state().current_frame_index(), frame);
+}
+
+#[test]
+fn adding_an_episode_then_undo_restores_the_clip() {
+    let (clip, autosave) = scratch_demo("undo");
+    let mut h = harness(&clip, &autosave, false);
+    let before = h.state().document().clip().clone();
+    h.get_by_label("Add episode").click();
+    h.run_steps(3);
+    assert_eq!(h.state().document().clip().episodes.len(), before.episodes.len() + 1);
+    assert!(h.state().document().is_dirty());
+    // The new episode is selected and shown in the inspector.
+    assert!(h.query_by_label_contains("Episode ").is_some());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(3);
+    assert_eq!(*h.state().document().clip(), before);
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.run_steps(3);
+    assert_eq!(h.state().document().clip().episodes.len(), before.episodes.len() + 1);
+}
+
+#[test]
+fn editing_the_script_updates_the_timeline_and_an_invalid_script_shows_its_error() {
+    let (clip, autosave) = scratch_demo("script");
+    let mut h = harness(&clip, &autosave, false);
+    let episodes = h.state().document().clip().episodes.len();
+    let text = h.state().script().text().to_string();
+    // Remove the first episode in the text.
+    let start = text.find("[[episodes]]").unwrap();
+    let next = start + 1 + text[start + 1..].find("[[episodes]]").unwrap();
+    let edited = format!("{}{}", &text[..start], &text[next..]);
+    let editor = h.get_by_label("Clip script");
+    editor.focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run_steps(1);
+    h.get_by_label("Clip script").type_text(&edited);
+    h.run_steps(3);
+    assert_eq!(h.state().document().clip().episodes.len(), episodes - 1, "the script edit reached the clip");
+    assert!(h.state().script().errors().is_empty());
+    // Now break it: the clip keeps its last valid state, the error shows its line and column.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run_steps(1);
+    h.get_by_label("Clip script").type_text("format_version = 1\nfps = \"fast\"\n");
+    h.run_steps(3);
+    assert_eq!(h.state().document().clip().episodes.len(), episodes - 1);
+    assert!(h.query_by_label_contains("not applied").is_some(), "the error is shown");
+    assert!(h.query_by_label_contains("2:").is_some(), "at its line");
+    assert_eq!(h.state().script().text(), "format_version = 1\nfps = \"fast\"\n", "the text is kept as typed");
+    h.get_by_label("Revert").click();
+    h.run_steps(2);
+    assert!(h.state().script().errors().is_empty());
+}
+
+#[test]
+fn saving_and_loading_gives_back_the_edited_clip() {
+    let (clip, autosave) = scratch_demo("save");
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("Add episode").click();
+    h.run_steps(2);
+    h.state_mut().autosave_now();
+    assert!(std::fs::read_dir(&autosave).unwrap().count() == 1, "an autosave exists while unsaved");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::S);
+    h.run_steps(2);
+    assert!(!h.state().document().is_dirty());
+    assert_eq!(std::fs::read_dir(&autosave).unwrap().count(), 0, "saving removes the autosave");
+    let back = dynafex::ui::document::Document::open(&clip).unwrap();
+    assert_eq!(back.clip(), h.state().document().clip());
+    // Save As writes a second file that opens the same.
+    let other = clip.with_file_name("copy.toml");
+    h.state_mut().save_as(&other);
+    let copy = dynafex::ui::document::Document::open(&other).unwrap();
+    assert_eq!(copy.clip().episodes, back.clip().episodes);
+}
+
+#[test]
+fn an_autosave_left_by_a_crash_is_offered_and_restored() {
+    let (clip, autosave) = scratch_demo("recover");
+    let mut crashed = dynafex::ui::document::Document::open(&clip).unwrap().clip().clone();
+    crashed.episodes.truncate(1);
+    dynafex::ui::autosave::write(&autosave, Some(&clip), &crashed).unwrap();
+    let mut h = harness(&clip, &autosave, false);
+    assert_eq!(h.state().pending_recoveries(), 1);
+    assert!(h.query_by_label("Recover unsaved changes?").is_some());
+    h.get_by_label("Restore").click();
+    h.run_steps(3);
+    assert_eq!(h.state().document().clip().episodes.len(), 1);
+    assert!(h.state().document().is_dirty(), "restored changes still need saving");
+    assert_eq!(h.state().pending_recoveries(), 0);
+}
+
+#[test]
+fn a_frame_range_gets_its_emotion_from_the_inspector() {
+    let (clip, autosave) = scratch_demo("range");
+    let mut h = harness(&clip, &autosave, false);
+    let before = h.state().document().clip().episodes.len();
+    h.state_mut().select_range(Some((50, 100)));
+    h.run_steps(2);
+    h.get_by_label("Set emotion on range").click();
+    h.run_steps(2);
+    let clip_now = h.state().document().clip().clone();
+    assert_eq!(clip_now.episodes.len(), before + 1);
+    assert_eq!(clip_now.episodes.last().unwrap().frames, Some([50, 100]));
+    // The same range again refines that episode instead of adding one.
+    h.run_steps(1);
+    assert!(h.query_by_label("Refine emotion on range").is_some());
+}
+
+#[test]
+fn the_editor_window_matches_its_recorded_image() {
+    if dynafex::render::GpuContext::new_headless().is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+        return;
+    }
+    let (clip, autosave) = scratch_demo("snapshot");
+    let mut h = harness(&clip, &autosave, true);
+    h.state_mut().run(dynafex::ui::AppCommand::NextFrame);
+    h.run_ok();
+    // Text rendering and MSAA differ slightly between software rasterisers: a small share of
+    // pixels may differ.
+    let options = egui_kittest::SnapshotOptions::new().threshold(2.0).max_failed_pixels(4000);
+    h.snapshot_options("editor_demo", &options);
+}
