@@ -97,17 +97,28 @@ impl FaceView {
         renderer.encode(device, queue, encoder, camera, &self.triangles, &positions, &normals, &self.colours);
     }
 
-    /// Deforms the face by `frame` (CPU) and draws it.
+    /// Deforms the face by `frame` (CPU) and draws it with its framing camera.
     pub fn render(
         &self,
         gpu: &GpuContext,
         renderer: &mut FaceRenderer,
         frame: &FapFrame,
     ) -> Result<image::RgbaImage, RenderError> {
+        self.render_with_camera(gpu, renderer, frame, &self.camera)
+    }
+
+    /// Deforms the face by `frame` (CPU) and draws it seen by `camera`.
+    pub fn render_with_camera(
+        &self,
+        gpu: &GpuContext,
+        renderer: &mut FaceRenderer,
+        frame: &FapFrame,
+        camera: &Camera,
+    ) -> Result<image::RgbaImage, RenderError> {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
         let normals = self.rig.normals(&positions);
-        renderer.render(gpu, &self.camera, &self.triangles, &positions, &normals, &self.colours)
+        renderer.render(gpu, camera, &self.triangles, &positions, &normals, &self.colours)
     }
 }
 

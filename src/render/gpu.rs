@@ -27,6 +27,8 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// What the adapter is ("llvmpipe (LLVM ...)", a GPU's name).
     pub adapter_name: String,
+    /// Whether the adapter is a software rasteriser running on the CPU.
+    pub is_software: bool,
 }
 
 impl GpuContext {
@@ -35,10 +37,11 @@ impl GpuContext {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
             .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
-        let adapter_name = adapter.get_info().name;
+        let info = adapter.get_info();
+        let (adapter_name, is_software) = (info.name, info.device_type == wgpu::DeviceType::Cpu);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
             .map_err(|e| RenderError::NoDevice(e.to_string()))?;
-        Ok(GpuContext { device, queue, adapter_name })
+        Ok(GpuContext { device, queue, adapter_name, is_software })
     }
 }
 

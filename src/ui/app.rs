@@ -30,6 +30,9 @@ use crate::speech::audio::{Audio, Peaks, peaks, read_audio};
 use crate::synth::Synthesizer;
 
 const SETTINGS_KEY: &str = "dynafex-settings";
+
+/// When `run_app` was entered: the first-frame time is measured from here.
+static LAUNCHED: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
 const AUTOSAVE_DELAY: Duration = Duration::from_secs(2);
 
 /// Everything the user can ask for by menu or shortcut (edits of the clip are
@@ -321,6 +324,48 @@ struct FapPlayback {
     frames: Vec<FapFrame>,
 }
 
+/// `DYNAFEX_TIMING=1`: prints the first frame's time after launch and, once a second, the UI's
+/// frame rate and its slowest frame (BENCHMARKS.md uses these).
+#[derive(Debug, Default)]
+struct TimingLog {
+    first_frame_done: bool,
+    window_start: Option<Instant>,
+    frames: u32,
+    worst: Duration,
+    last: Option<Instant>,
+    ui_time: Duration,
+}
+
+impl TimingLog {
+    fn frame(&mut self, playing: bool) {
+        let now = Instant::now();
+        if !self.first_frame_done {
+            self.first_frame_done = true;
+            if let Some(t0) = LAUNCHED.get() {
+                eprintln!("timing: first frame {:.0} ms after launch", now.duration_since(*t0).as_secs_f64() * 1e3);
+            }
+        }
+        if let Some(last) = self.last {
+            self.worst = self.worst.max(now.duration_since(last));
+        }
+        self.last = Some(now);
+        self.frames += 1;
+        let start = *self.window_start.get_or_insert(now);
+        let span = now.duration_since(start);
+        if span >= Duration::from_secs(1) {
+            eprintln!(
+                "timing: {:.1} fps, slowest frame {:.1} ms, building the UI {:.1} ms a frame{}",
+                f64::from(self.frames - 1) / span.as_secs_f64(),
+                self.worst.as_secs_f64() * 1e3,
+                self.ui_time.as_secs_f64() * 1e3 / f64::from(self.frames),
+                if playing { " (playing)" } else { "" }
+            );
+            *self =
+                TimingLog { first_frame_done: true, window_start: Some(now), last: Some(now), ..TimingLog::default() };
+        }
+    }
+}
+
 /// What to do once unsaved changes are dealt with.
 #[derive(Clone, Debug, PartialEq)]
 enum AfterConfirm {
@@ -344,7 +389,7 @@ pub struct DynafexApp {
     face: Option<Arc<FaceView>>,
     face_note: Option<String>,
     face_loader: Option<Receiver<Result<FaceView, String>>>,
-    gpu_ready: bool,
+    viewport: viewport::ViewportBackend,
     timeline: TimelineState,
     inspector: InspectorState,
     script: ScriptPanel,
@@ -364,6 +409,7 @@ pub struct DynafexApp {
     allow_close: bool,
     title: String,
     frame_times: std::collections::VecDeque<Instant>,
+    timing: Option<TimingLog>,
     fit_pending: bool,
 }
 
@@ -372,8 +418,12 @@ impl DynafexApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> DynafexApp {
         let settings: Settings = cc.storage.and_then(|s| eframe::get_value(s, SETTINGS_KEY)).unwrap_or_default();
         settings.theme.apply(&cc.egui_ctx);
-        let gpu_ready = viewport::install(cc.wgpu_render_state.as_ref());
-        let mut app = DynafexApp::bare(options.clone(), settings, gpu_ready);
+        let backend = if viewport::install(cc.wgpu_render_state.as_ref()) {
+            viewport::ViewportBackend::Callback
+        } else {
+            viewport::ViewportBackend::Unavailable("No GPU renderer to draw the face with".into())
+        };
+        let mut app = DynafexApp::bare(options.clone(), settings, backend);
         // The face loads on its own thread: the window is up at once.
         let (obj, map) = options.face.clone().unwrap_or_else(bundled_face);
         let (tx, rx) = std::sync::mpsc::sync_channel(1);
@@ -396,7 +446,7 @@ impl DynafexApp {
     }
 
     /// The app without a window (tests build it through egui_kittest the same way).
-    fn bare(options: AppOptions, settings: Settings, gpu_ready: bool) -> DynafexApp {
+    fn bare(options: AppOptions, settings: Settings, viewport: viewport::ViewportBackend) -> DynafexApp {
         let path = options.clip.clone().unwrap_or_else(demo_clip);
         let mut status = None;
         let doc = match Document::open(&path) {
@@ -422,7 +472,7 @@ impl DynafexApp {
             face: None,
             face_note: None,
             face_loader: None,
-            gpu_ready,
+            viewport,
             timeline: TimelineState::with_view(settings.timeline),
             inspector: InspectorState::default(),
             script: ScriptPanel::default(),
@@ -441,12 +491,21 @@ impl DynafexApp {
             allow_close: false,
             title: String::new(),
             frame_times: std::collections::VecDeque::new(),
+            timing: std::env::var_os("DYNAFEX_TIMING").map(|_| TimingLog::default()),
             fit_pending: true,
             settings,
         };
         app.remember_recent();
         app.refresh();
         app
+    }
+
+    /// Draws the face on its own thread with `gpu` (egui runs on OpenGL).
+    pub fn use_threaded_viewport(&mut self, gpu: crate::render::GpuContext, ctx: egui::Context) {
+        self.viewport = match super::threaded_viewport::ThreadedViewport::start(gpu, ctx) {
+            Ok(t) => viewport::ViewportBackend::Threaded(Box::new(t)),
+            Err(e) => viewport::ViewportBackend::Unavailable(format!("cannot start the viewport thread: {e}")),
+        };
     }
 
     // ----- state the tests read -----
@@ -1556,6 +1615,7 @@ impl eframe::App for DynafexApp {
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ui_started = Instant::now();
         let ctx = ui.ctx().clone();
         egui::Panel::top("menu").show(ui, |ui| self.menu_ui(ui));
         egui::Panel::top("transport").show(ui, |ui| self.transport_ui(ui));
@@ -1575,16 +1635,27 @@ impl eframe::App for DynafexApp {
         egui::CentralPanel::default().show(ui, |ui| {
             let frame = self.frame_on_screen();
             let face = self.face.clone();
-            viewport::viewport_ui(
+            let error = viewport::viewport_ui(
                 ui,
                 face.as_ref(),
                 &frame,
                 &mut self.settings.orbit,
-                self.gpu_ready,
+                &mut self.viewport,
                 self.face_note.as_deref(),
             );
+            if let Some(e) = error {
+                self.fail(format!("Drawing the face failed: {e}"));
+            }
         });
         self.dialogs_ui(&ctx);
+        if self.timing.is_some() {
+            let playing = self.transport.is_playing();
+            if let Some(t) = &mut self.timing {
+                t.ui_time += ui_started.elapsed();
+                t.frame(playing);
+            }
+            ctx.request_repaint();
+        }
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
@@ -1602,6 +1673,7 @@ impl eframe::App for DynafexApp {
 
 /// Opens the editor window. Tries wgpu first, then OpenGL.
 pub fn run_app(options: AppOptions) -> anyhow::Result<()> {
+    LAUNCHED.get_or_init(Instant::now);
     let viewport = egui::ViewportBuilder::default()
         .with_title("DynaFeX")
         .with_app_id("dynafex")
@@ -1613,17 +1685,40 @@ pub fn run_app(options: AppOptions) -> anyhow::Result<()> {
         persist_window: true,
         ..Default::default()
     };
-    let build = |options: AppOptions| -> eframe::AppCreator<'static> {
-        Box::new(move |cc| Ok(Box::new(DynafexApp::new(cc, options))))
+    let build = |options: AppOptions, software: Option<crate::render::GpuContext>| -> eframe::AppCreator<'static> {
+        Box::new(move |cc| {
+            let mut app = DynafexApp::new(cc, options);
+            if let Some(gpu) = software {
+                app.use_threaded_viewport(gpu, cc.egui_ctx.clone());
+            }
+            Ok(Box::new(app))
+        })
     };
-    match eframe::run_native("dynafex", native(eframe::Renderer::Wgpu), build(options.clone())) {
-        Ok(()) => Ok(()),
-        Err(e) if e.to_string().contains("DISPLAY") => Err(anyhow::anyhow!(
+    let no_display = |e: &eframe::Error| e.to_string().contains("DISPLAY");
+    let display_error = |e: eframe::Error| {
+        anyhow::anyhow!(
             "no display to open a window on ({e}). Run it on a desktop, or use the command line (dynafex --help)"
-        )),
+        )
+    };
+    // On a software rasteriser egui draws several times faster with OpenGL; the face is then drawn
+    // on its own thread with wgpu. DYNAFEX_RENDERER=wgpu|glow overrides the choice.
+    let choice = std::env::var("DYNAFEX_RENDERER").unwrap_or_default();
+    let probe = match choice.as_str() {
+        "wgpu" => None,
+        _ => crate::render::GpuContext::new_headless().ok().filter(|g| choice == "glow" || g.is_software),
+    };
+    if let Some(gpu) = probe {
+        return eframe::run_native("dynafex", native(eframe::Renderer::Glow), build(options, Some(gpu))).map_err(|e| {
+            if no_display(&e) { display_error(e) } else { anyhow::anyhow!("cannot open the window: {e}") }
+        });
+    }
+    match eframe::run_native("dynafex", native(eframe::Renderer::Wgpu), build(options.clone(), None)) {
+        Ok(()) => Ok(()),
+        Err(e) if no_display(&e) => Err(display_error(e)),
         Err(wgpu_error) => {
             eprintln!("warning: wgpu failed ({wgpu_error}); trying OpenGL");
-            eframe::run_native("dynafex", native(eframe::Renderer::Glow), build(options))
+            let gpu = crate::render::GpuContext::new_headless().ok();
+            eframe::run_native("dynafex", native(eframe::Renderer::Glow), build(options, gpu))
                 .map_err(|e| anyhow::anyhow!("cannot open the window: {e} (wgpu: {wgpu_error})"))
         }
     }

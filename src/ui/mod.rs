@@ -9,6 +9,7 @@ pub mod inspector;
 pub mod jobs;
 pub mod script_panel;
 pub mod theme;
+pub mod threaded_viewport;
 pub mod timeline;
 pub mod viewport;
 pub mod wheel;

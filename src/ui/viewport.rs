@@ -181,15 +181,25 @@ impl egui_wgpu::CallbackTrait for FaceCallback {
     }
 }
 
+/// How the viewport gets the face onto the screen.
+pub enum ViewportBackend {
+    /// egui runs on wgpu: the face is drawn in egui's pass by a paint callback.
+    Callback,
+    /// egui runs on OpenGL over a software rasteriser: the face is drawn on its own thread.
+    Threaded(Box<super::threaded_viewport::ThreadedViewport>),
+    /// No way to draw the face (and why).
+    Unavailable(String),
+}
+
 /// Shows the face in the available space; orbit, zoom and reset act on `orbit`.
 pub fn viewport_ui(
     ui: &mut egui::Ui,
     face: Option<&Arc<FaceView>>,
     frame: &FapFrame,
     orbit: &mut Orbit,
-    gpu_ready: bool,
+    backend: &mut ViewportBackend,
     note: Option<&str>,
-) {
+) -> Option<String> {
     let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
     let response = response.on_hover_text("Drag to orbit, scroll to zoom, double-click to reset the view");
     if response.dragged() {
@@ -207,18 +217,25 @@ pub fn viewport_ui(
         *orbit = Orbit::default();
     }
     let painter = ui.painter_at(rect);
-    match face {
-        Some(face) if gpu_ready => {
+    match (face, backend) {
+        (Some(face), ViewportBackend::Callback) => {
             let ppp = ui.ctx().pixels_per_point();
             let size_px = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
             let callback =
                 FaceCallback { face: face.clone(), frame: *frame, camera: orbit.apply(&face.camera), size_px };
             painter.add(egui_wgpu::Callback::new_paint_callback(rect, callback));
+            None
         }
-        _ => {
+        (Some(face), ViewportBackend::Threaded(threaded)) => {
             painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
-            let text =
-                note.unwrap_or(if gpu_ready { "No face loaded" } else { "The face viewport needs the wgpu renderer" });
+            threaded.paint(ui, rect, face, frame, orbit.apply(&face.camera))
+        }
+        (face, backend) => {
+            painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
+            let text = match (face, backend) {
+                (_, ViewportBackend::Unavailable(why)) => why.as_str(),
+                _ => note.unwrap_or("No face loaded"),
+            };
             painter.text(
                 rect.center(),
                 egui::Align2::CENTER_CENTER,
@@ -226,6 +243,7 @@ pub fn viewport_ui(
                 egui::FontId::proportional(14.0),
                 ui.visuals().weak_text_color(),
             );
+            None
         }
     }
 }
