@@ -41,6 +41,18 @@ fn harness(clip: &Path, autosave: &Path, wgpu: bool) -> Harness<'static, Dynafex
     h
 }
 
+fn click_at(h: &Harness<'static, DynafexApp>, pos: egui::Pos2) {
+    h.event(egui::Event::PointerMoved(pos));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+    }
+}
+
 #[test]
 fn play_pause_changes_the_state_and_space_toggles_it() {
     let (clip, autosave) = scratch_demo("play");
@@ -193,4 +205,64 @@ fn the_editor_window_matches_its_recorded_image() {
     // pixels may differ.
     let options = egui_kittest::SnapshotOptions::new().threshold(2.0).max_failed_pixels(4000);
     h.snapshot_options("editor_demo", &options);
+}
+
+#[test]
+fn feature_points_are_assigned_by_clicking_the_face_and_saved_as_a_map() {
+    let (clip, autosave) = scratch_demo("fp");
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().run(dynafex::ui::AppCommand::AssignFeaturePoints);
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("assigned. Pick a point").is_some(), "the feature-point window is open");
+    // Choose the nose tip (9.3) in the list, then click the middle of the face.
+    h.get_by_label("Find").focus();
+    h.get_by_label("Find").type_text("9.3");
+    h.run_steps(2);
+    h.get_by_label_contains("9.3 ").click();
+    h.run_steps(2);
+    let centre = h.state().viewport_rect().center();
+    click_at(&h, centre);
+    h.run_steps(3);
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.starts_with("vertex "), "a vertex was picked: {status}");
+    let map_path = clip.with_file_name("face.fp.json");
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::SaveMap, &map_path);
+    let saved = dynafex::face::FeaturePointMap::parse(&std::fs::read_to_string(&map_path).unwrap()).unwrap();
+    let nose = saved.points.get(&dynafex::mpeg4::FeaturePointId { group: 9, index: 3 }).copied();
+    assert_eq!(Some(status.trim_start_matches("vertex ").parse::<u32>().unwrap()), nose);
+    assert!(saved.points.len() >= 72, "the bundled map's other points are kept");
+}
+
+#[test]
+fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() {
+    if !dynafex::speech::sphinx::available() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+        return;
+    }
+    let (clip, autosave) = scratch_demo("lipsync");
+    let mut h = harness(&clip, &autosave, false);
+    let audio = clip.with_file_name("demo.wav");
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &audio);
+    h.run_steps(2);
+    assert!(h.query_by_label("Lip-sync audio").is_some());
+    h.get_by_label("Lip-sync").click();
+    h.run_steps(2);
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    while h.state().document().clip().phonemes.file.is_some() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(100));
+        h.step();
+    }
+    let clip_now = h.state().document().clip().clone();
+    assert!(
+        clip_now.phonemes.file.is_none(),
+        "the recognised track replaced the file track: {:?}",
+        h.state().status_text()
+    );
+    assert_eq!(clip_now.phonemes.alphabet, dynafex::mpeg4::PhoneAlphabet::Arpabet);
+    assert!(clip_now.phonemes.segments.len() > 30, "{} phonemes", clip_now.phonemes.segments.len());
+    assert_eq!(clip_now.audio.as_deref(), Some("demo.wav"));
+    // One edit: undo gives the old track back.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert!(h.state().document().clip().phonemes.file.is_some());
 }

@@ -254,6 +254,21 @@ pub struct FaceRig {
 }
 
 impl FaceRig {
+    /// A rig that moves nothing (a mesh whose feature points are not assigned yet): it draws
+    /// the neutral mesh, so feature points can be picked on it.
+    pub fn unrigged(mesh: &ObjMesh) -> FaceRig {
+        let n = mesh.positions.len().max(1) as f32;
+        let sum = mesh.positions.iter().fold([0.0f32; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
+        FaceRig {
+            rest: mesh.positions.clone(),
+            triangles: mesh.triangles.clone(),
+            parts: vec![Part::Skin; mesh.positions.len()],
+            columns: Vec::new(),
+            eyes: Vec::new(),
+            head_pivot: sum.map(|c| c / n),
+        }
+    }
+
     /// Builds the rig of a mesh from its feature-point map (parts, FAPU, influence table).
     pub fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<FaceRig, FaceError> {
         map.validate(mesh)?;

@@ -127,6 +127,12 @@ impl ClipSource {
         (source, clock)
     }
 
+    /// Plays silence after the audio up to `secs` (a clip that runs longer than its sound).
+    pub fn padded_to_secs(mut self, secs: f64) -> ClipSource {
+        self.frames = self.frames.max(secs * f64::from(self.sample_rate.get()));
+        self
+    }
+
     /// Moves to the next sample frame: applies requests, advances, publishes.
     fn next_frame(&mut self) {
         let c = &self.clock;
@@ -229,6 +235,16 @@ mod tests {
         assert_eq!(clock.position_frames(), 100.0);
         assert!(!clock.is_playing());
         assert!(clock.take_finished());
+    }
+
+    #[test]
+    fn a_padded_source_plays_silence_to_the_clip_end() {
+        let (source, clock) = ClipSource::new(&ramp(100));
+        let mut source = source.padded_to_secs(2.0);
+        clock.set_playing(true);
+        let tail: Vec<f32> = (0..200).map(|_| source.next().unwrap_or(1.0)).collect();
+        assert_eq!(clock.position_frames(), 200.0);
+        assert!(tail[150..].iter().all(|s| *s == 0.0));
     }
 
     #[test]

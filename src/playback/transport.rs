@@ -57,7 +57,7 @@ impl Transport {
             Ok(mut device) => {
                 device.log_on_drop(false);
                 let (source, clock) = ClipSource::new(audio);
-                device.mixer().add(source);
+                device.mixer().add(source.padded_to_secs(duration_secs));
                 let mut t = Transport::wall_clock(duration_secs, String::new());
                 t.kind = ClockKind::Audio;
                 t.audio = Some(AudioOut { _device: device, clock, sample_rate: f64::from(audio.sample_rate.max(1)) });

@@ -79,6 +79,34 @@ impl FaceView {
         Ok(FaceView { rig, triangles: mesh.triangles.clone(), colours, camera })
     }
 
+    /// A mesh without a feature-point map, drawn in skin colour with a camera on its bounding
+    /// box (for assigning its feature points).
+    pub fn unrigged(mesh: &ObjMesh) -> FaceView {
+        let rig = FaceRig::unrigged(mesh);
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for p in &mesh.positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        if mesh.positions.is_empty() {
+            (lo, hi) = ([-1.0; 3], [1.0; 3]);
+        }
+        let target = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
+        let height = (hi[1] - lo[1]).max(hi[0] - lo[0]).max(1e-3) * 1.1;
+        let fov_y = 25f32.to_radians();
+        let distance = 0.5 * height / (0.5 * fov_y).tan() + 0.5 * (hi[2] - lo[2]);
+        let camera = Camera {
+            eye: [target[0], target[1], target[2] + distance],
+            target,
+            fov_y,
+            background: [0.05, 0.06, 0.08, 1.0],
+        };
+        let colours = vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()];
+        FaceView { rig, triangles: mesh.triangles.clone(), colours, camera }
+    }
+
     /// Deforms the face by `frame` (CPU) and records its draw seen by `camera` into `encoder`;
     /// the image stays in the renderer for the editor's viewport.
     #[allow(clippy::too_many_arguments)]

@@ -97,6 +97,8 @@ pub enum AppCommand {
     ExportVideo,
     /// Load another face.
     LoadFace,
+    /// Assign the face's feature points by clicking its vertices.
+    AssignFeaturePoints,
     /// Light or dark.
     ToggleTheme,
     /// Show or hide the script editor.
@@ -145,7 +147,7 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 32] = [
+    pub const ALL: [AppCommand; 33] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
@@ -175,6 +177,7 @@ impl AppCommand {
         AppCommand::ExportPhonemes,
         AppCommand::ExportVideo,
         AppCommand::LoadFace,
+        AppCommand::AssignFeaturePoints,
         AppCommand::ToggleTheme,
         AppCommand::ToggleScript,
         AppCommand::ShowShortcuts,
@@ -212,6 +215,7 @@ impl AppCommand {
             AppCommand::ExportPhonemes => "Export phonemes…",
             AppCommand::ExportVideo => "Export video/PNG…",
             AppCommand::LoadFace => "Load face…",
+            AppCommand::AssignFeaturePoints => "Assign feature points…",
             AppCommand::ToggleTheme => "Light/dark theme",
             AppCommand::ToggleScript => "Script editor",
             AppCommand::ShowShortcuts => "Keyboard shortcuts",
@@ -287,13 +291,40 @@ pub fn bundled_face() -> (PathBuf, PathBuf) {
     (bundled("faces/makehuman/makehuman_head.obj"), bundled("faces/makehuman/makehuman_head.fp.json"))
 }
 
-/// Reads a face and rigs it.
-pub fn load_face(obj: &Path, map: &Path) -> Result<FaceView, String> {
+/// A face as loaded: the mesh and map it came from, and the view to draw.
+pub struct LoadedFace {
+    /// The neutral mesh.
+    pub mesh: Arc<crate::face::ObjMesh>,
+    /// Its feature-point map (empty when there was none).
+    pub map: FeaturePointMap,
+    /// The rigged face (or the bare mesh when the map is missing or incomplete).
+    pub view: FaceView,
+    /// Why the face is not rigged, when it is not.
+    pub unrigged_because: Option<String>,
+}
+
+/// Reads a face and rigs it. A mesh whose map is missing or incomplete still loads, unrigged,
+/// so its feature points can be assigned in the app.
+pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
     let text = crate::clip::io::read_text_bounded(obj, 256 << 20).map_err(|e| e.to_string())?;
-    let mesh = parse_obj(&text).map_err(|e| format!("{}: {e}", obj.display()))?;
-    let map_text = crate::clip::io::read_text(map).map_err(|e| e.to_string())?;
-    let fp = FeaturePointMap::parse(&map_text).map_err(|e| format!("{}: {e}", map.display()))?;
-    FaceView::new(&mesh, &fp).map_err(|e| format!("{}: {e}", map.display()))
+    let mesh = Arc::new(parse_obj(&text).map_err(|e| format!("{}: {e}", obj.display()))?);
+    if mesh.positions.is_empty() || mesh.triangles.is_empty() {
+        return Err(format!("{}: the mesh has no triangles", obj.display()));
+    }
+    let parsed = crate::clip::io::read_text(map)
+        .map_err(|e| e.to_string())
+        .and_then(|t| FeaturePointMap::parse(&t).map_err(|e| format!("{}: {e}", map.display())));
+    let (fp, rigged) = match parsed {
+        Ok(fp) => {
+            let rigged = FaceView::new(&mesh, &fp).map_err(|e| format!("{}: {e}", map.display()));
+            (fp, rigged)
+        }
+        Err(e) => (FeaturePointMap::default(), Err(e)),
+    };
+    Ok(match rigged {
+        Ok(view) => LoadedFace { mesh, map: fp, view, unrigged_because: None },
+        Err(why) => LoadedFace { view: FaceView::unrigged(&mesh), mesh, map: fp, unrigged_because: Some(why) },
+    })
 }
 
 /// A message in the status bar.
@@ -388,7 +419,10 @@ pub struct DynafexApp {
     no_audio: bool,
     face: Option<Arc<FaceView>>,
     face_note: Option<String>,
-    face_loader: Option<Receiver<Result<FaceView, String>>>,
+    face_loader: Option<Receiver<Result<LoadedFace, String>>>,
+    face_source: Option<(Arc<crate::face::ObjMesh>, FeaturePointMap)>,
+    fp_editor: Option<super::fp_editor::FeaturePointEditor>,
+    viewport_rect: egui::Rect,
     viewport: viewport::ViewportBackend,
     timeline: TimelineState,
     inspector: InspectorState,
@@ -472,6 +506,9 @@ impl DynafexApp {
             face: None,
             face_note: None,
             face_loader: None,
+            face_source: None,
+            fp_editor: None,
+            viewport_rect: egui::Rect::NOTHING,
             viewport,
             timeline: TimelineState::with_view(settings.timeline),
             inspector: InspectorState::default(),
@@ -558,6 +595,11 @@ impl DynafexApp {
     /// Autosaves found at start-up and not yet dealt with.
     pub fn pending_recoveries(&self) -> usize {
         self.recovery.len()
+    }
+
+    /// Where the face viewport is on screen.
+    pub fn viewport_rect(&self) -> egui::Rect {
+        self.viewport_rect
     }
 
     /// Whether the face is loaded.
@@ -686,8 +728,10 @@ impl DynafexApp {
             self.face_loader = None;
             match result {
                 Ok(face) => {
-                    self.face = Some(Arc::new(face));
-                    self.face_note = None;
+                    self.set_face(face);
+                    if let (Some(_), Some(t0)) = (&self.timing, LAUNCHED.get()) {
+                        eprintln!("timing: face ready {:.0} ms after launch", t0.elapsed().as_secs_f64() * 1e3);
+                    }
                 }
                 Err(e) => {
                     self.face_note = Some(format!("No face: {e}"));
@@ -695,6 +739,15 @@ impl DynafexApp {
                 }
             }
         }
+    }
+
+    fn set_face(&mut self, face: LoadedFace) {
+        if let Some(why) = &face.unrigged_because {
+            self.fail(format!("The face is not rigged ({why}); use File > Assign feature points"));
+        }
+        self.face = Some(Arc::new(face.view));
+        self.face_source = Some((face.mesh, face.map));
+        self.face_note = None;
     }
 
     fn poll_job(&mut self) {
@@ -841,6 +894,15 @@ impl DynafexApp {
                 self.open_dialog(FilePurpose::ExportVideo, &name);
             }
             AppCommand::LoadFace => self.open_dialog(FilePurpose::LoadFace, ""),
+            AppCommand::AssignFeaturePoints => match (&self.fp_editor, &self.face_source) {
+                (Some(_), _) => self.fp_editor = None,
+                (None, Some((mesh, map))) => {
+                    self.fp_editor = Some(super::fp_editor::FeaturePointEditor::new(mesh.clone(), map.clone()));
+                    self.transport.pause();
+                    self.say("Pick a feature point in the list, then click its vertex on the face");
+                }
+                (None, None) => self.say("Load a face first"),
+            },
             AppCommand::ToggleTheme => {
                 self.settings.theme = match self.settings.theme {
                     Theme::Dark => Theme::Light,
@@ -1011,12 +1073,22 @@ impl DynafexApp {
                 let map = path.with_extension("fp.json");
                 match load_face(path, &map) {
                     Ok(face) => {
-                        self.face = Some(Arc::new(face));
-                        self.face_note = None;
-                        self.say(format!("Face {}", path.display()));
+                        let rigged = face.unrigged_because.is_none();
+                        self.fp_editor = None;
+                        self.set_face(face);
+                        if rigged {
+                            self.say(format!("Face {}", path.display()));
+                        }
                     }
-                    Err(e) => {
-                        self.fail(format!("Cannot load the face: {e} (the map must sit beside it as NAME.fp.json)"))
+                    Err(e) => self.fail(format!("Cannot load the face: {e}")),
+                }
+            }
+            FilePurpose::SaveMap => {
+                if let Some(editor) = &self.fp_editor {
+                    let n = editor.map.points.len();
+                    match crate::clip::io::write_atomic(path, editor.map.to_json().as_bytes()) {
+                        Ok(()) => self.say(format!("Saved {n} feature points to {}", path.display())),
+                        Err(e) => self.fail(format!("Cannot save the map: {e}")),
                     }
                 }
             }
@@ -1189,9 +1261,13 @@ impl DynafexApp {
                     }
                 });
                 ui.separator();
-                for c in
-                    [AppCommand::ImportAudio, AppCommand::ImportPhonemes, AppCommand::ImportFap, AppCommand::LoadFace]
-                {
+                for c in [
+                    AppCommand::ImportAudio,
+                    AppCommand::ImportPhonemes,
+                    AppCommand::ImportFap,
+                    AppCommand::LoadFace,
+                    AppCommand::AssignFeaturePoints,
+                ] {
                     item(ui, c, true, &mut run);
                 }
                 item(ui, AppCommand::CloseFap, self.fap_playback.is_some(), &mut run);
@@ -1451,6 +1527,29 @@ impl DynafexApp {
         }
     }
 
+    fn fp_editor_ui(&mut self, ctx: &egui::Context) {
+        let Some(editor) = &mut self.fp_editor else { return };
+        match editor.window_ui(ctx) {
+            super::fp_editor::EditorRequest::None => {}
+            super::fp_editor::EditorRequest::Close => self.fp_editor = None,
+            super::fp_editor::EditorRequest::Save => {
+                let name = "face.fp.json".to_string();
+                self.open_dialog(FilePurpose::SaveMap, &name);
+            }
+            super::fp_editor::EditorRequest::Apply => {
+                let (mesh, map) = (editor.mesh.clone(), editor.map.clone());
+                match FaceView::new(&mesh, &map) {
+                    Ok(view) => {
+                        self.face = Some(Arc::new(view));
+                        self.face_source = Some((mesh, map));
+                        self.say("The face is rigged with the new map");
+                    }
+                    Err(e) => self.fail(format!("Not rigged yet: {e}")),
+                }
+            }
+        }
+    }
+
     fn dialogs_ui(&mut self, ctx: &egui::Context) {
         if let Some(dialog) = &mut self.dialog {
             let purpose = dialog.purpose;
@@ -1633,9 +1732,10 @@ impl eframe::App for DynafexApp {
             });
         }
         egui::CentralPanel::default().show(ui, |ui| {
-            let frame = self.frame_on_screen();
+            // Feature points are assigned on the neutral face.
+            let frame = if self.fp_editor.is_some() { FapFrame::NEUTRAL } else { self.frame_on_screen() };
             let face = self.face.clone();
-            let error = viewport::viewport_ui(
+            let (error, response) = viewport::viewport_ui(
                 ui,
                 face.as_ref(),
                 &frame,
@@ -1646,7 +1746,28 @@ impl eframe::App for DynafexApp {
             if let Some(e) = error {
                 self.fail(format!("Drawing the face failed: {e}"));
             }
+            self.viewport_rect = response.rect;
+            if let (Some(editor), Some(face)) = (&mut self.fp_editor, &face) {
+                let camera = self.settings.orbit.apply(&face.camera);
+                let rect = response.rect;
+                if response.clicked()
+                    && let Some(p) = response.interact_pointer_pos()
+                {
+                    let at = p - rect.min;
+                    match editor.click(&camera, (rect.width(), rect.height()), (at.x, at.y)) {
+                        Some(v) => {
+                            self.status = Some(Status { text: format!("vertex {v}"), error: false, at: Instant::now() })
+                        }
+                        None => {
+                            self.status =
+                                Some(Status { text: "no vertex there".into(), error: false, at: Instant::now() })
+                        }
+                    }
+                }
+                editor.overlay(&ui.painter_at(rect), rect, &camera);
+            }
         });
+        self.fp_editor_ui(&ctx);
         self.dialogs_ui(&ctx);
         if self.timing.is_some() {
             let playing = self.transport.is_playing();

@@ -27,6 +27,8 @@ pub enum FilePurpose {
     ExportVideo,
     /// Load a face: an OBJ with a `.fp.json` map beside it.
     LoadFace,
+    /// Save a feature-point map.
+    SaveMap,
 }
 
 impl FilePurpose {
@@ -41,7 +43,8 @@ impl FilePurpose {
             FilePurpose::ExportFap => "Export FAP file",
             FilePurpose::ExportPhonemes => "Export phonemes",
             FilePurpose::ExportVideo => "Export video or PNG frames",
-            FilePurpose::LoadFace => "Load face (OBJ with a .fp.json map)",
+            FilePurpose::LoadFace => "Load face (OBJ, with NAME.fp.json beside it if it has one)",
+            FilePurpose::SaveMap => "Save feature-point map",
         }
     }
 
@@ -56,6 +59,7 @@ impl FilePurpose {
             FilePurpose::ImportFap | FilePurpose::ExportFap => &["fap"],
             FilePurpose::ExportVideo => &["mp4"],
             FilePurpose::LoadFace => &["obj"],
+            FilePurpose::SaveMap => &["json"],
         }
     }
 
@@ -63,7 +67,11 @@ impl FilePurpose {
     pub fn creates(self) -> bool {
         matches!(
             self,
-            FilePurpose::SaveAs | FilePurpose::ExportFap | FilePurpose::ExportPhonemes | FilePurpose::ExportVideo
+            FilePurpose::SaveAs
+                | FilePurpose::ExportFap
+                | FilePurpose::ExportPhonemes
+                | FilePurpose::ExportVideo
+                | FilePurpose::SaveMap
         )
     }
 }

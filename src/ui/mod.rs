@@ -5,6 +5,7 @@ pub mod app;
 pub mod autosave;
 pub mod document;
 pub mod file_dialog;
+pub mod fp_editor;
 pub mod inspector;
 pub mod jobs;
 pub mod script_panel;

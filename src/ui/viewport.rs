@@ -191,7 +191,8 @@ pub enum ViewportBackend {
     Unavailable(String),
 }
 
-/// Shows the face in the available space; orbit, zoom and reset act on `orbit`.
+/// Shows the face in the available space; orbit, zoom and reset act on `orbit`. Returns a
+/// drawing error, if any, and the viewport's response (clicks pick feature points).
 pub fn viewport_ui(
     ui: &mut egui::Ui,
     face: Option<&Arc<FaceView>>,
@@ -199,7 +200,7 @@ pub fn viewport_ui(
     orbit: &mut Orbit,
     backend: &mut ViewportBackend,
     note: Option<&str>,
-) -> Option<String> {
+) -> (Option<String>, egui::Response) {
     let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
     let response = response.on_hover_text("Drag to orbit, scroll to zoom, double-click to reset the view");
     if response.dragged() {
@@ -217,7 +218,7 @@ pub fn viewport_ui(
         *orbit = Orbit::default();
     }
     let painter = ui.painter_at(rect);
-    match (face, backend) {
+    let error = match (face, backend) {
         (Some(face), ViewportBackend::Callback) => {
             let ppp = ui.ctx().pixels_per_point();
             let size_px = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
@@ -245,7 +246,8 @@ pub fn viewport_ui(
             );
             None
         }
-    }
+    };
+    (error, response)
 }
 
 #[cfg(test)]
