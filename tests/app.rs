@@ -266,3 +266,28 @@ fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() 
     h.run_steps(2);
     assert!(h.state().document().clip().phonemes.file.is_some());
 }
+
+#[test]
+fn a_face_loaded_from_a_file_is_named_by_the_clip_and_a_mesh_without_a_map_loads_unrigged() {
+    let (clip, autosave) = scratch_demo("face");
+    let dir = clip.parent().unwrap().to_path_buf();
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
+    std::fs::copy(bundled.join("makehuman_head.obj"), dir.join("head.obj")).unwrap();
+    std::fs::copy(bundled.join("makehuman_head.fp.json"), dir.join("head.fp.json")).unwrap();
+    std::fs::copy(bundled.join("makehuman_head.obj"), dir.join("bare.obj")).unwrap();
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &dir.join("head.obj"));
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().face.as_deref(), Some("head.obj"));
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
+    // A mesh with no map beside it still loads, so its points can be assigned.
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &dir.join("bare.obj"));
+    h.run_steps(2);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
+    h.run_steps(2);
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.contains("not rigged"), "{status}");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().face.as_deref(), Some("head.obj"), "undo gives the previous face back");
+}

@@ -46,6 +46,8 @@ pub enum EditCommand {
     SetDuration(Option<f64>),
     /// Set the audio file (relative to the clip file).
     SetAudio(Option<String>),
+    /// Set the face mesh (relative to the clip file).
+    SetFace(Option<String>),
     /// Set the blend settings.
     SetSynthesis(SynthesisSettings),
     /// Replace the whole clip (the script editor applying a valid text).
@@ -105,6 +107,7 @@ impl EditCommand {
             EditCommand::SetNonVerbal(n) => EditCommand::SetNonVerbal(std::mem::replace(&mut clip.nonverbal, n)),
             EditCommand::SetDuration(d) => EditCommand::SetDuration(std::mem::replace(&mut clip.duration_secs, d)),
             EditCommand::SetAudio(a) => EditCommand::SetAudio(std::mem::replace(&mut clip.audio, a)),
+            EditCommand::SetFace(f) => EditCommand::SetFace(std::mem::replace(&mut clip.face, f)),
             EditCommand::SetSynthesis(s) => EditCommand::SetSynthesis(std::mem::replace(&mut clip.synthesis, s)),
             EditCommand::ReplaceClip(c) => EditCommand::ReplaceClip(Box::new(std::mem::replace(clip, *c))),
         })

@@ -66,6 +66,10 @@ pub struct Clip {
     /// Audio file, relative to the clip file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub audio: Option<String>,
+    /// Face mesh (OBJ, with its `NAME.fp.json` map beside it), relative to the clip file; the
+    /// bundled head when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub face: Option<String>,
     /// How emotions and visemes are blended.
     #[serde(default)]
     pub synthesis: SynthesisSettings,
@@ -95,6 +99,7 @@ impl Clip {
             gamma: default_gamma(),
             seed: 0,
             audio: None,
+            face: None,
             synthesis: SynthesisSettings::default(),
             character: Character::default(),
             episodes: Vec::new(),

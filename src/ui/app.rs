@@ -423,6 +423,9 @@ pub struct DynafexApp {
     face_source: Option<(Arc<crate::face::ObjMesh>, FeaturePointMap)>,
     fp_editor: Option<super::fp_editor::FeaturePointEditor>,
     viewport_rect: egui::Rect,
+    egui_ctx: Option<egui::Context>,
+    face_override: Option<(PathBuf, PathBuf)>,
+    face_requested: Option<(PathBuf, PathBuf)>,
     viewport: viewport::ViewportBackend,
     timeline: TimelineState,
     inspector: InspectorState,
@@ -458,21 +461,9 @@ impl DynafexApp {
             viewport::ViewportBackend::Unavailable("No GPU renderer to draw the face with".into())
         };
         let mut app = DynafexApp::bare(options.clone(), settings, backend);
-        // The face loads on its own thread: the window is up at once.
-        let (obj, map) = options.face.clone().unwrap_or_else(bundled_face);
-        let (tx, rx) = std::sync::mpsc::sync_channel(1);
-        let ctx = cc.egui_ctx.clone();
-        let spawned = std::thread::Builder::new().name("face-loader".into()).spawn(move || {
-            tx.send(load_face(&obj, &map)).ok();
-            ctx.request_repaint();
-        });
-        match spawned {
-            Ok(_) => {
-                app.face_loader = Some(rx);
-                app.face_note = Some("Loading the face…".into());
-            }
-            Err(e) => app.face_note = Some(format!("cannot start the face loader: {e}")),
-        }
+        app.egui_ctx = Some(cc.egui_ctx.clone());
+        app.face_override = options.face.clone();
+        app.load_wanted_face();
         if options.play {
             app.transport.play();
         }
@@ -509,6 +500,9 @@ impl DynafexApp {
             face_source: None,
             fp_editor: None,
             viewport_rect: egui::Rect::NOTHING,
+            egui_ctx: None,
+            face_override: None,
+            face_requested: None,
             viewport,
             timeline: TimelineState::with_view(settings.timeline),
             inspector: InspectorState::default(),
@@ -607,10 +601,10 @@ impl DynafexApp {
         self.face.is_some()
     }
 
-    /// Waits (up to `timeout`) for the face loader.
+    /// Waits (up to `timeout`) for the face loader to finish; whether a face is shown.
     pub fn wait_for_face(&mut self, timeout: Duration) -> bool {
         let deadline = Instant::now() + timeout;
-        while self.face.is_none() && Instant::now() < deadline {
+        while (self.face.is_none() || self.face_loader.is_some()) && Instant::now() < deadline {
             self.poll_face();
             std::thread::sleep(Duration::from_millis(10));
         }
@@ -686,6 +680,9 @@ impl DynafexApp {
             }
             self.rebuild_transport();
         }
+        if self.egui_ctx.is_some() {
+            self.load_wanted_face();
+        }
         let duration = self.duration_secs();
         if (self.transport.duration_secs() - duration).abs() > 1e-9 {
             self.transport.set_duration_secs(duration);
@@ -738,6 +735,46 @@ impl DynafexApp {
                     self.fail(format!("Cannot load the face: {e}"));
                 }
             }
+        }
+    }
+
+    /// The face the document asks for: the command line's, the clip's, or the bundled head.
+    fn wanted_face(&self) -> (PathBuf, PathBuf) {
+        if let Some(f) = &self.face_override {
+            return f.clone();
+        }
+        match self.doc.face_path() {
+            Some(obj) => {
+                let map = obj.with_extension("fp.json");
+                (obj, map)
+            }
+            None => bundled_face(),
+        }
+    }
+
+    /// Starts loading the wanted face on its own thread, unless it is loaded or loading.
+    fn load_wanted_face(&mut self) {
+        let wanted = self.wanted_face();
+        if self.face_requested.as_ref() == Some(&wanted) {
+            return;
+        }
+        self.face_requested = Some(wanted.clone());
+        self.fp_editor = None;
+        let (obj, map) = wanted;
+        let (tx, rx) = std::sync::mpsc::sync_channel(1);
+        let ctx = self.egui_ctx.clone();
+        let spawned = std::thread::Builder::new().name("face-loader".into()).spawn(move || {
+            tx.send(load_face(&obj, &map)).ok();
+            if let Some(ctx) = ctx {
+                ctx.request_repaint();
+            }
+        });
+        match spawned {
+            Ok(_) => {
+                self.face_loader = Some(rx);
+                self.face_note = Some("Loading the face…".into());
+            }
+            Err(e) => self.face_note = Some(format!("cannot start the face loader: {e}")),
         }
     }
 
@@ -1070,15 +1107,13 @@ impl DynafexApp {
             FilePurpose::ExportPhonemes => self.export_phonemes(path),
             FilePurpose::ExportVideo => self.export_video(path),
             FilePurpose::LoadFace => {
-                let map = path.with_extension("fp.json");
-                match load_face(path, &map) {
-                    Ok(face) => {
-                        let rigged = face.unrigged_because.is_none();
-                        self.fp_editor = None;
-                        self.set_face(face);
-                        if rigged {
-                            self.say(format!("Face {}", path.display()));
-                        }
+                // Check it loads before the clip names it; the loader thread then shows it.
+                match load_face(path, &path.with_extension("fp.json")) {
+                    Ok(_) => {
+                        self.face_override = None;
+                        let relative = relative_audio(path, &self.doc.dir());
+                        self.edit(EditCommand::SetFace(Some(relative)), None);
+                        self.say(format!("Face {}", path.display()));
                     }
                     Err(e) => self.fail(format!("Cannot load the face: {e}")),
                 }
@@ -1671,7 +1706,8 @@ impl DynafexApp {
     }
 }
 
-/// `audio` as the clip should name it from `dir`: relative when inside, else absolute.
+/// A file (audio, face) as the clip should name it from `dir`: relative when inside, else
+/// absolute.
 fn relative_audio(audio: &Path, dir: &Path) -> String {
     let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     let (a, d) = (abs(audio), abs(dir));

@@ -115,6 +115,11 @@ impl Document {
         self.clip.audio.as_ref().map(|a| self.dir().join(a))
     }
 
+    /// The face mesh the clip names, resolved.
+    pub fn face_path(&self) -> Option<PathBuf> {
+        self.clip.face.as_ref().map(|f| self.dir().join(f))
+    }
+
     /// Counts every change, saved or not; views recompute when it moves.
     pub fn revision(&self) -> u64 {
         self.revision
@@ -216,6 +221,9 @@ impl Document {
         if new_dir != self.dir() {
             if let Some(audio) = self.audio_path() {
                 clip.audio = Some(relative_to(&absolute(&audio), &absolute(new_dir)));
+            }
+            if let Some(face) = self.face_path() {
+                clip.face = Some(relative_to(&absolute(&face), &absolute(new_dir)));
             }
             if clip.phonemes.file.is_some() {
                 clip.phonemes.file = None;
