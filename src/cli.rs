@@ -4,8 +4,8 @@
 
 use crate::clip::io::{ClipError, LoadedClip, load_clip, read_text, write_atomic_with};
 use crate::emotion::{Axis, EmotionVector, Hypercube, name_of, names, parse_name};
-use crate::mpeg4::{FapFile, FapId, FapRecord, FapWriter};
-use crate::synth::{FrameCursor, Synthesizer};
+use crate::mpeg4::{FapFile, FapId, FapWriter};
+use crate::synth::Synthesizer;
 use anyhow::{Context as _, anyhow};
 use clap::{Parser, Subcommand};
 use std::io::Write as _;
@@ -311,7 +311,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::Render { clip, output, face, map, size, frames, fap } => {
-            let (face, map) = face.zip(map).unwrap_or_else(crate::ui::app::bundled_face);
+            let (face, map) = face.zip(map).unwrap_or_else(crate::assets::bundled_face);
             render_cmd(&clip, &output, &face, &map, size, frames, fap.as_deref(), out)
         }
         Command::Edit { clip, face, map, play } => {
@@ -360,18 +360,7 @@ pub fn load_synth(path: &Path) -> Result<(LoadedClip, Synthesizer), Failure> {
     Ok((loaded, synth))
 }
 
-/// The `.fap` records of frames A..B (end clipped to the clip), synthesised in order.
-pub fn fap_records(synth: &Synthesizer, frames: Option<(u64, u64)>) -> impl Iterator<Item = FapRecord> + '_ {
-    let (a, b) = frames.unwrap_or((0, synth.frame_count()));
-    let b = b.min(synth.frame_count());
-    let mut cursor = FrameCursor::default();
-    (a..b).map(move |i| FapRecord::low_level(i, &synth.frame_at(synth.frame_time_secs(i) as f32, &mut cursor)))
-}
-
-/// The whole `.fap` file of a synthesised clip (low-level FAPs; frames A..B when given).
-pub fn fap_file_of(name: &str, synth: &Synthesizer, frames: Option<(u64, u64)>) -> FapFile {
-    FapFile { name: name.to_string(), fps: synth.fps(), frames: fap_records(synth, frames).collect() }
-}
+pub use crate::export::fap::{fap_file_of, fap_records};
 
 fn export_fap(
     clip: &Path,

@@ -5,6 +5,7 @@
 //! frame; [`mpeg4`] holds the standard's tables and the `.fap` format. [`cli`] is the edge that
 //! reads files and reports errors. See ARCHITECTURE.md.
 
+pub mod assets;
 pub mod cli;
 pub mod clip;
 pub mod diagnostics;

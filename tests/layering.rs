@@ -20,3 +20,25 @@ fn the_core_imports_no_egui_wgpu_or_rodio() {
     }
     assert!(checked >= 15, "only {checked} files checked");
 }
+
+/// The renderer, the audio clock and the exporters depend on the core, never on the UI; and no
+/// core or middle layer names the `ui` module.
+#[test]
+fn the_renderer_player_and_exporters_import_no_ui() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut checked = 0;
+    for dir in ["emotion", "mpeg4", "clip", "synth", "speech", "face", "render", "playback", "export"] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            for banned in ["egui", "eframe", "crate::ui::", "crate::cli::"] {
+                for (n, line) in text.lines().enumerate() {
+                    let code = line.split("//").next().unwrap_or("");
+                    assert!(!code.contains(banned), "{}:{} uses {banned}", path.display(), n + 1);
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 22, "only {checked} files checked");
+}

@@ -2,6 +2,7 @@
 //! clip's audio), with progress and cancel, shared by the CLI (`dynafex render`) and the
 //! editor's export dialog. Depends on the core and `render`; knows nothing of egui.
 
+pub mod fap;
 pub mod video;
 
 pub use video::{ExportError, VideoExport, export_video};

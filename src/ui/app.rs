@@ -272,24 +272,7 @@ pub struct AppOptions {
     pub no_audio: bool,
 }
 
-/// A file of the bundled assets: beside the executable (installed) or in the source tree.
-pub fn bundled(relative: &str) -> PathBuf {
-    let beside_exe = std::env::current_exe()
-        .ok()
-        .and_then(|exe| exe.parent().map(|d| d.join("assets").join(relative)))
-        .filter(|p| p.exists());
-    beside_exe.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(relative))
-}
-
-/// The bundled demo clip.
-pub fn demo_clip() -> PathBuf {
-    bundled("demo/demo.toml")
-}
-
-/// The bundled face: mesh and feature-point map.
-pub fn bundled_face() -> (PathBuf, PathBuf) {
-    (bundled("faces/makehuman/makehuman_head.obj"), bundled("faces/makehuman/makehuman_head.fp.json"))
-}
+pub use crate::assets::{bundled, bundled_face, demo_clip};
 
 /// A face as loaded: the mesh and map it came from, and the view to draw.
 pub struct LoadedFace {
@@ -1179,7 +1162,7 @@ impl DynafexApp {
             return;
         };
         let name = if self.doc.clip().name.is_empty() { self.export_stem() } else { self.doc.clip().name.clone() };
-        let file = crate::cli::fap_file_of(&name, synth, None);
+        let file = crate::export::fap::fap_file_of(&name, synth, None);
         match crate::clip::io::write_atomic(path, file.write().as_bytes()) {
             Ok(()) => self.say(format!("Exported {} frames to {}", file.frames.len(), path.display())),
             Err(e) => self.fail(format!("Export failed: {e}")),

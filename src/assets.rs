@@ -1,0 +1,23 @@
+//! Where the bundled assets are: the demo clip and the MakeHuman head, beside the executable
+//! when installed, else in the source tree.
+
+use std::path::{Path, PathBuf};
+
+/// A file of the bundled assets: beside the executable (installed) or in the source tree.
+pub fn bundled(relative: &str) -> PathBuf {
+    let beside_exe = std::env::current_exe()
+        .ok()
+        .and_then(|exe| exe.parent().map(|d| d.join("assets").join(relative)))
+        .filter(|p| p.exists());
+    beside_exe.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(relative))
+}
+
+/// The bundled demo clip.
+pub fn demo_clip() -> PathBuf {
+    bundled("demo/demo.toml")
+}
+
+/// The bundled face: mesh and feature-point map.
+pub fn bundled_face() -> (PathBuf, PathBuf) {
+    (bundled("faces/makehuman/makehuman_head.obj"), bundled("faces/makehuman/makehuman_head.fp.json"))
+}
