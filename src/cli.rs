@@ -311,7 +311,18 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::Render { clip, output, face, map, size, frames, fap } => {
-            let (face, map) = face.zip(map).unwrap_or_else(crate::assets::bundled_face);
+            // The face given, else the one the clip names, else the bundled head.
+            let (face, map) = match face.zip(map) {
+                Some(f) => f,
+                None => match load_clip(&clip)?.clip.face {
+                    Some(f) => {
+                        let obj = clip.parent().unwrap_or(Path::new(".")).join(f);
+                        let map = obj.with_extension("fp.json");
+                        (obj, map)
+                    }
+                    None => crate::assets::bundled_face(),
+                },
+            };
             render_cmd(&clip, &output, &face, &map, size, frames, fap.as_deref(), out)
         }
         Command::Edit { clip, face, map, play } => {

@@ -481,6 +481,9 @@ impl TimelineState {
                 EmotionSpec::Named(n) if e.label.is_none() && (e.intensity - 1.0).abs() < 1e-9 => n.clone(),
                 _ => name,
             };
+            if axis.x(k[3]) < content.left() + 30.0 {
+                continue;
+            }
             content_painter.text(
                 Pos2::new(axis.x(k[1]).max(content.left()) + 4.0, (top + bottom) * 0.5),
                 Align2::LEFT_CENTER,
