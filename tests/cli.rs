@@ -229,7 +229,7 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
 
 #[test]
 fn face_info_reads_the_makehuman_head_and_measures_its_fapu() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
     if !dir.exists() {
         return;
     }
@@ -249,7 +249,7 @@ fn face_info_reads_the_makehuman_head_and_measures_its_fapu() {
 
 #[test]
 fn face_pose_with_an_emotion_moves_the_face_the_right_way() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
     if !dir.exists() {
         return;
     }
@@ -287,7 +287,7 @@ fn face_pose_with_an_emotion_moves_the_face_the_right_way() {
 
 #[test]
 fn render_writes_a_png_per_frame_of_the_range() {
-    let head = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    let head = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
     if !head.exists() {
         return;
     }

@@ -166,7 +166,57 @@ pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances)
             }
         }
     }
+    settle_lip_seam(mesh, &line, fapu, &mut parts);
     Ok(parts)
+}
+
+/// Lips roll inward, so a vertex of the lower lip's inner surface can sit a hair above the lip
+/// line (and one of the upper lip below it). Near the line, a lip vertex takes the side most of
+/// its lip neighbours are on, so the cut where the mouth opens follows the mesh's own seam
+/// instead of splitting a lip (which shows as a spike when the jaw drops).
+fn settle_lip_seam(mesh: &ObjMesh, line: &LipLine, fapu: &FapuDistances, parts: &mut [Part]) {
+    let band = 0.1 * fapu.mns0;
+    let near: Vec<usize> = (0..parts.len())
+        .filter(|&v| {
+            matches!(parts[v], Part::UpperLip | Part::LowerLip)
+                && mesh.positions.get(v).is_some_and(|x| (x[1] - line.y_at(x[0])).abs() < band)
+        })
+        .collect();
+    if near.is_empty() {
+        return;
+    }
+    let mut neighbours: std::collections::HashMap<usize, Vec<usize>> = near.iter().map(|v| (*v, Vec::new())).collect();
+    for t in &mesh.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (a, b) = (a as usize, b as usize);
+            if let Some(n) = neighbours.get_mut(&a) {
+                n.push(b);
+            }
+            if let Some(n) = neighbours.get_mut(&b) {
+                n.push(a);
+            }
+        }
+    }
+    for _ in 0..3 {
+        let mut changed = false;
+        for v in &near {
+            let Some(ns) = neighbours.get(v) else { continue };
+            let count = |p: Part| ns.iter().filter(|n| parts.get(**n) == Some(&p)).count();
+            let (upper, lower) = (count(Part::UpperLip), count(Part::LowerLip));
+            let flip = match parts[*v] {
+                Part::UpperLip if lower > upper => Some(Part::LowerLip),
+                Part::LowerLip if upper > lower => Some(Part::UpperLip),
+                _ => None,
+            };
+            if let Some(p) = flip {
+                parts[*v] = p;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
 }
 
 /// Eyelids are the skin within this many ES0 of the pupil.
@@ -216,7 +266,8 @@ fn reach(fap: u8, f: &FapuDistances) -> Option<(&'static [Part], f32)> {
         22 => (&[LowerLid(Side::Right)], 0.35 * f.es0),
         // Brows lift the skin of the upper lids with them; lids never move the brows.
         31..=38 => (&[Skin, UpperLid(Side::Left), UpperLid(Side::Right)], 0.4 * f.es0),
-        39..=42 => (SKIN, 0.3 * f.es0),
+        // Cheeks lift the lower lids with them (no crease where the lid meets the cheek).
+        39..=42 => (&[Skin, LowerLid(Side::Left), LowerLid(Side::Right)], 0.45 * f.es0),
         43..=46 => (&[Tongue], 0.6 * f.mw0),
         61..=64 => (SKIN, 0.2 * f.ens0),
         65..=68 => (SKIN, 0.35 * f.ens0),
@@ -592,11 +643,41 @@ mod tests {
     use std::path::Path;
 
     fn rig() -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
         let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?).ok()?;
         let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?).ok()?;
         let rig = FaceRig::new(&mesh, &map).unwrap();
         Some((mesh, map, rig))
+    }
+
+    #[test]
+    fn no_lip_vertex_near_the_lip_line_is_cut_off_from_its_own_lip() {
+        let Some((mesh, _, rig)) = rig() else { return };
+        let mut neighbours = vec![Vec::new(); mesh.positions.len()];
+        for t in &mesh.triangles {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                neighbours[a as usize].push(b as usize);
+                neighbours[b as usize].push(a as usize);
+            }
+        }
+        let mut lip = 0;
+        for (v, part) in rig.parts.iter().enumerate() {
+            let other = match part {
+                Part::UpperLip => Part::LowerLip,
+                Part::LowerLip => Part::UpperLip,
+                _ => continue,
+            };
+            lip += 1;
+            let same = neighbours[v].iter().filter(|n| rig.parts[**n] == *part).count();
+            let across = neighbours[v].iter().filter(|n| rig.parts[**n] == other).count();
+            // Such a vertex stays with one lip while its neighbours go with the other: a spike
+            // when the mouth opens (vertex 523 of this head was one, before the seam settled).
+            assert!(
+                across <= same,
+                "vertex {v} ({part:?}) has {across} neighbours on the other lip, {same} on its own"
+            );
+        }
+        assert!(lip > 100, "{lip} lip vertices");
     }
 
     fn frame(faps: &[(u8, f32)]) -> FapFrame {

@@ -134,7 +134,7 @@ mod tests {
     use std::path::Path;
 
     fn makehuman() -> Option<(ObjMesh, FeaturePointMap)> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
         let obj = std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?;
         let map = std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?;
         Some((parse_obj(&obj).unwrap(), FeaturePointMap::parse(&map).unwrap()))

@@ -169,7 +169,7 @@ mod tests {
                 return;
             }
         };
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
         let Ok(obj) = std::fs::read_to_string(dir.join("makehuman_head.obj")) else { return };
         let mesh = parse_obj(&obj).unwrap();
         let map =

@@ -164,7 +164,7 @@ mod tests {
                 return None;
             }
         };
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
         let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?).ok()?;
         let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?).ok()?;
         let view = FaceView::new(&mesh, &map).unwrap();
