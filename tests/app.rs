@@ -291,3 +291,82 @@ fn a_face_loaded_from_a_file_is_named_by_the_clip_and_a_mesh_without_a_map_loads
     h.run_steps(2);
     assert_eq!(h.state().document().clip().face.as_deref(), Some("head.obj"), "undo gives the previous face back");
 }
+
+#[test]
+fn a_selected_range_is_re_recognised_and_only_that_part_of_the_track_changes() {
+    if !dynafex::speech::sphinx::available() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+        return;
+    }
+    let (clip, autosave) = scratch_demo("relipsync");
+    let mut h = harness(&clip, &autosave, false);
+    let before = h.state().document().phonemes().to_vec();
+    // Frames 50..100 are 2 s to 4 s.
+    h.state_mut().select_range(Some((50, 100)));
+    h.state_mut().run(dynafex::ui::AppCommand::RelipsyncRange);
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    while h.state().document().clip().phonemes.file.is_some() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(100));
+        h.step();
+    }
+    let after = h.state().document().phonemes().to_vec();
+    assert!(h.state().document().clip().phonemes.file.is_none(), "{:?}", h.state().status_text());
+    // Every segment wholly outside 2..4 s is still there with its times (its symbol now in
+    // ARPAbet: the demo's track was in espeak's alphabet).
+    for b in before.iter().filter(|s| s.end_secs() <= 2.0 || s.start_secs() >= 4.0) {
+        assert!(
+            after.iter().any(|a| a.start_secs() == b.start_secs() && a.end_secs() == b.end_secs()),
+            "{b:?} was kept"
+        );
+    }
+    assert!(after.iter().any(|s| s.start_secs() >= 2.0 && s.end_secs() <= 4.0 && s.phone() != "SIL"));
+    // The track stays contiguous and ordered.
+    assert!(after.windows(2).all(|w| w[0].end_secs() <= w[1].start_secs() + 1e-9));
+}
+
+#[test]
+fn exporting_png_frames_runs_in_the_background_and_writes_every_frame_of_the_range() {
+    if dynafex::render::GpuContext::new_headless().is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+        return;
+    }
+    let (clip, autosave) = scratch_demo("export");
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().select_range(Some((10, 13)));
+    let out = clip.with_file_name("frames");
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ExportVideo, &out);
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while !h.state().status_text().unwrap_or_default().starts_with("exported") && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+        h.step();
+    }
+    assert!(
+        h.state().status_text().unwrap_or_default().starts_with("exported 3 frames"),
+        "{:?}",
+        h.state().status_text()
+    );
+    for i in 10..13 {
+        let img = image::open(out.join(format!("frame_{i:05}.png"))).unwrap();
+        assert_eq!((img.width(), img.height()), (512, 512));
+    }
+    // A .fap export of the clip reads back with every frame.
+    let fap = clip.with_file_name("demo.fap");
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ExportFap, &fap);
+    let file = dynafex::mpeg4::FapFile::parse(&std::fs::read_to_string(&fap).unwrap()).unwrap();
+    assert_eq!(file.frames.len(), h.state().frames().len());
+}
+
+#[test]
+fn the_light_theme_with_an_episode_selected_matches_its_recorded_image() {
+    if dynafex::render::GpuContext::new_headless().is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+        return;
+    }
+    let (clip, autosave) = scratch_demo("snapshot-light");
+    let mut h = harness(&clip, &autosave, true);
+    h.state_mut().run(dynafex::ui::AppCommand::ToggleTheme);
+    h.state_mut().run(dynafex::ui::AppCommand::AddEpisode);
+    h.run_ok();
+    let options = egui_kittest::SnapshotOptions::new().threshold(2.0).max_failed_pixels(4000);
+    h.snapshot_options("editor_light_episode", &options);
+}
