@@ -315,3 +315,33 @@ fn render_writes_a_png_per_frame_of_the_range() {
     assert!(png.starts_with(b"\x89PNG"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn render_to_a_gif_needs_no_ffmpeg_and_keeps_every_frame_of_the_range() {
+    use image::AnimationDecoder as _;
+    let dir = scratch("gif");
+    let gif = dir.join("demo.gif");
+    // No --face: the bundled head.
+    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
+        .args(["render", &demo(), "--size", "96x96", "--frames", "20..25", "-o"])
+        .arg(&gif)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
+        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+        return;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let decoder =
+        image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap())).unwrap();
+    let frames = decoder.into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), 5);
+    assert_eq!(frames[0].buffer().dimensions(), (96, 96));
+    // 25 fps is 4 hundredths of a second a frame.
+    let (num, den) = frames[0].delay().numer_denom_ms();
+    assert_eq!(num / den, 40);
+    assert!(!dir.join("demo.partial.gif").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

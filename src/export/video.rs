@@ -1,6 +1,7 @@
-//! Rendering frames to a PNG sequence or an MP4 video. Every file appears whole: PNGs are
-//! written atomically, the video goes to a `.partial.mp4` beside the target and is renamed
-//! into place only when ffmpeg finished; a cancel removes the partial file.
+//! Rendering frames to a PNG sequence, an MP4 video (through ffmpeg, with the clip's audio) or an
+//! animated GIF (no ffmpeg needed). Every file appears whole: PNGs are written atomically, a video
+//! or GIF goes to a `.partial.*` file beside the target and is renamed into place only when
+//! complete; a cancel removes the partial file.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -58,9 +59,14 @@ pub struct VideoExport<'a> {
 }
 
 impl VideoExport<'_> {
-    /// Whether the output is a video file.
+    /// Whether the output is an MP4 file (written through ffmpeg).
     pub fn is_video(&self) -> bool {
         self.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("mp4"))
+    }
+
+    /// Whether the output is an animated GIF (written without ffmpeg; no sound).
+    pub fn is_gif(&self) -> bool {
+        self.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif"))
     }
 }
 
@@ -81,7 +87,35 @@ pub fn export_video(
         let path = path.to_path_buf();
         move |source| ExportError::Io { path, source }
     };
-    if job.is_video() {
+    if job.is_gif() {
+        let tmp = job.output.with_extension("partial.gif");
+        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        let result = (|| {
+            let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+            let gif_error =
+                |e: image::ImageError| ExportError::Io { path: tmp.clone(), source: std::io::Error::other(e) };
+            encoder.set_repeat(image::codecs::gif::Repeat::Infinite).map_err(gif_error)?;
+            // GIF delays are in hundredths of a second: keep the clip's timing on average.
+            let mut shown_cs = 0u64;
+            for (done, i) in (a..b).enumerate() {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(ExportError::Cancelled { done: done as u64, total, video: true });
+                }
+                let img = job.face.render(gpu, &mut renderer, &frame_at(i))?;
+                let due_cs = ((done as f64 + 1.0) * 100.0 / job.fps).round() as u64;
+                let delay = image::Delay::from_numer_denom_ms(((due_cs - shown_cs) * 10) as u32, 1);
+                shown_cs = due_cs;
+                encoder.encode_frame(image::Frame::from_parts(img, 0, 0, delay)).map_err(gif_error)?;
+                progress(done as u64 + 1, total);
+            }
+            Ok(())
+        })();
+        if let Err(e) = result {
+            std::fs::remove_file(&tmp).ok();
+            return Err(e);
+        }
+        std::fs::rename(&tmp, job.output).map_err(io(job.output))?;
+    } else if job.is_video() {
         let tmp = job.output.with_extension("partial.mp4");
         let mut cmd = std::process::Command::new("ffmpeg");
         cmd.args(["-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgba", "-s"])

@@ -57,7 +57,7 @@ impl FilePurpose {
                 &["tsv", "txt", "json", "xml", "dat", "textgrid", "lab"]
             }
             FilePurpose::ImportFap | FilePurpose::ExportFap => &["fap"],
-            FilePurpose::ExportVideo => &["mp4"],
+            FilePurpose::ExportVideo => &["mp4", "gif"],
             FilePurpose::LoadFace => &["obj"],
             FilePurpose::SaveMap => &["json"],
         }
@@ -203,7 +203,7 @@ impl FileDialog {
                 }
             });
             if self.purpose == FilePurpose::ExportVideo {
-                ui.weak("A name ending in .mp4 writes a video (needs ffmpeg); any other name, a folder of PNGs.");
+                ui.weak("A name ending in .mp4 writes a video (needs ffmpeg), .gif an animated GIF; any other name, a folder of PNGs.");
             }
             if let Some(e) = &self.error {
                 ui.colored_label(ui.visuals().error_fg_color, e);
