@@ -6,7 +6,7 @@
 use std::num::NonZero;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::speech::audio::Audio;
 
@@ -24,6 +24,9 @@ pub struct SharedClock {
     loop_start_frames: AtomicU64,
     loop_end_frames: AtomicU64,
     detached: AtomicBool,
+    /// When `position_frames` was last published, in nanoseconds since `epoch`.
+    published_nanos: AtomicU64,
+    epoch: Instant,
 }
 
 fn load(a: &AtomicU64) -> f64 {
@@ -45,7 +48,19 @@ impl SharedClock {
             loop_start_frames: AtomicU64::new(0f64.to_bits()),
             loop_end_frames: AtomicU64::new(0f64.to_bits()),
             detached: AtomicBool::new(false),
+            published_nanos: AtomicU64::new(0),
+            epoch: Instant::now(),
         }
+    }
+
+    /// How long ago the device last took samples (the position is that old).
+    pub fn since_published(&self) -> Duration {
+        let at = Duration::from_nanos(self.published_nanos.load(Ordering::Acquire));
+        self.epoch.elapsed().saturating_sub(at)
+    }
+
+    fn mark_published(&self) {
+        self.published_nanos.store(self.epoch.elapsed().as_nanos() as u64, Ordering::Release);
     }
 
     /// Position of the last sample frame handed out.
@@ -103,6 +118,7 @@ pub struct ClipSource {
     channel: u16,
     current: usize,
     silent: bool,
+    since_mark: u32,
 }
 
 impl ClipSource {
@@ -123,6 +139,7 @@ impl ClipSource {
             channel: 0,
             current: 0,
             silent: true,
+            since_mark: 0,
         };
         (source, clock)
     }
@@ -157,6 +174,12 @@ impl ClipSource {
         }
         self.position = next;
         store(&c.position_frames, self.position);
+        // A timestamp now and then (not per sample): devices pull in bursts anyway.
+        self.since_mark += 1;
+        if self.since_mark >= 64 {
+            self.since_mark = 0;
+            c.mark_published();
+        }
         self.silent = self.position >= self.frames;
         self.current = self.position as usize;
     }
@@ -235,6 +258,21 @@ mod tests {
         assert_eq!(clock.position_frames(), 100.0);
         assert!(!clock.is_playing());
         assert!(clock.take_finished());
+    }
+
+    #[test]
+    fn the_clock_knows_how_old_its_position_is() {
+        let (mut source, clock) = ClipSource::new(&ramp(1000));
+        clock.set_playing(true);
+        for _ in 0..128 {
+            source.next();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        assert!(clock.since_published() >= Duration::from_millis(20));
+        for _ in 0..128 {
+            source.next();
+        }
+        assert!(clock.since_published() < Duration::from_millis(20));
     }
 
     #[test]

@@ -9,6 +9,10 @@ use std::time::Instant;
 use super::source::{ClipSource, SharedClock};
 use crate::speech::audio::Audio;
 
+/// How far the audio clock may run on between two bursts of the device (rodio's buffer is about
+/// 50 ms): past that the device has stalled, and the picture waits for the sound.
+const MAX_EXTRAPOLATION_SECS: f64 = 0.06;
+
 /// What drives playback time.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ClockKind {
@@ -124,7 +128,15 @@ impl Transport {
     /// The position, on the wall clock as of `now` (the audio clock ignores `now`).
     pub fn position_secs_at(&self, now: Instant) -> f64 {
         match &self.audio {
-            Some(a) => (a.clock.position_frames() / a.sample_rate).min(self.duration_secs),
+            Some(a) => {
+                // The device takes samples in bursts (tens of milliseconds); between bursts the
+                // position moves on with the wall clock, never more than one burst ahead.
+                let mut secs = a.clock.position_frames() / a.sample_rate;
+                if a.clock.is_playing() {
+                    secs += a.clock.since_published().as_secs_f64().min(MAX_EXTRAPOLATION_SECS) * self.speed;
+                }
+                secs.min(self.duration_secs)
+            }
             None => self.wall_position(now).min(self.duration_secs),
         }
     }

@@ -348,6 +348,7 @@ struct TimingLog {
     worst: Duration,
     last: Option<Instant>,
     ui_time: Duration,
+    position_secs: f64,
 }
 
 impl TimingLog {
@@ -368,11 +369,13 @@ impl TimingLog {
         let span = now.duration_since(start);
         if span >= Duration::from_secs(1) {
             eprintln!(
-                "timing: {:.1} fps, slowest frame {:.1} ms, building the UI {:.1} ms a frame{}",
+                "timing: {:.1} fps, slowest frame {:.1} ms, building the UI {:.1} ms a frame{}, at {:.3} s ({:.3} s after launch)",
                 f64::from(self.frames - 1) / span.as_secs_f64(),
                 self.worst.as_secs_f64() * 1e3,
                 self.ui_time.as_secs_f64() * 1e3 / f64::from(self.frames),
-                if playing { " (playing)" } else { "" }
+                if playing { " (playing)" } else { "" },
+                self.position_secs,
+                LAUNCHED.get().map_or(0.0, |t| t.elapsed().as_secs_f64()),
             );
             *self =
                 TimingLog { first_frame_done: true, window_start: Some(now), last: Some(now), ..TimingLog::default() };
@@ -1790,8 +1793,10 @@ impl eframe::App for DynafexApp {
         self.dialogs_ui(&ctx);
         if self.timing.is_some() {
             let playing = self.transport.is_playing();
+            let position = self.transport.position_secs();
             if let Some(t) = &mut self.timing {
                 t.ui_time += ui_started.elapsed();
+                t.position_secs = position;
                 t.frame(playing);
             }
             ctx.request_repaint();
