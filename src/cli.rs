@@ -205,6 +205,18 @@ pub enum Command {
         #[arg(long)]
         fap: Option<PathBuf>,
     },
+    /// Write a face's whole rig as a map file: its feature points, the vertices of every part
+    /// and the influences of every FAP, to inspect and hand-tune, then load as the face's map.
+    FaceRig {
+        /// The OBJ file.
+        obj: PathBuf,
+        /// Its feature-point map.
+        #[arg(long)]
+        map: PathBuf,
+        /// Output map (.fp.json), written atomically.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Open the editor and player (on the bundled demo clip when no clip is given).
     Edit {
         /// The clip script to open.
@@ -325,6 +337,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
             };
             render_cmd(&clip, &output, &face, &map, size, frames, fap.as_deref(), out)
         }
+        Command::FaceRig { obj, map, output } => face_rig(&obj, &map, &output, out),
         Command::Edit { clip, face, map, play } => {
             let options = crate::ui::AppOptions { clip, face: face.zip(map), play, ..Default::default() };
             crate::ui::run_app(options).map_err(Failure::runtime)
@@ -952,6 +965,25 @@ fn face_render(
     crate::clip::io::write_atomic(output, &png)?;
     let what = if contact_sheet { "8 emotions" } else { "1 pose" };
     write_out(out, &format!("wrote {} ({what} on {})\n", output.display(), gpu.adapter_name))
+}
+
+fn face_rig(obj: &Path, map: &Path, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    let (mesh, fp) = load_face(obj, map)?;
+    let rig =
+        crate::face::FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let written = rig.to_map(&fp);
+    crate::clip::io::write_atomic(output, written.to_json().as_bytes())?;
+    let influences: usize = written.influences.values().map(Vec::len).sum();
+    write_out(
+        out,
+        &format!(
+            "wrote {} feature points, {} parts and {} FAP columns ({influences} influences) to {}\n",
+            written.points.len(),
+            written.parts.len(),
+            written.influences.len(),
+            output.display()
+        ),
+    )
 }
 
 fn face_pose(

@@ -345,3 +345,35 @@ fn render_to_a_gif_needs_no_ffmpeg_and_keeps_every_frame_of_the_range() {
     assert!(!dir.join("demo.partial.gif").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn face_rig_writes_a_map_with_parts_and_influences_that_loads_as_the_face_map() {
+    let head = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
+    let dir = scratch("face-rig");
+    let rig = dir.join("head.fp.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
+        .arg("face-rig")
+        .arg(head.join("makehuman_head.obj"))
+        .arg("--map")
+        .arg(head.join("makehuman_head.fp.json"))
+        .arg("-o")
+        .arg(&rig)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&rig).unwrap();
+    assert!(text.contains("\"parts\"") && text.contains("\"upper_lip\"") && text.contains("\"influences\""));
+    let posed = dir.join("posed.obj");
+    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
+        .arg("face-pose")
+        .arg(head.join("makehuman_head.obj"))
+        .arg("--map")
+        .arg(&rig)
+        .args(["--faps", "3=600"])
+        .arg("-o")
+        .arg(&posed)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -49,6 +49,49 @@ pub enum Part {
     Tongue,
 }
 
+impl Part {
+    /// The part's name in map files (see `feature_map::PART_NAMES`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Part::Skin => "skin",
+            Part::UpperLip => "upper_lip",
+            Part::LowerLip => "lower_lip",
+            Part::Jaw => "jaw",
+            Part::UpperLid(Side::Left) => "upper_lid_left",
+            Part::UpperLid(Side::Right) => "upper_lid_right",
+            Part::LowerLid(Side::Left) => "lower_lid_left",
+            Part::LowerLid(Side::Right) => "lower_lid_right",
+            Part::Eye(Side::Left) => "eye_left",
+            Part::Eye(Side::Right) => "eye_right",
+            Part::UpperTeeth => "upper_teeth",
+            Part::LowerTeeth => "lower_teeth",
+            Part::Tongue => "tongue",
+        }
+    }
+
+    /// The part of a map-file name.
+    pub fn from_name(name: &str) -> Option<Part> {
+        use Side::{Left, Right};
+        [
+            Part::Skin,
+            Part::UpperLip,
+            Part::LowerLip,
+            Part::Jaw,
+            Part::UpperLid(Left),
+            Part::UpperLid(Right),
+            Part::LowerLid(Left),
+            Part::LowerLid(Right),
+            Part::Eye(Left),
+            Part::Eye(Right),
+            Part::UpperTeeth,
+            Part::LowerTeeth,
+            Part::Tongue,
+        ]
+        .into_iter()
+        .find(|p| p.name() == name)
+    }
+}
+
 /// The face's own left or right.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Side {
@@ -167,6 +210,15 @@ pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances)
         }
     }
     settle_lip_seam(mesh, &line, fapu, &mut parts);
+    // Parts the map lists explicitly win over the derived ones.
+    for (name, vertices) in &map.parts {
+        let Some(part) = Part::from_name(name) else { continue };
+        for v in vertices {
+            if let Some(slot) = parts.get_mut(*v as usize) {
+                *slot = part;
+            }
+        }
+    }
     Ok(parts)
 }
 
@@ -419,6 +471,20 @@ impl FaceRig {
             let step = direction(fap_number).map(|d| d * fapu.unit_value(crate::mpeg4::Fapu::Irisd));
             columns.push(Column { fap: fap_number as usize - 1, step, vertices });
         }
+        // Hand-tuned influences from the map replace the computed ones, FAP by FAP.
+        for (n, pairs) in &map.influences {
+            let index = usize::from(*n) - 1;
+            match columns.iter_mut().find(|c| c.fap == index) {
+                Some(c) => c.vertices = pairs.clone(),
+                None => {
+                    let Some(unit) = FapId::new(*n).and_then(|f| f.info().unit) else { continue };
+                    let step = direction(*n).map(|d| d * fapu.unit_value(unit));
+                    if step != [0.0; 3] {
+                        columns.push(Column { fap: index, step, vertices: pairs.clone() });
+                    }
+                }
+            }
+        }
         let head_pivot = match map.position(mesh, fp(7, 1)) {
             Ok(p) => p,
             Err(_) => {
@@ -439,6 +505,21 @@ impl FaceRig {
             eyes,
             head_pivot,
         })
+    }
+
+    /// The rig written out as a map: `map`'s feature points, every vertex's part (skin left
+    /// out) and every FAP's influences, so a user can inspect and hand-tune them and load the
+    /// result as the face's map.
+    pub fn to_map(&self, map: &FeaturePointMap) -> FeaturePointMap {
+        let mut parts: std::collections::BTreeMap<String, Vec<u32>> = std::collections::BTreeMap::new();
+        for (v, part) in self.parts.iter().enumerate() {
+            if *part != Part::Skin {
+                parts.entry(part.name().to_string()).or_default().push(v as u32);
+            }
+        }
+        let influences =
+            self.columns.iter().filter_map(|c| u8::try_from(c.fap + 1).ok().map(|n| (n, c.vertices.clone()))).collect();
+        FeaturePointMap { points: map.points.clone(), parts, influences }
     }
 
     /// Rest (neutral) positions.
@@ -648,6 +729,50 @@ mod tests {
         let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?).ok()?;
         let rig = FaceRig::new(&mesh, &map).unwrap();
         Some((mesh, map, rig))
+    }
+
+    #[test]
+    fn a_rig_written_as_a_map_loads_back_as_the_same_rig_and_hand_edits_take_effect() {
+        let Some((mesh, map, rig)) = rig() else { return };
+        let written = rig.to_map(&map);
+        assert!(written.parts.contains_key("upper_lip") && written.influences.contains_key(&3));
+        let back = FeaturePointMap::parse(&written.to_json()).unwrap();
+        // JSON keeps f32 weights exactly (shortest round-trip form).
+        assert_eq!(back, written);
+        let again = FaceRig::new(&mesh, &back).unwrap();
+        let f = frame(&[(3, 800.0), (12, 300.0), (19, 900.0), (33, 200.0)]);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        rig.deform(&f, &mut a);
+        again.deform(&f, &mut b);
+        assert_eq!(a, b);
+        // Hand edit: FAP 12 (raise left lip corner) moves only vertex 8.3 now.
+        let corner = map.points[&"8.3".parse::<FeaturePointId>().unwrap()];
+        let mut tuned = back.clone();
+        tuned.influences.insert(12, vec![(corner, 1.0)]);
+        let tuned_rig = FaceRig::new(&mesh, &tuned).unwrap();
+        let mut c = Vec::new();
+        tuned_rig.deform(&frame(&[(12, 300.0)]), &mut c);
+        let moved: Vec<usize> = (0..c.len()).filter(|v| c[*v] != tuned_rig.rest()[*v]).collect();
+        assert_eq!(moved, vec![corner as usize]);
+        // A listed part wins over the derived one.
+        let mut relabelled = back;
+        relabelled.parts.insert("tongue".into(), vec![corner]);
+        assert_eq!(FaceRig::new(&mesh, &relabelled).unwrap().parts[corner as usize], Part::Tongue);
+    }
+
+    #[test]
+    fn a_map_naming_a_missing_vertex_in_a_part_is_a_clear_error() {
+        let Some((mesh, _, _)) = rig() else { return };
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman/makehuman_head.fp.json"),
+        )
+        .unwrap();
+        let text = text.trim_end().trim_end_matches('}').to_string() + ", \"parts\": {\"jaw\": [999999]}}";
+        let map = FeaturePointMap::parse(&text).unwrap();
+        let e = FaceRig::new(&mesh, &map).err().unwrap().to_string();
+        assert!(e.contains("part jaw names vertex 999999"), "{e}");
+        let bad = FeaturePointMap::parse("{\"parts\": {\"nose\": [1]}}").err().unwrap().to_string();
+        assert!(bad.contains("unknown part \"nose\""), "{bad}");
     }
 
     #[test]

@@ -1,5 +1,9 @@
 //! Feature-point maps: which vertex of a mesh is each MPEG-4 feature point, as a JSON object
-//! `{"2.1": 1621, "3.5": 4866, ...}` (the format of shared/faces), and the FAPU measured on the
+//! `{"2.1": 1621, "3.5": 4866, ...}` (the format of shared/faces), optionally with the vertex
+//! sets of the face's parts (`"parts": {"upper_lip": [..], "jaw": [..]}`, overriding the ones
+//! DynaFeX derives) and hand-tuned FAP influences (`"influences": {"3": [[vertex, weight], ..]}`,
+//! replacing the computed column of that FAP) - `dynafex face-rig` writes both out so they can
+//! be inspected and tuned. Also the FAPU measured on the
 //! neutral mesh with the standard's single-axis distances (ES0 = 3.5.x - 3.6.x, IRISD0 =
 //! 3.1.y - 3.3.y, ENS0 = 3.5.y - 9.15.y, MNS0 = 9.15.y - 2.2.y, MW0 = 8.3.x - 8.4.x).
 
@@ -25,6 +29,16 @@ pub enum FaceError {
         /// How many there are.
         count: usize,
     },
+    /// A part set or influence names a vertex the mesh does not have.
+    #[error("{what} names vertex {vertex}, but the mesh has {count} vertices")]
+    NoSuchSetVertex {
+        /// Which list.
+        what: String,
+        /// The vertex.
+        vertex: u32,
+        /// How many there are.
+        count: usize,
+    },
     /// A point needed for a FAPU is not in the map.
     #[error("feature point {0} is needed to measure the FAPUs but the map does not give it")]
     Missing(FeaturePointId),
@@ -40,11 +54,32 @@ pub enum FaceError {
     },
 }
 
-/// Feature point -> vertex index.
+/// The part names a map may give vertex sets for.
+pub const PART_NAMES: [&str; 13] = [
+    "skin",
+    "upper_lip",
+    "lower_lip",
+    "jaw",
+    "upper_lid_left",
+    "upper_lid_right",
+    "lower_lid_left",
+    "lower_lid_right",
+    "eye_left",
+    "eye_right",
+    "upper_teeth",
+    "lower_teeth",
+    "tongue",
+];
+
+/// Feature point -> vertex index, and optionally part vertex sets and FAP influences.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FeaturePointMap {
     /// The points given.
     pub points: BTreeMap<FeaturePointId, u32>,
+    /// Vertex sets by part name (one of [`PART_NAMES`]); listed vertices take that part.
+    pub parts: BTreeMap<String, Vec<u32>>,
+    /// Hand-tuned influences by FAP number: (vertex, weight) pairs replacing the computed ones.
+    pub influences: BTreeMap<u8, Vec<(u32, f32)>>,
 }
 
 impl FeaturePointMap {
@@ -58,7 +93,56 @@ impl FeaturePointMap {
             FaceError::Map(SourceError::at_offset(text, at, message))
         };
         let mut points = BTreeMap::new();
+        let mut parts = BTreeMap::new();
+        let mut influences = BTreeMap::new();
+        let vertex_of = |key: &str, v: &serde_json::Value| {
+            v.as_u64()
+                .filter(|v| *v <= u32::MAX as u64)
+                .map(|v| v as u32)
+                .ok_or_else(|| locate(key, format!("{key}: expected a vertex index, found {v}")))
+        };
         for (key, value) in raw {
+            if key == "parts" {
+                let table = value
+                    .as_object()
+                    .ok_or_else(|| locate(&key, "parts: expected an object of vertex lists".into()))?;
+                for (name, list) in table {
+                    if !PART_NAMES.contains(&name.as_str()) {
+                        return Err(locate(
+                            name,
+                            format!("unknown part {name:?}; parts are {}", PART_NAMES.join(", ")),
+                        ));
+                    }
+                    let list = list
+                        .as_array()
+                        .ok_or_else(|| locate(name, format!("parts.{name}: expected a list of vertices")))?;
+                    let vertices = list.iter().map(|v| vertex_of(name, v)).collect::<Result<Vec<u32>, _>>()?;
+                    parts.insert(name.clone(), vertices);
+                }
+                continue;
+            }
+            if key == "influences" {
+                let table = value
+                    .as_object()
+                    .ok_or_else(|| locate(&key, "influences: expected an object by FAP number".into()))?;
+                for (fap, list) in table {
+                    let n = fap.parse::<u8>().ok().filter(|n| (3..=68).contains(n)).ok_or_else(|| {
+                        locate(fap, format!("influences: {fap:?} is not a low-level FAP number (3-68)"))
+                    })?;
+                    let list =
+                        list.as_array().ok_or_else(|| locate(fap, format!("influences.{fap}: expected a list")))?;
+                    let mut pairs = Vec::with_capacity(list.len());
+                    for pair in list {
+                        let bad =
+                            || locate(fap, format!("influences.{fap}: expected [vertex, weight] pairs, found {pair}"));
+                        let [v, w] = pair.as_array().map(Vec::as_slice).unwrap_or_default() else { return Err(bad()) };
+                        let w = w.as_f64().filter(|w| w.is_finite()).ok_or_else(bad)?;
+                        pairs.push((vertex_of(fap, v)?, w as f32));
+                    }
+                    influences.insert(n, pairs);
+                }
+                continue;
+            }
             let id: FeaturePointId = key.parse().map_err(|e: String| locate(&key, e))?;
             let vertex = value
                 .as_u64()
@@ -66,25 +150,48 @@ impl FeaturePointMap {
                 .ok_or_else(|| locate(&key, format!("feature point {key}: expected a vertex index, found {value}")))?;
             points.insert(id, vertex as u32);
         }
-        Ok(FeaturePointMap { points })
+        Ok(FeaturePointMap { points, parts, influences })
     }
 
-    /// Writes the map as JSON (points in standard order).
+    /// Writes the map as JSON (points in standard order, then parts and influences if any).
     pub fn to_json(&self) -> String {
-        let mut out = String::from("{\n");
-        let n = self.points.len();
-        for (k, (id, v)) in self.points.iter().enumerate() {
-            out.push_str(&format!(" \"{id}\": {v}{}\n", if k + 1 < n { "," } else { "" }));
+        let mut entries: Vec<String> = self.points.iter().map(|(id, v)| format!(" \"{id}\": {v}")).collect();
+        let list = |v: &[u32]| v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ");
+        if !self.parts.is_empty() {
+            let parts: Vec<String> =
+                self.parts.iter().map(|(name, v)| format!("  \"{name}\": [{}]", list(v))).collect();
+            entries.push(format!(" \"parts\": {{\n{}\n }}", parts.join(",\n")));
         }
-        out.push_str("}\n");
-        out
+        if !self.influences.is_empty() {
+            let cols: Vec<String> = self
+                .influences
+                .iter()
+                .map(|(n, pairs)| {
+                    let pairs: Vec<String> = pairs.iter().map(|(v, w)| format!("[{v}, {w}]")).collect();
+                    format!("  \"{n}\": [{}]", pairs.join(", "))
+                })
+                .collect();
+            entries.push(format!(" \"influences\": {{\n{}\n }}", cols.join(",\n")));
+        }
+        format!("{{\n{}\n}}\n", entries.join(",\n"))
     }
 
     /// Checks every vertex exists in `mesh`.
     pub fn validate(&self, mesh: &ObjMesh) -> Result<(), FaceError> {
+        let count = mesh.positions.len();
         for (fp, v) in &self.points {
-            if *v as usize >= mesh.positions.len() {
-                return Err(FaceError::NoSuchVertex { fp: *fp, vertex: *v, count: mesh.positions.len() });
+            if *v as usize >= count {
+                return Err(FaceError::NoSuchVertex { fp: *fp, vertex: *v, count });
+            }
+        }
+        let listed = self.parts.iter().flat_map(|(name, vs)| vs.iter().map(move |v| (format!("part {name}"), *v)));
+        let weighted = self
+            .influences
+            .iter()
+            .flat_map(|(n, pairs)| pairs.iter().map(move |(v, _)| (format!("the influence of FAP {n}"), *v)));
+        for (what, v) in listed.chain(weighted) {
+            if v as usize >= count {
+                return Err(FaceError::NoSuchSetVertex { what, vertex: v, count });
             }
         }
         Ok(())
