@@ -918,7 +918,7 @@ fn apply_fap_list(frame: &mut crate::mpeg4::FapFrame, faps: &str) -> Result<(), 
 
 /// Reads a mesh and its feature-point map.
 fn load_face(obj: &Path, map: &Path) -> Result<(crate::face::ObjMesh, crate::face::FeaturePointMap), Failure> {
-    let mesh = crate::face::parse_obj(&read_text(obj)?).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?;
+    let mesh = crate::face::read_mesh(obj).map_err(|e| Failure::bad_input(anyhow!(e)))?;
     let fp = crate::face::FeaturePointMap::parse(&read_text(map)?)
         .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     Ok((mesh, fp))

@@ -22,7 +22,7 @@ use super::timeline::{Selection, TimelineAction, TimelineInput, TimelineState, T
 use super::viewport::{self, Orbit};
 use crate::clip::model::PhonemeTrack;
 use crate::clip::{EditCommand, Episode};
-use crate::face::{FeaturePointMap, parse_obj};
+use crate::face::FeaturePointMap;
 use crate::mpeg4::{FapFile, FapFrame, FapId, PhoneAlphabet};
 use crate::playback::{ClockKind, Transport, frame_index_at};
 use crate::render::FaceView;
@@ -289,8 +289,7 @@ pub struct LoadedFace {
 /// Reads a face and rigs it. A mesh whose map is missing or incomplete still loads, unrigged,
 /// so its feature points can be assigned in the app.
 pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
-    let text = crate::clip::io::read_text_bounded(obj, 256 << 20).map_err(|e| e.to_string())?;
-    let mesh = Arc::new(parse_obj(&text).map_err(|e| format!("{}: {e}", obj.display()))?);
+    let mesh = Arc::new(crate::face::read_mesh(obj)?);
     if mesh.positions.is_empty() || mesh.triangles.is_empty() {
         return Err(format!("{}: the mesh has no triangles", obj.display()));
     }

@@ -43,7 +43,7 @@ impl FilePurpose {
             FilePurpose::ExportFap => "Export FAP file",
             FilePurpose::ExportPhonemes => "Export phonemes",
             FilePurpose::ExportVideo => "Export video or PNG frames",
-            FilePurpose::LoadFace => "Load face (OBJ, with NAME.fp.json beside it if it has one)",
+            FilePurpose::LoadFace => "Load face (OBJ or glTF, with NAME.fp.json beside it if it has one)",
             FilePurpose::SaveMap => "Save feature-point map",
         }
     }
@@ -58,7 +58,7 @@ impl FilePurpose {
             }
             FilePurpose::ImportFap | FilePurpose::ExportFap => &["fap"],
             FilePurpose::ExportVideo => &["mp4", "gif"],
-            FilePurpose::LoadFace => &["obj"],
+            FilePurpose::LoadFace => &["obj", "glb", "gltf"],
             FilePurpose::SaveMap => &["json"],
         }
     }
