@@ -370,3 +370,30 @@ fn the_light_theme_with_an_episode_selected_matches_its_recorded_image() {
     let options = egui_kittest::SnapshotOptions::new().threshold(2.0).max_failed_pixels(4000);
     h.snapshot_options("editor_light_episode", &options);
 }
+
+#[test]
+fn a_new_clip_plays_and_a_broken_clip_on_the_command_line_opens_as_a_clear_error() {
+    let (clip, autosave) = scratch_demo("new");
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().run(dynafex::ui::AppCommand::New);
+    h.run_steps(2);
+    assert_eq!(h.state().document().title(), "untitled");
+    assert_eq!(h.state().frames().len(), 125, "five seconds at 25 fps");
+    h.get_by_label("Add episode").click();
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().episodes.len(), 1);
+    // Unsaved: New again asks first.
+    h.state_mut().run(dynafex::ui::AppCommand::New);
+    h.run_steps(2);
+    assert!(h.query_by_label("Unsaved changes").is_some());
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().episodes.len(), 1, "cancel keeps the work");
+
+    let broken = clip.with_file_name("broken.toml");
+    std::fs::write(&broken, "format_version = 1\nfps = -3\n").unwrap();
+    let h2 = harness(&broken, &autosave, false);
+    let status = h2.state().status_text().unwrap_or_default().to_string();
+    assert!(status.contains("broken.toml") && status.contains("fps"), "{status}");
+    assert_eq!(h2.state().document().title(), "untitled");
+}
