@@ -209,7 +209,11 @@ impl InspectorState {
         ui.heading(format!("Episode {}", index + 1));
         let axes = e.emotion.axes().unwrap_or([0.0; 4]);
         let felt = axes.map(|a| a * e.intensity);
-        ui.label(egui::RichText::new(emotion_name(felt)).size(18.0).color(theme::emotion_colour(felt)));
+        ui.label(
+            egui::RichText::new(emotion_name(felt))
+                .size(18.0)
+                .color(theme::text_colour(theme::emotion_colour(felt), ui.visuals())),
+        );
         let mut label = e.label.clone().unwrap_or_default();
         ui.horizontal(|ui| {
             let l = ui.label("Label");

@@ -50,6 +50,11 @@ pub fn emotion_colour(axes: [f64; 4]) -> Color32 {
     Color32::from_rgb(rgb[0] as u8, rgb[1] as u8, rgb[2] as u8)
 }
 
+/// `colour` dark enough to read as text on a light background (unchanged on a dark one).
+pub fn text_colour(colour: Color32, visuals: &egui::Visuals) -> Color32 {
+    if visuals.dark_mode { colour } else { Color32::from_rgb(colour.r() / 2, colour.g() / 2, colour.b() / 2) }
+}
+
 /// Colour of the playhead.
 pub const PLAYHEAD: Color32 = Color32::from_rgb(255, 90, 60);
 /// Colour of a selected item's outline.
