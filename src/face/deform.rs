@@ -461,8 +461,8 @@ impl FaceRig {
                 .enumerate()
                 .filter(|(v, _)| parts[*v] == part)
                 .filter_map(|(v, x)| {
-                    // Flat across 80% of the eye, then down to 0 just past the corner.
-                    let across = ((x[0] - m[0]).abs() - 0.8 * half_width).max(0.0) / (0.3 * half_width);
+                    // Flat across 92% of the eye (a blink closes nearly to the corners), then down to 0.
+                    let across = ((x[0] - m[0]).abs() - 0.92 * half_width).max(0.0) / (0.3 * half_width);
                     let away = (dist(*x, pupil) - inner).max(0.0) / (edge - inner).max(1e-6);
                     let w = rc(across) * rc(away);
                     (w > 1e-4).then_some((v as u32, w))
