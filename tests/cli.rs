@@ -377,3 +377,18 @@ fn face_rig_writes_a_map_with_parts_and_influences_that_loads_as_the_face_map() 
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_editor_without_a_display_says_so_and_exits_1() {
+    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
+        .arg("edit")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .env("DYNAFEX_NO_AUDIO", "1")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no display"), "{}", stderr(&o));
+}
