@@ -1,6 +1,7 @@
-//! CPU deformation speed (criterion): the MakeHuman head from shared/faces (5,704 vertices) made
-//! compliant from its feature-point map, deformed by a frame with jaw, lips, lids, brows, eyes
-//! and head all active. Throughput is reported in frames.
+//! CPU deformation speed (criterion): the bundled MakeHuman head (5,704 vertices) made compliant
+//! from its feature-point map, deformed by a frame with jaw, lips, lids, brows, eyes and head all
+//! active; then the same head subdivided once and twice (about 23k and 90k vertices) to show how
+//! the cost grows with vertices x influences. Throughput is reported in frames.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -10,16 +11,17 @@ use std::hint::black_box;
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/faces/makehuman_head");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
     let (Ok(obj), Ok(map)) = (
         std::fs::read_to_string(dir.join("makehuman_head.obj")),
         std::fs::read_to_string(dir.join("makehuman_head.fp.json")),
     ) else {
-        eprintln!("shared/faces is not beside the checkout: nothing to measure");
+        eprintln!("assets/faces/makehuman is missing: nothing to measure");
         return;
     };
     let mesh = parse_obj(&obj).unwrap();
-    let rig = FaceRig::new(&mesh, &FeaturePointMap::parse(&map).unwrap()).unwrap();
+    let map = FeaturePointMap::parse(&map).unwrap();
+    let rig = FaceRig::new(&mesh, &map).unwrap();
     let mut frame = FapFrame::NEUTRAL;
     for (n, v) in [
         (3u8, 500.0f32),
@@ -52,6 +54,20 @@ fn bench(c: &mut Criterion) {
             black_box(&normals);
         })
     });
+    // Scale: the same head subdivided (the map's vertices keep their numbers).
+    let mut dense = mesh.clone();
+    for _ in 0..2 {
+        dense = dense.subdivided();
+        let dense_rig = FaceRig::new(&dense, &map).unwrap();
+        eprintln!("subdivided head: {} vertices, {} influences", dense.positions.len(), dense_rig.influence_count());
+        group.bench_function(format!("makehuman_subdivided_{}_vertices", dense.positions.len()), |b| {
+            b.iter(|| {
+                dense_rig.deform(black_box(&frame), &mut out);
+                black_box(&out);
+            })
+        });
+    }
+    eprintln!("head: {} vertices, {} influences", mesh.positions.len(), rig.influence_count());
     match dynafex::render::GpuContext::new_headless() {
         Ok(gpu) => {
             let deformer = dynafex::render::GpuDeformer::new(&gpu, &rig);

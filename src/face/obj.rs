@@ -164,6 +164,40 @@ impl ObjMesh {
         out
     }
 
+    /// The mesh with every triangle cut into four at its edge midpoints: the original vertices
+    /// keep their numbers (so a feature-point map still fits), the new ones follow, groups keep
+    /// their triangles (four each). For scale tests of the rig and the renderer; texture
+    /// coordinates are dropped.
+    pub fn subdivided(&self) -> ObjMesh {
+        let mut positions = self.positions.clone();
+        let mut midpoint: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
+        let mut mid = |a: u32, b: u32, positions: &mut Vec<[f32; 3]>| -> u32 {
+            let key = (a.min(b), a.max(b));
+            *midpoint.entry(key).or_insert_with(|| {
+                let (p, q) = (positions[a as usize], positions[b as usize]);
+                positions.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])]);
+                (positions.len() - 1) as u32
+            })
+        };
+        let mut triangles = Vec::with_capacity(self.triangles.len() * 4);
+        for &[a, b, c] in &self.triangles {
+            let (ab, bc, ca) = (mid(a, b, &mut positions), mid(b, c, &mut positions), mid(c, a, &mut positions));
+            triangles.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        let groups = self
+            .groups
+            .iter()
+            .map(|g| ObjGroup { name: g.name.clone(), triangles: g.triangles.start * 4..g.triangles.end * 4 })
+            .collect();
+        ObjMesh {
+            positions,
+            texcoords: Vec::new(),
+            triangle_texcoords: vec![[None; 3]; triangles.len()],
+            triangles,
+            groups,
+        }
+    }
+
     /// The vertices a group's triangles use, sorted.
     pub fn group_vertices(&self, name: &str) -> Vec<u32> {
         let mut v: Vec<u32> = self
@@ -211,6 +245,17 @@ pub fn vertex_normals_into(positions: &[[f32; 3]], triangles: &[[u32; 3]], out: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn subdividing_keeps_the_vertex_numbers_and_quadruples_the_triangles() {
+        let m = parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\ng a\nf 1 2 3\ng b\nf 2 4 3\n").unwrap();
+        let s = m.subdivided();
+        assert_eq!(&s.positions[..4], &m.positions[..]);
+        assert_eq!(s.positions.len(), 4 + 5, "one new vertex per edge (5 edges, one shared)");
+        assert_eq!(s.triangles.len(), 8);
+        assert_eq!(s.groups[1].triangles, 4..8);
+        assert!(s.positions.contains(&[0.5, 0.5, 0.0]));
+    }
 
     #[test]
     fn faces_keep_the_file_numbering_and_polygons_become_fans() {
