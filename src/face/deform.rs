@@ -412,7 +412,15 @@ impl FaceRig {
                 .enumerate()
                 .filter(|(v, _)| allowed.contains(&parts[*v]))
                 .filter_map(|(v, x)| {
-                    let d = dist(*x, centre);
+                    // The forehead rises as a sheet with the brows: above a brow the falloff
+                    // reaches twice as far (no ridge under a strong raise); below it, where the
+                    // lids are, it keeps its radius.
+                    let d = if (31..=36).contains(&n) && x[1] > centre[1] {
+                        let up = 0.5 * (x[1] - centre[1]);
+                        ((x[0] - centre[0]).powi(2) + up * up + (x[2] - centre[2]).powi(2)).sqrt()
+                    } else {
+                        dist(*x, centre)
+                    };
                     (d < radius).then(|| (v as u32, 0.5 * (1.0 + (std::f32::consts::PI * d / radius).cos())))
                 })
                 .collect();
