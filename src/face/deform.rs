@@ -406,6 +406,20 @@ impl FaceRig {
                 20 | 22 => lid_radius(map, mesh, centre, fp(3, 6), &fapu).unwrap_or(radius),
                 _ => radius,
             };
+            // Brows pull the upper lid with them, less and less towards the lid's edge: nothing
+            // moves at the height of the pupil, where the upper lid meets the lower one.
+            let pupil_y = match n {
+                31 | 33 | 35 => map.position(mesh, fp(3, 5)).ok().map(|p| p[1]),
+                32 | 34 | 36 => map.position(mesh, fp(3, 6)).ok().map(|p| p[1]),
+                _ => None,
+            };
+            let lid_taper = |x: &[f32; 3]| match pupil_y {
+                Some(py) if x[1] < centre[1] => {
+                    let t = ((x[1] - py) / (centre[1] - py).max(1e-6)).clamp(0.0, 1.0);
+                    t * t * (3.0 - 2.0 * t)
+                }
+                _ => 1.0,
+            };
             let vertices: Vec<(u32, f32)> = mesh
                 .positions
                 .iter()
@@ -421,7 +435,8 @@ impl FaceRig {
                     } else {
                         dist(*x, centre)
                     };
-                    (d < radius).then(|| (v as u32, 0.5 * (1.0 + (std::f32::consts::PI * d / radius).cos())))
+                    let w = 0.5 * (1.0 + (std::f32::consts::PI * d / radius).cos()) * lid_taper(x);
+                    (d < radius && w > 1e-4).then_some((v as u32, w))
                 })
                 .collect();
             if !vertices.is_empty() {
