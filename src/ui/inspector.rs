@@ -6,7 +6,7 @@
 //! draggable (kept monotonic). For a phoneme: symbol, times, split, delete. Otherwise the clip's
 //! settings. Every change is returned as an [`EditCommand`]; drags become one undo step.
 
-use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
+use eframe::egui::{self, Color32, Pos2, Sense, Stroke, Vec2};
 
 use super::timeline::{Selection, inline_track};
 use super::{theme, wheel};
@@ -714,7 +714,6 @@ fn warp_plot_ui(ui: &mut egui::Ui, layer: &AffectLayer, gamma: f64) {
             theme::emotion_colour(axis.family(true).unit_vector().map(f64::from)),
         );
     }
-    let _ = Rect::NOTHING;
 }
 
 #[cfg(test)]
