@@ -396,6 +396,8 @@ pub struct DynafexApp {
     synth: Option<Synthesizer>,
     frames: Vec<FapFrame>,
     blinks: Vec<f32>,
+    /// The clip's lint warnings, found when it last changed.
+    warnings: Vec<crate::clip::validate::Finding>,
     synth_revision: Option<u64>,
     synth_error: Option<String>,
     audio: Option<ClipAudio>,
@@ -473,6 +475,7 @@ impl DynafexApp {
             synth: None,
             frames: Vec::new(),
             blinks: Vec::new(),
+            warnings: Vec::new(),
             synth_revision: None,
             synth_error: None,
             audio: None,
@@ -641,6 +644,7 @@ impl DynafexApp {
             self.seen_revision = self.doc.revision();
             self.last_change = Instant::now();
         }
+        self.warnings = crate::clip::validate::validate(self.doc.clip()).warnings;
         match Synthesizer::new(self.doc.clip(), self.doc.phonemes()) {
             Ok(s) => {
                 self.frames = s.render();
@@ -789,7 +793,7 @@ impl DynafexApp {
                 let mut clip = self.doc.clip().clone();
                 match target {
                     Some(LipsyncTarget::Whole { audio }) => {
-                        clip.audio = Some(relative_audio(&audio, &self.doc.dir()));
+                        clip.audio = Some(super::document::relative_to(&audio, &self.doc.dir()));
                         clip.phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(&phones));
                         clip.duration_secs = None;
                     }
@@ -1092,13 +1096,21 @@ impl DynafexApp {
             FilePurpose::ExportPhonemes => self.export_phonemes(path),
             FilePurpose::ExportVideo => self.export_video(path),
             FilePurpose::LoadFace => {
-                // Check it loads before the clip names it; the loader thread then shows it.
+                // Loaded here once; the clip then names it, and the loader is told it has it.
                 match load_face(path, &path.with_extension("fp.json")) {
-                    Ok(_) => {
+                    Ok(face) => {
                         self.face_override = None;
-                        let relative = relative_audio(path, &self.doc.dir());
+                        let relative = super::document::relative_to(path, &self.doc.dir());
+                        let obj = self.doc.dir().join(&relative);
+                        self.face_requested = Some((obj.clone(), obj.with_extension("fp.json")));
+                        self.face_loader = None;
+                        self.fp_editor = None;
+                        let rigged = face.unrigged_because.is_none();
+                        self.set_face(face);
                         self.edit(EditCommand::SetFace(Some(relative)), None);
-                        self.say(format!("Face {}", path.display()));
+                        if rigged {
+                            self.say(format!("Face {}", path.display()));
+                        }
                     }
                     Err(e) => self.fail(format!("Cannot load the face: {e}")),
                 }
@@ -1420,17 +1432,15 @@ impl DynafexApp {
                 ui.ctx().request_repaint_after(Duration::from_millis(100));
                 ui.separator();
             }
-            let report = crate::clip::validate::validate(self.doc.clip());
-            if !report.warnings.is_empty() {
-                ui.colored_label(ui.visuals().warn_fg_color, format!("{} warning(s)", report.warnings.len()))
-                    .on_hover_text(
-                        report
-                            .warnings
-                            .iter()
-                            .map(|w| format!("{}: {}", w.path_text(), w.message))
-                            .collect::<Vec<_>>()
-                            .join("\n"),
-                    );
+            if !self.warnings.is_empty() {
+                let warnings = &self.warnings;
+                ui.colored_label(ui.visuals().warn_fg_color, format!("{} warning(s)", warnings.len())).on_hover_ui(
+                    |ui| {
+                        for w in warnings {
+                            ui.label(format!("{}: {}", w.path_text(), w.message));
+                        }
+                    },
+                );
                 ui.separator();
             }
             for note in [&self.synth_error, &self.audio_error, &self.doc.phoneme_error].into_iter().flatten() {
@@ -1501,7 +1511,6 @@ impl DynafexApp {
                 ui.label(format!("Range {a}..{b}"));
             }
         });
-        let frames = self.fap_playback.as_ref().map_or(&self.frames, |f| &f.frames).clone();
         let playhead = self.transport.position_secs();
         if self.transport.is_playing() {
             self.timeline.follow(playhead, ui.available_width());
@@ -1510,17 +1519,18 @@ impl DynafexApp {
             self.timeline.fit(self.duration_secs(), ui.available_width());
             self.fit_pending = false;
         }
+        let duration_secs = self.duration_secs();
         let input = TimelineInput {
             clip: self.doc.clip(),
             phonemes: self.doc.phonemes(),
             peaks: self.audio.as_ref().map(|a| &a.peaks),
-            frames: &frames,
+            frames: self.fap_playback.as_ref().map_or(&self.frames, |f| &f.frames),
             blinks_secs: &self.blinks,
             playhead_secs: playhead,
-            duration_secs: self.duration_secs(),
+            duration_secs,
         };
-        let actions =
-            egui::ScrollArea::vertical().id_salt("timeline").show(ui, |ui| self.timeline.ui(ui, &input)).inner;
+        let timeline = &mut self.timeline;
+        let actions = egui::ScrollArea::vertical().id_salt("timeline").show(ui, |ui| timeline.ui(ui, &input)).inner;
         for a in actions {
             match a {
                 TimelineAction::Seek(t) => self.transport.seek(t),
@@ -1689,14 +1699,6 @@ impl DynafexApp {
             self.show_shortcuts = open;
         }
     }
-}
-
-/// A file (audio, face) as the clip should name it from `dir`: relative when inside, else
-/// absolute.
-fn relative_audio(audio: &Path, dir: &Path) -> String {
-    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-    let (a, d) = (abs(audio), abs(dir));
-    a.strip_prefix(&d).unwrap_or(&a).to_string_lossy().into_owned()
 }
 
 impl eframe::App for DynafexApp {

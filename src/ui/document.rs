@@ -48,7 +48,13 @@ impl Document {
 
     /// A document over a clip (as read from `path`, when given).
     pub fn from_clip(clip: Clip, path: Option<PathBuf>) -> Document {
-        let mut doc = Document {
+        let mut doc = Document::unresolved(clip, path);
+        doc.resolve();
+        doc
+    }
+
+    fn unresolved(clip: Clip, path: Option<PathBuf>) -> Document {
+        Document {
             resolved_track: clip.phonemes.clone(),
             clip,
             path,
@@ -57,22 +63,16 @@ impl Document {
             revision: 0,
             saved_revision: 0,
             phoneme_error: None,
-        };
-        doc.resolve();
-        doc
+        }
     }
 
-    /// Opens a clip script.
+    /// Opens a clip script (and its phoneme file: a broken one is an error here, located).
     pub fn open(path: &Path) -> Result<Document, DocumentError> {
         let text = read_text(path)?;
         let parsed = parse_clip(&text)
             .map_err(|errs| ClipError::Invalid(errs.into_iter().map(|e| e.with_path(path)).collect()))?;
-        let doc = Document::from_clip(parsed.clip, Some(path.to_path_buf()));
-        if let Some(e) = &doc.phoneme_error {
-            return Err(DocumentError::Clip(ClipError::Invalid(vec![
-                crate::diagnostics::SourceError::new(1, 1, e.clone()).with_path(path),
-            ])));
-        }
+        let mut doc = Document::unresolved(parsed.clip, Some(path.to_path_buf()));
+        doc.phonemes = resolve_phonemes(&doc.clip, &doc.dir())?;
         Ok(doc)
     }
 
@@ -220,10 +220,10 @@ impl Document {
         let mut clip = self.clip.clone();
         if new_dir != self.dir() {
             if let Some(audio) = self.audio_path() {
-                clip.audio = Some(relative_to(&absolute(&audio), &absolute(new_dir)));
+                clip.audio = Some(relative_to(&audio, new_dir));
             }
             if let Some(face) = self.face_path() {
-                clip.face = Some(relative_to(&absolute(&face), &absolute(new_dir)));
+                clip.face = Some(relative_to(&face, new_dir));
             }
             if clip.phonemes.file.is_some() {
                 clip.phonemes.file = None;
@@ -246,9 +246,11 @@ fn absolute(p: &Path) -> PathBuf {
     std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())
 }
 
-/// `target` as seen from `dir`: relative when it is inside `dir`, else absolute.
-fn relative_to(target: &Path, dir: &Path) -> String {
-    target.strip_prefix(dir).unwrap_or(target).to_string_lossy().into_owned()
+/// A file (audio, face) as a clip in `dir` should name it: relative when it is inside `dir`,
+/// else absolute.
+pub fn relative_to(target: &Path, dir: &Path) -> String {
+    let (target, dir) = (absolute(target), absolute(dir));
+    target.strip_prefix(&dir).unwrap_or(&target).to_string_lossy().into_owned()
 }
 
 #[cfg(test)]

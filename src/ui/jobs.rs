@@ -62,15 +62,6 @@ impl Job {
         Some(m)
     }
 
-    /// Waits for the next message (tests).
-    pub fn wait(&mut self) -> Option<JobMessage> {
-        let m = self.messages.recv().ok()?;
-        if let JobMessage::Progress(p) = m {
-            self.progress = p;
-        }
-        Some(m)
-    }
-
     fn spawn(
         name: &str,
         label: String,

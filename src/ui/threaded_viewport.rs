@@ -21,7 +21,7 @@ struct Request {
 #[derive(Default)]
 struct Slots {
     request: Option<Request>,
-    image: Option<(egui::ColorImage, u64)>,
+    image: Option<egui::ColorImage>,
     error: Option<String>,
     quit: bool,
 }
@@ -35,7 +35,6 @@ struct Shared {
 pub struct ThreadedViewport {
     shared: Arc<Shared>,
     texture: Option<egui::TextureHandle>,
-    shown_serial: u64,
     /// What was last asked for: the same frame, camera and size are not drawn twice (a 25 fps
     /// clip needs 25 faces a second however fast the UI repaints).
     last_asked: Option<(usize, FapFrame, Camera, (u32, u32))>,
@@ -48,7 +47,6 @@ impl ThreadedViewport {
         let worker = shared.clone();
         std::thread::Builder::new().name("viewport".into()).spawn(move || {
             let mut renderer: Option<FaceRenderer> = None;
-            let mut serial = 0u64;
             loop {
                 let request = {
                     let Ok(mut slots) = worker.slots.lock() else { return };
@@ -68,12 +66,11 @@ impl ThreadedViewport {
                 let renderer = renderer.get_or_insert_with(|| FaceRenderer::new(&gpu, w, h));
                 renderer.resize(&gpu.device, w, h);
                 let result = r.face.render_with_camera(&gpu, renderer, &r.frame, &r.camera);
-                serial += 1;
                 if let Ok(mut slots) = worker.slots.lock() {
                     match result {
                         Ok(img) => {
                             let size = [img.width() as usize, img.height() as usize];
-                            slots.image = Some((egui::ColorImage::from_rgba_unmultiplied(size, img.as_raw()), serial));
+                            slots.image = Some(egui::ColorImage::from_rgba_unmultiplied(size, img.as_raw()));
                         }
                         Err(e) => slots.error = Some(e.to_string()),
                     }
@@ -81,7 +78,7 @@ impl ThreadedViewport {
                 ctx.request_repaint();
             }
         })?;
-        Ok(ThreadedViewport { shared, texture: None, shown_serial: 0, last_asked: None })
+        Ok(ThreadedViewport { shared, texture: None, last_asked: None })
     }
 
     /// Asks for a frame (replacing any request not started yet).
@@ -112,8 +109,7 @@ impl ThreadedViewport {
             Ok(mut slots) => (slots.image.take(), slots.error.take()),
             Err(_) => (None, Some("the viewport thread stopped".into())),
         };
-        if let Some((img, serial)) = image {
-            self.shown_serial = serial;
+        if let Some(img) = image {
             match &mut self.texture {
                 Some(t) => t.set(img, egui::TextureOptions::LINEAR),
                 None => self.texture = Some(ui.ctx().load_texture("face", img, egui::TextureOptions::LINEAR)),

@@ -33,10 +33,10 @@ impl Orbit {
     /// The framing camera turned and moved by this orbit.
     pub fn apply(&self, base: &Camera) -> Camera {
         let d = [base.eye[0] - base.target[0], base.eye[1] - base.target[1], base.eye[2] - base.target[2]];
-        let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * self.zoom.clamp(0.2, 5.0);
+        let distance = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
+        let r = distance * self.zoom.clamp(0.2, 5.0);
         let yaw = d[0].atan2(d[2]) + self.yaw;
-        let pitch = (d[1] / r.max(1e-9) * self.zoom.clamp(0.2, 5.0)).clamp(-1.0, 1.0).asin() + self.pitch;
-        let pitch = pitch.clamp(-1.4, 1.4);
+        let pitch = ((d[1] / distance).clamp(-1.0, 1.0).asin() + self.pitch).clamp(-1.4, 1.4);
         let d = [r * pitch.cos() * yaw.sin(), r * pitch.sin(), r * pitch.cos() * yaw.cos()];
         Camera { eye: [base.target[0] + d[0], base.target[1] + d[1], base.target[2] + d[2]], ..*base }
     }
