@@ -92,12 +92,19 @@ struct Vertex {
     colour: [f32; 4],
 }
 
+/// Bytes of one image row in a readback buffer (wgpu wants rows padded to 256 bytes).
+fn padded_row_bytes(width: u32) -> u32 {
+    (width * 4).div_ceil(256) * 256
+}
+
 /// Render targets of one size: the MSAA colour and depth buffers and the resolved image.
 struct Targets {
     msaa: wgpu::TextureView,
     depth: wgpu::TextureView,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
+    /// Where `render` copies the image to read it back (rows padded to 256 bytes).
+    readback: wgpu::Buffer,
     width: u32,
     height: u32,
 }
@@ -130,7 +137,13 @@ impl Targets {
                 | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         let resolve_view = resolve.create_view(&Default::default());
-        Targets { msaa, depth, resolve, resolve_view, width, height }
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("image readback"),
+            size: u64::from(padded_row_bytes(width) * height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Targets { msaa, depth, resolve, resolve_view, readback, width, height }
     }
 }
 
@@ -328,13 +341,7 @@ impl FaceRenderer {
     ) -> Result<image::RgbaImage, RenderError> {
         let device = &gpu.device;
         let (width, height) = self.size();
-        let bytes_per_row = (width * 4).div_ceil(256) * 256;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("image readback"),
-            size: (bytes_per_row * height) as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let bytes_per_row = padded_row_bytes(width);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("face") });
         self.encode(device, &gpu.queue, &mut encoder, camera, triangles, positions, normals, colours);
         encoder.copy_texture_to_buffer(
@@ -345,7 +352,7 @@ impl FaceRenderer {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &readback,
+                buffer: &self.targets.readback,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(bytes_per_row),
@@ -355,7 +362,7 @@ impl FaceRenderer {
             wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         );
         gpu.queue.submit([encoder.finish()]);
-        let view = gpu.read_mapped(&readback)?;
+        let view = gpu.read_mapped(&self.targets.readback)?;
         let mut pixels = Vec::with_capacity((width * height * 4) as usize);
         for row in 0..height {
             let start = (row * bytes_per_row) as usize;
