@@ -4,11 +4,11 @@
 # Sourced, not run: `source scripts/setup.sh`.
 
 # Debian packages the build and the tests need. ALSA headers (rodio plays through ALSA; the
-# app runs without a sound card all the same). espeak-ng (text to speech, `dynafex say`) and
-# PocketSphinx with its US English model (`dynafex lipsync`) are loaded at run time, so the
-# crate builds without them; the tests and the app use them. Mesa's software Vulkan (lavapipe)
+# app runs without a sound card all the same) and libopus (Ogg Opus audio) are linked at build
+# time. espeak-ng (text to speech, `dynafex say`) and PocketSphinx with its US English model (`dynafex lipsync`) are loaded at
+# run time, so the crate builds without them; the tests and the app use them. Mesa's software Vulkan (lavapipe)
 # gives the GPU tests an adapter on machines without a GPU.
-DYNAFEX_DEB_PACKAGES=(libasound2-dev pkg-config libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us mesa-vulkan-drivers libvulkan1 ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
+DYNAFEX_DEB_PACKAGES=(libasound2-dev libopus-dev pkg-config libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us mesa-vulkan-drivers libvulkan1 ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
 
 dynafex_setup() {
     # Mesa wants a private runtime folder; without one it warns on every GPU test.

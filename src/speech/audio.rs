@@ -1,5 +1,6 @@
 //! Audio files in: WAV through hound (8-32 bit integer, 32-bit float, any rate and channel
-//! count), MP3, Ogg Vorbis and FLAC through symphonia; the format is recognised from the content
+//! count), MP3, Ogg Vorbis and FLAC through symphonia, Ogg Opus through symphonia's Ogg reader
+//! and libopus (the `opus` feature, on by default); the format is recognised from the content
 //! and a file whose extension lies about it is refused with a message saying what it really is.
 //! For analysis the sound becomes 16 kHz mono (rubato); the original stays for playback. Waveform
 //! peaks for the timeline are computed once.
@@ -108,7 +109,7 @@ pub enum Container {
     Wav,
     /// MPEG audio (ID3 tag or frame sync).
     Mp3,
-    /// Ogg (Vorbis here; Opus is refused when decoding).
+    /// Ogg (Vorbis, or Opus with the `opus` feature).
     Ogg,
     /// FLAC.
     Flac,
@@ -152,7 +153,7 @@ impl Container {
         match path.extension()?.to_string_lossy().to_ascii_lowercase().as_str() {
             "wav" | "wave" => Some(Container::Wav),
             "mp3" => Some(Container::Mp3),
-            "ogg" | "oga" => Some(Container::Ogg),
+            "ogg" | "oga" | "opus" => Some(Container::Ogg),
             "flac" => Some(Container::Flac),
             _ => None,
         }
@@ -245,11 +246,14 @@ fn read_symphonia(path: &Path, container: Container) -> Result<Audio, AudioError
         return Err(corrupt("no audio track".into()));
     };
     let track_id = track.id;
+    if track.codec_params.codec == symphonia::core::codecs::CODEC_TYPE_OPUS {
+        return read_opus(path, format, track_id);
+    }
     let mut decoder =
         symphonia::default::get_codecs().make(&track.codec_params, &DecoderOptions::default()).map_err(|e| {
             AudioError::Unsupported {
                 path: path.to_path_buf(),
-                what: format!("cannot decode this {} stream ({e}; Opus is not supported)", container.name()),
+                what: format!("cannot decode this {} stream ({e})", container.name()),
             }
         })?;
     let mut samples: Vec<f32> = Vec::new();
@@ -285,6 +289,89 @@ fn read_symphonia(path: &Path, container: Container) -> Result<Audio, AudioError
         return Err(AudioError::Empty { path: path.to_path_buf() });
     }
     Ok(Audio { samples, channels, sample_rate: rate })
+}
+
+/// Ogg Opus: symphonia reads the pages, libopus decodes each packet at 48 kHz (Opus's own
+/// rate), and the encoder's pre-skip and end padding are cut as RFC 7845 says.
+#[cfg(feature = "opus")]
+fn read_opus(
+    path: &Path,
+    mut format: Box<dyn symphonia::core::formats::FormatReader>,
+    track_id: u32,
+) -> Result<Audio, AudioError> {
+    use symphonia::core::errors::Error as SymError;
+    const RATE: u32 = 48_000;
+    /// The longest Opus packet: 120 ms at 48 kHz.
+    const MAX_PACKET_FRAMES: usize = 5_760;
+    let corrupt = |what: String| AudioError::Corrupt { path: path.to_path_buf(), what };
+    let track_channels =
+        format.tracks().iter().find(|t| t.id == track_id).and_then(|t| t.codec_params.channels).map(|c| c.count());
+    let (layout, channels) = match track_channels {
+        Some(1) => (opus::Channels::Mono, 1usize),
+        Some(2) => (opus::Channels::Stereo, 2),
+        other => {
+            return Err(AudioError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!(
+                    "Opus with {} channels (mono and stereo are supported)",
+                    other.map_or("an unknown number of".to_string(), |n| n.to_string())
+                ),
+            });
+        }
+    };
+    let mut decoder =
+        opus::Decoder::new(RATE, layout).map_err(|e| corrupt(format!("cannot start the Opus decoder: {e}")))?;
+    let mut pcm = vec![0f32; MAX_PACKET_FRAMES * channels];
+    // The stream's own first frames are the encoder's pre-skip (RFC 7845 section 4.2), and the
+    // last page's granule position says where the sound ends (in decoded frames).
+    let params = format.tracks().iter().find(|t| t.id == track_id).map(|t| t.codec_params.clone());
+    let pre_skip = params
+        .as_ref()
+        .and_then(|p| p.extra_data.as_deref())
+        .filter(|head| head.len() >= 12 && head.starts_with(b"OpusHead"))
+        .map_or(0, |head| usize::from(u16::from_le_bytes([head[10], head[11]])));
+    let end_frame = params.and_then(|p| p.n_frames).map(|n| n as usize);
+    let mut samples: Vec<f32> = Vec::new();
+    loop {
+        let packet = match format.next_packet() {
+            Ok(p) => p,
+            Err(SymError::IoError(e)) if e.kind() == std::io::ErrorKind::UnexpectedEof => break,
+            Err(SymError::ResetRequired) => break,
+            Err(e) => return Err(corrupt(format!("corrupt Ogg data: {e}"))),
+        };
+        if packet.track_id() != track_id {
+            continue;
+        }
+        let frames = match decoder.decode_float(packet.buf(), &mut pcm, false) {
+            Ok(n) => n,
+            // A damaged packet is skipped, as players do.
+            Err(_) => continue,
+        };
+        samples.extend_from_slice(&pcm[..frames * channels]);
+        if samples.len() as f64 / (f64::from(RATE) * channels as f64) > MAX_SECS {
+            return Err(AudioError::TooLong { path: path.to_path_buf(), secs: MAX_SECS });
+        }
+    }
+    let end = end_frame.unwrap_or(usize::MAX).min(samples.len() / channels);
+    let start = pre_skip.min(end);
+    Ok(Audio {
+        samples: samples[start * channels..end * channels].to_vec(),
+        channels: channels as u16,
+        sample_rate: RATE,
+    })
+}
+
+/// Without the `opus` feature an Opus stream is refused with a message saying so.
+#[cfg(not(feature = "opus"))]
+fn read_opus(
+    path: &Path,
+    _format: Box<dyn symphonia::core::formats::FormatReader>,
+    _track_id: u32,
+) -> Result<Audio, AudioError> {
+    Err(AudioError::Unsupported {
+        path: path.to_path_buf(),
+        what: "an Ogg Opus stream, and this build has no Opus decoder (build with the `opus` feature)".into(),
+    })
 }
 
 /// Resamples mono samples from `from` Hz to `to` Hz (band-limited, rubato's FFT resampler); the
@@ -408,13 +495,29 @@ mod tests {
     }
 
     #[test]
-    fn flac_ogg_and_mp3_decode_to_the_same_tone() {
+    fn flac_ogg_opus_and_mp3_decode_to_the_same_tone() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/audio");
-        for name in ["tone.flac", "tone.ogg", "tone.mp3"] {
+        let mut names = vec!["tone.flac", "tone.ogg", "tone.mp3"];
+        if cfg!(feature = "opus") {
+            names.push("tone.opus");
+        }
+        for name in names {
             let a = read_audio(&dir.join(name)).unwrap();
-            assert_eq!((a.channels, a.sample_rate), (2, 22_050), "{name}");
-            // MP3 adds encoder padding; the others are exact in length.
+            // Opus always decodes at 48 kHz.
+            let rate = if name.ends_with(".opus") { 48_000 } else { 22_050 };
+            assert_eq!((a.channels, a.sample_rate), (2, rate), "{name}");
+            // MP3 adds encoder padding; the others are exact in length (Opus's pre-skip cut).
             assert!((0.49..0.56).contains(&a.duration_secs()), "{name}: {} s", a.duration_secs());
+            if name.ends_with(".opus") {
+                assert_eq!(a.frames(), 24_000, "0.5 s at 48 kHz, pre-skip and end padding cut");
+                // In time with the lossless file: a pre-skip left in would shift it by 6.5 ms.
+                let flac = read_audio(&dir.join("tone.flac")).unwrap().to_mono();
+                let opus = resample(&a.to_mono(), 48_000, 22_050);
+                let n = flac.len().min(opus.len());
+                let rms = |d: &[f32]| (d.iter().map(|x| x * x).sum::<f32>() / d.len() as f32).sqrt();
+                let diff: Vec<f32> = (1000..n - 1000).map(|i| opus[i] - flac[i]).collect();
+                assert!(rms(&diff) < 0.1 * rms(&flac[1000..n - 1000]), "Opus differs from FLAC by {}", rms(&diff));
+            }
             let mono = a.to_mono();
             // Rising crossings with hysteresis, so codec noise near zero does not count twice.
             let (mut crossings, mut low) = (0, false);

@@ -52,7 +52,7 @@ impl FilePurpose {
     pub fn extensions(self) -> &'static [&'static str] {
         match self {
             FilePurpose::Open | FilePurpose::SaveAs => &["toml"],
-            FilePurpose::ImportAudio => &["wav", "mp3", "ogg", "flac"],
+            FilePurpose::ImportAudio => &["wav", "mp3", "ogg", "oga", "opus", "flac"],
             FilePurpose::ImportPhonemes | FilePurpose::ExportPhonemes => {
                 &["tsv", "txt", "json", "xml", "dat", "textgrid", "lab"]
             }
