@@ -1,5 +1,5 @@
-//! Where the bundled assets are: the demo clip and the MakeHuman head, beside the executable
-//! when installed, else in the source tree.
+//! Where the bundled assets are: the demo clip, the MakeHuman head and the built-in head (made by
+//! `face::generator`), beside the executable when installed, else in the source tree.
 
 use std::path::{Path, PathBuf};
 
@@ -20,4 +20,11 @@ pub fn demo_clip() -> PathBuf {
 /// The bundled face: mesh and feature-point map.
 pub fn bundled_face() -> (PathBuf, PathBuf) {
     (bundled("faces/makehuman/makehuman_head.obj"), bundled("faces/makehuman/makehuman_head.fp.json"))
+}
+
+/// The built-in head made by `dynafex make-head` (`face::generator`): mesh and feature-point
+/// map, at the standard density (about 10k vertices) or the high one (about 100k).
+pub fn builtin_head(high: bool) -> (PathBuf, PathBuf) {
+    let stem = if high { "dynafex_head_100k" } else { "dynafex_head" };
+    (bundled(&format!("faces/dynafex/{stem}.obj")), bundled(&format!("faces/dynafex/{stem}.fp.json")))
 }

@@ -217,6 +217,16 @@ pub enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Generate the built-in head (mesh and feature-point map) into a folder, as committed under
+    /// assets/faces/dynafex/.
+    MakeHead {
+        /// Density: `standard` (about 10k vertices) or `high` (about 100k).
+        #[arg(long, default_value = "standard")]
+        density: String,
+        /// Output folder; DIR/dynafex_head.obj and .fp.json (or dynafex_head_100k.*) are written.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Open the editor and player (on the bundled demo clip when no clip is given).
     Edit {
         /// The clip script to open.
@@ -338,6 +348,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
             render_cmd(&clip, &output, &face, &map, size, frames, fap.as_deref(), out)
         }
         Command::FaceRig { obj, map, output } => face_rig(&obj, &map, &output, out),
+        Command::MakeHead { density, output } => make_head(&density, &output, out),
         Command::Edit { clip, face, map, play } => {
             let options = crate::ui::AppOptions { clip, face: face.zip(map), play, ..Default::default() };
             crate::ui::run_app(options).map_err(Failure::runtime)
@@ -965,6 +976,34 @@ fn face_render(
     crate::clip::io::write_atomic(output, &png)?;
     let what = if contact_sheet { "8 emotions" } else { "1 pose" };
     write_out(out, &format!("wrote {} ({what} on {})\n", output.display(), gpu.adapter_name))
+}
+
+fn make_head(density: &str, dir: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::face::generator::{HeadDensity, generate_head};
+    let density = match density {
+        "standard" => HeadDensity::Standard,
+        "high" => HeadDensity::High,
+        other => return Err(Failure::bad_input(anyhow!("--density {other}: expected standard or high"))),
+    };
+    let (mesh, map) = generate_head(density);
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create {}", dir.display()))
+        .map_err(Failure::runtime)?;
+    let obj = dir.join(format!("{}.obj", density.file_stem()));
+    let fp = dir.join(format!("{}.fp.json", density.file_stem()));
+    crate::clip::io::write_atomic(&obj, mesh.write_with_positions(&mesh.positions).as_bytes())?;
+    crate::clip::io::write_atomic(&fp, map.to_json().as_bytes())?;
+    write_out(
+        out,
+        &format!(
+            "wrote {} ({} vertices, {} triangles) and {} ({} feature points)\n",
+            obj.display(),
+            mesh.positions.len(),
+            mesh.triangles.len(),
+            fp.display(),
+            map.points.len()
+        ),
+    )
 }
 
 fn face_rig(obj: &Path, map: &Path, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {

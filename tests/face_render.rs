@@ -1,6 +1,7 @@
-//! The rendered face against recorded images: the neutral face of the bundled head, and the
-//! joy pose, drawn offscreen on the software adapter, compared per pixel with a tolerance
-//! (text-free images, so the bound is tight). `UPDATE_SNAPSHOTS=1` re-records.
+//! The rendered face against recorded images: the neutral face of the bundled head, its joy
+//! pose and the built-in head's neutral face, drawn offscreen on the software adapter, compared
+//! per pixel with a tolerance (text-free images, so the bound is tight). `UPDATE_SNAPSHOTS=1`
+//! re-records.
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
 use dynafex::face::{FeaturePointMap, parse_obj};
@@ -8,6 +9,10 @@ use dynafex::mpeg4::FapFrame;
 use dynafex::render::{FaceRenderer, FaceView, GpuContext};
 
 fn render(frame: &FapFrame) -> Option<image::RgbaImage> {
+    render_face("makehuman", "makehuman_head", frame)
+}
+
+fn render_face(folder: &str, stem: &str, frame: &FapFrame) -> Option<image::RgbaImage> {
     let gpu = match GpuContext::new_headless() {
         Ok(g) => g,
         Err(e) => {
@@ -15,9 +20,9 @@ fn render(frame: &FapFrame) -> Option<image::RgbaImage> {
             return None;
         }
     };
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-    let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).unwrap()).unwrap();
-    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).unwrap()).unwrap();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
+    let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
     let view = FaceView::new(&mesh, &map).unwrap();
     let mut renderer = FaceRenderer::new(&gpu, 256, 256);
     Some(view.render(&gpu, &mut renderer, frame).unwrap())
@@ -32,6 +37,12 @@ fn options() -> egui_kittest::SnapshotOptions {
 fn the_neutral_face_matches_its_recorded_image() {
     let Some(img) = render(&FapFrame::NEUTRAL) else { return };
     egui_kittest::image_snapshot_options(&img, "face_neutral", &options());
+}
+
+#[test]
+fn the_built_in_head_matches_its_recorded_image() {
+    let Some(img) = render_face("dynafex", "dynafex_head", &FapFrame::NEUTRAL) else { return };
+    egui_kittest::image_snapshot_options(&img, "face_builtin_neutral", &options());
 }
 
 #[test]

@@ -318,10 +318,12 @@ fn reach(fap: u8, f: &FapuDistances) -> Option<(&'static [Part], f32)> {
         22 => (&[LowerLid(Side::Right)], 0.35 * f.es0),
         // Brows lift the skin of the upper lids with them; lids never move the brows.
         31..=38 => (&[Skin, UpperLid(Side::Left), UpperLid(Side::Right)], 0.4 * f.es0),
-        // Cheeks lift the lower lids with them (no crease where the lid meets the cheek).
-        39..=42 => (&[Skin, LowerLid(Side::Left), LowerLid(Side::Right)], 0.45 * f.es0),
+        // Cheeks lift the lower lids with them (no crease where the lid meets the cheek) and
+        // carry the lips' corners they reach (no spike where the lips meet a puffed cheek).
+        39..=42 => (&[Skin, Jaw, UpperLip, LowerLip, LowerLid(Side::Left), LowerLid(Side::Right)], 0.45 * f.es0),
         43..=46 => (&[Tongue], 0.6 * f.mw0),
-        61..=64 => (SKIN, 0.2 * f.ens0),
+        // The nose's wings carry the top of the upper lip below them.
+        61..=64 => (&[Skin, UpperLip], 0.2 * f.ens0),
         65..=68 => (SKIN, 0.35 * f.ens0),
         _ => return None,
     })
@@ -352,8 +354,42 @@ pub struct FaceRig {
     /// The part of each vertex.
     pub parts: Vec<Part>,
     columns: Vec<Column>,
+    /// Per FAP index, the range its value is clamped to (see [`teeth_limits`]).
+    limits: Vec<(f32, f32)>,
     eyes: Vec<Eyeball>,
     head_pivot: [f32; 3],
+}
+
+/// How far each FAP may go before it pushes an inner lip (2.2, 2.3) through the front of its
+/// row of teeth: deformation is linear in one FAP's value, so the value at which the lip's
+/// depth meets the teeth's (less a tenth of the neutral gap) is exact. Faces without teeth or
+/// without the lip points get no limits.
+fn teeth_limits(rest: &[[f32; 3]], parts: &[Part], map: &FeaturePointMap, columns: &[Column]) -> Vec<(f32, f32)> {
+    let mut limits = vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT];
+    let front =
+        |part: Part| (0..rest.len()).filter(|v| parts[*v] == part).max_by(|a, b| rest[*a][2].total_cmp(&rest[*b][2]));
+    for (lip, teeth) in [(fp(2, 2), Part::UpperTeeth), (fp(2, 3), Part::LowerTeeth)] {
+        let (Some(&lip), Some(teeth)) = (map.points.get(&lip), front(teeth)) else { continue };
+        let Some(lip_rest) = rest.get(lip as usize) else { continue };
+        let gap = lip_rest[2] - rest[teeth][2];
+        if gap <= 0.0 {
+            continue;
+        }
+        let allowed = 0.9 * gap;
+        let mut relative = [0.0f32; FAP_COUNT];
+        for c in columns {
+            let weight = |i: u32| c.vertices.iter().find(|(v, _)| *v == i).map_or(0.0, |(_, w)| *w);
+            relative[c.fap] += c.step[2] * (weight(lip) - weight(teeth as u32));
+        }
+        for (limit, r) in limits.iter_mut().zip(relative) {
+            if r > 0.0 {
+                limit.0 = limit.0.max(-allowed / r);
+            } else if r < 0.0 {
+                limit.1 = limit.1.min(allowed / -r);
+            }
+        }
+    }
+    limits
 }
 
 impl FaceRig {
@@ -367,6 +403,7 @@ impl FaceRig {
             triangles: mesh.triangles.clone(),
             parts: vec![Part::Skin; mesh.positions.len()],
             columns: Vec::new(),
+            limits: vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT],
             eyes: Vec::new(),
             head_pivot: sum.map(|c| c / n),
         }
@@ -399,6 +436,9 @@ impl FaceRig {
                 continue;
             };
             let Ok(centre) = map.position(mesh, point) else { continue };
+            // A falloff needs a few edges to spread over: on a coarse mesh a small radius
+            // (the nose's) would move the feature point alone, a spike.
+            let radius = map.points.get(&point).map_or(radius, |v| radius.max(3.0 * mean_edge_at(mesh, *v)));
             // Eyelid regions end inside the lid part (a disc of LID_RADIUS ES0 about the pupil),
             // so the weight is zero where the lid meets the skin around it: no tear.
             let radius = match n {
@@ -406,16 +446,17 @@ impl FaceRig {
                 20 | 22 => lid_radius(map, mesh, centre, fp(3, 6), &fapu).unwrap_or(radius),
                 _ => radius,
             };
-            // Brows pull the upper lid with them, less and less towards the lid's edge: nothing
-            // moves at the height of the pupil, where the upper lid meets the lower one.
+            // Brows pull the upper lid with them, and cheeks push the lower lid, less and less
+            // towards the lid's edge: nothing moves at the height of the pupil, where the upper
+            // lid meets the lower one (no seam out from the eye's corners).
             let pupil_y = match n {
-                31 | 33 | 35 => map.position(mesh, fp(3, 5)).ok().map(|p| p[1]),
-                32 | 34 | 36 => map.position(mesh, fp(3, 6)).ok().map(|p| p[1]),
+                31 | 33 | 35 | 39 | 41 => map.position(mesh, fp(3, 5)).ok().map(|p| p[1]),
+                32 | 34 | 36 | 40 | 42 => map.position(mesh, fp(3, 6)).ok().map(|p| p[1]),
                 _ => None,
             };
             let lid_taper = |x: &[f32; 3]| match pupil_y {
-                Some(py) if x[1] < centre[1] => {
-                    let t = ((x[1] - py) / (centre[1] - py).max(1e-6)).clamp(0.0, 1.0);
+                Some(py) if (x[1] - centre[1]) * (py - centre[1]) > 0.0 => {
+                    let t = ((x[1] - py) / (centre[1] - py)).clamp(0.0, 1.0);
                     t * t * (3.0 - 2.0 * t)
                 }
                 _ => 1.0,
@@ -520,11 +561,13 @@ impl FaceRig {
                 }
             }
         };
+        let limits = teeth_limits(&mesh.positions, &parts, map, &columns);
         Ok(FaceRig {
             rest: mesh.positions.clone(),
             triangles: mesh.triangles.clone(),
             parts,
             columns,
+            limits,
             eyes,
             head_pivot,
         })
@@ -582,7 +625,7 @@ impl FaceRig {
     pub fn frame_transforms(&self, frame: &FapFrame) -> FrameTransforms {
         let mut displacement = [[0.0f32; 3]; FAP_COUNT];
         for c in &self.columns {
-            let v = frame.values[c.fap];
+            let v = self.limited(c.fap, frame.values[c.fap]);
             if v != 0.0 && frame.mask.contains_index(c.fap) {
                 displacement[c.fap] = c.step.map(|s| s * v);
             }
@@ -597,6 +640,12 @@ impl FaceRig {
         FrameTransforms { displacement, eyes, head: (head, self.head_pivot) }
     }
 
+    /// `value` of FAP index `fap` within what this face allows (lips stop at the teeth).
+    fn limited(&self, fap: usize, value: f32) -> f32 {
+        let (lo, hi) = self.limits[fap];
+        value.clamp(lo, hi)
+    }
+
     /// Number of (vertex, FAP) influences in the table.
     pub fn influence_count(&self) -> usize {
         self.columns.iter().map(|c| c.vertices.len()).sum()
@@ -608,7 +657,7 @@ impl FaceRig {
         out.extend_from_slice(&self.rest);
         let values: &[f32; FAP_COUNT] = &frame.values;
         for c in &self.columns {
-            let v = values[c.fap];
+            let v = self.limited(c.fap, values[c.fap]);
             if v == 0.0 || !frame.mask.contains_index(c.fap) {
                 continue;
             }
@@ -714,10 +763,41 @@ fn rotation(roll: f32, yaw: f32, pitch: f32) -> [[f32; 3]; 3] {
     mul(rz, mul(ry, rx))
 }
 
+/// The mean length of the edges at vertex `v`.
+fn mean_edge_at(mesh: &ObjMesh, v: u32) -> f32 {
+    let (mut sum, mut n) = (0.0f32, 0.0f32);
+    for t in &mesh.triangles {
+        if let Some(k) = t.iter().position(|x| *x == v) {
+            for other in [t[(k + 1) % 3], t[(k + 2) % 3]] {
+                if let (Some(a), Some(b)) = (mesh.positions.get(v as usize), mesh.positions.get(other as usize)) {
+                    sum += dist(*a, *b);
+                    n += 1.0;
+                }
+            }
+        }
+    }
+    if n > 0.0 { sum / n } else { 0.0 }
+}
+
 /// open_jaw's weights: 0 at the lip line rising to 1 at the chin (smoothstep), on the jaw, the
 /// lower lip, the lower teeth (1) and the tongue (0.5).
 fn jaw_weights(mesh: &ObjMesh, map: &FeaturePointMap, parts: &[Part]) -> Result<Vec<(u32, f32)>, FaceError> {
     let line = LipLine::new(mesh, map)?;
+    // Towards the ears (where the jaw part ends) the weight fades out over 0.4 MW0, so the
+    // jaw's back edge does not tear from the skin behind it.
+    let fapu = map.measure_fapu(mesh)?;
+    let ear_z = [fp(10, 1), fp(10, 2)]
+        .iter()
+        .filter_map(|id| map.position(mesh, *id).ok())
+        .map(|e| e[2])
+        .fold(f32::NEG_INFINITY, f32::max);
+    let back_fade = |z: f32| {
+        if !ear_z.is_finite() {
+            return 1.0;
+        }
+        let t = ((z - ear_z) / (0.4 * fapu.mw0)).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
     let chin_point = map.position(mesh, fp(2, 1))?;
     let chin = chin_point[1];
     let span = (line.y_at(chin_point[0]) - chin).max(1e-6);
@@ -731,7 +811,7 @@ fn jaw_weights(mesh: &ObjMesh, map: &FeaturePointMap, parts: &[Part]) -> Result<
                 Part::Jaw | Part::LowerLip => {
                     let x = mesh.positions[v];
                     let s = ((line.y_at(x[0]) - x[1]) / span).clamp(0.0, 1.0);
-                    s * s * (3.0 - 2.0 * s)
+                    s * s * (3.0 - 2.0 * s) * back_fade(x[2])
                 }
                 _ => 0.0,
             };
@@ -746,12 +826,25 @@ mod tests {
     use crate::face::obj::parse_obj;
     use std::path::Path;
 
-    fn rig() -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-        let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?).ok()?;
-        let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?).ok()?;
+    fn load(folder: &str, stem: &str) -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
+        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).ok()?).ok()?;
+        let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).ok()?).ok()?;
         let rig = FaceRig::new(&mesh, &map).unwrap();
         Some((mesh, map, rig))
+    }
+
+    fn rig() -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
+        load("makehuman", "makehuman_head")
+    }
+
+    /// Both bundled faces: the MakeHuman head (a mesh made compliant by its map) and the
+    /// built-in head (made by `face::generator`).
+    fn rigs() -> Vec<(&'static str, ObjMesh, FeaturePointMap, FaceRig)> {
+        [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")]
+            .into_iter()
+            .filter_map(|(folder, stem)| load(folder, stem).map(|(m, f, r)| (stem, m, f, r)))
+            .collect()
     }
 
     #[test]
@@ -800,32 +893,33 @@ mod tests {
 
     #[test]
     fn no_lip_vertex_near_the_lip_line_is_cut_off_from_its_own_lip() {
-        let Some((mesh, _, rig)) = rig() else { return };
-        let mut neighbours = vec![Vec::new(); mesh.positions.len()];
-        for t in &mesh.triangles {
-            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                neighbours[a as usize].push(b as usize);
-                neighbours[b as usize].push(a as usize);
+        for (name, mesh, _, rig) in rigs() {
+            let mut neighbours = vec![Vec::new(); mesh.positions.len()];
+            for t in &mesh.triangles {
+                for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                    neighbours[a as usize].push(b as usize);
+                    neighbours[b as usize].push(a as usize);
+                }
             }
+            let mut lip = 0;
+            for (v, part) in rig.parts.iter().enumerate() {
+                let other = match part {
+                    Part::UpperLip => Part::LowerLip,
+                    Part::LowerLip => Part::UpperLip,
+                    _ => continue,
+                };
+                lip += 1;
+                let same = neighbours[v].iter().filter(|n| rig.parts[**n] == *part).count();
+                let across = neighbours[v].iter().filter(|n| rig.parts[**n] == other).count();
+                // Such a vertex stays with one lip while its neighbours go with the other: a spike
+                // when the mouth opens (vertex 523 of this head was one, before the seam settled).
+                assert!(
+                    across <= same,
+                    "{name}: vertex {v} ({part:?}) has {across} neighbours on the other lip, {same} on its own"
+                );
+            }
+            assert!(lip > 100, "{name}: {lip} lip vertices");
         }
-        let mut lip = 0;
-        for (v, part) in rig.parts.iter().enumerate() {
-            let other = match part {
-                Part::UpperLip => Part::LowerLip,
-                Part::LowerLip => Part::UpperLip,
-                _ => continue,
-            };
-            lip += 1;
-            let same = neighbours[v].iter().filter(|n| rig.parts[**n] == *part).count();
-            let across = neighbours[v].iter().filter(|n| rig.parts[**n] == other).count();
-            // Such a vertex stays with one lip while its neighbours go with the other: a spike
-            // when the mouth opens (vertex 523 of this head was one, before the seam settled).
-            assert!(
-                across <= same,
-                "vertex {v} ({part:?}) has {across} neighbours on the other lip, {same} on its own"
-            );
-        }
-        assert!(lip > 100, "{lip} lip vertices");
     }
 
     fn frame(faps: &[(u8, f32)]) -> FapFrame {
@@ -845,58 +939,165 @@ mod tests {
 
     #[test]
     fn the_neutral_frame_leaves_the_mesh_at_rest() {
-        let Some((_, _, rig)) = rig() else { return };
-        let mut out = Vec::new();
-        rig.deform(&FapFrame::NEUTRAL, &mut out);
-        assert_eq!(out, rig.rest());
-        assert!(rig.influence_count() > 1000);
+        for (_, _, _, rig) in rigs() {
+            let mut out = Vec::new();
+            rig.deform(&FapFrame::NEUTRAL, &mut out);
+            assert_eq!(out, rig.rest());
+            assert!(rig.influence_count() > 1000);
+        }
     }
 
     #[test]
     fn opening_the_jaw_lowers_the_chin_by_its_fapu_and_leaves_the_upper_lip() {
-        let Some((mesh, map, rig)) = rig() else { return };
-        let fapu = map.measure_fapu(&mesh).unwrap();
-        let f = frame(&[(3, 512.0)]);
-        let chin = moved(&rig, &map, &f, "2.1");
-        assert!((chin[1] + 0.5 * fapu.mns0).abs() < 1e-4, "{chin:?}");
-        assert_eq!(moved(&rig, &map, &f, "2.2"), [0.0; 3], "the upper lip stays");
-        assert!(moved(&rig, &map, &f, "2.3")[1] < 0.0, "the lower lip goes with the jaw");
+        for (_name, mesh, map, rig) in rigs() {
+            let fapu = map.measure_fapu(&mesh).unwrap();
+            let f = frame(&[(3, 512.0)]);
+            let chin = moved(&rig, &map, &f, "2.1");
+            assert!((chin[1] + 0.5 * fapu.mns0).abs() < 1e-4, "{chin:?}");
+            assert_eq!(moved(&rig, &map, &f, "2.2"), [0.0; 3], "the upper lip stays");
+            assert!(moved(&rig, &map, &f, "2.3")[1] < 0.0, "the lower lip goes with the jaw");
+        }
     }
 
     #[test]
     fn closing_an_eyelid_moves_the_lid_not_the_brow() {
-        let Some((mesh, map, rig)) = rig() else { return };
-        let fapu = map.measure_fapu(&mesh).unwrap();
-        let f = frame(&[(19, 1024.0)]);
-        let lid = moved(&rig, &map, &f, "3.1");
-        assert!((lid[1] + fapu.irisd0).abs() < 1e-4, "{lid:?} vs {}", fapu.irisd0);
-        assert_eq!(moved(&rig, &map, &f, "4.3"), [0.0; 3]);
-        assert_eq!(moved(&rig, &map, &f, "3.2"), [0.0; 3], "the other eye stays open");
+        for (_name, mesh, map, rig) in rigs() {
+            let fapu = map.measure_fapu(&mesh).unwrap();
+            let f = frame(&[(19, 1024.0)]);
+            let lid = moved(&rig, &map, &f, "3.1");
+            assert!((lid[1] + fapu.irisd0).abs() < 1e-4, "{lid:?} vs {}", fapu.irisd0);
+            assert_eq!(moved(&rig, &map, &f, "4.3"), [0.0; 3]);
+            assert_eq!(moved(&rig, &map, &f, "3.2"), [0.0; 3], "the other eye stays open");
+        }
     }
 
     #[test]
     fn a_smile_raises_the_lip_corners_and_eyes_turn_about_their_centres() {
-        let Some((_, map, rig)) = rig() else { return };
-        let smile = moved(&rig, &map, &frame(&[(12, 200.0), (59, 200.0)]), "8.3");
-        assert!(smile[1] > 0.0);
-        let look = frame(&[(23, 20_000.0)]); // 0.2 rad to the left
-        let pupil = moved(&rig, &map, &look, "3.5");
-        assert!(pupil[0] > 0.0, "{pupil:?}");
-        let mut out = Vec::new();
-        rig.deform(&look, &mut out);
-        let e = &rig.eyes[0];
-        for &v in e.vertices.iter().take(50) {
-            let (a, b) = (dist(rig.rest()[v as usize], e.centre), dist(out[v as usize], e.centre));
-            assert!((a - b).abs() < 1e-5, "rotation keeps the radius");
+        for (_name, _, map, rig) in rigs() {
+            let smile = moved(&rig, &map, &frame(&[(12, 200.0), (59, 200.0)]), "8.3");
+            assert!(smile[1] > 0.0);
+            let look = frame(&[(23, 20_000.0)]); // 0.2 rad to the left
+            let pupil = moved(&rig, &map, &look, "3.5");
+            assert!(pupil[0] > 0.0, "{pupil:?}");
+            let mut out = Vec::new();
+            rig.deform(&look, &mut out);
+            let e = &rig.eyes[0];
+            for &v in e.vertices.iter().take(50) {
+                let (a, b) = (dist(rig.rest()[v as usize], e.centre), dist(out[v as usize], e.centre));
+                assert!((a - b).abs() < 1e-5, "rotation keeps the radius");
+            }
+        }
+    }
+
+    #[test]
+    fn at_the_extremes_of_every_fap_the_skin_does_not_tear_and_the_lips_stay_before_the_teeth() {
+        for (name, mesh, map, rig) in rigs() {
+            let skin = |v: u32| {
+                !matches!(rig.parts[v as usize], Part::Eye(_) | Part::UpperTeeth | Part::LowerTeeth | Part::Tongue)
+            };
+            // The mouth and the eyes open between these parts: that is not a tear.
+            let across_opening = |a: Part, b: Part| {
+                let lower_side = |p: Part| matches!(p, Part::LowerLip | Part::Jaw);
+                let lids = |a: Part, b: Part| matches!((a, b), (Part::UpperLid(s), Part::LowerLid(t)) if s == t);
+                (a == Part::UpperLip && lower_side(b))
+                    || (b == Part::UpperLip && lower_side(a))
+                    || lids(a, b)
+                    || lids(b, a)
+            };
+            let mut edges: Vec<(u32, u32)> = mesh
+                .triangles
+                .iter()
+                .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+                .filter(|(a, b)| {
+                    skin(*a) && skin(*b) && !across_opening(rig.parts[*a as usize], rig.parts[*b as usize])
+                })
+                .map(|(a, b)| (a.min(b), a.max(b)))
+                .collect();
+            edges.sort_unstable();
+            edges.dedup();
+            let mut neighbours = vec![Vec::new(); mesh.positions.len()];
+            for &(a, b) in &edges {
+                neighbours[a as usize].push(b as usize);
+                neighbours[b as usize].push(a as usize);
+            }
+            let rest = rig.rest().to_vec();
+            let at = |id: &str| map.points[&id.parse::<FeaturePointId>().unwrap()] as usize;
+            // The front of each row of teeth (maps need not name 9.10/9.11).
+            let front = |part: Part| {
+                (0..rest.len()).filter(|v| rig.parts[*v] == part).max_by(|a, b| rest[*a][2].total_cmp(&rest[*b][2]))
+            };
+            let (Some(upper_teeth), Some(lower_teeth)) = (front(Part::UpperTeeth), front(Part::LowerTeeth)) else {
+                panic!("{name}: no teeth")
+            };
+            let (upper_lip, lower_lip) = (at("2.2"), at("2.3"));
+            let mut out = Vec::new();
+            let mut worst = (0.0f32, 0u8);
+            for fap in FapId::all().filter(|f| !f.is_high_level()) {
+                let info = fap.info();
+                let values: &[f32] = match info.directionality {
+                    crate::mpeg4::fap::Directionality::Bidirectional => &[1.0, -1.0],
+                    _ => &[1.0],
+                };
+                for sign in values {
+                    let mut f = FapFrame::NEUTRAL;
+                    f.set(fap, sign * info.max_magnitude);
+                    rig.deform(&f, &mut out);
+                    // A spike or a tear: a vertex whose movement is far from the mean of its
+                    // neighbours' (a smooth falloff keeps them close).
+                    let turned = (48..=50).contains(&info.number);
+                    let moved = |v: usize| sub(out[v], rest[v]);
+                    let len = |d: [f32; 3]| dist(d, [0.0; 3]);
+                    let full = (0..rest.len()).map(|v| len(moved(v))).fold(0.0f32, f32::max);
+                    if full < 1e-6 || turned {
+                        continue;
+                    }
+                    for (v, ns) in neighbours.iter().enumerate() {
+                        if ns.is_empty() {
+                            continue;
+                        }
+                        let mut mean = [0.0f32; 3];
+                        for n in ns {
+                            let d = moved(*n);
+                            for k in 0..3 {
+                                mean[k] += d[k] / ns.len() as f32;
+                            }
+                        }
+                        let off = len(sub(moved(v), mean)) / full;
+                        if off > worst.0 {
+                            worst = (off, info.number);
+                        }
+                    }
+                    // Seen from the front, the inner lips stay in front of the teeth (head
+                    // turns, 48-50, move everything rigidly).
+                    let turned = (48..=50).contains(&info.number);
+                    assert!(
+                        turned || (out[upper_lip][2] > out[upper_teeth][2] && out[lower_lip][2] > out[lower_teeth][2]),
+                        "{name}: FAP {} at {}: the lips pass through the teeth",
+                        info.number,
+                        sign * info.max_magnitude
+                    );
+                }
+            }
+            eprintln!(
+                "{name}: worst vertex off its neighbours by {:.2} of the FAP's movement (FAP {})",
+                worst.0, worst.1
+            );
+            assert!(
+                worst.0 < 0.5,
+                "{name}: FAP {} makes a spike ({:.2} of its movement off the neighbours)",
+                worst.1,
+                worst.0
+            );
         }
     }
 
     #[test]
     fn deformed_normals_stay_unit_length() {
-        let Some((_, _, rig)) = rig() else { return };
-        let mut out = Vec::new();
-        rig.deform(&frame(&[(3, 800.0), (48, 5000.0)]), &mut out);
-        let n = rig.normals(&out);
-        assert!(n.iter().all(|v| ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-4));
+        for (_, _, _, rig) in rigs() {
+            let mut out = Vec::new();
+            rig.deform(&frame(&[(3, 800.0), (48, 5000.0)]), &mut out);
+            let n = rig.normals(&out);
+            assert!(n.iter().all(|v| ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-4));
+        }
     }
 }

@@ -5,6 +5,7 @@
 
 pub mod deform;
 pub mod feature_map;
+pub mod generator;
 pub mod gltf;
 pub mod obj;
 

@@ -1,7 +1,7 @@
 //! A face ready to draw: per-vertex colours from the rig's parts (skin, lips, teeth, tongue,
 //! sclera with an iris and pupil around the pupil feature point, sized from IRISD0 as the
-//! standard defines: the iris spans the neutral lid gap, the pupil a third of it) and a camera
-//! that frames the face from its feature points.
+//! standard defines: the iris spans the neutral lid gap, the pupil a third of it; groups named
+//! for brows in hair colour, a group named for the mouth as its dark inside) and a camera that frames the face from its feature points.
 
 use super::face_renderer::{Camera, FaceRenderer};
 use super::gpu::{GpuContext, RenderError};
@@ -37,13 +37,36 @@ impl FaceView {
         let centre = [0.5 * (corner_l[0] + corner_r[0]), 0.5 * (top[1] + bottom[1]), 0.5 * (top[2] + bottom[2])];
         let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.1);
         let inner_z = map.position(mesh, fp(2, 2))?[2] - 0.25 * fapu.mns0;
+        // A group named for the mouth (its cavity) says exactly what is inside the mouth; without
+        // one, the inside is the skin behind the lips' front within their outline.
+        let mouth_vertices: Option<std::collections::HashSet<usize>> = {
+            let groups: Vec<&str> = mesh
+                .groups
+                .iter()
+                .map(|g| g.name.as_str())
+                .filter(|n| n.to_ascii_lowercase().contains("mouth"))
+                .collect();
+            (!groups.is_empty())
+                .then(|| groups.iter().flat_map(|g| mesh.group_vertices(g)).map(|v| v as usize).collect())
+        };
+        let skin = [0.62, 0.38, 0.28, 0.0];
+        // Groups named for brows (hair strips lying on the skin) are drawn in hair colour.
+        let brow = [0.10, 0.065, 0.045, 0.0];
+        let brow_vertices: std::collections::HashSet<usize> = mesh
+            .groups
+            .iter()
+            .filter(|g| g.name.to_ascii_lowercase().contains("brow"))
+            .flat_map(|g| mesh.group_vertices(&g.name))
+            .map(|v| v as usize)
+            .collect();
         let in_lips =
             |p: &[f32; 3]| ((p[0] - centre[0]) / half_w).powi(2) + ((p[1] - centre[1]) / half_h).powi(2) <= 1.0;
         let colours = rig
             .parts
             .iter()
             .zip(&mesh.positions)
-            .map(|(part, p)| match part {
+            .enumerate()
+            .map(|(v, (part, p))| match part {
                 Part::Eye(side) => {
                     let c = pupils[usize::from(*side == crate::face::Side::Right)];
                     let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
@@ -57,11 +80,14 @@ impl FaceView {
                 }
                 Part::UpperTeeth | Part::LowerTeeth => [0.78, 0.74, 0.62, 0.8],
                 Part::Tongue => [0.45, 0.10, 0.10, 0.6],
-                Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin if p[2] < inner_z && in_lips(p) => {
+                Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin
+                    if mouth_vertices.as_ref().map_or(p[2] < inner_z && in_lips(p), |m| m.contains(&v)) =>
+                {
                     [0.09, 0.02, 0.02, 0.2]
                 }
                 Part::UpperLip | Part::LowerLip if in_lips(p) => [0.50, 0.22, 0.19, 0.35],
-                _ => [0.62, 0.38, 0.28, 0.0],
+                _ if brow_vertices.contains(&v) => brow,
+                _ => skin,
             })
             .collect();
         let chin = map.position(mesh, fp(2, 1))?;
@@ -156,7 +182,12 @@ mod tests {
     use crate::face::parse_obj;
     use crate::mpeg4::FapId;
 
-    fn setup() -> Option<(GpuContext, FaceView, ObjMesh, FeaturePointMap)> {
+    /// The GPU and both bundled faces (the MakeHuman head and the built-in head), each ready to
+    /// draw; `None` without an adapter outside CI.
+    /// A bundled face by name, drawable, with its mesh and map.
+    type TestFace = (&'static str, FaceView, ObjMesh, FeaturePointMap);
+
+    fn setup() -> Option<(GpuContext, Vec<TestFace>)> {
         let gpu = match GpuContext::new_headless() {
             Ok(g) => g,
             Err(e) => {
@@ -164,11 +195,17 @@ mod tests {
                 return None;
             }
         };
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-        let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?).ok()?;
-        let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?).ok()?;
-        let view = FaceView::new(&mesh, &map).unwrap();
-        Some((gpu, view, mesh, map))
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces");
+        let mut faces = Vec::new();
+        for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
+            let dir = root.join(folder);
+            let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).ok()?).ok()?;
+            let map =
+                FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).ok()?).ok()?;
+            let view = FaceView::new(&mesh, &map).unwrap();
+            faces.push((stem, view, mesh, map));
+        }
+        Some((gpu, faces))
     }
 
     fn luma(img: &image::RgbaImage, x: f32, y: f32, r: i32) -> f32 {
@@ -186,43 +223,45 @@ mod tests {
 
     #[test]
     fn a_blink_covers_the_pupil_and_an_open_jaw_darkens_the_mouth() {
-        let Some((gpu, view, mesh, map)) = setup() else { return };
-        let mut renderer = FaceRenderer::new(&gpu, 256, 256);
-        let neutral = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
-        let mut blink = FapFrame::NEUTRAL;
-        blink.set(FapId::new(19).unwrap(), 1024.0);
-        blink.set(FapId::new(20).unwrap(), 1024.0);
-        let closed = view.render(&gpu, &mut renderer, &blink).unwrap();
-        let pupil = map.position(&mesh, fp(3, 5)).unwrap();
-        let (px, py) = view.camera.project(pupil, 256, 256);
-        let (open_l, closed_l) = (luma(&neutral, px, py, 1), luma(&closed, px, py, 1));
-        assert!(open_l < 110.0, "the open iris and pupil are dark: {open_l}");
-        assert!(closed_l > open_l + 50.0, "the closed lid is skin: {open_l} -> {closed_l}");
+        let Some((gpu, faces)) = setup() else { return };
+        for (name, view, mesh, map) in faces {
+            let mut renderer = FaceRenderer::new(&gpu, 256, 256);
+            let neutral = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
+            let mut blink = FapFrame::NEUTRAL;
+            blink.set(FapId::new(19).unwrap(), 1024.0);
+            blink.set(FapId::new(20).unwrap(), 1024.0);
+            let closed = view.render(&gpu, &mut renderer, &blink).unwrap();
+            let pupil = map.position(&mesh, fp(3, 5)).unwrap();
+            let (px, py) = view.camera.project(pupil, 256, 256);
+            let (open_l, closed_l) = (luma(&neutral, px, py, 1), luma(&closed, px, py, 1));
+            assert!(open_l < 110.0, "{name}: the open iris and pupil are dark: {open_l}");
+            assert!(closed_l > open_l + 50.0, "{name}: the closed lid is skin: {open_l} -> {closed_l}");
 
-        let mut jaw = FapFrame::NEUTRAL;
-        jaw.set(FapId::new(3).unwrap(), 900.0);
-        jaw.set(FapId::new(5).unwrap(), -500.0);
-        jaw.set(FapId::new(52).unwrap(), -500.0);
-        let open = view.render(&gpu, &mut renderer, &jaw).unwrap();
-        // In the mouth's box (between the outer lip corners, from the top of the upper lip to the
-        // chin boss) dark pixels appear as the inside of the mouth shows.
-        let (l, r) = (map.position(&mesh, fp(8, 3)).unwrap(), map.position(&mesh, fp(8, 4)).unwrap());
-        let (top, low) = (map.position(&mesh, fp(8, 1)).unwrap(), map.position(&mesh, fp(2, 10)).unwrap());
-        let (x0, y0) = view.camera.project([r[0], top[1], top[2]], 256, 256);
-        let (x1, y1) = view.camera.project([l[0], low[1], top[2]], 256, 256);
-        let mean = |img: &image::RgbaImage| {
-            let (mut sum, mut n) = (0.0, 0.0);
-            for y in y0.min(y1) as u32..=y0.max(y1) as u32 {
-                for x in x0.min(x1) as u32..=x0.max(x1) as u32 {
-                    let px = img.get_pixel(x, y);
-                    let l = 0.3 * px[0] as f32 + 0.59 * px[1] as f32 + 0.11 * px[2] as f32;
-                    sum += if l < 70.0 { 1.0 } else { 0.0 };
-                    n += 1.0;
+            let mut jaw = FapFrame::NEUTRAL;
+            jaw.set(FapId::new(3).unwrap(), 900.0);
+            jaw.set(FapId::new(5).unwrap(), -500.0);
+            jaw.set(FapId::new(52).unwrap(), -500.0);
+            let open = view.render(&gpu, &mut renderer, &jaw).unwrap();
+            // In the mouth's box (between the outer lip corners, from the top of the upper lip to the
+            // chin boss) dark pixels appear as the inside of the mouth shows.
+            let (l, r) = (map.position(&mesh, fp(8, 3)).unwrap(), map.position(&mesh, fp(8, 4)).unwrap());
+            let (top, low) = (map.position(&mesh, fp(8, 1)).unwrap(), map.position(&mesh, fp(2, 10)).unwrap());
+            let (x0, y0) = view.camera.project([r[0], top[1], top[2]], 256, 256);
+            let (x1, y1) = view.camera.project([l[0], low[1], top[2]], 256, 256);
+            let mean = |img: &image::RgbaImage| {
+                let (mut sum, mut n) = (0.0, 0.0);
+                for y in y0.min(y1) as u32..=y0.max(y1) as u32 {
+                    for x in x0.min(x1) as u32..=x0.max(x1) as u32 {
+                        let px = img.get_pixel(x, y);
+                        let l = 0.3 * px[0] as f32 + 0.59 * px[1] as f32 + 0.11 * px[2] as f32;
+                        sum += if l < 70.0 { 1.0 } else { 0.0 };
+                        n += 1.0;
+                    }
                 }
-            }
-            sum / n
-        };
-        let (shut, gaping) = (mean(&neutral), mean(&open));
-        assert!(gaping > shut + 0.01, "dark share of the mouth box: {shut} -> {gaping}");
+                sum / n
+            };
+            let (shut, gaping) = (mean(&neutral), mean(&open));
+            assert!(gaping > shut + 0.01, "{name}: dark share of the mouth box: {shut} -> {gaping}");
+        }
     }
 }
