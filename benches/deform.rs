@@ -1,7 +1,9 @@
 //! CPU deformation speed (criterion): the bundled MakeHuman head (5,704 vertices) made compliant
 //! from its feature-point map, deformed by a frame with jaw, lips, lids, brows, eyes and head all
 //! active; then the same head subdivided once and twice (about 23k and 90k vertices) to show how
-//! the cost grows with vertices x influences. Throughput is reported in frames.
+//! the cost grows with vertices x influences; then the built-in head at both densities (about
+//! 12.6k and 102k vertices), on the CPU and on the GPU (lavapipe here). Throughput is reported
+//! in frames.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -68,20 +70,40 @@ fn bench(c: &mut Criterion) {
         });
     }
     eprintln!("head: {} vertices, {} influences", mesh.positions.len(), rig.influence_count());
-    match dynafex::render::GpuContext::new_headless() {
-        Ok(gpu) => {
-            let deformer = dynafex::render::GpuDeformer::new(&gpu, &rig);
-            group.bench_function(
-                format!("gpu_{}", gpu.adapter_name.split_whitespace().next().unwrap_or("adapter")),
-                |b| {
-                    b.iter(|| {
-                        deformer.deform(&gpu, &rig, black_box(&frame));
-                        gpu.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-                    })
-                },
-            );
-        }
-        Err(e) => eprintln!("no GPU benchmark: {e}"),
+    let gpu = dynafex::render::GpuContext::new_headless().map_err(|e| eprintln!("no GPU benchmark: {e}")).ok();
+    let gpu_bench =
+        |group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, name: &str, rig: &FaceRig| {
+            let Some(gpu) = &gpu else { return };
+            let deformer = dynafex::render::GpuDeformer::new(gpu, rig);
+            let adapter = gpu.adapter_name.split_whitespace().next().unwrap_or("adapter").to_string();
+            group.bench_function(format!("gpu_{adapter}_{name}"), |b| {
+                b.iter(|| {
+                    deformer.deform(gpu, rig, black_box(&frame));
+                    gpu.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+                })
+            });
+        };
+    gpu_bench(&mut group, "makehuman", &rig);
+    // The built-in head, both densities.
+    let builtin = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/dynafex");
+    for stem in ["dynafex_head", "dynafex_head_100k"] {
+        let (Ok(obj), Ok(map)) = (
+            std::fs::read_to_string(builtin.join(format!("{stem}.obj"))),
+            std::fs::read_to_string(builtin.join(format!("{stem}.fp.json"))),
+        ) else {
+            continue;
+        };
+        let mesh = parse_obj(&obj).unwrap();
+        let head = FaceRig::new(&mesh, &FeaturePointMap::parse(&map).unwrap()).unwrap();
+        eprintln!("{stem}: {} vertices, {} influences", mesh.positions.len(), head.influence_count());
+        let name = format!("{stem}_{}_vertices", mesh.positions.len());
+        group.bench_function(format!("cpu_{name}"), |b| {
+            b.iter(|| {
+                head.deform(black_box(&frame), &mut out);
+                black_box(&out);
+            })
+        });
+        gpu_bench(&mut group, &name, &head);
     }
     group.finish();
 }

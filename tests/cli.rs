@@ -392,3 +392,27 @@ fn the_editor_without_a_display_says_so_and_exits_1() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("no display"), "{}", stderr(&o));
 }
+
+#[test]
+fn make_head_writes_the_built_in_head_as_committed_and_refuses_an_unknown_density() {
+    let dir = scratch("make-head");
+    let o = dynafex(&["make-head", "-o", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("84 feature points"));
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/dynafex");
+    for file in ["dynafex_head.obj", "dynafex_head.fp.json"] {
+        let made = std::fs::read_to_string(dir.join(file)).unwrap();
+        assert_eq!(made, std::fs::read_to_string(committed.join(file)).unwrap(), "{file} differs from assets/");
+    }
+    let o = dynafex(&[
+        "face-info",
+        dir.join("dynafex_head.obj").to_str().unwrap(),
+        "--map",
+        dir.join("dynafex_head.fp.json").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = dynafex(&["make-head", "--density", "huge", "-o", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--density huge"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

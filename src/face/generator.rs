@@ -205,11 +205,12 @@ fn skin_sdf(p: V3, shape: Shape) -> f32 {
     // Lid shells over the eyes, the sockets inside them and the almond openings in front.
     let e = [EYE[0], EYE[1], EYE[2]];
     d = smin(d, sphere(q, e, shape.lid_r_mm), 8.0);
-    d = d.max(-sphere(q, e, SOCKET_R));
+    d = smax(d, -sphere(q, e, SOCKET_R), 1.0);
     let u = ax - e[0];
     let opening = (y - aperture_centre_y(u)).abs() - aperture_half_height(u);
     let opening = opening.max(u.abs() - APERTURE_HALF_W).max(e[2] - z);
-    d = d.max(-opening);
+    // Rounded margins: a sharp edge would come out of the cells as a staircase.
+    d = smax(d, -opening, 1.2);
     // The mouth: a cavity behind the lips and the slit between them.
     d = smax(d, -ellipsoid(q, CAVITY_C, CAVITY_R), 3.0);
     d = d.max(-slit_sdf(p, shape.slit_half_mm));
