@@ -241,11 +241,12 @@ fn project_to_skin(p: V3, shape: Shape) -> V3 {
 }
 
 /// Brow centre line of the left brow at `s` in 0..1 (inner corner to outer corner): x and y in
-/// millimetres, through the inner corner (15, 14), the top (31, 19) and the outer corner (48, 14).
+/// millimetres, through the inner corner (15, 17), the top (31, 22) and the outer corner (48, 17),
+/// clear of the upper lid (the skin within 0.3 ES0 of the pupil), which blinks move.
 fn brow_line(s: f32) -> (f32, f32) {
     let x = 15.0 + 33.0 * s;
     let t = (x - 31.0) / if x < 31.0 { 16.0 } else { 17.0 };
-    (x, 19.0 - 5.0 * t * t)
+    (x, 22.0 - 5.0 * t * t)
 }
 
 /// A brow: a strip of hair lying 0.6 mm over the skin along [`brow_line`], thickest at the inner
@@ -352,6 +353,7 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
         }
     }
     // Quads: each grid edge with a sign change joins the four cells around it.
+    let mut quads: Vec<[u32; 4]> = Vec::new();
     for k in 1..cells[2] {
         for j in 1..cells[1] {
             for i in 1..cells[0] {
@@ -384,12 +386,15 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
                         }
                     }
                     mesh.triangles.extend(tris);
+                    quads.push(quad);
                 }
             }
         }
     }
-    // Pull the vertices onto the surface.
-    for p in &mut mesh.positions {
+    // Pull the vertices onto the surface, then even them out: each moves halfway to the mean
+    // of its neighbours and back onto the surface (the cells' staircase along sharp features,
+    // such as the lid margins, relaxes into smooth lines).
+    let project = |p: &mut V3| {
         for _ in 0..3 {
             let d = f(*p);
             let g = gradient(f, *p, 0.05 * h);
@@ -402,9 +407,45 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
                 p[m] -= step * g[m];
             }
         }
+    };
+    mesh.positions.iter_mut().for_each(project);
+    // Neighbours along the quads' sides (not their diagonals, which would break the mirror
+    // symmetry), each once.
+    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); mesh.positions.len()];
+    for q in &quads {
+        for k in 0..4 {
+            let (a, b) = (q[k], q[(k + 1) % 4]);
+            neighbours[a as usize].push(b);
+            neighbours[b as usize].push(a);
+        }
+    }
+    for ns in &mut neighbours {
+        ns.sort_unstable();
+        ns.dedup();
+    }
+    for _ in 0..RELAX_ROUNDS {
+        let before = mesh.positions.clone();
+        for (p, ns) in mesh.positions.iter_mut().zip(&neighbours) {
+            if ns.is_empty() {
+                continue;
+            }
+            let mut mean = [0.0f32; 3];
+            for n in ns {
+                for m in 0..3 {
+                    mean[m] += before[*n as usize][m] / ns.len() as f32;
+                }
+            }
+            for m in 0..3 {
+                p[m] += 0.5 * (mean[m] - p[m]);
+            }
+            project(p);
+        }
     }
     mesh
 }
+
+/// Rounds of relaxing the vertices over the surface after meshing.
+const RELAX_ROUNDS: usize = 3;
 
 /// A UV sphere (ellipsoid) about `c` with radii `r`, poles along +z/-z; vertex 0 is the front pole.
 fn uv_ellipsoid(c: V3, r: V3, rings: usize, segments: usize) -> Mesh {
