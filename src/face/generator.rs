@@ -441,6 +441,15 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
             project(p);
         }
     }
+    // Every triangle faces out of the solid, checked against the field's gradient where the
+    // triangle now lies (a quad's cell-average corners can misjudge a thin feature).
+    for t in &mut mesh.triangles {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+        let centroid = [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0);
+        if dot(cross(sub(b, a), sub(c, a)), gradient(f, centroid, 0.05 * h)) < 0.0 {
+            t.swap(1, 2);
+        }
+    }
     mesh
 }
 

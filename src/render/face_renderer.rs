@@ -161,6 +161,7 @@ struct MeshBuffers {
 /// left in [`FaceRenderer::image_view`] for the editor's viewport to show.
 pub struct FaceRenderer {
     pipeline: wgpu::RenderPipeline,
+    two_sided: wgpu::RenderPipeline,
     camera: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     targets: Targets,
@@ -180,41 +181,66 @@ impl FaceRenderer {
             source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/face.wgsl").into()),
         });
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        // One layout shared by both pipelines, so one bind group serves them.
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("face"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState { count: SAMPLES, ..Default::default() },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: COLOUR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
         });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("face"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let make_pipeline = |cull_mode: Option<wgpu::Face>| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("face"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState { cull_mode, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState { count: SAMPLES, ..Default::default() },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOUR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        // Closed, outward-facing parts skip their back faces (on a software rasteriser, half the
+        // triangle setup); the rest is drawn from both sides.
+        let pipeline = make_pipeline(Some(wgpu::Face::Back));
+        let two_sided = make_pipeline(None);
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),
             size: std::mem::size_of::<CameraUniform>() as u64,
@@ -223,11 +249,11 @@ impl FaceRenderer {
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("face"),
-            layout: &pipeline.get_bind_group_layout(0),
+            layout: &bind_group_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: camera.as_entire_binding() }],
         });
         let targets = Targets::new(device, width, height);
-        FaceRenderer { pipeline, camera, bind_group, targets, mesh: None }
+        FaceRenderer { pipeline, two_sided, camera, bind_group, targets, mesh: None }
     }
 
     /// The image size in pixels.
@@ -247,7 +273,9 @@ impl FaceRenderer {
         &self.targets.resolve_view
     }
 
-    /// Uploads one frame of plain data and records its draw into `encoder`.
+    /// Uploads one frame of plain data and records its draw into `encoder`. The first
+    /// `culled` triangles face outwards consistently and are drawn without their back faces; the
+    /// rest from both sides.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -256,6 +284,7 @@ impl FaceRenderer {
         encoder: &mut wgpu::CommandEncoder,
         camera: &Camera,
         triangles: &[[u32; 3]],
+        culled: usize,
         positions: &[[f32; 3]],
         normals: &[[f32; 3]],
         colours: &[[f32; 4]],
@@ -320,21 +349,30 @@ impl FaceRenderer {
             multiview_mask: None,
         });
         if let Some(mesh) = &self.mesh {
-            pass.set_pipeline(&self.pipeline);
+            let split = (culled.min(triangles.len()) * 3) as u32;
             pass.set_bind_group(0, &self.bind_group, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+            if split > 0 {
+                pass.set_pipeline(&self.pipeline);
+                pass.draw_indexed(0..split, 0, 0..1);
+            }
+            if split < mesh.index_count {
+                pass.set_pipeline(&self.two_sided);
+                pass.draw_indexed(split..mesh.index_count, 0, 0..1);
+            }
         }
     }
 
     /// Draws triangles with per-vertex positions, normals and colours (rgb + wetness) and reads
-    /// the image back.
+    /// the image back; `culled` as in [`FaceRenderer::encode`].
+    #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
         gpu: &GpuContext,
         camera: &Camera,
         triangles: &[[u32; 3]],
+        culled: usize,
         positions: &[[f32; 3]],
         normals: &[[f32; 3]],
         colours: &[[f32; 4]],
@@ -343,7 +381,7 @@ impl FaceRenderer {
         let (width, height) = self.size();
         let bytes_per_row = padded_row_bytes(width);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("face") });
-        self.encode(device, &gpu.queue, &mut encoder, camera, triangles, positions, normals, colours);
+        self.encode(device, &gpu.queue, &mut encoder, camera, triangles, culled, positions, normals, colours);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.targets.resolve,

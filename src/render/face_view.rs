@@ -12,7 +12,10 @@ use crate::mpeg4::{FapFrame, FeaturePointId};
 pub struct FaceView {
     /// The rig.
     pub rig: FaceRig,
+    /// Triangles, those that may be back-face culled first.
     triangles: Vec<[u32; 3]>,
+    /// How many of `triangles` face outwards consistently (see [`outward_first`]).
+    culled: usize,
     colours: Vec<[f32; 4]>,
     /// The camera framing the face.
     pub camera: Camera,
@@ -102,7 +105,8 @@ impl FaceView {
             fov_y,
             background: [0.05, 0.06, 0.08, 1.0],
         };
-        Ok(FaceView { rig, triangles: mesh.triangles.clone(), colours, camera })
+        let (triangles, culled) = outward_first(mesh);
+        Ok(FaceView { rig, triangles, culled, colours, camera })
     }
 
     /// A mesh without a feature-point map, drawn in skin colour with a camera on its bounding
@@ -130,7 +134,7 @@ impl FaceView {
             background: [0.05, 0.06, 0.08, 1.0],
         };
         let colours = vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()];
-        FaceView { rig, triangles: mesh.triangles.clone(), colours, camera }
+        FaceView { rig, triangles: mesh.triangles.clone(), culled: 0, colours, camera }
     }
 
     /// Deforms the face by `frame` (CPU) and records its draw seen by `camera` into `encoder`;
@@ -148,7 +152,17 @@ impl FaceView {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
         let normals = self.rig.normals(&positions);
-        renderer.encode(device, queue, encoder, camera, &self.triangles, &positions, &normals, &self.colours);
+        renderer.encode(
+            device,
+            queue,
+            encoder,
+            camera,
+            &self.triangles,
+            self.culled,
+            &positions,
+            &normals,
+            &self.colours,
+        );
     }
 
     /// Deforms the face by `frame` (CPU) and draws it with its framing camera.
@@ -172,8 +186,68 @@ impl FaceView {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
         let normals = self.rig.normals(&positions);
-        renderer.render(gpu, camera, &self.triangles, &positions, &normals, &self.colours)
+        renderer.render(gpu, camera, &self.triangles, self.culled, &positions, &normals, &self.colours)
     }
+}
+
+/// The mesh's triangles with those of its consistently outward-facing groups first, and how
+/// many those are. A group qualifies when nearly every edge two of its triangles share runs in
+/// opposite directions in them (one winding throughout) and its normals point, on average, away
+/// from the mesh's centre; anything else (a mouth cavity seen from inside, a mesh with mixed
+/// winding) is drawn from both sides.
+fn outward_first(mesh: &ObjMesh) -> (Vec<[u32; 3]>, usize) {
+    let n = mesh.positions.len().max(1) as f32;
+    let centre = mesh.positions.iter().fold([0.0f32; 3], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]);
+    let at = |v: u32| mesh.positions.get(v as usize).copied().unwrap_or([0.0; 3]);
+    let outward = |tris: &[[u32; 3]]| {
+        let mut directed: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
+        for t in tris {
+            for k in 0..3 {
+                *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+            }
+        }
+        let (mut shared, mut same_way) = (0usize, 0usize);
+        for (&(a, b), &count) in &directed {
+            if a < b {
+                let back = directed.get(&(b, a)).copied().unwrap_or(0);
+                if count + back >= 2 {
+                    shared += 1;
+                    if count >= 2 || back >= 2 {
+                        same_way += 1;
+                    }
+                }
+            }
+        }
+        let facing: f32 = tris
+            .iter()
+            .map(|t| {
+                let (a, b, c) = (at(t[0]), at(t[1]), at(t[2]));
+                let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+                let normal =
+                    [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+                let away = [
+                    (a[0] + b[0] + c[0]) / 3.0 - centre[0],
+                    (a[1] + b[1] + c[1]) / 3.0 - centre[1],
+                    (a[2] + b[2] + c[2]) / 3.0 - centre[2],
+                ];
+                normal[0] * away[0] + normal[1] * away[1] + normal[2] * away[2]
+            })
+            .sum();
+        shared > 0 && same_way * 200 <= shared && facing > 0.0
+    };
+    let (mut first, mut rest) = (Vec::new(), Vec::new());
+    for g in &mesh.groups {
+        let tris = &mesh.triangles[g.triangles.clone()];
+        if outward(tris) { first.extend_from_slice(tris) } else { rest.extend_from_slice(tris) }
+    }
+    if first.len() + rest.len() != mesh.triangles.len() {
+        // Groups that do not cover the mesh: all of it from both sides.
+        return (mesh.triangles.clone(), 0);
+    }
+    let culled = first.len();
+    first.extend(rest);
+    (first, culled)
 }
 
 #[cfg(test)]
