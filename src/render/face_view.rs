@@ -191,7 +191,7 @@ impl FaceView {
 }
 
 /// The mesh's triangles with those of its consistently outward-facing groups first, and how
-/// many those are. A group qualifies when nearly every edge two of its triangles share runs in
+/// many those are. A group qualifies when nearly every edge (98%) two of its triangles share runs in
 /// opposite directions in them (one winding throughout) and its normals point, on average, away
 /// from the mesh's centre; anything else (a mouth cavity seen from inside, a mesh with mixed
 /// winding) is drawn from both sides.
@@ -234,7 +234,7 @@ fn outward_first(mesh: &ObjMesh) -> (Vec<[u32; 3]>, usize) {
                 normal[0] * away[0] + normal[1] * away[1] + normal[2] * away[2]
             })
             .sum();
-        shared > 0 && same_way * 200 <= shared && facing > 0.0
+        shared > 0 && same_way * 50 <= shared && facing > 0.0
     };
     let (mut first, mut rest) = (Vec::new(), Vec::new());
     for g in &mesh.groups {
@@ -280,6 +280,33 @@ mod tests {
             faces.push((stem, view, mesh, map));
         }
         Some((gpu, faces))
+    }
+
+    #[test]
+    fn only_consistently_outward_groups_lose_their_back_faces() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/dynafex");
+        let Ok(text) = std::fs::read_to_string(dir.join("dynafex_head.obj")) else { return };
+        let mesh = parse_obj(&text).unwrap();
+        let (triangles, culled) = outward_first(&mesh);
+        assert_eq!(triangles.len(), mesh.triangles.len());
+        let cavity = mesh.groups.iter().find(|g| g.name == "mouth_cavity").unwrap();
+        // Everything but the mouth's inside (seen from within) is culled.
+        assert_eq!(culled, mesh.triangles.len() - cavity.triangles.len());
+        // The same mesh wound the other way round faces inwards: drawn from both sides.
+        let mut flipped = mesh.clone();
+        for t in &mut flipped.triangles {
+            t.swap(1, 2);
+        }
+        let (_, culled) = outward_first(&flipped);
+        assert_eq!(culled, cavity.triangles.len(), "only the cavity now faces away from the centre");
+        // Mixed winding within a group: not culled.
+        let mut mixed = mesh.clone();
+        let head = mixed.groups.iter().find(|g| g.name == "head").unwrap().triangles.clone();
+        for t in mixed.triangles[head].iter_mut().step_by(2) {
+            t.swap(1, 2);
+        }
+        let (_, culled) = outward_first(&mixed);
+        assert!(culled < mesh.triangles.len() / 2, "{culled}");
     }
 
     fn luma(img: &image::RgbaImage, x: f32, y: f32, r: i32) -> f32 {
