@@ -293,6 +293,26 @@ fn a_face_loaded_from_a_file_is_named_by_the_clip_and_a_mesh_without_a_map_loads
 }
 
 #[test]
+fn the_file_menu_switches_to_the_built_in_head_and_undo_switches_back() {
+    let (clip, autosave) = scratch_demo("builtin-head");
+    let mut h = harness(&clip, &autosave, false);
+    let before = h.state().document().clip().face.clone();
+    h.get_by_label("File").click();
+    h.run_steps(2);
+    h.get_by_label("Use the built-in head").click();
+    h.run_steps(2);
+    let face = h.state().document().clip().face.clone().unwrap_or_default();
+    assert!(face.ends_with("dynafex_head.obj"), "{face}");
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
+    h.run_steps(2);
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.contains("dynafex_head.obj"), "{status}");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().face, before, "undo gives the previous face back");
+}
+
+#[test]
 fn a_selected_range_is_re_recognised_and_only_that_part_of_the_track_changes() {
     if !dynafex::speech::sphinx::available() {
         assert!(std::env::var_os("CI").is_none(), "CI installs PocketSphinx");

@@ -97,6 +97,8 @@ pub enum AppCommand {
     ExportVideo,
     /// Load another face.
     LoadFace,
+    /// Switch to the built-in head (`assets/faces/dynafex`).
+    UseBuiltinHead,
     /// Assign the face's feature points by clicking its vertices.
     AssignFeaturePoints,
     /// Light or dark.
@@ -147,7 +149,7 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 33] = [
+    pub const ALL: [AppCommand; 34] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
@@ -177,6 +179,7 @@ impl AppCommand {
         AppCommand::ExportPhonemes,
         AppCommand::ExportVideo,
         AppCommand::LoadFace,
+        AppCommand::UseBuiltinHead,
         AppCommand::AssignFeaturePoints,
         AppCommand::ToggleTheme,
         AppCommand::ToggleScript,
@@ -215,6 +218,7 @@ impl AppCommand {
             AppCommand::ExportPhonemes => "Export phonemes…",
             AppCommand::ExportVideo => "Export video/PNG…",
             AppCommand::LoadFace => "Load face…",
+            AppCommand::UseBuiltinHead => "Use the built-in head",
             AppCommand::AssignFeaturePoints => "Assign feature points…",
             AppCommand::ToggleTheme => "Light/dark theme",
             AppCommand::ToggleScript => "Script editor",
@@ -767,6 +771,28 @@ impl DynafexApp {
         }
     }
 
+    /// Loads a face mesh (its `.fp.json` map beside it) and makes the clip name it, as one
+    /// undoable edit. Loaded here once; the loader is told it has it.
+    fn load_face_file(&mut self, path: &Path) {
+        match load_face(path, &path.with_extension("fp.json")) {
+            Ok(face) => {
+                self.face_override = None;
+                let relative = super::document::relative_to(path, &self.doc.dir());
+                let obj = self.doc.dir().join(&relative);
+                self.face_requested = Some((obj.clone(), obj.with_extension("fp.json")));
+                self.face_loader = None;
+                self.fp_editor = None;
+                let rigged = face.unrigged_because.is_none();
+                self.set_face(face);
+                self.edit(EditCommand::SetFace(Some(relative)), None);
+                if rigged {
+                    self.say(format!("Face {}", path.display()));
+                }
+            }
+            Err(e) => self.fail(format!("Cannot load the face: {e}")),
+        }
+    }
+
     fn set_face(&mut self, face: LoadedFace) {
         if let Some(why) = &face.unrigged_because {
             self.fail(format!("The face is not rigged ({why}); use File > Assign feature points"));
@@ -920,6 +946,7 @@ impl DynafexApp {
                 self.open_dialog(FilePurpose::ExportVideo, &name);
             }
             AppCommand::LoadFace => self.open_dialog(FilePurpose::LoadFace, ""),
+            AppCommand::UseBuiltinHead => self.load_face_file(&crate::assets::builtin_head(false).0),
             AppCommand::AssignFeaturePoints => match (&self.fp_editor, &self.face_source) {
                 (Some(_), _) => self.fp_editor = None,
                 (None, Some((mesh, map))) => {
@@ -1095,26 +1122,7 @@ impl DynafexApp {
             FilePurpose::ExportFap => self.export_fap(path),
             FilePurpose::ExportPhonemes => self.export_phonemes(path),
             FilePurpose::ExportVideo => self.export_video(path),
-            FilePurpose::LoadFace => {
-                // Loaded here once; the clip then names it, and the loader is told it has it.
-                match load_face(path, &path.with_extension("fp.json")) {
-                    Ok(face) => {
-                        self.face_override = None;
-                        let relative = super::document::relative_to(path, &self.doc.dir());
-                        let obj = self.doc.dir().join(&relative);
-                        self.face_requested = Some((obj.clone(), obj.with_extension("fp.json")));
-                        self.face_loader = None;
-                        self.fp_editor = None;
-                        let rigged = face.unrigged_because.is_none();
-                        self.set_face(face);
-                        self.edit(EditCommand::SetFace(Some(relative)), None);
-                        if rigged {
-                            self.say(format!("Face {}", path.display()));
-                        }
-                    }
-                    Err(e) => self.fail(format!("Cannot load the face: {e}")),
-                }
-            }
+            FilePurpose::LoadFace => self.load_face_file(path),
             FilePurpose::SaveMap => {
                 if let Some(editor) = &self.fp_editor {
                     let n = editor.map.points.len();
@@ -1298,6 +1306,7 @@ impl DynafexApp {
                     AppCommand::ImportPhonemes,
                     AppCommand::ImportFap,
                     AppCommand::LoadFace,
+                    AppCommand::UseBuiltinHead,
                     AppCommand::AssignFeaturePoints,
                 ] {
                     item(ui, c, true, &mut run);
