@@ -103,6 +103,13 @@ fn bench(c: &mut Criterion) {
                 black_box(&out);
             })
         });
+        group.bench_function(format!("cpu_{name}_with_normals"), |b| {
+            b.iter(|| {
+                head.deform(black_box(&frame), &mut out);
+                head.normals_into(&out, &mut normals);
+                black_box(&normals);
+            })
+        });
         gpu_bench(&mut group, &name, &head);
     }
     group.finish();
