@@ -29,6 +29,7 @@ fn harness(clip: &Path, autosave: &Path, wgpu: bool) -> Harness<'static, Dynafex
         clip: Some(clip.to_path_buf()),
         autosave_dir: Some(autosave.to_path_buf()),
         no_audio: true,
+        fill_panels: true,
         ..Default::default()
     };
     let mut builder = Harness::builder().with_size([1280.0, 800.0]).with_max_steps(50);

@@ -274,6 +274,9 @@ pub struct AppOptions {
     pub play: bool,
     /// No audio device (tests).
     pub no_audio: bool,
+    /// Paint the panels' background. A window does not need it (eframe clears it to the
+    /// panels' colour); a renderer that clears to transparent, as egui_kittest's, does.
+    pub fill_panels: bool,
 }
 
 pub use crate::assets::{bundled, bundled_face, demo_clip};
@@ -438,6 +441,8 @@ pub struct DynafexApp {
     title: String,
     frame_times: std::collections::VecDeque<Instant>,
     timing: Option<TimingLog>,
+    /// See [`AppOptions::fill_panels`].
+    fill_panels: bool,
     fit_pending: bool,
 }
 
@@ -515,6 +520,7 @@ impl DynafexApp {
             title: String::new(),
             frame_times: std::collections::VecDeque::new(),
             timing: std::env::var_os("DYNAFEX_TIMING").map(|_| TimingLog::default()),
+            fill_panels: options.fill_panels,
             fit_pending: true,
             settings,
         };
@@ -1748,13 +1754,30 @@ impl eframe::App for DynafexApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ui_started = Instant::now();
         let ctx = ui.ctx().clone();
-        egui::Panel::top("menu").show(ui, |ui| self.menu_ui(ui));
-        egui::Panel::top("transport").show(ui, |ui| self.transport_ui(ui));
-        egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
-        egui::Panel::bottom("timeline").resizable(true).default_size(340.0).show(ui, |ui| self.timeline_ui(ui));
-        egui::Panel::right("inspector").resizable(true).default_size(330.0).show(ui, |ui| self.inspector_ui(ui));
+        // The window is cleared to the panels' colour (`clear_color`), so in a window the
+        // panels leave their background unpainted: on a software rasteriser one full-window
+        // fill a frame is a third of egui's drawing (BENCHMARKS.md).
+        let style = ctx.global_style();
+        let (mut side, mut central) = (egui::Frame::side_top_panel(&style), egui::Frame::central_panel(&style));
+        if !self.fill_panels {
+            side = side.fill(egui::Color32::TRANSPARENT);
+            central = central.fill(egui::Color32::TRANSPARENT);
+        }
+        egui::Panel::top("menu").frame(side).show(ui, |ui| self.menu_ui(ui));
+        egui::Panel::top("transport").frame(side).show(ui, |ui| self.transport_ui(ui));
+        egui::Panel::bottom("status").frame(side).show(ui, |ui| self.status_ui(ui));
+        egui::Panel::bottom("timeline")
+            .frame(side)
+            .resizable(true)
+            .default_size(340.0)
+            .show(ui, |ui| self.timeline_ui(ui));
+        egui::Panel::right("inspector")
+            .frame(side)
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| self.inspector_ui(ui));
         if self.settings.show_script {
-            egui::Panel::left("script").resizable(true).default_size(340.0).show(ui, |ui| {
+            egui::Panel::left("script").frame(side).resizable(true).default_size(340.0).show(ui, |ui| {
                 let revision = self.doc.revision();
                 if let Some((command, gesture)) = self.script.ui(ui, self.doc.clip(), revision) {
                     self.edit(command, Some((1 << 61) + gesture));
@@ -1763,7 +1786,7 @@ impl eframe::App for DynafexApp {
                 }
             });
         }
-        egui::CentralPanel::default().show(ui, |ui| {
+        egui::CentralPanel::default().frame(central).show(ui, |ui| {
             // Feature points are assigned on the neutral face.
             let frame = if self.fp_editor.is_some() { FapFrame::NEUTRAL } else { self.frame_on_screen() };
             let face = self.face.clone();
@@ -1811,6 +1834,11 @@ impl eframe::App for DynafexApp {
             }
             ctx.request_repaint();
         }
+    }
+
+    /// The panels' colour: the panels are drawn without a background of their own.
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
@@ -1863,7 +1891,10 @@ pub fn run_app(options: AppOptions) -> anyhow::Result<()> {
         _ => crate::render::GpuContext::new_headless().ok().filter(|g| choice == "glow" || g.is_software),
     };
     if let Some(gpu) = probe {
-        return eframe::run_native("dynafex", native(eframe::Renderer::Glow), build(options, Some(gpu))).map_err(|e| {
+        // Dithering costs a noise function in every fragment; on a software rasteriser that is
+        // time the UI needs (BENCHMARKS.md).
+        let software = eframe::NativeOptions { dithering: false, ..native(eframe::Renderer::Glow) };
+        return eframe::run_native("dynafex", software, build(options, Some(gpu))).map_err(|e| {
             if no_display(&e) { display_error(e) } else { anyhow::anyhow!("cannot open the window: {e}") }
         });
     }

@@ -89,7 +89,8 @@ impl ThreadedViewport {
         }
     }
 
-    /// Draws the newest finished image into `rect` and requests the next one.
+    /// Draws the newest finished image into `rect` (the background until there is one) and
+    /// requests the next one.
     pub fn paint(
         &mut self,
         ui: &mut egui::Ui,
@@ -115,9 +116,16 @@ impl ThreadedViewport {
                 None => self.texture = Some(ui.ctx().load_texture("face", img, egui::TextureOptions::LINEAR)),
             }
         }
-        if let Some(t) = &self.texture {
-            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-            ui.painter_at(rect).image(t.id(), rect, uv, egui::Color32::WHITE);
+        // The image covers the whole rect (it is opaque), so the background is painted only
+        // until the first image arrives: one fill less a frame for the rasteriser.
+        match &self.texture {
+            Some(t) => {
+                let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+                ui.painter_at(rect).image(t.id(), rect, uv, egui::Color32::WHITE);
+            }
+            None => {
+                ui.painter_at(rect).rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
+            }
         }
         error
     }

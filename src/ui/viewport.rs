@@ -228,7 +228,6 @@ pub fn viewport_ui(
             None
         }
         (Some(face), ViewportBackend::Threaded(threaded)) => {
-            painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
             threaded.paint(ui, rect, face, frame, orbit.apply(&face.camera))
         }
         (face, backend) => {
