@@ -58,3 +58,44 @@ fn the_joy_pose_matches_its_recorded_image() {
     let Some(img) = render(&synth_frame) else { return };
     egui_kittest::image_snapshot_options(&img, "face_joy", &options());
 }
+
+#[test]
+fn a_draft_image_differs_from_the_antialiased_one_only_at_edges() {
+    let gpu = match GpuContext::new_headless() {
+        Ok(g) => g,
+        Err(e) => {
+            assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan: {e}");
+            return;
+        }
+    };
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
+    let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).unwrap()).unwrap();
+    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).unwrap()).unwrap();
+    let view = FaceView::new(&mesh, &map).unwrap();
+    let mut renderer = FaceRenderer::new(&gpu, 256, 256);
+    let smooth = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
+    renderer.set_draft(true);
+    let draft = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
+    renderer.set_draft(false);
+    assert_eq!(view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap(), smooth, "back to 4x MSAA");
+    let differing: Vec<(u32, u32)> = smooth
+        .enumerate_pixels()
+        .filter(|(x, y, p)| p.0.iter().zip(draft.get_pixel(*x, *y).0).any(|(a, b)| a.abs_diff(b) > 24))
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(!differing.is_empty(), "one sample gives harder edges than four");
+    assert!(differing.len() < 256 * 256 / 50, "{} pixels differ", differing.len());
+    // Every strongly differing pixel lies on an edge of the antialiased image: a neighbour
+    // differs from it clearly.
+    let on_edge = |x: u32, y: u32| {
+        let p = smooth.get_pixel(x, y).0;
+        [(-1i32, 0i32), (1, 0), (0, -1), (0, 1)].iter().any(|(dx, dy)| {
+            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+            (0..256).contains(&nx)
+                && (0..256).contains(&ny)
+                && smooth.get_pixel(nx as u32, ny as u32).0.iter().zip(p).any(|(a, b)| a.abs_diff(b) > 12)
+        })
+    };
+    let inside = differing.iter().filter(|(x, y)| !on_edge(*x, *y)).count();
+    assert!(inside * 10 < differing.len(), "{inside} of {} differing pixels are not on an edge", differing.len());
+}

@@ -1,5 +1,5 @@
-//! Drawing a face offscreen: one pipeline (`shaders/face.wgsl`) built once, 4x MSAA with a depth
-//! buffer, fed plain per-frame data (positions, normals, colours) and a camera; the result is
+//! Drawing a face offscreen: pipelines (`shaders/face.wgsl`) built once, 4x MSAA with a depth
+//! buffer (or, in draft mode for playback on a software rasteriser, one sample), fed plain per-frame data (positions, normals, colours) and a camera; the result is
 //! read back as an RGBA image, or left on the GPU for the editor's viewport. Vertex and index
 //! buffers are kept between frames.
 
@@ -97,10 +97,12 @@ fn padded_row_bytes(width: u32) -> u32 {
     (width * 4).div_ceil(256) * 256
 }
 
-/// Render targets of one size: the MSAA colour and depth buffers and the resolved image.
+/// Render targets of one size: the MSAA colour and depth buffers, the resolved image and the
+/// one-sample depth buffer that draft mode draws into the image with.
 struct Targets {
     msaa: wgpu::TextureView,
     depth: wgpu::TextureView,
+    draft_depth: wgpu::TextureView,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     /// Where `render` copies the image to read it back (rows padded to 256 bytes).
@@ -128,6 +130,8 @@ impl Targets {
             .create_view(&Default::default());
         let depth = texture("depth", DEPTH_FORMAT, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
             .create_view(&Default::default());
+        let draft_depth = texture("draft depth", DEPTH_FORMAT, 1, wgpu::TextureUsages::RENDER_ATTACHMENT)
+            .create_view(&Default::default());
         let resolve = texture(
             "resolve",
             COLOUR_FORMAT,
@@ -143,7 +147,7 @@ impl Targets {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Targets { msaa, depth, resolve, resolve_view, readback, width, height }
+        Targets { msaa, depth, draft_depth, resolve, resolve_view, readback, width, height }
     }
 }
 
@@ -162,6 +166,12 @@ struct MeshBuffers {
 pub struct FaceRenderer {
     pipeline: wgpu::RenderPipeline,
     two_sided: wgpu::RenderPipeline,
+    /// The same two with one sample (draft mode).
+    draft_pipeline: wgpu::RenderPipeline,
+    draft_two_sided: wgpu::RenderPipeline,
+    /// Draw with one sample instead of four: on a software rasteriser a frame costs less than
+    /// half (BENCHMARKS.md), at the price of jagged edges.
+    draft: bool,
     camera: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     targets: Targets,
@@ -200,7 +210,7 @@ impl FaceRenderer {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let make_pipeline = |cull_mode: Option<wgpu::Face>| {
+        let make_pipeline = |cull_mode: Option<wgpu::Face>, samples: u32| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("face"),
                 layout: Some(&layout),
@@ -222,7 +232,7 @@ impl FaceRenderer {
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
-                multisample: wgpu::MultisampleState { count: SAMPLES, ..Default::default() },
+                multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some("fs_main"),
@@ -239,8 +249,10 @@ impl FaceRenderer {
         };
         // Closed, outward-facing parts skip their back faces (on a software rasteriser, half the
         // triangle setup); the rest is drawn from both sides.
-        let pipeline = make_pipeline(Some(wgpu::Face::Back));
-        let two_sided = make_pipeline(None);
+        let pipeline = make_pipeline(Some(wgpu::Face::Back), SAMPLES);
+        let two_sided = make_pipeline(None, SAMPLES);
+        let draft_pipeline = make_pipeline(Some(wgpu::Face::Back), 1);
+        let draft_two_sided = make_pipeline(None, 1);
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),
             size: std::mem::size_of::<CameraUniform>() as u64,
@@ -253,7 +265,23 @@ impl FaceRenderer {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: camera.as_entire_binding() }],
         });
         let targets = Targets::new(device, width, height);
-        FaceRenderer { pipeline, two_sided, camera, bind_group, targets, mesh: None }
+        FaceRenderer {
+            pipeline,
+            two_sided,
+            draft_pipeline,
+            draft_two_sided,
+            draft: false,
+            camera,
+            bind_group,
+            targets,
+            mesh: None,
+        }
+    }
+
+    /// Draft mode: one sample per pixel instead of 4x MSAA (the editor uses it while playing on
+    /// a software rasteriser, and draws the paused frame antialiased).
+    pub fn set_draft(&mut self, draft: bool) {
+        self.draft = draft;
     }
 
     /// The image size in pixels.
@@ -331,16 +359,17 @@ impl FaceRenderer {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("face"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.targets.msaa,
+                view: if self.draft { &self.targets.resolve_view } else { &self.targets.msaa },
                 depth_slice: None,
-                resolve_target: Some(&self.targets.resolve_view),
+                resolve_target: if self.draft { None } else { Some(&self.targets.resolve_view) },
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
-                    store: wgpu::StoreOp::Discard,
+                    // In draft mode the image itself is the attachment.
+                    store: if self.draft { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard },
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.targets.depth,
+                view: if self.draft { &self.targets.draft_depth } else { &self.targets.depth },
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                 stencil_ops: None,
             }),
@@ -353,12 +382,17 @@ impl FaceRenderer {
             pass.set_bind_group(0, &self.bind_group, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            let (culling, two_sided) = if self.draft {
+                (&self.draft_pipeline, &self.draft_two_sided)
+            } else {
+                (&self.pipeline, &self.two_sided)
+            };
             if split > 0 {
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(culling);
                 pass.draw_indexed(0..split, 0, 0..1);
             }
             if split < mesh.index_count {
-                pass.set_pipeline(&self.two_sided);
+                pass.set_pipeline(two_sided);
                 pass.draw_indexed(split..mesh.index_count, 0, 0..1);
             }
         }

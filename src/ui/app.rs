@@ -1486,7 +1486,7 @@ impl DynafexApp {
         }
     }
 
-    fn timeline_ui(&mut self, ui: &mut egui::Ui) {
+    fn timeline_toolbar_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             if ui.button("-").on_hover_text("Zoom out (-)").clicked() {
                 self.run(AppCommand::ZoomOut);
@@ -1526,6 +1526,9 @@ impl DynafexApp {
                 ui.label(format!("Range {a}..{b}"));
             }
         });
+    }
+
+    fn timeline_ui(&mut self, ui: &mut egui::Ui) {
         let playhead = self.transport.position_secs();
         if self.transport.is_playing() {
             self.timeline.follow(playhead, ui.available_width());
@@ -1543,6 +1546,7 @@ impl DynafexApp {
             blinks_secs: &self.blinks,
             playhead_secs: playhead,
             duration_secs,
+            paint_background: self.fill_panels,
         };
         let timeline = &mut self.timeline;
         let actions = egui::ScrollArea::vertical().id_salt("timeline").show(ui, |ui| timeline.ui(ui, &input)).inner;
@@ -1754,23 +1758,27 @@ impl eframe::App for DynafexApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ui_started = Instant::now();
         let ctx = ui.ctx().clone();
-        // The window is cleared to the panels' colour (`clear_color`), so in a window the
-        // panels leave their background unpainted: on a software rasteriser one full-window
-        // fill a frame is a third of egui's drawing (BENCHMARKS.md).
+        // In a window every pixel not painted is the clear colour (`clear_color`): the timeline's
+        // background, its largest area. So the timeline's tracks and the central panel (covered by
+        // the face's opaque image) paint no background: on a software rasteriser every
+        // full-area fill costs frames per second (BENCHMARKS.md). A renderer that clears to
+        // transparent (egui_kittest's) gets them painted (`fill_panels`).
         let style = ctx.global_style();
-        let (mut side, mut central) = (egui::Frame::side_top_panel(&style), egui::Frame::central_panel(&style));
+        let side = egui::Frame::side_top_panel(&style);
+        let (mut tracks, mut central) = (side, egui::Frame::central_panel(&style).inner_margin(0.0));
         if !self.fill_panels {
-            side = side.fill(egui::Color32::TRANSPARENT);
+            tracks = tracks.fill(egui::Color32::TRANSPARENT);
             central = central.fill(egui::Color32::TRANSPARENT);
         }
         egui::Panel::top("menu").frame(side).show(ui, |ui| self.menu_ui(ui));
         egui::Panel::top("transport").frame(side).show(ui, |ui| self.transport_ui(ui));
         egui::Panel::bottom("status").frame(side).show(ui, |ui| self.status_ui(ui));
         egui::Panel::bottom("timeline")
-            .frame(side)
+            .frame(tracks)
             .resizable(true)
-            .default_size(340.0)
+            .default_size(310.0)
             .show(ui, |ui| self.timeline_ui(ui));
+        egui::Panel::bottom("timeline toolbar").frame(side).show(ui, |ui| self.timeline_toolbar_ui(ui));
         egui::Panel::right("inspector")
             .frame(side)
             .resizable(true)
@@ -1797,6 +1805,7 @@ impl eframe::App for DynafexApp {
                 &mut self.settings.orbit,
                 &mut self.viewport,
                 self.face_note.as_deref(),
+                self.transport.is_playing(),
             );
             if let Some(e) = error {
                 self.fail(format!("Drawing the face failed: {e}"));
@@ -1836,9 +1845,10 @@ impl eframe::App for DynafexApp {
         }
     }
 
-    /// The panels' colour: the panels are drawn without a background of their own.
+    /// The timeline's background colour: the timeline and the central panel are drawn without
+    /// a background of their own.
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
-        visuals.panel_fill.to_normalized_gamma_f32()
+        visuals.extreme_bg_color.to_normalized_gamma_f32()
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

@@ -2,7 +2,9 @@
 //! several times faster than egui_wgpu on llvmpipe), and the face is drawn on its own thread
 //! ("viewport") with our wgpu renderer on a headless device, then shown as a texture. The UI
 //! hands the newest request to the thread (an older one waiting is replaced, so the face never
-//! lags behind), and shows the newest image the thread finished.
+//! lags behind), and shows the newest image the thread finished. While the clip plays the face
+//! is drawn in the renderer's draft mode (one sample, less than half the cost on a software
+//! rasteriser); the frame it stops on is drawn again antialiased.
 
 use std::sync::{Arc, Condvar, Mutex};
 
@@ -16,6 +18,7 @@ struct Request {
     frame: FapFrame,
     camera: Camera,
     size_px: (u32, u32),
+    draft: bool,
 }
 
 #[derive(Default)]
@@ -31,13 +34,16 @@ struct Shared {
     wake: Condvar,
 }
 
+/// What a request draws: the face (by address), frame, camera, size in pixels, draft mode.
+type RequestKey = (usize, FapFrame, Camera, (u32, u32), bool);
+
 /// The threaded face viewport.
 pub struct ThreadedViewport {
     shared: Arc<Shared>,
     texture: Option<egui::TextureHandle>,
     /// What was last asked for: the same frame, camera and size are not drawn twice (a 25 fps
     /// clip needs 25 faces a second however fast the UI repaints).
-    last_asked: Option<(usize, FapFrame, Camera, (u32, u32))>,
+    last_asked: Option<RequestKey>,
 }
 
 impl ThreadedViewport {
@@ -65,6 +71,7 @@ impl ThreadedViewport {
                 let (w, h) = r.size_px;
                 let renderer = renderer.get_or_insert_with(|| FaceRenderer::new(&gpu, w, h));
                 renderer.resize(&gpu.device, w, h);
+                renderer.set_draft(r.draft);
                 let result = r.face.render_with_camera(&gpu, renderer, &r.frame, &r.camera);
                 if let Ok(mut slots) = worker.slots.lock() {
                     match result {
@@ -90,7 +97,7 @@ impl ThreadedViewport {
     }
 
     /// Draws the newest finished image into `rect` (the background until there is one) and
-    /// requests the next one.
+    /// requests the next one; `draft` while the clip plays.
     pub fn paint(
         &mut self,
         ui: &mut egui::Ui,
@@ -98,13 +105,14 @@ impl ThreadedViewport {
         face: &Arc<FaceView>,
         frame: &FapFrame,
         camera: Camera,
+        draft: bool,
     ) -> Option<String> {
         let ppp = ui.ctx().pixels_per_point();
         let size_px = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
-        let key = (Arc::as_ptr(face) as usize, *frame, camera, size_px);
+        let key = (Arc::as_ptr(face) as usize, *frame, camera, size_px, draft);
         if self.last_asked.as_ref() != Some(&key) {
             self.last_asked = Some(key);
-            self.request(Request { face: face.clone(), frame: *frame, camera, size_px });
+            self.request(Request { face: face.clone(), frame: *frame, camera, size_px, draft });
         }
         let (image, error) = match self.shared.slots.lock() {
             Ok(mut slots) => (slots.image.take(), slots.error.take()),

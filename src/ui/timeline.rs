@@ -133,6 +133,9 @@ pub struct TimelineInput<'a> {
     pub playhead_secs: f64,
     /// Length of the clip.
     pub duration_secs: f64,
+    /// Paint the tracks' background (`extreme_bg_color`); a window already cleared to that
+    /// colour does not need it.
+    pub paint_background: bool,
 }
 
 /// What the user did.
@@ -327,7 +330,9 @@ impl TimelineState {
             ui.allocate_exact_size(Vec2::new(ui.available_width(), total_height), Sense::click_and_drag());
         let painter = ui.painter_at(rect);
         let visuals = ui.visuals().clone();
-        painter.rect_filled(rect, 0.0, visuals.extreme_bg_color);
+        if input.paint_background {
+            painter.rect_filled(rect, 0.0, visuals.extreme_bg_color);
+        }
         let axis = Axis {
             left: rect.left() + HEADER_WIDTH,
             px_per_sec: self.view.px_per_sec,

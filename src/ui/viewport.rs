@@ -192,7 +192,8 @@ pub enum ViewportBackend {
 }
 
 /// Shows the face in the available space; orbit, zoom and reset act on `orbit`. Returns a
-/// drawing error, if any, and the viewport's response (clicks pick feature points).
+/// drawing error, if any, and the viewport's response (clicks pick feature points). While
+/// `playing`, the software path draws the face in draft mode (one sample per pixel).
 pub fn viewport_ui(
     ui: &mut egui::Ui,
     face: Option<&Arc<FaceView>>,
@@ -200,6 +201,7 @@ pub fn viewport_ui(
     orbit: &mut Orbit,
     backend: &mut ViewportBackend,
     note: Option<&str>,
+    playing: bool,
 ) -> (Option<String>, egui::Response) {
     let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
     let response = response.on_hover_text("Drag to orbit, scroll to zoom, double-click to reset the view");
@@ -228,7 +230,7 @@ pub fn viewport_ui(
             None
         }
         (Some(face), ViewportBackend::Threaded(threaded)) => {
-            threaded.paint(ui, rect, face, frame, orbit.apply(&face.camera))
+            threaded.paint(ui, rect, face, frame, orbit.apply(&face.camera), playing)
         }
         (face, backend) => {
             painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
