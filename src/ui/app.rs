@@ -1759,8 +1759,8 @@ impl eframe::App for DynafexApp {
         let ui_started = Instant::now();
         let ctx = ui.ctx().clone();
         // In a window every pixel not painted is the clear colour (`clear_color`): the timeline's
-        // background, its largest area. So the timeline's tracks and the central panel (covered by
-        // the face's opaque image) paint no background: on a software rasteriser every
+        // background, its largest area, and the script's. So the timeline's tracks, the script's
+        // text and the central panel (covered by the face's opaque image) paint no background: on a software rasteriser every
         // full-area fill costs frames per second (BENCHMARKS.md). A renderer that clears to
         // transparent (egui_kittest's) gets them painted (`fill_panels`).
         let style = ctx.global_style();
@@ -1785,9 +1785,9 @@ impl eframe::App for DynafexApp {
             .default_size(330.0)
             .show(ui, |ui| self.inspector_ui(ui));
         if self.settings.show_script {
-            egui::Panel::left("script").frame(side).resizable(true).default_size(340.0).show(ui, |ui| {
+            egui::Panel::left("script").frame(tracks).resizable(true).default_size(340.0).show(ui, |ui| {
                 let revision = self.doc.revision();
-                if let Some((command, gesture)) = self.script.ui(ui, self.doc.clip(), revision) {
+                if let Some((command, gesture)) = self.script.ui(ui, self.doc.clip(), revision, !self.fill_panels) {
                     self.edit(command, Some((1 << 61) + gesture));
                     // The text the user typed stays as typed.
                     self.script.sync(self.doc.clip(), self.doc.revision());

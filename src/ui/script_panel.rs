@@ -66,10 +66,20 @@ impl ScriptPanel {
         }
     }
 
-    /// Draws the editor; returns the edit to apply (a gesture key when typing continues).
-    pub fn ui(&mut self, ui: &mut egui::Ui, clip: &Clip, revision: u64) -> Option<(EditCommand, u64)> {
+    /// Draws the editor; returns the edit to apply (a gesture key when typing continues). With
+    /// `on_editor_colour` the panel is drawn over a window already cleared to the text area's
+    /// colour (`extreme_bg_color`): only the header gets the panel's colour, and the text area
+    /// paints no background of its own.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        clip: &Clip,
+        revision: u64,
+        on_editor_colour: bool,
+    ) -> Option<(EditCommand, u64)> {
         self.sync(clip, revision);
         let mut command = None;
+        let header_background = ui.painter().add(egui::Shape::Noop);
         ui.horizontal(|ui| {
             if self.errors.is_empty() {
                 ui.label("Script");
@@ -86,9 +96,20 @@ impl ScriptPanel {
         for e in self.errors.iter().take(4) {
             ui.colored_label(ui.visuals().error_fg_color, format!("{}:{}: {}", e.line, e.column, e.message));
         }
+        let text_background = if on_editor_colour {
+            let panel = ui.clip_rect();
+            let header = egui::Rect::from_min_max(panel.min, egui::pos2(panel.max.x, ui.cursor().top()));
+            ui.painter().set(header_background, egui::Shape::rect_filled(header, 0.0, ui.visuals().panel_fill));
+            egui::Color32::TRANSPARENT
+        } else {
+            ui.visuals().extreme_bg_color
+        };
         egui::ScrollArea::vertical().id_salt("script scroll").auto_shrink([false, false]).show(ui, |ui| {
-            let editor =
-                egui::TextEdit::multiline(&mut self.text).code_editor().desired_width(f32::INFINITY).desired_rows(30);
+            let editor = egui::TextEdit::multiline(&mut self.text)
+                .code_editor()
+                .desired_width(f32::INFINITY)
+                .desired_rows(30)
+                .background_color(text_background);
             let response = ui.add(editor);
             response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::MultilineTextInput, true, "Clip script"));
             if response.changed()
