@@ -403,6 +403,9 @@ impl TimelineState {
             let half = wave.height() * 0.45;
             let x0 = content.left().max(axis.x(0.0));
             let mut x = x0;
+            // One mesh of one-pixel columns (two triangles each) rather than a feathered line
+            // segment per column: on a software rasteriser triangles cost frames per second.
+            let mut mesh = egui::Mesh::default();
             while x < content.right() {
                 let (t0, t1) = (axis.t(x), axis.t(x + 1.0));
                 let (i0, i1) = (
@@ -415,12 +418,14 @@ impl TimelineState {
                 let (lo, hi) = peaks.buckets[i0..i1.min(peaks.buckets.len())]
                     .iter()
                     .fold((0f32, 0f32), |(l, h), (a, b)| (l.min(*a), h.max(*b)));
-                content_painter.line_segment(
-                    [Pos2::new(x, mid - hi * half), Pos2::new(x, mid - lo * half)],
-                    Stroke::new(1.0, theme::WAVEFORM),
+                let (top, bottom) = (mid - hi * half, (mid - lo * half).max(mid - hi * half + 1.0));
+                mesh.add_colored_rect(
+                    Rect::from_min_max(Pos2::new(x.floor(), top), Pos2::new(x.floor() + 1.0, bottom)),
+                    theme::WAVEFORM,
                 );
                 x += 1.0;
             }
+            content_painter.add(egui::Shape::mesh(mesh));
         } else {
             content_painter.text(
                 Pos2::new(axis.left + 8.0, wave.center().y),
