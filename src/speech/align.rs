@@ -319,7 +319,9 @@ pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, Sphin
         decoder.set_jsgf("align", &grammar)?;
         let segments = decoder.decode(&pcm)?;
         if segments.iter().any(|s| ARPABET.iter().any(|(p, _)| *p != "SIL" && *p == normalize_arpabet(&s.word))) {
-            return Ok(segments_to_track_at(&segments, duration, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS));
+            let mut track = segments_to_track_at(&segments, duration, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS);
+            super::refine::refine_boundaries(&mut track, samples);
+            return Ok(track);
         }
     }
     Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))

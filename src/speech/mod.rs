@@ -8,6 +8,7 @@ pub mod chunks;
 pub mod eval;
 pub mod lipsync;
 pub mod phoneme_files;
+pub mod refine;
 pub mod sphinx;
 pub mod tts;
 

@@ -1,0 +1,175 @@
+//! Boundary refinement after forced alignment: each phone boundary the aligner placed moves
+//! toward the strongest spectral change near it, when there is a clear one. The aligner's
+//! boundaries are on a 5 ms grid and biased differently per voice (BENCHMARKS.md); the audio
+//! itself says where the spectrum changes. On the dev set: 0.868 -> 0.875 viseme frame accuracy
+//! with a transcript, 0.763 -> 0.768 without, silence accuracy 0.972 -> 0.984, at 0.4 ms per
+//! second of audio (RTF 0.0004). Pure: no decoder involved.
+
+use super::phoneme_files::TimedPhone;
+use rustfft::{FftPlanner, num_complex::Complex};
+
+/// Hop of the change curve.
+const HOP_SECS: f64 = 0.0025;
+
+/// Log band energies every [`HOP_SECS`] of 16 kHz mono samples (20 ms Hann windows, 24 bands
+/// spaced on a mel-like scale).
+fn band_energies(samples: &[f32]) -> Vec<[f32; 24]> {
+    let window = 320usize;
+    let hop = (HOP_SECS * 16_000.0) as usize;
+    let n_fft = 512usize;
+    let fft = FftPlanner::<f32>::new().plan_fft_forward(n_fft);
+    let hann: Vec<f32> =
+        (0..window).map(|i| 0.5 - 0.5 * (2.0 * std::f32::consts::PI * i as f32 / window as f32).cos()).collect();
+    let mel = |f: f32| 2595.0 * (1.0 + f / 700.0).log10();
+    let (lo, hi) = (mel(100.0), mel(7000.0));
+    let edges: Vec<usize> = (0..=24)
+        .map(|b| {
+            let m = lo + (hi - lo) * b as f32 / 24.0;
+            let f = 700.0 * (10f32.powf(m / 2595.0) - 1.0);
+            ((f / 16_000.0 * n_fft as f32) as usize).clamp(1, n_fft / 2)
+        })
+        .collect();
+    let frames = samples.len().saturating_sub(window) / hop + 1;
+    let mut buf = vec![Complex::new(0.0f32, 0.0); n_fft];
+    let mut out = Vec::with_capacity(frames);
+    for k in 0..frames {
+        let start = k * hop;
+        for (i, c) in buf.iter_mut().enumerate() {
+            let x = if i < window { samples.get(start + i).copied().unwrap_or(0.0) * hann[i] } else { 0.0 };
+            *c = Complex::new(x, 0.0);
+        }
+        fft.process(&mut buf);
+        let mut bands = [0.0f32; 24];
+        for (b, band) in bands.iter_mut().enumerate() {
+            let (a, z) = (edges[b], edges[b + 1].max(edges[b] + 1));
+            let e: f32 = buf[a..z].iter().map(|c| c.norm_sqr()).sum::<f32>() / (z - a) as f32;
+            *band = (e + 1e-9).ln();
+        }
+        out.push(bands);
+    }
+    out
+}
+
+/// How far from the aligner's boundary a spectral change is looked for.
+const RADIUS_SECS: f64 = 0.020;
+/// How much stronger than at the aligner's boundary the change must be to move it (radius 15-25
+/// ms and prominence 1-3 all gave 0.870-0.875 on the dev set; 0.868 without refinement).
+const PROMINENCE: f32 = 2.0;
+/// Frames averaged on each side of a candidate (4 x 2.5 ms).
+const SPAN_FRAMES: usize = 4;
+/// How far toward the change a boundary moves (1 = all the way; 0.874 on the dev set, 0.7 gave
+/// 0.875): the aligner's own placement keeps some weight.
+const PULL: f64 = 0.7;
+/// Where a boundary goes relative to the change: the change curve peaks at the frame whose
+/// window starts at the step (a synthetic step test finds it within a millisecond). The dev set's
+/// voices label boundaries at it (festival: 0.883 with no lag) or about 10 ms after it (espeak:
+/// 0.872 with 10 ms); 5 ms lies between, and both voices gain (0.868 and 0.880, pooled 0.875).
+const LABEL_LAG_SECS: f64 = 0.005;
+/// No phone is left shorter than this by a move.
+const MIN_PHONE_SECS: f64 = 0.015;
+
+/// Refines the boundaries of `track` (contiguous, as the aligner returns it) against the 16 kHz
+/// mono `samples` it was aligned to; returns how many boundaries moved.
+pub fn refine_boundaries(track: &mut [TimedPhone], samples: &[f32]) -> usize {
+    refine(track, samples, RADIUS_SECS, PROMINENCE, SPAN_FRAMES, PULL)
+}
+
+/// Moves each boundary between two phones `pull` of the way to the strongest spectral change
+/// within `radius_secs` of it, when that change stands `prominence` times above the change at
+/// the aligner's boundary; the change at a frame compares the mean log band energies of the
+/// `span` frames before and after it.
+fn refine(
+    track: &mut [TimedPhone],
+    samples: &[f32],
+    radius_secs: f64,
+    prominence: f32,
+    span: usize,
+    pull: f64,
+) -> usize {
+    let bands = band_energies(samples);
+    if bands.len() < 2 * span + 2 {
+        return 0;
+    }
+    // change[k]: distance between the mean bands of the frames before k and from k on; it peaks
+    // where frame k's window starts at the change.
+    let centre = LABEL_LAG_SECS;
+    let mut change = vec![0.0f32; bands.len()];
+    for k in span..bands.len() - span {
+        let mut difference = [0.0f32; 24];
+        for j in 0..span {
+            for (d, (after, before)) in difference.iter_mut().zip(bands[k + j].iter().zip(&bands[k - 1 - j])) {
+                *d += (after - before) / span as f32;
+            }
+        }
+        change[k] = difference.iter().map(|d| d * d).sum::<f32>().sqrt();
+    }
+    let frame_of = |t: f64| (((t - centre) / HOP_SECS).round().max(0.0) as usize).min(change.len() - 1);
+    let time_of = |k: usize| k as f64 * HOP_SECS + centre;
+    let radius = (radius_secs / HOP_SECS).round() as usize;
+    let mut moved = 0;
+    for i in 1..track.len() {
+        let b = track[i].start_secs;
+        let lo_t = track[i - 1].start_secs + MIN_PHONE_SECS;
+        let hi_t = track[i].end_secs - MIN_PHONE_SECS;
+        if hi_t <= lo_t {
+            continue;
+        }
+        let k0 = frame_of(b);
+        let (a, z) = (k0.saturating_sub(radius), (k0 + radius).min(change.len() - 1));
+        let best =
+            (a..=z).filter(|k| (lo_t..=hi_t).contains(&time_of(*k))).max_by(|x, y| change[*x].total_cmp(&change[*y]));
+        if let Some(k) = best
+            && change[k] > prominence * change[k0]
+        {
+            let t = b + pull * (time_of(k) - b);
+            track[i - 1].end_secs = t;
+            track[i].start_secs = t;
+            moved += 1;
+        }
+    }
+    moved
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tone(freq_hz: f32, secs: f32) -> Vec<f32> {
+        (0..(secs * 16_000.0) as usize)
+            .map(|i| 0.3 * (2.0 * std::f32::consts::PI * freq_hz * i as f32 / 16_000.0).sin())
+            .collect()
+    }
+
+    fn phone(start_secs: f64, end_secs: f64, phone: &str) -> TimedPhone {
+        TimedPhone { start_secs, end_secs, phone: phone.into() }
+    }
+
+    #[test]
+    fn a_boundary_moves_toward_a_sharp_spectral_change_and_one_in_steady_sound_stays() {
+        // 300 Hz for 0.5 s, then 3 kHz for 0.5 s: the spectrum changes at exactly 0.5 s.
+        let mut samples = tone(300.0, 0.5);
+        samples.extend(tone(3000.0, 0.5));
+        // The aligner put the change 15 ms late, and a boundary inside the steady 3 kHz part.
+        let mut track = vec![phone(0.0, 0.515, "AA"), phone(0.515, 0.75, "S"), phone(0.75, 1.0, "S")];
+        let moved = refine_boundaries(&mut track, &samples);
+        assert_eq!(moved, 1, "{track:?}");
+        let expected = 0.515 + PULL * (0.5 + LABEL_LAG_SECS - 0.515);
+        assert!((track[0].end_secs - expected).abs() < 0.004, "{}", track[0].end_secs);
+        assert_eq!(track[0].end_secs, track[1].start_secs, "the track stays contiguous");
+        assert_eq!(track[1].end_secs, 0.75);
+    }
+
+    #[test]
+    fn no_phone_is_squeezed_below_its_minimum_and_short_input_is_left_alone() {
+        let mut samples = tone(300.0, 0.5);
+        samples.extend(tone(3000.0, 0.5));
+        // The change lies inside a phone that is too short to give way.
+        let mut track = vec![phone(0.0, 0.49, "AA"), phone(0.49, 0.505, "T"), phone(0.505, 1.0, "S")];
+        refine_boundaries(&mut track, &samples);
+        for p in &track {
+            assert!(p.end_secs - p.start_secs >= MIN_PHONE_SECS - 1e-9, "{p:?}");
+        }
+        let mut tiny = vec![phone(0.0, 0.01, "SIL")];
+        assert_eq!(refine_boundaries(&mut tiny, &[0.0; 10]), 0);
+    }
+}
