@@ -1,6 +1,7 @@
 //! Drawing a face offscreen: pipelines (`shaders/face.wgsl`) built once, 4x MSAA with a depth
-//! buffer (or, in draft mode for playback on a software rasteriser, one sample), fed plain per-frame data (positions, normals, colours) and a camera; the result is
-//! read back as an RGBA image, or left on the GPU for the editor's viewport. Vertex and index
+//! buffer (one sample in draft mode, for playback on a software rasteriser), fed plain
+//! per-frame data (positions, normals, colours) and a camera; the result is read back as an
+//! RGBA image, or left on the GPU for the editor's viewport. Vertex and index
 //! buffers are kept between frames.
 
 use super::gpu::{GpuContext, RenderError};

@@ -52,8 +52,9 @@ fn band_energies(samples: &[f32]) -> Vec<[f32; 24]> {
 
 /// How far from the aligner's boundary a spectral change is looked for.
 const RADIUS_SECS: f64 = 0.020;
-/// How much stronger than at the aligner's boundary the change must be to move it (radius 15-25
-/// ms and prominence 1-3 all gave 0.870-0.875 on the dev set; 0.868 without refinement).
+/// How much stronger than at the aligner's boundary the change must be to move it (with a 10 ms
+/// placement, radius 15-25 ms and prominence 1-3 all gave 0.870-0.875 on the dev set; 0.868
+/// without refinement).
 const PROMINENCE: f32 = 2.0;
 /// Frames averaged on each side of a candidate (4 x 2.5 ms).
 const SPAN_FRAMES: usize = 4;

@@ -274,8 +274,9 @@ pub struct AppOptions {
     pub play: bool,
     /// No audio device (tests).
     pub no_audio: bool,
-    /// Paint the panels' background. A window does not need it (eframe clears it to the
-    /// panels' colour); a renderer that clears to transparent, as egui_kittest's, does.
+    /// Paint the background of every panel. A window does not need it for the timeline, the
+    /// script text and the viewport (eframe clears it to their colour, see `clear_color`); a
+    /// renderer that clears to transparent, as egui_kittest's, does.
     pub fill_panels: bool,
 }
 
@@ -1758,11 +1759,12 @@ impl eframe::App for DynafexApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ui_started = Instant::now();
         let ctx = ui.ctx().clone();
-        // In a window every pixel not painted is the clear colour (`clear_color`): the timeline's
-        // background, its largest area, and the script's. So the timeline's tracks, the script's
-        // text and the central panel (covered by the face's opaque image) paint no background: on a software rasteriser every
-        // full-area fill costs frames per second (BENCHMARKS.md). A renderer that clears to
-        // transparent (egui_kittest's) gets them painted (`fill_panels`).
+        // In a window every pixel not painted is the clear colour (`clear_color`): the
+        // timeline's background, its largest area, and the script's. So the timeline's tracks,
+        // the script's text and the central panel (covered by the face's opaque image) paint no
+        // background: on a software rasteriser every full-area fill costs frames per second
+        // (BENCHMARKS.md). A renderer that clears to transparent (egui_kittest's) gets them
+        // painted (`fill_panels`).
         let style = ctx.global_style();
         let side = egui::Frame::side_top_panel(&style);
         let (mut tracks, mut central) = (side, egui::Frame::central_panel(&style).inner_margin(0.0));
@@ -1845,8 +1847,8 @@ impl eframe::App for DynafexApp {
         }
     }
 
-    /// The timeline's background colour: the timeline and the central panel are drawn without
-    /// a background of their own.
+    /// The timeline's background colour: the timeline, the script's text and the central panel
+    /// are drawn without a background of their own.
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
         visuals.extreme_bg_color.to_normalized_gamma_f32()
     }
