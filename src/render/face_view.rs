@@ -41,7 +41,8 @@ impl FaceView {
         let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.1);
         let inner_z = map.position(mesh, fp(2, 2))?[2] - 0.25 * fapu.mns0;
         // A group named for the mouth (its cavity) says exactly what is inside the mouth; without
-        // one, the inside is the skin behind the lips' front within their outline.
+        // one, the inside is the skin behind the lips' front well within their outline (not at
+        // the corners, where the lips themselves curve back).
         let mouth_vertices: Option<std::collections::HashSet<usize>> = {
             let groups: Vec<&str> = mesh
                 .groups
@@ -62,8 +63,16 @@ impl FaceView {
             .flat_map(|g| mesh.group_vertices(&g.name))
             .map(|v| v as usize)
             .collect();
-        let in_lips =
-            |p: &[f32; 3]| ((p[0] - centre[0]) / half_w).powi(2) + ((p[1] - centre[1]) / half_h).powi(2) <= 1.0;
+        let lip_radius = |p: &[f32; 3]| ((p[0] - centre[0]) / half_w).powi(2) + ((p[1] - centre[1]) / half_h).powi(2);
+        let in_lips = |p: &[f32; 3]| lip_radius(p) <= 1.0;
+        // Lip colour fades into the skin over the outer quarter of the outline, so the border
+        // follows the outline rather than the mesh's vertices.
+        let lip = [0.50, 0.22, 0.19, 0.35];
+        let lip_colour = |p: &[f32; 3]| {
+            let t = ((1.0 - lip_radius(p).sqrt()) / 0.25).clamp(0.0, 1.0);
+            let w = t * t * (3.0 - 2.0 * t);
+            std::array::from_fn::<f32, 4, _>(|k| skin[k] + w * (lip[k] - skin[k]))
+        };
         let colours = rig
             .parts
             .iter()
@@ -84,11 +93,11 @@ impl FaceView {
                 Part::UpperTeeth | Part::LowerTeeth => [0.78, 0.74, 0.62, 0.8],
                 Part::Tongue => [0.45, 0.10, 0.10, 0.6],
                 Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin
-                    if mouth_vertices.as_ref().map_or(p[2] < inner_z && in_lips(p), |m| m.contains(&v)) =>
+                    if mouth_vertices.as_ref().map_or(p[2] < inner_z && lip_radius(p) <= 0.9, |m| m.contains(&v)) =>
                 {
                     [0.09, 0.02, 0.02, 0.2]
                 }
-                Part::UpperLip | Part::LowerLip if in_lips(p) => [0.50, 0.22, 0.19, 0.35],
+                Part::UpperLip | Part::LowerLip if in_lips(p) => lip_colour(p),
                 _ if brow_vertices.contains(&v) => brow,
                 _ => skin,
             })
