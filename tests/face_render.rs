@@ -12,7 +12,9 @@ fn render(frame: &FapFrame) -> Option<image::RgbaImage> {
     render_face("makehuman", "makehuman_head", frame)
 }
 
-fn render_face(folder: &str, stem: &str, frame: &FapFrame) -> Option<image::RgbaImage> {
+/// The software adapter, a bundled face ready to draw and a 256x256 renderer; None where there
+/// is no adapter (never on CI).
+fn setup(folder: &str, stem: &str) -> Option<(GpuContext, FaceView, FaceRenderer)> {
     let gpu = match GpuContext::new_headless() {
         Ok(g) => g,
         Err(e) => {
@@ -24,7 +26,12 @@ fn render_face(folder: &str, stem: &str, frame: &FapFrame) -> Option<image::Rgba
     let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
     let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
     let view = FaceView::new(&mesh, &map).unwrap();
-    let mut renderer = FaceRenderer::new(&gpu, 256, 256);
+    let renderer = FaceRenderer::new(&gpu, 256, 256);
+    Some((gpu, view, renderer))
+}
+
+fn render_face(folder: &str, stem: &str, frame: &FapFrame) -> Option<image::RgbaImage> {
+    let (gpu, view, mut renderer) = setup(folder, stem)?;
     Some(view.render(&gpu, &mut renderer, frame).unwrap())
 }
 
@@ -61,18 +68,7 @@ fn the_joy_pose_matches_its_recorded_image() {
 
 #[test]
 fn a_draft_image_differs_from_the_antialiased_one_only_at_edges() {
-    let gpu = match GpuContext::new_headless() {
-        Ok(g) => g,
-        Err(e) => {
-            assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan: {e}");
-            return;
-        }
-    };
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-    let mesh = parse_obj(&std::fs::read_to_string(dir.join("makehuman_head.obj")).unwrap()).unwrap();
-    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).unwrap()).unwrap();
-    let view = FaceView::new(&mesh, &map).unwrap();
-    let mut renderer = FaceRenderer::new(&gpu, 256, 256);
+    let Some((gpu, view, mut renderer)) = setup("makehuman", "makehuman_head") else { return };
     let smooth = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
     renderer.set_draft(true);
     let draft = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
