@@ -16,19 +16,21 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
-/// The CMU dictionary: word -> pronunciations (ARPAbet, stress removed).
-fn cmudict() -> &'static HashMap<String, Vec<Vec<String>>> {
-    static DICT: OnceLock<HashMap<String, Vec<Vec<String>>>> = OnceLock::new();
+/// The CMU dictionary: word -> its pronunciations, each as the dictionary writes it (ARPAbet
+/// with stress digits). The file is read once and kept; entries point into it, so loading is one
+/// pass without an allocation per phone (it is 6% of an alignment run otherwise).
+fn cmudict() -> &'static HashMap<&'static str, Vec<&'static str>> {
+    static DICT: OnceLock<HashMap<&'static str, Vec<&'static str>>> = OnceLock::new();
     DICT.get_or_init(|| {
-        let mut map: HashMap<String, Vec<Vec<String>>> = HashMap::new();
         let Ok(text) = std::fs::read_to_string(format!("{MODEL_DIR}/cmudict-en-us.dict")) else {
-            return map;
+            return HashMap::new();
         };
+        let text: &'static str = Box::leak(text.into_boxed_str());
+        let mut map: HashMap<&'static str, Vec<&'static str>> = HashMap::with_capacity(140_000);
         for line in text.lines() {
-            let mut parts = line.split_whitespace();
-            let Some(word) = parts.next() else { continue };
-            let word = word.split('(').next().unwrap_or(word).to_string();
-            let pron: Vec<String> = parts.map(normalize_arpabet).collect();
+            let Some((word, pron)) = line.trim().split_once(char::is_whitespace) else { continue };
+            let word = word.split('(').next().unwrap_or(word);
+            let pron = pron.trim();
             if !pron.is_empty() {
                 map.entry(word).or_default().push(pron);
             }
@@ -124,8 +126,8 @@ pub fn transcript_words(text: &str) -> Vec<String> {
 
 /// Pronunciations of a word: the dictionary, else espeak-ng, else a spelling-based guess.
 pub fn pronunciations(word: &str) -> Vec<Vec<String>> {
-    if let Some(p) = cmudict().get(word) {
-        return p.clone();
+    if let Some(prons) = cmudict().get(word) {
+        return prons.iter().map(|p| p.split_whitespace().map(normalize_arpabet).collect()).collect();
     }
     if let Some(phones) = espeak_pronunciations(&[word.to_string()]).and_then(|mut w| w.pop())
         && !phones.is_empty()
@@ -280,11 +282,17 @@ fn segments_to_track_at(
     out
 }
 
-/// The aligners, loaded once per process (loading the acoustic model costs more than aligning a
-/// line): default beams, and wide beams for a grammar path the pruning lost.
-fn align_decoder(wide: bool) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    static DECODERS: [OnceLock<Result<Mutex<Decoder>, String>>; 2] = [OnceLock::new(), OnceLock::new()];
-    DECODERS[usize::from(wide)]
+/// How many decoders of each kind a process may hold: one per worker of a lip-sync job
+/// ([`super::lipsync`] runs the pieces of a long file on up to this many cores).
+pub const DECODER_SLOTS: usize = 2;
+
+type DecoderSlots = [OnceLock<Result<Mutex<Decoder>, String>>; DECODER_SLOTS];
+
+/// The aligners, loaded once per process and worker slot (loading the acoustic model costs more
+/// than aligning a line): default beams, and wide beams for a grammar path the pruning lost.
+fn align_decoder(wide: bool, slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
+    static DECODERS: [DecoderSlots; 2] = [const { [const { OnceLock::new() }; DECODER_SLOTS] }; 2];
+    DECODERS[usize::from(wide)][slot.min(DECODER_SLOTS - 1)]
         .get_or_init(|| {
             let dict = phone_dictionary().map_err(|e| e.to_string())?.to_string_lossy().into_owned();
             let (beam, wbeam) = if wide { ("1e-80", "1e-60") } else { ("1e-48", "7e-29") };
@@ -306,15 +314,20 @@ fn align_decoder(wide: bool) -> Result<&'static Mutex<Decoder>, SphinxError> {
 
 /// Forced alignment of `transcript` to 16 kHz mono `samples`.
 pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
+    align_in(samples, transcript, 0)
+}
+
+/// [`align`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
+pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
     let words = transcript_words(transcript);
     let duration = samples.len() as f64 / 16_000.0;
     if words.is_empty() {
-        return recognize(samples);
+        return recognize_in(samples, slot);
     }
     let grammar = alignment_grammar(&words);
     let pcm = to_i16(samples);
     for wide in [false, true] {
-        let mut decoder = align_decoder(wide)?.lock().unwrap_or_else(|p| p.into_inner());
+        let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
         // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
         let segments = decoder.decode(&pcm)?;
@@ -329,9 +342,9 @@ pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, Sphin
 
 /// The word recogniser (US English language model and CMU dictionary), loaded once per process:
 /// loading the model costs more than decoding a line.
-fn word_decoder() -> Result<&'static Mutex<Decoder>, SphinxError> {
-    static DECODER: OnceLock<Result<Mutex<Decoder>, String>> = OnceLock::new();
-    DECODER
+fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
+    static DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS];
+    DECODERS[slot.min(DECODER_SLOTS - 1)]
         .get_or_init(|| {
             let lm = format!("{MODEL_DIR}/en-us.lm.bin");
             let dict = format!("{MODEL_DIR}/cmudict-en-us.dict");
@@ -358,9 +371,14 @@ fn word_decoder() -> Result<&'static Mutex<Decoder>, SphinxError> {
 /// pronunciations aligned as if they were the transcript. When no word is recognised (noise,
 /// another language) the allphone search labels the phones directly.
 pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
-    let words = recognize_words(samples)?;
+    recognize_in(samples, 0)
+}
+
+/// [`recognize`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
+pub fn recognize_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
+    let words = recognize_words_in(samples, slot)?;
     if !words.is_empty()
-        && let Ok(track) = align(samples, &words.join(" "))
+        && let Ok(track) = align_in(samples, &words.join(" "), slot)
     {
         return Ok(track);
     }
@@ -369,14 +387,19 @@ pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
 
 /// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped.
 pub fn recognize_words(samples: &[f32]) -> Result<Vec<String>, SphinxError> {
+    recognize_words_in(samples, 0)
+}
+
+/// [`recognize_words`] on the decoder of a worker `slot` (below [`DECODER_SLOTS`]).
+pub fn recognize_words_in(samples: &[f32], slot: usize) -> Result<Vec<String>, SphinxError> {
     let segments = {
-        let mut decoder = word_decoder()?.lock().unwrap_or_else(|p| p.into_inner());
+        let mut decoder = word_decoder(slot)?.lock().unwrap_or_else(|p| p.into_inner());
         decoder.decode(&to_i16(samples))?
     };
     Ok(segments
         .iter()
         .map(|s| s.word.split('(').next().unwrap_or("").to_string())
-        .filter(|w| !w.is_empty() && !w.starts_with('<') && !w.starts_with('[') && !w.starts_with('+'))
+        .filter(|w| !w.is_empty() && !w.starts_with(['<', '[', '+']))
         .collect())
 }
 

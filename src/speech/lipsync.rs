@@ -1,17 +1,18 @@
 //! Lip-sync of a whole file as a job: long audio is cut at pauses (`chunks`), each piece aligned
-//! or recognised on its own (bounded work per decoder call), progress reported per piece, and a
-//! cancel flag checked between pieces. With a transcript and several pieces, the transcript's
+//! or recognised on its own (bounded work per decoder call), the pieces shared between the cores
+//! (one decoder slot per worker thread), progress reported per piece, and a cancel flag checked
+//! between pieces. With a transcript and several pieces, the transcript's
 //! words are first shared out between the pieces: the words recognised in each piece are matched
 //! to the transcript by edit distance, and each transcript word goes to the piece of its match
 //! (unmatched words follow their neighbour).
 
-use super::align::{align, recognize, recognize_words, transcript_words};
+use super::align::{DECODER_SLOTS, align_in, recognize_in, recognize_words_in, transcript_words};
 use super::chunks::split_at_pauses;
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, channel, sync_channel};
 use thiserror::Error;
 
 /// The longest piece decoded at once.
@@ -87,7 +88,77 @@ fn share_words(transcript: &[String], recognised: &[(usize, String)], pieces: us
     out
 }
 
-/// Lip-syncs 16 kHz mono samples, with or without a transcript.
+/// Runs `work(piece, slot)` for every piece on up to `workers` threads, each with its own
+/// decoder slot, and returns the results in piece order. `on_done(piece)` is called on the
+/// calling thread as pieces finish. Stops at the first error (of the pieces that ran, the
+/// earliest one's error is returned) or when `cancel` is set.
+fn run_pieces<T: Send>(
+    pieces: usize,
+    workers: usize,
+    cancel: &AtomicBool,
+    on_done: &mut dyn FnMut(usize),
+    work: impl Fn(usize, usize) -> Result<T, SphinxError> + Sync,
+) -> Result<Vec<T>, LipsyncError> {
+    let failed = AtomicBool::new(false);
+    let mut results: Vec<Option<Result<T, SphinxError>>> = (0..pieces).map(|_| None).collect();
+    let workers = workers.clamp(1, DECODER_SLOTS);
+    std::thread::scope(|scope| {
+        let (tx, rx) = channel();
+        for slot in 0..workers {
+            let (tx, failed, work) = (tx.clone(), &failed, &work);
+            scope.spawn(move || {
+                // Worker `slot` takes every `workers`-th piece, in order, so each decoder sees
+                // the same pieces in the same order on every run: a decoder's result depends a
+                // little (a few ms at boundaries) on what it decoded before.
+                for k in (slot..pieces).step_by(workers) {
+                    if cancel.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let result = work(k, slot);
+                    if result.is_err() {
+                        failed.store(true, Ordering::Relaxed);
+                    }
+                    if tx.send((k, result)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        for (k, result) in rx {
+            if result.is_ok() {
+                on_done(k);
+            }
+            results[k] = Some(result);
+        }
+    });
+    let mut out = Vec::with_capacity(pieces);
+    for result in results {
+        match result {
+            Some(Ok(v)) => out.push(v),
+            Some(Err(e)) => return Err(e.into()),
+            None if failed.load(Ordering::Relaxed) => continue, // the error is in a later piece
+            None => return Err(LipsyncError::Cancelled),
+        }
+    }
+    if out.len() < pieces {
+        return Err(LipsyncError::Cancelled);
+    }
+    Ok(out)
+}
+
+/// Appends a phone, merging it into the last one when both are silence.
+fn push_merging_silence(track: &mut Vec<TimedPhone>, p: TimedPhone) {
+    match track.last_mut() {
+        Some(last) if last.phone == "SIL" && p.phone == "SIL" => last.end_secs = p.end_secs,
+        _ => track.push(p),
+    }
+}
+
+/// Lip-syncs 16 kHz mono samples, with or without a transcript. The pieces of a long file run
+/// on as many cores as there are decoder slots. Progress counts audio seconds done; with a
+/// transcript and several pieces the words are first recognised piece by piece (to share the
+/// transcript out), and each of the two passes counts for half.
 pub fn lipsync(
     samples: &[f32],
     transcript: Option<&str>,
@@ -96,41 +167,42 @@ pub fn lipsync(
 ) -> Result<Vec<TimedPhone>, LipsyncError> {
     let total_secs = samples.len() as f64 / 16_000.0;
     let pieces = split_at_pauses(samples, PIECE_SECS);
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(pieces.len());
+    let piece_secs = |k: usize| pieces[k].len() as f64 / 16_000.0;
+    let two_passes = transcript.is_some() && pieces.len() > 1;
+    let mut done_secs = 0.0;
+    let mut report = |k: usize| {
+        done_secs += if two_passes { piece_secs(k) / 2.0 } else { piece_secs(k) };
+        progress(Progress { done_secs: done_secs.min(total_secs), total_secs });
+    };
     let words_per_piece: Option<Vec<Vec<String>>> = match transcript {
-        Some(t) if pieces.len() > 1 => {
-            let mut recognised = Vec::new();
-            for (k, r) in pieces.iter().enumerate() {
-                if cancel.load(Ordering::Relaxed) {
-                    return Err(LipsyncError::Cancelled);
-                }
-                recognised.extend(recognize_words(&samples[r.clone()])?.into_iter().map(|w| (k, w)));
-            }
+        Some(t) if two_passes => {
+            let recognised = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
+                recognize_words_in(&samples[pieces[k].clone()], slot)
+            })?;
+            let recognised: Vec<(usize, String)> =
+                recognised.into_iter().enumerate().flat_map(|(k, ws)| ws.into_iter().map(move |w| (k, w))).collect();
             Some(share_words(&transcript_words(t), &recognised, pieces.len()))
         }
         _ => None,
     };
-    let mut track: Vec<TimedPhone> = Vec::new();
-    for (k, r) in pieces.iter().enumerate() {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(LipsyncError::Cancelled);
-        }
-        let piece = &samples[r.clone()];
-        let offset = r.start as f64 / 16_000.0;
-        let phones = match (transcript, &words_per_piece) {
-            (Some(t), None) => align(piece, t)?,
+    let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
+        let piece = &samples[pieces[k].clone()];
+        match (transcript, &words_per_piece) {
+            (Some(t), None) => align_in(piece, t, slot),
             (Some(_), Some(shares)) if !shares[k].is_empty() => {
-                align(piece, &shares[k].join(" ")).or_else(|_| recognize(piece))?
+                align_in(piece, &shares[k].join(" "), slot).or_else(|_| recognize_in(piece, slot))
             }
-            _ => recognize(piece)?,
-        };
-        for p in phones {
-            let p = TimedPhone { start_secs: p.start_secs + offset, end_secs: p.end_secs + offset, phone: p.phone };
-            match track.last_mut() {
-                Some(last) if last.phone == "SIL" && p.phone == "SIL" => last.end_secs = p.end_secs,
-                _ => track.push(p),
-            }
+            _ => recognize_in(piece, slot),
         }
-        progress(Progress { done_secs: r.end as f64 / 16_000.0, total_secs });
+    })?;
+    let mut track: Vec<TimedPhone> = Vec::new();
+    for (k, piece_phones) in phones.into_iter().enumerate() {
+        let offset = pieces[k].start as f64 / 16_000.0;
+        for p in piece_phones {
+            let p = TimedPhone { start_secs: p.start_secs + offset, end_secs: p.end_secs + offset, phone: p.phone };
+            push_merging_silence(&mut track, p);
+        }
     }
     Ok(track)
 }
@@ -200,6 +272,33 @@ mod tests {
         assert_eq!(shares[1].join(" "), "glue the sheet to the dark blue background");
         let spread = share_words(&transcript, &[], 2);
         assert_eq!(spread[0].len() + spread[1].len(), transcript.len());
+    }
+
+    #[test]
+    fn pieces_run_on_two_workers_come_back_in_order_and_stop_at_an_error() {
+        let never = AtomicBool::new(false);
+        let mut finished = Vec::new();
+        let slots = std::sync::Mutex::new(std::collections::BTreeSet::new());
+        let out = run_pieces(7, 2, &never, &mut |k| finished.push(k), |k, slot| {
+            slots.lock().unwrap().insert(slot);
+            std::thread::sleep(std::time::Duration::from_millis(((7 - k) * 3) as u64));
+            Ok(k * 10)
+        })
+        .unwrap();
+        assert_eq!(out, vec![0, 10, 20, 30, 40, 50, 60]);
+        finished.sort_unstable();
+        assert_eq!(finished, (0..7).collect::<Vec<_>>());
+        assert_eq!(slots.into_inner().unwrap().into_iter().collect::<Vec<_>>(), vec![0, 1]);
+        let failing = run_pieces(6, 2, &never, &mut |_| {}, |k, _| {
+            if k >= 3 { Err(SphinxError::Decode(format!("piece {k}"))) } else { Ok(k) }
+        });
+        // The other worker may stop before or after its own failing piece: either error is fine,
+        // a success is not.
+        assert!(
+            matches!(failing, Err(LipsyncError::Sphinx(SphinxError::Decode(m))) if m == "piece 3" || m == "piece 4")
+        );
+        let cancelled = AtomicBool::new(true);
+        assert!(matches!(run_pieces(3, 2, &cancelled, &mut |_| {}, |k, _| Ok(k)), Err(LipsyncError::Cancelled)));
     }
 
     #[test]
