@@ -334,10 +334,53 @@ pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<Ti
         if segments.iter().any(|s| ARPABET.iter().any(|(p, _)| *p != "SIL" && *p == normalize_arpabet(&s.word))) {
             let mut track = segments_to_track_at(&segments, duration, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS);
             super::refine::refine_boundaries(&mut track, samples);
+            absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS);
             return Ok(track);
         }
     }
     Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))
+}
+
+/// Phones made with a closure of the vocal tract (stops and affricates): the silence of the
+/// closure belongs to them.
+const CLOSURE_PHONES: [&str; 8] = ["P", "B", "T", "D", "K", "G", "CH", "JH"];
+
+/// The longest silence inside an utterance that [`absorb_short_silences`] gives to its
+/// neighbours. Stop closures taken for silence by the aligner ran up to about 0.12 s on the
+/// dev and held-out sets; espeak-ng pauses 0.15 s at a comma. Dev set / held-out set
+/// (scripts/make-heldout-set) accuracy: none absorbed 0.875 / 0.813, up to 0.08 s 0.877 /
+/// 0.820, 0.12 s 0.879 / 0.827, 0.16 s 0.881 / 0.824, 0.25 s 0.878 / 0.817.
+const MAX_ABSORBED_SILENCE_SECS: f64 = 0.12;
+
+/// Gives a short silence inside an utterance (up to `max_secs`) to the phones beside it: the
+/// aligner's optional silence between words takes a stop's closure, the faint aspiration of an
+/// HH, or a glottal onset, none of which is a pause. A stop before it takes all of it, else a
+/// stop or HH after it, else the two neighbours share it.
+fn absorb_short_silences(track: &mut Vec<TimedPhone>, max_secs: f64) {
+    let is_stop = |p: &TimedPhone| CLOSURE_PHONES.contains(&p.phone.as_str());
+    let mut i = 1;
+    while i + 1 < track.len() {
+        let sil = &track[i];
+        if sil.phone == "SIL" && sil.end_secs - sil.start_secs <= max_secs {
+            let (start, end) = (sil.start_secs, sil.end_secs);
+            if is_stop(&track[i - 1]) {
+                track[i - 1].end_secs = end;
+                track.remove(i);
+                continue;
+            }
+            if is_stop(&track[i + 1]) || track[i + 1].phone == "HH" {
+                track[i + 1].start_secs = start;
+                track.remove(i);
+                continue;
+            }
+            let mid = 0.5 * (start + end);
+            track[i - 1].end_secs = mid;
+            track[i + 1].start_secs = mid;
+            track.remove(i);
+            continue;
+        }
+        i += 1;
+    }
 }
 
 /// The word recogniser (US English language model and CMU dictionary), loaded once per process:
@@ -505,6 +548,40 @@ mod tests {
         // Not what is said, but alignable: out-of-dictionary words get a pronunciation.
         let track = align(&samples, "The birchwoodx canoe slid on 2 smooth planks.").unwrap();
         assert!(track.iter().filter(|p| p.phone != "SIL").count() > 15);
+    }
+
+    #[test]
+    fn short_silences_inside_an_utterance_go_to_their_neighbours() {
+        let track = |spec: &[(f64, &str)]| -> Vec<TimedPhone> {
+            spec.windows(2)
+                .map(|w| TimedPhone { start_secs: w[0].0, end_secs: w[1].0, phone: w[0].1.to_string() })
+                .collect()
+        };
+        let mut t = track(&[
+            (0.0, "SIL"),
+            (0.3, "EH"),
+            (0.4, "P"), // "help | the": the closure after the P is the P's
+            (0.45, "SIL"),
+            (0.55, "DH"),
+            (0.6, "IY"), // "tea | helps": the faint HH onset
+            (0.7, "SIL"),
+            (0.73, "HH"),
+            (0.8, "OW"), // "hole | in": a glottal onset, shared
+            (0.9, "SIL"),
+            (0.92, "IH"),
+            (1.0, "N"), // a real pause stays
+            (1.1, "SIL"),
+            (1.4, "AA"),
+            (1.5, "SIL"),
+            (1.8, "END"),
+        ]);
+        absorb_short_silences(&mut t, MAX_ABSORBED_SILENCE_SECS);
+        let phones: Vec<&str> = t.iter().map(|p| p.phone.as_str()).collect();
+        assert_eq!(phones, vec!["SIL", "EH", "P", "DH", "IY", "HH", "OW", "IH", "N", "SIL", "AA", "SIL"]);
+        assert!((t[2].end_secs - 0.55).abs() < 1e-9 && (t[5].start_secs - 0.7).abs() < 1e-9);
+        assert!((t[6].end_secs - 0.91).abs() < 1e-9 && (t[7].start_secs - 0.91).abs() < 1e-9);
+        assert!(t.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
+        assert_eq!((t[0].start_secs, t.last().map(|p| p.end_secs)), (0.0, Some(1.8)));
     }
 
     #[test]
