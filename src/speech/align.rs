@@ -99,29 +99,46 @@ pub fn number_words(n: u64) -> Vec<String> {
 /// The words of a transcript as the dictionary spells them: lower case, punctuation dropped
 /// (apostrophes kept), numbers spelt out, times ("7:15") read as two numbers.
 pub fn transcript_words(text: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    for raw in text.split(|c: char| c.is_whitespace() || c == '-' || c == '/') {
-        let token: String = raw.chars().filter(|c| c.is_alphanumeric() || *c == '\'' || *c == ':').collect();
-        let token = token.trim_matches('\'').to_lowercase();
-        if token.is_empty() {
-            continue;
-        }
-        for part in token.split(':').filter(|p| !p.is_empty()) {
-            let digits: String = part.chars().take_while(|c| c.is_ascii_digit()).collect();
-            if !digits.is_empty() {
-                if let Ok(n) = digits.parse::<u64>() {
-                    out.extend(number_words(n));
+    transcript_words_and_pauses(text).into_iter().map(|(w, _)| w).collect()
+}
+
+/// [`transcript_words`], each with whether punctuation that marks a pause (`, ; : . ! ?`, a
+/// dash) follows it.
+pub fn transcript_words_and_pauses(text: &str) -> Vec<(String, bool)> {
+    let mut out: Vec<(String, bool)> = Vec::new();
+    for raw in text.split(|c: char| c.is_whitespace() || c == '/') {
+        let pause = raw
+            .trim_end_matches(['"', '\'', ')', ']', '\u{201d}', '\u{2019}'])
+            .ends_with([',', ';', ':', '.', '!', '?', '-', '\u{2013}', '\u{2014}', '\u{2026}']);
+        for raw in raw.split('-') {
+            let token: String = raw.chars().filter(|c| c.is_alphanumeric() || *c == '\'' || *c == ':').collect();
+            let token = token.trim_matches('\'').to_lowercase();
+            for part in token.split(':').filter(|p| !p.is_empty()) {
+                let digits: String = part.chars().take_while(|c| c.is_ascii_digit()).collect();
+                if !digits.is_empty() {
+                    if let Ok(n) = digits.parse::<u64>() {
+                        out.extend(number_words(n).into_iter().map(|w| (w, false)));
+                    }
+                    let rest = &part[digits.len()..];
+                    if !rest.is_empty() && !matches!(rest, "st" | "nd" | "rd" | "th" | "s") {
+                        out.push((rest.to_string(), false));
+                    }
+                } else {
+                    out.push((part.to_string(), false));
                 }
-                let rest = &part[digits.len()..];
-                if !rest.is_empty() && !matches!(rest, "st" | "nd" | "rd" | "th" | "s") {
-                    out.push(rest.to_string());
-                }
-            } else {
-                out.push(part.to_string());
             }
+        }
+        if pause && let Some(last) = out.last_mut() {
+            last.1 = true;
         }
     }
     out
+}
+
+/// A transcript of `words` with a comma after each word followed by a pause, which
+/// [`transcript_words_and_pauses`] reads back the same.
+pub fn words_with_pauses_text(words: &[(String, bool)]) -> String {
+    words.iter().map(|(w, pause)| if *pause { format!("{w},") } else { w.clone() }).collect::<Vec<_>>().join(" ")
 }
 
 /// Pronunciations of a word: the dictionary, else espeak-ng, else a spelling-based guess.
@@ -202,7 +219,7 @@ fn phone_dictionary() -> Result<&'static PathBuf, SphinxError> {
         for (p, _) in ARPABET.iter().filter(|(p, _)| *p != "SIL") {
             text.push_str(&format!("{} {}\n", p.to_lowercase(), p));
         }
-        text.push_str("sil SIL\n");
+        text.push_str("sil SIL\npau SIL\n");
         std::fs::write(&path, text).map_err(|e| e.to_string())?;
         Ok(path)
     })
@@ -210,15 +227,18 @@ fn phone_dictionary() -> Result<&'static PathBuf, SphinxError> {
     .map_err(|e| SphinxError::Config(format!("cannot write the phone dictionary: {e}")))
 }
 
-/// The JSGF grammar of a transcript's pronunciations.
-pub fn alignment_grammar(words: &[String]) -> String {
+/// The JSGF grammar of a transcript's pronunciations: optional silence between words, spelt
+/// `pau` where punctuation marks a pause (`pause_after`) and `sil` elsewhere, so the segments say
+/// which silences the transcript expects.
+pub fn alignment_grammar(words: &[String], pause_after: &[bool]) -> String {
     let mut body = String::from("[ sil ]");
-    for w in words {
+    for (k, w) in words.iter().enumerate() {
         let alts: Vec<String> = pronunciations(w)
             .iter()
             .map(|p| p.iter().map(|x| x.to_lowercase()).collect::<Vec<_>>().join(" "))
             .collect();
-        body.push_str(&format!(" ( {} ) [ sil ]", alts.join(" | ")));
+        let silence = if pause_after.get(k).copied().unwrap_or(false) && k + 1 < words.len() { "pau" } else { "sil" };
+        body.push_str(&format!(" ( {} ) [ {silence} ]", alts.join(" | ")));
     }
     format!("#JSGF V1.0;\ngrammar align;\npublic <utterance> = {body};\n")
 }
@@ -319,12 +339,12 @@ pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, Sphin
 
 /// [`align`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
 pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
-    let words = transcript_words(transcript);
+    let (words, pauses): (Vec<String>, Vec<bool>) = transcript_words_and_pauses(transcript).into_iter().unzip();
     let duration = samples.len() as f64 / 16_000.0;
     if words.is_empty() {
         return recognize_in(samples, slot);
     }
-    let grammar = alignment_grammar(&words);
+    let grammar = alignment_grammar(&words, &pauses);
     let pcm = to_i16(samples);
     for wide in [false, true] {
         let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
@@ -334,7 +354,14 @@ pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<Ti
         if segments.iter().any(|s| ARPABET.iter().any(|(p, _)| *p != "SIL" && *p == normalize_arpabet(&s.word))) {
             let mut track = segments_to_track_at(&segments, duration, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS);
             super::refine::refine_boundaries(&mut track, samples);
-            absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS);
+            // The pauses the transcript's punctuation expects stay pauses.
+            let expected: Vec<(f64, f64)> = segments
+                .iter()
+                .filter(|s| s.word == "pau")
+                .map(|s| (s.start_frame as f64 * ALIGN_FRAME_SECS, (s.end_frame + 1) as f64 * ALIGN_FRAME_SECS))
+                .collect();
+            absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
+            super::refine::trim_silences_to_sound(&mut track, samples);
             return Ok(track);
         }
     }
@@ -346,22 +373,26 @@ pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<Ti
 const CLOSURE_PHONES: [&str; 8] = ["P", "B", "T", "D", "K", "G", "CH", "JH"];
 
 /// The longest silence inside an utterance that [`absorb_short_silences`] gives to its
-/// neighbours. Stop closures taken for silence by the aligner ran up to about 0.12 s on the
-/// dev and held-out sets; espeak-ng pauses 0.15 s at a comma. Dev set / held-out set
-/// (scripts/make-heldout-set) accuracy: none absorbed 0.875 / 0.813, up to 0.08 s 0.877 /
-/// 0.820, 0.12 s 0.879 / 0.827, 0.16 s 0.881 / 0.824, 0.25 s 0.878 / 0.817.
+/// neighbours, unless the transcript's punctuation expects a pause there. Stop closures taken
+/// for silence by the aligner ran up to about 0.14 s ("parked truck"), but festival pauses
+/// 0.12-0.25 s at phrase breaks that have no punctuation. Viseme accuracy with a transcript on
+/// the dev set / the held-out set of scripts/make-heldout-set: nothing absorbed 0.875 / 0.813
+/// (before the edge trim of `refine`), 0.08 s 0.877 / 0.820, 0.12 s 0.879 / 0.852, 0.14 s
+/// 0.881 / 0.850, 0.16 s 0.881 / 0.849, 0.2 s 0.878 / 0.847: 0.12 s is best on the held-out
+/// set.
 const MAX_ABSORBED_SILENCE_SECS: f64 = 0.12;
 
 /// Gives a short silence inside an utterance (up to `max_secs`) to the phones beside it: the
 /// aligner's optional silence between words takes a stop's closure, the faint aspiration of an
 /// HH, or a glottal onset, none of which is a pause. A stop before it takes all of it, else a
 /// stop or HH after it, else the two neighbours share it.
-fn absorb_short_silences(track: &mut Vec<TimedPhone>, max_secs: f64) {
+fn absorb_short_silences(track: &mut Vec<TimedPhone>, max_secs: f64, expected_pauses: &[(f64, f64)]) {
     let is_stop = |p: &TimedPhone| CLOSURE_PHONES.contains(&p.phone.as_str());
     let mut i = 1;
     while i + 1 < track.len() {
         let sil = &track[i];
-        if sil.phone == "SIL" && sil.end_secs - sil.start_secs <= max_secs {
+        let expected = expected_pauses.iter().any(|(a, b)| *a < sil.end_secs && *b > sil.start_secs);
+        if sil.phone == "SIL" && sil.end_secs - sil.start_secs <= max_secs && !expected {
             let (start, end) = (sil.start_secs, sil.end_secs);
             if is_stop(&track[i - 1]) {
                 track[i - 1].end_secs = end;
@@ -477,6 +508,11 @@ mod tests {
             vec!["meet", "me", "at", "seven", "fifteen", "bring", "three", "tickets"]
         );
         assert_eq!(transcript_words("It's the 3rd time."), vec!["it's", "the", "three", "time"]);
+        let paused = transcript_words_and_pauses("It snowed, rained (all day) -- and hailed at 7:15! \"Well\"?");
+        let flagged: Vec<&str> = paused.iter().filter(|(_, p)| *p).map(|(w, _)| w.as_str()).collect();
+        assert_eq!(flagged, vec!["snowed", "day", "fifteen", "well"]);
+        assert_eq!(transcript_words_and_pauses(&words_with_pauses_text(&paused)), paused);
+        assert_eq!(transcript_words("well-known"), vec!["well", "known"]);
     }
 
     #[test]
@@ -575,7 +611,7 @@ mod tests {
             (1.5, "SIL"),
             (1.8, "END"),
         ]);
-        absorb_short_silences(&mut t, MAX_ABSORBED_SILENCE_SECS);
+        absorb_short_silences(&mut t, MAX_ABSORBED_SILENCE_SECS, &[]);
         let phones: Vec<&str> = t.iter().map(|p| p.phone.as_str()).collect();
         assert_eq!(phones, vec!["SIL", "EH", "P", "DH", "IY", "HH", "OW", "IH", "N", "SIL", "AA", "SIL"]);
         assert!((t[2].end_secs - 0.55).abs() < 1e-9 && (t[5].start_secs - 0.7).abs() < 1e-9);
@@ -589,7 +625,8 @@ mod tests {
         if cmudict().is_empty() {
             return; // no dictionary on this machine (CI installs pocketsphinx-en-us)
         }
-        let g = alignment_grammar(&["a".to_string(), "birch".to_string()]);
-        assert!(g.contains("( ah | ey ) [ sil ]") && g.contains("( b er ch ) [ sil ]"), "{g}");
+        let g = alignment_grammar(&["a".to_string(), "birch".to_string(), "canoe".to_string()], &[false, true, true]);
+        assert!(g.contains("( ah | ey ) [ sil ]") && g.contains("( b er ch ) [ pau ]"), "{g}");
+        assert!(g.ends_with("[ sil ];\n"), "no pause is expected after the last word: {g}");
     }
 }

@@ -6,7 +6,9 @@
 //! to the transcript by edit distance, and each transcript word goes to the piece of its match
 //! (unmatched words follow their neighbour).
 
-use super::align::{DECODER_SLOTS, align_in, recognize_in, recognize_words_in, transcript_words};
+use super::align::{
+    DECODER_SLOTS, align_in, recognize_in, recognize_words_in, transcript_words_and_pauses, words_with_pauses_text,
+};
 use super::chunks::split_at_pauses;
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
@@ -175,23 +177,33 @@ pub fn lipsync(
         done_secs += if two_passes { piece_secs(k) / 2.0 } else { piece_secs(k) };
         progress(Progress { done_secs: done_secs.min(total_secs), total_secs });
     };
-    let words_per_piece: Option<Vec<Vec<String>>> = match transcript {
+    let text_per_piece: Option<Vec<String>> = match transcript {
         Some(t) if two_passes => {
             let recognised = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
                 recognize_words_in(&samples[pieces[k].clone()], slot)
             })?;
             let recognised: Vec<(usize, String)> =
                 recognised.into_iter().enumerate().flat_map(|(k, ws)| ws.into_iter().map(move |w| (k, w))).collect();
-            Some(share_words(&transcript_words(t), &recognised, pieces.len()))
+            let words = transcript_words_and_pauses(t);
+            let plain: Vec<String> = words.iter().map(|(w, _)| w.clone()).collect();
+            // Each piece gets a run of the transcript in order; its pause marks go with it.
+            let mut marked = words.into_iter();
+            let shares = share_words(&plain, &recognised, pieces.len());
+            Some(
+                shares
+                    .into_iter()
+                    .map(|share| words_with_pauses_text(&marked.by_ref().take(share.len()).collect::<Vec<_>>()))
+                    .collect(),
+            )
         }
         _ => None,
     };
     let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
         let piece = &samples[pieces[k].clone()];
-        match (transcript, &words_per_piece) {
+        match (transcript, &text_per_piece) {
             (Some(t), None) => align_in(piece, t, slot),
-            (Some(_), Some(shares)) if !shares[k].is_empty() => {
-                align_in(piece, &shares[k].join(" "), slot).or_else(|_| recognize_in(piece, slot))
+            (Some(_), Some(texts)) if !texts[k].is_empty() => {
+                align_in(piece, &texts[k], slot).or_else(|_| recognize_in(piece, slot))
             }
             _ => recognize_in(piece, slot),
         }

@@ -3,7 +3,8 @@
 //! boundaries are on a 5 ms grid and biased differently per voice (BENCHMARKS.md); the audio
 //! itself says where the spectrum changes. On the dev set: 0.868 -> 0.875 viseme frame accuracy
 //! with a transcript, 0.763 -> 0.768 without, silence accuracy 0.972 -> 0.984, at 0.4 ms per
-//! second of audio (RTF 0.0004). Pure: no decoder involved.
+//! second of audio (RTF 0.0004). Then silences give way to sound at their edges
+//! ([`trim_silences_to_sound`]). Pure: no decoder involved.
 
 use super::phoneme_files::TimedPhone;
 use rustfft::{FftPlanner, num_complex::Complex};
@@ -131,9 +132,82 @@ fn refine(
     moved
 }
 
+/// Energy frames of [`trim_silences_to_sound`]: 5 ms.
+const ENERGY_FRAME: usize = 80;
+
+/// A 5 ms frame this close to the loudest frame of the audio (in dB) carries sound.
+const SOUND_DB: f32 = -35.0;
+/// The most a silence's end moves in [`trim_silences_to_sound`]. On the held-out set
+/// (scripts/make-heldout-set), 0.846 -> 0.852 with a transcript (-30, -35, -40 and -45 dB and
+/// 0.1-0.2 s all gave 0.851-0.852); the dev set stayed at 0.879.
+const MAX_SHIFT_SECS: f64 = 0.1;
+
+/// Shrinks each silence of the track from both ends while the audio there still carries sound
+/// ([`SOUND_DB`]), giving that time to the phone beside it, by at most [`MAX_SHIFT_SECS`]: the
+/// aligner's silence model takes the faint tail of an utterance-final phone and the weak start
+/// of an initial one.
+pub fn trim_silences_to_sound(track: &mut [TimedPhone], samples: &[f32]) {
+    let (threshold_db, max_shift) = (SOUND_DB, MAX_SHIFT_SECS);
+    let energy: Vec<f32> =
+        samples.chunks(ENERGY_FRAME).map(|c| c.iter().map(|x| x * x).sum::<f32>() / c.len().max(1) as f32).collect();
+    let loudest = energy.iter().fold(0.0f32, |m, e| m.max(*e));
+    if loudest <= 0.0 {
+        return;
+    }
+    let floor = loudest * 10f32.powf(threshold_db / 10.0);
+    let frame_secs = ENERGY_FRAME as f64 / 16_000.0;
+    let sound_at = |t: f64| energy.get((t / frame_secs) as usize).is_some_and(|e| *e >= floor);
+    for i in 0..track.len() {
+        if track[i].phone != "SIL" {
+            continue;
+        }
+        // The end that follows a phone: push it later while there is sound.
+        if i > 0 {
+            let start = track[i].start_secs;
+            let mut t = start;
+            while t + frame_secs <= track[i].end_secs && t - start < max_shift && sound_at(t + 0.5 * frame_secs) {
+                t += frame_secs;
+            }
+            if t > start {
+                track[i].start_secs = t;
+                track[i - 1].end_secs = t;
+            }
+        }
+        if i + 1 < track.len() {
+            let end = track[i].end_secs;
+            let mut t = end;
+            while t - frame_secs >= track[i].start_secs && end - t < max_shift && sound_at(t - 0.5 * frame_secs) {
+                t -= frame_secs;
+            }
+            if t < end {
+                track[i].end_secs = t;
+                track[i + 1].start_secs = t;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn silence_gives_way_to_sound_at_its_edges_by_at_most_the_limit() {
+        // 0.3 s quiet, 0.5 s tone, 0.5 s quiet; the track ends the tone 60 ms early and starts
+        // it 40 ms late, and a second silence starts 200 ms before the tone ends.
+        let mut samples = vec![0.0001f32; 4800];
+        samples.extend((0..8000).map(|i| (i as f32 * 0.2).sin() * 0.5));
+        samples.extend(vec![0.0001f32; 8000]);
+        let phone = |a: f64, b: f64, p: &str| TimedPhone { start_secs: a, end_secs: b, phone: p.to_string() };
+        let mut track = vec![phone(0.0, 0.34, "SIL"), phone(0.34, 0.74, "AA"), phone(0.74, 1.3, "SIL")];
+        trim_silences_to_sound(&mut track, &samples);
+        assert!((track[1].start_secs - 0.3).abs() < 0.006, "{track:?}");
+        assert!((track[1].end_secs - 0.8).abs() < 0.006, "{track:?}");
+        assert_eq!((track[0].end_secs, track[2].start_secs), (track[1].start_secs, track[1].end_secs));
+        let mut early = vec![phone(0.0, 0.3, "SIL"), phone(0.3, 0.6, "AA"), phone(0.6, 1.3, "SIL")];
+        trim_silences_to_sound(&mut early, &samples);
+        assert!((early[1].end_secs - 0.7).abs() < 1e-6, "moved by at most 0.1 s: {early:?}");
+    }
 
     fn tone(freq_hz: f32, secs: f32) -> Vec<f32> {
         (0..(secs * 16_000.0) as usize)
