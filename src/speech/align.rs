@@ -135,12 +135,6 @@ pub fn transcript_words_and_pauses(text: &str) -> Vec<(String, bool)> {
     out
 }
 
-/// A transcript of `words` with a comma after each word followed by a pause, which
-/// [`transcript_words_and_pauses`] reads back the same.
-pub fn words_with_pauses_text(words: &[(String, bool)]) -> String {
-    words.iter().map(|(w, pause)| if *pause { format!("{w},") } else { w.clone() }).collect::<Vec<_>>().join(" ")
-}
-
 /// Pronunciations of a word: the dictionary, else espeak-ng, else a spelling-based guess.
 pub fn pronunciations(word: &str) -> Vec<Vec<String>> {
     if let Some(prons) = cmudict().get(word) {
@@ -217,7 +211,8 @@ fn phone_dictionary() -> Result<&'static PathBuf, SphinxError> {
         let path = dir.join("phones.dict");
         let mut text = String::new();
         for (p, _) in ARPABET.iter().filter(|(p, _)| *p != "SIL") {
-            text.push_str(&format!("{} {}\n", p.to_lowercase(), p));
+            // `p_` is the same phone ending a word, so the segments show where words end.
+            text.push_str(&format!("{0} {1}\n{0}{WORD_END} {1}\n", p.to_lowercase(), p));
         }
         text.push_str("sil SIL\npau SIL\n");
         std::fs::write(&path, text).map_err(|e| e.to_string())?;
@@ -227,19 +222,44 @@ fn phone_dictionary() -> Result<&'static PathBuf, SphinxError> {
     .map_err(|e| SphinxError::Config(format!("cannot write the phone dictionary: {e}")))
 }
 
+/// Marks the last phone of a word in the alignment grammar (`t_` is T ending a word).
+const WORD_END: char = '_';
+
+/// A decoder segment's phone without its word-end mark, and whether it ends a word.
+fn segment_phone(word: &str) -> (String, bool) {
+    match word.strip_suffix(WORD_END) {
+        Some(phone) => (normalize_arpabet(phone), true),
+        None => (normalize_arpabet(word), false),
+    }
+}
+
 /// The JSGF grammar of a transcript's pronunciations: optional silence between words, spelt
 /// `pau` where punctuation marks a pause (`pause_after`) and `sil` elsewhere, so the segments say
 /// which silences the transcript expects.
 pub fn alignment_grammar(words: &[String], pause_after: &[bool]) -> String {
+    alignment_grammar_window(words, pause_after, words.len())
+}
+
+/// [`alignment_grammar`] in which only the first `required` words must be spoken, and then as
+/// many of the rest, in order, as the audio holds.
+fn alignment_grammar_window(words: &[String], pause_after: &[bool], required: usize) -> String {
     let mut body = String::from("[ sil ]");
     for (k, w) in words.iter().enumerate() {
         let alts: Vec<String> = pronunciations(w)
             .iter()
-            .map(|p| p.iter().map(|x| x.to_lowercase()).collect::<Vec<_>>().join(" "))
+            .map(|p| {
+                let mut phones: Vec<String> = p.iter().map(|x| x.to_lowercase()).collect();
+                if let Some(last) = phones.last_mut() {
+                    last.push(WORD_END);
+                }
+                phones.join(" ")
+            })
             .collect();
         let silence = if pause_after.get(k).copied().unwrap_or(false) && k + 1 < words.len() { "pau" } else { "sil" };
-        body.push_str(&format!(" ( {} ) [ {silence} ]", alts.join(" | ")));
+        let open = if k >= required { "[ " } else { "" };
+        body.push_str(&format!(" {open}( {} ) [ {silence} ]", alts.join(" | ")));
     }
+    body.push_str(&" ]".repeat(words.len().saturating_sub(required)));
     format!("#JSGF V1.0;\ngrammar align;\npublic <utterance> = {body};\n")
 }
 
@@ -290,7 +310,7 @@ fn segments_to_track_at(
         if start > t {
             push(t, start, "SIL");
         }
-        let upper = normalize_arpabet(&s.word);
+        let (upper, _) = segment_phone(&s.word);
         let phone = if ARPABET.iter().any(|(p, _)| *p == upper) { upper } else { "SIL".to_string() };
         let start = start.max(t);
         push(start, end, &phone);
@@ -339,19 +359,37 @@ pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, Sphin
 
 /// [`align`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
 pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
-    let (words, pauses): (Vec<String>, Vec<bool>) = transcript_words_and_pauses(transcript).into_iter().unzip();
-    let duration = samples.len() as f64 / 16_000.0;
+    let words = transcript_words_and_pauses(transcript);
     if words.is_empty() {
         return recognize_in(samples, slot);
     }
-    let grammar = alignment_grammar(&words, &pauses);
+    Ok(align_window_in(samples, &words, words.len(), slot)?.0)
+}
+
+/// Forced alignment of the start of a long transcript: `words[..required]` (with their pause
+/// marks) must be spoken in `samples`, then as many of the following words, in order, as the
+/// audio holds. Returns the track and how many words it took.
+pub fn align_window_in(
+    samples: &[f32],
+    words: &[(String, bool)],
+    required: usize,
+    slot: usize,
+) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
+    let duration = samples.len() as f64 / 16_000.0;
+    let (names, pauses): (Vec<String>, Vec<bool>) = words.iter().cloned().unzip();
+    let grammar = alignment_grammar_window(&names, &pauses, required.min(words.len()));
     let pcm = to_i16(samples);
     for wide in [false, true] {
         let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
         // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
         let segments = decoder.decode(&pcm)?;
-        if segments.iter().any(|s| ARPABET.iter().any(|(p, _)| *p != "SIL" && *p == normalize_arpabet(&s.word))) {
+        let is_phone = |s: &Segment| {
+            let (phone, _) = segment_phone(&s.word);
+            phone != "SIL" && ARPABET.iter().any(|(p, _)| *p == phone)
+        };
+        if segments.iter().any(is_phone) || (required == 0 && !segments.is_empty()) {
+            let used = segments.iter().filter(|s| segment_phone(&s.word).1).count();
             let mut track = segments_to_track_at(&segments, duration, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS);
             super::refine::refine_boundaries(&mut track, samples);
             // The pauses the transcript's punctuation expects stay pauses.
@@ -362,7 +400,7 @@ pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<Ti
                 .collect();
             absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
             super::refine::trim_silences_to_sound(&mut track, samples);
-            return Ok(track);
+            return Ok((track, used));
         }
     }
     Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))
@@ -459,12 +497,8 @@ pub fn recognize_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, Sph
     recognize_phones(samples)
 }
 
-/// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped.
-pub fn recognize_words(samples: &[f32]) -> Result<Vec<String>, SphinxError> {
-    recognize_words_in(samples, 0)
-}
-
-/// [`recognize_words`] on the decoder of a worker `slot` (below [`DECODER_SLOTS`]).
+/// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped, from
+/// the word decoder of a worker `slot` (below [`DECODER_SLOTS`]).
 pub fn recognize_words_in(samples: &[f32], slot: usize) -> Result<Vec<String>, SphinxError> {
     let segments = {
         let mut decoder = word_decoder(slot)?.lock().unwrap_or_else(|p| p.into_inner());
@@ -511,7 +545,6 @@ mod tests {
         let paused = transcript_words_and_pauses("It snowed, rained (all day) -- and hailed at 7:15! \"Well\"?");
         let flagged: Vec<&str> = paused.iter().filter(|(_, p)| *p).map(|(w, _)| w.as_str()).collect();
         assert_eq!(flagged, vec!["snowed", "day", "fifteen", "well"]);
-        assert_eq!(transcript_words_and_pauses(&words_with_pauses_text(&paused)), paused);
         assert_eq!(transcript_words("well-known"), vec!["well", "known"]);
     }
 
@@ -576,6 +609,25 @@ mod tests {
     }
 
     #[test]
+    fn a_window_of_a_long_transcript_takes_the_words_its_audio_holds() {
+        if !recogniser_or_skip() {
+            return;
+        }
+        let (Some(a), Some(b), Some(c)) =
+            (eval_file("festival_kal/s01"), eval_file("festival_kal/s02"), eval_file("festival_kal/s03"))
+        else {
+            return;
+        };
+        // The audio of two sentences; the transcript of three, only the first one required.
+        let samples: Vec<f32> = a.0.iter().chain(&b.0).copied().collect();
+        let words = transcript_words_and_pauses(&format!("{} {} {}", a.1, b.1, c.1));
+        let (first, second) = (transcript_words(&a.1).len(), transcript_words(&b.1).len());
+        let (track, used) = align_window_in(&samples, &words, first, 0).unwrap();
+        assert_eq!(used, first + second, "{track:?}");
+        assert!((track.last().unwrap().end_secs - samples.len() as f64 / 16_000.0).abs() < 1e-6);
+    }
+
+    #[test]
     fn a_transcript_with_unknown_words_and_numbers_still_aligns() {
         if !recogniser_or_skip() {
             return;
@@ -626,7 +678,9 @@ mod tests {
             return; // no dictionary on this machine (CI installs pocketsphinx-en-us)
         }
         let g = alignment_grammar(&["a".to_string(), "birch".to_string(), "canoe".to_string()], &[false, true, true]);
-        assert!(g.contains("( ah | ey ) [ sil ]") && g.contains("( b er ch ) [ pau ]"), "{g}");
+        assert!(g.contains("( ah_ | ey_ ) [ sil ]") && g.contains("( b er ch_ ) [ pau ]"), "{g}");
         assert!(g.ends_with("[ sil ];\n"), "no pause is expected after the last word: {g}");
+        let w = alignment_grammar_window(&["a".to_string(), "birch".to_string(), "canoe".to_string()], &[false; 3], 1);
+        assert!(w.contains("( ah_ | ey_ ) [ sil ] [ ( b er ch_ ) [ sil ] [ ( k ah n uw_ ) [ sil ] ] ];"), "{w}");
     }
 }

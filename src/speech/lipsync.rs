@@ -1,17 +1,14 @@
 //! Lip-sync of a whole file as a job: long audio is cut at pauses (`chunks`), each piece aligned
 //! or recognised on its own (bounded work per decoder call), the pieces shared between the cores
 //! (one decoder slot per worker thread), progress reported per piece, and a cancel flag checked
-//! between pieces. With a transcript and several pieces, the transcript's
-//! words are first shared out between the pieces: the words recognised in each piece are matched
-//! to the transcript by edit distance, and each transcript word goes to the piece of its match
-//! (unmatched words follow their neighbour).
+//! between pieces. With a transcript and several pieces, the pieces are aligned in order, each
+//! taking the next words of the transcript, as many as its audio holds (`align_windows`).
 
-use super::align::{
-    DECODER_SLOTS, align_in, recognize_in, recognize_words_in, transcript_words_and_pauses, words_with_pauses_text,
-};
+use super::align::{DECODER_SLOTS, align_in, align_window_in, recognize_in, transcript_words_and_pauses};
 use super::chunks::split_at_pauses;
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
+use std::ops::Range;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, channel, sync_channel};
@@ -38,56 +35,6 @@ pub struct Progress {
     pub done_secs: f64,
     /// Seconds in all.
     pub total_secs: f64,
-}
-
-/// Shares transcript words out between pieces by matching them to the recognised words.
-fn share_words(transcript: &[String], recognised: &[(usize, String)], pieces: usize) -> Vec<Vec<String>> {
-    let (n, m) = (transcript.len(), recognised.len());
-    let mut out = vec![Vec::new(); pieces];
-    if m == 0 {
-        // Nothing recognised: spread the words evenly.
-        for (i, w) in transcript.iter().enumerate() {
-            out[(i * pieces / n.max(1)).min(pieces - 1)].push(w.clone());
-        }
-        return out;
-    }
-    // Edit-distance table, then a backtrace pairing transcript words with recognised ones.
-    let mut d = vec![vec![0u32; m + 1]; n + 1];
-    for (i, row) in d.iter_mut().enumerate() {
-        row[0] = i as u32;
-    }
-    for (j, cell) in d[0].iter_mut().enumerate() {
-        *cell = j as u32;
-    }
-    for i in 1..=n {
-        for j in 1..=m {
-            let same = u32::from(transcript[i - 1] != recognised[j - 1].1);
-            d[i][j] = (d[i - 1][j - 1] + same).min(d[i - 1][j] + 1).min(d[i][j - 1] + 1);
-        }
-    }
-    let mut piece_of: Vec<Option<usize>> = vec![None; n];
-    let (mut i, mut j) = (n, m);
-    while i > 0 && j > 0 {
-        let same = u32::from(transcript[i - 1] != recognised[j - 1].1);
-        if d[i][j] == d[i - 1][j - 1] + same {
-            piece_of[i - 1] = Some(recognised[j - 1].0);
-            i -= 1;
-            j -= 1;
-        } else if d[i][j] == d[i - 1][j] + 1 {
-            i -= 1;
-        } else {
-            j -= 1;
-        }
-    }
-    // Unmatched words take the piece of the previous word (or the next, at the start).
-    let first = piece_of.iter().flatten().next().copied().unwrap_or(0);
-    let mut last = first;
-    for (k, w) in transcript.iter().enumerate() {
-        let p = piece_of[k].unwrap_or(last).max(last);
-        last = p;
-        out[p.min(pieces - 1)].push(w.clone());
-    }
-    out
 }
 
 /// Runs `work(piece, slot)` for every piece on up to `workers` threads, each with its own
@@ -157,10 +104,9 @@ fn push_merging_silence(track: &mut Vec<TimedPhone>, p: TimedPhone) {
     }
 }
 
-/// Lip-syncs 16 kHz mono samples, with or without a transcript. The pieces of a long file run
-/// on as many cores as there are decoder slots. Progress counts audio seconds done; with a
-/// transcript and several pieces the words are first recognised piece by piece (to share the
-/// transcript out), and each of the two passes counts for half.
+/// Lip-syncs 16 kHz mono samples, with or without a transcript. Without one, the pieces of a
+/// long file run on as many cores as there are decoder slots; with one, they are aligned in
+/// order on one core. Progress counts audio seconds done.
 pub fn lipsync(
     samples: &[f32],
     transcript: Option<&str>,
@@ -170,53 +116,87 @@ pub fn lipsync(
     let total_secs = samples.len() as f64 / 16_000.0;
     let pieces = split_at_pauses(samples, PIECE_SECS);
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(pieces.len());
-    let piece_secs = |k: usize| pieces[k].len() as f64 / 16_000.0;
-    let two_passes = transcript.is_some() && pieces.len() > 1;
     let mut done_secs = 0.0;
     let mut report = |k: usize| {
-        done_secs += if two_passes { piece_secs(k) / 2.0 } else { piece_secs(k) };
+        done_secs += pieces[k].len() as f64 / 16_000.0;
         progress(Progress { done_secs: done_secs.min(total_secs), total_secs });
     };
-    let text_per_piece: Option<Vec<String>> = match transcript {
-        Some(t) if two_passes => {
-            let recognised = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
-                recognize_words_in(&samples[pieces[k].clone()], slot)
-            })?;
-            let recognised: Vec<(usize, String)> =
-                recognised.into_iter().enumerate().flat_map(|(k, ws)| ws.into_iter().map(move |w| (k, w))).collect();
-            let words = transcript_words_and_pauses(t);
-            let plain: Vec<String> = words.iter().map(|(w, _)| w.clone()).collect();
-            // Each piece gets a run of the transcript in order; its pause marks go with it.
-            let mut marked = words.into_iter();
-            let shares = share_words(&plain, &recognised, pieces.len());
-            Some(
-                shares
-                    .into_iter()
-                    .map(|share| words_with_pauses_text(&marked.by_ref().take(share.len()).collect::<Vec<_>>()))
-                    .collect(),
-            )
-        }
-        _ => None,
-    };
+    if let Some(t) = transcript
+        && pieces.len() > 1
+    {
+        let words = transcript_words_and_pauses(t);
+        let phones = align_windows(samples, &pieces, &words, cancel, &mut report)?;
+        return Ok(join_pieces(&pieces, phones));
+    }
     let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
         let piece = &samples[pieces[k].clone()];
-        match (transcript, &text_per_piece) {
-            (Some(t), None) => align_in(piece, t, slot),
-            (Some(_), Some(texts)) if !texts[k].is_empty() => {
-                align_in(piece, &texts[k], slot).or_else(|_| recognize_in(piece, slot))
-            }
-            _ => recognize_in(piece, slot),
+        match transcript {
+            Some(t) => align_in(piece, t, slot),
+            None => recognize_in(piece, slot),
         }
     })?;
+    Ok(join_pieces(&pieces, phones))
+}
+
+/// The tracks of the pieces as one track over the whole audio.
+fn join_pieces(pieces: &[Range<usize>], phones: Vec<Vec<TimedPhone>>) -> Vec<TimedPhone> {
     let mut track: Vec<TimedPhone> = Vec::new();
-    for (k, piece_phones) in phones.into_iter().enumerate() {
-        let offset = pieces[k].start as f64 / 16_000.0;
+    for (piece, piece_phones) in pieces.iter().zip(phones) {
+        let offset = piece.start as f64 / 16_000.0;
         for p in piece_phones {
             let p = TimedPhone { start_secs: p.start_secs + offset, end_secs: p.end_secs + offset, phone: p.phone };
             push_merging_silence(&mut track, p);
         }
     }
-    Ok(track)
+    track
+}
+
+/// Aligns a long transcript piece by piece, in order: each piece must take the words its
+/// share of the remaining audio suggests, at least half of them, and may take up to half as
+/// many again and a few more, the aligner deciding where the piece's speech ends; the next
+/// piece starts at the first word not taken. One decoder, one pass over the audio. A piece
+/// that cannot be aligned is recognised instead and takes its estimated share of words.
+fn align_windows(
+    samples: &[f32],
+    pieces: &[Range<usize>],
+    words: &[(String, bool)],
+    cancel: &AtomicBool,
+    report: &mut dyn FnMut(usize),
+) -> Result<Vec<Vec<TimedPhone>>, LipsyncError> {
+    let mut out = Vec::with_capacity(pieces.len());
+    let mut next = 0usize;
+    for (k, piece) in pieces.iter().enumerate() {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(LipsyncError::Cancelled);
+        }
+        let audio = &samples[piece.clone()];
+        let left = &words[next.min(words.len())..];
+        let last = k + 1 == pieces.len();
+        let remaining_secs = (samples.len() - piece.start).max(1) as f64;
+        let expected = left.len() as f64 * piece.len() as f64 / remaining_secs;
+        let (required, window) = if last {
+            (left.len(), left.len())
+        } else {
+            ((expected * 0.5) as usize, ((expected * 1.5).ceil() as usize + 4).min(left.len()))
+        };
+        let phones = if window == 0 {
+            recognize_in(audio, 0)?
+        } else {
+            match align_window_in(audio, &left[..window], required.min(window), 0) {
+                Ok((phones, used)) => {
+                    next += used;
+                    phones
+                }
+                Err(_) => {
+                    next += expected.round() as usize;
+                    recognize_in(audio, 0)?
+                }
+            }
+        };
+        out.push(phones);
+        report(k);
+    }
+    Ok(out)
 }
 
 /// What a background job reports.
@@ -267,25 +247,6 @@ impl LipsyncJob {
 mod tests {
     use super::*;
 
-    fn words(s: &str) -> Vec<String> {
-        s.split_whitespace().map(String::from).collect()
-    }
-
-    #[test]
-    fn transcript_words_follow_the_recognised_words_into_their_pieces() {
-        let transcript = words("the birch canoe slid on the smooth planks glue the sheet to the dark blue background");
-        let recognised: Vec<(usize, String)> = words("the birch canoe slid on a smooth plank")
-            .into_iter()
-            .map(|w| (0, w))
-            .chain(words("glue the sheet to dark blue background").into_iter().map(|w| (1, w)))
-            .collect();
-        let shares = share_words(&transcript, &recognised, 2);
-        assert_eq!(shares[0].join(" "), "the birch canoe slid on the smooth planks");
-        assert_eq!(shares[1].join(" "), "glue the sheet to the dark blue background");
-        let spread = share_words(&transcript, &[], 2);
-        assert_eq!(spread[0].len() + spread[1].len(), transcript.len());
-    }
-
     #[test]
     fn pieces_run_on_two_workers_come_back_in_order_and_stop_at_an_error() {
         let never = AtomicBool::new(false);
@@ -330,15 +291,24 @@ mod tests {
         if !dir.exists() {
             return;
         }
-        // Twelve sentences back to back (about 35 s) with their transcripts.
+        // Twelve sentences back to back (about 35 s) with their transcripts and their truth.
         let mut samples = Vec::new();
         let mut text = String::new();
+        let mut truth = Vec::new();
         for i in 1..=12 {
             let k = (i - 1) % 10 + 1;
             let base = dir.join(format!("s{k:02}"));
+            let offset = samples.len() as f64 / 16_000.0;
             samples.extend(crate::speech::audio::read_for_analysis(&base.with_extension("wav")).unwrap());
             text.push_str(&std::fs::read_to_string(base.with_extension("txt")).unwrap());
             text.push(' ');
+            let tsv = std::fs::read_to_string(base.with_extension("arpa.tsv")).unwrap();
+            for p in crate::speech::import_phonemes(&tsv, crate::speech::PhonemeFormat::Tsv, 100.0, None).unwrap() {
+                push_merging_silence(
+                    &mut truth,
+                    TimedPhone { start_secs: p.start_secs + offset, end_secs: p.end_secs + offset, ..p },
+                );
+            }
         }
         let job = LipsyncJob::spawn(samples.clone(), Some(text)).unwrap();
         let mut updates = 0;
@@ -356,5 +326,8 @@ mod tests {
         assert!((track.last().unwrap().end_secs - total).abs() < 0.02);
         assert!(track.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-6));
         assert!(track.iter().filter(|p| p.phone != "SIL").count() > 250);
+        // Each piece took its own words: as accurate as the sentences one by one (0.89).
+        let accuracy = crate::speech::eval::score(&truth, &track).accuracy();
+        assert!(accuracy > 0.85, "accuracy {accuracy}");
     }
 }
