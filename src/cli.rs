@@ -125,6 +125,9 @@ pub enum Command {
         /// transcript (forced alignment of sNN.txt), recognition (no transcript) or both.
         #[arg(long, default_value = "both")]
         mode: String,
+        /// Also list every file's scores, to find the ones that go wrong.
+        #[arg(long)]
+        per_file: bool,
     },
     /// Summarise a face mesh (OBJ) and, with its feature-point map, the FAPUs measured on it.
     FaceInfo {
@@ -330,7 +333,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::Lipsync { audio, text, text_file, output, fps } => {
             lipsync_cmd(&audio, text, text_file.as_deref(), &output, fps, out)
         }
-        Command::EvalLipsync { dir, mode } => eval_lipsync_cmd(&dir, &mode, out),
+        Command::EvalLipsync { dir, mode, per_file } => eval_lipsync_cmd(&dir, &mode, per_file, out),
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::Render { clip, output, face, map, size, frames, fap } => {
             // The face given, else the one the clip names, else the bundled head.
@@ -791,7 +794,7 @@ fn lipsync_cmd(
     )
 }
 
-fn eval_lipsync_cmd(dir: &Path, mode: &str, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+fn eval_lipsync_cmd(dir: &Path, mode: &str, per_file: bool, out: &mut dyn std::io::Write) -> Result<(), Failure> {
     use crate::speech::eval::{Score, score};
     let modes: Vec<bool> = match mode {
         "transcript" => vec![true],
@@ -823,6 +826,18 @@ fn eval_lipsync_cmd(dir: &Path, mode: &str, out: &mut dyn std::io::Write) -> Res
     let mut report = String::from(
         "| mode | set | files | viseme frame accuracy | silence accuracy | median boundary error (ms) | RTF |\n|---|---|---|---|---|---|---|\n",
     );
+    let mut files_report = String::from(
+        "| mode | file | viseme frame accuracy | silence accuracy | median boundary error (ms) | RTF |\n|---|---|---|---|---|---|\n",
+    );
+    let row = |s: &Score, secs: f64, audio_secs: f64| {
+        format!(
+            "{:.3} | {:.3} | {:.0} | {:.3}",
+            s.accuracy(),
+            s.silence_accuracy(),
+            s.median_boundary_error_secs() * 1000.0,
+            secs / audio_secs.max(1e-9)
+        )
+    };
     for with_text in modes {
         let mode_name = if with_text { "transcript" } else { "recognition" };
         let mut groups: std::collections::BTreeMap<String, (Score, f64, f64, usize)> = Default::default();
@@ -836,25 +851,30 @@ fn eval_lipsync_cmd(dir: &Path, mode: &str, out: &mut dyn std::io::Write) -> Res
             let hyp = run_lipsync(&samples, transcript.as_deref())?;
             let elapsed = started.elapsed().as_secs_f64();
             let s = score(&truth, &hyp);
+            let audio_secs = samples.len() as f64 / 16_000.0;
+            let name = wav.strip_prefix(dir).unwrap_or(wav).with_extension("");
+            files_report.push_str(&format!(
+                "| {mode_name} | {} | {} |\n",
+                name.display(),
+                row(&s, elapsed, audio_secs)
+            ));
             let set =
                 wav.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             for key in [set, "pooled".to_string()] {
                 let g = groups.entry(key).or_default();
                 g.0.add(&s);
                 g.1 += elapsed;
-                g.2 += samples.len() as f64 / 16_000.0;
+                g.2 += audio_secs;
                 g.3 += 1;
             }
         }
         for (set, (s, secs, audio, files)) in &groups {
-            report.push_str(&format!(
-                "| {mode_name} | {set} | {files} | {:.3} | {:.3} | {:.0} | {:.3} |\n",
-                s.accuracy(),
-                s.silence_accuracy(),
-                s.median_boundary_error_secs() * 1000.0,
-                secs / audio.max(1e-9)
-            ));
+            report.push_str(&format!("| {mode_name} | {set} | {files} | {} |\n", row(s, *secs, *audio)));
         }
+    }
+    if per_file {
+        report.push('\n');
+        report.push_str(&files_report);
     }
     write_out(out, &report)
 }

@@ -228,6 +228,41 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
 }
 
 #[test]
+fn eval_lipsync_scores_a_folder_against_its_truth() {
+    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
+    if !dev.exists() {
+        return;
+    }
+    let dir = scratch("eval-lipsync");
+    let set = dir.join("voice");
+    std::fs::create_dir_all(&set).unwrap();
+    for ext in ["wav", "txt", "arpa.tsv"] {
+        std::fs::copy(dev.join(format!("s02.{ext}")), set.join(format!("s02.{ext}"))).unwrap();
+    }
+    let o = dynafex(&["eval-lipsync", dir.to_str().unwrap(), "--mode", "transcript", "--per-file"]);
+    if o.status.code() == Some(1) && stderr(&o).contains("not installed") {
+        assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+        return;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let report = stdout(&o);
+    let pooled = report.lines().find(|l| l.starts_with("| transcript | pooled | 1 |")).expect("a pooled row");
+    let accuracy: f64 = pooled.split('|').nth(4).unwrap().trim().parse().unwrap();
+    assert!(accuracy > 0.8, "{report}");
+    assert!(report.lines().any(|l| l.starts_with("| transcript | voice/s02 |")), "{report}");
+    // A wrong truth file is caught, with its name and line.
+    std::fs::write(set.join("s02.arpa.tsv"), "0.0\tnot-a-time\tSIL\n").unwrap();
+    let o = dynafex(&["eval-lipsync", dir.to_str().unwrap(), "--mode", "transcript"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("s02.arpa.tsv:1"), "{}", stderr(&o));
+    let o = dynafex(&["eval-lipsync", set.join("nothing").to_str().unwrap()]);
+    assert_ne!(o.status.code(), Some(0));
+    let o = dynafex(&["eval-lipsync", dir.to_str().unwrap(), "--mode", "sometimes"]);
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn face_info_reads_the_makehuman_head_and_measures_its_fapu() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
     if !dir.exists() {
