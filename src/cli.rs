@@ -759,6 +759,7 @@ fn lipsync_cmd(
         (None, None) => None,
     };
     let started = std::time::Instant::now();
+    crate::speech::align::preload(transcript.is_some());
     let samples = crate::speech::audio::read_for_analysis(audio).map_err(|e| match e {
         crate::speech::audio::AudioError::Io { .. } => Failure::runtime(e.into()),
         _ => Failure::bad_input(e.into()),

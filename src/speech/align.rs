@@ -328,11 +328,15 @@ pub const DECODER_SLOTS: usize = 2;
 
 type DecoderSlots = [OnceLock<Result<Mutex<Decoder>, String>>; DECODER_SLOTS];
 
+/// The aligners, default beams and wide beams, per worker slot.
+static ALIGN_DECODERS: [DecoderSlots; 2] = [const { [const { OnceLock::new() }; DECODER_SLOTS] }; 2];
+/// The word recognisers per worker slot.
+static WORD_DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS];
+
 /// The aligners, loaded once per process and worker slot (loading the acoustic model costs more
 /// than aligning a line): default beams, and wide beams for a grammar path the pruning lost.
 fn align_decoder(wide: bool, slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    static DECODERS: [DecoderSlots; 2] = [const { [const { OnceLock::new() }; DECODER_SLOTS] }; 2];
-    DECODERS[usize::from(wide)][slot.min(DECODER_SLOTS - 1)]
+    ALIGN_DECODERS[usize::from(wide)][slot.min(DECODER_SLOTS - 1)]
         .get_or_init(|| {
             let dict = phone_dictionary().map_err(|e| e.to_string())?.to_string_lossy().into_owned();
             let (beam, wbeam) = if wide { ("1e-80", "1e-60") } else { ("1e-48", "7e-29") };
@@ -455,8 +459,7 @@ fn absorb_short_silences(track: &mut Vec<TimedPhone>, max_secs: f64, expected_pa
 /// The word recogniser (US English language model and CMU dictionary), loaded once per process:
 /// loading the model costs more than decoding a line.
 fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    static DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS];
-    DECODERS[slot.min(DECODER_SLOTS - 1)]
+    WORD_DECODERS[slot.min(DECODER_SLOTS - 1)]
         .get_or_init(|| {
             let lm = format!("{MODEL_DIR}/en-us.lm.bin");
             let dict = format!("{MODEL_DIR}/cmudict-en-us.dict");
@@ -486,8 +489,31 @@ pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
     recognize_in(samples, 0)
 }
 
+/// Starts loading, on a background thread, the decoders of worker slot 0 that a lip-sync with
+/// (`transcript`) or without a transcript will need, unless they are loaded: the load then
+/// overlaps reading the audio. Loading them later waits for this load instead of repeating it.
+pub fn preload(transcript: bool) {
+    if ALIGN_DECODERS[0][0].get().is_some() && (transcript || WORD_DECODERS[0].get().is_some()) {
+        return;
+    }
+    let spawned = std::thread::Builder::new().name("sphinx-load".into()).spawn(move || {
+        if !transcript {
+            let _ = word_decoder(0);
+        }
+        let _ = align_decoder(false, 0);
+    });
+    drop(spawned); // without the thread, the decoders load when first used
+}
+
 /// [`recognize`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
 pub fn recognize_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
+    // The aligner of the recognised words loads on the other core meanwhile.
+    if ALIGN_DECODERS[0][slot.min(DECODER_SLOTS - 1)].get().is_none() {
+        let spawned = std::thread::Builder::new().name("sphinx-load".into()).spawn(move || {
+            let _ = align_decoder(false, slot);
+        });
+        drop(spawned);
+    }
     let words = recognize_words_in(samples, slot)?;
     if !words.is_empty()
         && let Ok(track) = align_in(samples, &words.join(" "), slot)

@@ -86,6 +86,7 @@ impl Job {
         };
         Job::spawn("lipsync", label, Some(target), move |tx, cancel| {
             let result = (|| {
+                crate::speech::align::preload(transcript.is_some());
                 let mut samples = crate::speech::audio::read_for_analysis(&audio).map_err(|e| e.to_string())?;
                 if let Some((a, b)) = range {
                     let rate = crate::speech::audio::ANALYSIS_RATE as f64;
