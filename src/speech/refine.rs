@@ -64,9 +64,12 @@ const SPAN_FRAMES: usize = 4;
 const PULL: f64 = 0.7;
 /// Where a boundary goes relative to the change: the change curve peaks at the frame whose
 /// window starts at the step (a synthetic step test finds it within a millisecond). The dev set's
-/// voices label boundaries at it (festival: 0.883 with no lag) or about 10 ms after it (espeak:
-/// 0.872 with 10 ms); 5 ms lies between, and both voices gain (0.868 and 0.880, pooled 0.875).
-const LABEL_LAG_SECS: f64 = 0.005;
+/// voices label boundaries at it (festival) or about 10 ms after it (espeak). Re-measured with
+/// the silence rules of `align` on the dev set / the held-out set of scripts/make-heldout-set
+/// (two espeak variants, one festival voice), pooled accuracy with a transcript: 0 ms 0.873 /
+/// 0.846, 5 ms 0.879 / 0.852, 7.5 ms 0.879 / 0.854, 10 ms 0.880 / 0.854, 12.5 ms 0.878 / 0.854,
+/// 15 ms 0.874 / 0.851; recognition is the same at 5 and 10 ms.
+const LABEL_LAG_SECS: f64 = 0.010;
 /// No phone is left shorter than this by a move.
 const MIN_PHONE_SECS: f64 = 0.015;
 
