@@ -202,6 +202,14 @@ fn say_makes_a_clip_that_checks_and_exports() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Whether a lip-sync command failed only because PocketSphinx is not installed here (never
+/// acceptable in CI).
+fn sphinx_missing(o: &std::process::Output) -> bool {
+    let missing = o.status.code() == Some(1) && stderr(o).contains("not installed");
+    assert!(!missing || std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+    missing
+}
+
 #[test]
 fn lipsync_writes_a_tsv_covering_the_whole_file() {
     let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/espeak/s03.wav");
@@ -212,8 +220,7 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
     let out = dir.join("s03.tsv");
     let text = std::fs::read_to_string(wav.with_extension("txt")).unwrap();
     let o = dynafex(&["lipsync", wav.to_str().unwrap(), "--text", &text, "-o", out.to_str().unwrap()]);
-    if o.status.code() == Some(1) && stderr(&o).contains("not installed") {
-        assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+    if sphinx_missing(&o) {
         return;
     }
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -240,8 +247,7 @@ fn eval_lipsync_scores_a_folder_against_its_truth() {
         std::fs::copy(dev.join(format!("s02.{ext}")), set.join(format!("s02.{ext}"))).unwrap();
     }
     let o = dynafex(&["eval-lipsync", dir.to_str().unwrap(), "--mode", "transcript", "--per-file"]);
-    if o.status.code() == Some(1) && stderr(&o).contains("not installed") {
-        assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+    if sphinx_missing(&o) {
         return;
     }
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

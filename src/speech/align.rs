@@ -233,18 +233,14 @@ fn segment_phone(word: &str) -> (String, bool) {
     }
 }
 
-/// The JSGF grammar of a transcript's pronunciations: optional silence between words, spelt
-/// `pau` where punctuation marks a pause (`pause_after`) and `sil` elsewhere, so the segments say
-/// which silences the transcript expects.
-pub fn alignment_grammar(words: &[String], pause_after: &[bool]) -> String {
-    alignment_grammar_window(words, pause_after, words.len())
-}
-
-/// [`alignment_grammar`] in which only the first `required` words must be spoken, and then as
-/// many of the rest, in order, as the audio holds.
-fn alignment_grammar_window(words: &[String], pause_after: &[bool], required: usize) -> String {
+/// The JSGF grammar of a transcript's pronunciations (`words`, each with whether punctuation
+/// marks a pause after it): optional silence between words, spelt `pau` where a pause is
+/// marked and `sil` elsewhere, so the segments say which silences the transcript expects. Only
+/// the first `required` words must be spoken; then as many of the rest, in order, as the audio
+/// holds. Each word's last phone carries [`WORD_END`].
+pub fn alignment_grammar(words: &[(String, bool)], required: usize) -> String {
     let mut body = String::from("[ sil ]");
-    for (k, w) in words.iter().enumerate() {
+    for (k, (w, pause)) in words.iter().enumerate() {
         let alts: Vec<String> = pronunciations(w)
             .iter()
             .map(|p| {
@@ -255,7 +251,7 @@ fn alignment_grammar_window(words: &[String], pause_after: &[bool], required: us
                 phones.join(" ")
             })
             .collect();
-        let silence = if pause_after.get(k).copied().unwrap_or(false) && k + 1 < words.len() { "pau" } else { "sil" };
+        let silence = if *pause && k + 1 < words.len() { "pau" } else { "sil" };
         let open = if k >= required { "[ " } else { "" };
         body.push_str(&format!(" {open}( {} ) [ {silence} ]", alts.join(" | ")));
     }
@@ -380,8 +376,7 @@ pub fn align_window_in(
     slot: usize,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     let duration = samples.len() as f64 / 16_000.0;
-    let (names, pauses): (Vec<String>, Vec<bool>) = words.iter().cloned().unzip();
-    let grammar = alignment_grammar_window(&names, &pauses, required.min(words.len()));
+    let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
     for wide in [false, true] {
         let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
@@ -496,23 +491,27 @@ pub fn preload(transcript: bool) {
     if ALIGN_DECODERS[0][0].get().is_some() && (transcript || WORD_DECODERS[0].get().is_some()) {
         return;
     }
-    let spawned = std::thread::Builder::new().name("sphinx-load".into()).spawn(move || {
+    load_in_background(move || {
         if !transcript {
             let _ = word_decoder(0);
         }
         let _ = align_decoder(false, 0);
     });
-    drop(spawned); // without the thread, the decoders load when first used
+}
+
+/// Runs `load` (decoder loading, whose result lands in the decoder statics) on a thread of its
+/// own. Without the thread, the decoders simply load when first used.
+fn load_in_background(load: impl FnOnce() + Send + 'static) {
+    let _ = std::thread::Builder::new().name("sphinx-load".into()).spawn(load);
 }
 
 /// [`recognize`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
 pub fn recognize_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
     // The aligner of the recognised words loads on the other core meanwhile.
     if ALIGN_DECODERS[0][slot.min(DECODER_SLOTS - 1)].get().is_none() {
-        let spawned = std::thread::Builder::new().name("sphinx-load".into()).spawn(move || {
+        load_in_background(move || {
             let _ = align_decoder(false, slot);
         });
-        drop(spawned);
     }
     let words = recognize_words_in(samples, slot)?;
     if !words.is_empty()
@@ -703,10 +702,13 @@ mod tests {
         if cmudict().is_empty() {
             return; // no dictionary on this machine (CI installs pocketsphinx-en-us)
         }
-        let g = alignment_grammar(&["a".to_string(), "birch".to_string(), "canoe".to_string()], &[false, true, true]);
+        let words = |pauses: [bool; 3]| -> Vec<(String, bool)> {
+            ["a", "birch", "canoe"].iter().zip(pauses).map(|(w, p)| (w.to_string(), p)).collect()
+        };
+        let g = alignment_grammar(&words([false, true, true]), 3);
         assert!(g.contains("( ah_ | ey_ ) [ sil ]") && g.contains("( b er ch_ ) [ pau ]"), "{g}");
         assert!(g.ends_with("[ sil ];\n"), "no pause is expected after the last word: {g}");
-        let w = alignment_grammar_window(&["a".to_string(), "birch".to_string(), "canoe".to_string()], &[false; 3], 1);
+        let w = alignment_grammar(&words([false; 3]), 1);
         assert!(w.contains("( ah_ | ey_ ) [ sil ] [ ( b er ch_ ) [ sil ] [ ( k ah n uw_ ) [ sil ] ] ];"), "{w}");
     }
 }

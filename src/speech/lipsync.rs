@@ -172,8 +172,8 @@ fn align_windows(
         let audio = &samples[piece.clone()];
         let left = &words[next.min(words.len())..];
         let last = k + 1 == pieces.len();
-        let remaining_secs = (samples.len() - piece.start).max(1) as f64;
-        let expected = left.len() as f64 * piece.len() as f64 / remaining_secs;
+        let remaining_samples = (samples.len() - piece.start).max(1) as f64;
+        let expected = left.len() as f64 * piece.len() as f64 / remaining_samples;
         let (required, window) = if last {
             (left.len(), left.len())
         } else {
