@@ -271,6 +271,13 @@ const ALIGN_FRAME_SECS: f64 = 0.005;
 /// frames/s, no offset 0.837, one frame (10 ms) 0.850; at 200 frames/s with 12.8 ms, 0.868.
 const FRAME_CENTRE_OFFSET_SECS: f64 = 0.0128;
 
+/// Where a decoder segment lies in audio time, for frames of `frame_secs` whose content is
+/// centred `offset_secs` late (the first frame starts at 0).
+fn segment_secs(s: &Segment, frame_secs: f64, offset_secs: f64) -> (f64, f64) {
+    let time = |frame: i32| if frame <= 0 { 0.0 } else { frame as f64 * frame_secs + offset_secs };
+    (time(s.start_frame), time(s.end_frame + 1))
+}
+
 /// Turns decoder segments into a contiguous track over [0, duration]: phones as ARPAbet, noise
 /// and fillers as SIL, gaps filled with SIL, neighbouring silences merged.
 fn segments_to_track(segments: &[Segment], duration_secs: f64) -> Vec<TimedPhone> {
@@ -300,9 +307,8 @@ fn segments_to_track_at(
     };
     let mut t = 0.0;
     for s in segments {
-        let shift = |frame: i32| if frame <= 0 { 0.0 } else { frame as f64 * frame_secs + offset_secs };
-        let start = shift(s.start_frame).min(duration_secs);
-        let end = shift(s.end_frame + 1).min(duration_secs);
+        let (start, end) = segment_secs(s, frame_secs, offset_secs);
+        let (start, end) = (start.min(duration_secs), end.min(duration_secs));
         if start > t {
             push(t, start, "SIL");
         }
@@ -395,7 +401,7 @@ pub fn align_window_in(
             let expected: Vec<(f64, f64)> = segments
                 .iter()
                 .filter(|s| s.word == "pau")
-                .map(|s| (s.start_frame as f64 * ALIGN_FRAME_SECS, (s.end_frame + 1) as f64 * ALIGN_FRAME_SECS))
+                .map(|s| segment_secs(s, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS))
                 .collect();
             absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
             super::refine::trim_silences_to_sound(&mut track, samples);
@@ -688,7 +694,11 @@ mod tests {
             (1.5, "SIL"),
             (1.8, "END"),
         ]);
+        let mut kept = t.clone();
         absorb_short_silences(&mut t, MAX_ABSORBED_SILENCE_SECS, &[]);
+        // A silence the punctuation expects (a `pau` segment over it) stays.
+        absorb_short_silences(&mut kept, MAX_ABSORBED_SILENCE_SECS, &[(0.895, 0.925)]);
+        assert!(kept.iter().any(|p| p.phone == "SIL" && (p.start_secs - 0.9).abs() < 1e-9), "{kept:?}");
         let phones: Vec<&str> = t.iter().map(|p| p.phone.as_str()).collect();
         assert_eq!(phones, vec!["SIL", "EH", "P", "DH", "IY", "HH", "OW", "IH", "N", "SIL", "AA", "SIL"]);
         assert!((t[2].end_secs - 0.55).abs() < 1e-9 && (t[5].start_secs - 0.7).abs() < 1e-9);
