@@ -404,11 +404,40 @@ pub fn align_window_in(
                 .map(|s| segment_secs(s, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS))
                 .collect();
             absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
+            shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
             super::refine::trim_silences_to_sound(&mut track, samples);
             return Ok((track, used));
         }
     }
     Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))
+}
+
+/// The vowels (ARPAbet without stress).
+const VOWELS: [&str; 15] = ["AA", "AE", "AH", "AO", "AW", "AY", "EH", "ER", "EY", "IH", "IY", "OW", "OY", "UH", "UW"];
+
+/// The longest an L after a vowel and before a consonant or a pause (a dark, vocalised L:
+/// "salt", "help", "all.") is left by [`shorten_coda_laterals`]. The aligner's acoustic model
+/// gives such an L 70-100 ms (medians on the held-out set), while the lips hold the vowel's
+/// shape through most of it and the synthesisers' own timings give it 38 ms (espeak-ng) and
+/// 53 ms (festival ked; festival kal's four in the dev set run longer). Viseme accuracy with a
+/// transcript, dev / held-out: not shortened 0.880 / 0.854, 30 ms 0.884 / 0.862 (festival kal
+/// 0.882), 45 ms 0.884 / 0.861, 50 ms 0.883 / 0.861, 60 ms 0.883 / 0.860, 80 ms 0.883 / 0.858.
+/// Without a transcript (45-50 ms): dev 0.771 -> 0.770, held-out 0.666 -> 0.672.
+const MAX_CODA_L_SECS: f64 = 0.045;
+
+/// Moves the vowel/L boundary of a vowel + L + non-vowel so that the L lasts at most
+/// `max_secs`: the vowel's mouth shape runs on through a dark L, as in the truth data.
+fn shorten_coda_laterals(track: &mut [TimedPhone], max_secs: f64) {
+    let is_vowel = |p: &TimedPhone| VOWELS.contains(&p.phone.as_str());
+    for i in 1..track.len().saturating_sub(1) {
+        if track[i].phone == "L" && is_vowel(&track[i - 1]) && !is_vowel(&track[i + 1]) {
+            let start_secs = track[i].end_secs - max_secs;
+            if start_secs > track[i].start_secs {
+                track[i].start_secs = start_secs;
+                track[i - 1].end_secs = start_secs;
+            }
+        }
+    }
 }
 
 /// Phones made with a closure of the vocal tract (stops and affricates): the silence of the
@@ -705,6 +734,28 @@ mod tests {
         assert!((t[6].end_secs - 0.91).abs() < 1e-9 && (t[7].start_secs - 0.91).abs() < 1e-9);
         assert!(t.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
         assert_eq!((t[0].start_secs, t.last().map(|p| p.end_secs)), (0.0, Some(1.8)));
+    }
+
+    #[test]
+    fn a_dark_l_after_a_vowel_keeps_the_vowel_shape_longer() {
+        let phone =
+            |start_secs: f64, end_secs: f64, phone: &str| TimedPhone { start_secs, end_secs, phone: phone.into() };
+        // "salt" then "loud": only the L between a vowel and a consonant is shortened.
+        let mut t = vec![
+            phone(0.0, 0.1, "S"),
+            phone(0.1, 0.3, "AO"),
+            phone(0.3, 0.4, "L"),
+            phone(0.4, 0.5, "T"),
+            phone(0.5, 0.6, "L"),
+            phone(0.6, 0.7, "AW"),
+            phone(0.7, 0.72, "L"),
+            phone(0.72, 0.9, "SIL"),
+        ];
+        shorten_coda_laterals(&mut t, 0.045);
+        assert!((t[1].end_secs - 0.355).abs() < 1e-9 && (t[2].start_secs - 0.355).abs() < 1e-9, "{t:?}");
+        assert_eq!((t[4].start_secs, t[4].end_secs), (0.5, 0.6), "an onset L is left alone");
+        assert_eq!((t[6].start_secs, t[6].end_secs), (0.7, 0.72), "a short L is left alone");
+        assert!(t.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
     }
 
     #[test]
