@@ -495,8 +495,13 @@ fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
             let dict = format!("{MODEL_DIR}/cmudict-en-us.dict");
             // One forward pass without the flat-lexicon and lattice passes, and a cap on active
             // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
-            // gave 0.751 at RTF 0.23).
+            // gave 0.751 at RTF 0.23). The language weight is 6 instead of the model's 6.5: the
+            // Harvard sentences are unlikely English, and synthetic voices fit the acoustic model
+            // less well. Dev / held-out (scripts/make-heldout-set) after the alignment of the
+            // recognised words: -lw 5 0.759 / 0.684 (and a third slower), 5.5 0.765 / 0.682,
+            // 6 0.767 / 0.680, 6.5 0.769 / 0.672, 8 0.767 / 0.645 (before the dark-L rule).
             Decoder::new(&[
+                ("-lw", "6"),
                 ("-lm", &lm),
                 ("-dict", &dict),
                 ("-remove_silence", "no"),

@@ -100,6 +100,22 @@ impl Audio {
         }
         self.samples.chunks_exact(c).map(|f| f.iter().sum::<f32>() / c as f32).collect()
     }
+
+    /// [`Audio::to_mono`] without a copy: mono sound is returned as it is, and the channels of
+    /// other sound are averaged in place (a long file is held once, not twice).
+    pub fn into_mono(self) -> Vec<f32> {
+        let c = self.channels.max(1) as usize;
+        let mut samples = self.samples;
+        if c > 1 {
+            let frames = samples.len() / c;
+            for i in 0..frames {
+                samples[i] = samples[i * c..(i + 1) * c].iter().sum::<f32>() / c as f32;
+            }
+            samples.truncate(frames);
+            samples.shrink_to_fit();
+        }
+        samples
+    }
 }
 
 /// What the first bytes of a file say it is.
@@ -412,10 +428,16 @@ pub fn resample(mono: &[f32], from: u32, to: u32) -> Vec<f32> {
     aligned
 }
 
-/// A file as speech analysis wants it: 16 kHz mono.
+/// A file as speech analysis wants it: 16 kHz mono. At most the decoded file and its 16 kHz
+/// copy are held at once (30 minutes of 16 kHz mono: one copy, 115 MB).
 pub fn read_for_analysis(path: &Path) -> Result<Vec<f32>, AudioError> {
     let audio = read_audio(path)?;
-    Ok(resample(&audio.to_mono(), audio.sample_rate, ANALYSIS_RATE))
+    let rate = audio.sample_rate;
+    let mono = audio.into_mono();
+    if rate == ANALYSIS_RATE {
+        return Ok(mono);
+    }
+    Ok(resample(&mono, rate, ANALYSIS_RATE))
 }
 
 /// Waveform peaks for the timeline: min and max of each bucket.
@@ -488,6 +510,7 @@ mod tests {
             let a = read_audio(&p).unwrap();
             assert_eq!((a.channels, a.sample_rate, a.frames()), (channels, 22_050, tone.len()));
             let mono = a.to_mono();
+            assert_eq!(a.clone().into_mono(), mono, "in place and copied down-mixes agree");
             let err = mono.iter().zip(&tone).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
             assert!(err < if bits == 8 { 0.02 } else { 0.001 }, "{bits} bits: {err}");
         }
