@@ -13,7 +13,7 @@ use super::phoneme_files::TimedPhone;
 use super::sphinx::{Decoder, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 /// The CMU dictionary: word -> its pronunciations, each as the dictionary writes it (ARPAbet
@@ -492,7 +492,9 @@ fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
     WORD_DECODERS[slot.min(DECODER_SLOTS - 1)]
         .get_or_init(|| {
             let lm = format!("{MODEL_DIR}/en-us.lm.bin");
-            let dict = format!("{MODEL_DIR}/cmudict-en-us.dict");
+            let dict =
+                word_dictionary(&cache_dir(), Path::new(&lm), Path::new(&format!("{MODEL_DIR}/cmudict-en-us.dict")));
+            let dict = dict.to_string_lossy().into_owned();
             // One forward pass without the flat-lexicon and lattice passes, and a cap on active
             // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
             // gave 0.751 at RTF 0.23). The language weight is 6 instead of the model's 6.5: the
@@ -515,6 +517,58 @@ fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
         })
         .as_ref()
         .map_err(|e| SphinxError::NotInstalled(e.clone()))
+}
+
+/// The word recogniser's dictionary: the CMU dictionary's entries for the words the language
+/// model knows (79,000 of 134,000; the search skips the others anyway, so the words recognised
+/// are the same), written once to the cache folder and read from there after. Loading the
+/// recogniser takes about a quarter less time with it (a sentence's `dynafex lipsync` without a
+/// transcript 0.90-0.97 s -> 0.81-0.82 s, 144 -> 128 MB). Falls back to the whole dictionary when
+/// the file cannot be made in `cache`.
+fn word_dictionary(cache: &Path, lm: &Path, dict: &Path) -> PathBuf {
+    let stamp = |p: &Path| {
+        std::fs::metadata(p).ok().map(|m| {
+            let secs = m.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok());
+            format!("{}-{}", m.len(), secs.map_or(0, |d| d.as_secs()))
+        })
+    };
+    let (Some(lm_stamp), Some(dict_stamp)) = (stamp(lm), stamp(dict)) else { return dict.to_path_buf() };
+    let cached = cache.join(format!("lm-words-{lm_stamp}-{dict_stamp}.dict"));
+    if cached.is_file() {
+        return cached;
+    }
+    let made = (|| -> Option<()> {
+        let known: std::collections::HashSet<String> =
+            super::sphinx::language_model_words(lm).ok()?.into_iter().collect();
+        let text = std::fs::read(dict).ok()?;
+        let mut out = Vec::with_capacity(text.len() / 2);
+        for line in text.split(|b| *b == b'\n') {
+            let word = line.split(|b| b.is_ascii_whitespace()).next().unwrap_or_default();
+            let base = word.split(|b| *b == b'(').next().unwrap_or_default();
+            if std::str::from_utf8(base).is_ok_and(|w| known.contains(w)) {
+                out.extend_from_slice(line);
+                out.push(b'\n');
+            }
+        }
+        if out.is_empty() {
+            return None;
+        }
+        std::fs::create_dir_all(cached.parent()?).ok()?;
+        crate::clip::io::write_atomic(&cached, &out).ok()
+    })();
+    if made.is_some() { cached } else { dict.to_path_buf() }
+}
+
+/// Where derived model files are kept between runs: `$XDG_CACHE_HOME/dynafex`, else
+/// `~/.cache/dynafex`, else the temporary folder.
+fn cache_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("XDG_CACHE_HOME").filter(|d| !d.is_empty()) {
+        return PathBuf::from(d).join("dynafex");
+    }
+    match std::env::var_os("HOME").filter(|d| !d.is_empty()) {
+        Some(home) => PathBuf::from(home).join(".cache").join("dynafex"),
+        None => std::env::temp_dir().join("dynafex-cache"),
+    }
 }
 
 /// Phone timings without a transcript: the words are recognised first, then their
@@ -739,6 +793,35 @@ mod tests {
         assert!((t[6].end_secs - 0.91).abs() < 1e-9 && (t[7].start_secs - 0.91).abs() < 1e-9);
         assert!(t.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
         assert_eq!((t[0].start_secs, t.last().map(|p| p.end_secs)), (0.0, Some(1.8)));
+    }
+
+    #[test]
+    fn the_recogniser_dictionary_keeps_the_words_of_the_language_model_and_is_made_once() {
+        if !super::super::sphinx::available() {
+            return; // no PocketSphinx on this machine (CI installs it)
+        }
+        let cache = std::env::temp_dir().join(format!("dynafex-lm-words-{}", std::process::id()));
+        let lm = PathBuf::from(format!("{MODEL_DIR}/en-us.lm.bin"));
+        let dict = PathBuf::from(format!("{MODEL_DIR}/cmudict-en-us.dict"));
+        let made = word_dictionary(&cache, &lm, &dict);
+        assert!(made.starts_with(&cache), "{}", made.display());
+        let written = std::fs::metadata(&made).and_then(|m| m.modified()).unwrap();
+        assert_eq!(word_dictionary(&cache, &lm, &dict), made);
+        assert_eq!(std::fs::metadata(&made).and_then(|m| m.modified()).unwrap(), written, "read, not made again");
+        let known: std::collections::HashSet<String> =
+            super::super::sphinx::language_model_words(&lm).unwrap().into_iter().collect();
+        let text = std::fs::read_to_string(&made).unwrap();
+        let full = std::fs::read_to_string(&dict).unwrap();
+        let base = |l: &str| l.split_whitespace().next().unwrap_or("").split('(').next().unwrap_or("").to_string();
+        assert!(text.lines().all(|l| known.contains(&base(l))));
+        let kept = full.lines().filter(|l| known.contains(&base(l))).count();
+        assert_eq!(text.lines().count(), kept);
+        assert!(kept < full.lines().count() && text.lines().any(|l| l.starts_with("birch ")));
+        // A cache folder that cannot be made falls back to the whole dictionary.
+        let blocked = cache.join("lm-words-blocker");
+        std::fs::write(&blocked, "a file, not a folder").unwrap();
+        assert_eq!(word_dictionary(&blocked, &lm, &dict), dict);
+        let _ = std::fs::remove_dir_all(&cache);
     }
 
     #[test]

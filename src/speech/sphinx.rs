@@ -60,6 +60,12 @@ struct Api {
     ps_seg_next: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
     ps_seg_word: unsafe extern "C" fn(*mut c_void) -> *const c_char,
     ps_seg_frames: unsafe extern "C" fn(*mut c_void, *mut c_int, *mut c_int),
+    logmath_init: unsafe extern "C" fn(f64, c_int, c_int) -> *mut c_void,
+    logmath_free: unsafe extern "C" fn(*mut c_void) -> c_int,
+    ngram_model_read: unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *mut c_void) -> *mut c_void,
+    ngram_model_get_counts: unsafe extern "C" fn(*mut c_void) -> *const u32,
+    ngram_word: unsafe extern "C" fn(*mut c_void, i32) -> *const c_char,
+    ngram_model_free: unsafe extern "C" fn(*mut c_void) -> c_int,
 }
 
 fn api() -> Result<&'static Api, SphinxError> {
@@ -93,6 +99,12 @@ fn api() -> Result<&'static Api, SphinxError> {
                 ps_seg_next: sym!(pocketsphinx, "ps_seg_next"),
                 ps_seg_word: sym!(pocketsphinx, "ps_seg_word"),
                 ps_seg_frames: sym!(pocketsphinx, "ps_seg_frames"),
+                logmath_init: sym!(sphinxbase, "logmath_init"),
+                logmath_free: sym!(sphinxbase, "logmath_free"),
+                ngram_model_read: sym!(sphinxbase, "ngram_model_read"),
+                ngram_model_get_counts: sym!(sphinxbase, "ngram_model_get_counts"),
+                ngram_word: sym!(sphinxbase, "ngram_word"),
+                ngram_model_free: sym!(sphinxbase, "ngram_model_free"),
                 _sphinxbase: sphinxbase,
                 _pocketsphinx: pocketsphinx,
             };
@@ -106,6 +118,38 @@ fn api() -> Result<&'static Api, SphinxError> {
 /// Whether the library and the model are present.
 pub fn available() -> bool {
     api().is_ok() && std::path::Path::new(MODEL_DIR).join("en-us").is_dir()
+}
+
+/// The words of an n-gram language model file (its unigrams, `<s>` and `</s>` included).
+pub fn language_model_words(path: &std::path::Path) -> Result<Vec<String>, SphinxError> {
+    let api = api()?;
+    let path_c = CString::new(path.to_string_lossy().as_bytes()).map_err(|e| SphinxError::Config(e.to_string()))?;
+    // SAFETY: logmath_init and ngram_model_read get valid arguments (a NULL config is allowed,
+    // 0 is NGRAM_AUTO); the model's word strings are copied before the model and the log table
+    // are freed, each exactly once.
+    unsafe {
+        let lmath = (api.logmath_init)(1.0001, 0, 0);
+        if lmath.is_null() {
+            return Err(SphinxError::Config("cannot make a log table".into()));
+        }
+        let model = (api.ngram_model_read)(std::ptr::null_mut(), path_c.as_ptr(), 0, lmath);
+        if model.is_null() {
+            (api.logmath_free)(lmath);
+            return Err(SphinxError::NotInstalled(format!("cannot read the language model {}", path.display())));
+        }
+        let counts = (api.ngram_model_get_counts)(model);
+        let unigrams = if counts.is_null() { 0 } else { *counts };
+        let mut words = Vec::with_capacity(unigrams as usize);
+        for id in 0..unigrams.min(i32::MAX as u32) as i32 {
+            let word = (api.ngram_word)(model, id);
+            if !word.is_null() {
+                words.push(CStr::from_ptr(word).to_string_lossy().into_owned());
+            }
+        }
+        (api.ngram_model_free)(model);
+        (api.logmath_free)(lmath);
+        Ok(words)
+    }
 }
 
 /// A configured decoder. Not shared between threads; make one per job.
