@@ -235,6 +235,29 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
 }
 
 #[test]
+fn lipsync_of_a_silent_file_is_silence_and_refuses_a_transcript() {
+    let dir = scratch("lipsync-silent");
+    let wav = dir.join("silent.wav");
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 16_000,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::create(&wav, spec).unwrap();
+    (0..32_000).for_each(|_| w.write_sample(0i16).unwrap());
+    w.finalize().unwrap();
+    let out = dir.join("silent.tsv");
+    let o = dynafex(&["lipsync", wav.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "0.000\t2.000\tSIL\n");
+    let o = dynafex(&["lipsync", wav.to_str().unwrap(), "--text", "hello", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no sound"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn eval_lipsync_scores_a_folder_against_its_truth() {
     let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
     if !dev.exists() {

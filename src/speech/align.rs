@@ -382,6 +382,12 @@ pub fn align_window_in(
     slot: usize,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     let duration = samples.len() as f64 / 16_000.0;
+    if super::chunks::is_silent(samples) {
+        if required == 0 {
+            return Ok((silence_track(duration), 0));
+        }
+        return Err(SphinxError::NoSound);
+    }
     let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
     for wide in [false, true] {
@@ -599,8 +605,16 @@ fn load_in_background(load: impl FnOnce() + Send + 'static) {
     let _ = std::thread::Builder::new().name("sphinx-load".into()).spawn(load);
 }
 
+/// One silence over `duration_secs`.
+fn silence_track(duration_secs: f64) -> Vec<TimedPhone> {
+    vec![TimedPhone { start_secs: 0.0, end_secs: duration_secs, phone: "SIL".into() }]
+}
+
 /// [`recognize`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
 pub fn recognize_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
+    if super::chunks::is_silent(samples) {
+        return Ok(silence_track(samples.len() as f64 / 16_000.0));
+    }
     // The aligner of the recognised words loads on the other core meanwhile.
     if ALIGN_DECODERS[0][slot.min(DECODER_SLOTS - 1)].get().is_none() {
         load_in_background(move || {

@@ -14,6 +14,39 @@ fn frame_rms(samples: &[f32]) -> Vec<f32> {
     samples.chunks(FRAME).map(|c| (c.iter().map(|x| x * x).sum::<f32>() / c.len().max(1) as f32).sqrt()).collect()
 }
 
+/// The level below which audio counts as silent throughout: no 10 ms frame louder than
+/// -60 dBFS RMS (the dev set's noise floor; speech peaks 30-50 dB above it). PocketSphinx finds
+/// phones in digital silence (all zeros: the log energies are degenerate), so silent audio is
+/// not given to it.
+const SILENT_RMS: f32 = 0.001;
+
+/// Whether 16 kHz mono samples hold no sound at all (see [`SILENT_RMS`]).
+pub fn is_silent(samples: &[f32]) -> bool {
+    frame_rms(samples).iter().all(|e| *e < SILENT_RMS)
+}
+
+/// The frame energy below which a frame is pause: 40 dB below the loudest frame, and at
+/// least [`SILENT_RMS`].
+fn pause_level(rms: &[f32]) -> f32 {
+    let loudest = rms.iter().fold(0.0f32, |m, x| m.max(*x));
+    (loudest * 0.01).max(SILENT_RMS)
+}
+
+/// How much sound (not pause) 16 kHz mono samples hold before each 10 ms frame: entry k counts
+/// the sound frames among the first k, so `sound[b / 160] - sound[a / 160]` is the sound
+/// frames of `a..b`. A transcript's words are shared out by it: they are spoken in the sound,
+/// not in the pauses.
+pub fn sound_frames_before(samples: &[f32]) -> Vec<usize> {
+    let rms = frame_rms(samples);
+    let quiet = pause_level(&rms);
+    let mut out = Vec::with_capacity(rms.len() + 1);
+    out.push(0);
+    for e in &rms {
+        out.push(out.last().copied().unwrap_or(0) + usize::from(*e >= quiet));
+    }
+    out
+}
+
 /// Pieces of at most `max_secs` (and at least a few seconds where pauses allow), covering the
 /// samples contiguously, cut in pauses wherever there is one.
 pub fn split_at_pauses(samples: &[f32], max_secs: f64) -> Vec<Range<usize>> {
@@ -22,8 +55,7 @@ pub fn split_at_pauses(samples: &[f32], max_secs: f64) -> Vec<Range<usize>> {
     if rms.len() <= max_frames {
         return std::iter::once(0..samples.len()).collect();
     }
-    let loudest = rms.iter().fold(0.0f32, |m, x| m.max(*x));
-    let quiet = (loudest * 0.01).max(0.001);
+    let quiet = pause_level(&rms);
     // Candidate cut points: the middle of every pause of >= 20 frames, with its length.
     let mut pauses: Vec<(usize, usize)> = Vec::new();
     let mut run_start = None;
@@ -62,6 +94,18 @@ pub fn split_at_pauses(samples: &[f32], max_secs: f64) -> Vec<Range<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn digital_silence_and_a_faint_floor_are_silent_speech_level_sound_is_not() {
+        assert!(is_silent(&[0.0; 32_000]) && is_silent(&[]));
+        let floor: Vec<f32> = (0..32_000).map(|i| if i % 2 == 0 { 0.0009 } else { -0.0009 }).collect();
+        assert!(is_silent(&floor));
+        let mut blip = vec![0.0f32; 32_000];
+        blip[16_000..16_160].iter_mut().enumerate().for_each(|(i, x)| *x = if i % 2 == 0 { 0.01 } else { -0.01 });
+        assert!(!is_silent(&blip), "one loud 10 ms frame is sound");
+        let sound = sound_frames_before(&blip);
+        assert_eq!((sound.len(), sound[100], sound[101], sound[200]), (201, 0, 1, 1));
+    }
 
     fn speech_with_pauses(seconds: &[(f64, bool)]) -> Vec<f32> {
         let mut out = Vec::new();

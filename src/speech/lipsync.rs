@@ -5,7 +5,7 @@
 //! taking the next words of the transcript, as many as its audio holds (`align_windows`).
 
 use super::align::{DECODER_SLOTS, align_in, align_window_in, recognize_in, transcript_words_and_pauses};
-use super::chunks::split_at_pauses;
+use super::chunks::{is_silent, sound_frames_before, split_at_pauses};
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
 use std::ops::Range;
@@ -152,10 +152,11 @@ fn join_pieces(pieces: &[Range<usize>], phones: Vec<Vec<TimedPhone>>) -> Vec<Tim
 }
 
 /// Aligns a long transcript piece by piece, in order: each piece must take the words its
-/// share of the remaining audio suggests, at least half of them, and may take up to half as
-/// many again and a few more, the aligner deciding where the piece's speech ends; the next
-/// piece starts at the first word not taken. One decoder, one pass over the audio. A piece
-/// that cannot be aligned is recognised instead and takes its estimated share of words.
+/// share of the remaining audio's sound suggests, at least half of them, and may take up to
+/// half as many again and a few more, the aligner deciding where the piece's speech ends; the
+/// next piece starts at the first word not taken. One decoder, one pass over the audio. A
+/// silent piece takes no words; a piece that cannot be aligned is recognised instead and takes
+/// its estimated share of words.
 fn align_windows(
     samples: &[f32],
     pieces: &[Range<usize>],
@@ -165,15 +166,27 @@ fn align_windows(
 ) -> Result<Vec<Vec<TimedPhone>>, LipsyncError> {
     let mut out = Vec::with_capacity(pieces.len());
     let mut next = 0usize;
+    let sound_before = sound_frames_before(samples);
+    let sound = |from: usize, to: usize| {
+        let at = |sample: usize| sound_before[(sample / 160).min(sound_before.len() - 1)];
+        at(to).saturating_sub(at(from))
+    };
     for (k, piece) in pieces.iter().enumerate() {
         if cancel.load(Ordering::Relaxed) {
             return Err(LipsyncError::Cancelled);
         }
         let audio = &samples[piece.clone()];
+        if is_silent(audio) {
+            // A silent stretch takes none of the words (recognition gives it silence).
+            out.push(recognize_in(audio, 0)?);
+            report(k);
+            continue;
+        }
         let left = &words[next.min(words.len())..];
         let last = k + 1 == pieces.len();
-        let remaining_samples = (samples.len() - piece.start).max(1) as f64;
-        let expected = left.len() as f64 * piece.len() as f64 / remaining_samples;
+        // The words are shared out by sound, not by time: a long silence takes none.
+        let remaining_sound = sound(piece.start, samples.len()).max(1) as f64;
+        let expected = left.len() as f64 * sound(piece.start, piece.end) as f64 / remaining_sound;
         let (required, window) = if last {
             (left.len(), left.len())
         } else {
@@ -279,6 +292,48 @@ mod tests {
         let flag = AtomicBool::new(true);
         let r = lipsync(&vec![0.0; 16_000 * 40], None, &mut |_| {}, &flag);
         assert!(matches!(r, Err(LipsyncError::Cancelled)));
+    }
+
+    #[test]
+    fn silent_audio_is_silence_and_a_silent_stretch_takes_no_words() {
+        let never = AtomicBool::new(false);
+        let silence = vec![0.0f32; 32_000];
+        let track = lipsync(&silence, None, &mut |_| {}, &never).unwrap();
+        assert_eq!(track, vec![TimedPhone { start_secs: 0.0, end_secs: 2.0, phone: "SIL".into() }]);
+        let err = lipsync(&silence, Some("hello"), &mut |_| {}, &never).unwrap_err();
+        assert!(err.to_string().contains("no sound"), "{err}");
+        if !super::super::sphinx::available() {
+            assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+            return;
+        }
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
+        if !dir.exists() {
+            return;
+        }
+        // Three sentences, 65 s of digital silence (a piece of its own), three more sentences.
+        let mut samples = Vec::new();
+        let mut text = String::new();
+        let mut gap = 0.0..0.0;
+        for k in 1..=6 {
+            if k == 4 {
+                let start = samples.len() as f64 / 16_000.0;
+                samples.extend(std::iter::repeat_n(0.0f32, 16_000 * 65));
+                gap = start..samples.len() as f64 / 16_000.0;
+            }
+            let base = dir.join(format!("s{k:02}"));
+            samples.extend(crate::speech::audio::read_for_analysis(&base.with_extension("wav")).unwrap());
+            text.push_str(&std::fs::read_to_string(base.with_extension("txt")).unwrap());
+            text.push(' ');
+        }
+        let track = lipsync(&samples, Some(&text), &mut |_| {}, &never).unwrap();
+        let spoken = |range: std::ops::Range<f64>| {
+            track.iter().filter(|p| p.phone != "SIL" && p.start_secs >= range.start && p.end_secs <= range.end).count()
+        };
+        assert_eq!(spoken(gap.start + 0.5..gap.end - 0.5), 0, "no words in the silence");
+        let total = samples.len() as f64 / 16_000.0;
+        let (before, after) = (spoken(0.0..gap.start + 0.5), spoken(gap.end - 0.5..total));
+        // The last three sentences keep their words (about 90 phones), none left in the gap.
+        assert!(before > 60 && after > 60, "{before} phones before the gap, {after} after");
     }
 
     #[test]

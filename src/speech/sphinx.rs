@@ -29,6 +29,9 @@ pub enum SphinxError {
     /// Decoding failed.
     #[error("PocketSphinx failed to decode: {0}")]
     Decode(String),
+    /// A transcript was given for audio without sound.
+    #[error("the audio holds no sound (nothing louder than -60 dBFS): there is no speech to align the transcript to")]
+    NoSound,
 }
 
 /// One recognised segment: a word of the search (a phone, in our searches) and its frames
