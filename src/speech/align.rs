@@ -415,7 +415,11 @@ pub fn align_window_in(
             return Ok((track, used));
         }
     }
-    Err(SphinxError::Decode("the transcript could not be aligned to the audio (does it match the speech?)".into()))
+    Err(SphinxError::Decode(format!(
+        "the transcript ({} words) could not be aligned to {duration:.1} s of audio: does it match the speech? \
+         If the audio holds only part of it, keep only the words that are spoken",
+        words.len()
+    )))
 }
 
 /// The vowels (ARPAbet without stress).
