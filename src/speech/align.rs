@@ -502,8 +502,11 @@ fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
     WORD_DECODERS[slot.min(DECODER_SLOTS - 1)]
         .get_or_init(|| {
             let lm = format!("{MODEL_DIR}/en-us.lm.bin");
-            let dict =
-                word_dictionary(&cache_dir(), Path::new(&lm), Path::new(&format!("{MODEL_DIR}/cmudict-en-us.dict")));
+            // Made once per process, though both worker slots' recognisers may load at once.
+            static DICT: OnceLock<PathBuf> = OnceLock::new();
+            let dict = DICT.get_or_init(|| {
+                word_dictionary(&cache_dir(), Path::new(&lm), Path::new(&format!("{MODEL_DIR}/cmudict-en-us.dict")))
+            });
             let dict = dict.to_string_lossy().into_owned();
             // One forward pass without the flat-lexicon and lattice passes, and a cap on active
             // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search

@@ -294,6 +294,17 @@ mod tests {
         assert!(matches!(r, Err(LipsyncError::Cancelled)));
     }
 
+    /// The dev set's festival voice, when PocketSphinx and the shared folder are here (CI must
+    /// have PocketSphinx).
+    fn festival_dev_set() -> Option<std::path::PathBuf> {
+        if !super::super::sphinx::available() {
+            assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+            return None;
+        }
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
+        dir.exists().then_some(dir)
+    }
+
     #[test]
     fn silent_audio_is_silence_and_a_silent_stretch_takes_no_words() {
         let never = AtomicBool::new(false);
@@ -302,14 +313,7 @@ mod tests {
         assert_eq!(track, vec![TimedPhone { start_secs: 0.0, end_secs: 2.0, phone: "SIL".into() }]);
         let err = lipsync(&silence, Some("hello"), &mut |_| {}, &never).unwrap_err();
         assert!(err.to_string().contains("no sound"), "{err}");
-        if !super::super::sphinx::available() {
-            assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
-            return;
-        }
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
-        if !dir.exists() {
-            return;
-        }
+        let Some(dir) = festival_dev_set() else { return };
         // Three sentences, 65 s of digital silence (a piece of its own), three more sentences.
         let mut samples = Vec::new();
         let mut text = String::new();
@@ -332,20 +336,13 @@ mod tests {
         assert_eq!(spoken(gap.start + 0.5..gap.end - 0.5), 0, "no words in the silence");
         let total = samples.len() as f64 / 16_000.0;
         let (before, after) = (spoken(0.0..gap.start + 0.5), spoken(gap.end - 0.5..total));
-        // The last three sentences keep their words (about 90 phones), none left in the gap.
+        // Both halves keep their words (the truth has 77 and 71 phones), none left in the gap.
         assert!(before > 60 && after > 60, "{before} phones before the gap, {after} after");
     }
 
     #[test]
     fn a_long_file_is_done_piece_by_piece_with_progress() {
-        if !super::super::sphinx::available() {
-            assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
-            return;
-        }
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
-        if !dir.exists() {
-            return;
-        }
+        let Some(dir) = festival_dev_set() else { return };
         // Twelve sentences back to back (about 35 s) with their transcripts and their truth.
         let mut samples = Vec::new();
         let mut text = String::new();
