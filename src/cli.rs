@@ -741,7 +741,7 @@ fn lipsync_failure(e: crate::speech::lipsync::LipsyncError) -> Failure {
 
 fn run_lipsync(samples: &[f32], transcript: Option<&str>) -> Result<Vec<crate::speech::TimedPhone>, Failure> {
     let never = std::sync::atomic::AtomicBool::new(false);
-    crate::speech::lipsync::lipsync(samples, transcript, &mut |_| {}, &never).map_err(lipsync_failure)
+    crate::speech::lipsync::lipsync(samples, transcript, &mut |_| {}, &never).map(|l| l.phones).map_err(lipsync_failure)
 }
 
 fn lipsync_cmd(
@@ -778,7 +778,7 @@ fn lipsync_cmd(
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_message("lip-sync");
-    let phones = loop {
+    let result = loop {
         match job.events.recv() {
             Ok(crate::speech::lipsync::JobEvent::Progress(p)) => bar.set_position((p.done_secs * 1000.0) as u64),
             Ok(crate::speech::lipsync::JobEvent::Done(r)) => break r.map_err(lipsync_failure)?,
@@ -786,6 +786,10 @@ fn lipsync_cmd(
         }
     };
     bar.finish_and_clear();
+    if let Some(note) = result.note() {
+        eprintln!("warning: {note}");
+    }
+    let phones = result.phones;
     let text = crate::speech::export_phonemes(&phones, format, fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
     crate::clip::io::write_atomic(output, text.as_bytes())?;
     let rtf = started.elapsed().as_secs_f64() / secs.max(1e-9);

@@ -450,6 +450,26 @@ fn shorten_coda_laterals(track: &mut [TimedPhone], max_secs: f64) {
     }
 }
 
+/// Forced alignment of as much of a transcript (`words`, with their pause marks) as the audio
+/// holds: all of it when it fits, else the longest start of it that does (the script was pasted
+/// whole, the take holds its first line). Returns the track and how many words it placed; when
+/// not even a start fits, the error of the whole transcript.
+pub fn align_as_much_in(
+    samples: &[f32],
+    words: &[(String, bool)],
+    slot: usize,
+) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
+    if words.is_empty() {
+        return Ok((recognize_in(samples, slot)?, 0));
+    }
+    match align_window_in(samples, words, words.len(), slot) {
+        Err(SphinxError::Decode(whole)) => {
+            align_window_in(samples, words, 1, slot).map_err(|_| SphinxError::Decode(whole))
+        }
+        result => result,
+    }
+}
+
 /// Phones made with a closure of the vocal tract (stops and affricates): the silence of the
 /// closure belongs to them.
 const CLOSURE_PHONES: [&str; 8] = ["P", "B", "T", "D", "K", "G", "CH", "JH"];

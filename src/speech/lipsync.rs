@@ -4,7 +4,7 @@
 //! between pieces. With a transcript and several pieces, the pieces are aligned in order, each
 //! taking the next words of the transcript, as many as its audio holds (`align_windows`).
 
-use super::align::{DECODER_SLOTS, align_in, align_window_in, recognize_in, transcript_words_and_pauses};
+use super::align::{DECODER_SLOTS, align_as_much_in, align_window_in, recognize_in, transcript_words_and_pauses};
 use super::chunks::{is_silent, sound_frames_before, split_at_pauses};
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
@@ -26,6 +26,32 @@ pub enum LipsyncError {
     /// The job was cancelled.
     #[error("lip-sync cancelled")]
     Cancelled,
+}
+
+/// What a lip-sync made: the track, and the transcript's words it could not place.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lipsync {
+    /// Timed phones over the whole audio.
+    pub phones: Vec<TimedPhone>,
+    /// The end of the transcript that the audio does not hold (empty when all of it was
+    /// placed, and without a transcript).
+    pub words_left_out: Vec<String>,
+}
+
+impl Lipsync {
+    /// A warning for the user when part of the transcript was left out.
+    pub fn note(&self) -> Option<String> {
+        let n = self.words_left_out.len();
+        (n > 0).then(|| {
+            let shown: Vec<&str> = self.words_left_out.iter().take(6).map(String::as_str).collect();
+            let more = if n > shown.len() { " ..." } else { "" };
+            format!(
+                "the audio ends before the transcript does: its last {n} word{} ({}{more}) were not placed",
+                if n == 1 { "" } else { "s" },
+                shown.join(" ")
+            )
+        })
+    }
 }
 
 /// How far a job is.
@@ -112,7 +138,7 @@ pub fn lipsync(
     transcript: Option<&str>,
     progress: &mut dyn FnMut(Progress),
     cancel: &AtomicBool,
-) -> Result<Vec<TimedPhone>, LipsyncError> {
+) -> Result<Lipsync, LipsyncError> {
     let total_secs = samples.len() as f64 / 16_000.0;
     let pieces = split_at_pauses(samples, PIECE_SECS);
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(pieces.len());
@@ -121,21 +147,25 @@ pub fn lipsync(
         done_secs += pieces[k].len() as f64 / 16_000.0;
         progress(Progress { done_secs: done_secs.min(total_secs), total_secs });
     };
-    if let Some(t) = transcript
-        && pieces.len() > 1
-    {
+    if let Some(t) = transcript {
         let words = transcript_words_and_pauses(t);
-        let phones = align_windows(samples, &pieces, &words, cancel, &mut report)?;
-        return Ok(join_pieces(&pieces, phones));
+        let (phones, placed) = if pieces.len() > 1 {
+            align_windows(samples, &pieces, &words, cancel, &mut report)?
+        } else {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(LipsyncError::Cancelled);
+            }
+            let (phones, placed) = align_as_much_in(samples, &words, 0)?;
+            report(0);
+            (vec![phones], placed)
+        };
+        let words_left_out = words.get(placed..).unwrap_or_default().iter().map(|(w, _)| w.clone()).collect();
+        return Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out });
     }
     let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
-        let piece = &samples[pieces[k].clone()];
-        match transcript {
-            Some(t) => align_in(piece, t, slot),
-            None => recognize_in(piece, slot),
-        }
+        recognize_in(&samples[pieces[k].clone()], slot)
     })?;
-    Ok(join_pieces(&pieces, phones))
+    Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out: Vec::new() })
 }
 
 /// The tracks of the pieces as one track over the whole audio.
@@ -156,14 +186,15 @@ fn join_pieces(pieces: &[Range<usize>], phones: Vec<Vec<TimedPhone>>) -> Vec<Tim
 /// half as many again and a few more, the aligner deciding where the piece's speech ends; the
 /// next piece starts at the first word not taken. One decoder, one pass over the audio. A
 /// silent piece takes no words; a piece that cannot be aligned is recognised instead and takes
-/// its estimated share of words.
+/// its estimated share of words; the last piece takes as many of the rest as it holds. Returns
+/// the pieces' tracks and how many words were placed.
 fn align_windows(
     samples: &[f32],
     pieces: &[Range<usize>],
     words: &[(String, bool)],
     cancel: &AtomicBool,
     report: &mut dyn FnMut(usize),
-) -> Result<Vec<Vec<TimedPhone>>, LipsyncError> {
+) -> Result<(Vec<Vec<TimedPhone>>, usize), LipsyncError> {
     let mut out = Vec::with_capacity(pieces.len());
     let mut next = 0usize;
     let sound_before = sound_frames_before(samples);
@@ -195,7 +226,12 @@ fn align_windows(
         let phones = if window == 0 {
             recognize_in(audio, 0)?
         } else {
-            match align_window_in(audio, &left[..window], required.min(window), 0) {
+            let aligned = if last {
+                align_as_much_in(audio, left, 0)
+            } else {
+                align_window_in(audio, &left[..window], required.min(window), 0)
+            };
+            match aligned {
                 Ok((phones, used)) => {
                     next += used;
                     phones
@@ -209,7 +245,7 @@ fn align_windows(
         out.push(phones);
         report(k);
     }
-    Ok(out)
+    Ok((out, next.min(words.len())))
 }
 
 /// What a background job reports.
@@ -218,7 +254,7 @@ pub enum JobEvent {
     /// Progress so far.
     Progress(Progress),
     /// The result; the last event.
-    Done(Result<Vec<TimedPhone>, LipsyncError>),
+    Done(Result<Lipsync, LipsyncError>),
 }
 
 /// A lip-sync running on its own thread ("lipsync"), reporting through a bounded channel.
@@ -309,7 +345,7 @@ mod tests {
     fn silent_audio_is_silence_and_a_silent_stretch_takes_no_words() {
         let never = AtomicBool::new(false);
         let silence = vec![0.0f32; 32_000];
-        let track = lipsync(&silence, None, &mut |_| {}, &never).unwrap();
+        let track = lipsync(&silence, None, &mut |_| {}, &never).unwrap().phones;
         assert_eq!(track, vec![TimedPhone { start_secs: 0.0, end_secs: 2.0, phone: "SIL".into() }]);
         let err = lipsync(&silence, Some("hello"), &mut |_| {}, &never).unwrap_err();
         assert!(err.to_string().contains("no sound"), "{err}");
@@ -329,7 +365,7 @@ mod tests {
             text.push_str(&std::fs::read_to_string(base.with_extension("txt")).unwrap());
             text.push(' ');
         }
-        let track = lipsync(&samples, Some(&text), &mut |_| {}, &never).unwrap();
+        let track = lipsync(&samples, Some(&text), &mut |_| {}, &never).unwrap().phones;
         let spoken = |range: std::ops::Range<f64>| {
             track.iter().filter(|p| p.phone != "SIL" && p.start_secs >= range.start && p.end_secs <= range.end).count()
         };
@@ -338,6 +374,28 @@ mod tests {
         let (before, after) = (spoken(0.0..gap.start + 0.5), spoken(gap.end - 0.5..total));
         // Both halves keep their words (the truth has 77 and 71 phones), none left in the gap.
         assert!(before > 60 && after > 60, "{before} phones before the gap, {after} after");
+    }
+
+    #[test]
+    fn a_transcript_longer_than_the_audio_places_what_is_spoken_and_says_what_is_left_out() {
+        let Some(dir) = festival_dev_set() else { return };
+        let read = |name: &str, ext: &str| std::fs::read_to_string(dir.join(name).with_extension(ext)).unwrap();
+        let samples = crate::speech::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
+        // The first line was recorded; the script goes on with the second.
+        let script = format!("{} {}", read("s01", "txt"), read("s02", "txt"));
+        let never = AtomicBool::new(false);
+        let result = lipsync(&samples, Some(&script), &mut |_| {}, &never).unwrap();
+        let second = crate::speech::align::transcript_words(&read("s02", "txt"));
+        assert_eq!(result.words_left_out, second, "exactly the unspoken line is left out");
+        let note = result.note().unwrap();
+        assert!(note.contains("last 8 words") && note.contains("(glue the sheet to the dark ...)"), "{note}");
+        let truth =
+            crate::speech::import_phonemes(&read("s01", "arpa.tsv"), crate::speech::PhonemeFormat::Tsv, 100.0, None)
+                .unwrap();
+        let accuracy = crate::speech::eval::score(&truth, &result.phones).accuracy();
+        assert!(accuracy > 0.85, "the spoken line is aligned as well as alone: {accuracy}");
+        let whole = lipsync(&samples, Some(&read("s01", "txt")), &mut |_| {}, &never).unwrap();
+        assert!(whole.words_left_out.is_empty() && whole.note().is_none());
     }
 
     #[test]
@@ -370,7 +428,7 @@ mod tests {
                     updates += 1;
                     assert!(p.done_secs <= p.total_secs + 1e-9);
                 }
-                JobEvent::Done(r) => break r.unwrap(),
+                JobEvent::Done(r) => break r.unwrap().phones,
             }
         };
         assert!(updates >= 2, "{updates} progress updates");

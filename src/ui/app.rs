@@ -822,25 +822,29 @@ impl DynafexApp {
         let target = job.target.clone();
         self.job = None;
         match done {
-            JobMessage::Lipsync(Ok(phones)) => {
+            JobMessage::Lipsync(Ok(result)) => {
+                let phones = &result.phones;
                 let mut clip = self.doc.clip().clone();
                 match target {
                     Some(LipsyncTarget::Whole { audio }) => {
                         clip.audio = Some(super::document::relative_to(&audio, &self.doc.dir()));
-                        clip.phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(&phones));
+                        clip.phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(phones));
                         clip.duration_secs = None;
                     }
                     Some(LipsyncTarget::Range(a, b)) => {
                         let current =
                             crate::clip::io::arpabet_phones(self.doc.clip().phonemes.alphabet, self.doc.phonemes());
-                        let merged = splice_phonemes(&segments_of(&current), &phones, (a, b));
+                        let merged = splice_phonemes(&segments_of(&current), phones, (a, b));
                         clip.phonemes = inline_track(PhoneAlphabet::Arpabet, merged);
                     }
                     None => {}
                 }
                 let n = phones.len();
                 self.edit(EditCommand::ReplaceClip(Box::new(clip)), None);
-                self.say(format!("Lip-sync done: {n} phonemes"));
+                match result.note() {
+                    Some(note) => self.say(format!("Lip-sync done: {n} phonemes; {note}")),
+                    None => self.say(format!("Lip-sync done: {n} phonemes")),
+                }
             }
             JobMessage::Lipsync(Err(e)) => self.fail(format!("Lip-sync failed: {e}")),
             JobMessage::Exported(Ok(summary)) => self.say(summary),

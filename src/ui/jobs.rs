@@ -18,7 +18,7 @@ pub enum JobMessage {
     /// Fraction done, 0..=1.
     Progress(f32),
     /// Lip-sync finished: phones (times within the analysed audio) or an error.
-    Lipsync(Result<Vec<TimedPhone>, String>),
+    Lipsync(Result<crate::speech::lipsync::Lipsync, String>),
     /// Export finished: a summary or an error.
     Exported(Result<String, String>),
 }
