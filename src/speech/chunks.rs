@@ -38,11 +38,27 @@ fn pause_level(rms: &[f32]) -> f32 {
 /// not in the pauses.
 pub fn sound_frames_before(samples: &[f32]) -> Vec<usize> {
     let rms = frame_rms(samples);
-    let quiet = pause_level(&rms);
+    frames_at_least_before(&rms, pause_level(&rms))
+}
+
+/// [`sound_frames_before`] for speech-level frames: at least 20 dB above the file's noise
+/// floor (its 10th-percentile frame) and no more than 30 dB below its loudest frame. Steady
+/// background noise, even 20 dB below the speech, does not count.
+pub fn loud_frames_before(samples: &[f32]) -> Vec<usize> {
+    let rms = frame_rms(samples);
+    let mut sorted = rms.clone();
+    sorted.sort_by(f32::total_cmp);
+    let floor = sorted.get(sorted.len() / 10).copied().unwrap_or(0.0);
+    let loudest = sorted.last().copied().unwrap_or(0.0);
+    frames_at_least_before(&rms, (floor * 10.0).max(loudest * 0.03).max(SILENT_RMS))
+}
+
+/// Entry k: how many of the first k frames reach `level`.
+fn frames_at_least_before(rms: &[f32], level: f32) -> Vec<usize> {
     let mut out = Vec::with_capacity(rms.len() + 1);
     out.push(0);
-    for e in &rms {
-        out.push(out.last().copied().unwrap_or(0) + usize::from(*e >= quiet));
+    for e in rms {
+        out.push(out.last().copied().unwrap_or(0) + usize::from(*e >= level));
     }
     out
 }
@@ -105,6 +121,12 @@ mod tests {
         assert!(!is_silent(&blip), "one loud 10 ms frame is sound");
         let sound = sound_frames_before(&blip);
         assert_eq!((sound.len(), sound[100], sound[101], sound[200]), (201, 0, 1, 1));
+        // Under steady noise 26 dB below the loud frame, only the loud frame is speech level.
+        let noisy: Vec<f32> =
+            blip.iter().enumerate().map(|(i, x)| x + if i % 2 == 0 { 0.0005 } else { -0.0005 }).collect();
+        let loud = loud_frames_before(&noisy);
+        assert_eq!((loud[100], loud[101], loud[200]), (0, 1, 1));
+        assert_eq!(sound_frames_before(&noisy)[200], 1);
     }
 
     fn speech_with_pauses(seconds: &[(f64, bool)]) -> Vec<f32> {

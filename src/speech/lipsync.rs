@@ -5,7 +5,7 @@
 //! taking the next words of the transcript, as many as its audio holds (`align_windows`).
 
 use super::align::{DECODER_SLOTS, align_as_much_in, align_window_in, recognize_in, transcript_words_and_pauses};
-use super::chunks::{is_silent, sound_frames_before, split_at_pauses};
+use super::chunks::{is_silent, loud_frames_before, sound_frames_before, split_at_pauses};
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
 use std::ops::Range;
@@ -36,21 +36,57 @@ pub struct Lipsync {
     /// The end of the transcript that the audio does not hold (empty when all of it was
     /// placed, and without a transcript).
     pub words_left_out: Vec<String>,
+    /// Stretches (start, end seconds) that a transcript left silent though the audio carries
+    /// sound there for most of their length: speech the transcript may be missing.
+    pub unscripted_sound: Vec<(f64, f64)>,
+}
+
+/// The shortest silence of an aligned track that [`unscripted_sound`] looks into.
+const UNSCRIPTED_MIN_SECS: f64 = 0.5;
+
+/// The silences of an aligned `track` that last [`UNSCRIPTED_MIN_SECS`] or more and are loud
+/// like speech ([`loud_frames_before`]) in at least 30% of their 10 ms frames. None of the 80
+/// sentences of the dev and held-out sets, aligned with their transcripts, has one.
+fn unscripted_sound(track: &[TimedPhone], samples: &[f32]) -> Vec<(f64, f64)> {
+    let sound_before = loud_frames_before(samples);
+    let frame = |secs: f64| ((secs * 100.0).round() as usize).min(sound_before.len() - 1);
+    track
+        .iter()
+        .filter(|p| p.phone == "SIL" && p.end_secs - p.start_secs >= UNSCRIPTED_MIN_SECS)
+        .filter(|p| {
+            let (a, b) = (frame(p.start_secs), frame(p.end_secs));
+            10 * (sound_before[b] - sound_before[a]) >= 3 * (b - a)
+        })
+        .map(|p| (p.start_secs, p.end_secs))
+        .collect()
 }
 
 impl Lipsync {
-    /// A warning for the user when part of the transcript was left out.
+    /// A warning for the user when the transcript and the audio do not cover each other: part
+    /// of the transcript was left out, or sound was left silent.
     pub fn note(&self) -> Option<String> {
+        let mut notes = Vec::new();
         let n = self.words_left_out.len();
-        (n > 0).then(|| {
+        if n > 0 {
             let shown: Vec<&str> = self.words_left_out.iter().take(6).map(String::as_str).collect();
             let more = if n > shown.len() { " ..." } else { "" };
-            format!(
+            notes.push(format!(
                 "the audio ends before the transcript does: its last {n} word{} ({}{more}) were not placed",
                 if n == 1 { "" } else { "s" },
                 shown.join(" ")
-            )
-        })
+            ));
+        }
+        if !self.unscripted_sound.is_empty() {
+            let secs: f64 = self.unscripted_sound.iter().map(|(a, b)| b - a).sum();
+            let at: Vec<String> =
+                self.unscripted_sound.iter().take(3).map(|(a, b)| format!("{a:.1}-{b:.1} s")).collect();
+            let more = if self.unscripted_sound.len() > 3 { ", ..." } else { "" };
+            notes.push(format!(
+                "{secs:.1} s of sound ({}{more}) is not in the transcript and stays silent: is part of the transcript missing?",
+                at.join(", ")
+            ));
+        }
+        (!notes.is_empty()).then(|| notes.join("; "))
     }
 }
 
@@ -160,12 +196,14 @@ pub fn lipsync(
             (vec![phones], placed)
         };
         let words_left_out = words.get(placed..).unwrap_or_default().iter().map(|(w, _)| w.clone()).collect();
-        return Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out });
+        let phones = join_pieces(&pieces, phones);
+        let unscripted_sound = unscripted_sound(&phones, samples);
+        return Ok(Lipsync { phones, words_left_out, unscripted_sound });
     }
     let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
         recognize_in(&samples[pieces[k].clone()], slot)
     })?;
-    Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out: Vec::new() })
+    Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out: Vec::new(), unscripted_sound: Vec::new() })
 }
 
 /// The tracks of the pieces as one track over the whole audio.
@@ -377,7 +415,7 @@ mod tests {
     }
 
     #[test]
-    fn a_transcript_longer_than_the_audio_places_what_is_spoken_and_says_what_is_left_out() {
+    fn a_transcript_and_audio_that_do_not_cover_each_other_are_placed_as_far_as_they_go_and_named() {
         let Some(dir) = festival_dev_set() else { return };
         let read = |name: &str, ext: &str| std::fs::read_to_string(dir.join(name).with_extension(ext)).unwrap();
         let samples = crate::speech::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
@@ -396,6 +434,14 @@ mod tests {
         assert!(accuracy > 0.85, "the spoken line is aligned as well as alone: {accuracy}");
         let whole = lipsync(&samples, Some(&read("s01", "txt")), &mut |_| {}, &never).unwrap();
         assert!(whole.words_left_out.is_empty() && whole.note().is_none());
+        // The other way round: the transcript holds only part of what is said. (Where the
+        // aligner stretches the given words over the rest instead of leaving it silent, as it
+        // does with "The birch canoe", this goes unnoticed.)
+        let start = lipsync(&samples, Some("smooth planks"), &mut |_| {}, &never).unwrap();
+        assert!(start.words_left_out.is_empty());
+        let unscripted: f64 = start.unscripted_sound.iter().map(|(a, b)| b - a).sum();
+        assert!(unscripted > 1.0, "{:?}", start.unscripted_sound);
+        assert!(start.note().is_some_and(|n| n.contains("is not in the transcript")));
     }
 
     #[test]
