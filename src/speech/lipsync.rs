@@ -36,10 +36,16 @@ pub struct Lipsync {
     /// The end of the transcript that the audio does not hold (empty when all of it was
     /// placed, and without a transcript).
     pub words_left_out: Vec<String>,
-    /// Stretches (start, end seconds) that a transcript left silent though the audio carries
-    /// sound there for most of their length: speech the transcript may be missing.
+    /// Stretches (start, end seconds) of speech that a transcript does not explain: left
+    /// silent though the audio is loud there, or held as one phone for longer than speech holds
+    /// one. Speech the transcript may be missing.
     pub unscripted_sound: Vec<(f64, f64)>,
 }
+
+/// Longer than any phone of the 80 dev and held-out sentences aligned with their transcripts
+/// (the longest: 0.37 s) by a wide margin; an aligner given too few words holds one phone over
+/// the rest of the speech ("The birch canoe" for the whole of s01: its AH lasts 1.06 s).
+const MAX_PLAUSIBLE_PHONE_SECS: f64 = 0.6;
 
 /// The shortest silence of an aligned track that [`unscripted_sound`] looks into.
 const UNSCRIPTED_MIN_SECS: f64 = 0.5;
@@ -50,12 +56,15 @@ const UNSCRIPTED_MIN_SECS: f64 = 0.5;
 fn unscripted_sound(track: &[TimedPhone], samples: &[f32]) -> Vec<(f64, f64)> {
     let sound_before = loud_frames_before(samples);
     let frame = |secs: f64| ((secs * 100.0).round() as usize).min(sound_before.len() - 1);
+    let loud = |p: &TimedPhone| {
+        let (a, b) = (frame(p.start_secs), frame(p.end_secs));
+        10 * (sound_before[b] - sound_before[a]) >= 3 * (b - a)
+    };
     track
         .iter()
-        .filter(|p| p.phone == "SIL" && p.end_secs - p.start_secs >= UNSCRIPTED_MIN_SECS)
         .filter(|p| {
-            let (a, b) = (frame(p.start_secs), frame(p.end_secs));
-            10 * (sound_before[b] - sound_before[a]) >= 3 * (b - a)
+            let secs = p.end_secs - p.start_secs;
+            if p.phone == "SIL" { secs >= UNSCRIPTED_MIN_SECS && loud(p) } else { secs > MAX_PLAUSIBLE_PHONE_SECS }
         })
         .map(|p| (p.start_secs, p.end_secs))
         .collect()
@@ -82,7 +91,7 @@ impl Lipsync {
                 self.unscripted_sound.iter().take(3).map(|(a, b)| format!("{a:.1}-{b:.1} s")).collect();
             let more = if self.unscripted_sound.len() > 3 { ", ..." } else { "" };
             notes.push(format!(
-                "{secs:.1} s of sound ({}{more}) is not in the transcript and stays silent: is part of the transcript missing?",
+                "{secs:.1} s of speech ({}{more}) is not explained by the transcript (left silent, or one phone held over it): is part of the transcript missing?",
                 at.join(", ")
             ));
         }
@@ -434,14 +443,15 @@ mod tests {
         assert!(accuracy > 0.85, "the spoken line is aligned as well as alone: {accuracy}");
         let whole = lipsync(&samples, Some(&read("s01", "txt")), &mut |_| {}, &never).unwrap();
         assert!(whole.words_left_out.is_empty() && whole.note().is_none());
-        // The other way round: the transcript holds only part of what is said. (Where the
-        // aligner stretches the given words over the rest instead of leaving it silent, as it
-        // does with "The birch canoe", this goes unnoticed.)
-        let start = lipsync(&samples, Some("smooth planks"), &mut |_| {}, &never).unwrap();
-        assert!(start.words_left_out.is_empty());
-        let unscripted: f64 = start.unscripted_sound.iter().map(|(a, b)| b - a).sum();
-        assert!(unscripted > 1.0, "{:?}", start.unscripted_sound);
-        assert!(start.note().is_some_and(|n| n.contains("is not in the transcript")));
+        // The other way round: the transcript holds only part of what is said, and the aligner
+        // leaves the rest silent ("smooth planks") or holds one phone over it ("The birch canoe").
+        for part in ["smooth planks", "The birch canoe"] {
+            let partial = lipsync(&samples, Some(part), &mut |_| {}, &never).unwrap();
+            assert!(partial.words_left_out.is_empty());
+            let unscripted: f64 = partial.unscripted_sound.iter().map(|(a, b)| b - a).sum();
+            assert!(unscripted > 0.6, "{part}: {:?}", partial.unscripted_sound);
+            assert!(partial.note().is_some_and(|n| n.contains("is not explained by the transcript")));
+        }
     }
 
     #[test]
