@@ -269,6 +269,37 @@ fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() 
 }
 
 #[test]
+fn a_transcript_longer_than_the_audio_is_lip_synced_with_a_warning_in_the_status_bar() {
+    if !dynafex::speech::sphinx::available() {
+        assert!(std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+        return;
+    }
+    let (clip, autosave) = scratch_demo("lipsync-script");
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &clip.with_file_name("demo.wav"));
+    h.run_steps(2);
+    // The demo's words (scripts/make-demo-clip.py), then a line that was never recorded.
+    let script = "Oh, hello there! I am so happy to see you. Wait, what was that? I am scared. \
+                  No, it is only you. I love you, my friend. And this line was never recorded.";
+    let input = h.get_by_label("Transcript (optional; with it the phonemes follow the words):");
+    input.focus();
+    input.type_text(script);
+    h.run_steps(2);
+    h.get_by_label("Lip-sync").click();
+    h.run_steps(2);
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    while !h.state().status_text().unwrap_or_default().starts_with("Lip-sync") && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(100));
+        h.step();
+    }
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.starts_with("Lip-sync done"), "{status}");
+    // ("and" may find a place in the last breath.)
+    assert!(status.contains("this line was never recorded) were not placed"), "{status}");
+    assert!(h.state().document().clip().phonemes.segments.len() > 30);
+}
+
+#[test]
 fn a_face_loaded_from_a_file_is_named_by_the_clip_and_a_mesh_without_a_map_loads_unrigged() {
     let (clip, autosave) = scratch_demo("face");
     let dir = clip.parent().unwrap().to_path_buf();

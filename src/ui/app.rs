@@ -1654,8 +1654,9 @@ impl DynafexApp {
             egui::Modal::new(egui::Id::unique("import audio")).show(ctx, |ui| {
                 ui.heading("Lip-sync audio");
                 ui.label(p.audio.display().to_string());
-                ui.label("Transcript (optional; with it the phonemes follow the words):");
-                ui.add(egui::TextEdit::multiline(&mut p.transcript).desired_rows(3).desired_width(420.0));
+                let label = ui.label("Transcript (optional; with it the phonemes follow the words):");
+                ui.add(egui::TextEdit::multiline(&mut p.transcript).desired_rows(3).desired_width(420.0))
+                    .labelled_by(label.id);
                 ui.horizontal(|ui| {
                     if ui.button("Lip-sync").clicked() {
                         go = Some(true);
