@@ -42,6 +42,22 @@ fn harness(clip: &Path, autosave: &Path, wgpu: bool) -> Harness<'static, Dynafex
     h
 }
 
+/// Steps the app until `done` holds or `secs` have passed (background jobs finish meanwhile).
+fn step_until(h: &mut Harness<'static, DynafexApp>, secs: u64, done: impl Fn(&DynafexApp) -> bool) {
+    let deadline = std::time::Instant::now() + Duration::from_secs(secs);
+    while !done(h.state()) && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+        h.step();
+    }
+}
+
+/// Whether PocketSphinx is here for the lip-sync tests (CI must have it).
+fn sphinx_present() -> bool {
+    let present = dynafex::speech::sphinx::available();
+    assert!(present || std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+    present
+}
+
 fn click_at(h: &Harness<'static, DynafexApp>, pos: egui::Pos2) {
     h.event(egui::Event::PointerMoved(pos));
     for pressed in [true, false] {
@@ -236,8 +252,7 @@ fn feature_points_are_assigned_by_clicking_the_face_and_saved_as_a_map() {
 
 #[test]
 fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() {
-    if !dynafex::speech::sphinx::available() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+    if !sphinx_present() {
         return;
     }
     let (clip, autosave) = scratch_demo("lipsync");
@@ -248,11 +263,7 @@ fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() 
     assert!(h.query_by_label("Lip-sync audio").is_some());
     h.get_by_label("Lip-sync").click();
     h.run_steps(2);
-    let deadline = std::time::Instant::now() + Duration::from_secs(120);
-    while h.state().document().clip().phonemes.file.is_some() && std::time::Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(100));
-        h.step();
-    }
+    step_until(&mut h, 120, |app| app.document().clip().phonemes.file.is_none());
     let clip_now = h.state().document().clip().clone();
     assert!(
         clip_now.phonemes.file.is_none(),
@@ -270,8 +281,7 @@ fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() 
 
 #[test]
 fn a_transcript_longer_than_the_audio_is_lip_synced_with_a_warning_in_the_status_bar() {
-    if !dynafex::speech::sphinx::available() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+    if !sphinx_present() {
         return;
     }
     let (clip, autosave) = scratch_demo("lipsync-script");
@@ -287,11 +297,7 @@ fn a_transcript_longer_than_the_audio_is_lip_synced_with_a_warning_in_the_status
     h.run_steps(2);
     h.get_by_label("Lip-sync").click();
     h.run_steps(2);
-    let deadline = std::time::Instant::now() + Duration::from_secs(120);
-    while !h.state().status_text().unwrap_or_default().starts_with("Lip-sync") && std::time::Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(100));
-        h.step();
-    }
+    step_until(&mut h, 120, |app| app.status_text().unwrap_or_default().starts_with("Lip-sync"));
     let status = h.state().status_text().unwrap_or_default().to_string();
     assert!(status.starts_with("Lip-sync done"), "{status}");
     // ("and" may find a place in the last breath.)
@@ -346,8 +352,7 @@ fn the_file_menu_switches_to_the_built_in_head_and_undo_switches_back() {
 
 #[test]
 fn a_selected_range_is_re_recognised_and_only_that_part_of_the_track_changes() {
-    if !dynafex::speech::sphinx::available() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+    if !sphinx_present() {
         return;
     }
     let (clip, autosave) = scratch_demo("relipsync");
@@ -356,11 +361,7 @@ fn a_selected_range_is_re_recognised_and_only_that_part_of_the_track_changes() {
     // Frames 50..100 are 2 s to 4 s.
     h.state_mut().select_range(Some((50, 100)));
     h.state_mut().run(dynafex::ui::AppCommand::RelipsyncRange);
-    let deadline = std::time::Instant::now() + Duration::from_secs(120);
-    while h.state().document().clip().phonemes.file.is_some() && std::time::Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(100));
-        h.step();
-    }
+    step_until(&mut h, 120, |app| app.document().clip().phonemes.file.is_none());
     let after = h.state().document().phonemes().to_vec();
     assert!(h.state().document().clip().phonemes.file.is_none(), "{:?}", h.state().status_text());
     // Every segment wholly outside 2..4 s is still there with its times (its symbol now in
@@ -387,11 +388,7 @@ fn exporting_png_frames_runs_in_the_background_and_writes_every_frame_of_the_ran
     h.state_mut().select_range(Some((10, 13)));
     let out = clip.with_file_name("frames");
     h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ExportVideo, &out);
-    let deadline = std::time::Instant::now() + Duration::from_secs(60);
-    while !h.state().status_text().unwrap_or_default().starts_with("exported") && std::time::Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(50));
-        h.step();
-    }
+    step_until(&mut h, 60, |app| app.status_text().unwrap_or_default().starts_with("exported"));
     assert!(
         h.state().status_text().unwrap_or_default().starts_with("exported 3 frames"),
         "{:?}",
