@@ -411,6 +411,7 @@ pub fn align_window_in(
                 .collect();
             absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
             shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
+            delay_glide_vowel_boundaries(&mut track, GLIDE_VOWEL_LAG_SECS);
             super::refine::trim_silences_to_sound(&mut track, samples);
             return Ok((track, used));
         }
@@ -446,6 +447,27 @@ fn shorten_coda_laterals(track: &mut [TimedPhone], max_secs: f64) {
                 track[i].start_secs = start_secs;
                 track[i - 1].end_secs = start_secs;
             }
+        }
+    }
+}
+
+/// How much later than the aligner a boundary from an approximant (L R W Y) into a vowel is
+/// put by [`delay_glide_vowel_boundaries`]. The aligner ends the approximant where its formant
+/// glide into the vowel begins; all five synthetic voices of the dev and held-out sets label
+/// the boundary later (median hyp - truth: espeak -12 / -20 / -9 ms for en-us / f3 / m3,
+/// festival -2 / -6 ms for kal / ked). Viseme accuracy with a transcript, dev / held-out: not
+/// moved 0.884 / 0.861, 5 ms 0.884 / 0.863 (every voice holds or gains), 7.5 ms and 10 ms
+/// 0.884 / 0.864 (festival kal loses 0.002), 15 ms 0.882 / 0.864. Without a transcript (5 ms):
+/// 0.767 -> 0.768 / 0.680 -> 0.681.
+const GLIDE_VOWEL_LAG_SECS: f64 = 0.005;
+
+/// Moves every approximant-to-vowel boundary `lag_secs` later, by at most half the vowel.
+fn delay_glide_vowel_boundaries(track: &mut [TimedPhone], lag_secs: f64) {
+    for i in 1..track.len() {
+        if ["L", "R", "W", "Y"].contains(&track[i - 1].phone.as_str()) && VOWELS.contains(&track[i].phone.as_str()) {
+            let shift = lag_secs.min(0.5 * (track[i].end_secs - track[i].start_secs));
+            track[i - 1].end_secs += shift;
+            track[i].start_secs += shift;
         }
     }
 }
@@ -885,6 +907,26 @@ mod tests {
         assert_eq!((t[4].start_secs, t[4].end_secs), (0.5, 0.6), "an onset L is left alone");
         assert_eq!((t[6].start_secs, t[6].end_secs), (0.7, 0.72), "a short L is left alone");
         assert!(t.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_glide_into_a_vowel_ends_a_little_later_and_never_takes_over_the_vowel() {
+        let phone = |a: f64, b: f64, p: &str| TimedPhone { start_secs: a, end_secs: b, phone: p.into() };
+        let mut track = vec![
+            phone(0.0, 0.1, "SIL"),
+            phone(0.1, 0.2, "R"),
+            phone(0.2, 0.3, "EH"),
+            phone(0.3, 0.36, "D"),
+            phone(0.36, 0.4, "W"),
+            phone(0.4, 0.404, "AH"),
+            phone(0.404, 0.5, "N"),
+        ];
+        delay_glide_vowel_boundaries(&mut track, 0.005);
+        assert!((track[1].end_secs - 0.205).abs() < 1e-9 && (track[2].start_secs - 0.205).abs() < 1e-9);
+        // A 4 ms vowel gives up at most half of itself.
+        assert!((track[4].end_secs - 0.402).abs() < 1e-9 && (track[5].start_secs - 0.402).abs() < 1e-9);
+        // Other boundaries stay where they were.
+        assert_eq!((track[2].end_secs, track[3].end_secs, track[5].end_secs), (0.3, 0.36, 0.404));
     }
 
     #[test]
