@@ -411,7 +411,8 @@ pub fn align_window_in(
                 .collect();
             absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
             shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
-            delay_glide_vowel_boundaries(&mut track, GLIDE_VOWEL_LAG_SECS);
+            move_boundaries_into_vowels(&mut track, &GLIDES, GLIDE_VOWEL_LAG_SECS);
+            move_boundaries_into_vowels(&mut track, &FRICATIVES, -FRICATIVE_VOWEL_LEAD_SECS);
             super::refine::trim_silences_to_sound(&mut track, samples);
             return Ok((track, used));
         }
@@ -451,21 +452,38 @@ fn shorten_coda_laterals(track: &mut [TimedPhone], max_secs: f64) {
     }
 }
 
-/// How much later than the aligner a boundary from an approximant (L R W Y) into a vowel is
-/// put by [`delay_glide_vowel_boundaries`]. The aligner ends the approximant where its formant
-/// glide into the vowel begins; all five synthetic voices of the dev and held-out sets label
-/// the boundary later (median hyp - truth: espeak -12 / -20 / -9 ms for en-us / f3 / m3,
-/// festival -2 / -6 ms for kal / ked). Viseme accuracy with a transcript, dev / held-out: not
-/// moved 0.884 / 0.861, 5 ms 0.884 / 0.863 (every voice holds or gains), 7.5 ms and 10 ms
-/// 0.884 / 0.864 (festival kal loses 0.002), 15 ms 0.882 / 0.864. Without a transcript (5 ms):
-/// 0.767 -> 0.768 / 0.680 -> 0.681.
+/// The approximants (glides and liquids).
+const GLIDES: [&str; 4] = ["L", "R", "W", "Y"];
+
+/// The fricatives, HH with them.
+const FRICATIVES: [&str; 9] = ["F", "V", "TH", "DH", "S", "Z", "SH", "ZH", "HH"];
+
+/// How much later than the aligner a boundary from an approximant into a vowel is put. The
+/// aligner ends the approximant where its formant glide into the vowel begins; all five
+/// synthetic voices of the dev and held-out sets label the boundary later (median hyp - truth:
+/// espeak -12 / -20 / -9 ms for en-us / f3 / m3, festival -2 / -6 ms for kal / ked). Viseme
+/// accuracy with a transcript, dev / held-out: not moved 0.884 / 0.861, 5 ms 0.884 / 0.863
+/// (every voice holds or gains), 7.5 ms and 10 ms 0.884 / 0.864 (festival kal loses 0.002),
+/// 15 ms 0.882 / 0.864. Without a transcript (5 ms): 0.767 -> 0.768 / 0.680 -> 0.681.
 const GLIDE_VOWEL_LAG_SECS: f64 = 0.005;
 
-/// Moves every approximant-to-vowel boundary `lag_secs` later, by at most half the vowel.
-fn delay_glide_vowel_boundaries(track: &mut [TimedPhone], lag_secs: f64) {
+/// How much earlier than the aligner a boundary from a fricative into a vowel is put: the
+/// fricative's model runs on into the vowel's voiced onset (median hyp - truth: espeak -0.2 /
+/// +4.2 / +4.8 ms for en-us / f3 / m3, festival +5.8 / +10.4 ms for kal / ked). With the glide
+/// rule, with a transcript, dev / held-out: not moved 0.884 / 0.863, 2 ms 0.884 / 0.863, 3 ms
+/// 0.884 / 0.866, 4 ms 0.884 / 0.866 (espeak en-us 0.885 -> 0.883, every other voice gains
+/// 0.001-0.005), 6 ms 0.884 / 0.866; the step between 2 and 3 ms is the scoring's 10 ms frame
+/// grid. Without a transcript (4 ms): 0.767 -> 0.769 / 0.681 -> 0.684, every voice gains.
+const FRICATIVE_VOWEL_LEAD_SECS: f64 = 0.004;
+
+/// Moves every boundary from one of `consonants` into a vowel by `shift_secs`: later when
+/// positive (by at most half the vowel), earlier when negative (by at most half the consonant).
+fn move_boundaries_into_vowels(track: &mut [TimedPhone], consonants: &[&str], shift_secs: f64) {
     for i in 1..track.len() {
-        if ["L", "R", "W", "Y"].contains(&track[i - 1].phone.as_str()) && VOWELS.contains(&track[i].phone.as_str()) {
-            let shift = lag_secs.min(0.5 * (track[i].end_secs - track[i].start_secs));
+        if consonants.contains(&track[i - 1].phone.as_str()) && VOWELS.contains(&track[i].phone.as_str()) {
+            let room = |p: &TimedPhone| 0.5 * (p.end_secs - p.start_secs);
+            let shift =
+                if shift_secs >= 0.0 { shift_secs.min(room(&track[i])) } else { shift_secs.max(-room(&track[i - 1])) };
             track[i - 1].end_secs += shift;
             track[i].start_secs += shift;
         }
@@ -910,7 +928,7 @@ mod tests {
     }
 
     #[test]
-    fn a_glide_into_a_vowel_ends_a_little_later_and_never_takes_over_the_vowel() {
+    fn boundaries_into_vowels_move_a_little_and_never_take_over_a_phone() {
         let phone = |a: f64, b: f64, p: &str| TimedPhone { start_secs: a, end_secs: b, phone: p.into() };
         let mut track = vec![
             phone(0.0, 0.1, "SIL"),
@@ -919,14 +937,24 @@ mod tests {
             phone(0.3, 0.36, "D"),
             phone(0.36, 0.4, "W"),
             phone(0.4, 0.404, "AH"),
-            phone(0.404, 0.5, "N"),
+            phone(0.404, 0.5, "S"),
+            phone(0.5, 0.6, "IY"),
+            phone(0.6, 0.606, "Z"),
+            phone(0.606, 0.7, "AA"),
         ];
-        delay_glide_vowel_boundaries(&mut track, 0.005);
-        assert!((track[1].end_secs - 0.205).abs() < 1e-9 && (track[2].start_secs - 0.205).abs() < 1e-9);
-        // A 4 ms vowel gives up at most half of itself.
-        assert!((track[4].end_secs - 0.402).abs() < 1e-9 && (track[5].start_secs - 0.402).abs() < 1e-9);
+        move_boundaries_into_vowels(&mut track, &GLIDES, 0.005);
+        move_boundaries_into_vowels(&mut track, &FRICATIVES, -0.004);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(track[1].end_secs, 0.205) && close(track[2].start_secs, 0.205));
+        // A 4 ms vowel gives up at most half of itself, a 6 ms fricative too.
+        assert!(close(track[4].end_secs, 0.402) && close(track[5].start_secs, 0.402));
+        assert!(close(track[6].end_secs, 0.496) && close(track[7].start_secs, 0.496));
+        assert!(close(track[8].end_secs, 0.603) && close(track[9].start_secs, 0.603));
         // Other boundaries stay where they were.
-        assert_eq!((track[2].end_secs, track[3].end_secs, track[5].end_secs), (0.3, 0.36, 0.404));
+        assert_eq!(
+            (track[2].end_secs, track[3].end_secs, track[5].end_secs, track[7].end_secs),
+            (0.3, 0.36, 0.404, 0.6)
+        );
     }
 
     #[test]
