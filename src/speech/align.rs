@@ -413,6 +413,7 @@ pub fn align_window_in(
             shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
             move_boundaries_into_vowels(&mut track, &GLIDES, GLIDE_VOWEL_LAG_SECS);
             move_boundaries_into_vowels(&mut track, &FRICATIVES, -FRICATIVE_VOWEL_LEAD_SECS);
+            super::refine::silence_quiet_tails(&mut track, samples, &CLOSURE_PHONES);
             super::refine::trim_silences_to_sound(&mut track, samples);
             return Ok((track, used));
         }

@@ -151,9 +151,7 @@ const MAX_SHIFT_SECS: f64 = 0.1;
 /// of an initial one.
 pub fn trim_silences_to_sound(track: &mut [TimedPhone], samples: &[f32]) {
     let (threshold_db, max_shift) = (SOUND_DB, MAX_SHIFT_SECS);
-    let energy: Vec<f32> =
-        samples.chunks(ENERGY_FRAME).map(|c| c.iter().map(|x| x * x).sum::<f32>() / c.len().max(1) as f32).collect();
-    let loudest = energy.iter().fold(0.0f32, |m, e| m.max(*e));
+    let (energy, loudest) = frame_energies(samples);
     if loudest <= 0.0 {
         return;
     }
@@ -190,9 +188,93 @@ pub fn trim_silences_to_sound(track: &mut [TimedPhone], samples: &[f32]) {
     }
 }
 
+/// A 5 ms frame this far below the loudest frame of the audio (in dB) is quiet for
+/// [`silence_quiet_tails`].
+const QUIET_DB: f32 = -40.0;
+/// The shortest quiet end of a phone that [`silence_quiet_tails`] turns into silence. With a
+/// transcript, dev / held-out: no rule 0.884 / 0.866; 30-50 ms at -35 to -45 dB 0.885 / 0.868
+/// (festival ked 0.878 -> 0.882, the others hold or gain 0.002); 80 and 120 ms at -45 dB
+/// 0.884 / 0.867; 50 ms at -50 dB 0.884 / 0.866. Without a transcript: 0.769 / 0.684 ->
+/// 0.769 / 0.685.
+const MIN_QUIET_TAIL_SECS: f64 = 0.05;
+/// What a phone keeps of itself in [`silence_quiet_tails`], however quiet.
+const MIN_KEPT_SECS: f64 = 0.03;
+
+/// The energies of 5 ms frames of 16 kHz samples, and the loudest.
+fn frame_energies(samples: &[f32]) -> (Vec<f32>, f32) {
+    let energy: Vec<f32> =
+        samples.chunks(ENERGY_FRAME).map(|c| c.iter().map(|x| x * x).sum::<f32>() / c.len().max(1) as f32).collect();
+    let loudest = energy.iter().fold(0.0f32, |m, e| m.max(*e));
+    (energy, loudest)
+}
+
+/// Turns the end of a phone into silence where the audio has gone quiet ([`QUIET_DB`]) for at
+/// least [`MIN_QUIET_TAIL_SECS`]: the aligner runs a phone on through a pause (festival's ked
+/// voice pauses after "flame" in "Smoky fires lack flame and heat.", and the M took the 0.2 s
+/// of silence). A phone in `spared`, or before one, keeps its quiet: the silent closure of a
+/// stop belongs to the stop.
+pub fn silence_quiet_tails(track: &mut Vec<TimedPhone>, samples: &[f32], spared: &[&str]) {
+    let (energy, loudest) = frame_energies(samples);
+    if loudest <= 0.0 {
+        return;
+    }
+    let floor = loudest * 10f32.powf(QUIET_DB / 10.0);
+    let frame_secs = ENERGY_FRAME as f64 / 16_000.0;
+    let quiet_at = |t: f64| energy.get((t / frame_secs) as usize).is_some_and(|e| *e < floor);
+    let mut i = 0;
+    while i < track.len() {
+        let p = &track[i];
+        let before_spared = track.get(i + 1).is_some_and(|n| spared.contains(&n.phone.as_str()));
+        if p.phone == "SIL" || spared.contains(&p.phone.as_str()) || before_spared {
+            i += 1;
+            continue;
+        }
+        let (start, end) = (p.start_secs, p.end_secs);
+        let mut t = end;
+        while t - frame_secs >= start + MIN_KEPT_SECS && quiet_at(t - 0.5 * frame_secs) {
+            t -= frame_secs;
+        }
+        if end - t >= MIN_QUIET_TAIL_SECS {
+            track[i].end_secs = t;
+            match track.get_mut(i + 1) {
+                Some(next) if next.phone == "SIL" => next.start_secs = t,
+                _ => track.insert(i + 1, TimedPhone { start_secs: t, end_secs: end, phone: "SIL".into() }),
+            }
+        }
+        i += 1;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_phone_run_on_through_a_pause_gives_the_pause_to_silence_but_a_stop_keeps_its_closure() {
+        let phone = |a: f64, b: f64, p: &str| TimedPhone { start_secs: a, end_secs: b, phone: p.into() };
+        // 0.2 s loud, 0.2 s near-silent (60 dB down), 0.2 s loud, 0.04 s near-silent, 0.2 s loud.
+        let mut samples = Vec::new();
+        for (secs, amp) in [(0.2, 0.5f32), (0.2, 0.0005), (0.2, 0.5), (0.04, 0.0005), (0.2, 0.5)] {
+            let n = (secs * 16_000.0) as usize;
+            samples.extend((0..n).map(|k| amp * (k as f32 * 0.3).sin()));
+        }
+        let track =
+            vec![phone(0.0, 0.4, "M"), phone(0.4, 0.6, "AE"), phone(0.6, 0.84, "N"), phone(0.84, 0.84 + 0.2, "D")];
+        let mut quiet_m = track.clone();
+        silence_quiet_tails(&mut quiet_m, &samples, &["D"]);
+        assert_eq!(quiet_m.len(), 5, "{quiet_m:?}");
+        assert_eq!((quiet_m[1].phone.as_str(), quiet_m[2].phone.as_str()), ("SIL", "AE"));
+        assert!((quiet_m[0].end_secs - 0.2).abs() < 0.006 && quiet_m[1].end_secs == 0.4, "{quiet_m:?}");
+        // The N before the stop keeps its 40 ms of quiet (and it is too short anyway).
+        assert_eq!(&quiet_m[3..], &track[2..]);
+        // A pause already labelled silence grows back to the phone's quiet end.
+        let mut with_sil = vec![phone(0.0, 0.3, "M"), phone(0.3, 0.4, "SIL"), phone(0.4, 0.6, "AE")];
+        silence_quiet_tails(&mut with_sil, &samples, &[]);
+        assert_eq!(with_sil.len(), 3);
+        assert!(
+            (with_sil[0].end_secs - 0.2).abs() < 0.006 && (with_sil[1].start_secs - with_sil[0].end_secs).abs() < 1e-12
+        );
+    }
 
     #[test]
     fn silence_gives_way_to_sound_at_its_edges_by_at_most_the_limit() {
