@@ -908,8 +908,7 @@ mod tests {
 
     #[test]
     fn a_dark_l_after_a_vowel_keeps_the_vowel_shape_longer() {
-        let phone =
-            |start_secs: f64, end_secs: f64, phone: &str| TimedPhone { start_secs, end_secs, phone: phone.into() };
+        let phone = TimedPhone::new;
         // "salt" then "loud": only the L between a vowel and a consonant is shortened.
         let mut t = vec![
             phone(0.0, 0.1, "S"),
@@ -930,7 +929,7 @@ mod tests {
 
     #[test]
     fn boundaries_into_vowels_move_a_little_and_never_take_over_a_phone() {
-        let phone = |a: f64, b: f64, p: &str| TimedPhone { start_secs: a, end_secs: b, phone: p.into() };
+        let phone = TimedPhone::new;
         let mut track = vec![
             phone(0.0, 0.1, "SIL"),
             phone(0.1, 0.2, "R"),

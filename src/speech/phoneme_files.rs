@@ -24,7 +24,8 @@ pub struct TimedPhone {
 }
 
 impl TimedPhone {
-    fn new(start_secs: f64, end_secs: f64, phone: impl Into<String>) -> Self {
+    /// A phone from `start_secs` to `end_secs`.
+    pub fn new(start_secs: f64, end_secs: f64, phone: impl Into<String>) -> Self {
         TimedPhone { start_secs, end_secs, phone: phone.into() }
     }
 }

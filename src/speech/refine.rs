@@ -251,7 +251,6 @@ mod tests {
 
     #[test]
     fn a_phone_run_on_through_a_pause_gives_the_pause_to_silence_but_a_stop_keeps_its_closure() {
-        let phone = |a: f64, b: f64, p: &str| TimedPhone { start_secs: a, end_secs: b, phone: p.into() };
         // 0.2 s loud, 0.2 s near-silent (60 dB down), 0.2 s loud, 0.04 s near-silent, 0.2 s loud.
         let mut samples = Vec::new();
         for (secs, amp) in [(0.2, 0.5f32), (0.2, 0.0005), (0.2, 0.5), (0.04, 0.0005), (0.2, 0.5)] {
@@ -283,7 +282,6 @@ mod tests {
         let mut samples = vec![0.0001f32; 4800];
         samples.extend((0..8000).map(|i| (i as f32 * 0.2).sin() * 0.5));
         samples.extend(vec![0.0001f32; 8000]);
-        let phone = |a: f64, b: f64, p: &str| TimedPhone { start_secs: a, end_secs: b, phone: p.to_string() };
         let mut track = vec![phone(0.0, 0.34, "SIL"), phone(0.34, 0.74, "AA"), phone(0.74, 1.3, "SIL")];
         trim_silences_to_sound(&mut track, &samples);
         assert!((track[1].start_secs - 0.3).abs() < 0.006, "{track:?}");
@@ -301,7 +299,7 @@ mod tests {
     }
 
     fn phone(start_secs: f64, end_secs: f64, phone: &str) -> TimedPhone {
-        TimedPhone { start_secs, end_secs, phone: phone.into() }
+        TimedPhone::new(start_secs, end_secs, phone)
     }
 
     #[test]
