@@ -128,6 +128,9 @@ pub enum Command {
         /// Also list every file's scores, to find the ones that go wrong.
         #[arg(long)]
         per_file: bool,
+        /// Also write every hypothesis, as DIR/<set>/sNN.<mode>.tsv, to compare with its truth.
+        #[arg(long, value_name = "DIR")]
+        save_hypotheses: Option<PathBuf>,
     },
     /// Summarise a face mesh (OBJ) and, with its feature-point map, the FAPUs measured on it.
     FaceInfo {
@@ -333,7 +336,9 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::Lipsync { audio, text, text_file, output, fps } => {
             lipsync_cmd(&audio, text, text_file.as_deref(), &output, fps, out)
         }
-        Command::EvalLipsync { dir, mode, per_file } => eval_lipsync_cmd(&dir, &mode, per_file, out),
+        Command::EvalLipsync { dir, mode, per_file, save_hypotheses } => {
+            eval_lipsync_cmd(&dir, &mode, per_file, save_hypotheses.as_deref(), out)
+        }
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::Render { clip, output, face, map, size, frames, fap } => {
             // The face given, else the one the clip names, else the bundled head.
@@ -799,7 +804,13 @@ fn lipsync_cmd(
     )
 }
 
-fn eval_lipsync_cmd(dir: &Path, mode: &str, per_file: bool, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+fn eval_lipsync_cmd(
+    dir: &Path,
+    mode: &str,
+    per_file: bool,
+    save_hypotheses: Option<&Path>,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
     use crate::speech::eval::{Score, score};
     let modes: Vec<bool> = match mode {
         "transcript" => vec![true],
@@ -858,6 +869,17 @@ fn eval_lipsync_cmd(dir: &Path, mode: &str, per_file: bool, out: &mut dyn std::i
             let s = score(&truth, &hyp);
             let audio_secs = samples.len() as f64 / 16_000.0;
             let name = wav.strip_prefix(dir).unwrap_or(wav).with_extension("");
+            if let Some(save_dir) = save_hypotheses {
+                let path = save_dir.join(&name).with_extension(format!("{mode_name}.tsv"));
+                let text = crate::speech::export_phonemes(&hyp, crate::speech::PhonemeFormat::Tsv, 100.0)
+                    .map_err(|e| Failure::runtime(anyhow!(e)))?;
+                if let Some(parent) = path.parent() {
+                    std::fs::create_dir_all(parent)
+                        .with_context(|| format!("cannot create {}", parent.display()))
+                        .map_err(Failure::runtime)?;
+                }
+                crate::clip::io::write_atomic(&path, text.as_bytes())?;
+            }
             files_report.push_str(&format!(
                 "| {mode_name} | {} | {} |\n",
                 name.display(),

@@ -14,7 +14,9 @@ use egui_kittest::kittest::Queryable as _;
 
 /// A copy of the demo clip (and its audio and phonemes) in a scratch folder.
 fn scratch_demo(name: &str) -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("dynafex-app-{}-{name}", std::process::id()));
+    // Under target/tmp, emptied at each run, so test runs leave nothing in the system's /tmp.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("app-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo");
     for f in ["demo.toml", "demo.wav", "demo.phonemes.tsv"] {

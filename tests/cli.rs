@@ -21,7 +21,9 @@ fn demo() -> String {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dynafex-cli-{}-{name}", std::process::id()));
+    // Under target/tmp, emptied at each run, so test runs leave nothing in the system's /tmp.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
@@ -269,11 +271,24 @@ fn eval_lipsync_scores_a_folder_against_its_truth() {
     for ext in ["wav", "txt", "arpa.tsv"] {
         std::fs::copy(dev.join(format!("s02.{ext}")), set.join(format!("s02.{ext}"))).unwrap();
     }
-    let o = dynafex(&["eval-lipsync", dir.to_str().unwrap(), "--mode", "transcript", "--per-file"]);
+    let saved = dir.join("hyp");
+    let o = dynafex(&[
+        "eval-lipsync",
+        dir.to_str().unwrap(),
+        "--mode",
+        "transcript",
+        "--per-file",
+        "--save-hypotheses",
+        saved.to_str().unwrap(),
+    ]);
     if sphinx_missing(&o) {
         return;
     }
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The saved hypothesis is a phoneme file that reads back, covering the whole sentence.
+    let hyp_text = std::fs::read_to_string(saved.join("voice/s02.transcript.tsv")).unwrap();
+    let hyp = dynafex::speech::import_phonemes(&hyp_text, dynafex::speech::PhonemeFormat::Tsv, 100.0, None).unwrap();
+    assert!(hyp.iter().filter(|p| p.phone != "SIL").count() > 10, "{hyp_text}");
     let report = stdout(&o);
     let pooled = report.lines().find(|l| l.starts_with("| transcript | pooled | 1 |")).expect("a pooled row");
     let accuracy: f64 = pooled.split('|').nth(4).unwrap().trim().parse().unwrap();

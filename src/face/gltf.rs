@@ -215,8 +215,8 @@ mod tests {
     fn the_makehuman_head_as_glb_reads_back_with_its_numbering_and_rigs_with_the_same_map() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
         let obj = read_mesh(&dir.join("makehuman_head.obj")).unwrap();
-        let tmp = std::env::temp_dir().join(format!("dynafex-gltf-{}", std::process::id()));
-        std::fs::create_dir_all(&tmp).unwrap();
+        let scratch = tempfile::tempdir().unwrap();
+        let tmp = scratch.path();
         let path = tmp.join("head.glb");
         std::fs::write(&path, glb(&obj.positions, &obj.triangles, [0.0, 0.0, 0.0])).unwrap();
         let mesh = read_mesh(&path).unwrap();
@@ -231,8 +231,8 @@ mod tests {
 
     #[test]
     fn node_transforms_apply_and_bad_files_are_clear_errors() {
-        let tmp = std::env::temp_dir().join(format!("dynafex-gltf2-{}", std::process::id()));
-        std::fs::create_dir_all(&tmp).unwrap();
+        let scratch = tempfile::tempdir().unwrap();
+        let tmp = scratch.path();
         let path = tmp.join("tri.glb");
         std::fs::write(&path, glb(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[[0, 1, 2]], [0.0, 0.0, 5.0]))
             .unwrap();

@@ -206,20 +206,31 @@ fn espeak_pronunciations(words: &[String]) -> Option<Vec<Vec<String>>> {
 fn phone_dictionary() -> Result<&'static PathBuf, SphinxError> {
     static PATH: OnceLock<Result<PathBuf, String>> = OnceLock::new();
     PATH.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("dynafex-sphinx-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-        let path = dir.join("phones.dict");
         let mut text = String::new();
         for (p, _) in ARPABET.iter().filter(|(p, _)| *p != "SIL") {
             // `p_` is the same phone ending a word, so the segments show where words end.
             text.push_str(&format!("{0} {1}\n{0}{WORD_END} {1}\n", p.to_lowercase(), p));
         }
         text.push_str("sil SIL\npau SIL\n");
-        std::fs::write(&path, text).map_err(|e| e.to_string())?;
-        Ok(path)
+        write_cached(&cache_dir(), "phones", &text)
     })
     .as_ref()
     .map_err(|e| SphinxError::Config(format!("cannot write the phone dictionary: {e}")))
+}
+
+/// Writes `text` once to `cache/<stem>-<hash of text>.dict` (atomically, so two processes
+/// starting at once both read a whole file) and returns its path; a later run finds it there.
+/// Nothing is left per process in the temporary folder.
+fn write_cached(cache: &Path, stem: &str, text: &str) -> Result<PathBuf, String> {
+    // FNV-1a: stable across runs and Rust versions, unlike the standard library's hasher.
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
+    let path = cache.join(format!("{stem}-{hash:016x}.dict"));
+    if std::fs::read(&path).is_ok_and(|old| old == text.as_bytes()) {
+        return Ok(path);
+    }
+    std::fs::create_dir_all(cache).map_err(|e| format!("{}: {e}", cache.display()))?;
+    crate::clip::io::write_atomic(&path, text.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(path)
 }
 
 /// Marks the last phone of a word in the alignment grammar (`t_` is T ending a word).
@@ -731,6 +742,24 @@ pub fn recognize_phones(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn derived_dictionaries_are_written_once_to_the_cache() {
+        let cache = std::env::temp_dir().join(format!("dynafex-cache-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&cache);
+        let first = write_cached(&cache, "phones", "aa AA\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&first).unwrap(), "aa AA\n");
+        // The same text finds the same file; other text gets its own.
+        assert_eq!(write_cached(&cache, "phones", "aa AA\n").unwrap(), first);
+        let other = write_cached(&cache, "phones", "iy IY\n").unwrap();
+        assert_ne!(other, first);
+        // A damaged file under the right name is written again.
+        std::fs::write(&first, "aa").unwrap();
+        assert_eq!(std::fs::read_to_string(write_cached(&cache, "phones", "aa AA\n").unwrap()).unwrap(), "aa AA\n");
+        // Two dictionaries and no temporary files.
+        assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 2);
+        std::fs::remove_dir_all(&cache).unwrap();
+    }
 
     #[test]
     fn numbers_and_times_are_spelt_out() {

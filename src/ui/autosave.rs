@@ -110,7 +110,8 @@ mod tests {
 
     #[test]
     fn an_autosave_is_found_with_its_clip_and_original_until_discarded() {
-        let dir = std::env::temp_dir().join(format!("dynafex-autosave-{}", std::process::id()));
+        let scratch = tempfile::tempdir().unwrap();
+        let dir = scratch.path().to_path_buf();
         let original = dir.join("scene.toml");
         let mut clip = Clip::new(30.0);
         clip.name = "recovered".into();

@@ -258,15 +258,15 @@ mod tests {
     use super::*;
     use crate::clip::{EmotionSpec, Episode};
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("dynafex-doc-{}-{name}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+    /// A scratch folder, removed when the test ends.
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new().prefix(&format!("dynafex-doc-{name}")).tempdir().unwrap()
     }
 
     #[test]
     fn edits_make_the_document_dirty_and_saving_makes_it_clean() {
-        let dir = scratch("dirty");
+        let scratch = scratch("dirty");
+        let dir = scratch.path();
         let mut doc = Document::untitled();
         assert!(!doc.is_dirty());
         let ep = Episode::at(EmotionSpec::Named("joy".into()), 0.5, 0.2, 1.0, 0.3);
@@ -290,7 +290,8 @@ mod tests {
         assert!(doc.phonemes().len() > 20);
         let audio = doc.audio_path().unwrap();
         assert!(audio.exists());
-        let dir = scratch("saveas");
+        let scratch = scratch("saveas");
+        let dir = scratch.path();
         doc.save_as(&dir.join("copy.toml")).unwrap();
         let copy = Document::open(&dir.join("copy.toml")).unwrap();
         assert_eq!(std::fs::canonicalize(copy.audio_path().unwrap()).unwrap(), std::fs::canonicalize(audio).unwrap());
@@ -299,7 +300,8 @@ mod tests {
 
     #[test]
     fn a_broken_clip_file_is_a_located_error() {
-        let dir = scratch("broken");
+        let scratch = scratch("broken");
+        let dir = scratch.path();
         let p = dir.join("bad.toml");
         std::fs::write(&p, "format_version = 1\nfps = \"fast\"\n").unwrap();
         let e = Document::open(&p).err().unwrap().to_string();
