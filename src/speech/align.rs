@@ -421,6 +421,13 @@ pub fn align_window_in(
                 .map(|s| segment_secs(s, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS))
                 .collect();
             absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
+            super::refine::release_stops_from_silence(
+                &mut track,
+                samples,
+                &CLOSURE_PHONES,
+                &expected,
+                MAX_ABSORBED_SILENCE_SECS,
+            );
             shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
             move_boundaries_into_vowels(&mut track, &GLIDES, GLIDE_VOWEL_LAG_SECS);
             move_boundaries_into_vowels(&mut track, &FRICATIVES, -FRICATIVE_VOWEL_LEAD_SECS);

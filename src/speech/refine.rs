@@ -3,8 +3,10 @@
 //! boundaries are on a 5 ms grid and biased differently per voice (BENCHMARKS.md); the audio
 //! itself says where the spectrum changes. On the dev set: 0.868 -> 0.875 viseme frame accuracy
 //! with a transcript, 0.763 -> 0.768 without, silence accuracy 0.972 -> 0.984, at 0.4 ms per
-//! second of audio (RTF 0.0004). Then silences give way to sound at their edges
-//! ([`trim_silences_to_sound`]). Pure: no decoder involved.
+//! second of audio (RTF 0.0004). Then the track is squared with the audio's energy: the quiet
+//! end of a phone becomes silence ([`silence_quiet_tails`]), a stop's release left inside a
+//! silence goes back to the stop ([`release_stops_from_silence`]), and silences give way to
+//! sound at their edges ([`trim_silences_to_sound`]). Pure: no decoder involved.
 
 use super::phoneme_files::TimedPhone;
 use rustfft::{FftPlanner, num_complex::Complex};
@@ -245,9 +247,128 @@ pub fn silence_quiet_tails(track: &mut Vec<TimedPhone>, samples: &[f32], spared:
     }
 }
 
+/// The shortest quiet closure before a stop's release in [`release_stops_from_silence`].
+const MIN_CLOSURE_SECS: f64 = 0.015;
+/// The shortest and longest run of sound that [`release_stops_from_silence`] takes for a
+/// stop's release; a longer one is speech the aligner lost, not a burst.
+const RELEASE_SECS: (f64, f64) = (0.015, 0.08);
+
+/// Gives a stop the release the aligner left inside the silence after it: where a stop is
+/// followed by a silence that is quiet ([`QUIET_DB`]) for at least [`MIN_CLOSURE_SECS`] and
+/// then carries a short run of sound ([`RELEASE_SECS`]), the stop runs on over its closure to
+/// the end of that burst. espeak-ng's "get back" came out as a 15 ms T at the vowel's end, then
+/// 0.12 s of "silence" holding the T's closure and its 50 ms release. When another stop follows
+/// within `max_closure_secs` of the burst, the silence between them is a closure too and goes to
+/// the released stop. Silences in `expected_pauses` (from the transcript's punctuation) are left
+/// alone: sound there is the next word's onset.
+///
+/// With a transcript, dev / held-out: without the rule 0.885 / 0.868; with it 0.887 / 0.870
+/// (espeak m3 0.860 -> 0.866, festival kal 0.885 -> 0.888, no voice loses), the same for
+/// closures of 5-25 ms, releases up to 0.05-0.2 s and a quiet level of -35 to -45 dB.
+pub fn release_stops_from_silence(
+    track: &mut Vec<TimedPhone>,
+    samples: &[f32],
+    stops: &[&str],
+    expected_pauses: &[(f64, f64)],
+    max_closure_secs: f64,
+) {
+    let (energy, loudest) = frame_energies(samples);
+    if loudest <= 0.0 {
+        return;
+    }
+    let floor = loudest * 10f32.powf(QUIET_DB / 10.0);
+    let frame_secs = ENERGY_FRAME as f64 / 16_000.0;
+    let loud = |frame: usize| energy.get(frame).is_some_and(|e| *e >= floor);
+    let mut i = 1;
+    while i < track.len() {
+        let (sil, before) = (&track[i], &track[i - 1]);
+        let expected = expected_pauses.iter().any(|(a, b)| *a < sil.end_secs && *b > sil.start_secs);
+        if sil.phone != "SIL" || !stops.contains(&before.phone.as_str()) || expected {
+            i += 1;
+            continue;
+        }
+        let first = (sil.start_secs / frame_secs).ceil() as usize;
+        let last = (sil.end_secs / frame_secs).floor() as usize;
+        let Some(onset) = (first..last).find(|f| loud(*f)) else {
+            i += 1;
+            continue;
+        };
+        let offset = (onset..last).find(|f| !loud(*f)).unwrap_or(last);
+        let closure = onset as f64 * frame_secs - sil.start_secs;
+        let release = (offset - onset) as f64 * frame_secs;
+        if closure >= MIN_CLOSURE_SECS && (RELEASE_SECS.0..=RELEASE_SECS.1).contains(&release) {
+            let mut end = offset as f64 * frame_secs;
+            let next_is_stop = track.get(i + 1).is_some_and(|n| stops.contains(&n.phone.as_str()));
+            if next_is_stop && track[i].end_secs - end <= max_closure_secs {
+                end = track[i].end_secs;
+            }
+            track[i - 1].end_secs = end;
+            if end >= track[i].end_secs - 1e-9 {
+                track.remove(i);
+                continue;
+            }
+            track[i].start_secs = end;
+        }
+        i += 1;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stop_takes_back_the_release_left_inside_the_silence_after_it() {
+        // A vowel to 0.2 s, a closure of exact zeros to 0.25 s, a 50 ms burst, zeros to 0.33 s,
+        // then the next sound.
+        let mut samples = Vec::new();
+        for (secs, amp) in [(0.2, 0.5f32), (0.05, 0.0), (0.05, 0.1), (0.03, 0.0), (0.2, 0.5)] {
+            let n = (secs * 16_000.0) as usize;
+            samples.extend((0..n).map(|k| amp * (k as f32 * 1.3).sin()));
+        }
+        let aligned = vec![phone(0.0, 0.19, "EH"), phone(0.19, 0.205, "T"), phone(0.205, 0.33, "SIL")];
+        let with = |next: &str| {
+            let mut t = aligned.clone();
+            t.push(phone(0.33, 0.53, next));
+            t
+        };
+        // Before a vowel the silence after the burst stays.
+        let mut track = with("AE");
+        release_stops_from_silence(&mut track, &samples, &["T", "B"], &[], 0.12);
+        assert_eq!(track.len(), 4, "{track:?}");
+        assert!((track[1].end_secs - 0.3).abs() < 0.006 && track[2].start_secs == track[1].end_secs, "{track:?}");
+        // Before another stop it is that stop's closure too, and goes to the released one.
+        let mut track = with("B");
+        release_stops_from_silence(&mut track, &samples, &["T", "B"], &[], 0.12);
+        assert_eq!(track.iter().map(|p| p.phone.as_str()).collect::<Vec<_>>(), ["EH", "T", "B"]);
+        assert_eq!(track[1].end_secs, 0.33);
+        // A pause the punctuation expects, a phone that is not a stop, or sound right at the
+        // silence's start (no closure) change nothing.
+        for (mut track, pauses) in [
+            (with("AE"), vec![(0.21, 0.32)]),
+            (
+                {
+                    let mut t = with("AE");
+                    t[1].phone = "N".into();
+                    t
+                },
+                vec![],
+            ),
+            (
+                {
+                    let mut t = with("AE");
+                    t[1].end_secs = 0.25;
+                    t[2].start_secs = 0.25;
+                    t
+                },
+                vec![],
+            ),
+        ] {
+            let before = track.clone();
+            release_stops_from_silence(&mut track, &samples, &["T", "B"], &pauses, 0.12);
+            assert_eq!(track, before);
+        }
+    }
 
     #[test]
     fn a_phone_run_on_through_a_pause_gives_the_pause_to_silence_but_a_stop_keeps_its_closure() {
