@@ -10,6 +10,7 @@
 //! time (shared/reference/speech.md).
 
 use super::phoneme_files::TimedPhone;
+use super::refine::FrameEnergies;
 use super::sphinx::{Decoder, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
 use std::collections::HashMap;
@@ -420,10 +421,11 @@ pub fn align_window_in(
                 .filter(|s| s.word == "pau")
                 .map(|s| segment_secs(s, ALIGN_FRAME_SECS, FRAME_CENTRE_OFFSET_SECS))
                 .collect();
-            absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected);
+            let energies = FrameEnergies::of(samples);
+            absorb_short_silences(&mut track, MAX_ABSORBED_SILENCE_SECS, &expected, &energies);
             super::refine::release_stops_from_silence(
                 &mut track,
-                samples,
+                &energies,
                 &CLOSURE_PHONES,
                 &expected,
                 MAX_ABSORBED_SILENCE_SECS,
@@ -431,8 +433,8 @@ pub fn align_window_in(
             shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
             move_boundaries_into_vowels(&mut track, &GLIDES, GLIDE_VOWEL_LAG_SECS);
             move_boundaries_into_vowels(&mut track, &FRICATIVES, -FRICATIVE_VOWEL_LEAD_SECS);
-            super::refine::silence_quiet_tails(&mut track, samples, &CLOSURE_PHONES);
-            super::refine::trim_silences_to_sound(&mut track, samples);
+            super::refine::silence_quiet_tails(&mut track, &energies, &CLOSURE_PHONES);
+            super::refine::trim_silences_to_sound(&mut track, &energies);
             return Ok((track, used));
         }
     }
@@ -543,11 +545,25 @@ const CLOSURE_PHONES: [&str; 8] = ["P", "B", "T", "D", "K", "G", "CH", "JH"];
 /// set.
 const MAX_ABSORBED_SILENCE_SECS: f64 = 0.12;
 
+/// The share of quiet 5 ms frames ([`FrameEnergies::quiet_share`]) from which a
+/// short silence between two phones that are not stops is a pause, kept as silence. With a
+/// transcript, dev / held-out, silence accuracy in brackets: always shared out 0.887 / 0.870
+/// (0.982 / 0.974); 0.1-0.9 of the frames at -40 dB 0.887-0.888 / 0.871 (0.983 / 0.977, espeak
+/// f3 0.954 -> 0.957-0.964); at -25 to -50 dB the same within 0.001; always kept 0.889 / 0.870
+/// (festival ked loses 0.001: weak frication labelled silence).
+const MIN_QUIET_PAUSE_SHARE: f64 = 0.5;
+
 /// Gives a short silence inside an utterance (up to `max_secs`) to the phones beside it: the
 /// aligner's optional silence between words takes a stop's closure, the faint aspiration of an
 /// HH, or a glottal onset, none of which is a pause. A stop before it takes all of it, else a
-/// stop or HH after it, else the two neighbours share it.
-fn absorb_short_silences(track: &mut Vec<TimedPhone>, max_secs: f64, expected_pauses: &[(f64, f64)]) {
+/// stop or HH after it, else the two neighbours share it, unless the audio there is mostly
+/// quiet (`energies`, [`MIN_QUIET_PAUSE_SHARE`]): then it is a real pause and stays.
+fn absorb_short_silences(
+    track: &mut Vec<TimedPhone>,
+    max_secs: f64,
+    expected_pauses: &[(f64, f64)],
+    energies: &FrameEnergies,
+) {
     let is_stop = |p: &TimedPhone| CLOSURE_PHONES.contains(&p.phone.as_str());
     let mut i = 1;
     while i + 1 < track.len() {
@@ -563,6 +579,11 @@ fn absorb_short_silences(track: &mut Vec<TimedPhone>, max_secs: f64, expected_pa
             if is_stop(&track[i + 1]) || track[i + 1].phone == "HH" {
                 track[i + 1].start_secs = start;
                 track.remove(i);
+                continue;
+            }
+            // Between two phones that are not stops, a silence the audio holds is a pause.
+            if energies.quiet_share(start, end) >= MIN_QUIET_PAUSE_SHARE {
+                i += 1;
                 continue;
             }
             let mid = 0.5 * (start + end);
@@ -901,9 +922,19 @@ mod tests {
             (1.8, "END"),
         ]);
         let mut kept = t.clone();
-        absorb_short_silences(&mut t, MAX_ABSORBED_SILENCE_SECS, &[]);
+        let mut over_quiet = t.clone();
+        absorb_short_silences(&mut t, MAX_ABSORBED_SILENCE_SECS, &[], &FrameEnergies::of(&[]));
+        // Over audio that goes quiet from 0.9 to 0.92 s, the silence between OW and IH is a
+        // pause and stays; the closure and the HH onset still go to their phones.
+        let samples: Vec<f32> = (0..28_800)
+            .map(|k| if (14_400..14_720).contains(&k) { 0.0 } else { 0.5 * (k as f32 * 0.3).sin() })
+            .collect();
+        let energies = FrameEnergies::of(&samples);
+        absorb_short_silences(&mut over_quiet, MAX_ABSORBED_SILENCE_SECS, &[], &energies);
+        let phones: Vec<&str> = over_quiet.iter().map(|p| p.phone.as_str()).collect();
+        assert_eq!(phones, vec!["SIL", "EH", "P", "DH", "IY", "HH", "OW", "SIL", "IH", "N", "SIL", "AA", "SIL"]);
         // A silence the punctuation expects (a `pau` segment over it) stays.
-        absorb_short_silences(&mut kept, MAX_ABSORBED_SILENCE_SECS, &[(0.895, 0.925)]);
+        absorb_short_silences(&mut kept, MAX_ABSORBED_SILENCE_SECS, &[(0.895, 0.925)], &FrameEnergies::of(&[]));
         assert!(kept.iter().any(|p| p.phone == "SIL" && (p.start_secs - 0.9).abs() < 1e-9), "{kept:?}");
         let phones: Vec<&str> = t.iter().map(|p| p.phone.as_str()).collect();
         assert_eq!(phones, vec!["SIL", "EH", "P", "DH", "IY", "HH", "OW", "IH", "N", "SIL", "AA", "SIL"]);

@@ -137,8 +137,53 @@ fn refine(
     moved
 }
 
-/// Energy frames of [`trim_silences_to_sound`]: 5 ms.
-const ENERGY_FRAME: usize = 80;
+/// The energy of the 5 ms frames of 16 kHz mono audio, measured once for the rules that square
+/// a track with it ([`silence_quiet_tails`], [`release_stops_from_silence`],
+/// [`trim_silences_to_sound`], and the aligner's choice of which silences to keep).
+pub struct FrameEnergies {
+    energy: Vec<f32>,
+    loudest: f32,
+}
+
+impl FrameEnergies {
+    /// Length of a frame.
+    pub const FRAME_SECS: f64 = 0.005;
+    const FRAME_SAMPLES: usize = 80;
+
+    /// Measures `samples` (16 kHz mono).
+    pub fn of(samples: &[f32]) -> Self {
+        let energy: Vec<f32> = samples
+            .chunks(Self::FRAME_SAMPLES)
+            .map(|c| c.iter().map(|x| x * x).sum::<f32>() / c.len().max(1) as f32)
+            .collect();
+        let loudest = energy.iter().fold(0.0f32, |m, e| m.max(*e));
+        FrameEnergies { energy, loudest }
+    }
+
+    /// Whether frame `frame` is within `db` (negative) of the loudest frame. Silent audio has
+    /// no loud frame, and no frame past the end is loud.
+    fn is_loud(&self, frame: usize, db: f32) -> bool {
+        self.loudest > 0.0 && self.energy.get(frame).is_some_and(|e| *e >= self.loudest * 10f32.powf(db / 10.0))
+    }
+
+    /// Whether frame `frame` exists and lies more than `db` (negative) below the loudest frame.
+    fn is_quiet(&self, frame: usize, db: f32) -> bool {
+        self.loudest > 0.0 && frame < self.energy.len() && !self.is_loud(frame, db)
+    }
+
+    /// The frame holding time `t`.
+    fn frame_at(t: f64) -> usize {
+        (t / Self::FRAME_SECS) as usize
+    }
+
+    /// The share of frames from `start_secs` to `end_secs` that are quiet ([`QUIET_DB`]).
+    pub fn quiet_share(&self, start_secs: f64, end_secs: f64) -> f64 {
+        let first = (start_secs / Self::FRAME_SECS).round() as usize;
+        let last = (end_secs / Self::FRAME_SECS).round() as usize;
+        let quiet = (first..last).filter(|f| self.is_quiet(*f, QUIET_DB)).count();
+        quiet as f64 / last.saturating_sub(first).max(1) as f64
+    }
+}
 
 /// A 5 ms frame this close to the loudest frame of the audio (in dB) carries sound.
 const SOUND_DB: f32 = -35.0;
@@ -151,15 +196,10 @@ const MAX_SHIFT_SECS: f64 = 0.1;
 /// ([`SOUND_DB`]), giving that time to the phone beside it, by at most [`MAX_SHIFT_SECS`]: the
 /// aligner's silence model takes the faint tail of an utterance-final phone and the weak start
 /// of an initial one.
-pub fn trim_silences_to_sound(track: &mut [TimedPhone], samples: &[f32]) {
-    let (threshold_db, max_shift) = (SOUND_DB, MAX_SHIFT_SECS);
-    let (energy, loudest) = frame_energies(samples);
-    if loudest <= 0.0 {
-        return;
-    }
-    let floor = loudest * 10f32.powf(threshold_db / 10.0);
-    let frame_secs = ENERGY_FRAME as f64 / 16_000.0;
-    let sound_at = |t: f64| energy.get((t / frame_secs) as usize).is_some_and(|e| *e >= floor);
+pub fn trim_silences_to_sound(track: &mut [TimedPhone], energies: &FrameEnergies) {
+    let max_shift = MAX_SHIFT_SECS;
+    let frame_secs = FrameEnergies::FRAME_SECS;
+    let sound_at = |t: f64| energies.is_loud(FrameEnergies::frame_at(t), SOUND_DB);
     for i in 0..track.len() {
         if track[i].phone != "SIL" {
             continue;
@@ -202,27 +242,14 @@ const MIN_QUIET_TAIL_SECS: f64 = 0.05;
 /// What a phone keeps of itself in [`silence_quiet_tails`], however quiet.
 const MIN_KEPT_SECS: f64 = 0.03;
 
-/// The energies of 5 ms frames of 16 kHz samples, and the loudest.
-fn frame_energies(samples: &[f32]) -> (Vec<f32>, f32) {
-    let energy: Vec<f32> =
-        samples.chunks(ENERGY_FRAME).map(|c| c.iter().map(|x| x * x).sum::<f32>() / c.len().max(1) as f32).collect();
-    let loudest = energy.iter().fold(0.0f32, |m, e| m.max(*e));
-    (energy, loudest)
-}
-
 /// Turns the end of a phone into silence where the audio has gone quiet ([`QUIET_DB`]) for at
 /// least [`MIN_QUIET_TAIL_SECS`]: the aligner runs a phone on through a pause (festival's ked
 /// voice pauses after "flame" in "Smoky fires lack flame and heat.", and the M took the 0.2 s
 /// of silence). A phone in `spared`, or before one, keeps its quiet: the silent closure of a
 /// stop belongs to the stop.
-pub fn silence_quiet_tails(track: &mut Vec<TimedPhone>, samples: &[f32], spared: &[&str]) {
-    let (energy, loudest) = frame_energies(samples);
-    if loudest <= 0.0 {
-        return;
-    }
-    let floor = loudest * 10f32.powf(QUIET_DB / 10.0);
-    let frame_secs = ENERGY_FRAME as f64 / 16_000.0;
-    let quiet_at = |t: f64| energy.get((t / frame_secs) as usize).is_some_and(|e| *e < floor);
+pub fn silence_quiet_tails(track: &mut Vec<TimedPhone>, energies: &FrameEnergies, spared: &[&str]) {
+    let frame_secs = FrameEnergies::FRAME_SECS;
+    let quiet_at = |t: f64| energies.is_quiet(FrameEnergies::frame_at(t), QUIET_DB);
     let mut i = 0;
     while i < track.len() {
         let p = &track[i];
@@ -267,18 +294,13 @@ const RELEASE_SECS: (f64, f64) = (0.015, 0.08);
 /// closures of 5-25 ms, releases up to 0.05-0.2 s and a quiet level of -35 to -45 dB.
 pub fn release_stops_from_silence(
     track: &mut Vec<TimedPhone>,
-    samples: &[f32],
+    energies: &FrameEnergies,
     stops: &[&str],
     expected_pauses: &[(f64, f64)],
     max_closure_secs: f64,
 ) {
-    let (energy, loudest) = frame_energies(samples);
-    if loudest <= 0.0 {
-        return;
-    }
-    let floor = loudest * 10f32.powf(QUIET_DB / 10.0);
-    let frame_secs = ENERGY_FRAME as f64 / 16_000.0;
-    let loud = |frame: usize| energy.get(frame).is_some_and(|e| *e >= floor);
+    let frame_secs = FrameEnergies::FRAME_SECS;
+    let loud = |frame: usize| energies.is_loud(frame, QUIET_DB);
     let mut i = 1;
     while i < track.len() {
         let (sil, before) = (&track[i], &track[i - 1]);
@@ -334,12 +356,12 @@ mod tests {
         };
         // Before a vowel the silence after the burst stays.
         let mut track = with("AE");
-        release_stops_from_silence(&mut track, &samples, &["T", "B"], &[], 0.12);
+        release_stops_from_silence(&mut track, &FrameEnergies::of(&samples), &["T", "B"], &[], 0.12);
         assert_eq!(track.len(), 4, "{track:?}");
         assert!((track[1].end_secs - 0.3).abs() < 0.006 && track[2].start_secs == track[1].end_secs, "{track:?}");
         // Before another stop it is that stop's closure too, and goes to the released one.
         let mut track = with("B");
-        release_stops_from_silence(&mut track, &samples, &["T", "B"], &[], 0.12);
+        release_stops_from_silence(&mut track, &FrameEnergies::of(&samples), &["T", "B"], &[], 0.12);
         assert_eq!(track.iter().map(|p| p.phone.as_str()).collect::<Vec<_>>(), ["EH", "T", "B"]);
         assert_eq!(track[1].end_secs, 0.33);
         // A pause the punctuation expects, a phone that is not a stop, or sound right at the
@@ -365,7 +387,7 @@ mod tests {
             ),
         ] {
             let before = track.clone();
-            release_stops_from_silence(&mut track, &samples, &["T", "B"], &pauses, 0.12);
+            release_stops_from_silence(&mut track, &FrameEnergies::of(&samples), &["T", "B"], &pauses, 0.12);
             assert_eq!(track, before);
         }
     }
@@ -381,7 +403,7 @@ mod tests {
         let track =
             vec![phone(0.0, 0.4, "M"), phone(0.4, 0.6, "AE"), phone(0.6, 0.84, "N"), phone(0.84, 0.84 + 0.2, "D")];
         let mut quiet_m = track.clone();
-        silence_quiet_tails(&mut quiet_m, &samples, &["D"]);
+        silence_quiet_tails(&mut quiet_m, &FrameEnergies::of(&samples), &["D"]);
         assert_eq!(quiet_m.len(), 5, "{quiet_m:?}");
         assert_eq!((quiet_m[1].phone.as_str(), quiet_m[2].phone.as_str()), ("SIL", "AE"));
         assert!((quiet_m[0].end_secs - 0.2).abs() < 0.006 && quiet_m[1].end_secs == 0.4, "{quiet_m:?}");
@@ -389,7 +411,7 @@ mod tests {
         assert_eq!(&quiet_m[3..], &track[2..]);
         // A pause already labelled silence grows back to the phone's quiet end.
         let mut with_sil = vec![phone(0.0, 0.3, "M"), phone(0.3, 0.4, "SIL"), phone(0.4, 0.6, "AE")];
-        silence_quiet_tails(&mut with_sil, &samples, &[]);
+        silence_quiet_tails(&mut with_sil, &FrameEnergies::of(&samples), &[]);
         assert_eq!(with_sil.len(), 3);
         assert!(
             (with_sil[0].end_secs - 0.2).abs() < 0.006 && (with_sil[1].start_secs - with_sil[0].end_secs).abs() < 1e-12
@@ -404,12 +426,12 @@ mod tests {
         samples.extend((0..8000).map(|i| (i as f32 * 0.2).sin() * 0.5));
         samples.extend(vec![0.0001f32; 8000]);
         let mut track = vec![phone(0.0, 0.34, "SIL"), phone(0.34, 0.74, "AA"), phone(0.74, 1.3, "SIL")];
-        trim_silences_to_sound(&mut track, &samples);
+        trim_silences_to_sound(&mut track, &FrameEnergies::of(&samples));
         assert!((track[1].start_secs - 0.3).abs() < 0.006, "{track:?}");
         assert!((track[1].end_secs - 0.8).abs() < 0.006, "{track:?}");
         assert_eq!((track[0].end_secs, track[2].start_secs), (track[1].start_secs, track[1].end_secs));
         let mut early = vec![phone(0.0, 0.3, "SIL"), phone(0.3, 0.6, "AA"), phone(0.6, 1.3, "SIL")];
-        trim_silences_to_sound(&mut early, &samples);
+        trim_silences_to_sound(&mut early, &FrameEnergies::of(&samples));
         assert!((early[1].end_secs - 0.7).abs() < 1e-6, "moved by at most 0.1 s: {early:?}");
     }
 
