@@ -431,8 +431,9 @@ pub fn align_window_in(
                 MAX_ABSORBED_SILENCE_SECS,
             );
             shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
-            move_boundaries_into_vowels(&mut track, &GLIDES, GLIDE_VOWEL_LAG_SECS);
-            move_boundaries_into_vowels(&mut track, &FRICATIVES, -FRICATIVE_VOWEL_LEAD_SECS);
+            move_boundaries(&mut track, &GLIDES, &VOWELS, GLIDE_VOWEL_LAG_SECS);
+            move_boundaries(&mut track, &FRICATIVES, &VOWELS, -FRICATIVE_VOWEL_LEAD_SECS);
+            move_boundaries(&mut track, &VOWELS, &VOICED_CLOSURES, -VOWEL_VOICED_CLOSURE_LEAD_SECS);
             super::refine::silence_quiet_tails(&mut track, &energies, &CLOSURE_PHONES);
             super::refine::trim_silences_to_sound(&mut track, &energies);
             return Ok((track, used));
@@ -497,11 +498,26 @@ const GLIDE_VOWEL_LAG_SECS: f64 = 0.005;
 /// grid. Without a transcript (4 ms): 0.767 -> 0.769 / 0.681 -> 0.684, every voice gains.
 const FRICATIVE_VOWEL_LEAD_SECS: f64 = 0.004;
 
-/// Moves every boundary from one of `consonants` into a vowel by `shift_secs`: later when
-/// positive (by at most half the vowel), earlier when negative (by at most half the consonant).
-fn move_boundaries_into_vowels(track: &mut [TimedPhone], consonants: &[&str], shift_secs: f64) {
+/// Voiced consonants made with a closure of the mouth or a lip constriction, whose voicing
+/// carries on from the vowel before them.
+const VOICED_CLOSURES: [&str; 5] = ["B", "D", "G", "JH", "V"];
+
+/// How much earlier than the aligner a boundary from a vowel into one of [`VOICED_CLOSURES`] is
+/// put: the vowel's model runs on through the voicing of the closure (median hyp - truth,
+/// espeak en-us / f3 / m3, festival kal / ked: into B +13 / +11 / +10 / +22 / +26 ms, into D
+/// +8 / +9 / +12 / +12 / +15.5, into V +31 / +11 / +12 / +6.5 / +6; into Z and DH the signs
+/// differ, and they are left alone). With a transcript, dev / held-out: not moved 0.887 / 0.871;
+/// B D G V 4 ms 0.889 / 0.872, 6 ms 0.889 / 0.872, 8 ms 0.890 / 0.873, 10 ms 0.890 / 0.873,
+/// 12 ms 0.890 / 0.873, 15 ms 0.889 / 0.873 (every voice gains at 8-12 ms); B D G alone 8 ms
+/// 0.889 / 0.873; with JH 0.891 / 0.873; with Z, ZH, DH and JH 0.890 / 0.873.
+const VOWEL_VOICED_CLOSURE_LEAD_SECS: f64 = 0.008;
+
+/// Moves every boundary from one of the phones `from` into one of `into` by `shift_secs`: later
+/// when positive (by at most half the phone after it), earlier when negative (by at most half
+/// the phone before it).
+fn move_boundaries(track: &mut [TimedPhone], from: &[&str], into: &[&str], shift_secs: f64) {
     for i in 1..track.len() {
-        if consonants.contains(&track[i - 1].phone.as_str()) && VOWELS.contains(&track[i].phone.as_str()) {
+        if from.contains(&track[i - 1].phone.as_str()) && into.contains(&track[i].phone.as_str()) {
             let room = |p: &TimedPhone| 0.5 * (p.end_secs - p.start_secs);
             let shift =
                 if shift_secs >= 0.0 { shift_secs.min(room(&track[i])) } else { shift_secs.max(-room(&track[i - 1])) };
@@ -995,7 +1011,7 @@ mod tests {
     }
 
     #[test]
-    fn boundaries_into_vowels_move_a_little_and_never_take_over_a_phone() {
+    fn boundaries_of_some_kinds_move_a_little_and_never_take_over_a_phone() {
         let phone = TimedPhone::new;
         let mut track = vec![
             phone(0.0, 0.1, "SIL"),
@@ -1009,19 +1025,19 @@ mod tests {
             phone(0.6, 0.606, "Z"),
             phone(0.606, 0.7, "AA"),
         ];
-        move_boundaries_into_vowels(&mut track, &GLIDES, 0.005);
-        move_boundaries_into_vowels(&mut track, &FRICATIVES, -0.004);
+        move_boundaries(&mut track, &GLIDES, &VOWELS, 0.005);
+        move_boundaries(&mut track, &FRICATIVES, &VOWELS, -0.004);
+        move_boundaries(&mut track, &VOWELS, &VOICED_CLOSURES, -0.008);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        // A vowel into a D: 8 ms earlier.
+        assert!(close(track[2].end_secs, 0.292) && close(track[3].start_secs, 0.292));
         assert!(close(track[1].end_secs, 0.205) && close(track[2].start_secs, 0.205));
         // A 4 ms vowel gives up at most half of itself, a 6 ms fricative too.
         assert!(close(track[4].end_secs, 0.402) && close(track[5].start_secs, 0.402));
         assert!(close(track[6].end_secs, 0.496) && close(track[7].start_secs, 0.496));
         assert!(close(track[8].end_secs, 0.603) && close(track[9].start_secs, 0.603));
-        // Other boundaries stay where they were.
-        assert_eq!(
-            (track[2].end_secs, track[3].end_secs, track[5].end_secs, track[7].end_secs),
-            (0.3, 0.36, 0.404, 0.6)
-        );
+        // Other boundaries (D W, AH S, IY Z) stay where they were.
+        assert_eq!((track[3].end_secs, track[5].end_secs, track[7].end_secs), (0.36, 0.404, 0.6));
     }
 
     #[test]
