@@ -431,9 +431,7 @@ pub fn align_window_in(
                 MAX_ABSORBED_SILENCE_SECS,
             );
             shorten_coda_laterals(&mut track, MAX_CODA_L_SECS);
-            move_boundaries(&mut track, &GLIDES, &VOWELS, GLIDE_VOWEL_LAG_SECS);
-            move_boundaries(&mut track, &FRICATIVES, &VOWELS, -FRICATIVE_VOWEL_LEAD_SECS);
-            move_boundaries(&mut track, &VOWELS, &VOICED_CLOSURES, -VOWEL_VOICED_CLOSURE_LEAD_SECS);
+            shift_boundaries_by_kind(&mut track);
             super::refine::silence_quiet_tails(&mut track, &energies, &CLOSURE_PHONES);
             super::refine::trim_silences_to_sound(&mut track, &energies);
             return Ok((track, used));
@@ -511,6 +509,35 @@ const VOICED_CLOSURES: [&str; 5] = ["B", "D", "G", "JH", "V"];
 /// 12 ms 0.890 / 0.873, 15 ms 0.889 / 0.873 (every voice gains at 8-12 ms); B D G alone 8 ms
 /// 0.889 / 0.873; with JH 0.891 / 0.873; with Z, ZH, DH and JH 0.890 / 0.873.
 const VOWEL_VOICED_CLOSURE_LEAD_SECS: f64 = 0.008;
+
+/// How much later than the aligner a boundary from a vowel into R is put: the aligner starts the
+/// R where the vowel's r-colouring begins (median hyp - truth, espeak en-us / f3 / m3, festival
+/// kal / ked: -27 / -1 / -11 / -5 / -6 ms). After the voiced-closure rule, with a transcript,
+/// dev / held-out: not moved 0.891 / 0.873, 5 ms 0.891 / 0.873, 7.5 ms and 10 ms 0.892 / 0.874,
+/// 15 ms 0.892 / 0.873 (festival ked 0.885 -> 0.884 at 7.5-15 ms); with the aspiration rule,
+/// 7.5 ms 0.893 / 0.874 (ked 0.884), 10 ms 0.893 / 0.874 (ked holds).
+const VOWEL_R_LAG_SECS: f64 = 0.01;
+
+/// The voiceless stops whose aspiration the aligner gives to the vowel after them.
+const ASPIRATED_STOPS: [&str; 2] = ["P", "K"];
+
+/// How much later than the aligner a boundary from P or K into a vowel is put: both
+/// synthesisers end the stop after its aspiration (median hyp - truth, espeak en-us / f3 / m3,
+/// festival kal / ked: P -7 / -4 / -5 / -21 / -12 ms, K -4 / -3 / -1.5 / -22 / -2; T into a vowel
+/// is 0 to +8.5 ms on every voice, and is left alone). Dev / held-out, without the R rule: 5 ms
+/// 0.891 / 0.874, 10 ms 0.892 / 0.873 (espeak m3 loses 0.001); with it: not moved 0.892 / 0.874,
+/// 5 ms 0.893 / 0.874, every voice holding or gaining.
+const ASPIRATION_LAG_SECS: f64 = 0.005;
+
+/// The boundary rules above, in order: the kinds of boundary the aligner places early or late
+/// on every voice measured.
+fn shift_boundaries_by_kind(track: &mut [TimedPhone]) {
+    move_boundaries(track, &GLIDES, &VOWELS, GLIDE_VOWEL_LAG_SECS);
+    move_boundaries(track, &FRICATIVES, &VOWELS, -FRICATIVE_VOWEL_LEAD_SECS);
+    move_boundaries(track, &VOWELS, &VOICED_CLOSURES, -VOWEL_VOICED_CLOSURE_LEAD_SECS);
+    move_boundaries(track, &VOWELS, &["R"], VOWEL_R_LAG_SECS);
+    move_boundaries(track, &ASPIRATED_STOPS, &VOWELS, ASPIRATION_LAG_SECS);
+}
 
 /// Moves every boundary from one of the phones `from` into one of `into` by `shift_secs`: later
 /// when positive (by at most half the phone after it), earlier when negative (by at most half
@@ -1024,20 +1051,27 @@ mod tests {
             phone(0.5, 0.6, "IY"),
             phone(0.6, 0.606, "Z"),
             phone(0.606, 0.7, "AA"),
+            phone(0.7, 0.8, "K"),
+            phone(0.8, 0.9, "IY"),
+            phone(0.9, 1.0, "R"),
         ];
-        move_boundaries(&mut track, &GLIDES, &VOWELS, 0.005);
-        move_boundaries(&mut track, &FRICATIVES, &VOWELS, -0.004);
-        move_boundaries(&mut track, &VOWELS, &VOICED_CLOSURES, -0.008);
+        shift_boundaries_by_kind(&mut track);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
-        // A vowel into a D: 8 ms earlier.
-        assert!(close(track[2].end_secs, 0.292) && close(track[3].start_secs, 0.292));
+        // R into a vowel 5 ms later, a vowel into a D 8 ms earlier, K into a vowel 5 ms later, a
+        // vowel into R 10 ms later.
         assert!(close(track[1].end_secs, 0.205) && close(track[2].start_secs, 0.205));
+        assert!(close(track[2].end_secs, 0.292) && close(track[3].start_secs, 0.292));
+        assert!(close(track[10].end_secs, 0.805) && close(track[11].start_secs, 0.805));
+        assert!(close(track[11].end_secs, 0.91) && close(track[12].start_secs, 0.91));
         // A 4 ms vowel gives up at most half of itself, a 6 ms fricative too.
         assert!(close(track[4].end_secs, 0.402) && close(track[5].start_secs, 0.402));
         assert!(close(track[6].end_secs, 0.496) && close(track[7].start_secs, 0.496));
         assert!(close(track[8].end_secs, 0.603) && close(track[9].start_secs, 0.603));
-        // Other boundaries (D W, AH S, IY Z) stay where they were.
-        assert_eq!((track[3].end_secs, track[5].end_secs, track[7].end_secs), (0.36, 0.404, 0.6));
+        // Other boundaries (D W, AH S, IY Z, AA K) stay where they were.
+        assert_eq!(
+            (track[3].end_secs, track[5].end_secs, track[7].end_secs, track[9].end_secs),
+            (0.36, 0.404, 0.6, 0.7)
+        );
     }
 
     #[test]
