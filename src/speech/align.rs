@@ -346,6 +346,8 @@ type DecoderSlots = [OnceLock<Result<Mutex<Decoder>, String>>; DECODER_SLOTS];
 static ALIGN_DECODERS: [DecoderSlots; 2] = [const { [const { OnceLock::new() }; DECODER_SLOTS] }; 2];
 /// The word recognisers per worker slot.
 static WORD_DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS];
+/// The phone recognisers per worker slot.
+static PHONE_DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS];
 
 /// The aligners, loaded once per process and worker slot (loading the acoustic model costs more
 /// than aligning a line): default beams, and wide beams for a grammar path the pruning lost.
@@ -777,7 +779,7 @@ pub fn recognize_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, Sph
     {
         return Ok(track);
     }
-    recognize_phones(samples)
+    recognize_phones_in(samples, slot)
 }
 
 /// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped, from
@@ -794,19 +796,27 @@ pub fn recognize_words_in(samples: &[f32], slot: usize) -> Result<Vec<String>, S
         .collect())
 }
 
-/// Phone recognition with the allphone search and the phonetic language model.
-pub fn recognize_phones(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
-    let lm = format!("{MODEL_DIR}/en-us-phone.lm.bin");
-    let mut decoder = Decoder::new(&[
-        ("-allphone", &lm),
-        ("-backtrace", "yes"),
-        ("-beam", "1e-10"),
-        ("-pbeam", "1e-10"),
-        ("-lw", "2.0"),
-        ("-remove_silence", "no"),
-        ("-samprate", "16000"),
-    ])?;
-    let segments = decoder.decode(&to_i16(samples))?;
+/// Phone recognition with the allphone search and the phonetic language model, on the
+/// decoder of a worker `slot` (below [`DECODER_SLOTS`]), loaded once per process and slot.
+pub fn recognize_phones_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
+    let decoder = PHONE_DECODERS[slot.min(DECODER_SLOTS - 1)]
+        .get_or_init(|| {
+            let lm = format!("{MODEL_DIR}/en-us-phone.lm.bin");
+            Decoder::new(&[
+                ("-allphone", &lm),
+                ("-backtrace", "yes"),
+                ("-beam", "1e-10"),
+                ("-pbeam", "1e-10"),
+                ("-lw", "2.0"),
+                ("-remove_silence", "no"),
+                ("-samprate", "16000"),
+            ])
+            .map(Mutex::new)
+            .map_err(|e| e.to_string())
+        })
+        .as_ref()
+        .map_err(|e| SphinxError::NotInstalled(e.clone()))?;
+    let segments = decoder.lock().unwrap_or_else(|p| p.into_inner()).decode(&to_i16(samples))?;
     Ok(segments_to_track(&segments, samples.len() as f64 / 16_000.0))
 }
 
@@ -816,8 +826,8 @@ mod tests {
 
     #[test]
     fn derived_dictionaries_are_written_once_to_the_cache() {
-        let cache = std::env::temp_dir().join(format!("dynafex-cache-test-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&cache);
+        let scratch = tempfile::tempdir().unwrap();
+        let cache = scratch.path().join("cache");
         let first = write_cached(&cache, "phones", "aa AA\n").unwrap();
         assert_eq!(std::fs::read_to_string(&first).unwrap(), "aa AA\n");
         // The same text finds the same file; other text gets its own.
@@ -829,7 +839,6 @@ mod tests {
         assert_eq!(std::fs::read_to_string(write_cached(&cache, "phones", "aa AA\n").unwrap()).unwrap(), "aa AA\n");
         // Two dictionaries and no temporary files.
         assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 2);
-        std::fs::remove_dir_all(&cache).unwrap();
     }
 
     #[test]
@@ -901,7 +910,7 @@ mod tests {
         let recognised = recognize(&samples).unwrap();
         let r = crate::speech::eval::score(&truth, &recognised);
         assert!(r.accuracy() > 0.6, "recognised accuracy {}", r.accuracy());
-        let phones = recognize_phones(&samples).unwrap();
+        let phones = recognize_phones_in(&samples, 0).unwrap();
         assert!(crate::speech::eval::score(&truth, &phones).accuracy() > 0.5);
         // The track covers the whole file, contiguously.
         assert_eq!(aligned.first().map(|p| p.start_secs), Some(0.0));

@@ -4,7 +4,9 @@
 //! between pieces. With a transcript and several pieces, the pieces are aligned in order, each
 //! taking the next words of the transcript, as many as its audio holds (`align_windows`).
 
-use super::align::{DECODER_SLOTS, align_as_much_in, align_window_in, recognize_in, transcript_words_and_pauses};
+use super::align::{
+    DECODER_SLOTS, align_as_much_in, align_window_in, recognize_in, recognize_phones_in, transcript_words_and_pauses,
+};
 use super::chunks::{is_silent, loud_frames_before, sound_frames_before, split_at_pauses};
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
@@ -210,9 +212,49 @@ pub fn lipsync(
         return Ok(Lipsync { phones, words_left_out, unscripted_sound });
     }
     let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
-        recognize_in(&samples[pieces[k].clone()], slot)
+        let audio = &samples[pieces[k].clone()];
+        fill_unrecognised_speech(recognize_in(audio, slot)?, audio, slot)
     })?;
     Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out: Vec::new(), unscripted_sound: Vec::new() })
+}
+
+/// Gives phones to the speech the word recogniser left out: where a recognised track is silent
+/// over loud audio, or holds one phone too long ([`unscripted_sound`]), the phone recogniser
+/// labels that stretch instead. espeak-ng's m7 voice saying "The set of china hit the floor
+/// with a crash." came out as the one word "we're" and 1.5 s of silence over the speech.
+fn fill_unrecognised_speech(
+    track: Vec<TimedPhone>,
+    samples: &[f32],
+    slot: usize,
+) -> Result<Vec<TimedPhone>, SphinxError> {
+    let stretches = unscripted_sound(&track, samples);
+    if stretches.is_empty() {
+        return Ok(track);
+    }
+    let mut out: Vec<TimedPhone> = Vec::with_capacity(track.len());
+    for p in track {
+        if !stretches.contains(&(p.start_secs, p.end_secs)) {
+            push_merging_silence(&mut out, p);
+            continue;
+        }
+        let (a, b) = ((p.start_secs * 16_000.0) as usize, ((p.end_secs * 16_000.0) as usize).min(samples.len()));
+        let phones = recognize_phones_in(&samples[a..b], slot)?;
+        for q in phones {
+            let q = TimedPhone {
+                start_secs: (q.start_secs + p.start_secs).min(p.end_secs),
+                end_secs: (q.end_secs + p.start_secs).min(p.end_secs),
+                phone: q.phone,
+            };
+            if q.end_secs > q.start_secs {
+                push_merging_silence(&mut out, q);
+            }
+        }
+        // The stretch ends where the phone did, whatever the phone recogniser's rounding.
+        if let Some(last) = out.last_mut() {
+            last.end_secs = p.end_secs;
+        }
+    }
+    Ok(out)
 }
 
 /// The tracks of the pieces as one track over the whole audio.
@@ -386,6 +428,29 @@ mod tests {
         }
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
         dir.exists().then_some(dir)
+    }
+
+    #[test]
+    fn speech_the_word_recogniser_left_silent_gets_phones_from_the_phone_recogniser() {
+        let Some(dir) = festival_dev_set() else { return };
+        let samples = crate::speech::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
+        let secs = samples.len() as f64 / 16_000.0;
+        // As if only the first word had been recognised: the rest of the sentence is silent.
+        let track = vec![
+            TimedPhone::new(0.0, 0.3, "SIL"),
+            TimedPhone::new(0.3, 0.4, "DH"),
+            TimedPhone::new(0.4, 0.45, "AH"),
+            TimedPhone::new(0.45, secs, "SIL"),
+        ];
+        let filled = fill_unrecognised_speech(track.clone(), &samples, 0).unwrap();
+        assert_eq!(&filled[..3], &track[..3]);
+        let spoken = filled.iter().skip(3).filter(|p| p.phone != "SIL").count();
+        assert!(spoken > 15, "{filled:?}");
+        assert!(filled.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9), "{filled:?}");
+        assert_eq!(filled.last().map(|p| p.end_secs), Some(secs));
+        // A track that explains the speech is left as it is.
+        let recognised = lipsync(&samples, None, &mut |_| {}, &AtomicBool::new(false)).unwrap().phones;
+        assert_eq!(fill_unrecognised_speech(recognised.clone(), &samples, 0).unwrap(), recognised);
     }
 
     #[test]

@@ -339,15 +339,21 @@ pub fn release_stops_from_silence(
 mod tests {
     use super::*;
 
+    /// 16 kHz audio of (seconds, amplitude) stretches of a sine advancing `step` radians a sample.
+    fn stretches(spec: &[(f64, f32)], step: f32) -> Vec<f32> {
+        let mut samples = Vec::new();
+        for &(secs, amp) in spec {
+            let n = (secs * 16_000.0) as usize;
+            samples.extend((0..n).map(|k| amp * (k as f32 * step).sin()));
+        }
+        samples
+    }
+
     #[test]
     fn a_stop_takes_back_the_release_left_inside_the_silence_after_it() {
         // A vowel to 0.2 s, a closure of exact zeros to 0.25 s, a 50 ms burst, zeros to 0.33 s,
         // then the next sound.
-        let mut samples = Vec::new();
-        for (secs, amp) in [(0.2, 0.5f32), (0.05, 0.0), (0.05, 0.1), (0.03, 0.0), (0.2, 0.5)] {
-            let n = (secs * 16_000.0) as usize;
-            samples.extend((0..n).map(|k| amp * (k as f32 * 1.3).sin()));
-        }
+        let samples = stretches(&[(0.2, 0.5), (0.05, 0.0), (0.05, 0.1), (0.03, 0.0), (0.2, 0.5)], 1.3);
         let aligned = vec![phone(0.0, 0.19, "EH"), phone(0.19, 0.205, "T"), phone(0.205, 0.33, "SIL")];
         let with = |next: &str| {
             let mut t = aligned.clone();
@@ -395,11 +401,7 @@ mod tests {
     #[test]
     fn a_phone_run_on_through_a_pause_gives_the_pause_to_silence_but_a_stop_keeps_its_closure() {
         // 0.2 s loud, 0.2 s near-silent (60 dB down), 0.2 s loud, 0.04 s near-silent, 0.2 s loud.
-        let mut samples = Vec::new();
-        for (secs, amp) in [(0.2, 0.5f32), (0.2, 0.0005), (0.2, 0.5), (0.04, 0.0005), (0.2, 0.5)] {
-            let n = (secs * 16_000.0) as usize;
-            samples.extend((0..n).map(|k| amp * (k as f32 * 0.3).sin()));
-        }
+        let samples = stretches(&[(0.2, 0.5), (0.2, 0.0005), (0.2, 0.5), (0.04, 0.0005), (0.2, 0.5)], 0.3);
         let track =
             vec![phone(0.0, 0.4, "M"), phone(0.4, 0.6, "AE"), phone(0.6, 0.84, "N"), phone(0.84, 0.84 + 0.2, "D")];
         let mut quiet_m = track.clone();
