@@ -213,7 +213,7 @@ pub fn lipsync(
     }
     let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
         let audio = &samples[pieces[k].clone()];
-        fill_unrecognised_speech(recognize_in(audio, slot)?, audio, slot)
+        Ok(fill_unrecognised_speech(recognize_in(audio, slot)?, audio, slot))
     })?;
     Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out: Vec::new(), unscripted_sound: Vec::new() })
 }
@@ -222,14 +222,10 @@ pub fn lipsync(
 /// over loud audio, or holds one phone too long ([`unscripted_sound`]), the phone recogniser
 /// labels that stretch instead. espeak-ng's m7 voice saying "The set of china hit the floor
 /// with a crash." came out as the one word "we're" and 1.5 s of silence over the speech.
-fn fill_unrecognised_speech(
-    track: Vec<TimedPhone>,
-    samples: &[f32],
-    slot: usize,
-) -> Result<Vec<TimedPhone>, SphinxError> {
+fn fill_unrecognised_speech(track: Vec<TimedPhone>, samples: &[f32], slot: usize) -> Vec<TimedPhone> {
     let stretches = unscripted_sound(&track, samples);
     if stretches.is_empty() {
-        return Ok(track);
+        return track;
     }
     let mut out: Vec<TimedPhone> = Vec::with_capacity(track.len());
     for p in track {
@@ -238,7 +234,11 @@ fn fill_unrecognised_speech(
             continue;
         }
         let (a, b) = ((p.start_secs * 16_000.0) as usize, ((p.end_secs * 16_000.0) as usize).min(samples.len()));
-        let phones = recognize_phones_in(&samples[a..b], slot)?;
+        // A stretch the phone recogniser cannot decode keeps what the word recogniser gave.
+        let Ok(phones) = recognize_phones_in(&samples[a..b], slot) else {
+            push_merging_silence(&mut out, p);
+            continue;
+        };
         for q in phones {
             let q = TimedPhone {
                 start_secs: (q.start_secs + p.start_secs).min(p.end_secs),
@@ -254,7 +254,7 @@ fn fill_unrecognised_speech(
             last.end_secs = p.end_secs;
         }
     }
-    Ok(out)
+    out
 }
 
 /// The tracks of the pieces as one track over the whole audio.
@@ -442,7 +442,7 @@ mod tests {
             TimedPhone::new(0.4, 0.45, "AH"),
             TimedPhone::new(0.45, secs, "SIL"),
         ];
-        let filled = fill_unrecognised_speech(track.clone(), &samples, 0).unwrap();
+        let filled = fill_unrecognised_speech(track.clone(), &samples, 0);
         assert_eq!(&filled[..3], &track[..3]);
         let spoken = filled.iter().skip(3).filter(|p| p.phone != "SIL").count();
         assert!(spoken > 15, "{filled:?}");
@@ -450,7 +450,7 @@ mod tests {
         assert_eq!(filled.last().map(|p| p.end_secs), Some(secs));
         // A track that explains the speech is left as it is.
         let recognised = lipsync(&samples, None, &mut |_| {}, &AtomicBool::new(false)).unwrap().phones;
-        assert_eq!(fill_unrecognised_speech(recognised.clone(), &samples, 0).unwrap(), recognised);
+        assert_eq!(fill_unrecognised_speech(recognised.clone(), &samples, 0), recognised);
     }
 
     #[test]
