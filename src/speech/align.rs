@@ -340,7 +340,9 @@ fn segments_to_track_at(
 /// ([`super::lipsync`] runs the pieces of a long file on up to this many cores).
 pub const DECODER_SLOTS: usize = 2;
 
-type DecoderSlots = [OnceLock<Result<Mutex<Decoder>, String>>; DECODER_SLOTS];
+/// A decoder loaded once per process, or why it could not be.
+type DecoderCell = OnceLock<Result<Mutex<Decoder>, String>>;
+type DecoderSlots = [DecoderCell; DECODER_SLOTS];
 
 /// The aligners, default beams and wide beams, per worker slot.
 static ALIGN_DECODERS: [DecoderSlots; 2] = [const { [const { OnceLock::new() }; DECODER_SLOTS] }; 2];
@@ -352,24 +354,29 @@ static PHONE_DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS]
 /// The aligners, loaded once per process and worker slot (loading the acoustic model costs more
 /// than aligning a line): default beams, and wide beams for a grammar path the pruning lost.
 fn align_decoder(wide: bool, slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    ALIGN_DECODERS[usize::from(wide)][slot.min(DECODER_SLOTS - 1)]
-        .get_or_init(|| {
-            let dict = phone_dictionary().map_err(|e| e.to_string())?.to_string_lossy().into_owned();
-            let (beam, wbeam) = if wide { ("1e-80", "1e-60") } else { ("1e-48", "7e-29") };
-            Decoder::new(&[
-                ("-dict", &dict),
-                ("-remove_silence", "no"),
-                ("-samprate", "16000"),
-                ("-beam", beam),
-                ("-pbeam", beam),
-                ("-wbeam", wbeam),
-                ("-frate", "200"),
-            ])
-            .map(Mutex::new)
-            .map_err(|e| e.to_string())
-        })
-        .as_ref()
-        .map_err(|e| SphinxError::NotInstalled(e.clone()))
+    loaded_once(&ALIGN_DECODERS[usize::from(wide)][slot.min(DECODER_SLOTS - 1)], || {
+        let dict = phone_dictionary().map_err(|e| e.to_string())?.to_string_lossy().into_owned();
+        let (beam, wbeam) = if wide { ("1e-80", "1e-60") } else { ("1e-48", "7e-29") };
+        Decoder::new(&[
+            ("-dict", &dict),
+            ("-remove_silence", "no"),
+            ("-samprate", "16000"),
+            ("-beam", beam),
+            ("-pbeam", beam),
+            ("-wbeam", wbeam),
+            ("-frate", "200"),
+        ])
+        .map_err(|e| e.to_string())
+    })
+}
+
+/// The decoder held in `cell`, made by `make` the first time it is asked for; a failure to make
+/// it is kept, and reported to every later caller.
+fn loaded_once(
+    cell: &'static DecoderCell,
+    make: impl FnOnce() -> Result<Decoder, String>,
+) -> Result<&'static Mutex<Decoder>, SphinxError> {
+    cell.get_or_init(|| make().map(Mutex::new)).as_ref().map_err(|e| SphinxError::NotInstalled(e.clone()))
 }
 
 /// Forced alignment of `transcript` to 16 kHz mono `samples`.
@@ -644,37 +651,33 @@ fn absorb_short_silences(
 /// The word recogniser (US English language model and CMU dictionary), loaded once per process:
 /// loading the model costs more than decoding a line.
 fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    WORD_DECODERS[slot.min(DECODER_SLOTS - 1)]
-        .get_or_init(|| {
-            let lm = format!("{MODEL_DIR}/en-us.lm.bin");
-            // Made once per process, though both worker slots' recognisers may load at once.
-            static DICT: OnceLock<PathBuf> = OnceLock::new();
-            let dict = DICT.get_or_init(|| {
-                word_dictionary(&cache_dir(), Path::new(&lm), Path::new(&format!("{MODEL_DIR}/cmudict-en-us.dict")))
-            });
-            let dict = dict.to_string_lossy().into_owned();
-            // One forward pass without the flat-lexicon and lattice passes, and a cap on active
-            // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
-            // gave 0.751 at RTF 0.23). The language weight is 6 instead of the model's 6.5: the
-            // Harvard sentences are unlikely English, and synthetic voices fit the acoustic model
-            // less well. Dev / held-out (scripts/make-heldout-set) after the alignment of the
-            // recognised words: -lw 5 0.759 / 0.684 (and a third slower), 5.5 0.765 / 0.682,
-            // 6 0.767 / 0.680, 6.5 0.769 / 0.672, 8 0.767 / 0.645 (before the dark-L rule).
-            Decoder::new(&[
-                ("-lw", "6"),
-                ("-lm", &lm),
-                ("-dict", &dict),
-                ("-remove_silence", "no"),
-                ("-samprate", "16000"),
-                ("-fwdflat", "no"),
-                ("-bestpath", "no"),
-                ("-maxhmmpf", "2000"),
-            ])
-            .map(Mutex::new)
-            .map_err(|e| e.to_string())
-        })
-        .as_ref()
-        .map_err(|e| SphinxError::NotInstalled(e.clone()))
+    loaded_once(&WORD_DECODERS[slot.min(DECODER_SLOTS - 1)], || {
+        let lm = format!("{MODEL_DIR}/en-us.lm.bin");
+        // Made once per process, though both worker slots' recognisers may load at once.
+        static DICT: OnceLock<PathBuf> = OnceLock::new();
+        let dict = DICT.get_or_init(|| {
+            word_dictionary(&cache_dir(), Path::new(&lm), Path::new(&format!("{MODEL_DIR}/cmudict-en-us.dict")))
+        });
+        let dict = dict.to_string_lossy().into_owned();
+        // One forward pass without the flat-lexicon and lattice passes, and a cap on active
+        // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
+        // gave 0.751 at RTF 0.23). The language weight is 6 instead of the model's 6.5: the
+        // Harvard sentences are unlikely English, and synthetic voices fit the acoustic model
+        // less well. Dev / held-out (scripts/make-heldout-set) after the alignment of the
+        // recognised words: -lw 5 0.759 / 0.684 (and a third slower), 5.5 0.765 / 0.682,
+        // 6 0.767 / 0.680, 6.5 0.769 / 0.672, 8 0.767 / 0.645 (before the dark-L rule).
+        Decoder::new(&[
+            ("-lw", "6"),
+            ("-lm", &lm),
+            ("-dict", &dict),
+            ("-remove_silence", "no"),
+            ("-samprate", "16000"),
+            ("-fwdflat", "no"),
+            ("-bestpath", "no"),
+            ("-maxhmmpf", "2000"),
+        ])
+        .map_err(|e| e.to_string())
+    })
 }
 
 /// The word recogniser's dictionary: the CMU dictionary's entries for the words the language
@@ -799,23 +802,19 @@ pub fn recognize_words_in(samples: &[f32], slot: usize) -> Result<Vec<String>, S
 /// Phone recognition with the allphone search and the phonetic language model, on the
 /// decoder of a worker `slot` (below [`DECODER_SLOTS`]), loaded once per process and slot.
 pub fn recognize_phones_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
-    let decoder = PHONE_DECODERS[slot.min(DECODER_SLOTS - 1)]
-        .get_or_init(|| {
-            let lm = format!("{MODEL_DIR}/en-us-phone.lm.bin");
-            Decoder::new(&[
-                ("-allphone", &lm),
-                ("-backtrace", "yes"),
-                ("-beam", "1e-10"),
-                ("-pbeam", "1e-10"),
-                ("-lw", "2.0"),
-                ("-remove_silence", "no"),
-                ("-samprate", "16000"),
-            ])
-            .map(Mutex::new)
-            .map_err(|e| e.to_string())
-        })
-        .as_ref()
-        .map_err(|e| SphinxError::NotInstalled(e.clone()))?;
+    let decoder = loaded_once(&PHONE_DECODERS[slot.min(DECODER_SLOTS - 1)], || {
+        let lm = format!("{MODEL_DIR}/en-us-phone.lm.bin");
+        Decoder::new(&[
+            ("-allphone", &lm),
+            ("-backtrace", "yes"),
+            ("-beam", "1e-10"),
+            ("-pbeam", "1e-10"),
+            ("-lw", "2.0"),
+            ("-remove_silence", "no"),
+            ("-samprate", "16000"),
+        ])
+        .map_err(|e| e.to_string())
+    })?;
     let segments = decoder.lock().unwrap_or_else(|p| p.into_inner()).decode(&to_i16(samples))?;
     Ok(segments_to_track(&segments, samples.len() as f64 / 16_000.0))
 }
