@@ -5,6 +5,7 @@
 use crate::clip::io::{ClipError, LoadedClip, load_clip, read_text, write_atomic_with};
 use crate::emotion::{Axis, EmotionVector, Hypercube, name_of, names, parse_name};
 use crate::mpeg4::{FapFile, FapId, FapWriter};
+use crate::speech::lipsync::LipsyncOptions;
 use crate::synth::Synthesizer;
 use anyhow::{Context as _, anyhow};
 use clap::{Parser, Subcommand};
@@ -115,6 +116,10 @@ pub enum Command {
         /// Frame rate of a .dat output.
         #[arg(long, default_value_t = 24.0)]
         fps: f64,
+        /// Without a transcript, recognise once with the acoustic model as it is, instead of
+        /// adapting it to the voice first (about half the time on a sentence, less accurate).
+        #[arg(long)]
+        no_adapt: bool,
     },
     /// Score lip-sync against ground truth: every sNN.wav under DIR with sNN.arpa.tsv (and
     /// sNN.txt for the transcript mode). Prints frame accuracy in viseme space, silence accuracy,
@@ -131,6 +136,9 @@ pub enum Command {
         /// Also write every hypothesis, as DIR/<set>/sNN.<mode>.tsv, to compare with its truth.
         #[arg(long, value_name = "DIR")]
         save_hypotheses: Option<PathBuf>,
+        /// Recognise without adapting the acoustic model to each voice (see `lipsync --no-adapt`).
+        #[arg(long)]
+        no_adapt: bool,
     },
     /// Summarise a face mesh (OBJ) and, with its feature-point map, the FAPUs measured on it.
     FaceInfo {
@@ -333,11 +341,13 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::Say { text, output, emotion, intensity, voice } => {
             say(&text, &output, &emotion, intensity, &voice, out)
         }
-        Command::Lipsync { audio, text, text_file, output, fps } => {
-            lipsync_cmd(&audio, text, text_file.as_deref(), &output, fps, out)
+        Command::Lipsync { audio, text, text_file, output, fps, no_adapt } => {
+            let options = LipsyncOptions { adapt_to_voice: !no_adapt };
+            lipsync_cmd(&audio, text, text_file.as_deref(), &output, fps, options, out)
         }
-        Command::EvalLipsync { dir, mode, per_file, save_hypotheses } => {
-            eval_lipsync_cmd(&dir, &mode, per_file, save_hypotheses.as_deref(), out)
+        Command::EvalLipsync { dir, mode, per_file, save_hypotheses, no_adapt } => {
+            let options = LipsyncOptions { adapt_to_voice: !no_adapt };
+            eval_lipsync_cmd(&dir, &mode, per_file, save_hypotheses.as_deref(), options, out)
         }
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::Render { clip, output, face, map, size, frames, fap } => {
@@ -744,9 +754,15 @@ fn lipsync_failure(e: crate::speech::lipsync::LipsyncError) -> Failure {
     }
 }
 
-fn run_lipsync(samples: &[f32], transcript: Option<&str>) -> Result<Vec<crate::speech::TimedPhone>, Failure> {
+fn run_lipsync(
+    samples: &[f32],
+    transcript: Option<&str>,
+    options: LipsyncOptions,
+) -> Result<Vec<crate::speech::TimedPhone>, Failure> {
     let never = std::sync::atomic::AtomicBool::new(false);
-    crate::speech::lipsync::lipsync(samples, transcript, &mut |_| {}, &never).map(|l| l.phones).map_err(lipsync_failure)
+    crate::speech::lipsync::lipsync_with(samples, transcript, options, &mut |_| {}, &never)
+        .map(|l| l.phones)
+        .map_err(lipsync_failure)
 }
 
 fn lipsync_cmd(
@@ -755,6 +771,7 @@ fn lipsync_cmd(
     text_file: Option<&Path>,
     output: &Path,
     fps: f64,
+    options: LipsyncOptions,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
     let format = phoneme_format(output)?;
@@ -772,7 +789,7 @@ fn lipsync_cmd(
     let secs = samples.len() as f64 / crate::speech::audio::ANALYSIS_RATE as f64;
     // A background job with a progress bar (shown on a terminal only); Ctrl-C cancels it and
     // nothing is written.
-    let job = crate::speech::lipsync::LipsyncJob::spawn(samples, transcript)
+    let job = crate::speech::lipsync::LipsyncJob::spawn(samples, transcript, options)
         .context("cannot start the lip-sync thread")
         .map_err(Failure::runtime)?;
     let flag = job.cancel_flag();
@@ -785,7 +802,10 @@ fn lipsync_cmd(
     bar.set_message("lip-sync");
     let result = loop {
         match job.events.recv() {
-            Ok(crate::speech::lipsync::JobEvent::Progress(p)) => bar.set_position((p.done_secs * 1000.0) as u64),
+            Ok(crate::speech::lipsync::JobEvent::Progress(p)) => {
+                bar.set_length((p.total_secs * 1000.0) as u64);
+                bar.set_position((p.done_secs * 1000.0) as u64);
+            }
             Ok(crate::speech::lipsync::JobEvent::Done(r)) => break r.map_err(lipsync_failure)?,
             Err(_) => return Err(Failure::runtime(anyhow!("the lip-sync thread stopped unexpectedly"))),
         }
@@ -809,6 +829,7 @@ fn eval_lipsync_cmd(
     mode: &str,
     per_file: bool,
     save_hypotheses: Option<&Path>,
+    options: LipsyncOptions,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
     use crate::speech::eval::{Score, score};
@@ -864,7 +885,7 @@ fn eval_lipsync_cmd(
             let transcript = if with_text { Some(read_text(&wav.with_extension("txt"))?) } else { None };
             let started = std::time::Instant::now();
             let samples = crate::speech::audio::read_for_analysis(wav).map_err(|e| Failure::bad_input(e.into()))?;
-            let hyp = run_lipsync(&samples, transcript.as_deref())?;
+            let hyp = run_lipsync(&samples, transcript.as_deref(), options)?;
             let elapsed = started.elapsed().as_secs_f64();
             let s = score(&truth, &hyp);
             let audio_secs = samples.len() as f64 / 16_000.0;

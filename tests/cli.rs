@@ -231,6 +231,15 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
     assert!(rows.iter().all(|r| r.len() == 3 && r[2].chars().all(|c| c.is_ascii_uppercase())), "{tsv}");
     assert_eq!(rows[0][0], "0.000");
     assert_eq!(rows.last().unwrap()[2], "SIL");
+    // Without a transcript, adapted to the voice (the default) and not.
+    for extra in [None, Some("--no-adapt")] {
+        let mut args = vec!["lipsync", wav.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = dynafex(&args);
+        assert_eq!(o.status.code(), Some(0), "{extra:?}: {}", stderr(&o));
+        let tsv = std::fs::read_to_string(&out).unwrap();
+        assert!(tsv.lines().filter(|l| !l.ends_with("SIL")).count() > 10, "{extra:?}: {tsv}");
+    }
     let o = dynafex(&["lipsync", "/nonexistent.wav", "-o", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     std::fs::remove_dir_all(&dir).unwrap();

@@ -9,6 +9,7 @@
 //! aligned like a transcript (the allphone search is the fallback). Both decode the whole utterance at once with `-remove_silence no`, so frames stay audio
 //! time (shared/reference/speech.md).
 
+use super::adapt::{Gaussians, Mllr, estimate_mllr};
 use super::phoneme_files::TimedPhone;
 use super::refine::FrameEnergies;
 use super::sphinx::{Decoder, MODEL_DIR, Segment, SphinxError};
@@ -381,16 +382,16 @@ fn loaded_once(
 
 /// Forced alignment of `transcript` to 16 kHz mono `samples`.
 pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
-    align_in(samples, transcript, 0)
+    align_in(samples, transcript, Worker::plain(0))
 }
 
-/// [`align`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
-pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
+/// [`align`] on the decoders of a `worker`.
+pub fn align_in(samples: &[f32], transcript: &str, worker: Worker) -> Result<Vec<TimedPhone>, SphinxError> {
     let words = transcript_words_and_pauses(transcript);
     if words.is_empty() {
-        return recognize_in(samples, slot);
+        return recognize_in(samples, worker);
     }
-    Ok(align_window_in(samples, &words, words.len(), slot)?.0)
+    Ok(align_window_in(samples, &words, words.len(), worker)?.0)
 }
 
 /// Forced alignment of the start of a long transcript: `words[..required]` (with their pause
@@ -400,7 +401,7 @@ pub fn align_window_in(
     samples: &[f32],
     words: &[(String, bool)],
     required: usize,
-    slot: usize,
+    worker: Worker,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     let duration = samples.len() as f64 / 16_000.0;
     if super::chunks::is_silent(samples) {
@@ -412,7 +413,7 @@ pub fn align_window_in(
     let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
     for wide in [false, true] {
-        let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
+        let mut decoder = with_voice(align_decoder(wide, worker.slot)?, worker.voice.map(|v| &v.align_rate))?;
         // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
         let segments = decoder.decode(&pcm)?;
@@ -570,14 +571,14 @@ fn move_boundaries(track: &mut [TimedPhone], from: &[&str], into: &[&str], shift
 pub fn align_as_much_in(
     samples: &[f32],
     words: &[(String, bool)],
-    slot: usize,
+    worker: Worker,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     if words.is_empty() {
-        return Ok((recognize_in(samples, slot)?, 0));
+        return Ok((recognize_in(samples, worker)?, 0));
     }
-    match align_window_in(samples, words, words.len(), slot) {
+    match align_window_in(samples, words, words.len(), worker) {
         Err(SphinxError::Decode(whole)) => {
-            align_window_in(samples, words, 1, slot).map_err(|_| SphinxError::Decode(whole))
+            align_window_in(samples, words, 1, worker).map_err(|_| SphinxError::Decode(whole))
         }
         result => result,
     }
@@ -736,7 +737,7 @@ fn cache_dir() -> PathBuf {
 /// pronunciations aligned as if they were the transcript. When no word is recognised (noise,
 /// another language) the allphone search labels the phones directly.
 pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
-    recognize_in(samples, 0)
+    recognize_in(samples, Worker::plain(0))
 }
 
 /// Starts loading, on a background thread, the decoders of worker slot 0 that a lip-sync with
@@ -765,31 +766,32 @@ fn silence_track(duration_secs: f64) -> Vec<TimedPhone> {
     vec![TimedPhone { start_secs: 0.0, end_secs: duration_secs, phone: "SIL".into() }]
 }
 
-/// [`recognize`] on the decoders of a worker `slot` (below [`DECODER_SLOTS`]).
-pub fn recognize_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
+/// [`recognize`] on the decoders of a `worker`.
+pub fn recognize_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, SphinxError> {
     if super::chunks::is_silent(samples) {
         return Ok(silence_track(samples.len() as f64 / 16_000.0));
     }
     // The aligner of the recognised words loads on the other core meanwhile.
-    if ALIGN_DECODERS[0][slot.min(DECODER_SLOTS - 1)].get().is_none() {
+    let slot = worker.slot.min(DECODER_SLOTS - 1);
+    if ALIGN_DECODERS[0][slot].get().is_none() {
         load_in_background(move || {
             let _ = align_decoder(false, slot);
         });
     }
-    let words = recognize_words_in(samples, slot)?;
+    let words = recognize_words_in(samples, worker)?;
     if !words.is_empty()
-        && let Ok(track) = align_in(samples, &words.join(" "), slot)
+        && let Ok(track) = align_in(samples, &words.join(" "), worker)
     {
         return Ok(track);
     }
-    recognize_phones_in(samples, slot)
+    recognize_phones_in(samples, worker)
 }
 
 /// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped, from
-/// the word decoder of a worker `slot` (below [`DECODER_SLOTS`]).
-pub fn recognize_words_in(samples: &[f32], slot: usize) -> Result<Vec<String>, SphinxError> {
+/// the word decoder of a `worker`.
+pub fn recognize_words_in(samples: &[f32], worker: Worker) -> Result<Vec<String>, SphinxError> {
     let segments = {
-        let mut decoder = word_decoder(slot)?.lock().unwrap_or_else(|p| p.into_inner());
+        let mut decoder = with_voice(word_decoder(worker.slot)?, worker.voice.map(|v| &v.word_rate))?;
         decoder.decode(&to_i16(samples))?
     };
     Ok(segments
@@ -800,9 +802,9 @@ pub fn recognize_words_in(samples: &[f32], slot: usize) -> Result<Vec<String>, S
 }
 
 /// Phone recognition with the allphone search and the phonetic language model, on the
-/// decoder of a worker `slot` (below [`DECODER_SLOTS`]), loaded once per process and slot.
-pub fn recognize_phones_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
-    let decoder = loaded_once(&PHONE_DECODERS[slot.min(DECODER_SLOTS - 1)], || {
+/// decoder of a `worker`, loaded once per process and slot.
+pub fn recognize_phones_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, SphinxError> {
+    let decoder = loaded_once(&PHONE_DECODERS[worker.slot.min(DECODER_SLOTS - 1)], || {
         let lm = format!("{MODEL_DIR}/en-us-phone.lm.bin");
         Decoder::new(&[
             ("-allphone", &lm),
@@ -815,8 +817,128 @@ pub fn recognize_phones_in(samples: &[f32], slot: usize) -> Result<Vec<TimedPhon
         ])
         .map_err(|e| e.to_string())
     })?;
-    let segments = decoder.lock().unwrap_or_else(|p| p.into_inner()).decode(&to_i16(samples))?;
+    let segments = with_voice(decoder, worker.voice.map(|v| &v.word_rate))?.decode(&to_i16(samples))?;
     Ok(segments_to_track(&segments, samples.len() as f64 / 16_000.0))
+}
+
+/// Which decoders a piece of work uses: those of a worker slot (below [`DECODER_SLOTS`]; each
+/// worker thread of a lip-sync job has its own), and the voice they are adapted to, if any.
+#[derive(Clone, Copy, Debug)]
+pub struct Worker<'a> {
+    /// The decoder slot.
+    pub slot: usize,
+    /// The voice adaptation; None for the acoustic model as it is.
+    pub voice: Option<&'a Voice>,
+}
+
+impl Worker<'static> {
+    /// The decoders of `slot`, not adapted.
+    pub fn plain(slot: usize) -> Worker<'static> {
+        Worker { slot, voice: None }
+    }
+}
+
+/// The acoustic model's Gaussians, read once per process.
+fn model_gaussians() -> Result<&'static Gaussians, SphinxError> {
+    static MODEL: OnceLock<Result<Gaussians, String>> = OnceLock::new();
+    MODEL
+        .get_or_init(|| Gaussians::read(&Path::new(MODEL_DIR).join("en-us")).map_err(|e| e.to_string()))
+        .as_ref()
+        .map_err(|e| SphinxError::NotInstalled(e.clone()))
+}
+
+/// A voice's adaptation of the acoustic model: one MLLR transform for each frame rate our
+/// decoders run at (the differences between frames, part of every feature frame, depend on it).
+#[derive(Clone, Debug)]
+pub struct Voice {
+    /// For the recognisers (100 frames a second), as PocketSphinx reads it.
+    word_rate: String,
+    /// For the aligners (200 frames a second).
+    align_rate: String,
+}
+
+/// What a [`Voice`] is estimated from: its audio's features, as each frame rate's front end
+/// computes them.
+#[derive(Clone, Debug, Default)]
+pub struct VoiceFeatures {
+    /// At the recognisers' 100 frames a second, frames one after another.
+    word_rate: Vec<f32>,
+    /// At the aligners' 200 frames a second, every other frame.
+    align_rate: Vec<f32>,
+}
+
+impl VoiceFeatures {
+    /// Adds the features of more audio of the same voice.
+    pub fn extend(&mut self, other: &VoiceFeatures) {
+        self.word_rate.extend_from_slice(&other.word_rate);
+        self.align_rate.extend_from_slice(&other.align_rate);
+    }
+
+    /// The voice, adapted from these features; None when they hold less than
+    /// [`MIN_ADAPTATION_SECS`] of audio, or the model's Gaussians cannot be read.
+    pub fn voice(&self) -> Option<Voice> {
+        if self.word_rate.is_empty() {
+            return None;
+        }
+        let model = model_gaussians().ok()?;
+        let secs = self.word_rate.len() as f64 / model.frame_dims() as f64 * 0.01;
+        if secs < MIN_ADAPTATION_SECS {
+            return None;
+        }
+        // The two rates' estimates on two cores.
+        let (word_rate, align_rate) = std::thread::scope(|scope| {
+            let align =
+                scope.spawn(|| estimate_mllr(model, &self.align_rate, ADAPTATION_ROUNDS, ADAPTATION_PRIOR_FRAMES));
+            let word = estimate_mllr(model, &self.word_rate, ADAPTATION_ROUNDS, ADAPTATION_PRIOR_FRAMES);
+            (word, align.join())
+        });
+        Some(Voice { word_rate: word_rate.to_sphinx_text(), align_rate: align_rate.ok()?.to_sphinx_text() })
+    }
+}
+
+/// The least audio a voice is adapted from: below it the transform would fit noise.
+pub const MIN_ADAPTATION_SECS: f64 = 0.5;
+
+/// How strongly a transform is pulled towards no change, in frames. Pooled viseme accuracy
+/// without a transcript on the held-out set (one sentence a file; unadapted 0.691), one round:
+/// 30 frames 0.747, 100 0.744, 300 0.743.
+const ADAPTATION_PRIOR_FRAMES: f64 = 100.0;
+
+/// Rounds of expectation-maximisation per estimate. Held-out, as above: one round 0.744, two
+/// 0.752. (With a first recognition pass's phones instead, each frame shared among its
+/// phone's Gaussians only: 0.739, at the cost of recognising twice.)
+const ADAPTATION_ROUNDS: usize = 2;
+
+/// The features of 16 kHz mono `samples` that a [`Voice`] is estimated from, computed by the
+/// front ends of `worker`'s decoders.
+pub fn voice_features(samples: &[f32], worker: Worker) -> Result<VoiceFeatures, SphinxError> {
+    let model = model_gaussians()?;
+    let pcm = to_i16(samples);
+    let dims = model.frame_dims();
+    let word_rate = word_decoder(worker.slot)?.lock().unwrap_or_else(|p| p.into_inner()).features(&pcm, dims)?;
+    let every_frame =
+        align_decoder(false, worker.slot)?.lock().unwrap_or_else(|p| p.into_inner()).features(&pcm, dims)?;
+    // Every other frame: as many as at the recognisers' rate, for half the work.
+    let align_rate = every_frame.chunks_exact(dims).step_by(2).flatten().copied().collect();
+    Ok(VoiceFeatures { word_rate, align_rate })
+}
+
+/// Locks `decoder` and adapts it to `transform` (a voice's, in PocketSphinx's text form), or
+/// back to the acoustic model as it is when None.
+fn with_voice<'d>(
+    decoder: &'d Mutex<Decoder>,
+    transform: Option<&String>,
+) -> Result<std::sync::MutexGuard<'d, Decoder>, SphinxError> {
+    let mut guard = decoder.lock().unwrap_or_else(|p| p.into_inner());
+    match transform {
+        Some(text) => guard.set_transform(text, &cache_dir())?,
+        None if guard.transform().is_some() => {
+            let identity = Mllr::identity(&model_gaussians()?.stream_dims).to_sphinx_text();
+            guard.set_transform(&identity, &cache_dir())?;
+        }
+        None => {}
+    }
+    Ok(guard)
 }
 
 #[cfg(test)]
@@ -909,7 +1031,7 @@ mod tests {
         let recognised = recognize(&samples).unwrap();
         let r = crate::speech::eval::score(&truth, &recognised);
         assert!(r.accuracy() > 0.6, "recognised accuracy {}", r.accuracy());
-        let phones = recognize_phones_in(&samples, 0).unwrap();
+        let phones = recognize_phones_in(&samples, Worker::plain(0)).unwrap();
         assert!(crate::speech::eval::score(&truth, &phones).accuracy() > 0.5);
         // The track covers the whole file, contiguously.
         assert_eq!(aligned.first().map(|p| p.start_secs), Some(0.0));
@@ -931,7 +1053,7 @@ mod tests {
         let samples: Vec<f32> = a.0.iter().chain(&b.0).copied().collect();
         let words = transcript_words_and_pauses(&format!("{} {} {}", a.1, b.1, c.1));
         let (first, second) = (transcript_words(&a.1).len(), transcript_words(&b.1).len());
-        let (track, used) = align_window_in(&samples, &words, first, 0).unwrap();
+        let (track, used) = align_window_in(&samples, &words, first, Worker::plain(0)).unwrap();
         assert_eq!(used, first + second, "{track:?}");
         assert!((track.last().unwrap().end_secs - samples.len() as f64 / 16_000.0).abs() < 1e-6);
     }

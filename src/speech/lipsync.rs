@@ -5,7 +5,8 @@
 //! taking the next words of the transcript, as many as its audio holds (`align_windows`).
 
 use super::align::{
-    DECODER_SLOTS, align_as_much_in, align_window_in, recognize_in, recognize_phones_in, transcript_words_and_pauses,
+    DECODER_SLOTS, VoiceFeatures, Worker, align_as_much_in, align_window_in, recognize_in, recognize_phones_in,
+    transcript_words_and_pauses, voice_features,
 };
 use super::chunks::{is_silent, loud_frames_before, sound_frames_before, split_at_pauses};
 use super::phoneme_files::TimedPhone;
@@ -177,21 +178,60 @@ fn push_merging_silence(track: &mut Vec<TimedPhone>, p: TimedPhone) {
     }
 }
 
-/// Lip-syncs 16 kHz mono samples, with or without a transcript. Without one, the pieces of a
-/// long file run on as many cores as there are decoder slots; with one, they are aligned in
-/// order on one core. Progress counts audio seconds done.
+/// How a lip-sync runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LipsyncOptions {
+    /// Without a transcript: adapt the acoustic model to the voice (an MLLR transform
+    /// estimated from the first [`ADAPTATION_SECS`] of audio, [`super::adapt`]) before
+    /// recognising. On the held-out sentences 0.691 -> 0.751 viseme accuracy, for about a
+    /// fifth more time.
+    pub adapt_to_voice: bool,
+}
+
+impl Default for LipsyncOptions {
+    fn default() -> Self {
+        LipsyncOptions { adapt_to_voice: true }
+    }
+}
+
+/// How much of the audio's start a voice is adapted from: far more than the transform needs
+/// (a sentence of 2-3 s already gives most of the gain), little work next to recognising it.
+pub const ADAPTATION_SECS: f64 = 60.0;
+
+/// Lip-syncs 16 kHz mono samples, with or without a transcript, with the default options.
 pub fn lipsync(
     samples: &[f32],
     transcript: Option<&str>,
     progress: &mut dyn FnMut(Progress),
     cancel: &AtomicBool,
 ) -> Result<Lipsync, LipsyncError> {
+    lipsync_with(samples, transcript, LipsyncOptions::default(), progress, cancel)
+}
+
+/// Lip-syncs 16 kHz mono samples, with or without a transcript. Without one, the voice is
+/// measured on the first pieces, then the pieces of a long file are recognised on as many
+/// cores as there are decoder slots; with one, they are aligned in order on one core. Progress
+/// counts audio seconds done.
+pub fn lipsync_with(
+    samples: &[f32],
+    transcript: Option<&str>,
+    options: LipsyncOptions,
+    progress: &mut dyn FnMut(Progress),
+    cancel: &AtomicBool,
+) -> Result<Lipsync, LipsyncError> {
     let total_secs = samples.len() as f64 / 16_000.0;
     let pieces = split_at_pauses(samples, PIECE_SECS);
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(pieces.len());
+    let piece_secs = |k: usize| pieces[k].len() as f64 / 16_000.0;
+    // The pieces the voice is measured on.
+    let first_pieces = if transcript.is_none() && options.adapt_to_voice {
+        pieces.iter().take_while(|p| p.start as f64 / 16_000.0 < ADAPTATION_SECS).count()
+    } else {
+        0
+    };
     let mut done_secs = 0.0;
     let mut report = |k: usize| {
-        done_secs += pieces[k].len() as f64 / 16_000.0;
+        done_secs += piece_secs(k);
         progress(Progress { done_secs: done_secs.min(total_secs), total_secs });
     };
     if let Some(t) = transcript {
@@ -202,7 +242,7 @@ pub fn lipsync(
             if cancel.load(Ordering::Relaxed) {
                 return Err(LipsyncError::Cancelled);
             }
-            let (phones, placed) = align_as_much_in(samples, &words, 0)?;
+            let (phones, placed) = align_as_much_in(samples, &words, Worker::plain(0))?;
             report(0);
             (vec![phones], placed)
         };
@@ -211,9 +251,23 @@ pub fn lipsync(
         let unscripted_sound = unscripted_sound(&phones, samples);
         return Ok(Lipsync { phones, words_left_out, unscripted_sound });
     }
-    let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
+    let recognise = |k: usize, worker: Worker| {
         let audio = &samples[pieces[k].clone()];
-        Ok(fill_unrecognised_speech(recognize_in(audio, slot)?, audio, slot))
+        Ok(fill_unrecognised_speech(recognize_in(audio, worker)?, audio, worker))
+    };
+    let mut features = VoiceFeatures::default();
+    // A voice whose features cannot be computed is recognised as it is; silent pieces (whose
+    // features are degenerate) say nothing about it.
+    let measured = run_pieces(first_pieces, workers, cancel, &mut |_| {}, |k, slot| {
+        let audio = &samples[pieces[k].clone()];
+        Ok(if is_silent(audio) { None } else { voice_features(audio, Worker::plain(slot)).ok() })
+    })?;
+    for piece in measured.into_iter().flatten() {
+        features.extend(&piece);
+    }
+    let voice = features.voice();
+    let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
+        recognise(k, Worker { slot, voice: voice.as_ref() })
     })?;
     Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out: Vec::new(), unscripted_sound: Vec::new() })
 }
@@ -222,7 +276,7 @@ pub fn lipsync(
 /// over loud audio, or holds one phone too long ([`unscripted_sound`]), the phone recogniser
 /// labels that stretch instead. espeak-ng's m7 voice saying "The set of china hit the floor
 /// with a crash." came out as the one word "we're" and 1.5 s of silence over the speech.
-fn fill_unrecognised_speech(track: Vec<TimedPhone>, samples: &[f32], slot: usize) -> Vec<TimedPhone> {
+fn fill_unrecognised_speech(track: Vec<TimedPhone>, samples: &[f32], worker: Worker) -> Vec<TimedPhone> {
     let stretches = unscripted_sound(&track, samples);
     if stretches.is_empty() {
         return track;
@@ -235,7 +289,7 @@ fn fill_unrecognised_speech(track: Vec<TimedPhone>, samples: &[f32], slot: usize
         }
         let (a, b) = ((p.start_secs * 16_000.0) as usize, ((p.end_secs * 16_000.0) as usize).min(samples.len()));
         // A stretch the phone recogniser cannot decode keeps what the word recogniser gave.
-        let Ok(phones) = recognize_phones_in(&samples[a..b], slot) else {
+        let Ok(phones) = recognize_phones_in(&samples[a..b], worker) else {
             push_merging_silence(&mut out, p);
             continue;
         };
@@ -298,7 +352,7 @@ fn align_windows(
         let audio = &samples[piece.clone()];
         if is_silent(audio) {
             // A silent stretch takes none of the words (recognition gives it silence).
-            out.push(recognize_in(audio, 0)?);
+            out.push(recognize_in(audio, Worker::plain(0))?);
             report(k);
             continue;
         }
@@ -313,12 +367,12 @@ fn align_windows(
             ((expected * 0.5) as usize, ((expected * 1.5).ceil() as usize + 4).min(left.len()))
         };
         let phones = if window == 0 {
-            recognize_in(audio, 0)?
+            recognize_in(audio, Worker::plain(0))?
         } else {
             let aligned = if last {
-                align_as_much_in(audio, left, 0)
+                align_as_much_in(audio, left, Worker::plain(0))
             } else {
-                align_window_in(audio, &left[..window], required.min(window), 0)
+                align_window_in(audio, &left[..window], required.min(window), Worker::plain(0))
             };
             match aligned {
                 Ok((phones, used)) => {
@@ -327,7 +381,7 @@ fn align_windows(
                 }
                 Err(_) => {
                     next += expected.round() as usize;
-                    recognize_in(audio, 0)?
+                    recognize_in(audio, Worker::plain(0))?
                 }
             }
         };
@@ -355,7 +409,11 @@ pub struct LipsyncJob {
 
 impl LipsyncJob {
     /// Starts lip-syncing `samples` (16 kHz mono).
-    pub fn spawn(samples: Vec<f32>, transcript: Option<String>) -> std::io::Result<LipsyncJob> {
+    pub fn spawn(
+        samples: Vec<f32>,
+        transcript: Option<String>,
+        options: LipsyncOptions,
+    ) -> std::io::Result<LipsyncJob> {
         let (tx, events): (SyncSender<JobEvent>, _) = sync_channel(64);
         let cancel = Arc::new(AtomicBool::new(false));
         let flag = cancel.clone();
@@ -364,7 +422,7 @@ impl LipsyncJob {
                 // Progress may be dropped when the receiver lags; the result never is.
                 let _ = tx.try_send(JobEvent::Progress(p));
             };
-            let result = lipsync(&samples, transcript.as_deref(), &mut report, &flag);
+            let result = lipsync_with(&samples, transcript.as_deref(), options, &mut report, &flag);
             let _ = tx.send(JobEvent::Done(result));
         })?;
         Ok(LipsyncJob { events, cancel })
@@ -431,6 +489,30 @@ mod tests {
     }
 
     #[test]
+    fn adapting_to_an_unusual_voice_recognises_it_better_and_leaves_the_decoders_as_they_were() {
+        let Some(festival) = festival_dev_set() else { return };
+        let dir = festival.with_file_name("espeak");
+        let samples = crate::speech::audio::read_for_analysis(&dir.join("s03.wav")).unwrap();
+        let truth_text = std::fs::read_to_string(dir.join("s03.arpa.tsv")).unwrap();
+        let truth =
+            crate::speech::import_phonemes(&truth_text, crate::speech::PhonemeFormat::Tsv, 100.0, None).unwrap();
+        let never = AtomicBool::new(false);
+        let plain = LipsyncOptions { adapt_to_voice: false };
+        let accuracy = |options: LipsyncOptions| {
+            let track = lipsync_with(&samples, None, options, &mut |_| {}, &never).unwrap().phones;
+            crate::speech::eval::score(&truth, &track).accuracy()
+        };
+        let before = accuracy(plain);
+        let adapted = accuracy(LipsyncOptions::default());
+        // espeak's formant voice is far from the model's speakers: 0.53 as it is, 0.76 adapted.
+        assert!(adapted > before + 0.15, "adapted {adapted:.3}, as it is {before:.3}");
+        // The decoders are shared: after an adapted job, a plain one scores as before (a
+        // decoder's history moves boundaries by a few ms at most).
+        let after = accuracy(plain);
+        assert!((after - before).abs() < 0.01, "as it is: {before:.3} before, {after:.3} after");
+    }
+
+    #[test]
     fn speech_the_word_recogniser_left_silent_gets_phones_from_the_phone_recogniser() {
         let Some(dir) = festival_dev_set() else { return };
         let samples = crate::speech::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
@@ -442,7 +524,7 @@ mod tests {
             TimedPhone::new(0.4, 0.45, "AH"),
             TimedPhone::new(0.45, secs, "SIL"),
         ];
-        let filled = fill_unrecognised_speech(track.clone(), &samples, 0);
+        let filled = fill_unrecognised_speech(track.clone(), &samples, Worker::plain(0));
         assert_eq!(&filled[..3], &track[..3]);
         let spoken = filled.iter().skip(3).filter(|p| p.phone != "SIL").count();
         assert!(spoken > 15, "{filled:?}");
@@ -450,7 +532,7 @@ mod tests {
         assert_eq!(filled.last().map(|p| p.end_secs), Some(secs));
         // A track that explains the speech is left as it is.
         let recognised = lipsync(&samples, None, &mut |_| {}, &AtomicBool::new(false)).unwrap().phones;
-        assert_eq!(fill_unrecognised_speech(recognised.clone(), &samples, 0), recognised);
+        assert_eq!(fill_unrecognised_speech(recognised.clone(), &samples, Worker::plain(0)), recognised);
     }
 
     #[test]
@@ -541,7 +623,7 @@ mod tests {
                 );
             }
         }
-        let job = LipsyncJob::spawn(samples.clone(), Some(text)).unwrap();
+        let job = LipsyncJob::spawn(samples.clone(), Some(text), LipsyncOptions::default()).unwrap();
         let mut updates = 0;
         let track = loop {
             match job.events.recv().unwrap() {

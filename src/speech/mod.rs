@@ -2,6 +2,7 @@
 //! Pure: text in, timed phones out (no audio device, no UI). Audio decoding, recognition and
 //! forced alignment will live here too.
 
+pub mod adapt;
 pub mod align;
 pub mod audio;
 pub mod chunks;

@@ -69,6 +69,17 @@ struct Api {
     ngram_model_get_counts: unsafe extern "C" fn(*mut c_void) -> *const u32,
     ngram_word: unsafe extern "C" fn(*mut c_void, i32) -> *const c_char,
     ngram_model_free: unsafe extern "C" fn(*mut c_void) -> c_int,
+    ps_get_fe: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
+    ps_get_feat: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
+    fe_start_utt: unsafe extern "C" fn(*mut c_void) -> c_int,
+    fe_process_utt: unsafe extern "C" fn(*mut c_void, *const i16, usize, *mut *mut *mut f32, *mut i32) -> c_int,
+    ckd_free_2d: unsafe extern "C" fn(*mut c_void),
+    feat_array_alloc: unsafe extern "C" fn(*mut c_void, i32) -> *mut *mut *mut f32,
+    feat_array_free: unsafe extern "C" fn(*mut *mut *mut f32),
+    feat_s2mfc2feat_live:
+        unsafe extern "C" fn(*mut c_void, *mut *mut f32, *mut i32, i32, i32, *mut *mut *mut f32) -> i32,
+    ps_mllr_read: unsafe extern "C" fn(*const c_char) -> *mut c_void,
+    ps_update_mllr: unsafe extern "C" fn(*mut c_void, *mut c_void) -> *mut c_void,
 }
 
 fn api() -> Result<&'static Api, SphinxError> {
@@ -108,6 +119,16 @@ fn api() -> Result<&'static Api, SphinxError> {
                 ngram_model_get_counts: sym!(sphinxbase, "ngram_model_get_counts"),
                 ngram_word: sym!(sphinxbase, "ngram_word"),
                 ngram_model_free: sym!(sphinxbase, "ngram_model_free"),
+                ps_get_fe: sym!(pocketsphinx, "ps_get_fe"),
+                ps_get_feat: sym!(pocketsphinx, "ps_get_feat"),
+                fe_start_utt: sym!(sphinxbase, "fe_start_utt"),
+                fe_process_utt: sym!(sphinxbase, "fe_process_utt"),
+                ckd_free_2d: sym!(sphinxbase, "ckd_free_2d"),
+                feat_array_alloc: sym!(sphinxbase, "feat_array_alloc"),
+                feat_array_free: sym!(sphinxbase, "feat_array_free"),
+                feat_s2mfc2feat_live: sym!(sphinxbase, "feat_s2mfc2feat_live"),
+                ps_mllr_read: sym!(pocketsphinx, "ps_mllr_read"),
+                ps_update_mllr: sym!(pocketsphinx, "ps_update_mllr"),
                 _sphinxbase: sphinxbase,
                 _pocketsphinx: pocketsphinx,
             };
@@ -160,6 +181,8 @@ pub struct Decoder {
     api: &'static Api,
     config: *mut c_void,
     ps: *mut c_void,
+    /// The MLLR transform in use (its text), None while the model's own means are.
+    transform: Option<String>,
 }
 
 // SAFETY: a decoder is used by one thread at a time (methods take &mut self); PocketSphinx keeps
@@ -201,7 +224,7 @@ impl Decoder {
             unsafe { (api.cmd_ln_free_r)(config) };
             return Err(SphinxError::Config("ps_init failed (missing model files?)".into()));
         }
-        Ok(Decoder { api, config, ps })
+        Ok(Decoder { api, config, ps, transform: None })
     }
 
     /// Adds a JSGF grammar search under `name` and makes it active.
@@ -249,6 +272,96 @@ impl Decoder {
             }
         }
         Ok(out)
+    }
+}
+
+impl Decoder {
+    /// The features the acoustic model scores, computed by the decoder's own front end from 16 kHz
+    /// mono `samples` as one utterance: `dims` values a frame (cepstra after the utterance's mean
+    /// is removed, then their first and second differences), frames one after the other.
+    pub fn features(&mut self, samples: &[i16], dims: usize) -> Result<Vec<f32>, SphinxError> {
+        let failed = |what: &str| SphinxError::Decode(format!("computing the features failed: {what}"));
+        // SAFETY: self.ps is a live decoder, so its front end and feature computer are valid;
+        // fe_process_utt allocates the cepstra (freed once with ckd_free_2d), feat_array_alloc
+        // the features (freed once with feat_array_free); both hold their frames contiguously
+        // (one block behind the row pointers), `dims` values a frame for the features, which
+        // the caller takes from the model's own dimensions.
+        unsafe {
+            let fe = (self.api.ps_get_fe)(self.ps);
+            let fcb = (self.api.ps_get_feat)(self.ps);
+            if fe.is_null() || fcb.is_null() {
+                return Err(failed("no front end"));
+            }
+            if (self.api.fe_start_utt)(fe) < 0 {
+                return Err(failed("cannot start"));
+            }
+            let mut cep: *mut *mut f32 = std::ptr::null_mut();
+            let mut n_frames: i32 = 0;
+            if (self.api.fe_process_utt)(fe, samples.as_ptr(), samples.len(), &mut cep, &mut n_frames) < 0 {
+                if !cep.is_null() {
+                    (self.api.ckd_free_2d)(cep.cast());
+                }
+                return Err(failed("front end"));
+            }
+            if cep.is_null() || n_frames <= 0 {
+                if !cep.is_null() {
+                    (self.api.ckd_free_2d)(cep.cast());
+                }
+                return Ok(Vec::new());
+            }
+            let feat = (self.api.feat_array_alloc)(fcb, n_frames);
+            if feat.is_null() {
+                (self.api.ckd_free_2d)(cep.cast());
+                return Err(failed("no memory"));
+            }
+            let mut n_in = n_frames;
+            let n_out = (self.api.feat_s2mfc2feat_live)(fcb, cep, &mut n_in, 1, 1, feat);
+            let out = if n_out > 0 {
+                std::slice::from_raw_parts(*(*feat), n_out as usize * dims).to_vec()
+            } else {
+                Vec::new()
+            };
+            (self.api.feat_array_free)(feat);
+            (self.api.ckd_free_2d)(cep.cast());
+            Ok(out)
+        }
+    }
+
+    /// The MLLR transform in use, as [`Decoder::set_transform`] got it; None while the model's
+    /// own means are in use.
+    pub fn transform(&self) -> Option<&str> {
+        self.transform.as_deref()
+    }
+
+    /// Adapts the acoustic model's means with an MLLR transform in PocketSphinx's text form,
+    /// replacing the one set before (the decoder reloads the model's means from its files and
+    /// transforms them); nothing is done when it is the one in use. PocketSphinx reads a
+    /// transform only from a file: it is written to `scratch_dir` for the moment of reading.
+    pub fn set_transform(&mut self, text: &str, scratch_dir: &std::path::Path) -> Result<(), SphinxError> {
+        if self.transform.as_deref() == Some(text) {
+            return Ok(());
+        }
+        let failed = |e: std::io::Error| SphinxError::Config(format!("cannot write the MLLR transform: {e}"));
+        std::fs::create_dir_all(scratch_dir).map_err(failed)?;
+        let path = scratch_dir.join(format!("mllr-{}-{:p}.txt", std::process::id(), self.ps));
+        std::fs::write(&path, text).map_err(failed)?;
+        let path_c = CString::new(path.to_string_lossy().as_bytes()).map_err(|e| SphinxError::Config(e.to_string()));
+        // SAFETY: self.ps is a live decoder; ps_update_mllr takes ownership of the transform
+        // (it frees the one before), so it is not freed here.
+        let set = path_c.and_then(|path_c| unsafe {
+            let mllr = (self.api.ps_mllr_read)(path_c.as_ptr());
+            if mllr.is_null() {
+                return Err(SphinxError::Config("the MLLR transform could not be read".into()));
+            }
+            if (self.api.ps_update_mllr)(self.ps, mllr).is_null() {
+                return Err(SphinxError::Config("the MLLR transform was refused".into()));
+            }
+            Ok(())
+        });
+        let _ = std::fs::remove_file(&path);
+        set?;
+        self.transform = Some(text.to_string());
+        Ok(())
     }
 }
 

@@ -1,0 +1,549 @@
+//! Speaker adaptation of the acoustic model: a global MLLR transform of its Gaussian means,
+//! estimated from the audio alone, before anything is recognised. Every frame is shared among
+//! all the model's Gaussians by likelihood (no transcript, no first pass), and the transform
+//! that best maps the means to the frames, pulled towards no change, moves the whole model
+//! towards this voice. Owns reading the model's Gaussians (Sphinx-3 binary files), the
+//! statistics and the transform's estimate; the decoder applies it
+//! ([`super::sphinx::Decoder::set_transform`]).
+
+use std::path::Path;
+use thiserror::Error;
+
+/// Errors reading the acoustic model.
+#[derive(Debug, Error)]
+pub enum AdaptError {
+    /// A model file could not be read.
+    #[error("cannot read the acoustic model file {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A model file is not in the expected format.
+    #[error("the acoustic model file {path} is not in the expected format: {what}")]
+    Format {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+/// The Gaussians of an acoustic model (every codebook's), stream by stream.
+pub struct Gaussians {
+    /// Dimensions of each feature stream.
+    pub stream_dims: Vec<usize>,
+    /// Per stream: the Gaussians' means, dimension by dimension (`[dim][gaussian]`, so that a
+    /// frame is scored against all of them in one pass per dimension).
+    means: Vec<Vec<f32>>,
+    /// Per stream: their inverse variances (floored as the decoder floors them), as the means.
+    inv_vars: Vec<Vec<f32>>,
+    /// Per stream: each Gaussian's log normaliser, -1/2 the sum of its log variances.
+    log_norms: Vec<Vec<f32>>,
+    /// The means and inverse variances in double precision, for the estimate's sums.
+    means64: Vec<Vec<f64>>,
+    inv_vars64: Vec<Vec<f64>>,
+}
+
+/// The smallest variance used (PocketSphinx's default `-varfloor`).
+const VARIANCE_FLOOR: f32 = 1e-4;
+
+impl Gaussians {
+    /// The Gaussians of the model in `dir` (its `means` and `variances`).
+    pub fn read(dir: &Path) -> Result<Gaussians, AdaptError> {
+        let (n_cb, stream_dims, n_density, means) = read_gaussian_file(&dir.join("means"))?;
+        let (v_cb, v_dims, v_density, vars) = read_gaussian_file(&dir.join("variances"))?;
+        if (v_cb, &v_dims, v_density) != (n_cb, &stream_dims, n_density) {
+            return Err(format_error(&dir.join("variances"), "its dimensions differ from the means'"));
+        }
+        Ok(Gaussians::from_parameters(n_cb, &stream_dims, n_density, &means, &vars))
+    }
+
+    /// Gaussians from values laid out as in the model files: `[codebook][stream][density][dim]`.
+    pub fn from_parameters(
+        n_codebooks: usize,
+        stream_dims: &[usize],
+        n_density: usize,
+        means: &[f32],
+        vars: &[f32],
+    ) -> Gaussians {
+        let frame_dims: usize = stream_dims.iter().sum();
+        let n = n_codebooks * n_density;
+        let mut g = Gaussians {
+            stream_dims: stream_dims.to_vec(),
+            means: stream_dims.iter().map(|&d| vec![0.0; d * n]).collect(),
+            inv_vars: stream_dims.iter().map(|&d| vec![0.0; d * n]).collect(),
+            log_norms: vec![vec![0.0; n]; stream_dims.len()],
+            means64: Vec::new(),
+            inv_vars64: Vec::new(),
+        };
+        for cb in 0..n_codebooks {
+            let mut at = cb * n_density * frame_dims;
+            for (k, &d) in stream_dims.iter().enumerate() {
+                for m in 0..n_density {
+                    let gauss = cb * n_density + m;
+                    let mut log_norm = 0.0;
+                    for i in 0..d {
+                        let var = vars[at + i].max(VARIANCE_FLOOR);
+                        g.means[k][i * n + gauss] = means[at + i];
+                        g.inv_vars[k][i * n + gauss] = 1.0 / var;
+                        log_norm -= 0.5 * var.ln();
+                    }
+                    g.log_norms[k][gauss] = log_norm;
+                    at += d;
+                }
+            }
+        }
+        let widen = |v: &Vec<Vec<f32>>| v.iter().map(|s| s.iter().map(|x| f64::from(*x)).collect()).collect();
+        g.means64 = widen(&g.means);
+        g.inv_vars64 = widen(&g.inv_vars);
+        g
+    }
+
+    /// These Gaussians with their means moved by `mllr`.
+    pub fn transformed(&self, mllr: &Mllr) -> Gaussians {
+        let n = self.count();
+        let mut means = self.means.clone();
+        for (k, &d) in self.stream_dims.iter().enumerate() {
+            for g in 0..n {
+                for i in 0..d {
+                    let moved: f64 =
+                        mllr.b[k][i] + (0..d).map(|j| mllr.a[k][i][j] * self.means64[k][j * n + g]).sum::<f64>();
+                    means[k][i * n + g] = moved as f32;
+                }
+            }
+        }
+        Gaussians {
+            stream_dims: self.stream_dims.clone(),
+            means,
+            inv_vars: self.inv_vars.clone(),
+            log_norms: self.log_norms.clone(),
+            means64: self.means64.clone(),
+            inv_vars64: self.inv_vars64.clone(),
+        }
+    }
+
+    /// Values a feature frame has (all streams).
+    pub fn frame_dims(&self) -> usize {
+        self.stream_dims.iter().sum()
+    }
+
+    /// Gaussians per stream.
+    fn count(&self) -> usize {
+        self.log_norms.first().map_or(0, Vec::len)
+    }
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, AdaptError> {
+    std::fs::read(path).map_err(|source| AdaptError::Io { path: path.display().to_string(), source })
+}
+
+fn format_error(path: &Path, what: &str) -> AdaptError {
+    AdaptError::Format { path: path.display().to_string(), what: what.to_string() }
+}
+
+/// Little-endian i32 at `at`.
+fn int_at(bytes: &[u8], at: usize) -> Option<i32> {
+    Some(i32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+}
+
+/// A Sphinx-3 Gaussian parameter file (`means`, `variances`): its dimensions (codebooks,
+/// streams, densities, stream lengths) and values.
+fn read_gaussian_file(path: &Path) -> Result<(usize, Vec<usize>, usize, Vec<f32>), AdaptError> {
+    let bytes = read(path)?;
+    let bad = |what: &str| format_error(path, what);
+    let marker = b"endhdr\n";
+    let at = bytes.windows(marker.len()).position(|w| w == marker).ok_or_else(|| bad("no header end"))? + marker.len();
+    if int_at(&bytes, at) != Some(0x1122_3344) {
+        return Err(bad("not little-endian or no byte-order mark"));
+    }
+    let n_cb = int_at(&bytes, at + 4).ok_or_else(|| bad("truncated"))?;
+    let n_stream = int_at(&bytes, at + 8).ok_or_else(|| bad("truncated"))?;
+    let n_density = int_at(&bytes, at + 12).ok_or_else(|| bad("truncated"))?;
+    if !(1..=10_000).contains(&n_cb) || !(1..=8).contains(&n_stream) || !(1..=100_000).contains(&n_density) {
+        return Err(bad("implausible dimensions"));
+    }
+    let mut dims = Vec::new();
+    for k in 0..n_stream as usize {
+        let d = int_at(&bytes, at + 16 + 4 * k).ok_or_else(|| bad("truncated"))?;
+        if !(1..=1000).contains(&d) {
+            return Err(bad("implausible stream length"));
+        }
+        dims.push(d as usize);
+    }
+    let data_at = at + 16 + 4 * n_stream as usize;
+    let total = int_at(&bytes, data_at).ok_or_else(|| bad("truncated"))? as usize;
+    let expected = n_cb as usize * n_density as usize * dims.iter().sum::<usize>();
+    if total != expected {
+        return Err(bad("value count does not match the dimensions"));
+    }
+    let values = bytes
+        .get(data_at + 4..data_at + 4 + 4 * total)
+        .ok_or_else(|| bad("truncated"))?
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    Ok((n_cb as usize, dims, n_density as usize, values))
+}
+
+/// A transform of every mean, stream by stream: `mean' = A mean + b`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mllr {
+    /// Per stream: A, row by row.
+    pub a: Vec<Vec<Vec<f64>>>,
+    /// Per stream: b.
+    pub b: Vec<Vec<f64>>,
+}
+
+impl Mllr {
+    /// The transform that changes nothing.
+    pub fn identity(stream_dims: &[usize]) -> Mllr {
+        Mllr {
+            a: stream_dims
+                .iter()
+                .map(|&d| (0..d).map(|i| (0..d).map(|j| f64::from(i == j)).collect()).collect())
+                .collect(),
+            b: stream_dims.iter().map(|&d| vec![0.0; d]).collect(),
+        }
+    }
+
+    /// PocketSphinx's text form: one class, the streams, each with its A, b and variance
+    /// scales (all 1).
+    pub fn to_sphinx_text(&self) -> String {
+        let mut s = format!("1\n{}\n", self.a.len());
+        for (a, b) in self.a.iter().zip(&self.b) {
+            s.push_str(&format!("{}\n", b.len()));
+            for row in a {
+                let row: Vec<String> = row.iter().map(|x| format!("{x:.6}")).collect();
+                s.push_str(&row.join(" "));
+                s.push('\n');
+            }
+            let b: Vec<String> = b.iter().map(|x| format!("{x:.6}")).collect();
+            s.push_str(&b.join(" "));
+            s.push('\n');
+            s.push_str(&vec!["1.0"; a.len()].join(" "));
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// Estimates the transform that adapts `model` to `features` (`model.frame_dims()` values a
+/// frame) by `rounds` rounds of expectation-maximisation: the first shares the frames among
+/// the model's Gaussians as they are, each later one among the Gaussians moved by the
+/// estimate before. `prior_frames` as in [`MllrStats::estimate`].
+pub fn estimate_mllr(model: &Gaussians, features: &[f32], rounds: usize, prior_frames: f64) -> Mllr {
+    let mut mllr = Mllr::identity(&model.stream_dims);
+    for round in 0..rounds {
+        let mut stats = MllrStats::new(model);
+        if round == 0 {
+            stats.add(model, features);
+        } else {
+            stats.add(&model.transformed(&mllr), features);
+        }
+        mllr = stats.estimate(model, prior_frames);
+    }
+    mllr
+}
+
+/// The dot product of `a` and `b`, summed in four lanes (which the compiler vectorises).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            lanes[l] += x[l] * y[l];
+        }
+    }
+    lanes.iter().sum::<f64>() + tail
+}
+
+/// Solves `g x = rhs` for a small symmetric positive definite `g` (row-major, n by n) by
+/// Cholesky; None when `g` is not positive definite.
+fn solve_spd(g: &[f64], rhs: &[f64]) -> Option<Vec<f64>> {
+    let n = rhs.len();
+    let mut l = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let sum: f64 = g[i * n + j] - (0..j).map(|p| l[i * n + p] * l[j * n + p]).sum::<f64>();
+            if i == j {
+                if sum <= 1e-12 {
+                    return None;
+                }
+                l[i * n + i] = sum.sqrt();
+            } else {
+                l[i * n + j] = sum / l[j * n + j];
+            }
+        }
+    }
+    let mut y = vec![0.0; n];
+    for i in 0..n {
+        y[i] = (rhs[i] - (0..i).map(|p| l[i * n + p] * y[p]).sum::<f64>()) / l[i * n + i];
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        x[i] = (y[i] - (i + 1..n).map(|p| l[p * n + i] * x[p]).sum::<f64>()) / l[i * n + i];
+    }
+    Some(x)
+}
+
+/// What a global MLLR mean transform is estimated from: per stream, every Gaussian's
+/// occupancy and its occupancy-weighted sum of feature frames.
+#[derive(Clone, Debug)]
+pub struct MllrStats {
+    /// Per stream: `[gaussian]`.
+    occupancy: Vec<Vec<f64>>,
+    /// Per stream: `[gaussian][dim]`.
+    sums: Vec<Vec<f64>>,
+    frames: usize,
+}
+
+/// A Gaussian's share of a frame below which it is left out of the statistics.
+const MIN_SHARE: f32 = 1e-4;
+
+impl MllrStats {
+    /// Nothing gathered yet, for `model`.
+    pub fn new(model: &Gaussians) -> MllrStats {
+        MllrStats {
+            occupancy: model.log_norms.iter().map(|l| vec![0.0; l.len()]).collect(),
+            sums: model.means.iter().map(|m| vec![0.0; m.len()]).collect(),
+            frames: 0,
+        }
+    }
+
+    /// Frames gathered.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Gathers `features` (`model.frame_dims()` values a frame): in every stream, each frame is
+    /// shared among all the Gaussians of `scoring` by their likelihoods. `scoring` is the model
+    /// itself, or the model already moved by an earlier estimate (the statistics then belong
+    /// to the unmoved model all the same: they are occupancies and sums of frames).
+    pub fn add(&mut self, scoring: &Gaussians, features: &[f32]) {
+        let model = scoring;
+        let dims = model.frame_dims();
+        let n = model.count();
+        let mut log_like = vec![0.0f32; n];
+        let mut near: Vec<(usize, f32)> = Vec::new();
+        for frame in features.chunks_exact(dims.max(1)) {
+            self.frames += 1;
+            let mut stream_at = 0;
+            for (k, &d) in model.stream_dims.iter().enumerate() {
+                let o = &frame[stream_at..stream_at + d];
+                stream_at += d;
+                log_like.copy_from_slice(&model.log_norms[k]);
+                for (i, x) in o.iter().enumerate() {
+                    let means = &model.means[k][i * n..(i + 1) * n];
+                    let inv_vars = &model.inv_vars[k][i * n..(i + 1) * n];
+                    for ((ll, mu), iv) in log_like.iter_mut().zip(means).zip(inv_vars) {
+                        let diff = x - mu;
+                        *ll -= 0.5 * diff * diff * iv;
+                    }
+                }
+                let best = log_like.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                // Only the Gaussians whose share can reach MIN_SHARE count.
+                let floor = best + MIN_SHARE.ln();
+                near.clear();
+                near.extend(
+                    log_like.iter().enumerate().filter(|(_, ll)| **ll >= floor).map(|(g, ll)| (g, (ll - best).exp())),
+                );
+                let total: f32 = near.iter().map(|(_, share)| share).sum();
+                for &(g, share) in &near {
+                    let gamma = share / total;
+                    if gamma < MIN_SHARE {
+                        continue;
+                    }
+                    self.occupancy[k][g] += f64::from(gamma);
+                    for (sum, x) in self.sums[k][g * d..(g + 1) * d].iter_mut().zip(o) {
+                        *sum += f64::from(gamma * x);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds what `other` gathered (for the same model).
+    pub fn merge(&mut self, other: &MllrStats) {
+        for (a, b) in self.occupancy.iter_mut().flatten().zip(other.occupancy.iter().flatten()) {
+            *a += b;
+        }
+        for (a, b) in self.sums.iter_mut().flatten().zip(other.sums.iter().flatten()) {
+            *a += b;
+        }
+        self.frames += other.frames;
+    }
+
+    /// The transform: each row of A and b is the weighted least-squares fit of the frames to
+    /// the means it maps (the maximum-likelihood MLLR row for diagonal covariances), pulled
+    /// towards the identity with the weight of `prior_frames` frames, so that little audio
+    /// moves the model little.
+    pub fn estimate(&self, model: &Gaussians, prior_frames: f64) -> Mllr {
+        let mut mllr = Mllr::identity(&model.stream_dims);
+        for (k, &d) in model.stream_dims.iter().enumerate() {
+            let occupancy = &self.occupancy[k];
+            let total: f64 = occupancy.iter().sum();
+            if total <= 0.0 {
+                continue;
+            }
+            let n = d + 1; // unknowns [b_i, A_i0 .. A_i(d-1)], regressors [1, mean]
+            let n_gauss = occupancy.len();
+            let means = &model.means64[k];
+            let mean = |j: usize| &means[j * n_gauss..(j + 1) * n_gauss];
+            let mut weighted_means = vec![0.0f64; d * n_gauss];
+            let ones = vec![1.0f64; n_gauss];
+            for i in 0..d {
+                // Row i weighs each Gaussian by its occupancy over its variance in dimension i.
+                let inv_var = &model.inv_vars64[k][i * n_gauss..(i + 1) * n_gauss];
+                let w: Vec<f64> = occupancy.iter().zip(inv_var).map(|(g, v)| g * v).collect();
+                let wo: Vec<f64> = (0..n_gauss).map(|g| self.sums[k][g * d + i] * inv_var[g]).collect();
+                for j in 0..d {
+                    for ((out, wg), m) in weighted_means[j * n_gauss..(j + 1) * n_gauss].iter_mut().zip(&w).zip(mean(j))
+                    {
+                        *out = wg * m;
+                    }
+                }
+                let weighted = |j: usize| &weighted_means[j * n_gauss..(j + 1) * n_gauss];
+                let mut g = vec![0.0f64; n * n];
+                let mut rhs = vec![0.0f64; n];
+                g[0] = dot(&w, &ones);
+                rhs[0] = dot(&wo, &ones);
+                for r in 1..n {
+                    g[r] = dot(weighted(r - 1), &ones);
+                    g[r * n] = g[r];
+                    rhs[r] = dot(&wo, mean(r - 1));
+                    for c in r..n {
+                        g[r * n + c] = dot(weighted(r - 1), mean(c - 1));
+                        g[c * n + r] = g[r * n + c];
+                    }
+                }
+                // The prior: `prior_frames` frames' worth of the data's own diagonal, for the
+                // identity row (A_ii = 1, the rest 0).
+                let scale = prior_frames / total;
+                for r in 0..n {
+                    let w = scale * g[r * n + r].max(1e-6);
+                    g[r * n + r] += w;
+                    if r == i + 1 {
+                        rhs[r] += w;
+                    }
+                }
+                if let Some(x) = solve_spd(&g, &rhs) {
+                    mllr.b[k][i] = x[0];
+                    mllr.a[k][i] = x[1..].to_vec();
+                }
+            }
+        }
+        mllr
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_a_small_system() {
+        let x = solve_spd(&[4.0, 2.0, 2.0, 3.0], &[2.0, 1.0]).unwrap();
+        assert!((4.0 * x[0] + 2.0 * x[1] - 2.0).abs() < 1e-9 && (2.0 * x[0] + 3.0 * x[1] - 1.0).abs() < 1e-9);
+        assert!(solve_spd(&[0.0], &[1.0]).is_none());
+        assert!((dot(&[1.0, 2.0, 3.0, 4.0, 5.0], &[1.0, 1.0, 1.0, 1.0, 2.0]) - 20.0).abs() < 1e-12);
+    }
+
+    /// Two codebooks of four Gaussians in one 2-dimensional stream, on a grid 3 apart, each
+    /// with variance 0.05.
+    fn grid_model() -> Gaussians {
+        let means: Vec<f32> =
+            [[-3.0, -3.0], [-3.0, 0.0], [0.0, -3.0], [0.0, 0.0], [3.0, 3.0], [3.0, 0.0], [0.0, 3.0], [-3.0, 3.0]]
+                .iter()
+                .flatten()
+                .copied()
+                .collect();
+        Gaussians::from_parameters(2, &[2], 4, &means, &[0.05; 16])
+    }
+
+    /// Frames around each of `model`'s Gaussians' means moved by `a` and `b`: 50 a Gaussian,
+    /// spread by a fixed pseudo-random sequence of standard deviation about 0.2.
+    fn frames_of_a_voice(a: [[f64; 2]; 2], b: [f64; 2]) -> Vec<f32> {
+        let means =
+            [[-3.0, -3.0], [-3.0, 0.0], [0.0, -3.0], [0.0, 0.0], [3.0, 3.0], [3.0, 0.0], [0.0, 3.0], [-3.0, 3.0]];
+        let mut seed = 12345u64;
+        let mut noise = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 0.7
+        };
+        let mut out = Vec::new();
+        for m in means {
+            for _ in 0..50 {
+                for i in 0..2 {
+                    out.push((a[i][0] * m[0] + a[i][1] * m[1] + b[i] + noise()) as f32);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_transform_of_a_voice_is_recovered_from_its_frames_alone() {
+        let model = grid_model();
+        let (a, b) = ([[1.1, 0.1], [-0.05, 0.9]], [0.4, -0.3]);
+        let frames = frames_of_a_voice(a, b);
+        let mllr = estimate_mllr(&model, &frames, 2, 1.0);
+        for i in 0..2 {
+            assert!((mllr.b[0][i] - b[i]).abs() < 0.05, "b {:?}", mllr.b);
+            for (found, wanted) in mllr.a[0][i].iter().zip(a[i]) {
+                assert!((found - wanted).abs() < 0.03, "A {:?}", mllr.a);
+            }
+        }
+        // The voice the model was made from is left as it is.
+        let same = estimate_mllr(&model, &frames_of_a_voice([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0]), 2, 1.0);
+        for i in 0..2 {
+            assert!(same.b[0][i].abs() < 0.03 && (same.a[0][i][i] - 1.0).abs() < 0.02, "{same:?}");
+        }
+        // A strong prior keeps the model where it is; no frames change nothing.
+        let held = estimate_mllr(&model, &frames, 2, 1e6);
+        assert!((held.a[0][0][0] - 1.0).abs() < 0.01 && held.b[0][0].abs() < 0.01, "{held:?}");
+        assert_eq!(estimate_mllr(&model, &[], 2, 100.0), Mllr::identity(&[2]));
+    }
+
+    #[test]
+    fn the_sphinx_text_form_has_one_class_and_every_stream() {
+        let text = Mllr::identity(&[2, 3]).to_sphinx_text();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(&lines[..3], &["1", "2", "2"]);
+        assert_eq!(lines[3], "1.000000 0.000000");
+        assert_eq!(lines.len(), 2 + (1 + 2 + 2) + (1 + 3 + 2));
+        assert_eq!(lines.last(), Some(&"1.0 1.0 1.0"));
+    }
+
+    #[test]
+    fn model_files_that_are_not_gaussians_are_refused_with_their_name() {
+        let scratch = tempfile::tempdir().unwrap();
+        let write = |name: &str, bytes: &[u8]| std::fs::write(scratch.path().join(name), bytes).unwrap();
+        write("means", b"s3\nendhdr\n\x01\x02\x03\x04");
+        let err = Gaussians::read(scratch.path()).err().unwrap().to_string();
+        assert!(err.contains("means") && err.contains("byte-order"), "{err}");
+        let mut truncated = b"s3\nendhdr\n".to_vec();
+        for v in [0x1122_3344u32, 2, 1, 4, 2, 16] {
+            truncated.extend_from_slice(&v.to_le_bytes());
+        }
+        write("means", &truncated);
+        let err = Gaussians::read(scratch.path()).err().unwrap().to_string();
+        assert!(err.contains("truncated"), "{err}");
+        let err = Gaussians::read(&scratch.path().join("missing")).err().unwrap().to_string();
+        assert!(err.contains("cannot read"), "{err}");
+    }
+
+    #[test]
+    fn the_installed_model_has_three_streams_of_thirteen() {
+        let dir = Path::new(super::super::sphinx::MODEL_DIR).join("en-us");
+        if !dir.join("means").exists() {
+            assert!(std::env::var_os("CI").is_none(), "PocketSphinx's model must be installed in CI");
+            return;
+        }
+        let model = Gaussians::read(&dir).unwrap();
+        assert_eq!(model.stream_dims, vec![13, 13, 13]);
+        assert_eq!(model.count(), 42 * 128);
+    }
+}
