@@ -105,6 +105,17 @@ impl Gaussians {
     pub fn transformed(&self, mllr: &Mllr) -> Gaussians {
         let n = self.count();
         let mut means = self.means.clone();
+        let mut inv_vars = self.inv_vars.clone();
+        let mut log_norms = self.log_norms.clone();
+        for (k, &d) in self.stream_dims.iter().enumerate() {
+            for i in 0..d {
+                let h = mllr.h[k][i];
+                for g in 0..n {
+                    inv_vars[k][i * n + g] = (f64::from(inv_vars[k][i * n + g]) / h) as f32;
+                    log_norms[k][g] -= (0.5 * h.ln()) as f32;
+                }
+            }
+        }
         for (k, &d) in self.stream_dims.iter().enumerate() {
             for g in 0..n {
                 for i in 0..d {
@@ -117,8 +128,8 @@ impl Gaussians {
         Gaussians {
             stream_dims: self.stream_dims.clone(),
             means,
-            inv_vars: self.inv_vars.clone(),
-            log_norms: self.log_norms.clone(),
+            inv_vars,
+            log_norms,
             means64: self.means64.clone(),
             inv_vars64: self.inv_vars64.clone(),
         }
@@ -187,13 +198,16 @@ fn read_gaussian_file(path: &Path) -> Result<(usize, Vec<usize>, usize, Vec<f32>
     Ok((n_cb as usize, dims, n_density as usize, values))
 }
 
-/// A transform of every mean, stream by stream: `mean' = A mean + b`.
+/// A transform of every Gaussian, stream by stream: `mean' = A mean + b`, and each
+/// dimension's variance scaled by `h`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mllr {
     /// Per stream: A, row by row.
     pub a: Vec<Vec<Vec<f64>>>,
     /// Per stream: b.
     pub b: Vec<Vec<f64>>,
+    /// Per stream: the variances' scales.
+    pub h: Vec<Vec<f64>>,
 }
 
 impl Mllr {
@@ -205,14 +219,15 @@ impl Mllr {
                 .map(|&d| (0..d).map(|i| (0..d).map(|j| f64::from(i == j)).collect()).collect())
                 .collect(),
             b: stream_dims.iter().map(|&d| vec![0.0; d]).collect(),
+            h: stream_dims.iter().map(|&d| vec![1.0; d]).collect(),
         }
     }
 
     /// PocketSphinx's text form: one class, the streams, each with its A, b and variance
-    /// scales (all 1).
+    /// scales.
     pub fn to_sphinx_text(&self) -> String {
         let mut s = format!("1\n{}\n", self.a.len());
-        for (a, b) in self.a.iter().zip(&self.b) {
+        for ((a, b), h) in self.a.iter().zip(&self.b).zip(&self.h) {
             s.push_str(&format!("{}\n", b.len()));
             for row in a {
                 let row: Vec<String> = row.iter().map(|x| format!("{x:.6}")).collect();
@@ -222,7 +237,7 @@ impl Mllr {
             let b: Vec<String> = b.iter().map(|x| format!("{x:.6}")).collect();
             s.push_str(&b.join(" "));
             s.push('\n');
-            s.push_str(&vec!["1.0"; a.len()].join(" "));
+            s.push_str(&h.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(" "));
             s.push('\n');
         }
         s
@@ -297,6 +312,8 @@ pub struct MllrStats {
     occupancy: Vec<Vec<f64>>,
     /// Per stream: `[gaussian][dim]`.
     sums: Vec<Vec<f64>>,
+    /// Per stream: occupancy-weighted sums of squared frames, as `sums`.
+    squares: Vec<Vec<f64>>,
     frames: usize,
 }
 
@@ -309,6 +326,7 @@ impl MllrStats {
         MllrStats {
             occupancy: model.log_norms.iter().map(|l| vec![0.0; l.len()]).collect(),
             sums: model.means.iter().map(|m| vec![0.0; m.len()]).collect(),
+            squares: model.means.iter().map(|m| vec![0.0; m.len()]).collect(),
             frames: 0,
         }
     }
@@ -360,6 +378,9 @@ impl MllrStats {
                     for (sum, x) in self.sums[k][g * d..(g + 1) * d].iter_mut().zip(o) {
                         *sum += f64::from(gamma * x);
                     }
+                    for (sq, x) in self.squares[k][g * d..(g + 1) * d].iter_mut().zip(o) {
+                        *sq += f64::from(gamma * x * x);
+                    }
                 }
             }
         }
@@ -373,13 +394,17 @@ impl MllrStats {
         for (a, b) in self.sums.iter_mut().flatten().zip(other.sums.iter().flatten()) {
             *a += b;
         }
+        for (a, b) in self.squares.iter_mut().flatten().zip(other.squares.iter().flatten()) {
+            *a += b;
+        }
         self.frames += other.frames;
     }
 
     /// The transform: each row of A and b is the weighted least-squares fit of the frames to
     /// the means it maps (the maximum-likelihood MLLR row for diagonal covariances), pulled
     /// towards the identity with the weight of `prior_frames` frames, so that little audio
-    /// moves the model little.
+    /// moves the model little; then each dimension's variance scale, the frames' spread about
+    /// the moved means, pulled towards 1 the same way.
     pub fn estimate(&self, model: &Gaussians, prior_frames: f64) -> Mllr {
         let mut mllr = Mllr::identity(&model.stream_dims);
         for (k, &d) in model.stream_dims.iter().enumerate() {
@@ -433,6 +458,22 @@ impl MllrStats {
                     mllr.b[k][i] = x[0];
                     mllr.a[k][i] = x[1..].to_vec();
                 }
+            }
+            // The variances' scales: each dimension's spread of the frames about the moved means,
+            // in units of the model's variances, with `prior_frames` frames of no change.
+            for i in 0..d {
+                let mut spread = 0.0;
+                for (gauss, &gamma) in occupancy.iter().enumerate() {
+                    if gamma <= 0.0 {
+                        continue;
+                    }
+                    let moved: f64 =
+                        mllr.b[k][i] + mllr.a[k][i].iter().enumerate().map(|(j, a)| a * mean(j)[gauss]).sum::<f64>();
+                    let (s1, s2) = (self.sums[k][gauss * d + i], self.squares[k][gauss * d + i]);
+                    spread +=
+                        model.inv_vars64[k][i * n_gauss + gauss] * (s2 - 2.0 * moved * s1 + moved * moved * gamma);
+                }
+                mllr.h[k][i] = (spread.max(0.0) + prior_frames) / (total + prior_frames);
             }
         }
         mllr
@@ -496,6 +537,10 @@ mod tests {
                 assert!((found - wanted).abs() < 0.03, "A {:?}", mllr.a);
             }
         }
+        // The frames spread less than the model's Gaussians: uniform noise 0.7 wide against
+        // variance 0.05.
+        let narrower = 0.7f64.powi(2) / 12.0 / 0.05;
+        assert!(mllr.h[0].iter().all(|h| (h - narrower).abs() < 0.05), "h {:?}, {narrower}", mllr.h);
         // The voice the model was made from is left as it is.
         let same = estimate_mllr(&model, &frames_of_a_voice([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0]), 2, 1.0);
         for i in 0..2 {
@@ -514,7 +559,7 @@ mod tests {
         assert_eq!(&lines[..3], &["1", "2", "2"]);
         assert_eq!(lines[3], "1.000000 0.000000");
         assert_eq!(lines.len(), 2 + (1 + 2 + 2) + (1 + 3 + 2));
-        assert_eq!(lines.last(), Some(&"1.0 1.0 1.0"));
+        assert_eq!(lines.last(), Some(&"1.000000 1.000000 1.000000"));
     }
 
     #[test]

@@ -900,13 +900,16 @@ impl VoiceFeatures {
 pub const MIN_ADAPTATION_SECS: f64 = 0.5;
 
 /// How strongly a transform is pulled towards no change, in frames. Pooled viseme accuracy
-/// without a transcript on the held-out set (one sentence a file; unadapted 0.691), one round:
-/// 30 frames 0.747, 100 0.744, 300 0.743.
+/// without a transcript on the held-out set (one sentence a file; unadapted 0.691), one round
+/// of the means alone: 30 frames 0.747, 100 0.744, 300 0.743. The variance scales use the same
+/// prior: held-out / dev, two rounds, with the means' prior at 100: variances unadapted 0.751
+/// / 0.802, prior 30 0.747 / 0.815, 100 0.751 / 0.816, 400 0.753 / 0.809.
 const ADAPTATION_PRIOR_FRAMES: f64 = 100.0;
 
-/// Rounds of expectation-maximisation per estimate. Held-out, as above: one round 0.744, two
-/// 0.752. (With a first recognition pass's phones instead, each frame shared among its
-/// phone's Gaussians only: 0.739, at the cost of recognising twice.)
+/// Rounds of expectation-maximisation per estimate. Held-out, as above (means only): one round
+/// 0.744, two 0.751, three 0.757 but dev 0.802 -> 0.794. (With a first recognition pass's
+/// phones instead, each frame shared among its phone's Gaussians only: 0.739, at the cost of
+/// recognising twice.)
 const ADAPTATION_ROUNDS: usize = 2;
 
 /// The features of 16 kHz mono `samples` that a [`Voice`] is estimated from, computed by the
