@@ -247,16 +247,39 @@ impl Mllr {
 /// Estimates the transform that adapts `model` to `features` (`model.frame_dims()` values a
 /// frame) by `rounds` rounds of expectation-maximisation: the first shares the frames among
 /// the model's Gaussians as they are, each later one among the Gaussians moved by the
-/// estimate before. `prior_frames` as in [`MllrStats::estimate`].
-pub fn estimate_mllr(model: &Gaussians, features: &[f32], rounds: usize, prior_frames: f64) -> Mllr {
+/// estimate before. `prior_frames` as in [`MllrStats::estimate`]; the frames are scored on up
+/// to `threads` threads.
+pub fn estimate_mllr(model: &Gaussians, features: &[f32], rounds: usize, prior_frames: f64, threads: usize) -> Mllr {
+    let dims = model.frame_dims().max(1);
+    let frames = features.len() / dims;
+    let per_thread = frames.div_ceil(threads.max(1)).max(1) * dims;
     let mut mllr = Mllr::identity(&model.stream_dims);
     for round in 0..rounds {
-        let mut stats = MllrStats::new(model);
-        if round == 0 {
-            stats.add(model, features);
+        let moved;
+        let scoring = if round == 0 {
+            model
         } else {
-            stats.add(&model.transformed(&mllr), features);
-        }
+            moved = model.transformed(&mllr);
+            &moved
+        };
+        let mut stats = MllrStats::new(model);
+        std::thread::scope(|scope| {
+            let parts: Vec<_> = features[..frames * dims]
+                .chunks(per_thread)
+                .map(|part| {
+                    scope.spawn(move || {
+                        let mut part_stats = MllrStats::new(model);
+                        part_stats.add(scoring, part);
+                        part_stats
+                    })
+                })
+                .collect();
+            for part in parts {
+                if let Ok(part_stats) = part.join() {
+                    stats.merge(&part_stats);
+                }
+            }
+        });
         mllr = stats.estimate(model, prior_frames);
     }
     mllr
@@ -530,7 +553,7 @@ mod tests {
         let model = grid_model();
         let (a, b) = ([[1.1, 0.1], [-0.05, 0.9]], [0.4, -0.3]);
         let frames = frames_of_a_voice(a, b);
-        let mllr = estimate_mllr(&model, &frames, 2, 1.0);
+        let mllr = estimate_mllr(&model, &frames, 2, 1.0, 2);
         for i in 0..2 {
             assert!((mllr.b[0][i] - b[i]).abs() < 0.05, "b {:?}", mllr.b);
             for (found, wanted) in mllr.a[0][i].iter().zip(a[i]) {
@@ -542,14 +565,14 @@ mod tests {
         let narrower = 0.7f64.powi(2) / 12.0 / 0.05;
         assert!(mllr.h[0].iter().all(|h| (h - narrower).abs() < 0.05), "h {:?}, {narrower}", mllr.h);
         // The voice the model was made from is left as it is.
-        let same = estimate_mllr(&model, &frames_of_a_voice([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0]), 2, 1.0);
+        let same = estimate_mllr(&model, &frames_of_a_voice([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0]), 2, 1.0, 1);
         for i in 0..2 {
             assert!(same.b[0][i].abs() < 0.03 && (same.a[0][i][i] - 1.0).abs() < 0.02, "{same:?}");
         }
         // A strong prior keeps the model where it is; no frames change nothing.
-        let held = estimate_mllr(&model, &frames, 2, 1e6);
+        let held = estimate_mllr(&model, &frames, 2, 1e6, 3);
         assert!((held.a[0][0][0] - 1.0).abs() < 0.01 && held.b[0][0].abs() < 0.01, "{held:?}");
-        assert_eq!(estimate_mllr(&model, &[], 2, 100.0), Mllr::identity(&[2]));
+        assert_eq!(estimate_mllr(&model, &[], 2, 100.0, 2), Mllr::identity(&[2]));
     }
 
     #[test]

@@ -382,16 +382,16 @@ fn loaded_once(
 
 /// Forced alignment of `transcript` to 16 kHz mono `samples`.
 pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
-    align_in(samples, transcript, Worker::plain(0))
+    align_in(samples, transcript, 0)
 }
 
 /// [`align`] on the decoders of a `worker`.
-pub fn align_in(samples: &[f32], transcript: &str, worker: Worker) -> Result<Vec<TimedPhone>, SphinxError> {
+pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
     let words = transcript_words_and_pauses(transcript);
     if words.is_empty() {
-        return recognize_in(samples, worker);
+        return recognize_in(samples, Worker::plain(slot));
     }
-    Ok(align_window_in(samples, &words, words.len(), worker)?.0)
+    Ok(align_window_in(samples, &words, words.len(), slot)?.0)
 }
 
 /// Forced alignment of the start of a long transcript: `words[..required]` (with their pause
@@ -401,7 +401,7 @@ pub fn align_window_in(
     samples: &[f32],
     words: &[(String, bool)],
     required: usize,
-    worker: Worker,
+    slot: usize,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     let duration = samples.len() as f64 / 16_000.0;
     if super::chunks::is_silent(samples) {
@@ -413,7 +413,8 @@ pub fn align_window_in(
     let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
     for wide in [false, true] {
-        let mut decoder = with_voice(align_decoder(wide, worker.slot)?, worker.voice.map(|v| &v.align_rate))?;
+        // The aligners are never adapted to a voice (see `Voice`).
+        let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
         // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
         let segments = decoder.decode(&pcm)?;
@@ -571,14 +572,14 @@ fn move_boundaries(track: &mut [TimedPhone], from: &[&str], into: &[&str], shift
 pub fn align_as_much_in(
     samples: &[f32],
     words: &[(String, bool)],
-    worker: Worker,
+    slot: usize,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     if words.is_empty() {
-        return Ok((recognize_in(samples, worker)?, 0));
+        return Ok((recognize_in(samples, Worker::plain(slot))?, 0));
     }
-    match align_window_in(samples, words, words.len(), worker) {
+    match align_window_in(samples, words, words.len(), slot) {
         Err(SphinxError::Decode(whole)) => {
-            align_window_in(samples, words, 1, worker).map_err(|_| SphinxError::Decode(whole))
+            align_window_in(samples, words, 1, slot).map_err(|_| SphinxError::Decode(whole))
         }
         result => result,
     }
@@ -780,7 +781,7 @@ pub fn recognize_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, 
     }
     let words = recognize_words_in(samples, worker)?;
     if !words.is_empty()
-        && let Ok(track) = align_in(samples, &words.join(" "), worker)
+        && let Ok(track) = align_in(samples, &words.join(" "), worker.slot)
     {
         return Ok(track);
     }
@@ -791,7 +792,7 @@ pub fn recognize_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, 
 /// the word decoder of a `worker`.
 pub fn recognize_words_in(samples: &[f32], worker: Worker) -> Result<Vec<String>, SphinxError> {
     let segments = {
-        let mut decoder = with_voice(word_decoder(worker.slot)?, worker.voice.map(|v| &v.word_rate))?;
+        let mut decoder = with_voice(word_decoder(worker.slot)?, worker.voice)?;
         decoder.decode(&to_i16(samples))?
     };
     Ok(segments
@@ -817,7 +818,7 @@ pub fn recognize_phones_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedP
         ])
         .map_err(|e| e.to_string())
     })?;
-    let segments = with_voice(decoder, worker.voice.map(|v| &v.word_rate))?.decode(&to_i16(samples))?;
+    let segments = with_voice(decoder, worker.voice)?.decode(&to_i16(samples))?;
     Ok(segments_to_track(&segments, samples.len() as f64 / 16_000.0))
 }
 
@@ -847,52 +848,43 @@ fn model_gaussians() -> Result<&'static Gaussians, SphinxError> {
         .map_err(|e| SphinxError::NotInstalled(e.clone()))
 }
 
-/// A voice's adaptation of the acoustic model: one MLLR transform for each frame rate our
-/// decoders run at (the differences between frames, part of every feature frame, depend on it).
+/// A voice's adaptation of the acoustic model: an MLLR transform of its means and variances,
+/// in PocketSphinx's text form, for the recognisers (100 frames a second). The aligners (200
+/// frames a second, whose frame differences differ) are not adapted: with a transform of
+/// their own, estimated the same way at their rate, recognition scored held-out 0.751 (silence
+/// accuracy 0.940) and dev 0.816, without it 0.758 (0.958) and 0.823.
 #[derive(Clone, Debug)]
 pub struct Voice {
-    /// For the recognisers (100 frames a second), as PocketSphinx reads it.
-    word_rate: String,
-    /// For the aligners (200 frames a second).
-    align_rate: String,
+    transform: String,
 }
 
-/// What a [`Voice`] is estimated from: its audio's features, as each frame rate's front end
-/// computes them.
+/// What a [`Voice`] is estimated from: its audio's features as the recognisers' front end
+/// computes them, frames one after another.
 #[derive(Clone, Debug, Default)]
 pub struct VoiceFeatures {
-    /// At the recognisers' 100 frames a second, frames one after another.
-    word_rate: Vec<f32>,
-    /// At the aligners' 200 frames a second, every other frame.
-    align_rate: Vec<f32>,
+    frames: Vec<f32>,
 }
 
 impl VoiceFeatures {
     /// Adds the features of more audio of the same voice.
     pub fn extend(&mut self, other: &VoiceFeatures) {
-        self.word_rate.extend_from_slice(&other.word_rate);
-        self.align_rate.extend_from_slice(&other.align_rate);
+        self.frames.extend_from_slice(&other.frames);
     }
 
     /// The voice, adapted from these features; None when they hold less than
     /// [`MIN_ADAPTATION_SECS`] of audio, or the model's Gaussians cannot be read.
     pub fn voice(&self) -> Option<Voice> {
-        if self.word_rate.is_empty() {
+        if self.frames.is_empty() {
             return None;
         }
         let model = model_gaussians().ok()?;
-        let secs = self.word_rate.len() as f64 / model.frame_dims() as f64 * 0.01;
+        let secs = self.frames.len() as f64 / model.frame_dims() as f64 * 0.01;
         if secs < MIN_ADAPTATION_SECS {
             return None;
         }
-        // The two rates' estimates on two cores.
-        let (word_rate, align_rate) = std::thread::scope(|scope| {
-            let align =
-                scope.spawn(|| estimate_mllr(model, &self.align_rate, ADAPTATION_ROUNDS, ADAPTATION_PRIOR_FRAMES));
-            let word = estimate_mllr(model, &self.word_rate, ADAPTATION_ROUNDS, ADAPTATION_PRIOR_FRAMES);
-            (word, align.join())
-        });
-        Some(Voice { word_rate: word_rate.to_sphinx_text(), align_rate: align_rate.ok()?.to_sphinx_text() })
+        let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(DECODER_SLOTS);
+        let mllr = estimate_mllr(model, &self.frames, ADAPTATION_ROUNDS, ADAPTATION_PRIOR_FRAMES, workers);
+        Some(Voice { transform: mllr.to_sphinx_text() })
     }
 }
 
@@ -903,7 +895,8 @@ pub const MIN_ADAPTATION_SECS: f64 = 0.5;
 /// without a transcript on the held-out set (one sentence a file; unadapted 0.691), one round
 /// of the means alone: 30 frames 0.747, 100 0.744, 300 0.743. The variance scales use the same
 /// prior: held-out / dev, two rounds, with the means' prior at 100: variances unadapted 0.751
-/// / 0.802, prior 30 0.747 / 0.815, 100 0.751 / 0.816, 400 0.753 / 0.809.
+/// / 0.802, prior 30 0.747 / 0.815, 100 0.751 / 0.816, 400 0.753 / 0.809 (these with the
+/// aligners adapted too).
 const ADAPTATION_PRIOR_FRAMES: f64 = 100.0;
 
 /// Rounds of expectation-maximisation per estimate. Held-out, as above (means only): one round
@@ -913,28 +906,23 @@ const ADAPTATION_PRIOR_FRAMES: f64 = 100.0;
 const ADAPTATION_ROUNDS: usize = 2;
 
 /// The features of 16 kHz mono `samples` that a [`Voice`] is estimated from, computed by the
-/// front ends of `worker`'s decoders.
+/// front end of `worker`'s word recogniser.
 pub fn voice_features(samples: &[f32], worker: Worker) -> Result<VoiceFeatures, SphinxError> {
     let model = model_gaussians()?;
-    let pcm = to_i16(samples);
-    let dims = model.frame_dims();
-    let word_rate = word_decoder(worker.slot)?.lock().unwrap_or_else(|p| p.into_inner()).features(&pcm, dims)?;
-    let every_frame =
-        align_decoder(false, worker.slot)?.lock().unwrap_or_else(|p| p.into_inner()).features(&pcm, dims)?;
-    // Every other frame: as many as at the recognisers' rate, for half the work.
-    let align_rate = every_frame.chunks_exact(dims).step_by(2).flatten().copied().collect();
-    Ok(VoiceFeatures { word_rate, align_rate })
+    let decoder = word_decoder(worker.slot)?;
+    let frames = decoder.lock().unwrap_or_else(|p| p.into_inner()).features(&to_i16(samples), model.frame_dims())?;
+    Ok(VoiceFeatures { frames })
 }
 
 /// Locks `decoder` and adapts it to `transform` (a voice's, in PocketSphinx's text form), or
 /// back to the acoustic model as it is when None.
 fn with_voice<'d>(
     decoder: &'d Mutex<Decoder>,
-    transform: Option<&String>,
+    voice: Option<&Voice>,
 ) -> Result<std::sync::MutexGuard<'d, Decoder>, SphinxError> {
     let mut guard = decoder.lock().unwrap_or_else(|p| p.into_inner());
-    match transform {
-        Some(text) => guard.set_transform(text, &cache_dir())?,
+    match voice {
+        Some(voice) => guard.set_transform(&voice.transform, &cache_dir())?,
         None if guard.transform().is_some() => {
             let identity = Mllr::identity(&model_gaussians()?.stream_dims).to_sphinx_text();
             guard.set_transform(&identity, &cache_dir())?;
@@ -1056,7 +1044,7 @@ mod tests {
         let samples: Vec<f32> = a.0.iter().chain(&b.0).copied().collect();
         let words = transcript_words_and_pauses(&format!("{} {} {}", a.1, b.1, c.1));
         let (first, second) = (transcript_words(&a.1).len(), transcript_words(&b.1).len());
-        let (track, used) = align_window_in(&samples, &words, first, Worker::plain(0)).unwrap();
+        let (track, used) = align_window_in(&samples, &words, first, 0).unwrap();
         assert_eq!(used, first + second, "{track:?}");
         assert!((track.last().unwrap().end_secs - samples.len() as f64 / 16_000.0).abs() < 1e-6);
     }
