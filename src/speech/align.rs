@@ -900,7 +900,9 @@ pub const MIN_ADAPTATION_SECS: f64 = 0.5;
 const ADAPTATION_PRIOR_FRAMES: f64 = 100.0;
 
 /// Rounds of expectation-maximisation per estimate. Held-out, as above (means only): one round
-/// 0.744, two 0.751, three 0.757 but dev 0.802 -> 0.794. (With a first recognition pass's
+/// 0.744, two 0.751, three 0.757 but dev 0.802 -> 0.794. The final transform (means and
+/// variances, aligners not adapted): two rounds held-out 0.757, dev 0.823; three 0.763, 0.821,
+/// for a third more estimating. (With a first recognition pass's
 /// phones instead, each frame shared among its phone's Gaussians only: 0.739, at the cost of
 /// recognising twice.)
 const ADAPTATION_ROUNDS: usize = 2;
