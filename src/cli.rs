@@ -116,8 +116,8 @@ pub enum Command {
         /// Frame rate of a .dat output.
         #[arg(long, default_value_t = 24.0)]
         fps: f64,
-        /// Without a transcript, recognise once with the acoustic model as it is, instead of
-        /// adapting it to the voice first (about half the time on a sentence, less accurate).
+        /// Without a transcript, recognise with the acoustic model as it is, instead of adapting
+        /// it to the voice first (a sixth less time on a sentence, less accurate).
         #[arg(long)]
         no_adapt: bool,
     },
