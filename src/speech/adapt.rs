@@ -161,7 +161,7 @@ fn int_at(bytes: &[u8], at: usize) -> Option<i32> {
 
 /// A Sphinx-3 Gaussian parameter file (`means`, `variances`): its dimensions (codebooks,
 /// streams, densities, stream lengths) and values.
-fn read_gaussian_file(path: &Path) -> Result<(usize, Vec<usize>, usize, Vec<f32>), AdaptError> {
+pub(super) fn read_gaussian_file(path: &Path) -> Result<(usize, Vec<usize>, usize, Vec<f32>), AdaptError> {
     let bytes = read(path)?;
     let bad = |what: &str| format_error(path, what);
     let marker = b"endhdr\n";

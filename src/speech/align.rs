@@ -12,7 +12,8 @@
 use super::adapt::{Gaussians, Mllr, estimate_mllr};
 use super::phoneme_files::TimedPhone;
 use super::refine::FrameEnergies;
-use super::sphinx::{Decoder, MODEL_DIR, Segment, SphinxError};
+use super::scoring::SenoneModel;
+use super::sphinx::{Decoder, LogMath, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -366,6 +367,9 @@ fn align_decoder(wide: bool, slot: usize) -> Result<&'static Mutex<Decoder>, Sph
             ("-pbeam", beam),
             ("-wbeam", wbeam),
             ("-frate", "200"),
+            // No phone-loop lookahead: the grammar search does not use it, and the senone
+            // scores it is fed are then read once each, in order.
+            ("-pl_window", "0"),
         ])
         .map_err(|e| e.to_string())
     })
@@ -412,12 +416,19 @@ pub fn align_window_in(
     }
     let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
+    let mut scores: Option<Vec<u8>> = None;
     for wide in [false, true] {
         // The aligners are never adapted to a voice (see `Voice`).
         let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
         // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
-        let segments = decoder.decode(&pcm)?;
+        if scores.is_none() {
+            scores = grammar_scores(&mut decoder, &pcm, &grammar);
+        }
+        let segments = match scores.as_deref() {
+            Some(dump) => decoder.decode_scores(dump)?,
+            None => decoder.decode(&pcm)?,
+        };
         let is_phone = |s: &Segment| {
             let (phone, _) = segment_phone(&s.word);
             phone != "SIL" && ARPABET.iter().any(|(p, _)| *p == phone)
@@ -453,6 +464,28 @@ pub fn align_window_in(
          If the audio holds only part of it, keep only the words that are spoken",
         words.len()
     )))
+}
+
+/// The acoustic model laid out for scoring outside the decoder, read once per process.
+fn senone_model() -> Option<&'static SenoneModel> {
+    static MODEL: OnceLock<Option<SenoneModel>> = OnceLock::new();
+    MODEL
+        .get_or_init(|| {
+            let math = LogMath::new().ok()?;
+            SenoneModel::read(&Path::new(MODEL_DIR).join("en-us"), &math).ok()
+        })
+        .as_ref()
+}
+
+/// The senone scores an alignment to `grammar` can use, of the audio `pcm` as `decoder`'s
+/// front end sees it, computed on all cores ([`SenoneModel::score_dump`]); None when the model
+/// cannot be read this way, and the decoder then scores the audio itself.
+fn grammar_scores(decoder: &mut Decoder, pcm: &[i16], grammar: &str) -> Option<Vec<u8>> {
+    let model = senone_model()?;
+    let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
+    let codebooks = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    Some(model.score_dump(&features, &codebooks, threads))
 }
 
 /// The vowels (ARPAbet without stress).
@@ -912,7 +945,8 @@ const ADAPTATION_ROUNDS: usize = 2;
 pub fn voice_features(samples: &[f32], worker: Worker) -> Result<VoiceFeatures, SphinxError> {
     let model = model_gaussians()?;
     let decoder = word_decoder(worker.slot)?;
-    let frames = decoder.lock().unwrap_or_else(|p| p.into_inner()).features(&to_i16(samples), model.frame_dims())?;
+    let frames =
+        decoder.lock().unwrap_or_else(|p| p.into_inner()).features(&to_i16(samples), model.frame_dims(), false)?;
     Ok(VoiceFeatures { frames })
 }
 
@@ -1009,6 +1043,99 @@ mod tests {
         assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
         eprintln!("skipped: PocketSphinx is not installed here");
         false
+    }
+
+    /// The frames of a senone dump: per frame, every senone's score (None when not computed).
+    fn dump_frames(dump: &[u8], senones: usize) -> Vec<Vec<Option<i16>>> {
+        let start = dump.windows(7).position(|w| w == b"endhdr\n").expect("a dump header") + 7 + 4;
+        let record = 2 + 2 * senones;
+        dump[start..]
+            .chunks_exact(record)
+            .map(|r| {
+                assert_eq!(i16::from_le_bytes([r[0], r[1]]) as usize, senones, "a frame of every senone");
+                r[2..]
+                    .chunks_exact(2)
+                    .map(|b| Some(i16::from_le_bytes([b[0], b[1]])).filter(|s| *s != 0x7fff))
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn senone_scores_computed_here_match_the_decoders_own() {
+        if !recogniser_or_skip() {
+            return;
+        }
+        let Some((samples, text, _)) = eval_file("espeak/s02") else { return };
+        let model = senone_model().expect("the installed model reads as a tied-phone model");
+        let log_dir = tempfile::tempdir().unwrap();
+        let dict = phone_dictionary().unwrap().to_string_lossy().into_owned();
+        let log = log_dir.path().to_string_lossy().into_owned();
+        // The aligner's configuration, every senone scored, and its scores logged.
+        let mut decoder = Decoder::new(&[
+            ("-dict", &dict),
+            ("-remove_silence", "no"),
+            ("-samprate", "16000"),
+            ("-frate", "200"),
+            ("-pl_window", "0"),
+            ("-compallsen", "yes"),
+            ("-senlogdir", &log),
+        ])
+        .unwrap();
+        let words = transcript_words_and_pauses(&text);
+        let grammar = alignment_grammar(&words, words.len());
+        decoder.set_jsgf("align", &grammar).unwrap();
+        let pcm = to_i16(&samples);
+        decoder.decode(&pcm).unwrap();
+        // The features as a fresh front end computes them, as the decoder's own was when it
+        // decoded the audio (the front end's noise estimate carries over between utterances).
+        let mut fresh =
+            Decoder::new(&[("-dict", &dict), ("-remove_silence", "no"), ("-samprate", "16000"), ("-frate", "200")])
+                .unwrap();
+        let features = fresh.features(&pcm, model.frame_dims(), true).unwrap();
+        let logged = std::fs::read_dir(log_dir.path()).unwrap().next().unwrap().unwrap().path();
+        let theirs = dump_frames(&std::fs::read(&logged).unwrap(), model.senones());
+        let dump = model.score_dump(&features, &model.all_codebooks(), 2);
+        let ours = dump_frames(&dump, model.senones());
+        assert_eq!(
+            ours.len(),
+            theirs.len(),
+            "one frame each, 200 a second ({} features)",
+            features.len() / model.frame_dims()
+        );
+        // Most scores are the decoder's exactly, 99% within 2 (in units of 0.1 of the
+        // natural log; a senone's scores span about 300 of them each frame).
+        let (mut same, mut near, mut all) = (0usize, 0usize, 0usize);
+        for (a, b) in ours.iter().zip(&theirs) {
+            for (x, y) in a.iter().zip(b) {
+                let (x, y) = (x.expect("every senone computed"), y.expect("every senone computed"));
+                all += 1;
+                same += usize::from(x == y);
+                near += usize::from((i32::from(x) - i32::from(y)).abs() <= 2);
+            }
+        }
+        assert!(same as f64 >= 0.6 * all as f64, "{same} of {all} scores the same");
+        assert!(near as f64 >= 0.99 * all as f64, "{near} of {all} scores within 2");
+        // Decoded from these scores by the aligner, the alignment is the audio's.
+        let aligner = || {
+            let mut d = Decoder::new(&[
+                ("-dict", &dict),
+                ("-remove_silence", "no"),
+                ("-samprate", "16000"),
+                ("-frate", "200"),
+                ("-pl_window", "0"),
+            ])
+            .unwrap();
+            d.set_jsgf("align", &grammar).unwrap();
+            d
+        };
+        let from_audio = aligner().decode(&pcm).unwrap();
+        assert!(from_audio.len() > 10);
+        assert_eq!(aligner().decode_scores(&dump).unwrap(), from_audio);
+        // Only the codebooks of the grammar's phones: the same alignment.
+        let used = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
+        assert_ne!(used, model.all_codebooks());
+        assert_eq!(aligner().decode_scores(&model.score_dump(&features, &used, 2)).unwrap(), from_audio);
     }
 
     #[test]

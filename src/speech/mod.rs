@@ -10,6 +10,7 @@ pub mod eval;
 pub mod lipsync;
 pub mod phoneme_files;
 pub mod refine;
+pub mod scoring;
 pub mod sphinx;
 pub mod tts;
 

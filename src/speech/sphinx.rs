@@ -65,6 +65,9 @@ struct Api {
     ps_seg_frames: unsafe extern "C" fn(*mut c_void, *mut c_int, *mut c_int),
     logmath_init: unsafe extern "C" fn(f64, c_int, c_int) -> *mut c_void,
     logmath_free: unsafe extern "C" fn(*mut c_void) -> c_int,
+    logmath_log: unsafe extern "C" fn(*mut c_void, f64) -> c_int,
+    logmath_ln_to_log: unsafe extern "C" fn(*mut c_void, f64) -> c_int,
+    logmath_add: unsafe extern "C" fn(*mut c_void, c_int, c_int) -> c_int,
     ngram_model_read: unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *mut c_void) -> *mut c_void,
     ngram_model_get_counts: unsafe extern "C" fn(*mut c_void) -> *const u32,
     ngram_word: unsafe extern "C" fn(*mut c_void, i32) -> *const c_char,
@@ -74,12 +77,15 @@ struct Api {
     fe_start_utt: unsafe extern "C" fn(*mut c_void) -> c_int,
     fe_process_utt: unsafe extern "C" fn(*mut c_void, *const i16, usize, *mut *mut *mut f32, *mut i32) -> c_int,
     ckd_free_2d: unsafe extern "C" fn(*mut c_void),
+    fe_end_utt: unsafe extern "C" fn(*mut c_void, *mut f32, *mut i32) -> c_int,
+    fe_get_output_size: unsafe extern "C" fn(*mut c_void) -> c_int,
     feat_array_alloc: unsafe extern "C" fn(*mut c_void, i32) -> *mut *mut *mut f32,
     feat_array_free: unsafe extern "C" fn(*mut *mut *mut f32),
     feat_s2mfc2feat_live:
         unsafe extern "C" fn(*mut c_void, *mut *mut f32, *mut i32, i32, i32, *mut *mut *mut f32) -> i32,
     ps_mllr_read: unsafe extern "C" fn(*const c_char) -> *mut c_void,
     ps_update_mllr: unsafe extern "C" fn(*mut c_void, *mut c_void) -> *mut c_void,
+    ps_decode_senscr: unsafe extern "C" fn(*mut c_void, *mut libc::FILE) -> c_int,
 }
 
 fn api() -> Result<&'static Api, SphinxError> {
@@ -115,6 +121,9 @@ fn api() -> Result<&'static Api, SphinxError> {
                 ps_seg_frames: sym!(pocketsphinx, "ps_seg_frames"),
                 logmath_init: sym!(sphinxbase, "logmath_init"),
                 logmath_free: sym!(sphinxbase, "logmath_free"),
+                logmath_log: sym!(sphinxbase, "logmath_log"),
+                logmath_ln_to_log: sym!(sphinxbase, "logmath_ln_to_log"),
+                logmath_add: sym!(sphinxbase, "logmath_add"),
                 ngram_model_read: sym!(sphinxbase, "ngram_model_read"),
                 ngram_model_get_counts: sym!(sphinxbase, "ngram_model_get_counts"),
                 ngram_word: sym!(sphinxbase, "ngram_word"),
@@ -124,11 +133,14 @@ fn api() -> Result<&'static Api, SphinxError> {
                 fe_start_utt: sym!(sphinxbase, "fe_start_utt"),
                 fe_process_utt: sym!(sphinxbase, "fe_process_utt"),
                 ckd_free_2d: sym!(sphinxbase, "ckd_free_2d"),
+                fe_end_utt: sym!(sphinxbase, "fe_end_utt"),
+                fe_get_output_size: sym!(sphinxbase, "fe_get_output_size"),
                 feat_array_alloc: sym!(sphinxbase, "feat_array_alloc"),
                 feat_array_free: sym!(sphinxbase, "feat_array_free"),
                 feat_s2mfc2feat_live: sym!(sphinxbase, "feat_s2mfc2feat_live"),
                 ps_mllr_read: sym!(pocketsphinx, "ps_mllr_read"),
                 ps_update_mllr: sym!(pocketsphinx, "ps_update_mllr"),
+                ps_decode_senscr: sym!(pocketsphinx, "ps_decode_senscr"),
                 _sphinxbase: sphinxbase,
                 _pocketsphinx: pocketsphinx,
             };
@@ -173,6 +185,75 @@ pub fn language_model_words(path: &std::path::Path) -> Result<Vec<String>, Sphin
         (api.ngram_model_free)(model);
         (api.logmath_free)(lmath);
         Ok(words)
+    }
+}
+
+/// The integer log arithmetic of PocketSphinx's acoustic scores, from sphinxbase itself so that
+/// scores computed outside the decoder round as the decoder's own do: logarithms in base
+/// [`LOG_BASE`], and the 8-bit log-add table of scores shifted by [`SCORE_SHIFT`] bits.
+pub struct LogMath {
+    api: &'static Api,
+    acoustic: *mut c_void,
+    shifted: *mut c_void,
+}
+
+/// The log base of the acoustic scores (PocketSphinx's default `-logbase`).
+pub const LOG_BASE: f64 = 1.0001;
+
+/// How many bits senone scores are shifted down (PocketSphinx's `SENSCR_SHIFT`).
+pub const SCORE_SHIFT: u32 = 10;
+
+impl LogMath {
+    /// sphinxbase's tables for [`LOG_BASE`], unshifted and shifted.
+    pub fn new() -> Result<LogMath, SphinxError> {
+        let api = api()?;
+        // SAFETY: logmath_init takes plain values and returns an owned table (or NULL), freed
+        // once in Drop.
+        let (acoustic, shifted) =
+            unsafe { ((api.logmath_init)(LOG_BASE, 0, 0), (api.logmath_init)(LOG_BASE, SCORE_SHIFT as c_int, 1)) };
+        let math = LogMath { api, acoustic, shifted };
+        if acoustic.is_null() || shifted.is_null() {
+            return Err(SphinxError::Config("cannot make the log tables".into()));
+        }
+        Ok(math)
+    }
+
+    /// `log(p)` in the acoustic base, as an integer (`logmath_log`).
+    pub fn log(&self, p: f64) -> i32 {
+        // SAFETY: a live table and a plain value.
+        unsafe { (self.api.logmath_log)(self.acoustic, p) }
+    }
+
+    /// A natural logarithm in the acoustic base, as an integer (`logmath_ln_to_log`).
+    pub fn ln_to_log(&self, ln: f64) -> i32 {
+        // SAFETY: a live table and a plain value.
+        unsafe { (self.api.logmath_ln_to_log)(self.acoustic, ln) }
+    }
+
+    /// The shifted log-add table: entry `d` is what adding a score `d` worse adds to the
+    /// better one (`log(1 + base^-d)`, in shifted units), for d below 256.
+    pub fn add_table(&self) -> [u8; 256] {
+        let mut table = [0u8; 256];
+        for (d, entry) in table.iter_mut().enumerate() {
+            // SAFETY: a live table and plain values.
+            let sum = unsafe { (self.api.logmath_add)(self.shifted, 0, -(d as c_int)) };
+            *entry = sum.clamp(0, 255) as u8;
+        }
+        table
+    }
+}
+
+impl Drop for LogMath {
+    fn drop(&mut self) {
+        // SAFETY: each non-null table came from logmath_init and is freed once here.
+        unsafe {
+            if !self.acoustic.is_null() {
+                (self.api.logmath_free)(self.acoustic);
+            }
+            if !self.shifted.is_null() {
+                (self.api.logmath_free)(self.shifted);
+            }
+        }
     }
 }
 
@@ -245,10 +326,7 @@ impl Decoder {
 
     /// Decodes 16 kHz mono samples as one utterance and returns the best path's segments.
     pub fn decode(&mut self, samples: &[i16]) -> Result<Vec<Segment>, SphinxError> {
-        let mut out = Vec::new();
-        // SAFETY: self.ps is a live decoder; `samples` is valid for its length during the call;
-        // the segment iterator is walked to its end (which frees it) or freed explicitly, and
-        // each word pointer is copied before the next call.
+        // SAFETY: self.ps is a live decoder; `samples` is valid for its length during the call.
         unsafe {
             if (self.api.ps_start_utt)(self.ps) < 0 {
                 return Err(SphinxError::Decode("cannot start the utterance".into()));
@@ -260,6 +338,35 @@ impl Decoder {
             if (self.api.ps_end_utt)(self.ps) < 0 {
                 return Err(SphinxError::Decode("the utterance could not be ended".into()));
             }
+        }
+        self.segments()
+    }
+
+    /// Decodes one utterance from its senone scores (PocketSphinx's senone dump format: a
+    /// header, then per frame the active senones and their scores) instead of audio.
+    pub fn decode_scores(&mut self, dump: &[u8]) -> Result<Vec<Segment>, SphinxError> {
+        // SAFETY: fmemopen reads `dump`, which outlives the stream (closed below, once);
+        // ps_decode_senscr starts and ends the utterance and only reads the stream.
+        unsafe {
+            let fh = libc::fmemopen(dump.as_ptr() as *mut c_void, dump.len(), c"rb".as_ptr());
+            if fh.is_null() {
+                return Err(SphinxError::Decode("cannot open the senone scores".into()));
+            }
+            let frames = (self.api.ps_decode_senscr)(self.ps, fh);
+            libc::fclose(fh);
+            if frames < 0 {
+                return Err(SphinxError::Decode("decoding the senone scores failed".into()));
+            }
+        }
+        self.segments()
+    }
+
+    /// The best path's segments of the utterance decoded last.
+    fn segments(&mut self) -> Result<Vec<Segment>, SphinxError> {
+        let mut out = Vec::new();
+        // SAFETY: self.ps is a live decoder; the segment iterator is walked to its end (which
+        // frees it), and each word pointer is copied before the next call.
+        unsafe {
             let mut seg = (self.api.ps_seg_iter)(self.ps);
             while !seg.is_null() {
                 let word = (self.api.ps_seg_word)(seg);
@@ -279,13 +386,18 @@ impl Decoder {
     /// The features the acoustic model scores, computed by the decoder's own front end from 16 kHz
     /// mono `samples` as one utterance: `dims` values a frame (cepstra after the utterance's mean
     /// is removed, then their first and second differences), frames one after the other.
-    pub fn features(&mut self, samples: &[i16], dims: usize) -> Result<Vec<f32>, SphinxError> {
+    /// With `final_frame`, the samples left after the last whole frame make one more frame, as
+    /// in the decoder's own front end; without it they are left out.
+    pub fn features(&mut self, samples: &[i16], dims: usize, final_frame: bool) -> Result<Vec<f32>, SphinxError> {
         let failed = |what: &str| SphinxError::Decode(format!("computing the features failed: {what}"));
         // SAFETY: self.ps is a live decoder, so its front end and feature computer are valid;
         // fe_process_utt allocates the cepstra (freed once with ckd_free_2d), feat_array_alloc
         // the features (freed once with feat_array_free); both hold their frames contiguously
         // (one block behind the row pointers), `dims` values a frame for the features, which
-        // the caller takes from the model's own dimensions.
+        // the caller takes from the model's own dimensions; the cepstra are copied out (the
+        // front end's output size a frame) before being freed, and fe_end_utt writes at most
+        // one frame of that size; the row pointers handed to feat_s2mfc2feat_live point into
+        // `cepstra`, which outlives the call.
         unsafe {
             let fe = (self.api.ps_get_fe)(self.ps);
             let fcb = (self.api.ps_get_feat)(self.ps);
@@ -309,20 +421,30 @@ impl Decoder {
                 }
                 return Ok(Vec::new());
             }
+            // The samples left over after the last whole frame make one more frame when the
+            // utterance ends (the front end is ended either way).
+            let ncep = usize::try_from((self.api.fe_get_output_size)(fe)).unwrap_or(0);
+            let mut cepstra: Vec<f32> = std::slice::from_raw_parts(*cep, n_frames as usize * ncep).to_vec();
+            (self.api.ckd_free_2d)(cep.cast());
+            let mut last = vec![0.0f32; ncep];
+            let mut n_last: i32 = 0;
+            if ncep > 0 && (self.api.fe_end_utt)(fe, last.as_mut_ptr(), &mut n_last) >= 0 && n_last > 0 && final_frame {
+                cepstra.extend_from_slice(&last);
+            }
+            let n_frames = (cepstra.len() / ncep.max(1)) as i32;
+            let mut rows: Vec<*mut f32> = cepstra.chunks_exact_mut(ncep.max(1)).map(|r| r.as_mut_ptr()).collect();
             let feat = (self.api.feat_array_alloc)(fcb, n_frames);
             if feat.is_null() {
-                (self.api.ckd_free_2d)(cep.cast());
                 return Err(failed("no memory"));
             }
             let mut n_in = n_frames;
-            let n_out = (self.api.feat_s2mfc2feat_live)(fcb, cep, &mut n_in, 1, 1, feat);
+            let n_out = (self.api.feat_s2mfc2feat_live)(fcb, rows.as_mut_ptr(), &mut n_in, 1, 1, feat);
             let out = if n_out > 0 {
                 std::slice::from_raw_parts(*(*feat), n_out as usize * dims).to_vec()
             } else {
                 Vec::new()
             };
             (self.api.feat_array_free)(feat);
-            (self.api.ckd_free_2d)(cep.cast());
             Ok(out)
         }
     }
