@@ -10,6 +10,7 @@
 use super::adapt::{AdaptError, read_gaussian_file};
 use super::sphinx::LogMath;
 use std::path::Path;
+use wide::{f32x8, i16x8};
 
 /// The Gaussians kept per codebook and stream for a senone's score (PocketSphinx's `-topn`).
 const TOP_N: usize = 4;
@@ -30,20 +31,23 @@ pub struct SenoneModel {
     n_density: usize,
     n_codebooks: usize,
     n_senones: usize,
-    /// Per stream: `[codebook][dim][density]` means.
-    means: Vec<Vec<f32>>,
+    /// Per stream: `[codebook][block of 8 densities][dim]` means.
+    means: Vec<Vec<f32x8>>,
     /// Per stream: the same layout, `1 / (2 var)` in log units, as the decoder precomputes it.
-    precisions: Vec<Vec<f32>>,
+    precisions: Vec<Vec<f32x8>>,
     /// Per stream: `[codebook][density]` log normalisers.
-    dets: Vec<Vec<f32>>,
+    dets: Vec<Vec<f32x8>>,
     /// Per codebook: its senones.
     senones_of: Vec<Vec<u32>>,
     /// Per codebook, stream and density: the mixture weights of its senones (negated logs in
-    /// shifted units), in the order of `senones_of`.
-    weights: Vec<Vec<u8>>,
+    /// shifted units), in the order of `senones_of`, eight senones a lane (the last lane
+    /// padded).
+    weights: Vec<Vec<i16x8>>,
     /// The base phones' names, by codebook.
     phone_names: Vec<String>,
-    add_table: [u8; 256],
+    /// The log-add table as its steps: `table[d]` is how many of these exceed `d` (the table
+    /// falls from at most 8 to 0), so that a log-add needs no table lookup.
+    add_steps: [i32; MAX_ADD_STEPS],
     mdef_path: String,
 }
 
@@ -195,28 +199,41 @@ impl SenoneModel {
             return Err(format_error(&mdef_path, "not one codebook per base phone (not a tied-phone model)"));
         }
         let n_senones = sen2cb.len();
+        if n_senones >= i16::MAX as usize {
+            // The dump format counts a frame's senones in 16 bits.
+            return Err(format_error(&mdef_path, "more senones than a senone dump can hold"));
+        }
         let mixw = read_sendump(&dir.join("sendump"), stream_dims.len(), n_density, n_senones)?;
         let frame_dims: usize = stream_dims.iter().sum();
-        let mut means: Vec<Vec<f32>> = stream_dims.iter().map(|&d| vec![0.0; n_codebooks * d * n_density]).collect();
+        if n_density % 8 != 0 {
+            return Err(format_error(&dir.join("means"), "codebooks whose size is not a multiple of 8"));
+        }
+        let blocks = n_density / 8;
+        let mut means: Vec<Vec<[f32; 8]>> =
+            stream_dims.iter().map(|&d| vec![[0.0; 8]; n_codebooks * blocks * d]).collect();
         let mut precisions = means.clone();
-        let mut dets: Vec<Vec<f32>> = vec![vec![0.0; n_codebooks * n_density]; stream_dims.len()];
+        let mut dets: Vec<Vec<[f32; 8]>> = vec![vec![[0.0; 8]; n_codebooks * blocks]; stream_dims.len()];
         for cb in 0..n_codebooks {
             let mut at = cb * n_density * frame_dims;
             for (k, &d) in stream_dims.iter().enumerate() {
                 for m in 0..n_density {
+                    let (block, lane) = (cb * blocks + m / 8, m % 8);
                     let mut det = 0.0f32;
                     for i in 0..d {
                         let var = vars_in[at + i].max(VARIANCE_FLOOR);
-                        let to = (cb * d + i) * n_density + m;
-                        means[k][to] = means_in[at + i];
+                        means[k][block * d + i][lane] = means_in[at + i];
                         det += math.log(1.0 / (f64::from(var) * 2.0 * std::f64::consts::PI).sqrt()) as f32;
-                        precisions[k][to] = math.ln_to_log(1.0 / (f64::from(var) * 2.0)) as f32;
+                        precisions[k][block * d + i][lane] = math.ln_to_log(1.0 / (f64::from(var) * 2.0)) as f32;
                     }
-                    dets[k][cb * n_density + m] = det;
+                    dets[k][block][lane] = det;
                     at += d;
                 }
             }
         }
+        let lanes = |v: Vec<Vec<[f32; 8]>>| -> Vec<Vec<f32x8>> {
+            v.into_iter().map(|s| s.into_iter().map(f32x8::new).collect()).collect()
+        };
+        let (means, precisions, dets) = (lanes(means), lanes(precisions), lanes(dets));
         let mut senones_of = vec![Vec::new(); n_codebooks];
         for (sen, &cb) in sen2cb.iter().enumerate() {
             if cb >= 0 {
@@ -226,11 +243,18 @@ impl SenoneModel {
         let weights = senones_of
             .iter()
             .map(|senones| {
-                let mut w = Vec::with_capacity(stream_dims.len() * n_density * senones.len());
+                let lanes = senones.len().div_ceil(8);
+                let mut w = Vec::with_capacity(stream_dims.len() * n_density * lanes);
                 for k in 0..stream_dims.len() {
                     for m in 0..n_density {
                         let row = &mixw[(k * n_density + m) * n_senones..][..n_senones];
-                        w.extend(senones.iter().map(|&s| row[s as usize]));
+                        for lane in senones.chunks(8) {
+                            let mut v = [0i16; 8];
+                            for (v, &s) in v.iter_mut().zip(lane) {
+                                *v = i16::from(row[s as usize]);
+                            }
+                            w.push(i16x8::new(v));
+                        }
                     }
                 }
                 w
@@ -247,7 +271,8 @@ impl SenoneModel {
             senones_of,
             weights,
             phone_names,
-            add_table: math.add_table(),
+            add_steps: add_steps(&math.add_table())
+                .ok_or_else(|| format_error(dir, "the log-add table is not a falling step table"))?,
             mdef_path: mdef_path.display().to_string(),
         })
     }
@@ -338,35 +363,38 @@ impl SenoneModel {
         // Per active codebook and stream: its best Gaussians (density, score), and per stream
         // the best of all, which the scores are counted down from.
         work.top.clear();
-        work.d.resize(n, 0.0);
         let mut norms = vec![i32::MIN; streams];
         for &cb in active {
             let mut at = 0;
             for (k, &dims) in self.stream_dims.iter().enumerate() {
                 let obs = &frame[at..at + dims];
                 at += dims;
-                let d = &mut work.d;
-                d.copy_from_slice(&self.dets[k][cb * n..(cb + 1) * n]);
-                for (i, x) in obs.iter().enumerate() {
-                    let base = (cb * dims + i) * n;
-                    let (means, precisions) = (&self.means[k][base..base + n], &self.precisions[k][base..base + n]);
-                    for ((d, m), p) in d.iter_mut().zip(means).zip(precisions) {
-                        let diff = x - m;
-                        *d -= (diff * diff) * p;
-                    }
-                }
-                // The decoder truncates each score to an integer before ranking them.
-                work.rounded.clear();
-                work.rounded.extend(d.iter().map(|&v| v as i32));
+                // Eight Gaussians at a time, each score summed dimension by dimension in the
+                // decoder's order, then truncated to an integer, as the decoder ranks them.
+                let blocks = n / 8;
                 let mut best = [(0usize, i32::MIN); TOP_N];
-                for (g, &v) in work.rounded.iter().enumerate() {
-                    if v > best[TOP_N - 1].1 {
-                        let mut j = TOP_N - 1;
-                        while j > 0 && v > best[j - 1].1 {
-                            best[j] = best[j - 1];
-                            j -= 1;
+                for b in 0..blocks {
+                    let block = cb * blocks + b;
+                    let (means, precisions) =
+                        (&self.means[k][block * dims..][..dims], &self.precisions[k][block * dims..][..dims]);
+                    let mut acc = self.dets[k][block];
+                    for ((&x, &m), &p) in obs.iter().zip(means).zip(precisions) {
+                        let diff = f32x8::splat(x) - m;
+                        acc -= (diff * diff) * p;
+                    }
+                    let rounded = acc.trunc_int();
+                    if rounded.reduce_max() <= best[TOP_N - 1].1 {
+                        continue;
+                    }
+                    for (lane, &v) in rounded.to_array().iter().enumerate() {
+                        if v > best[TOP_N - 1].1 {
+                            let mut j = TOP_N - 1;
+                            while j > 0 && v > best[j - 1].1 {
+                                best[j] = best[j - 1];
+                                j -= 1;
+                            }
+                            best[j] = (b * 8 + lane, v);
                         }
-                        best[j] = (g, v);
                     }
                 }
                 norms[k] = norms[k].max(best[0].1 >> super::sphinx::SCORE_SHIFT);
@@ -376,46 +404,140 @@ impl SenoneModel {
         // Per senone and stream: the log-sum of its best Gaussians' scores plus their mixture
         // weights; the senone's score is the sum over the streams.
         let mut best_score = i32::MAX;
+        let steps = self.add_steps.map(|s| i16x8::splat(s as i16));
         for (a, &cb) in active.iter().enumerate() {
             let senones = &self.senones_of[cb];
-            let count = senones.len();
+            let lanes = senones.len().div_ceil(8);
             let weights = &self.weights[cb];
             work.total.clear();
-            work.total.resize(count, 0);
+            work.total.resize(lanes, i16x8::ZERO);
             for (k, norm) in norms.iter().enumerate() {
                 let best = &work.top[a * streams + k];
-                let shifted = |raw: i32| (norm - (raw >> super::sphinx::SCORE_SHIFT)).min(MAX_NEG_SCORE);
-                let row = |g: usize| &weights[(k * n + g) * count..][..count];
+                let shifted =
+                    |raw: i32| i16x8::splat((norm - (raw >> super::sphinx::SCORE_SHIFT)).min(MAX_NEG_SCORE) as i16);
+                let row = |g: usize| &weights[(k * n + g) * lanes..][..lanes];
                 work.density.clear();
                 let first = shifted(best[0].1);
-                work.density.extend(row(best[0].0).iter().map(|&w| i32::from(w) + first));
+                work.density.extend(row(best[0].0).iter().map(|&w| w + first));
                 for &(g, raw) in &best[1..] {
                     let score = shifted(raw);
                     for (fden, &w) in work.density.iter_mut().zip(row(g)) {
-                        let value = i32::from(w) + score;
-                        let (diff, low) = if *fden > value { (*fden - value, value) } else { (value - *fden, *fden) };
-                        *fden = low - i32::from(self.add_table[diff.min(255) as usize]);
+                        // The log-add: the better (lower) of the two, less the table's entry
+                        // for their difference, counted as the table's steps above it (each
+                        // true comparison is -1).
+                        let value = w + score;
+                        let low = fden.min(value);
+                        let diff = fden.max(value) - low;
+                        let mut out = low;
+                        for &step in &steps {
+                            out += diff.simd_lt(step);
+                        }
+                        *fden = out;
                     }
                 }
                 for (t, fden) in work.total.iter_mut().zip(&work.density) {
-                    *t += fden;
+                    *t += *fden;
                 }
             }
-            for (&sen, &t) in senones.iter().zip(&work.total) {
-                best_score = best_score.min(t);
-                scores[sen as usize] = t;
+            for (lane, total) in senones.chunks(8).zip(&work.total) {
+                for (&sen, &t) in lane.iter().zip(&total.to_array()) {
+                    best_score = best_score.min(i32::from(t));
+                    scores[sen as usize] = i32::from(t);
+                }
             }
         }
         best_score
     }
 }
 
+/// The most steps a log-add table may have (its first entry, log(2) in shifted units, is 7).
+const MAX_ADD_STEPS: usize = 8;
+
+/// The steps of a log-add `table` that falls from `table[0]` (at most [`MAX_ADD_STEPS`]) to 0
+/// and stays there: step k is the first `d` where the table drops below k + 1, unused steps
+/// are 0. None for a table of another shape.
+fn add_steps(table: &[u8; 256]) -> Option<[i32; MAX_ADD_STEPS]> {
+    if usize::from(table[0]) > MAX_ADD_STEPS || table.windows(2).any(|w| w[1] > w[0]) || table[255] != 0 {
+        return None;
+    }
+    let mut steps = [0i32; MAX_ADD_STEPS];
+    for (k, step) in steps.iter_mut().enumerate().take(usize::from(table[0])) {
+        *step = table.iter().position(|&v| usize::from(v) < k + 1)? as i32;
+    }
+    Some(steps)
+}
+
 /// Scratch space of [`SenoneModel::score_frame`], kept between frames.
 #[derive(Default)]
 struct FrameWork {
-    d: Vec<f32>,
-    rounded: Vec<i32>,
     top: Vec<[(usize, i32); TOP_N]>,
-    density: Vec<i32>,
-    total: Vec<i32>,
+    density: Vec<i16x8>,
+    total: Vec<i16x8>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// sphinxbase's shifted log-add table, rebuilt from its definition: entry d is
+    /// log(1 + base^-(d << 10)) in units of 2^10, rounded.
+    fn formula_table() -> [u8; 256] {
+        let unit = (1u32 << super::super::sphinx::SCORE_SHIFT) as f64 * super::super::sphinx::LOG_BASE.ln();
+        let mut t = [0u8; 256];
+        for (d, v) in t.iter_mut().enumerate() {
+            *v = ((1.0 + (-(d as f64) * unit).exp()).ln() / unit).round() as u8;
+        }
+        t
+    }
+
+    #[test]
+    fn the_log_add_steps_give_the_table() {
+        let mut tables = vec![formula_table()];
+        if let Ok(math) = LogMath::new() {
+            assert_eq!(math.add_table(), tables[0], "sphinxbase's table is the formula's");
+            tables.push(math.add_table());
+        }
+        for table in tables {
+            let steps = add_steps(&table).expect("a falling table");
+            for d in 0..400i32 {
+                let expected = table.get(d as usize).copied().unwrap_or(0);
+                let added: i32 = steps.iter().map(|&s| i32::from(d < s)).sum();
+                assert_eq!(added, i32::from(expected), "d = {d}");
+            }
+        }
+        let mut rising = formula_table();
+        rising[5] = 7;
+        assert_eq!(add_steps(&rising), None);
+    }
+
+    #[test]
+    fn model_files_of_the_wrong_kind_are_refused_with_the_file_named() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("mdef"), b"0.3\n42 n_base\n").unwrap();
+        let err = read_mdef(&dir.path().join("mdef")).unwrap_err().to_string();
+        assert!(err.contains("mdef") && err.contains("BMDF"), "{err}");
+        std::fs::write(dir.path().join("mdef"), b"BMDF\x01\x00\x00\x00").unwrap();
+        let err = read_mdef(&dir.path().join("mdef")).unwrap_err().to_string();
+        assert!(err.contains("truncated"), "{err}");
+        let err = read_sendump(&dir.path().join("sendump"), 3, 128, 10).unwrap_err().to_string();
+        assert!(err.contains("sendump"), "{err}");
+    }
+
+    #[test]
+    fn the_installed_model_reads_with_a_codebook_per_phone() {
+        let Ok(math) = LogMath::new() else { return };
+        let dir = Path::new(super::super::sphinx::MODEL_DIR).join("en-us");
+        if !dir.is_dir() {
+            return;
+        }
+        let model = SenoneModel::read(&dir, &math).expect("the installed model");
+        assert_eq!(model.frame_dims(), 39);
+        assert_eq!(model.senones(), 5126);
+        assert_eq!(model.phone_names.len(), 42);
+        assert!(model.senones_of.iter().all(|s| !s.is_empty()));
+        assert_eq!(model.senones_of.iter().map(Vec::len).sum::<usize>(), 5126);
+        let few = model.codebooks_of(["aa", "T"]);
+        // AA, T, silence and the two noise phones.
+        assert_eq!(few.0.iter().filter(|u| **u).count(), 5);
+    }
 }
