@@ -775,8 +775,8 @@ pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
 }
 
 /// Starts loading, on a background thread, the decoders of worker slot 0 that a lip-sync with
-/// (`transcript`) or without a transcript will need, unless they are loaded: the load then
-/// overlaps reading the audio. Loading them later waits for this load instead of repeating it.
+/// (`transcript`) or without a transcript will need, and the model the aligner scores with,
+/// unless they are loaded: the load then overlaps reading the audio. Loading them later waits for this load instead of repeating it.
 pub fn preload(transcript: bool) {
     if ALIGN_DECODERS[0][0].get().is_some() && (transcript || WORD_DECODERS[0].get().is_some()) {
         return;
@@ -786,6 +786,7 @@ pub fn preload(transcript: bool) {
             let _ = word_decoder(0);
         }
         let _ = align_decoder(false, 0);
+        let _ = senone_model();
     });
 }
 
@@ -810,6 +811,7 @@ pub fn recognize_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, 
     if ALIGN_DECODERS[0][slot].get().is_none() {
         load_in_background(move || {
             let _ = align_decoder(false, slot);
+            let _ = senone_model();
         });
     }
     let words = recognize_words_in(samples, worker)?;
