@@ -426,8 +426,8 @@ pub fn align_window_in(
             scores = grammar_scores(&mut decoder, &pcm, &grammar);
         }
         let segments = match scores.as_deref() {
-            Some(dump) => decoder.decode_scores(dump)?,
-            None => decoder.decode(&pcm)?,
+            Some(dump) if decoder.takes_scores() => decoder.decode_scores(dump)?,
+            _ => decoder.decode(&pcm)?,
         };
         let is_phone = |s: &Segment| {
             let (phone, _) = segment_phone(&s.word);
@@ -479,11 +479,15 @@ fn senone_model() -> Option<&'static SenoneModel> {
 
 /// The senone scores an alignment to `grammar` can use, of the audio `pcm` as `decoder`'s
 /// front end sees it, computed on all cores ([`SenoneModel::score_dump`]); None when the model
-/// cannot be read this way, and the decoder then scores the audio itself.
+/// cannot be read this way or the decoder cannot take scores ([`Decoder::takes_scores`]), and
+/// the decoder then scores the audio itself.
 fn grammar_scores(decoder: &mut Decoder, pcm: &[i16], grammar: &str) -> Option<Vec<u8>> {
     let model = senone_model()?;
-    let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
+    if !decoder.takes_scores() {
+        return None;
+    }
     let codebooks = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
+    let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     Some(model.score_dump(&features, &codebooks, threads))
 }
@@ -1131,8 +1135,15 @@ mod tests {
             d.set_jsgf("align", &grammar).unwrap();
             d
         };
-        let from_audio = aligner().decode(&pcm).unwrap();
+        let mut audio_aligner = aligner();
+        assert!(audio_aligner.takes_scores());
+        let from_audio = audio_aligner.decode(&pcm).unwrap();
         assert!(from_audio.len() > 10);
+        // A decoder that has decoded audio refuses scores (PocketSphinx would write past its
+        // table of frame positions), with a clear error instead of a crash.
+        assert!(!audio_aligner.takes_scores());
+        let refused = audio_aligner.decode_scores(&dump).unwrap_err().to_string();
+        assert!(refused.contains("decoded audio"), "{refused}");
         assert_eq!(aligner().decode_scores(&dump).unwrap(), from_audio);
         // Only the codebooks of the grammar's phones: the same alignment.
         let used = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));

@@ -3,9 +3,10 @@
 //! mixture over its phone's codebook), the same integer log arithmetic (sphinxbase's own
 //! tables), written in PocketSphinx's senone dump format for `Decoder::decode_scores`. Owns
 //! reading the model's mixture weights (`sendump`) and phone definitions (`mdef`), and the
-//! scores. Only the codebooks of the phones a search can use are scored: a forced alignment
-//! needs a third to a half of them, and these frames are scored on several cores at once,
-//! where the decoder scores one frame at a time on one.
+//! scores. Only the codebooks of the phones a search can use are scored (a sentence's
+//! alignment names about half of them; a long file's window of transcript nearly all), and
+//! the frames are scored on several cores at once, where the decoder scores one frame at a
+//! time on one.
 
 use super::adapt::{AdaptError, read_gaussian_file};
 use super::sphinx::LogMath;
@@ -35,7 +36,7 @@ pub struct SenoneModel {
     means: Vec<Vec<f32x8>>,
     /// Per stream: the same layout, `1 / (2 var)` in log units, as the decoder precomputes it.
     precisions: Vec<Vec<f32x8>>,
-    /// Per stream: `[codebook][density]` log normalisers.
+    /// Per stream: `[codebook][block of 8 densities]` log normalisers.
     dets: Vec<Vec<f32x8>>,
     /// Per codebook: its senones.
     senones_of: Vec<Vec<u32>>,
@@ -54,6 +55,23 @@ pub struct SenoneModel {
 /// Which codebooks (base phones) a search can use.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Codebooks(Vec<bool>);
+
+impl Codebooks {
+    /// How many are used.
+    pub fn count(&self) -> usize {
+        self.0.iter().filter(|u| **u).count()
+    }
+
+    /// How many codebooks the model has.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether the model has none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
 
 fn format_error(path: &Path, what: &str) -> AdaptError {
     AdaptError::Format { path: path.display().to_string(), what: what.to_string() }
@@ -538,6 +556,7 @@ mod tests {
         assert_eq!(model.senones_of.iter().map(Vec::len).sum::<usize>(), 5126);
         let few = model.codebooks_of(["aa", "T"]);
         // AA, T, silence and the two noise phones.
-        assert_eq!(few.0.iter().filter(|u| **u).count(), 5);
+        assert_eq!(few.count(), 5);
+        assert_eq!(few.len(), 42);
     }
 }

@@ -264,6 +264,8 @@ pub struct Decoder {
     ps: *mut c_void,
     /// The MLLR transform in use (its text), None while the model's own means are.
     transform: Option<String>,
+    /// Whether it has decoded audio (see [`Decoder::takes_scores`]).
+    decoded_audio: bool,
 }
 
 // SAFETY: a decoder is used by one thread at a time (methods take &mut self); PocketSphinx keeps
@@ -305,7 +307,7 @@ impl Decoder {
             unsafe { (api.cmd_ln_free_r)(config) };
             return Err(SphinxError::Config("ps_init failed (missing model files?)".into()));
         }
-        Ok(Decoder { api, config, ps, transform: None })
+        Ok(Decoder { api, config, ps, transform: None, decoded_audio: false })
     }
 
     /// Adds a JSGF grammar search under `name` and makes it active.
@@ -326,6 +328,7 @@ impl Decoder {
 
     /// Decodes 16 kHz mono samples as one utterance and returns the best path's segments.
     pub fn decode(&mut self, samples: &[i16]) -> Result<Vec<Segment>, SphinxError> {
+        self.decoded_audio = true;
         // SAFETY: self.ps is a live decoder; `samples` is valid for its length during the call.
         unsafe {
             if (self.api.ps_start_utt)(self.ps) < 0 {
@@ -342,9 +345,25 @@ impl Decoder {
         self.segments()
     }
 
+    /// Whether [`Decoder::decode_scores`] may be used: only while the decoder has decoded no
+    /// audio. PocketSphinx 0.8+5prealpha grows its feature buffer for a long utterance of audio
+    /// but not the table of frame positions that reading scores writes into, so scores read
+    /// after such an utterance would write past that table (a heap corruption, seen as a crash).
+    /// Reading scores grows both.
+    pub fn takes_scores(&self) -> bool {
+        !self.decoded_audio
+    }
+
     /// Decodes one utterance from its senone scores (PocketSphinx's senone dump format: a
-    /// header, then per frame the active senones and their scores) instead of audio.
+    /// header, then per frame the active senones and their scores) instead of audio. Refused
+    /// once the decoder has decoded audio ([`Decoder::takes_scores`]).
     pub fn decode_scores(&mut self, dump: &[u8]) -> Result<Vec<Segment>, SphinxError> {
+        if self.decoded_audio {
+            return Err(SphinxError::Decode(
+                "this decoder has decoded audio, so it cannot safely decode senone scores; use a decoder of its own"
+                    .into(),
+            ));
+        }
         // SAFETY: fmemopen reads `dump`, which outlives the stream (closed below, once);
         // ps_decode_senscr starts and ends the utterance and only reads the stream.
         unsafe {
