@@ -780,7 +780,8 @@ pub fn recognize(samples: &[f32]) -> Result<Vec<TimedPhone>, SphinxError> {
 
 /// Starts loading, on a background thread, the decoders of worker slot 0 that a lip-sync with
 /// (`transcript`) or without a transcript will need, and the model the aligner scores with,
-/// unless they are loaded: the load then overlaps reading the audio. Loading them later waits for this load instead of repeating it.
+/// unless they are loaded: the load then overlaps reading the audio. Loading them later waits
+/// for this load instead of repeating it.
 pub fn preload(transcript: bool) {
     if ALIGN_DECODERS[0][0].get().is_some() && (transcript || WORD_DECODERS[0].get().is_some()) {
         return;
