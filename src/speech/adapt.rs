@@ -47,17 +47,34 @@ pub struct Gaussians {
 }
 
 /// The smallest variance used (PocketSphinx's default `-varfloor`).
-const VARIANCE_FLOOR: f32 = 1e-4;
+pub(super) const VARIANCE_FLOOR: f32 = 1e-4;
+
+/// A model's Gaussians as its files hold them: values laid out `[codebook][stream][density][dim]`.
+pub(super) struct ModelParameters {
+    pub n_codebooks: usize,
+    pub stream_dims: Vec<usize>,
+    pub n_density: usize,
+    pub means: Vec<f32>,
+    pub vars: Vec<f32>,
+}
+
+impl ModelParameters {
+    /// The `means` and `variances` files of the model in `dir`, checked to match.
+    pub fn read(dir: &Path) -> Result<ModelParameters, AdaptError> {
+        let (n_codebooks, stream_dims, n_density, means) = read_gaussian_file(&dir.join("means"))?;
+        let (v_cb, v_dims, v_density, vars) = read_gaussian_file(&dir.join("variances"))?;
+        if (v_cb, &v_dims, v_density) != (n_codebooks, &stream_dims, n_density) {
+            return Err(format_error(&dir.join("variances"), "its dimensions differ from the means'"));
+        }
+        Ok(ModelParameters { n_codebooks, stream_dims, n_density, means, vars })
+    }
+}
 
 impl Gaussians {
     /// The Gaussians of the model in `dir` (its `means` and `variances`).
     pub fn read(dir: &Path) -> Result<Gaussians, AdaptError> {
-        let (n_cb, stream_dims, n_density, means) = read_gaussian_file(&dir.join("means"))?;
-        let (v_cb, v_dims, v_density, vars) = read_gaussian_file(&dir.join("variances"))?;
-        if (v_cb, &v_dims, v_density) != (n_cb, &stream_dims, n_density) {
-            return Err(format_error(&dir.join("variances"), "its dimensions differ from the means'"));
-        }
-        Ok(Gaussians::from_parameters(n_cb, &stream_dims, n_density, &means, &vars))
+        let p = ModelParameters::read(dir)?;
+        Ok(Gaussians::from_parameters(p.n_codebooks, &p.stream_dims, p.n_density, &p.means, &p.vars))
     }
 
     /// Gaussians from values laid out as in the model files: `[codebook][stream][density][dim]`.
@@ -146,11 +163,11 @@ impl Gaussians {
     }
 }
 
-fn read(path: &Path) -> Result<Vec<u8>, AdaptError> {
+pub(super) fn read(path: &Path) -> Result<Vec<u8>, AdaptError> {
     std::fs::read(path).map_err(|source| AdaptError::Io { path: path.display().to_string(), source })
 }
 
-fn format_error(path: &Path, what: &str) -> AdaptError {
+pub(super) fn format_error(path: &Path, what: &str) -> AdaptError {
     AdaptError::Format { path: path.display().to_string(), what: what.to_string() }
 }
 
@@ -161,7 +178,7 @@ fn int_at(bytes: &[u8], at: usize) -> Option<i32> {
 
 /// A Sphinx-3 Gaussian parameter file (`means`, `variances`): its dimensions (codebooks,
 /// streams, densities, stream lengths) and values.
-pub(super) fn read_gaussian_file(path: &Path) -> Result<(usize, Vec<usize>, usize, Vec<f32>), AdaptError> {
+fn read_gaussian_file(path: &Path) -> Result<(usize, Vec<usize>, usize, Vec<f32>), AdaptError> {
     let bytes = read(path)?;
     let bad = |what: &str| format_error(path, what);
     let marker = b"endhdr\n";

@@ -122,6 +122,9 @@ fn run_pieces<T: Send>(
     on_done: &mut dyn FnMut(usize),
     work: impl Fn(usize, usize) -> Result<T, SphinxError> + Sync,
 ) -> Result<Vec<T>, LipsyncError> {
+    if pieces == 0 {
+        return Ok(Vec::new());
+    }
     let failed = AtomicBool::new(false);
     let mut results: Vec<Option<Result<T, SphinxError>>> = (0..pieces).map(|_| None).collect();
     let workers = workers.clamp(1, DECODER_SLOTS);

@@ -8,7 +8,7 @@
 //! the frames are scored on several cores at once, where the decoder scores one frame at a
 //! time on one.
 
-use super::adapt::{AdaptError, read_gaussian_file};
+use super::adapt::{AdaptError, ModelParameters, VARIANCE_FLOOR, format_error, read};
 use super::sphinx::LogMath;
 use std::path::Path;
 use wide::{f32x8, i16x8};
@@ -22,9 +22,6 @@ const MAX_NEG_SCORE: i32 = 96;
 
 /// The score of a senone that was not computed (PocketSphinx's `SENSCR_DUMMY`).
 const DUMMY_SCORE: i16 = 0x7fff;
-
-/// The smallest variance used (PocketSphinx's default `-varfloor`).
-const VARIANCE_FLOOR: f32 = 1e-4;
 
 /// A phonetically tied acoustic model, laid out for scoring.
 pub struct SenoneModel {
@@ -71,14 +68,6 @@ impl Codebooks {
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
-}
-
-fn format_error(path: &Path, what: &str) -> AdaptError {
-    AdaptError::Format { path: path.display().to_string(), what: what.to_string() }
-}
-
-fn read(path: &Path) -> Result<Vec<u8>, AdaptError> {
-    std::fs::read(path).map_err(|source| AdaptError::Io { path: path.display().to_string(), source })
 }
 
 /// A little-endian reader over a model file, each failure naming the file.
@@ -206,11 +195,8 @@ impl SenoneModel {
     /// The model in `dir` (`means`, `variances`, `sendump`, `mdef`), its scores rounded by
     /// `math` as the decoder rounds them.
     pub fn read(dir: &Path, math: &LogMath) -> Result<SenoneModel, AdaptError> {
-        let (n_codebooks, stream_dims, n_density, means_in) = read_gaussian_file(&dir.join("means"))?;
-        let (v_cb, v_dims, v_density, vars_in) = read_gaussian_file(&dir.join("variances"))?;
-        if (v_cb, &v_dims, v_density) != (n_codebooks, &stream_dims, n_density) {
-            return Err(format_error(&dir.join("variances"), "its dimensions differ from the means'"));
-        }
+        let ModelParameters { n_codebooks, stream_dims, n_density, means: means_in, vars: vars_in } =
+            ModelParameters::read(dir)?;
         let mdef_path = dir.join("mdef");
         let (phone_names, sen2cb) = read_mdef(&mdef_path)?;
         if phone_names.len() != n_codebooks {

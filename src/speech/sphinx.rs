@@ -447,7 +447,8 @@ impl Decoder {
             (self.api.ckd_free_2d)(cep.cast());
             let mut last = vec![0.0f32; ncep];
             let mut n_last: i32 = 0;
-            if ncep > 0 && (self.api.fe_end_utt)(fe, last.as_mut_ptr(), &mut n_last) >= 0 && n_last > 0 && final_frame {
+            let ended = ncep > 0 && (self.api.fe_end_utt)(fe, last.as_mut_ptr(), &mut n_last) >= 0;
+            if ended && n_last > 0 && final_frame {
                 cepstra.extend_from_slice(&last);
             }
             let n_frames = (cepstra.len() / ncep.max(1)) as i32;
