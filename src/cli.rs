@@ -321,10 +321,27 @@ pub fn main() -> i32 {
         Ok(()) => 0,
         Err(f) => {
             let _ = out.flush();
-            eprintln!("error: {:#}", f.error);
+            eprintln!("error: {}", error_chain(&f.error));
             f.code
         }
     }
+}
+
+/// An error and its causes on one line, `outer: cause: root`, leaving out a cause whose text
+/// the message before it already ends with (the typed errors that name their file say their
+/// cause themselves).
+pub fn error_chain(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if line.is_empty() {
+            line = text;
+        } else if !line.ends_with(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+    }
+    line
 }
 
 /// Runs one command, writing results to `out`.

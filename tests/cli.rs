@@ -112,6 +112,15 @@ fn a_bad_clip_reports_file_line_column_and_exits_2() {
 fn a_missing_file_is_a_runtime_error_and_a_bad_fap_file_is_bad_input() {
     let o = dynafex(&["info", "/nonexistent/clip.toml"]);
     assert_eq!(o.status.code(), Some(1));
+    // The file and its cause, each said once.
+    let said = stderr(&o);
+    assert!(said.contains("/nonexistent/clip.toml"), "{said}");
+    assert_eq!(said.matches("No such file").count(), 1, "{said}");
+    let o = dynafex(&["lipsync", "/nonexistent/speech.wav", "-o", "/nonexistent/out.tsv"]);
+    assert_eq!(o.status.code(), Some(1));
+    let said = stderr(&o);
+    assert!(said.contains("/nonexistent/speech.wav"), "{said}");
+    assert_eq!(said.matches("No such file").count(), 1, "{said}");
     let dir = scratch("fap");
     let fap = dir.join("x.fap");
     std::fs::write(&fap, "2.1 x 25 3\n").unwrap();

@@ -661,6 +661,11 @@ pub fn import_phonemes(
     Ok(phones)
 }
 
+/// Seconds rounded to the millisecond, as the TSV writes them (`0.317`, not `0.31658999999`).
+fn to_millis(secs: f64) -> f64 {
+    (secs * 1000.0).round() / 1000.0
+}
+
 /// Writes a track as TSV (`start_s<TAB>end_s<TAB>PHONE`), our JSON, or a Moho switch file at
 /// `fps`. Other formats are import-only.
 pub fn export_phonemes(phones: &[TimedPhone], format: PhonemeFormat, fps: f64) -> Result<String, String> {
@@ -685,7 +690,7 @@ pub fn export_phonemes(phones: &[TimedPhone], format: PhonemeFormat, fps: f64) -
             let doc = Doc {
                 phonemes: phones
                     .iter()
-                    .map(|p| Phone { start: p.start_secs, end: p.end_secs, phone: &p.phone })
+                    .map(|p| Phone { start: to_millis(p.start_secs), end: to_millis(p.end_secs), phone: &p.phone })
                     .collect(),
             };
             out = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
@@ -867,6 +872,12 @@ item []:
             let text = export_phonemes(&track, f, 24.0).unwrap();
             assert_eq!(import_phonemes(&text, f, 24.0, None).unwrap(), track, "{f:?}");
         }
+        // Times as an aligner gives them are written to the millisecond, in JSON as in TSV.
+        let aligned = phones(&[(0.0, 0.316_589_999_999_999_9, "SIL"), (0.316_589_999_999_999_9, 0.4403, "DH")]);
+        let json = export_phonemes(&aligned, PhonemeFormat::Json, 24.0).unwrap();
+        assert!(json.contains("\"end\": 0.317,") && json.contains("\"end\": 0.44,"), "{json}");
+        let tsv = export_phonemes(&aligned, PhonemeFormat::Tsv, 24.0).unwrap();
+        assert_eq!(tsv, "0.000\t0.317\tSIL\n0.317\t0.440\tDH\n");
         let dat = export_phonemes(&track, PhonemeFormat::MohoDat, 24.0).unwrap();
         assert!(dat.starts_with("MohoSwitch1\n1 rest\n6 etc\n9 AI\n15 MBP\n"), "{dat}");
         assert!(import_phonemes(&dat, PhonemeFormat::MohoDat, 24.0, None).is_ok());
