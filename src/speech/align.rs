@@ -12,7 +12,7 @@
 use super::adapt::{Gaussians, Mllr, estimate_mllr};
 use super::phoneme_files::TimedPhone;
 use super::refine::FrameEnergies;
-use super::scoring::SenoneModel;
+use super::scoring::{Codebooks, SenoneModel};
 use super::sphinx::{Decoder, LogMath, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
 use std::collections::HashMap;
@@ -416,17 +416,17 @@ pub fn align_window_in(
     }
     let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
-    let mut scores: Option<Vec<u8>> = None;
+    let mut scoring: Option<GrammarScoring> = None;
     for wide in [false, true] {
         // The aligners are never adapted to a voice (see `Voice`).
         let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
         // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
-        if scores.is_none() {
-            scores = grammar_scores(&mut decoder, &pcm, &grammar);
+        if scoring.is_none() {
+            scoring = grammar_scoring(&mut decoder, &pcm, &grammar);
         }
-        let segments = match scores.as_deref() {
-            Some(dump) if decoder.takes_scores() => decoder.decode_scores(dump)?,
+        let segments = match &scoring {
+            Some(scoring) if decoder.takes_scores() => decoder.decode_scores_from(|out| scoring.write(out))?,
             _ => decoder.decode(&pcm)?,
         };
         let is_phone = |s: &Segment| {
@@ -477,19 +477,33 @@ fn senone_model() -> Option<&'static SenoneModel> {
         .as_ref()
 }
 
-/// The senone scores an alignment to `grammar` can use, of the audio `pcm` as `decoder`'s
-/// front end sees it, computed on all cores ([`SenoneModel::score_dump`]); None when the model
-/// cannot be read this way or the decoder cannot take scores ([`Decoder::takes_scores`]), and
-/// the decoder then scores the audio itself.
-fn grammar_scores(decoder: &mut Decoder, pcm: &[i16], grammar: &str) -> Option<Vec<u8>> {
+/// What the senone scores of an alignment are computed from: the model, the features of the
+/// audio as the aligner's front end sees them, and the codebooks of the grammar's phones.
+struct GrammarScoring {
+    model: &'static SenoneModel,
+    features: Vec<f32>,
+    codebooks: Codebooks,
+}
+
+impl GrammarScoring {
+    /// Writes the scores, computed on all cores ([`SenoneModel::write_scores`]).
+    fn write(&self, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        self.model.write_scores(&self.features, &self.codebooks, threads, out)
+    }
+}
+
+/// How an alignment to `grammar` of the audio `pcm` is scored outside `decoder`; None when
+/// the model cannot be read this way or the decoder cannot take scores
+/// ([`Decoder::takes_scores`]), and the decoder then scores the audio itself.
+fn grammar_scoring(decoder: &mut Decoder, pcm: &[i16], grammar: &str) -> Option<GrammarScoring> {
     let model = senone_model()?;
     if !decoder.takes_scores() {
         return None;
     }
     let codebooks = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
     let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    Some(model.score_dump(&features, &codebooks, threads))
+    Some(GrammarScoring { model, features, codebooks })
 }
 
 /// The vowels (ARPAbet without stress).
@@ -1146,6 +1160,16 @@ mod tests {
         let refused = audio_aligner.decode_scores(&dump).unwrap_err().to_string();
         assert!(refused.contains("decoded audio"), "{refused}");
         assert_eq!(aligner().decode_scores(&dump).unwrap(), from_audio);
+        // Scores streamed while they are computed: the same; a writer that fails half way is
+        // reported, and the decoder is not left waiting.
+        let scored = |out: &mut dyn std::io::Write| model.write_scores(&features, &model.all_codebooks(), 2, out);
+        assert_eq!(aligner().decode_scores_from(scored).unwrap(), from_audio);
+        let half = |out: &mut dyn std::io::Write| {
+            out.write_all(&dump[..dump.len() / 2])?;
+            Err(std::io::Error::other("the scorer stopped"))
+        };
+        let stopped = aligner().decode_scores_from(half).unwrap_err().to_string();
+        assert!(stopped.contains("the scorer stopped"), "{stopped}");
         // Only the codebooks of the grammar's phones: the same alignment.
         let used = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
         assert_ne!(used, model.all_codebooks());

@@ -1,7 +1,7 @@
 //! The acoustic scores of the model's senones, computed here instead of inside PocketSphinx:
 //! the same phonetically tied model (one codebook of Gaussians per base phone, each senone a
 //! mixture over its phone's codebook), the same integer log arithmetic (sphinxbase's own
-//! tables), written in PocketSphinx's senone dump format for `Decoder::decode_scores`. Owns
+//! tables), written in PocketSphinx's senone dump format for `Decoder::decode_scores_from`. Owns
 //! reading the model's mixture weights (`sendump`) and phone definitions (`mdef`), and the
 //! scores. Only the codebooks of the phones a search can use are scored (a sentence's
 //! alignment names about half of them; a long file's window of transcript nearly all), and
@@ -19,6 +19,10 @@ const TOP_N: usize = 4;
 /// The worst a Gaussian's score may be below the frame's best, in shifted units
 /// (PocketSphinx's `MAX_NEG_ASCR`).
 const MAX_NEG_SCORE: i32 = 96;
+
+/// The frames scored and written at a time by [`SenoneModel::write_scores`]: 0.16 s of audio
+/// at the aligner's 200 frames a second, 330 KB of scores.
+pub const BLOCK_FRAMES: usize = 32;
 
 /// The score of a senone that was not computed (PocketSphinx's `SENSCR_DUMMY`).
 const DUMMY_SCORE: i16 = 0x7fff;
@@ -310,10 +314,28 @@ impl SenoneModel {
 
     /// The senone scores of `features` (`frame_dims()` values a frame) for the senones of
     /// `codebooks`, frame by frame on up to `threads` threads, in PocketSphinx's senone dump
-    /// format; the other senones are marked as not computed. Every frame holds every senone
-    /// (2 bytes each): the decoder then reads a frame at once, where a frame of only the
-    /// computed senones would be read score by score.
+    /// format, as one buffer ([`SenoneModel::write_scores`] into memory).
     pub fn score_dump(&self, features: &[f32], codebooks: &Codebooks, threads: usize) -> Vec<u8> {
+        let mut dump = Vec::new();
+        self.write_scores(features, codebooks, threads, &mut dump).expect("writing to memory does not fail");
+        dump
+    }
+
+    /// Writes the senone scores of `features` (`frame_dims()` values a frame) for the senones
+    /// of `codebooks` to `out` in PocketSphinx's senone dump format; the other senones are
+    /// marked as not computed. Every frame holds every senone (2 bytes each): the decoder then
+    /// reads a frame at once, where a frame of only the computed senones would be read score
+    /// by score. Blocks of [`BLOCK_FRAMES`] frames are scored on up to `threads` threads and
+    /// written in order as they are done, so that a reader (the decoder, through a pipe) works
+    /// on the first frames while the later ones are scored, and at most a few blocks are held
+    /// at once. A write error ends the scoring and is returned.
+    pub fn write_scores(
+        &self,
+        features: &[f32],
+        codebooks: &Codebooks,
+        threads: usize,
+        out: &mut dyn std::io::Write,
+    ) -> std::io::Result<()> {
         let dims = self.frame_dims().max(1);
         let frames = features.len() / dims;
         let active: Vec<usize> = (0..self.n_codebooks).filter(|&c| codebooks.0.get(c) == Some(&true)).collect();
@@ -323,40 +345,62 @@ impl SenoneModel {
                 computed[sen as usize] = true;
             }
         }
-        let mut dump = format!(
+        let header = format!(
             "s3\nversion 0.1\nmdef_file {}\nn_sen {}\nlogbase {:.6}\nendhdr\n",
             self.mdef_path,
             self.n_senones,
             super::sphinx::LOG_BASE
-        )
-        .into_bytes();
-        dump.extend_from_slice(&0x1122_3344u32.to_le_bytes());
-        let header = dump.len();
+        );
+        out.write_all(header.as_bytes())?;
+        out.write_all(&0x1122_3344u32.to_le_bytes())?;
         let record = 2 + 2 * self.n_senones;
-        dump.resize(header + frames * record, 0);
-        let threads = threads.clamp(1, 16).min(frames.max(1));
-        let per_thread = frames.div_ceil(threads).max(1);
+        let blocks = frames.div_ceil(BLOCK_FRAMES);
+        let threads = threads.clamp(1, 16).min(blocks.max(1));
+        // Worker t scores blocks t, t + threads, ...; the blocks are taken from the workers in
+        // turn, so they are written in order. Each worker runs at most two blocks ahead.
         std::thread::scope(|scope| {
-            for (t, chunk) in dump[header..].chunks_mut(per_thread * record).enumerate() {
-                let active = &active;
-                let computed = &computed;
-                scope.spawn(move || {
-                    let mut scores = vec![0i32; self.n_senones];
-                    let mut work = FrameWork::default();
-                    for (f, out) in chunk.chunks_mut(record).enumerate() {
-                        let frame = &features[(t * per_thread + f) * dims..][..dims];
-                        let best = self.score_frame(frame, active, &mut scores, &mut work);
-                        out[..2].copy_from_slice(&(self.n_senones as i16).to_le_bytes());
-                        for ((o, &s), &c) in out[2..].chunks_exact_mut(2).zip(&scores).zip(computed) {
-                            let s =
-                                if c { (s - best).clamp(0, i32::from(DUMMY_SCORE) - 1) as i16 } else { DUMMY_SCORE };
-                            o.copy_from_slice(&s.to_le_bytes());
+            let receivers: Vec<_> = (0..threads)
+                .map(|t| {
+                    let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(2);
+                    let (active, computed) = (&active, &computed);
+                    scope.spawn(move || {
+                        let mut scores = vec![0i32; self.n_senones];
+                        let mut work = FrameWork::default();
+                        for block in (t..blocks).step_by(threads) {
+                            let first = block * BLOCK_FRAMES;
+                            let last = (first + BLOCK_FRAMES).min(frames);
+                            let mut bytes = vec![0u8; (last - first) * record];
+                            for (f, out) in (first..last).zip(bytes.chunks_exact_mut(record)) {
+                                let frame = &features[f * dims..][..dims];
+                                let best = self.score_frame(frame, active, &mut scores, &mut work);
+                                out[..2].copy_from_slice(&(self.n_senones as i16).to_le_bytes());
+                                for ((o, &s), &c) in out[2..].chunks_exact_mut(2).zip(&scores).zip(computed) {
+                                    let s = if c {
+                                        (s - best).clamp(0, i32::from(DUMMY_SCORE) - 1) as i16
+                                    } else {
+                                        DUMMY_SCORE
+                                    };
+                                    o.copy_from_slice(&s.to_le_bytes());
+                                }
+                            }
+                            if send.send(bytes).is_err() {
+                                return; // the writer stopped
+                            }
                         }
-                    }
-                });
+                    });
+                    receive
+                })
+                .collect();
+            for block in 0..blocks {
+                match receivers[block % threads].recv() {
+                    Ok(bytes) => out.write_all(&bytes)?,
+                    // A worker ended early: it panicked, and the scope passes that on.
+                    Err(_) => break,
+                }
             }
-        });
-        dump
+            // Dropping the receivers stops the workers if the writing stopped early.
+            Ok(())
+        })
     }
 
     /// One frame's scores of the senones of `active` codebooks, into `scores` (by senone; the
@@ -544,5 +588,52 @@ mod tests {
         // AA, T, silence and the two noise phones.
         assert_eq!(few.count(), 5);
         assert_eq!(few.len(), 42);
+    }
+
+    /// A writer that takes `room` bytes, then fails as a closed pipe does.
+    struct ClosingPipe {
+        room: usize,
+        taken: usize,
+    }
+
+    impl std::io::Write for ClosingPipe {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.taken >= self.room {
+                return Err(std::io::ErrorKind::BrokenPipe.into());
+            }
+            let n = buf.len().min(self.room - self.taken);
+            self.taken += n;
+            Ok(n)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn scores_are_written_in_frame_order_on_any_number_of_threads_and_stop_when_the_reader_does() {
+        let Ok(math) = LogMath::new() else { return };
+        let dir = Path::new(super::super::sphinx::MODEL_DIR).join("en-us");
+        if !dir.is_dir() {
+            return;
+        }
+        let model = SenoneModel::read(&dir, &math).expect("the installed model");
+        // Frames that differ from one to the next, over several blocks and a part block.
+        let frames = 3 * BLOCK_FRAMES + 5;
+        let features: Vec<f32> =
+            (0..frames * model.frame_dims()).map(|i| ((i * 7919) % 1000) as f32 / 100.0 - 5.0).collect();
+        let codebooks = model.codebooks_of(["aa", "s", "m"]);
+        let one = model.score_dump(&features, &codebooks, 1);
+        let record = 2 + 2 * model.senones();
+        let header = one.len() - frames * record;
+        assert!(one[..header].starts_with(b"s3\n") && one[..header].ends_with(&0x1122_3344u32.to_le_bytes()));
+        assert_ne!(one[header..header + record], one[header + record..header + 2 * record], "frames differ");
+        for threads in [2, 3, 16] {
+            assert!(model.score_dump(&features, &codebooks, threads) == one, "{threads} threads");
+        }
+        // A reader that stops after two frames ends the scoring with its error.
+        let mut pipe = ClosingPipe { room: header + 2 * record, taken: 0 };
+        let error = model.write_scores(&features, &codebooks, 2, &mut pipe).unwrap_err();
+        assert_eq!(error.kind(), std::io::ErrorKind::BrokenPipe);
     }
 }

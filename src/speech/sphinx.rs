@@ -358,24 +358,69 @@ impl Decoder {
     /// header, then per frame the active senones and their scores) instead of audio. Refused
     /// once the decoder has decoded audio ([`Decoder::takes_scores`]).
     pub fn decode_scores(&mut self, dump: &[u8]) -> Result<Vec<Segment>, SphinxError> {
+        self.decode_scores_from(|out| out.write_all(dump))
+    }
+
+    /// [`Decoder::decode_scores`] of the scores `write` writes, read through a pipe while they
+    /// are written (on a thread of their own): the decoder searches the first frames while the
+    /// later ones are computed, and the scores are never all in memory at once. The search
+    /// reads each frame once, in order (the decoders fed scores run without the phone-loop
+    /// lookahead, the one part of PocketSphinx that would go back to an earlier frame).
+    pub fn decode_scores_from(
+        &mut self,
+        write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + Send,
+    ) -> Result<Vec<Segment>, SphinxError> {
+        use std::os::fd::FromRawFd;
         if self.decoded_audio {
             return Err(SphinxError::Decode(
                 "this decoder has decoded audio, so it cannot safely decode senone scores; use a decoder of its own"
                     .into(),
             ));
         }
-        // SAFETY: fmemopen reads `dump`, which outlives the stream (closed below, once);
-        // ps_decode_senscr starts and ends the utterance and only reads the stream.
-        unsafe {
-            let fh = libc::fmemopen(dump.as_ptr() as *mut c_void, dump.len(), c"rb".as_ptr());
-            if fh.is_null() {
-                return Err(SphinxError::Decode("cannot open the senone scores".into()));
-            }
-            let frames = (self.api.ps_decode_senscr)(self.ps, fh);
-            libc::fclose(fh);
-            if frames < 0 {
-                return Err(SphinxError::Decode("decoding the senone scores failed".into()));
-            }
+        let failed = |what: &str| SphinxError::Decode(format!("decoding the senone scores failed: {what}"));
+        let mut fds = [0 as c_int; 2];
+        // SAFETY: pipe writes two new descriptors into `fds`.
+        if unsafe { libc::pipe(fds.as_mut_ptr()) } != 0 {
+            return Err(failed(&std::io::Error::last_os_error().to_string()));
+        }
+        // SAFETY: fds[1] is the pipe's write end, owned by this File alone from here on (closed
+        // when it is dropped, which ends the decoder's input).
+        let mut sink = unsafe { std::fs::File::from_raw_fd(fds[1]) };
+        let ps = self.ps;
+        let decode_senscr = self.api.ps_decode_senscr;
+        let (frames, written) = std::thread::scope(|scope| {
+            let writer = scope.spawn(move || {
+                let result = write(&mut sink);
+                drop(sink);
+                result
+            });
+            // SAFETY: fds[0] is the pipe's read end, owned by the stream from here on (fclose
+            // closes it, once; if fdopen fails it is closed here instead); ps_decode_senscr
+            // starts and ends the utterance and only reads the stream, which is closed before
+            // the writer is waited for, so a writer blocked on a full pipe sees the pipe close
+            // (EPIPE: Rust ignores SIGPIPE) instead of waiting for ever.
+            let frames = unsafe {
+                let fh = libc::fdopen(fds[0], c"rb".as_ptr());
+                if fh.is_null() {
+                    libc::close(fds[0]);
+                    -1
+                } else {
+                    let frames = decode_senscr(ps, fh.cast());
+                    libc::fclose(fh);
+                    frames
+                }
+            };
+            (frames, writer.join())
+        });
+        match written {
+            Ok(Ok(())) => {}
+            // The decoder stopped reading early: its own result says why.
+            Ok(Err(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+            Ok(Err(e)) => return Err(failed(&e.to_string())),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+        if frames < 0 {
+            return Err(failed("PocketSphinx could not read them"));
         }
         self.segments()
     }
