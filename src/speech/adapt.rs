@@ -7,6 +7,7 @@
 //! ([`super::sphinx::Decoder::set_transform`]).
 
 use std::path::Path;
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Errors reading the acoustic model.
@@ -41,9 +42,10 @@ pub struct Gaussians {
     inv_vars: Vec<Vec<f32>>,
     /// Per stream: each Gaussian's log normaliser, -1/2 the sum of its log variances.
     log_norms: Vec<Vec<f32>>,
-    /// The means and inverse variances in double precision, for the estimate's sums.
-    means64: Vec<Vec<f64>>,
-    inv_vars64: Vec<Vec<f64>>,
+    /// The means and inverse variances in double precision, for the estimate's sums; shared
+    /// with the moved copies [`Gaussians::transformed`] makes, which keep the model's own.
+    means64: Arc<Vec<Vec<f64>>>,
+    inv_vars64: Arc<Vec<Vec<f64>>>,
 }
 
 /// The smallest variance used (PocketSphinx's default `-varfloor`).
@@ -92,8 +94,8 @@ impl Gaussians {
             means: stream_dims.iter().map(|&d| vec![0.0; d * n]).collect(),
             inv_vars: stream_dims.iter().map(|&d| vec![0.0; d * n]).collect(),
             log_norms: vec![vec![0.0; n]; stream_dims.len()],
-            means64: Vec::new(),
-            inv_vars64: Vec::new(),
+            means64: Arc::default(),
+            inv_vars64: Arc::default(),
         };
         for cb in 0..n_codebooks {
             let mut at = cb * n_density * frame_dims;
@@ -112,13 +114,14 @@ impl Gaussians {
                 }
             }
         }
-        let widen = |v: &Vec<Vec<f32>>| v.iter().map(|s| s.iter().map(|x| f64::from(*x)).collect()).collect();
+        let widen = |v: &Vec<Vec<f32>>| Arc::new(v.iter().map(|s| s.iter().map(|x| f64::from(*x)).collect()).collect());
         g.means64 = widen(&g.means);
         g.inv_vars64 = widen(&g.inv_vars);
         g
     }
 
-    /// These Gaussians with their means moved by `mllr`.
+    /// These Gaussians with their means moved by `mllr`, to score frames with; the
+    /// double-precision values stay the unmoved model's (the estimate's sums are of those).
     pub fn transformed(&self, mllr: &Mllr) -> Gaussians {
         let n = self.count();
         let mut means = self.means.clone();
@@ -147,8 +150,8 @@ impl Gaussians {
             means,
             inv_vars,
             log_norms,
-            means64: self.means64.clone(),
-            inv_vars64: self.inv_vars64.clone(),
+            means64: Arc::clone(&self.means64),
+            inv_vars64: Arc::clone(&self.inv_vars64),
         }
     }
 
