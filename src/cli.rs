@@ -671,13 +671,20 @@ fn say(
         TtsError::BadText(_) | TtsError::UnknownVoice(_) => Failure::bad_input(e.into()),
         _ => Failure::runtime(e.into()),
     })?;
-    // espeak symbols to ARPAbet; an r-coloured vowel (two phones) splits its time in half.
+    // espeak symbols to ARPAbet; a symbol of two phones (an r-coloured vowel: `A@` AA R) gives
+    // the vowel 60% of its time and the glide the rest, as the dev set's espeak truth does
+    // ("dark" AA 127 ms, R 85 ms).
     let mut segments = Vec::new();
     for (a, b, sym) in &utterance.phonemes {
         let phones = arpabet_for_espeak_lossy(sym);
-        let step = (b - a) / phones.len() as f64;
-        for (k, p) in phones.iter().enumerate() {
-            segments.push(PhonemeSegment(a + k as f64 * step, a + (k + 1) as f64 * step, p.to_string()));
+        let ends: Vec<f64> = match phones.len() {
+            2 => vec![a + 0.6 * (b - a), *b],
+            n => (1..=n).map(|k| a + (b - a) * k as f64 / n as f64).collect(),
+        };
+        let mut start = *a;
+        for (p, end) in phones.iter().zip(ends) {
+            segments.push(PhonemeSegment(start, end, p.to_string()));
+            start = end;
         }
     }
     let duration = utterance.samples.len() as f64 / utterance.sample_rate as f64;

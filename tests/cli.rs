@@ -206,6 +206,29 @@ fn say_makes_a_clip_that_checks_and_exports() {
     let fap = dir.join("clip.fap");
     let o = dynafex(&["export-fap", clip.to_str().unwrap(), "-o", fap.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // r-coloured vowels keep their R ("clear" is kl'i@3 and "source" s'o@s in espeak-ng's
+    // en-us), the vowel taking 60% of the symbol's time.
+    let o = dynafex(&["say", "The dark clear source.", "-o", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let tsv = dir.join("track.tsv");
+    let o = dynafex(&["export-phonemes", clip.to_str().unwrap(), "-o", tsv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rows: Vec<(f64, f64, String)> = std::fs::read_to_string(&tsv)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split('\t').collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2].to_string())
+        })
+        .collect();
+    let phones: Vec<&str> = rows.iter().map(|r| r.2.as_str()).collect();
+    let spoken = phones.join(" ");
+    for word in ["D AA R K", "L IH R S", "S AO R S"] {
+        assert!(spoken.contains(word), "{word} in {spoken}");
+    }
+    let at = phones.iter().position(|p| *p == "AA").unwrap();
+    let ratio = (rows[at].1 - rows[at].0) / (rows[at + 1].1 - rows[at + 1].0);
+    assert!((1.3..1.7).contains(&ratio), "AA / R {ratio}");
     let o = dynafex(&["say", "hello", "--emotion", "hunger", "-o", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let o = dynafex(&["say", "hello", "--voice", "xx-nope", "-o", dir.to_str().unwrap()]);

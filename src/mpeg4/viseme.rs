@@ -157,8 +157,9 @@ pub static ARPABET: [(&str, Viseme); 40] = [
 ];
 
 /// espeak-ng en symbols to ARPAbet. r-coloured vowels are a vowel plus R (the first phone
-/// carries the viseme).
-pub static ESPEAK_TO_ARPABET: [(&str, &[&str]); 56] = [
+/// carries the viseme), as espeak's own IPA spells them (`i@3` ɪɹ, `o@` oːɹ, `aI3` aɪɚ);
+/// `i@` and `aI@` are a vowel plus schwa (iə, aɪə), `@L` a schwa and L, `n-` a syllabic N.
+pub static ESPEAK_TO_ARPABET: [(&str, &[&str]); 65] = [
     ("_", &["SIL"]),
     ("p", &["P"]),
     ("b", &["B"]),
@@ -182,6 +183,9 @@ pub static ESPEAK_TO_ARPABET: [(&str, &[&str]); 56] = [
     ("s", &["S"]),
     ("z", &["Z"]),
     ("n", &["N"]),
+    ("n-", &["N"]),
+    ("m-", &["M"]),
+    ("x", &["K"]),
     ("l", &["L"]),
     ("r", &["R"]),
     ("r-", &["R"]),
@@ -193,8 +197,12 @@ pub static ESPEAK_TO_ARPABET: [(&str, &[&str]); 56] = [
     ("A", &["AA"]),
     ("A@", &["AA", "R"]),
     ("aI", &["AY"]),
+    ("aI3", &["AY", "ER"]),
+    ("aI@", &["AY", "AH"]),
     ("aU", &["AW"]),
+    ("aU3", &["AW", "ER"]),
     ("@", &["AH"]),
+    ("@L", &["AH", "L"]),
     ("@2", &["AH"]),
     ("@5", &["AH"]),
     ("a#", &["AH"]),
@@ -208,18 +216,19 @@ pub static ESPEAK_TO_ARPABET: [(&str, &[&str]); 56] = [
     ("i:", &["IY"]),
     ("I", &["IH"]),
     ("I2", &["IH"]),
-    ("i@", &["IH", "R"]),
+    ("i@", &["IY", "AH"]),
+    ("i@3", &["IH", "R"]),
     ("0", &["AA"]),
     ("O:", &["AO"]),
     ("O@", &["AO", "R"]),
+    ("o@", &["AO", "R"]),
     ("oU", &["OW"]),
     ("OI", &["OY"]),
     ("U@", &["UH", "R"]),
 ];
 
 /// espeak-ng symbols not in the main table (rare vowels), mapped to ARPAbet.
-static ESPEAK_EXTRA: [(&str, &str); 6] =
-    [("u:", "UW"), ("U", "UH"), ("O", "AO"), ("o@", "AO"), ("IR", "IH"), ("i@3", "IH")];
+static ESPEAK_EXTRA: [(&str, &str); 4] = [("u:", "UW"), ("U", "UH"), ("O", "AO"), ("IR", "IH")];
 
 /// Strips stress digits and upper-cases an ARPAbet symbol (`ah0` -> `AH`).
 pub fn normalize_arpabet(symbol: &str) -> String {
@@ -331,11 +340,31 @@ mod tests {
     fn unknown_espeak_symbols_still_get_a_phone() {
         assert_eq!(arpabet_for_espeak_lossy("A@"), vec!["AA", "R"]);
         assert_eq!(arpabet_for_espeak_lossy("'i:"), vec!["IY"]);
-        assert_eq!(arpabet_for_espeak_lossy("aI@"), vec!["AA"]);
+        assert_eq!(arpabet_for_espeak_lossy("aU@"), vec!["AA"]);
         assert_eq!(arpabet_for_espeak_lossy("l/"), vec!["L"]);
-        assert_eq!(arpabet_for_espeak_lossy("x"), vec!["T"]);
+        assert_eq!(arpabet_for_espeak_lossy("q"), vec!["T"]);
         for p in ["a:", "e#", "o@2", "_!", "?"] {
             assert!(arpabet_for_espeak_lossy(p).iter().all(|a| viseme_for_arpabet(a).is_some()), "{p}");
+        }
+    }
+
+    #[test]
+    fn r_coloured_and_syllabic_espeak_symbols_keep_every_sound() {
+        // As espeak-ng's en-us IPA spells them: "clear" kl'i@3 (ɪɹ), "source" s'o@s (oːɹ),
+        // "fires" f'aI3z (aɪɚ), "hours" 'aU3z (aʊɚ), "assyrian" ...r'i@n (iə), "violets"
+        // v'aI@l... (aɪə), "able" 'eIb@L (əl), "button" b'V?n- (n̩).
+        let expected: [(&str, &[&str]); 8] = [
+            ("i@3", &["IH", "R"]),
+            ("o@", &["AO", "R"]),
+            ("aI3", &["AY", "ER"]),
+            ("aU3", &["AW", "ER"]),
+            ("i@", &["IY", "AH"]),
+            ("aI@", &["AY", "AH"]),
+            ("@L", &["AH", "L"]),
+            ("n-", &["N"]),
+        ];
+        for (symbol, phones) in expected {
+            assert_eq!(arpabet_for_espeak_lossy(&format!("'{symbol}")), phones.to_vec(), "{symbol}");
         }
     }
 
