@@ -571,14 +571,16 @@ mod tests {
         assert!(err.contains("sendump"), "{err}");
     }
 
+    /// The installed acoustic model, read for scoring; None where PocketSphinx is not installed.
+    fn installed_model() -> Option<SenoneModel> {
+        let math = LogMath::new().ok()?;
+        let dir = Path::new(super::super::sphinx::MODEL_DIR).join("en-us");
+        dir.is_dir().then(|| SenoneModel::read(&dir, &math).expect("the installed model"))
+    }
+
     #[test]
     fn the_installed_model_reads_with_a_codebook_per_phone() {
-        let Ok(math) = LogMath::new() else { return };
-        let dir = Path::new(super::super::sphinx::MODEL_DIR).join("en-us");
-        if !dir.is_dir() {
-            return;
-        }
-        let model = SenoneModel::read(&dir, &math).expect("the installed model");
+        let Some(model) = installed_model() else { return };
         assert_eq!(model.frame_dims(), 39);
         assert_eq!(model.senones(), 5126);
         assert_eq!(model.phone_names.len(), 42);
@@ -612,12 +614,7 @@ mod tests {
 
     #[test]
     fn scores_are_written_in_frame_order_on_any_number_of_threads_and_stop_when_the_reader_does() {
-        let Ok(math) = LogMath::new() else { return };
-        let dir = Path::new(super::super::sphinx::MODEL_DIR).join("en-us");
-        if !dir.is_dir() {
-            return;
-        }
-        let model = SenoneModel::read(&dir, &math).expect("the installed model");
+        let Some(model) = installed_model() else { return };
         // Frames that differ from one to the next, over several blocks and a part block.
         let frames = 3 * BLOCK_FRAMES + 5;
         let features: Vec<f32> =
