@@ -1170,6 +1170,22 @@ mod tests {
         };
         let stopped = aligner().decode_scores_from(half).unwrap_err().to_string();
         assert!(stopped.contains("the scorer stopped"), "{stopped}");
+        // A program started while the scores are written does not inherit the pipe: if it held
+        // the write end open, the decoder would wait for it to exit (here 30 s) before its
+        // input ended.
+        let mut child = None;
+        let started = std::time::Instant::now();
+        let with_child = aligner().decode_scores_from(|out| {
+            child = std::process::Command::new("sleep").arg("30").spawn().ok();
+            out.write_all(&dump)
+        });
+        let waited = started.elapsed();
+        if let Some(mut c) = child {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        assert_eq!(with_child.unwrap(), from_audio);
+        assert!(waited < std::time::Duration::from_secs(20), "the decoder waited {waited:?} for a child");
         // Only the codebooks of the grammar's phones: the same alignment.
         let used = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
         assert_ne!(used, model.all_codebooks());

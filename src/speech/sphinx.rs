@@ -379,8 +379,10 @@ impl Decoder {
         }
         let failed = |what: &str| SphinxError::Decode(format!("decoding the senone scores failed: {what}"));
         let mut fds = [0 as c_int; 2];
-        // SAFETY: pipe writes two new descriptors into `fds`.
-        if unsafe { libc::pipe(fds.as_mut_ptr()) } != 0 {
+        // SAFETY: pipe2 writes two new descriptors into `fds`. They close on exec, so that a
+        // program started meanwhile (ffmpeg for a video export) cannot hold the write end open
+        // and leave the decoder waiting for the end of its input.
+        if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
             return Err(failed(&std::io::Error::last_os_error().to_string()));
         }
         // SAFETY: fds[1] is the pipe's write end, owned by this File alone from here on (closed
