@@ -673,10 +673,16 @@ fn say(
     })?;
     // espeak symbols to ARPAbet; a symbol of two phones (an r-coloured vowel: `A@` AA R) gives
     // the vowel 60% of its time and the glide the rest, as the dev set's espeak truth does
-    // ("dark" AA 127 ms, R 85 ms).
+    // ("dark" AA 127 ms, R 85 ms). An r-coloured vowel followed by espeak's linking r ("four
+    // hours" f'o@r 'aU3z) is the vowel alone, the r being the R, as in the dev set's truth.
     let mut segments = Vec::new();
-    for (a, b, sym) in &utterance.phonemes {
-        let phones = arpabet_for_espeak_lossy(sym);
+    for (k, (a, b, sym)) in utterance.phonemes.iter().enumerate() {
+        let mut phones = arpabet_for_espeak_lossy(sym);
+        let linking_r =
+            utterance.phonemes.get(k + 1).is_some_and(|(_, _, next)| arpabet_for_espeak_lossy(next) == ["R"]);
+        if linking_r && phones.len() == 2 && phones[1] == "R" {
+            phones.truncate(1);
+        }
         let ends: Vec<f64> = match phones.len() {
             2 => vec![a + 0.6 * (b - a), *b],
             n => (1..=n).map(|k| a + (b - a) * k as f64 / n as f64).collect(),

@@ -236,6 +236,52 @@ fn say_makes_a_clip_that_checks_and_exports() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A phoneme TSV as (start, end, phone), neighbouring silences merged.
+fn read_track(path: &Path) -> Vec<(f64, f64, String)> {
+    let mut rows: Vec<(f64, f64, String)> = Vec::new();
+    for line in std::fs::read_to_string(path).unwrap().lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let (start, end) = (f[0].parse().unwrap(), f[1].parse().unwrap());
+        match rows.last_mut() {
+            Some(last) if last.2 == "SIL" && f[2] == "SIL" => last.1 = end,
+            _ => rows.push((start, end, f[2].to_string())),
+        }
+    }
+    rows
+}
+
+/// `dynafex say` is how the held-out sets' truth is made (scripts/make-heldout-set): spoken with
+/// the dev set's voice, its tracks are the dev set's own espeak truth, phone for phone (r-coloured
+/// vowels, linking r, glottal stops and all) and within 15 ms.
+#[test]
+fn say_reproduces_the_dev_sets_espeak_truth() {
+    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/espeak");
+    let probe = dynafex(&["say", "probe", "-o", scratch("say-probe-dev").to_str().unwrap()]);
+    if !dev.is_dir() || (probe.status.code() == Some(1) && stderr(&probe).contains("not installed")) {
+        assert!(std::env::var_os("CI").is_none(), "espeak-ng and the dev set must be there in CI");
+        return;
+    }
+    let dir = scratch("say-dev");
+    for n in 1..=10 {
+        let truth = dev.join(format!("s{n:02}.arpa.tsv"));
+        let text = std::fs::read_to_string(dev.join(format!("s{n:02}.txt"))).unwrap();
+        let clip_dir = dir.join(format!("s{n:02}"));
+        let o = dynafex(&["say", text.trim(), "--voice", "en-us", "-o", clip_dir.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let tsv = clip_dir.join("track.tsv");
+        let clip = clip_dir.join("clip.toml");
+        let o = dynafex(&["export-phonemes", clip.to_str().unwrap(), "-o", tsv.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let (ours, theirs) = (read_track(&tsv), read_track(&truth));
+        let phones = |t: &[(f64, f64, String)]| t.iter().map(|r| r.2.clone()).collect::<Vec<_>>().join(" ");
+        assert_eq!(phones(&ours), phones(&theirs), "s{n:02}: {text}");
+        for (a, b) in ours.iter().zip(&theirs) {
+            assert!((a.0 - b.0).abs() < 0.015, "s{n:02}: {} starts at {} against {}", a.2, a.0, b.0);
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Whether a lip-sync command failed only because PocketSphinx is not installed here (never
 /// acceptable in CI).
 fn sphinx_missing(o: &std::process::Output) -> bool {
