@@ -330,7 +330,7 @@ pub fn main() -> i32 {
 /// An error and its causes on one line, `outer: cause: root`, leaving out a cause whose text
 /// the message before it already ends with (the typed errors that name their file say their
 /// cause themselves).
-pub fn error_chain(error: &anyhow::Error) -> String {
+fn error_chain(error: &anyhow::Error) -> String {
     let mut line = String::new();
     for cause in error.chain() {
         let text = cause.to_string();
@@ -675,11 +675,11 @@ fn say(
     // the vowel 60% of its time and the glide the rest, as the dev set's espeak truth does
     // ("dark" AA 127 ms, R 85 ms). An r-coloured vowel followed by espeak's linking r ("four
     // hours" f'o@r 'aU3z) is the vowel alone, the r being the R, as in the dev set's truth.
+    let mapped: Vec<Vec<&str>> = utterance.phonemes.iter().map(|(_, _, sym)| arpabet_for_espeak_lossy(sym)).collect();
     let mut segments = Vec::new();
-    for (k, (a, b, sym)) in utterance.phonemes.iter().enumerate() {
-        let mut phones = arpabet_for_espeak_lossy(sym);
-        let linking_r =
-            utterance.phonemes.get(k + 1).is_some_and(|(_, _, next)| arpabet_for_espeak_lossy(next) == ["R"]);
+    for (k, (a, b, _)) in utterance.phonemes.iter().enumerate() {
+        let mut phones = mapped[k].clone();
+        let linking_r = mapped.get(k + 1).is_some_and(|next| next == &["R"]);
         if linking_r && phones.len() == 2 && phones[1] == "R" {
             phones.truncate(1);
         }

@@ -422,6 +422,8 @@ pub fn align_window_in(
         let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
         // A search of the same name replaces the previous line's grammar.
         decoder.set_jsgf("align", &grammar)?;
+        // The features are kept for the wide pass, which scores them again (it is rare, and the
+        // scores are never all held at once).
         if scoring.is_none() {
             scoring = grammar_scoring(&mut decoder, &pcm, &grammar);
         }
@@ -1176,7 +1178,7 @@ mod tests {
         let mut child = None;
         let started = std::time::Instant::now();
         let with_child = aligner().decode_scores_from(|out| {
-            child = std::process::Command::new("sleep").arg("30").spawn().ok();
+            child = Some(std::process::Command::new("sleep").arg("30").spawn().expect("sleep starts"));
             out.write_all(&dump)
         });
         let waited = started.elapsed();

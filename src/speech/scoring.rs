@@ -315,6 +315,7 @@ impl SenoneModel {
     /// The senone scores of `features` (`frame_dims()` values a frame) for the senones of
     /// `codebooks`, frame by frame on up to `threads` threads, in PocketSphinx's senone dump
     /// format, as one buffer ([`SenoneModel::write_scores`] into memory).
+    #[cfg(test)]
     pub fn score_dump(&self, features: &[f32], codebooks: &Codebooks, threads: usize) -> Vec<u8> {
         let mut dump = Vec::new();
         self.write_scores(features, codebooks, threads, &mut dump).expect("writing to memory does not fail");

@@ -345,11 +345,11 @@ impl Decoder {
         self.segments()
     }
 
-    /// Whether [`Decoder::decode_scores`] may be used: only while the decoder has decoded no
-    /// audio. PocketSphinx 0.8+5prealpha grows its feature buffer for a long utterance of audio
-    /// but not the table of frame positions that reading scores writes into, so scores read
-    /// after such an utterance would write past that table (a heap corruption, seen as a crash).
-    /// Reading scores grows both.
+    /// Whether senone scores may be decoded ([`Decoder::decode_scores_from`]): only while the
+    /// decoder has decoded no audio. PocketSphinx 0.8+5prealpha grows its feature buffer for a
+    /// long utterance of audio but not the table of frame positions that reading scores writes
+    /// into, so scores read after such an utterance would write past that table (a heap
+    /// corruption, seen as a crash). Reading scores grows both.
     pub fn takes_scores(&self) -> bool {
         !self.decoded_audio
     }
@@ -357,20 +357,23 @@ impl Decoder {
     /// Decodes one utterance from its senone scores (PocketSphinx's senone dump format: a
     /// header, then per frame the active senones and their scores) instead of audio. Refused
     /// once the decoder has decoded audio ([`Decoder::takes_scores`]).
+    #[cfg(test)]
     pub fn decode_scores(&mut self, dump: &[u8]) -> Result<Vec<Segment>, SphinxError> {
         self.decode_scores_from(|out| out.write_all(dump))
     }
 
-    /// [`Decoder::decode_scores`] of the scores `write` writes, read through a pipe while they
-    /// are written (on a thread of their own): the decoder searches the first frames while the
-    /// later ones are computed, and the scores are never all in memory at once. The search
-    /// reads each frame once, in order (the decoders fed scores run without the phone-loop
-    /// lookahead, the one part of PocketSphinx that would go back to an earlier frame).
+    /// Decodes one utterance from the senone scores `write` writes (PocketSphinx's senone dump
+    /// format) instead of audio, read through a pipe while they are written (on a thread of
+    /// their own): the decoder searches the first frames while the later ones are computed, and
+    /// the scores are never all in memory at once. The search reads each frame once, in order
+    /// (the decoders fed scores run without the phone-loop lookahead, the one part of
+    /// PocketSphinx that would go back to an earlier frame). Refused once the decoder has
+    /// decoded audio ([`Decoder::takes_scores`]).
     pub fn decode_scores_from(
         &mut self,
         write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + Send,
     ) -> Result<Vec<Segment>, SphinxError> {
-        use std::os::fd::FromRawFd;
+        use std::os::fd::IntoRawFd;
         if self.decoded_audio {
             return Err(SphinxError::Decode(
                 "this decoder has decoded audio, so it cannot safely decode senone scores; use a decoder of its own"
@@ -378,33 +381,28 @@ impl Decoder {
             ));
         }
         let failed = |what: &str| SphinxError::Decode(format!("decoding the senone scores failed: {what}"));
-        let mut fds = [0 as c_int; 2];
-        // SAFETY: pipe2 writes two new descriptors into `fds`. They close on exec, so that a
-        // program started meanwhile (ffmpeg for a video export) cannot hold the write end open
-        // and leave the decoder waiting for the end of its input.
-        if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
-            return Err(failed(&std::io::Error::last_os_error().to_string()));
-        }
-        // SAFETY: fds[1] is the pipe's write end, owned by this File alone from here on (closed
-        // when it is dropped, which ends the decoder's input).
-        let mut sink = unsafe { std::fs::File::from_raw_fd(fds[1]) };
+        // std's pipe closes on exec, so that a program started meanwhile (ffmpeg for a video
+        // export) cannot hold the write end open and leave the decoder waiting for the end of
+        // its input.
+        let (source, mut sink) = std::io::pipe().map_err(|e| failed(&e.to_string()))?;
         let ps = self.ps;
         let decode_senscr = self.api.ps_decode_senscr;
         let (frames, written) = std::thread::scope(|scope| {
             let writer = scope.spawn(move || {
                 let result = write(&mut sink);
-                drop(sink);
+                drop(sink); // the end of the decoder's input
                 result
             });
-            // SAFETY: fds[0] is the pipe's read end, owned by the stream from here on (fclose
+            let fd = source.into_raw_fd();
+            // SAFETY: `fd` is the pipe's read end, owned by the stream from here on (fclose
             // closes it, once; if fdopen fails it is closed here instead); ps_decode_senscr
             // starts and ends the utterance and only reads the stream, which is closed before
             // the writer is waited for, so a writer blocked on a full pipe sees the pipe close
             // (EPIPE: Rust ignores SIGPIPE) instead of waiting for ever.
             let frames = unsafe {
-                let fh = libc::fdopen(fds[0], c"rb".as_ptr());
+                let fh = libc::fdopen(fd, c"rb".as_ptr());
                 if fh.is_null() {
-                    libc::close(fds[0]);
+                    libc::close(fd);
                     -1
                 } else {
                     let frames = decode_senscr(ps, fh.cast());
