@@ -17,7 +17,7 @@ use super::sphinx::{Decoder, LogMath, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// The CMU dictionary: word -> its pronunciations, each as the dictionary writes it (ARPAbet
 /// with stress digits). The file is read once and kept; entries point into it, so loading is one
@@ -367,8 +367,7 @@ fn align_decoder(wide: bool, slot: usize) -> Result<&'static Mutex<Decoder>, Sph
             ("-pbeam", beam),
             ("-wbeam", wbeam),
             ("-frate", "200"),
-            // No phone-loop lookahead: the grammar search does not use it, and the senone
-            // scores it is fed are then read once each, in order.
+            // No phone-loop lookahead: the grammar search does not use it.
             ("-pl_window", "0"),
         ])
         .map_err(|e| e.to_string())
@@ -428,7 +427,9 @@ pub fn align_window_in(
             scoring = grammar_scoring(&mut decoder, &pcm, &grammar);
         }
         let segments = match &scoring {
-            Some(scoring) if decoder.takes_scores() => decoder.decode_scores_from(|out| scoring.write(out))?,
+            Some(scoring) if decoder.takes_scores() => {
+                decoder.decode_scores_from(scoring.model.senones(), |out| scoring.write(out))?
+            }
             _ => decoder.decode(&pcm)?,
         };
         let is_phone = |s: &Segment| {
@@ -706,33 +707,36 @@ fn absorb_short_silences(
 /// The word recogniser (US English language model and CMU dictionary), loaded once per process:
 /// loading the model costs more than decoding a line.
 fn word_decoder(slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    loaded_once(&WORD_DECODERS[slot.min(DECODER_SLOTS - 1)], || {
-        let lm = format!("{MODEL_DIR}/en-us.lm.bin");
-        // Made once per process, though both worker slots' recognisers may load at once.
-        static DICT: OnceLock<PathBuf> = OnceLock::new();
-        let dict = DICT.get_or_init(|| {
-            word_dictionary(&cache_dir(), Path::new(&lm), Path::new(&format!("{MODEL_DIR}/cmudict-en-us.dict")))
-        });
-        let dict = dict.to_string_lossy().into_owned();
-        // One forward pass without the flat-lexicon and lattice passes, and a cap on active
-        // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
-        // gave 0.751 at RTF 0.23). The language weight is 6 instead of the model's 6.5: the
-        // Harvard sentences are unlikely English, and synthetic voices fit the acoustic model
-        // less well. Dev / held-out (scripts/make-heldout-set) after the alignment of the
-        // recognised words: -lw 5 0.759 / 0.684 (and a third slower), 5.5 0.765 / 0.682,
-        // 6 0.767 / 0.680, 6.5 0.769 / 0.672, 8 0.767 / 0.645 (before the dark-L rule).
-        Decoder::new(&[
-            ("-lw", "6"),
-            ("-lm", &lm),
-            ("-dict", &dict),
-            ("-remove_silence", "no"),
-            ("-samprate", "16000"),
-            ("-fwdflat", "no"),
-            ("-bestpath", "no"),
-            ("-maxhmmpf", "2000"),
-        ])
-        .map_err(|e| e.to_string())
-    })
+    loaded_once(&WORD_DECODERS[slot.min(DECODER_SLOTS - 1)], || new_word_decoder(&[]).map_err(|e| e.to_string()))
+}
+
+/// A new word recogniser (see [`word_decoder`]), with `extra` options.
+fn new_word_decoder(extra: &[(&str, &str)]) -> Result<Decoder, SphinxError> {
+    let lm = format!("{MODEL_DIR}/en-us.lm.bin");
+    // Made once per process, though both worker slots' recognisers may load at once.
+    static DICT: OnceLock<PathBuf> = OnceLock::new();
+    let dict = DICT.get_or_init(|| {
+        word_dictionary(&cache_dir(), Path::new(&lm), Path::new(&format!("{MODEL_DIR}/cmudict-en-us.dict")))
+    });
+    let dict = dict.to_string_lossy().into_owned();
+    // One forward pass without the flat-lexicon and lattice passes, and a cap on active
+    // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
+    // gave 0.751 at RTF 0.23). The language weight is 6 instead of the model's 6.5: the
+    // Harvard sentences are unlikely English, and synthetic voices fit the acoustic model
+    // less well. Dev / held-out (scripts/make-heldout-set) after the alignment of the
+    // recognised words: -lw 5 0.759 / 0.684 (and a third slower), 5.5 0.765 / 0.682,
+    // 6 0.767 / 0.680, 6.5 0.769 / 0.672, 8 0.767 / 0.645 (before the dark-L rule).
+    let options = [
+        ("-lw", "6"),
+        ("-lm", &lm),
+        ("-dict", &dict),
+        ("-remove_silence", "no"),
+        ("-samprate", "16000"),
+        ("-fwdflat", "no"),
+        ("-bestpath", "no"),
+        ("-maxhmmpf", "2000"),
+    ];
+    Decoder::new(&[&options[..], extra].concat())
 }
 
 /// The word recogniser's dictionary: the CMU dictionary's entries for the words the language
@@ -845,17 +849,46 @@ pub fn recognize_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, 
 }
 
 /// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped, from
-/// the word decoder of a `worker`.
+/// the word decoder of a `worker`. The decoder is fed senone scores computed on all cores
+/// ([`SenoneModel::write_scores`], adapted to the worker's voice) while it searches; where the
+/// model cannot be read that way, it scores the audio itself.
 pub fn recognize_words_in(samples: &[f32], worker: Worker) -> Result<Vec<String>, SphinxError> {
+    let pcm = to_i16(samples);
     let segments = {
-        let mut decoder = with_voice(word_decoder(worker.slot)?, worker.voice)?;
-        decoder.decode(&to_i16(samples))?
+        let decoder = word_decoder(worker.slot)?;
+        let model = match worker.voice {
+            Some(voice) => voice.model.as_deref(),
+            None => senone_model(),
+        };
+        let mut locked = decoder.lock().unwrap_or_else(|p| p.into_inner());
+        match model.filter(|_| locked.takes_scores()) {
+            Some(model) => decode_words_from_scores(&mut locked, model, &pcm)?,
+            None => {
+                drop(locked);
+                with_voice(decoder, worker.voice)?.decode(&pcm)?
+            }
+        }
     };
     Ok(segments
         .iter()
         .map(|s| s.word.split('(').next().unwrap_or("").to_string())
         .filter(|w| !w.is_empty() && !w.starts_with(['<', '[', '+']))
         .collect())
+}
+
+/// Decodes `pcm` on the word recogniser `decoder` from the senone scores of `model` (every
+/// codebook: the language model can reach every phone), computed on all cores while the
+/// decoder searches. On the dev set this gives the same words as the decoder scoring the audio
+/// itself, in two thirds of the time (RTF 0.17 -> 0.11 for the whole recognition).
+fn decode_words_from_scores(
+    decoder: &mut Decoder,
+    model: &SenoneModel,
+    pcm: &[i16],
+) -> Result<Vec<Segment>, SphinxError> {
+    let features = decoder.features(pcm, model.frame_dims(), true)?;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let all = model.all_codebooks();
+    decoder.decode_scores_from(model.senones(), |out| model.write_scores(&features, &all, threads, out))
 }
 
 /// Phone recognition with the allphone search and the phonetic language model, on the
@@ -909,9 +942,18 @@ fn model_gaussians() -> Result<&'static Gaussians, SphinxError> {
 /// frames a second, whose frame differences differ) are not adapted: with a transform of
 /// their own, estimated the same way at their rate, recognition scored held-out 0.751 (silence
 /// accuracy 0.940) and dev 0.816, without it 0.758 (0.958) and 0.823.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Voice {
     transform: String,
+    /// The senone model adapted the same way, for the word recogniser fed scores; None when
+    /// the model cannot be read that way.
+    model: Option<Arc<SenoneModel>>,
+}
+
+impl std::fmt::Debug for Voice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Voice").field("transform", &self.transform).finish_non_exhaustive()
+    }
 }
 
 /// What a [`Voice`] is estimated from: its audio's features as the recognisers' front end
@@ -940,7 +982,8 @@ impl VoiceFeatures {
         }
         let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(DECODER_SLOTS);
         let mllr = estimate_mllr(model, &self.frames, ADAPTATION_ROUNDS, ADAPTATION_PRIOR_FRAMES, workers);
-        Some(Voice { transform: mllr.to_sphinx_text() })
+        let model = senone_model().and_then(|m| Some(Arc::new(m.adapted(&mllr, &LogMath::new().ok()?))));
+        Some(Voice { transform: mllr.to_sphinx_text(), model })
     }
 }
 
@@ -1085,6 +1128,65 @@ mod tests {
     }
 
     #[test]
+    fn the_word_recogniser_fed_scores_finds_the_words_it_finds_in_the_audio() {
+        if !recogniser_or_skip() {
+            return;
+        }
+        let model = senone_model().expect("the installed model reads as a tied-phone model");
+        for name in ["espeak/s03", "festival_kal/s05"] {
+            let Some((samples, text, _)) = eval_file(name) else { return };
+            let pcm = to_i16(&samples);
+            let from_audio = new_word_decoder(&[]).unwrap().decode(&pcm).unwrap();
+            // With the phone-loop lookahead (the default `-pl_window`), which reads frames
+            // again: the same words, at the same frames.
+            let from_scores = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), model, &pcm).unwrap();
+            assert_eq!(from_scores, from_audio, "{name}");
+            // Adapted to the voice: the adapted model's scores are those of the decoder adapted
+            // the same way, and they give the sentence's words, mostly.
+            let mut features = VoiceFeatures::default();
+            features.extend(&voice_features(&samples, Worker::plain(0)).unwrap());
+            let voice = features.voice().expect("a sentence is enough to adapt to");
+            let log_dir = tempfile::tempdir().unwrap();
+            let log = log_dir.path().to_string_lossy().into_owned();
+            // (Without the lookahead, which would log each frame twice.)
+            let logging = [("-compallsen", "yes"), ("-senlogdir", &log), ("-pl_window", "0")];
+            let mut adapted = new_word_decoder(&logging).unwrap();
+            adapted.set_transform(&voice.transform, &cache_dir()).unwrap();
+            adapted.decode(&pcm).unwrap();
+            let logged = std::fs::read_dir(log_dir.path()).unwrap().next().unwrap().unwrap().path();
+            let theirs = dump_frames(&std::fs::read(&logged).unwrap(), model.senones());
+            let voice_model = voice.model.as_deref().expect("the adapted model");
+            let frames = new_word_decoder(&[]).unwrap().features(&pcm, model.frame_dims(), true).unwrap();
+            let ours = dump_frames(&voice_model.score_dump(&frames, &model.all_codebooks(), 2), model.senones());
+            let (same, near, all) = agreement(&ours, &theirs);
+            assert!(
+                same as f64 >= 0.5 * all as f64 && near as f64 >= 0.99 * all as f64,
+                "{name}: {same} / {near} of {all}"
+            );
+            let found = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), voice_model, &pcm).unwrap();
+            let found: Vec<&str> = found.iter().map(|s| s.word.split('(').next().unwrap_or("")).collect();
+            let said = transcript_words(&text);
+            let right = said.iter().filter(|w| found.contains(&w.as_str())).count();
+            assert!(right * 3 >= said.len() * 2, "{name}: {found:?} for {said:?}");
+        }
+    }
+
+    /// How many of two score dumps' scores are the same, and within 2 units, of how many.
+    fn agreement(ours: &[Vec<Option<i16>>], theirs: &[Vec<Option<i16>>]) -> (usize, usize, usize) {
+        assert_eq!(ours.len(), theirs.len(), "one frame each");
+        let (mut same, mut near, mut all) = (0usize, 0usize, 0usize);
+        for (a, b) in ours.iter().zip(theirs) {
+            for (x, y) in a.iter().zip(b) {
+                let (x, y) = (x.expect("every senone computed"), y.expect("every senone computed"));
+                all += 1;
+                same += usize::from(x == y);
+                near += usize::from((i32::from(x) - i32::from(y)).abs() <= 2);
+            }
+        }
+        (same, near, all)
+    }
+
+    #[test]
     fn senone_scores_computed_here_match_the_decoders_own() {
         if !recogniser_or_skip() {
             return;
@@ -1159,25 +1261,25 @@ mod tests {
         // A decoder that has decoded audio refuses scores (PocketSphinx would write past its
         // table of frame positions), with a clear error instead of a crash.
         assert!(!audio_aligner.takes_scores());
-        let refused = audio_aligner.decode_scores(&dump).unwrap_err().to_string();
+        let refused = audio_aligner.decode_scores(model.senones(), &dump).unwrap_err().to_string();
         assert!(refused.contains("decoded audio"), "{refused}");
-        assert_eq!(aligner().decode_scores(&dump).unwrap(), from_audio);
+        assert_eq!(aligner().decode_scores(model.senones(), &dump).unwrap(), from_audio);
         // Scores streamed while they are computed: the same; a writer that fails half way is
         // reported, and the decoder is not left waiting.
         let scored = |out: &mut dyn std::io::Write| model.write_scores(&features, &model.all_codebooks(), 2, out);
-        assert_eq!(aligner().decode_scores_from(scored).unwrap(), from_audio);
+        assert_eq!(aligner().decode_scores_from(model.senones(), scored).unwrap(), from_audio);
         let half = |out: &mut dyn std::io::Write| {
             out.write_all(&dump[..dump.len() / 2])?;
             Err(std::io::Error::other("the scorer stopped"))
         };
-        let stopped = aligner().decode_scores_from(half).unwrap_err().to_string();
+        let stopped = aligner().decode_scores_from(model.senones(), half).unwrap_err().to_string();
         assert!(stopped.contains("the scorer stopped"), "{stopped}");
-        // A program started while the scores are written does not inherit the pipe: if it held
-        // the write end open, the decoder would wait for it to exit (here 30 s) before its
-        // input ended.
+        // A program started while the scores are written does not hold up the decoder (scores
+        // once came through a pipe, whose write end such a program inherited: the decoder
+        // waited for it to exit, here 30 s, before its input ended).
         let mut child = None;
         let started = std::time::Instant::now();
-        let with_child = aligner().decode_scores_from(|out| {
+        let with_child = aligner().decode_scores_from(model.senones(), |out| {
             child = Some(std::process::Command::new("sleep").arg("30").spawn().expect("sleep starts"));
             out.write_all(&dump)
         });
@@ -1191,7 +1293,10 @@ mod tests {
         // Only the codebooks of the grammar's phones: the same alignment.
         let used = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
         assert_ne!(used, model.all_codebooks());
-        assert_eq!(aligner().decode_scores(&model.score_dump(&features, &used, 2)).unwrap(), from_audio);
+        assert_eq!(
+            aligner().decode_scores(model.senones(), &model.score_dump(&features, &used, 2)).unwrap(),
+            from_audio
+        );
     }
 
     #[test]

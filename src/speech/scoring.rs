@@ -8,9 +8,10 @@
 //! the frames are scored on several cores at once, where the decoder scores one frame at a
 //! time on one.
 
-use super::adapt::{AdaptError, ModelParameters, VARIANCE_FLOOR, format_error, read};
+use super::adapt::{AdaptError, Mllr, ModelParameters, VARIANCE_FLOOR, format_error, read};
 use super::sphinx::LogMath;
 use std::path::Path;
+use std::sync::Arc;
 use wide::{f32x8, i16x8};
 
 /// The Gaussians kept per codebook and stream for a senone's score (PocketSphinx's `-topn`).
@@ -39,14 +40,16 @@ pub struct SenoneModel {
     precisions: Vec<Vec<f32x8>>,
     /// Per stream: `[codebook][block of 8 densities]` log normalisers.
     dets: Vec<Vec<f32x8>>,
+    /// The Gaussians as the model files hold them, for [`SenoneModel::adapted`].
+    parameters: Arc<ModelParameters>,
     /// Per codebook: its senones.
-    senones_of: Vec<Vec<u32>>,
+    senones_of: Arc<Vec<Vec<u32>>>,
     /// Per codebook, stream and density: the mixture weights of its senones (negated logs in
     /// shifted units), in the order of `senones_of`, eight senones a lane (the last lane
     /// padded).
-    weights: Vec<Vec<i16x8>>,
+    weights: Arc<Vec<Vec<i16x8>>>,
     /// The base phones' names, by codebook.
-    phone_names: Vec<String>,
+    phone_names: Arc<Vec<String>>,
     /// The log-add table as its steps: `table[d]` is how many of these exceed `d` (the table
     /// falls from at most 8 to 0), so that a log-add needs no table lookup.
     add_steps: [i32; MAX_ADD_STEPS],
@@ -195,12 +198,56 @@ fn read_sendump(path: &Path, n_streams: usize, n_density: usize, n_sen: usize) -
     Ok(out)
 }
 
+/// Per stream, values eight Gaussians at a time.
+type Lanes = Vec<Vec<f32x8>>;
+
+/// The Gaussians of `parameters` laid out for scoring (per stream: means and `1 / (2 var)` in
+/// log units as `[codebook][block of 8 densities][dim]`, log normalisers as `[codebook][block]`),
+/// moved by `mllr` first if given.
+fn gaussian_lanes(parameters: &ModelParameters, mllr: Option<&Mllr>, math: &LogMath) -> (Lanes, Lanes, Lanes) {
+    let ModelParameters { n_codebooks, ref stream_dims, n_density, means: ref means_in, vars: ref vars_in } =
+        *parameters;
+    let frame_dims: usize = stream_dims.iter().sum();
+    let blocks = n_density / 8;
+    let mut means: Vec<Vec<[f32; 8]>> = stream_dims.iter().map(|&d| vec![[0.0; 8]; n_codebooks * blocks * d]).collect();
+    let mut precisions = means.clone();
+    let mut dets: Vec<Vec<[f32; 8]>> = vec![vec![[0.0; 8]; n_codebooks * blocks]; stream_dims.len()];
+    for cb in 0..n_codebooks {
+        let mut at = cb * n_density * frame_dims;
+        for (k, &d) in stream_dims.iter().enumerate() {
+            for m in 0..n_density {
+                let (block, lane) = (cb * blocks + m / 8, m % 8);
+                let mut det = 0.0f32;
+                for i in 0..d {
+                    let (mean, var) = match mllr {
+                        None => (means_in[at + i], vars_in[at + i].max(VARIANCE_FLOOR)),
+                        Some(t) => {
+                            let moved =
+                                t.b[k][i] + (0..d).map(|j| t.a[k][i][j] * f64::from(means_in[at + j])).sum::<f64>();
+                            (moved as f32, ((f64::from(vars_in[at + i]) * t.h[k][i]) as f32).max(VARIANCE_FLOOR))
+                        }
+                    };
+                    means[k][block * d + i][lane] = mean;
+                    det += math.log(1.0 / (f64::from(var) * 2.0 * std::f64::consts::PI).sqrt()) as f32;
+                    precisions[k][block * d + i][lane] = math.ln_to_log(1.0 / (f64::from(var) * 2.0)) as f32;
+                }
+                dets[k][block][lane] = det;
+                at += d;
+            }
+        }
+    }
+    let lanes =
+        |v: Vec<Vec<[f32; 8]>>| -> Lanes { v.into_iter().map(|s| s.into_iter().map(f32x8::new).collect()).collect() };
+    (lanes(means), lanes(precisions), lanes(dets))
+}
+
 impl SenoneModel {
     /// The model in `dir` (`means`, `variances`, `sendump`, `mdef`), its scores rounded by
     /// `math` as the decoder rounds them.
     pub fn read(dir: &Path, math: &LogMath) -> Result<SenoneModel, AdaptError> {
-        let ModelParameters { n_codebooks, stream_dims, n_density, means: means_in, vars: vars_in } =
-            ModelParameters::read(dir)?;
+        let parameters = ModelParameters::read(dir)?;
+        let (n_codebooks, n_density) = (parameters.n_codebooks, parameters.n_density);
+        let stream_dims = parameters.stream_dims.clone();
         let mdef_path = dir.join("mdef");
         let (phone_names, sen2cb) = read_mdef(&mdef_path)?;
         if phone_names.len() != n_codebooks {
@@ -212,36 +259,10 @@ impl SenoneModel {
             return Err(format_error(&mdef_path, "more senones than a senone dump can hold"));
         }
         let mixw = read_sendump(&dir.join("sendump"), stream_dims.len(), n_density, n_senones)?;
-        let frame_dims: usize = stream_dims.iter().sum();
         if n_density % 8 != 0 {
             return Err(format_error(&dir.join("means"), "codebooks whose size is not a multiple of 8"));
         }
-        let blocks = n_density / 8;
-        let mut means: Vec<Vec<[f32; 8]>> =
-            stream_dims.iter().map(|&d| vec![[0.0; 8]; n_codebooks * blocks * d]).collect();
-        let mut precisions = means.clone();
-        let mut dets: Vec<Vec<[f32; 8]>> = vec![vec![[0.0; 8]; n_codebooks * blocks]; stream_dims.len()];
-        for cb in 0..n_codebooks {
-            let mut at = cb * n_density * frame_dims;
-            for (k, &d) in stream_dims.iter().enumerate() {
-                for m in 0..n_density {
-                    let (block, lane) = (cb * blocks + m / 8, m % 8);
-                    let mut det = 0.0f32;
-                    for i in 0..d {
-                        let var = vars_in[at + i].max(VARIANCE_FLOOR);
-                        means[k][block * d + i][lane] = means_in[at + i];
-                        det += math.log(1.0 / (f64::from(var) * 2.0 * std::f64::consts::PI).sqrt()) as f32;
-                        precisions[k][block * d + i][lane] = math.ln_to_log(1.0 / (f64::from(var) * 2.0)) as f32;
-                    }
-                    dets[k][block][lane] = det;
-                    at += d;
-                }
-            }
-        }
-        let lanes = |v: Vec<Vec<[f32; 8]>>| -> Vec<Vec<f32x8>> {
-            v.into_iter().map(|s| s.into_iter().map(f32x8::new).collect()).collect()
-        };
-        let (means, precisions, dets) = (lanes(means), lanes(precisions), lanes(dets));
+        let (means, precisions, dets) = gaussian_lanes(&parameters, None, math);
         let mut senones_of = vec![Vec::new(); n_codebooks];
         for (sen, &cb) in sen2cb.iter().enumerate() {
             if cb >= 0 {
@@ -276,13 +297,33 @@ impl SenoneModel {
             means,
             precisions,
             dets,
-            senones_of,
-            weights,
-            phone_names,
+            parameters: Arc::new(parameters),
+            senones_of: Arc::new(senones_of),
+            weights: Arc::new(weights),
+            phone_names: Arc::new(phone_names),
             add_steps: add_steps(&math.add_table())
                 .ok_or_else(|| format_error(dir, "the log-add table is not a falling step table"))?,
             mdef_path: mdef_path.display().to_string(),
         })
+    }
+
+    /// This model with its Gaussians adapted to a voice by `mllr` as PocketSphinx adapts its
+    /// own (`ps_update_mllr`): the means moved, the variances scaled and then floored. The
+    /// mixture weights are shared.
+    pub fn adapted(&self, mllr: &Mllr, math: &LogMath) -> SenoneModel {
+        let (means, precisions, dets) = gaussian_lanes(&self.parameters, Some(mllr), math);
+        SenoneModel {
+            stream_dims: self.stream_dims.clone(),
+            means,
+            precisions,
+            dets,
+            parameters: Arc::clone(&self.parameters),
+            senones_of: Arc::clone(&self.senones_of),
+            weights: Arc::clone(&self.weights),
+            phone_names: Arc::clone(&self.phone_names),
+            mdef_path: self.mdef_path.clone(),
+            ..*self
+        }
     }
 
     /// Values a feature frame has (all streams).
@@ -327,7 +368,7 @@ impl SenoneModel {
     /// marked as not computed. Every frame holds every senone (2 bytes each): the decoder then
     /// reads a frame at once, where a frame of only the computed senones would be read score
     /// by score. Blocks of [`BLOCK_FRAMES`] frames are scored on up to `threads` threads and
-    /// written in order as they are done, so that a reader (the decoder, through a pipe) works
+    /// written in order as they are done, so that a reader (the decoder, `Decoder::decode_scores_from`) works
     /// on the first frames while the later ones are scored, and at most a few blocks are held
     /// at once. A write error ends the scoring and is returned.
     pub fn write_scores(
@@ -591,6 +632,30 @@ mod tests {
         // AA, T, silence and the two noise phones.
         assert_eq!(few.count(), 5);
         assert_eq!(few.len(), 42);
+    }
+
+    #[test]
+    fn a_model_adapted_by_no_change_scores_as_the_model_and_a_shift_moves_the_scores() {
+        let Some(model) = installed_model() else { return };
+        let math = LogMath::new().unwrap();
+        // Frames of a quiet voice: every value a little off the origin.
+        let features: Vec<f32> = (0..20 * 39).map(|i| ((i * 7919) % 13) as f32 * 0.1 - 0.6).collect();
+        let all = model.all_codebooks();
+        let plain = model.score_dump(&features, &all, 2);
+        let identity = Mllr::identity(&model.stream_dims);
+        assert_eq!(model.adapted(&identity, &math).score_dump(&features, &all, 2), plain);
+        // Means moved by b score the features moved by b as the model scores the features.
+        let mut shifted = identity.clone();
+        let shift = |i: usize| 0.25 * (i % 3) as f64;
+        for (k, b) in shifted.b.iter_mut().enumerate() {
+            for (i, b) in b.iter_mut().enumerate() {
+                *b = shift(k * 13 + i);
+            }
+        }
+        let moved: Vec<f32> = features.iter().enumerate().map(|(i, x)| x + shift(i % 39) as f32).collect();
+        let adapted = model.adapted(&shifted, &math);
+        assert_eq!(adapted.score_dump(&moved, &all, 2), plain);
+        assert_ne!(adapted.score_dump(&features, &all, 2), plain);
     }
 
     /// A writer that takes `room` bytes, then fails as a closed pipe does.

@@ -57,6 +57,7 @@ struct Api {
     ps_set_jsgf_string: unsafe extern "C" fn(*mut c_void, *const c_char, *const c_char) -> c_int,
     ps_set_search: unsafe extern "C" fn(*mut c_void, *const c_char) -> c_int,
     ps_start_utt: unsafe extern "C" fn(*mut c_void) -> c_int,
+    ps_start_stream: unsafe extern "C" fn(*mut c_void) -> c_int,
     ps_process_raw: unsafe extern "C" fn(*mut c_void, *const i16, usize, c_int, c_int) -> c_int,
     ps_end_utt: unsafe extern "C" fn(*mut c_void) -> c_int,
     ps_seg_iter: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
@@ -75,6 +76,7 @@ struct Api {
     ps_get_fe: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
     ps_get_feat: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
     fe_start_utt: unsafe extern "C" fn(*mut c_void) -> c_int,
+    fe_start_stream: unsafe extern "C" fn(*mut c_void),
     fe_process_utt: unsafe extern "C" fn(*mut c_void, *const i16, usize, *mut *mut *mut f32, *mut i32) -> c_int,
     ckd_free_2d: unsafe extern "C" fn(*mut c_void),
     fe_end_utt: unsafe extern "C" fn(*mut c_void, *mut f32, *mut i32) -> c_int,
@@ -113,6 +115,7 @@ fn api() -> Result<&'static Api, SphinxError> {
                 ps_set_jsgf_string: sym!(pocketsphinx, "ps_set_jsgf_string"),
                 ps_set_search: sym!(pocketsphinx, "ps_set_search"),
                 ps_start_utt: sym!(pocketsphinx, "ps_start_utt"),
+                ps_start_stream: sym!(pocketsphinx, "ps_start_stream"),
                 ps_process_raw: sym!(pocketsphinx, "ps_process_raw"),
                 ps_end_utt: sym!(pocketsphinx, "ps_end_utt"),
                 ps_seg_iter: sym!(pocketsphinx, "ps_seg_iter"),
@@ -131,6 +134,7 @@ fn api() -> Result<&'static Api, SphinxError> {
                 ps_get_fe: sym!(pocketsphinx, "ps_get_fe"),
                 ps_get_feat: sym!(pocketsphinx, "ps_get_feat"),
                 fe_start_utt: sym!(sphinxbase, "fe_start_utt"),
+                fe_start_stream: sym!(sphinxbase, "fe_start_stream"),
                 fe_process_utt: sym!(sphinxbase, "fe_process_utt"),
                 ckd_free_2d: sym!(sphinxbase, "ckd_free_2d"),
                 fe_end_utt: sym!(sphinxbase, "fe_end_utt"),
@@ -331,7 +335,9 @@ impl Decoder {
         self.decoded_audio = true;
         // SAFETY: self.ps is a live decoder; `samples` is valid for its length during the call.
         unsafe {
-            if (self.api.ps_start_utt)(self.ps) < 0 {
+            // A new stream: the front end's noise estimate starts afresh instead of carrying
+            // over from the utterances decoded before, so that a result does not depend on them.
+            if (self.api.ps_start_stream)(self.ps) < 0 || (self.api.ps_start_utt)(self.ps) < 0 {
                 return Err(SphinxError::Decode("cannot start the utterance".into()));
             }
             if (self.api.ps_process_raw)(self.ps, samples.as_ptr(), samples.len(), 0, 1) < 0 {
@@ -358,22 +364,21 @@ impl Decoder {
     /// header, then per frame the active senones and their scores) instead of audio. Refused
     /// once the decoder has decoded audio ([`Decoder::takes_scores`]).
     #[cfg(test)]
-    pub fn decode_scores(&mut self, dump: &[u8]) -> Result<Vec<Segment>, SphinxError> {
-        self.decode_scores_from(|out| out.write_all(dump))
+    pub fn decode_scores(&mut self, senones: usize, dump: &[u8]) -> Result<Vec<Segment>, SphinxError> {
+        self.decode_scores_from(senones, |out| out.write_all(dump))
     }
 
     /// Decodes one utterance from the senone scores `write` writes (PocketSphinx's senone dump
-    /// format) instead of audio, read through a pipe while they are written (on a thread of
-    /// their own): the decoder searches the first frames while the later ones are computed, and
-    /// the scores are never all in memory at once. The search reads each frame once, in order
-    /// (the decoders fed scores run without the phone-loop lookahead, the one part of
-    /// PocketSphinx that would go back to an earlier frame). Refused once the decoder has
+    /// format, every frame holding all `senones` scores) instead of audio, read while they are
+    /// written (on a thread of their own): the decoder searches the first frames while the later
+    /// ones are computed, and only the last few hundred frames are kept ([`ScoreStream`], which
+    /// also lets the phone-loop lookahead read frames again). Refused once the decoder has
     /// decoded audio ([`Decoder::takes_scores`]).
     pub fn decode_scores_from(
         &mut self,
+        senones: usize,
         write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + Send,
     ) -> Result<Vec<Segment>, SphinxError> {
-        use std::os::fd::IntoRawFd;
         if self.decoded_audio {
             return Err(SphinxError::Decode(
                 "this decoder has decoded audio, so it cannot safely decode senone scores; use a decoder of its own"
@@ -381,34 +386,39 @@ impl Decoder {
             ));
         }
         let failed = |what: &str| SphinxError::Decode(format!("decoding the senone scores failed: {what}"));
-        // std's pipe closes on exec, so that a program started meanwhile (ffmpeg for a video
-        // export) cannot hold the write end open and leave the decoder waiting for the end of
-        // its input.
-        let (source, mut sink) = std::io::pipe().map_err(|e| failed(&e.to_string()))?;
+        let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(4);
+        let stream = Box::into_raw(Box::new(ScoreStream::new(receive, senones)));
         let ps = self.ps;
         let decode_senscr = self.api.ps_decode_senscr;
         let (frames, written) = std::thread::scope(|scope| {
-            let writer = scope.spawn(move || {
-                let result = write(&mut sink);
-                drop(sink); // the end of the decoder's input
-                result
-            });
-            let fd = source.into_raw_fd();
-            // SAFETY: `fd` is the pipe's read end, owned by the stream from here on (fclose
-            // closes it, once; if fdopen fails it is closed here instead); ps_decode_senscr
-            // starts and ends the utterance and only reads the stream, which is closed before
-            // the writer is waited for, so a writer blocked on a full pipe sees the pipe close
-            // (EPIPE: Rust ignores SIGPIPE) instead of waiting for ever.
+            let writer = scope.spawn(move || write(&mut BlockWriter(send)));
+            let functions = CookieFunctions {
+                read: Some(score_stream_read),
+                write: None,
+                seek: Some(score_stream_seek),
+                close: None,
+            };
+            // SAFETY: `stream` is a live ScoreStream, used only through the C stream until it is
+            // closed and then freed once here; `buffer` outlives the C stream; ps_decode_senscr
+            // starts and ends the utterance and only reads the stream. Freeing the ScoreStream
+            // drops the channel's receiver, so that a writer still sending stops (BrokenPipe)
+            // instead of waiting for ever.
+            let mut buffer = vec![0u8; SCORE_BUFFER_BYTES];
             let frames = unsafe {
-                let fh = libc::fdopen(fd, c"rb".as_ptr());
-                if fh.is_null() {
-                    libc::close(fd);
+                let fh = fopencookie(stream.cast(), c"r".as_ptr(), functions);
+                let frames = if fh.is_null() {
                     -1
                 } else {
-                    let frames = decode_senscr(ps, fh.cast());
+                    let frames = if libc::setvbuf(fh, buffer.as_mut_ptr().cast(), libc::_IOFBF, buffer.len()) == 0 {
+                        decode_senscr(ps, fh.cast())
+                    } else {
+                        -1
+                    };
                     libc::fclose(fh);
                     frames
-                }
+                };
+                drop(Box::from_raw(stream));
+                frames
             };
             (frames, writer.join())
         });
@@ -468,6 +478,8 @@ impl Decoder {
             if fe.is_null() || fcb.is_null() {
                 return Err(failed("no front end"));
             }
+            // A new stream, as in `decode`.
+            (self.api.fe_start_stream)(fe);
             if (self.api.fe_start_utt)(fe) < 0 {
                 return Err(failed("cannot start"));
             }
@@ -552,12 +564,285 @@ impl Decoder {
     }
 }
 
+/// The C stream PocketSphinx reads senone scores from ([`Decoder::decode_scores_from`]): the
+/// bytes a writer thread sends, read in order, the last few hundred frames kept so that a frame
+/// can be read again. PocketSphinx's phone-loop lookahead scores frames ahead of the search,
+/// which then goes back to each frame: it notes the stream position after reading a frame
+/// (`ftell`) and later seeks there (`fseek`) to read that frame again. In 0.8+5prealpha that
+/// noted position is the end of the frame, not its start, so a plain file would give the next
+/// frame's scores, and the reads after the seek would go on from there. Here every position
+/// told is a token for the frame just read, and a seek to a token reads that frame again; the
+/// reads after it go on where the frames in order left off.
+///
+/// A read never goes past the end of the header or of a frame, so the C library's buffer never
+/// holds more than the frame being read, and it is empty (what is told is exact) whenever
+/// PocketSphinx tells the position, which it does after whole frames. The tokens are multiples
+/// of the buffer's size ([`SCORE_BUFFER_BYTES`], a power of two), so that glibc, which rounds a
+/// seek down to a multiple of its buffer's size, seeks to them exactly.
+struct ScoreStream {
+    blocks: std::sync::mpsc::Receiver<Vec<u8>>,
+    /// Bytes received and still kept; `kept[0]` is byte `kept_from` of the input.
+    kept: Vec<u8>,
+    kept_from: u64,
+    /// Where the header ends (after `endhdr` and the byte-order mark), once it is known.
+    header_bytes: Option<u64>,
+    /// The next byte of the input to read in order.
+    next: u64,
+    /// A frame being read again: its next byte's offset in the input and the bytes left.
+    again: Option<(u64, usize)>,
+    /// The input offset at the end of what had been read in order when each token was told.
+    tokens: std::collections::HashMap<i64, u64>,
+    /// The last token told.
+    last_token: i64,
+    /// Bytes a frame takes (every senone's score and the count before them).
+    record: u64,
+}
+
+/// The size of the C library's buffer of a [`ScoreStream`]: a power of two, larger than a
+/// frame (10 KB for the US English model).
+const SCORE_BUFFER_BYTES: usize = 1 << 16;
+
+/// Frames kept behind the last read, for PocketSphinx to read again: far more than its
+/// phone-loop lookahead (`-pl_window`, at most a few tens of frames) goes back.
+const KEPT_FRAMES: u64 = 256;
+
+impl ScoreStream {
+    fn new(blocks: std::sync::mpsc::Receiver<Vec<u8>>, senones: usize) -> ScoreStream {
+        ScoreStream {
+            blocks,
+            kept: Vec::new(),
+            kept_from: 0,
+            header_bytes: None,
+            next: 0,
+            again: None,
+            tokens: std::collections::HashMap::new(),
+            last_token: 0,
+            record: 2 + 2 * senones as u64,
+        }
+    }
+
+    /// Receives one more block; false at the end of the input.
+    fn receive(&mut self) -> bool {
+        match self.blocks.recv() {
+            Ok(block) => {
+                self.kept.extend_from_slice(&block);
+                true
+            }
+            Err(_) => false, // the writer is done
+        }
+    }
+
+    /// Where the part of the input holding byte `at` ends: the header, or a frame.
+    fn part_end(&mut self, at: u64) -> u64 {
+        const END: &[u8] = b"endhdr\n";
+        while self.header_bytes.is_none() {
+            // The header is read before anything is forgotten, so it starts `kept`.
+            if let Some(i) = self.kept.windows(END.len()).position(|w| w == END) {
+                self.header_bytes = Some((i + END.len() + 4) as u64);
+            } else if !self.receive() {
+                return u64::MAX; // no header: PocketSphinx refuses the input itself
+            }
+        }
+        let header = self.header_bytes.unwrap_or(0);
+        if at < header { header } else { header + ((at - header) / self.record + 1) * self.record }
+    }
+
+    /// Reads into `out`: the rest of a frame read again, else the input in order (waiting for
+    /// the writer), never past the end of the header or of a frame. Returns the bytes read, 0
+    /// at the end of the input.
+    fn read(&mut self, out: &mut [u8]) -> usize {
+        if let Some((from, left)) = self.again {
+            let start = from.saturating_sub(self.kept_from) as usize;
+            let n = left.min(out.len()).min(self.kept.len().saturating_sub(start));
+            out[..n].copy_from_slice(&self.kept[start..start + n]);
+            self.again = (left > n && n > 0).then(|| (from + n as u64, left - n));
+            return n;
+        }
+        let end = self.part_end(self.next);
+        while self.next >= self.kept_from + self.kept.len() as u64 {
+            if !self.receive() {
+                return 0;
+            }
+        }
+        let start = (self.next - self.kept_from) as usize;
+        let n = out.len().min(self.kept.len() - start).min(end.saturating_sub(self.next) as usize);
+        out[..n].copy_from_slice(&self.kept[start..start + n]);
+        self.next += n as u64;
+        // Forget what lies far enough behind, now and then.
+        let keep = KEPT_FRAMES * self.record;
+        if self.next - self.kept_from > 2 * keep {
+            let forget_to = self.next - keep;
+            self.kept.drain(..(forget_to - self.kept_from) as usize);
+            self.kept_from = forget_to;
+            self.tokens.retain(|_, end| *end >= forget_to);
+        }
+        n
+    }
+
+    /// Seeks: `SEEK_CUR` by 0 tells a new token for what has been read in order; `SEEK_SET` to
+    /// a token reads again the frame that ended there. Anything else fails (None).
+    fn seek(&mut self, offset: i64, whence: c_int) -> Option<i64> {
+        match whence {
+            libc::SEEK_CUR if offset == 0 => {
+                self.last_token += SCORE_BUFFER_BYTES as i64;
+                self.tokens.insert(self.last_token, self.next);
+                Some(self.last_token)
+            }
+            libc::SEEK_SET => {
+                let end = *self.tokens.get(&offset)?;
+                let from = end.checked_sub(self.record).filter(|&f| f >= self.kept_from)?;
+                self.again = Some((from, self.record as usize));
+                Some(offset)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// glibc's `fopencookie` callbacks (`cookie_io_functions_t`).
+#[repr(C)]
+struct CookieFunctions {
+    read: Option<unsafe extern "C" fn(*mut c_void, *mut c_char, usize) -> isize>,
+    write: Option<unsafe extern "C" fn(*mut c_void, *const c_char, usize) -> isize>,
+    seek: Option<unsafe extern "C" fn(*mut c_void, *mut i64, c_int) -> c_int>,
+    close: Option<unsafe extern "C" fn(*mut c_void) -> c_int>,
+}
+
+unsafe extern "C" {
+    fn fopencookie(cookie: *mut c_void, mode: *const c_char, functions: CookieFunctions) -> *mut libc::FILE;
+}
+
+/// SAFETY (both callbacks): `cookie` is the `ScoreStream` the stream was opened on, alive and
+/// used by no one else until `fclose`; `buf` holds `size` bytes; `offset` is valid.
+unsafe extern "C" fn score_stream_read(cookie: *mut c_void, buf: *mut c_char, size: usize) -> isize {
+    let (stream, out) =
+        unsafe { (&mut *cookie.cast::<ScoreStream>(), std::slice::from_raw_parts_mut(buf.cast::<u8>(), size)) };
+    stream.read(out) as isize
+}
+
+unsafe extern "C" fn score_stream_seek(cookie: *mut c_void, offset: *mut i64, whence: c_int) -> c_int {
+    let stream = unsafe { &mut *cookie.cast::<ScoreStream>() };
+    match stream.seek(unsafe { *offset }, whence) {
+        Some(at) => {
+            unsafe { *offset = at };
+            0
+        }
+        None => -1,
+    }
+}
+
+/// The writer's end of a [`ScoreStream`]: each write goes over as one block; once the stream
+/// is closed, writes fail with `BrokenPipe`.
+struct BlockWriter(std::sync::mpsc::SyncSender<Vec<u8>>);
+
+impl std::io::Write for BlockWriter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.send(buf.to_vec()).map_err(|_| std::io::ErrorKind::BrokenPipe)?;
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
 impl Drop for Decoder {
     fn drop(&mut self) {
         // SAFETY: ps and config were created in `new` and are freed exactly once here.
         unsafe {
             (self.api.ps_free)(self.ps);
             (self.api.cmd_ln_free_r)(self.config);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &[u8] = b"s3\nversion 0.1\nn_sen 3\nendhdr\n";
+
+    /// A senone dump of `frames` frames of `senones` scores, frame f's scores all f.
+    fn dump(senones: usize, frames: usize) -> Vec<u8> {
+        let mut out = HEADER.to_vec();
+        out.extend_from_slice(&0x1122_3344u32.to_le_bytes());
+        for f in 0..frames {
+            out.extend_from_slice(&(senones as i16).to_le_bytes());
+            for _ in 0..senones {
+                out.extend_from_slice(&(f as i16).to_le_bytes());
+            }
+        }
+        out
+    }
+
+    /// Reads a frame as PocketSphinx does (its count, then its scores); None at the end.
+    ///
+    /// SAFETY: `fh` is an open stream.
+    unsafe fn read_frame(fh: *mut libc::FILE, senones: usize) -> Option<Vec<i16>> {
+        let mut count = 0i16;
+        let mut scores = vec![0i16; senones];
+        unsafe {
+            if libc::fread((&raw mut count).cast(), 2, 1, fh) != 1 {
+                return None;
+            }
+            assert_eq!(count as usize, senones);
+            assert_eq!(libc::fread(scores.as_mut_ptr().cast(), 2, senones, fh), senones);
+        }
+        Some(scores)
+    }
+
+    #[test]
+    fn a_score_stream_reads_again_the_frame_whose_end_was_told_and_goes_on_in_order() {
+        // Frames larger than glibc's default buffer and smaller than ours, and a few of each.
+        for senones in [3, 5000, 5138] {
+            let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(4);
+            let bytes = dump(senones, 600);
+            let writer = std::thread::spawn(move || {
+                // Blocks cut anywhere: the header split, frames split across blocks.
+                for block in bytes.chunks(7777) {
+                    if send.send(block.to_vec()).is_err() {
+                        return;
+                    }
+                }
+            });
+            let stream = Box::into_raw(Box::new(ScoreStream::new(receive, senones)));
+            let mut buffer = vec![0u8; SCORE_BUFFER_BYTES];
+            let functions = CookieFunctions {
+                read: Some(score_stream_read),
+                write: None,
+                seek: Some(score_stream_seek),
+                close: None,
+            };
+            // SAFETY: as in `decode_scores_from`: the stream lives until after fclose, and the
+            // buffer too.
+            unsafe {
+                let fh = fopencookie(stream.cast(), c"r".as_ptr(), functions);
+                assert!(!fh.is_null());
+                assert_eq!(libc::setvbuf(fh, buffer.as_mut_ptr().cast(), libc::_IOFBF, buffer.len()), 0);
+                let mut header = vec![0u8; HEADER.len() + 4];
+                assert_eq!(libc::fread(header.as_mut_ptr().cast(), 1, header.len(), fh), header.len());
+                // The phone-loop lookahead's pattern: read frame f in order, note where it
+                // ends, and read frame f - 5 again from its noted end.
+                let mut told = Vec::new();
+                let mut f = 0;
+                while let Some(scores) = read_frame(fh, senones) {
+                    assert!(scores.iter().all(|&s| s as usize == f), "frame {f} in order");
+                    told.push(libc::ftell(fh));
+                    if f >= 5 {
+                        assert_eq!(libc::fseek(fh, told[f - 5], libc::SEEK_SET), 0);
+                        let again = read_frame(fh, senones).expect("the frame again");
+                        assert!(again.iter().all(|&s| s as usize == f - 5), "frame {} again, at {f}", f - 5);
+                    }
+                    f += 1;
+                }
+                assert_eq!(f, 600);
+                // A frame long forgotten, or a place never told, cannot be read again.
+                assert_ne!(libc::fseek(fh, told[0], libc::SEEK_SET), 0);
+                assert_ne!(libc::fseek(fh, 12345, libc::SEEK_SET), 0);
+                libc::fclose(fh);
+                drop(Box::from_raw(stream));
+            }
+            writer.join().unwrap();
         }
     }
 }
