@@ -878,8 +878,9 @@ pub fn recognize_words_in(samples: &[f32], worker: Worker) -> Result<Vec<String>
 
 /// Decodes `pcm` on the word recogniser `decoder` from the senone scores of `model` (every
 /// codebook: the language model can reach every phone), computed on all cores while the
-/// decoder searches. On the dev set this gives the same words as the decoder scoring the audio
-/// itself, in two thirds of the time (RTF 0.17 -> 0.11 for the whole recognition).
+/// decoder searches. Against the decoder scoring the audio itself: the same accuracy on the dev,
+/// held-out and blind sets (0.823 / 0.759 / 0.739 both ways), in two thirds of the time (RTF
+/// 0.17 -> 0.11 for the whole recognition of the dev set).
 fn decode_words_from_scores(
     decoder: &mut Decoder,
     model: &SenoneModel,
@@ -1128,6 +1129,27 @@ mod tests {
     }
 
     #[test]
+    fn what_a_decoder_did_before_does_not_change_what_it_makes_of_audio() {
+        if !recogniser_or_skip() {
+            return;
+        }
+        let (Some((first, _, _)), Some((other, _, _))) = (eval_file("espeak/s04"), eval_file("festival_kal/s07"))
+        else {
+            return;
+        };
+        let (first, other) = (to_i16(&first), to_i16(&other));
+        let mut decoder = new_word_decoder(&[]).unwrap();
+        let dims = model_gaussians().unwrap().frame_dims();
+        let features = decoder.features(&first, dims, true).unwrap();
+        let words = decoder.decode(&first).unwrap();
+        // Other audio in between: the front end's noise estimate would carry it over.
+        decoder.features(&other, dims, true).unwrap();
+        decoder.decode(&other).unwrap();
+        assert_eq!(decoder.features(&first, dims, true).unwrap(), features);
+        assert_eq!(decoder.decode(&first).unwrap(), words);
+    }
+
+    #[test]
     fn the_word_recogniser_fed_scores_finds_the_words_it_finds_in_the_audio() {
         if !recogniser_or_skip() {
             return;
@@ -1212,8 +1234,8 @@ mod tests {
         decoder.set_jsgf("align", &grammar).unwrap();
         let pcm = to_i16(&samples);
         decoder.decode(&pcm).unwrap();
-        // The features as a fresh front end computes them, as the decoder's own was when it
-        // decoded the audio (the front end's noise estimate carries over between utterances).
+        // The features as another decoder's front end computes them (each utterance starts a
+        // new stream, so any front end computes the same).
         let mut fresh =
             Decoder::new(&[("-dict", &dict), ("-remove_silence", "no"), ("-samprate", "16000"), ("-frate", "200")])
                 .unwrap();
