@@ -1163,6 +1163,11 @@ mod tests {
             // again: the same words, at the same frames.
             let from_scores = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), model, &pcm).unwrap();
             assert_eq!(from_scores, from_audio, "{name}");
+            // A lookahead longer than the frames the score stream keeps is an error, not a
+            // search on the wrong frames.
+            let mut far = new_word_decoder(&[("-pl_window", "40")]).unwrap();
+            let error = decode_words_from_scores(&mut far, model, &pcm).unwrap_err().to_string();
+            assert!(error.contains("no longer kept"), "{error}");
             // Adapted to the voice: the adapted model's scores are those of the decoder adapted
             // the same way, and they give the sentence's words, mostly.
             let mut features = VoiceFeatures::default();

@@ -390,7 +390,7 @@ impl Decoder {
         let stream = Box::into_raw(Box::new(ScoreStream::new(receive, senones)));
         let ps = self.ps;
         let decode_senscr = self.api.ps_decode_senscr;
-        let (frames, written) = std::thread::scope(|scope| {
+        let ((frames, went_too_far), written) = std::thread::scope(|scope| {
             let writer = scope.spawn(move || write(&mut BlockWriter(send)));
             let functions = CookieFunctions {
                 read: Some(score_stream_read),
@@ -404,7 +404,7 @@ impl Decoder {
             // drops the channel's receiver, so that a writer still sending stops (BrokenPipe)
             // instead of waiting for ever.
             let mut buffer = vec![0u8; SCORE_BUFFER_BYTES];
-            let frames = unsafe {
+            let decoded = unsafe {
                 let fh = fopencookie(stream.cast(), c"r".as_ptr(), functions);
                 let frames = if fh.is_null() {
                     -1
@@ -417,10 +417,9 @@ impl Decoder {
                     libc::fclose(fh);
                     frames
                 };
-                drop(Box::from_raw(stream));
-                frames
+                (frames, Box::from_raw(stream).failed)
             };
-            (frames, writer.join())
+            (decoded, writer.join())
         });
         match written {
             Ok(Ok(())) => {}
@@ -428,6 +427,9 @@ impl Decoder {
             Ok(Err(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
             Ok(Err(e)) => return Err(failed(&e.to_string())),
             Err(panic) => std::panic::resume_unwind(panic),
+        }
+        if went_too_far {
+            return Err(failed("PocketSphinx went back to a frame no longer kept"));
         }
         if frames < 0 {
             return Err(failed("PocketSphinx could not read them"));
@@ -596,15 +598,19 @@ struct ScoreStream {
     last_token: i64,
     /// Bytes a frame takes (every senone's score and the count before them).
     record: u64,
+    /// A seek that could not be answered: the input ends there (PocketSphinx takes a failed
+    /// seek for granted and would read on from the wrong place), and the decode fails.
+    failed: bool,
 }
 
 /// The size of the C library's buffer of a [`ScoreStream`]: a power of two, larger than a
 /// frame (10 KB for the US English model).
 const SCORE_BUFFER_BYTES: usize = 1 << 16;
 
-/// Frames kept behind the last read, for PocketSphinx to read again: far more than its
-/// phone-loop lookahead (`-pl_window`, at most a few tens of frames) goes back.
-const KEPT_FRAMES: u64 = 256;
+/// Frames kept behind the last read, for PocketSphinx to read again: six times what its
+/// phone-loop lookahead goes back (`-pl_window`, 5 by default). Keeping 256 instead cost the
+/// 256 s file's recognition 36 MB more.
+const KEPT_FRAMES: u64 = 32;
 
 impl ScoreStream {
     fn new(blocks: std::sync::mpsc::Receiver<Vec<u8>>, senones: usize) -> ScoreStream {
@@ -618,6 +624,7 @@ impl ScoreStream {
             tokens: std::collections::HashMap::new(),
             last_token: 0,
             record: 2 + 2 * senones as u64,
+            failed: false,
         }
     }
 
@@ -651,6 +658,9 @@ impl ScoreStream {
     /// the writer), never past the end of the header or of a frame. Returns the bytes read, 0
     /// at the end of the input.
     fn read(&mut self, out: &mut [u8]) -> usize {
+        if self.failed {
+            return 0;
+        }
         if let Some((from, left)) = self.again {
             let start = from.saturating_sub(self.kept_from) as usize;
             let n = left.min(out.len()).min(self.kept.len().saturating_sub(start));
@@ -689,12 +699,18 @@ impl ScoreStream {
                 Some(self.last_token)
             }
             libc::SEEK_SET => {
-                let end = *self.tokens.get(&offset)?;
-                let from = end.checked_sub(self.record).filter(|&f| f >= self.kept_from)?;
+                let from = self.tokens.get(&offset).and_then(|end| end.checked_sub(self.record));
+                let Some(from) = from.filter(|&f| f >= self.kept_from) else {
+                    self.failed = true;
+                    return None;
+                };
                 self.again = Some((from, self.record as usize));
                 Some(offset)
             }
-            _ => None,
+            _ => {
+                self.failed = true;
+                None
+            }
         }
     }
 }
@@ -836,9 +852,12 @@ mod tests {
                     f += 1;
                 }
                 assert_eq!(f, 600);
-                // A frame long forgotten, or a place never told, cannot be read again.
+                // A frame long forgotten, or a place never told, cannot be read again, and the
+                // input ends there.
                 assert_ne!(libc::fseek(fh, told[0], libc::SEEK_SET), 0);
                 assert_ne!(libc::fseek(fh, 12345, libc::SEEK_SET), 0);
+                assert!(read_frame(fh, senones).is_none());
+                assert!((*stream).failed);
                 libc::fclose(fh);
                 drop(Box::from_raw(stream));
             }
