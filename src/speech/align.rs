@@ -1257,15 +1257,7 @@ mod tests {
         );
         // Most scores are the decoder's exactly, 99% within 2 (in units of 0.1 of the
         // natural log; a senone's scores span about 300 of them each frame).
-        let (mut same, mut near, mut all) = (0usize, 0usize, 0usize);
-        for (a, b) in ours.iter().zip(&theirs) {
-            for (x, y) in a.iter().zip(b) {
-                let (x, y) = (x.expect("every senone computed"), y.expect("every senone computed"));
-                all += 1;
-                same += usize::from(x == y);
-                near += usize::from((i32::from(x) - i32::from(y)).abs() <= 2);
-            }
-        }
+        let (same, near, all) = agreement(&ours, &theirs);
         assert!(same as f64 >= 0.6 * all as f64, "{same} of {all} scores the same");
         assert!(near as f64 >= 0.99 * all as f64, "{near} of {all} scores within 2");
         // Decoded from these scores by the aligner, the alignment is the audio's.

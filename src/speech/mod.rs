@@ -1,6 +1,8 @@
 //! Speech analysis: timed phonemes and the file formats lip-sync tools exchange them in.
-//! Pure: text in, timed phones out (no audio device, no UI). Audio decoding, recognition and
-//! forced alignment will live here too.
+//! Pure: audio and text in, timed phones out (no audio device, no UI): audio decoding
+//! (`audio`), recognition and forced alignment through PocketSphinx (`sphinx`, `align`,
+//! `scoring`, `adapt`, `refine`), the lip-sync job cut at pauses (`lipsync`, `chunks`), the phoneme file formats
+//! (`phoneme_files`), text to speech (`tts`) and the evaluation (`eval`).
 
 pub mod adapt;
 pub mod align;

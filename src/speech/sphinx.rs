@@ -371,8 +371,8 @@ impl Decoder {
     /// Decodes one utterance from the senone scores `write` writes (PocketSphinx's senone dump
     /// format, every frame holding all `senones` scores) instead of audio, read while they are
     /// written (on a thread of their own): the decoder searches the first frames while the later
-    /// ones are computed, and only the last few hundred frames are kept ([`ScoreStream`], which
-    /// also lets the phone-loop lookahead read frames again). Refused once the decoder has
+    /// ones are computed, and only the last few frames are kept ([`ScoreStream`], which also lets
+    /// the phone-loop lookahead read frames again). Refused once the decoder has
     /// decoded audio ([`Decoder::takes_scores`]).
     pub fn decode_scores_from(
         &mut self,
@@ -567,8 +567,8 @@ impl Decoder {
 }
 
 /// The C stream PocketSphinx reads senone scores from ([`Decoder::decode_scores_from`]): the
-/// bytes a writer thread sends, read in order, the last few hundred frames kept so that a frame
-/// can be read again. PocketSphinx's phone-loop lookahead scores frames ahead of the search,
+/// bytes a writer thread sends, read in order, the last [`KEPT_FRAMES`] frames kept so that a
+/// frame can be read again. PocketSphinx's phone-loop lookahead scores frames ahead of the search,
 /// which then goes back to each frame: it notes the stream position after reading a frame
 /// (`ftell`) and later seeks there (`fseek`) to read that frame again. In 0.8+5prealpha that
 /// noted position is the end of the frame, not its start, so a plain file would give the next
