@@ -213,14 +213,7 @@ fn say_makes_a_clip_that_checks_and_exports() {
     let tsv = dir.join("track.tsv");
     let o = dynafex(&["export-phonemes", clip.to_str().unwrap(), "-o", tsv.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let rows: Vec<(f64, f64, String)> = std::fs::read_to_string(&tsv)
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let f: Vec<&str> = l.split('\t').collect();
-            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2].to_string())
-        })
-        .collect();
+    let rows = read_track(&tsv);
     let phones: Vec<&str> = rows.iter().map(|r| r.2.as_str()).collect();
     let spoken = phones.join(" ");
     for word in ["D AA R K", "L IH R S", "S AO R S"] {

@@ -415,7 +415,7 @@ pub fn align_window_in(
     }
     let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
-    let mut scoring: Option<GrammarScoring> = None;
+    let mut scoring: Option<Scoring> = None;
     for wide in [false, true] {
         // The aligners are never adapted to a voice (see `Voice`).
         let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
@@ -427,9 +427,7 @@ pub fn align_window_in(
             scoring = grammar_scoring(&mut decoder, &pcm, &grammar);
         }
         let segments = match &scoring {
-            Some(scoring) if decoder.takes_scores() => {
-                decoder.decode_scores_from(scoring.model.senones(), |out| scoring.write(out))?
-            }
+            Some(scoring) if decoder.takes_scores() => scoring.decode(&mut decoder)?,
             _ => decoder.decode(&pcm)?,
         };
         let is_phone = |s: &Segment| {
@@ -480,33 +478,37 @@ fn senone_model() -> Option<&'static SenoneModel> {
         .as_ref()
 }
 
-/// What the senone scores of an alignment are computed from: the model, the features of the
-/// audio as the aligner's front end sees them, and the codebooks of the grammar's phones.
-struct GrammarScoring {
-    model: &'static SenoneModel,
+/// What the senone scores a decoder is fed are computed from: the model, the features of the
+/// audio as the decoder's front end sees them, and the codebooks its search can use (an
+/// alignment's grammar's phones, or every one for the word recogniser).
+struct Scoring<'m> {
+    model: &'m SenoneModel,
     features: Vec<f32>,
     codebooks: Codebooks,
 }
 
-impl GrammarScoring {
-    /// Writes the scores, computed on all cores ([`SenoneModel::write_scores`]).
-    fn write(&self, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+impl Scoring<'_> {
+    /// Decodes on `decoder` from the scores, computed on all cores while it searches
+    /// ([`SenoneModel::write_scores`], [`Decoder::decode_scores_from`]).
+    fn decode(&self, decoder: &mut Decoder) -> Result<Vec<Segment>, SphinxError> {
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        self.model.write_scores(&self.features, &self.codebooks, threads, out)
+        decoder.decode_scores_from(self.model.senones(), |out| {
+            self.model.write_scores(&self.features, &self.codebooks, threads, out)
+        })
     }
 }
 
 /// How an alignment to `grammar` of the audio `pcm` is scored outside `decoder`; None when
 /// the model cannot be read this way or the decoder cannot take scores
 /// ([`Decoder::takes_scores`]), and the decoder then scores the audio itself.
-fn grammar_scoring(decoder: &mut Decoder, pcm: &[i16], grammar: &str) -> Option<GrammarScoring> {
+fn grammar_scoring(decoder: &mut Decoder, pcm: &[i16], grammar: &str) -> Option<Scoring<'static>> {
     let model = senone_model()?;
     if !decoder.takes_scores() {
         return None;
     }
     let codebooks = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
     let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
-    Some(GrammarScoring { model, features, codebooks })
+    Some(Scoring { model, features, codebooks })
 }
 
 /// The vowels (ARPAbet without stress).
@@ -887,9 +889,7 @@ fn decode_words_from_scores(
     pcm: &[i16],
 ) -> Result<Vec<Segment>, SphinxError> {
     let features = decoder.features(pcm, model.frame_dims(), true)?;
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let all = model.all_codebooks();
-    decoder.decode_scores_from(model.senones(), |out| model.write_scores(&features, &all, threads, out))
+    Scoring { model, features, codebooks: model.all_codebooks() }.decode(decoder)
 }
 
 /// Phone recognition with the allphone search and the phonetic language model, on the
