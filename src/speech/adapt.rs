@@ -295,12 +295,18 @@ pub fn estimate_mllr(model: &Gaussians, features: &[f32], rounds: usize, prior_f
                 })
                 .collect();
             for part in parts {
-                if let Ok(part_stats) = part.join() {
-                    stats.merge(&part_stats);
+                // A worker's panic is a bug here, not a voice without statistics.
+                match part.join() {
+                    Ok(part_stats) => stats.merge(&part_stats),
+                    Err(panic) => std::panic::resume_unwind(panic),
                 }
             }
         });
-        mllr = stats.estimate(model, prior_frames);
+        let te = std::time::Instant::now();
+        mllr = stats.estimate(model, prior_frames, threads);
+        if std::env::var("DFX_TIMES").is_ok() {
+            eprintln!("ESTIMATE {:.1} ms", te.elapsed().as_secs_f64() * 1e3);
+        }
     }
     mllr
 }
@@ -389,12 +395,13 @@ impl MllrStats {
         let n = model.count();
         let mut log_like = vec![0.0f32; n];
         let mut near: Vec<(usize, f32)> = Vec::new();
-        for frame in features.chunks_exact(dims.max(1)) {
-            self.frames += 1;
-            let mut stream_at = 0;
-            for (k, &d) in model.stream_dims.iter().enumerate() {
+        self.frames += features.len() / dims.max(1);
+        // Stream by stream, so that one stream's Gaussians and sums stay in the cache while
+        // every frame is gathered.
+        let mut stream_at = 0;
+        for (k, &d) in model.stream_dims.iter().enumerate() {
+            for frame in features.chunks_exact(dims.max(1)) {
                 let o = &frame[stream_at..stream_at + d];
-                stream_at += d;
                 log_like.copy_from_slice(&model.log_norms[k]);
                 for (i, x) in o.iter().enumerate() {
                     let means = &model.means[k][i * n..(i + 1) * n];
@@ -426,6 +433,7 @@ impl MllrStats {
                     }
                 }
             }
+            stream_at += d;
         }
     }
 
@@ -447,80 +455,114 @@ impl MllrStats {
     /// the means it maps (the maximum-likelihood MLLR row for diagonal covariances), pulled
     /// towards the identity with the weight of `prior_frames` frames, so that little audio
     /// moves the model little; then each dimension's variance scale, the frames' spread about
-    /// the moved means, pulled towards 1 the same way.
-    pub fn estimate(&self, model: &Gaussians, prior_frames: f64) -> Mllr {
+    /// the moved means, pulled towards 1 the same way. The rows (one per stream and dimension,
+    /// each independent of the others) are shared among up to `threads` threads.
+    pub fn estimate(&self, model: &Gaussians, prior_frames: f64, threads: usize) -> Mllr {
         let mut mllr = Mllr::identity(&model.stream_dims);
-        for (k, &d) in model.stream_dims.iter().enumerate() {
-            let occupancy = &self.occupancy[k];
-            let total: f64 = occupancy.iter().sum();
-            if total <= 0.0 {
-                continue;
+        let rows: Vec<(usize, usize)> = (model.stream_dims.iter().enumerate())
+            .filter(|(k, _)| self.occupancy[*k].iter().sum::<f64>() > 0.0)
+            .flat_map(|(k, &d)| (0..d).map(move |i| (k, i)))
+            .collect();
+        let per_thread = rows.len().div_ceil(threads.max(1)).max(1);
+        let estimated: Vec<Row> = std::thread::scope(|scope| {
+            let parts: Vec<_> = rows
+                .chunks(per_thread)
+                .map(|part| {
+                    scope.spawn(move || {
+                        part.iter().map(|&(k, i)| self.estimate_row(model, k, i, prior_frames)).collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            // A worker's panic is a bug here, not a row left unestimated.
+            parts
+                .into_iter()
+                .flat_map(|part| part.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+                .collect()
+        });
+        for Row { stream: k, dim: i, mean, variance_scale } in estimated {
+            if let Some((b, a)) = mean {
+                mllr.b[k][i] = b;
+                mllr.a[k][i] = a;
             }
-            let n = d + 1; // unknowns [b_i, A_i0 .. A_i(d-1)], regressors [1, mean]
-            let n_gauss = occupancy.len();
-            let means = &model.means64[k];
-            let mean = |j: usize| &means[j * n_gauss..(j + 1) * n_gauss];
-            let mut weighted_means = vec![0.0f64; d * n_gauss];
-            let ones = vec![1.0f64; n_gauss];
-            for i in 0..d {
-                // Row i weighs each Gaussian by its occupancy over its variance in dimension i.
-                let inv_var = &model.inv_vars64[k][i * n_gauss..(i + 1) * n_gauss];
-                let w: Vec<f64> = occupancy.iter().zip(inv_var).map(|(g, v)| g * v).collect();
-                let wo: Vec<f64> = (0..n_gauss).map(|g| self.sums[k][g * d + i] * inv_var[g]).collect();
-                for j in 0..d {
-                    for ((out, wg), m) in weighted_means[j * n_gauss..(j + 1) * n_gauss].iter_mut().zip(&w).zip(mean(j))
-                    {
-                        *out = wg * m;
-                    }
-                }
-                let weighted = |j: usize| &weighted_means[j * n_gauss..(j + 1) * n_gauss];
-                let mut g = vec![0.0f64; n * n];
-                let mut rhs = vec![0.0f64; n];
-                g[0] = dot(&w, &ones);
-                rhs[0] = dot(&wo, &ones);
-                for r in 1..n {
-                    g[r] = dot(weighted(r - 1), &ones);
-                    g[r * n] = g[r];
-                    rhs[r] = dot(&wo, mean(r - 1));
-                    for c in r..n {
-                        g[r * n + c] = dot(weighted(r - 1), mean(c - 1));
-                        g[c * n + r] = g[r * n + c];
-                    }
-                }
-                // The prior: `prior_frames` frames' worth of the data's own diagonal, for the
-                // identity row (A_ii = 1, the rest 0).
-                let scale = prior_frames / total;
-                for r in 0..n {
-                    let w = scale * g[r * n + r].max(1e-6);
-                    g[r * n + r] += w;
-                    if r == i + 1 {
-                        rhs[r] += w;
-                    }
-                }
-                if let Some(x) = solve_spd(&g, &rhs) {
-                    mllr.b[k][i] = x[0];
-                    mllr.a[k][i] = x[1..].to_vec();
-                }
-            }
-            // The variances' scales: each dimension's spread of the frames about the moved means,
-            // in units of the model's variances, with `prior_frames` frames of no change.
-            for i in 0..d {
-                let mut spread = 0.0;
-                for (gauss, &gamma) in occupancy.iter().enumerate() {
-                    if gamma <= 0.0 {
-                        continue;
-                    }
-                    let moved: f64 =
-                        mllr.b[k][i] + mllr.a[k][i].iter().enumerate().map(|(j, a)| a * mean(j)[gauss]).sum::<f64>();
-                    let (s1, s2) = (self.sums[k][gauss * d + i], self.squares[k][gauss * d + i]);
-                    spread +=
-                        model.inv_vars64[k][i * n_gauss + gauss] * (s2 - 2.0 * moved * s1 + moved * moved * gamma);
-                }
-                mllr.h[k][i] = (spread.max(0.0) + prior_frames) / (total + prior_frames);
-            }
+            mllr.h[k][i] = variance_scale;
         }
         mllr
     }
+
+    /// Row `i` of stream `k`'s transform. The stream must have frames.
+    fn estimate_row(&self, model: &Gaussians, k: usize, i: usize, prior_frames: f64) -> Row {
+        let d = model.stream_dims[k];
+        let occupancy = &self.occupancy[k];
+        let total: f64 = occupancy.iter().sum();
+        let n = d + 1; // unknowns [b_i, A_i0 .. A_i(d-1)], regressors [1, mean]
+        let n_gauss = occupancy.len();
+        let means = &model.means64[k];
+        let mean = |j: usize| &means[j * n_gauss..(j + 1) * n_gauss];
+        let mut weighted_means = vec![0.0f64; d * n_gauss];
+        let ones = vec![1.0f64; n_gauss];
+        // Row i weighs each Gaussian by its occupancy over its variance in dimension i.
+        let inv_var = &model.inv_vars64[k][i * n_gauss..(i + 1) * n_gauss];
+        let w: Vec<f64> = occupancy.iter().zip(inv_var).map(|(g, v)| g * v).collect();
+        let wo: Vec<f64> = (0..n_gauss).map(|g| self.sums[k][g * d + i] * inv_var[g]).collect();
+        for j in 0..d {
+            for ((out, wg), m) in weighted_means[j * n_gauss..(j + 1) * n_gauss].iter_mut().zip(&w).zip(mean(j)) {
+                *out = wg * m;
+            }
+        }
+        let weighted = |j: usize| &weighted_means[j * n_gauss..(j + 1) * n_gauss];
+        let mut g = vec![0.0f64; n * n];
+        let mut rhs = vec![0.0f64; n];
+        g[0] = dot(&w, &ones);
+        rhs[0] = dot(&wo, &ones);
+        for r in 1..n {
+            g[r] = dot(weighted(r - 1), &ones);
+            g[r * n] = g[r];
+            rhs[r] = dot(&wo, mean(r - 1));
+            for c in r..n {
+                g[r * n + c] = dot(weighted(r - 1), mean(c - 1));
+                g[c * n + r] = g[r * n + c];
+            }
+        }
+        // The prior: `prior_frames` frames' worth of the data's own diagonal, for the
+        // identity row (A_ii = 1, the rest 0).
+        let scale = prior_frames / total;
+        for r in 0..n {
+            let w = scale * g[r * n + r].max(1e-6);
+            g[r * n + r] += w;
+            if r == i + 1 {
+                rhs[r] += w;
+            }
+        }
+        let solved = solve_spd(&g, &rhs).map(|x| (x[0], x[1..].to_vec()));
+        // The variance's scale: the dimension's spread of the frames about the moved means, in
+        // units of the model's variances, with `prior_frames` frames of no change.
+        let (b, a) = match &solved {
+            Some((b, a)) => (*b, a.clone()),
+            None => (0.0, (0..d).map(|j| if j == i { 1.0 } else { 0.0 }).collect()),
+        };
+        let mut spread = 0.0;
+        for (gauss, &gamma) in occupancy.iter().enumerate() {
+            if gamma <= 0.0 {
+                continue;
+            }
+            let moved: f64 = b + a.iter().enumerate().map(|(j, a)| a * mean(j)[gauss]).sum::<f64>();
+            let (s1, s2) = (self.sums[k][gauss * d + i], self.squares[k][gauss * d + i]);
+            spread += model.inv_vars64[k][i * n_gauss + gauss] * (s2 - 2.0 * moved * s1 + moved * moved * gamma);
+        }
+        let variance_scale = (spread.max(0.0) + prior_frames) / (total + prior_frames);
+        Row { stream: k, dim: i, mean: solved, variance_scale }
+    }
+}
+
+/// One row of an estimated transform ([`MllrStats::estimate`]).
+struct Row {
+    stream: usize,
+    dim: usize,
+    /// The offset and the row of A; None when the system cannot be solved (the row is then
+    /// left as the identity's).
+    mean: Option<(f64, Vec<f64>)>,
+    /// The dimension's variance scale.
+    variance_scale: f64,
 }
 
 #[cfg(test)]
@@ -589,6 +631,8 @@ mod tests {
         for i in 0..2 {
             assert!(same.b[0][i].abs() < 0.03 && (same.a[0][i][i] - 1.0).abs() < 0.02, "{same:?}");
         }
+        // Sharing the frames and the rows among threads changes nothing.
+        assert_eq!(estimate_mllr(&model, &frames, 2, 1.0, 1), estimate_mllr(&model, &frames, 2, 1.0, 3));
         // A strong prior keeps the model where it is; no frames change nothing.
         let held = estimate_mllr(&model, &frames, 2, 1e6, 3);
         assert!((held.a[0][0][0] - 1.0).abs() < 0.01 && held.b[0][0].abs() < 0.01, "{held:?}");
