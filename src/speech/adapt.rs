@@ -302,11 +302,7 @@ pub fn estimate_mllr(model: &Gaussians, features: &[f32], rounds: usize, prior_f
                 }
             }
         });
-        let te = std::time::Instant::now();
         mllr = stats.estimate(model, prior_frames, threads);
-        if std::env::var("DFX_TIMES").is_ok() {
-            eprintln!("ESTIMATE {:.1} ms", te.elapsed().as_secs_f64() * 1e3);
-        }
     }
     mllr
 }
