@@ -455,9 +455,11 @@ impl MllrStats {
     /// each independent of the others) are shared among up to `threads` threads.
     pub fn estimate(&self, model: &Gaussians, prior_frames: f64, threads: usize) -> Mllr {
         let mut mllr = Mllr::identity(&model.stream_dims);
-        let rows: Vec<(usize, usize)> = (model.stream_dims.iter().enumerate())
-            .filter(|(k, _)| self.occupancy[*k].iter().sum::<f64>() > 0.0)
-            .flat_map(|(k, &d)| (0..d).map(move |i| (k, i)))
+        // (stream, dimension, the stream's total occupancy) for the streams with frames.
+        let rows: Vec<(usize, usize, f64)> = (model.stream_dims.iter().enumerate())
+            .map(|(k, &d)| (k, d, self.occupancy[k].iter().sum::<f64>()))
+            .filter(|&(_, _, total)| total > 0.0)
+            .flat_map(|(k, d, total)| (0..d).map(move |i| (k, i, total)))
             .collect();
         let per_thread = rows.len().div_ceil(threads.max(1)).max(1);
         let estimated: Vec<Row> = std::thread::scope(|scope| {
@@ -465,7 +467,9 @@ impl MllrStats {
                 .chunks(per_thread)
                 .map(|part| {
                     scope.spawn(move || {
-                        part.iter().map(|&(k, i)| self.estimate_row(model, k, i, prior_frames)).collect::<Vec<_>>()
+                        part.iter()
+                            .map(|&(k, i, total)| self.estimate_row(model, k, i, total, prior_frames))
+                            .collect::<Vec<_>>()
                     })
                 })
                 .collect();
@@ -485,11 +489,10 @@ impl MllrStats {
         mllr
     }
 
-    /// Row `i` of stream `k`'s transform. The stream must have frames.
-    fn estimate_row(&self, model: &Gaussians, k: usize, i: usize, prior_frames: f64) -> Row {
+    /// Row `i` of stream `k`'s transform, `total` the stream's occupancy (above 0).
+    fn estimate_row(&self, model: &Gaussians, k: usize, i: usize, total: f64, prior_frames: f64) -> Row {
         let d = model.stream_dims[k];
         let occupancy = &self.occupancy[k];
-        let total: f64 = occupancy.iter().sum();
         let n = d + 1; // unknowns [b_i, A_i0 .. A_i(d-1)], regressors [1, mean]
         let n_gauss = occupancy.len();
         let means = &model.means64[k];
@@ -532,9 +535,13 @@ impl MllrStats {
         let solved = solve_spd(&g, &rhs).map(|x| (x[0], x[1..].to_vec()));
         // The variance's scale: the dimension's spread of the frames about the moved means, in
         // units of the model's variances, with `prior_frames` frames of no change.
+        let identity: Vec<f64>;
         let (b, a) = match &solved {
-            Some((b, a)) => (*b, a.clone()),
-            None => (0.0, (0..d).map(|j| if j == i { 1.0 } else { 0.0 }).collect()),
+            Some((b, a)) => (*b, a.as_slice()),
+            None => {
+                identity = (0..d).map(|j| if j == i { 1.0 } else { 0.0 }).collect();
+                (0.0, identity.as_slice())
+            }
         };
         let mut spread = 0.0;
         for (gauss, &gamma) in occupancy.iter().enumerate() {
