@@ -424,7 +424,7 @@ pub fn align_window_in(
         // The features are kept for the wide pass, which scores them again (it is rare, and the
         // scores are never all held at once).
         if scoring.is_none() {
-            scoring = grammar_scoring(&mut decoder, &pcm, &grammar);
+            scoring = grammar_scoring(&mut decoder, samples, &pcm, &grammar);
         }
         let segments = match &scoring {
             Some(scoring) if decoder.takes_scores() => scoring.decode(&mut decoder)?,
@@ -485,30 +485,70 @@ struct Scoring<'m> {
     model: &'m SenoneModel,
     features: Vec<f32>,
     codebooks: Codebooks,
+    /// The frames searched: those of the sound, with some silence around it.
+    searched: std::ops::Range<usize>,
 }
 
-impl Scoring<'_> {
-    /// Decodes on `decoder` from the scores, computed on all cores while it searches
-    /// ([`SenoneModel::write_scores`], [`Decoder::decode_scores_from`]).
+impl<'m> Scoring<'m> {
+    /// The scoring of every frame of `features`.
+    fn new(model: &'m SenoneModel, features: Vec<f32>, codebooks: Codebooks) -> Self {
+        let frames = features.len() / model.frame_dims().max(1);
+        Scoring { model, features, codebooks, searched: 0..frames }
+    }
+
+    /// Leaves out of the search the silence before and after the sound of `samples` (whose
+    /// features, frames of `frame_secs`, these are) beyond [`SEARCHED_SILENCE_SECS`].
+    fn searching_sound_of(mut self, samples: &[f32], frame_secs: f64) -> Self {
+        if let Some((start_secs, end_secs)) = super::chunks::sound_span_secs(samples) {
+            let first = ((start_secs - SEARCHED_SILENCE_SECS) / frame_secs).floor().max(0.0) as usize;
+            let end = (((end_secs + SEARCHED_SILENCE_SECS) / frame_secs).ceil() as usize).min(self.searched.end);
+            if first < end {
+                self.searched = first..end;
+            }
+        }
+        self
+    }
+
+    /// Decodes on `decoder` from the scores of the searched frames, computed on all cores while
+    /// it searches ([`SenoneModel::write_scores`], [`Decoder::decode_scores_from`]); the
+    /// segments' frames count from the start of the audio.
     fn decode(&self, decoder: &mut Decoder) -> Result<Vec<Segment>, SphinxError> {
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        decoder.decode_scores_from(self.model.senones(), |out| {
-            self.model.write_scores(&self.features, &self.codebooks, threads, out)
-        })
+        let dims = self.model.frame_dims();
+        let features = &self.features[self.searched.start * dims..self.searched.end * dims];
+        let mut segments = decoder.decode_scores_from(self.model.senones(), |out| {
+            self.model.write_scores(features, &self.codebooks, threads, out)
+        })?;
+        let first = self.searched.start as i32;
+        for s in &mut segments {
+            s.start_frame += first;
+            s.end_frame += first;
+        }
+        Ok(segments)
     }
 }
+
+/// How much of the silence before and after the sound the fed-score searches take in (the word
+/// recogniser's and the aligner's). The features are computed from the whole audio first, so the
+/// cepstral mean stays that of the whole (trimming the audio itself changed it, and cost
+/// accuracy: fifth session). Dev / held-out, viseme accuracy with a transcript and without, and
+/// RTF without (same machine, same hour): everything searched 0.893 / 0.876, 0.825 / 0.757,
+/// RTF 0.169 / 0.161; 0.3 s 0.893, 0.825, 0.139; 0.2 s 0.893 / 0.876, 0.825 / 0.758, 0.142 /
+/// 0.145; 0.1 s 0.893 / 0.876, 0.825 / 0.758, 0.132 / 0.143; 0.05 s held-out 0.877, 0.758,
+/// 0.132. A tenth of a second keeps a margin for a faint first or last sound.
+const SEARCHED_SILENCE_SECS: f64 = 0.1;
 
 /// How an alignment to `grammar` of the audio `pcm` is scored outside `decoder`; None when
 /// the model cannot be read this way or the decoder cannot take scores
 /// ([`Decoder::takes_scores`]), and the decoder then scores the audio itself.
-fn grammar_scoring(decoder: &mut Decoder, pcm: &[i16], grammar: &str) -> Option<Scoring<'static>> {
+fn grammar_scoring(decoder: &mut Decoder, samples: &[f32], pcm: &[i16], grammar: &str) -> Option<Scoring<'static>> {
     let model = senone_model()?;
     if !decoder.takes_scores() {
         return None;
     }
     let codebooks = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
     let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
-    Some(Scoring { model, features, codebooks })
+    Some(Scoring::new(model, features, codebooks).searching_sound_of(samples, ALIGN_FRAME_SECS))
 }
 
 /// The vowels (ARPAbet without stress).
@@ -864,7 +904,7 @@ pub fn recognize_words_in(samples: &[f32], worker: Worker) -> Result<Vec<String>
         };
         let mut locked = decoder.lock().unwrap_or_else(|p| p.into_inner());
         match model.filter(|_| locked.takes_scores()) {
-            Some(model) => decode_words_from_scores(&mut locked, model, &pcm)?,
+            Some(model) => decode_words_from_scores(&mut locked, model, samples, &pcm)?,
             None => {
                 drop(locked);
                 with_voice(decoder, worker.voice)?.decode(&pcm)?
@@ -886,10 +926,11 @@ pub fn recognize_words_in(samples: &[f32], worker: Worker) -> Result<Vec<String>
 fn decode_words_from_scores(
     decoder: &mut Decoder,
     model: &SenoneModel,
+    samples: &[f32],
     pcm: &[i16],
 ) -> Result<Vec<Segment>, SphinxError> {
     let features = decoder.features(pcm, model.frame_dims(), true)?;
-    Scoring { model, features, codebooks: model.all_codebooks() }.decode(decoder)
+    Scoring::new(model, features, model.all_codebooks()).searching_sound_of(samples, 0.01).decode(decoder)
 }
 
 /// Phone recognition with the allphone search and the phonetic language model, on the
@@ -1161,12 +1202,28 @@ mod tests {
             let from_audio = new_word_decoder(&[]).unwrap().decode(&pcm).unwrap();
             // With the phone-loop lookahead (the default `-pl_window`), which reads frames
             // again: the same words, at the same frames.
-            let from_scores = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), model, &pcm).unwrap();
-            assert_eq!(from_scores, from_audio, "{name}");
+            let mut decoder = new_word_decoder(&[]).unwrap();
+            let features = decoder.features(&pcm, model.frame_dims(), true).unwrap();
+            let whole = Scoring::new(model, features, model.all_codebooks());
+            assert_eq!(whole.decode(&mut decoder).unwrap(), from_audio, "{name}");
+            // Searching only the sound and a little silence around it: the same words, in
+            // audio time.
+            let sound = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), model, &samples, &pcm).unwrap();
+            let words = |segments: &[Segment]| -> Vec<String> {
+                segments.iter().map(|s| s.word.clone()).filter(|w| !w.starts_with('<') && w != "<sil>").collect()
+            };
+            assert_eq!(words(&sound), words(&from_audio), "{name}");
+            let (first_word, first_heard) =
+                (sound.iter().find(|s| !s.word.starts_with('<')), from_audio.iter().find(|s| !s.word.starts_with('<')));
+            let (Some(first_word), Some(first_heard)) = (first_word, first_heard) else { panic!("{name}: no words") };
+            assert!(
+                (first_word.start_frame - first_heard.start_frame).abs() <= 3,
+                "{name}: {first_word:?} / {first_heard:?}"
+            );
             // A lookahead longer than the frames the score stream keeps is an error, not a
             // search on the wrong frames.
             let mut far = new_word_decoder(&[("-pl_window", "40")]).unwrap();
-            let error = decode_words_from_scores(&mut far, model, &pcm).unwrap_err().to_string();
+            let error = decode_words_from_scores(&mut far, model, &samples, &pcm).unwrap_err().to_string();
             assert!(error.contains("no longer kept"), "{error}");
             // Adapted to the voice: the adapted model's scores are those of the decoder adapted
             // the same way, and they give the sentence's words, mostly.
@@ -1190,7 +1247,8 @@ mod tests {
                 same as f64 >= 0.5 * all as f64 && near as f64 >= 0.99 * all as f64,
                 "{name}: {same} / {near} of {all}"
             );
-            let found = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), voice_model, &pcm).unwrap();
+            let found =
+                decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), voice_model, &samples, &pcm).unwrap();
             let found: Vec<&str> = found.iter().map(|s| s.word.split('(').next().unwrap_or("")).collect();
             let said = transcript_words(&text);
             let right = said.iter().filter(|w| found.contains(&w.as_str())).count();

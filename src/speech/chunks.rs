@@ -63,6 +63,18 @@ fn frames_at_least_before(rms: &[f32], level: f32) -> Vec<usize> {
     out
 }
 
+/// Where the sound of 16 kHz mono samples lies: from the start of the first 10 ms frame to the
+/// end of the last one at or above the pause level (40 dB below the loudest frame, and at least
+/// [`SILENT_RMS`]), in seconds; None when no frame reaches it.
+pub fn sound_span_secs(samples: &[f32]) -> Option<(f64, f64)> {
+    let rms = frame_rms(samples);
+    let level = pause_level(&rms);
+    let first = rms.iter().position(|e| *e >= level)?;
+    let last = rms.iter().rposition(|e| *e >= level)?;
+    let secs = |frame: usize| ((frame * FRAME).min(samples.len())) as f64 / 16_000.0;
+    Some((secs(first), secs(last + 1)))
+}
+
 /// Pieces of at most `max_secs` (and at least a few seconds where pauses allow), covering the
 /// samples contiguously, cut in pauses wherever there is one.
 pub fn split_at_pauses(samples: &[f32], max_secs: f64) -> Vec<Range<usize>> {
@@ -136,6 +148,15 @@ mod tests {
             out.extend((0..n).map(|i| if *loud { (i as f32 * 0.05).sin() * 0.5 } else { 0.0 }));
         }
         out
+    }
+
+    #[test]
+    fn the_sound_span_runs_from_the_first_to_the_last_frame_above_the_pause_level() {
+        let s = speech_with_pauses(&[(0.5, false), (1.0, true), (0.25, false), (0.5, true), (0.8, false)]);
+        let (start, end) = sound_span_secs(&s).unwrap();
+        assert!((start - 0.5).abs() < 0.011 && (end - 2.25).abs() < 0.011, "{start} {end}");
+        assert_eq!(sound_span_secs(&[0.0; 16_000]), None);
+        assert_eq!(sound_span_secs(&[]), None);
     }
 
     #[test]
