@@ -12,7 +12,7 @@
 use super::adapt::{Gaussians, Mllr, estimate_mllr};
 use super::phoneme_files::TimedPhone;
 use super::refine::FrameEnergies;
-use super::scoring::{Codebooks, SenoneModel};
+use super::scoring::{Codebooks, Mixture, SenoneModel};
 use super::sphinx::{Decoder, LogMath, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
 use std::collections::HashMap;
@@ -273,6 +273,90 @@ pub fn alignment_grammar(words: &[(String, bool)], required: usize) -> String {
     format!("#JSGF V1.0;\ngrammar align;\npublic <utterance> = {body};\n")
 }
 
+/// Every phone of an [`alignment_grammar`] with the phones that can come before and after it
+/// (SIL at either end), as `[phone, before, after]` in ARPAbet: the triphones its search can
+/// use. None when the grammar's rule is not of the form `alignment_grammar` writes.
+fn grammar_contexts(grammar: &str) -> Option<std::collections::HashSet<[String; 3]>> {
+    /// A part of the rule: what it can start and end with (token numbers), and whether it can
+    /// be empty; the pairs of tokens that can follow each other go to `follows`.
+    struct Part {
+        first: Vec<usize>,
+        last: Vec<usize>,
+        empty: bool,
+    }
+    fn alternatives(tokens: &[&str], at: &mut usize, follows: &mut Vec<(usize, usize)>) -> Option<Part> {
+        let mut part = sequence(tokens, at, follows)?;
+        while tokens.get(*at) == Some(&"|") {
+            *at += 1;
+            let next = sequence(tokens, at, follows)?;
+            part.first.extend(next.first);
+            part.last.extend(next.last);
+            part.empty |= next.empty;
+        }
+        Some(part)
+    }
+    fn sequence(tokens: &[&str], at: &mut usize, follows: &mut Vec<(usize, usize)>) -> Option<Part> {
+        let mut part = Part { first: Vec::new(), last: Vec::new(), empty: true };
+        while let Some(&token) = tokens.get(*at) {
+            let item = match token {
+                "|" | ")" | "]" => break,
+                "(" | "[" => {
+                    *at += 1;
+                    let mut inner = alternatives(tokens, at, follows)?;
+                    let close = if token == "(" { ")" } else { "]" };
+                    if tokens.get(*at) != Some(&close) {
+                        return None;
+                    }
+                    *at += 1;
+                    inner.empty |= token == "[";
+                    inner
+                }
+                _ => {
+                    *at += 1;
+                    Part { first: vec![*at - 1], last: vec![*at - 1], empty: false }
+                }
+            };
+            follows.extend(part.last.iter().flat_map(|&a| item.first.iter().map(move |&b| (a, b))));
+            if part.empty {
+                part.first.extend(&item.first);
+            }
+            part.last = if item.empty { [part.last, item.last].concat() } else { item.last };
+            part.empty &= item.empty;
+        }
+        Some(part)
+    }
+    let body = grammar.split_once("public <utterance> =")?.1.trim_end().strip_suffix(';')?;
+    let tokens: Vec<&str> = body.split_whitespace().collect();
+    let mut follows = Vec::new();
+    let mut at = 0;
+    let whole = alternatives(&tokens, &mut at, &mut follows)?;
+    if at != tokens.len() {
+        return None;
+    }
+    let phone = |t: usize| match tokens[t] {
+        "sil" | "pau" => "SIL".to_string(),
+        word => normalize_arpabet(word.trim_end_matches(WORD_END)),
+    };
+    let mut before: HashMap<usize, Vec<String>> = HashMap::new();
+    let mut after: HashMap<usize, Vec<String>> = HashMap::new();
+    for &(a, b) in &follows {
+        before.entry(b).or_default().push(phone(a));
+        after.entry(a).or_default().push(phone(b));
+    }
+    whole.first.iter().for_each(|&t| before.entry(t).or_default().push("SIL".into()));
+    whole.last.iter().for_each(|&t| after.entry(t).or_default().push("SIL".into()));
+    let mut contexts = std::collections::HashSet::new();
+    for t in (0..tokens.len()).filter(|&t| !matches!(tokens[t], "(" | ")" | "[" | "]" | "|")) {
+        let silence = vec!["SIL".to_string()];
+        for l in before.get(&t).unwrap_or(&silence) {
+            for r in after.get(&t).unwrap_or(&silence) {
+                contexts.insert([phone(t), l.clone(), r.clone()]);
+            }
+        }
+    }
+    Some(contexts)
+}
+
 fn to_i16(samples: &[f32]) -> Vec<i16> {
     samples.iter().map(|x| (x.clamp(-1.0, 1.0) * 32767.0) as i16).collect()
 }
@@ -485,15 +569,16 @@ struct Scoring<'m> {
     model: &'m SenoneModel,
     features: Vec<f32>,
     codebooks: Codebooks,
+    mixture: Mixture,
     /// The frames searched: those of the sound, with some silence around it.
     searched: std::ops::Range<usize>,
 }
 
 impl<'m> Scoring<'m> {
     /// The scoring of every frame of `features`.
-    fn new(model: &'m SenoneModel, features: Vec<f32>, codebooks: Codebooks) -> Self {
+    fn new(model: &'m SenoneModel, features: Vec<f32>, codebooks: Codebooks, mixture: Mixture) -> Self {
         let frames = features.len() / model.frame_dims().max(1);
-        Scoring { model, features, codebooks, searched: 0..frames }
+        Scoring { model, features, codebooks, mixture, searched: 0..frames }
     }
 
     /// Leaves out of the search the silence before and after the sound of `samples` (whose
@@ -517,7 +602,7 @@ impl<'m> Scoring<'m> {
         let dims = self.model.frame_dims();
         let features = &self.features[self.searched.start * dims..self.searched.end * dims];
         let mut segments = decoder.decode_scores_from(self.model.senones(), |out| {
-            self.model.write_scores(features, &self.codebooks, threads, out)
+            self.model.write_scores(features, &self.codebooks, self.mixture, threads, out)
         })?;
         let first = self.searched.start as i32;
         for s in &mut segments {
@@ -546,9 +631,12 @@ fn grammar_scoring(decoder: &mut Decoder, samples: &[f32], pcm: &[i16], grammar:
     if !decoder.takes_scores() {
         return None;
     }
-    let codebooks = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
+    let codebooks = match grammar_contexts(grammar) {
+        Some(contexts) => model.codebooks_in_contexts(contexts.iter().map(|[b, l, r]| [b.as_str(), l, r])),
+        None => model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END))),
+    };
     let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
-    Some(Scoring::new(model, features, codebooks).searching_sound_of(samples, ALIGN_FRAME_SECS))
+    Some(Scoring::new(model, features, codebooks, Mixture::Wide).searching_sound_of(samples, ALIGN_FRAME_SECS))
 }
 
 /// The vowels (ARPAbet without stress).
@@ -930,7 +1018,9 @@ fn decode_words_from_scores(
     pcm: &[i16],
 ) -> Result<Vec<Segment>, SphinxError> {
     let features = decoder.features(pcm, model.frame_dims(), true)?;
-    Scoring::new(model, features, model.all_codebooks()).searching_sound_of(samples, 0.01).decode(decoder)
+    Scoring::new(model, features, model.all_codebooks(), Mixture::Decoder)
+        .searching_sound_of(samples, 0.01)
+        .decode(decoder)
 }
 
 /// Phone recognition with the allphone search and the phonetic language model, on the
@@ -1204,7 +1294,7 @@ mod tests {
             // again: the same words, at the same frames.
             let mut decoder = new_word_decoder(&[]).unwrap();
             let features = decoder.features(&pcm, model.frame_dims(), true).unwrap();
-            let whole = Scoring::new(model, features, model.all_codebooks());
+            let whole = Scoring::new(model, features, model.all_codebooks(), Mixture::Decoder);
             assert_eq!(whole.decode(&mut decoder).unwrap(), from_audio, "{name}");
             // Searching only the sound and a little silence around it: the same words, in
             // audio time.
@@ -1241,7 +1331,10 @@ mod tests {
             let theirs = dump_frames(&std::fs::read(&logged).unwrap(), model.senones());
             let voice_model = voice.model.as_deref().expect("the adapted model");
             let frames = new_word_decoder(&[]).unwrap().features(&pcm, model.frame_dims(), true).unwrap();
-            let ours = dump_frames(&voice_model.score_dump(&frames, &model.all_codebooks(), 2), model.senones());
+            let ours = dump_frames(
+                &voice_model.score_dump(&frames, &model.all_codebooks(), Mixture::Decoder, 2),
+                model.senones(),
+            );
             let (same, near, all) = agreement(&ours, &theirs);
             assert!(
                 same as f64 >= 0.5 * all as f64 && near as f64 >= 0.99 * all as f64,
@@ -1305,7 +1398,7 @@ mod tests {
         let features = fresh.features(&pcm, model.frame_dims(), true).unwrap();
         let logged = std::fs::read_dir(log_dir.path()).unwrap().next().unwrap().unwrap().path();
         let theirs = dump_frames(&std::fs::read(&logged).unwrap(), model.senones());
-        let dump = model.score_dump(&features, &model.all_codebooks(), 2);
+        let dump = model.score_dump(&features, &model.all_codebooks(), Mixture::Decoder, 2);
         let ours = dump_frames(&dump, model.senones());
         assert_eq!(
             ours.len(),
@@ -1343,7 +1436,9 @@ mod tests {
         assert_eq!(aligner().decode_scores(model.senones(), &dump).unwrap(), from_audio);
         // Scores streamed while they are computed: the same; a writer that fails half way is
         // reported, and the decoder is not left waiting.
-        let scored = |out: &mut dyn std::io::Write| model.write_scores(&features, &model.all_codebooks(), 2, out);
+        let scored = |out: &mut dyn std::io::Write| {
+            model.write_scores(&features, &model.all_codebooks(), Mixture::Decoder, 2, out)
+        };
         assert_eq!(aligner().decode_scores_from(model.senones(), scored).unwrap(), from_audio);
         let half = |out: &mut dyn std::io::Write| {
             out.write_all(&dump[..dump.len() / 2])?;
@@ -1371,9 +1466,46 @@ mod tests {
         let used = model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END)));
         assert_ne!(used, model.all_codebooks());
         assert_eq!(
-            aligner().decode_scores(model.senones(), &model.score_dump(&features, &used, 2)).unwrap(),
+            aligner().decode_scores(model.senones(), &model.score_dump(&features, &used, Mixture::Decoder, 2)).unwrap(),
             from_audio
         );
+        // Only the senones of the triphones the grammar can reach, a tenth of those: the same
+        // alignment, scored either way.
+        let reached = grammar_contexts(&grammar).expect("the grammar's phones and their neighbours");
+        let reached = model.codebooks_in_contexts(reached.iter().map(|[b, l, r]| [b.as_str(), l, r]));
+        assert!(
+            reached.senones(model) * 5 < used.senones(model),
+            "{} of {}",
+            reached.senones(model),
+            used.senones(model)
+        );
+        assert_eq!(
+            aligner()
+                .decode_scores(model.senones(), &model.score_dump(&features, &reached, Mixture::Decoder, 2))
+                .unwrap(),
+            from_audio
+        );
+        let wide = |codebooks: &Codebooks| {
+            aligner().decode_scores(model.senones(), &model.score_dump(&features, codebooks, Mixture::Wide, 2)).unwrap()
+        };
+        assert_eq!(wide(&reached), wide(&used));
+    }
+
+    #[test]
+    fn the_grammar_names_each_phone_with_the_phones_that_can_come_before_and_after_it() {
+        let words = vec![("up".to_string(), false), ("a".to_string(), false)];
+        let contexts = grammar_contexts(&alignment_grammar(&words, 2)).unwrap();
+        let has = |b: &str, l: &str, r: &str| contexts.contains(&[b.to_string(), l.to_string(), r.to_string()]);
+        // "up" AH P, "a" AH or EY, with optional silence between and around them.
+        assert!(has("AH", "SIL", "P") && has("P", "AH", "SIL"), "{contexts:?}");
+        assert!(has("P", "AH", "AH") && has("P", "AH", "EY") && has("EY", "P", "SIL") && has("AH", "SIL", "SIL"));
+        assert!(has("SIL", "P", "AH") && !has("AH", "AH", "P") && !has("EY", "AH", "SIL"));
+        // A window of a longer transcript: the words after the first are optional, so the
+        // first word may end the utterance.
+        let window = grammar_contexts(&alignment_grammar(&words, 1)).unwrap();
+        assert!(window.contains(&["P".to_string(), "AH".to_string(), "SIL".to_string()]));
+        assert_eq!(grammar_contexts("#JSGF V1.0;\ngrammar g;\npublic <utterance> = ( a ;\n"), None);
+        assert_eq!(grammar_contexts("no rule here"), None);
     }
 
     #[test]

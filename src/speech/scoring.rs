@@ -10,12 +10,32 @@
 
 use super::adapt::{AdaptError, Mllr, ModelParameters, VARIANCE_FLOOR, format_error, read};
 use super::sphinx::LogMath;
+use std::borrow::Cow;
 use std::path::Path;
 use std::sync::Arc;
 use wide::{f32x8, i16x8};
 
 /// The Gaussians kept per codebook and stream for a senone's score (PocketSphinx's `-topn`).
 const TOP_N: usize = 4;
+
+/// The Gaussians kept per codebook and stream for [`Mixture::Wide`]. Viseme accuracy with a
+/// transcript, dev / held-out / blind (the aligner scored the decoder's way, top 4: 0.893 /
+/// 0.876 / 0.856): top 8 0.893 / 0.879, top 12 0.893 / 0.880, top 16 0.894 / 0.880 / 0.861
+/// (every blind voice gains), all log-added in the decoder's integer arithmetic, which made a
+/// transcript run half as slow again; summed in floating point, as here, see BENCHMARKS.md.
+const WIDE_TOP_N: usize = 16;
+
+/// How a senone's score is made from its codebook's Gaussians.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mixture {
+    /// As PocketSphinx scores it: the best [`TOP_N`] Gaussians per stream, log-added in its
+    /// integer arithmetic, so that a search fed these scores finds what it finds scoring the
+    /// audio itself.
+    Decoder,
+    /// More of the mixture: the best [`WIDE_TOP_N`] Gaussians per stream, their likelihoods
+    /// summed in floating point. Closer to the model's true likelihood; for the aligner.
+    Wide,
+}
 
 /// The worst a Gaussian's score may be below the frame's best, in shifted units
 /// (PocketSphinx's `MAX_NEG_ASCR`).
@@ -48,6 +68,13 @@ pub struct SenoneModel {
     /// shifted units), in the order of `senones_of`, eight senones a lane (the last lane
     /// padded).
     weights: Arc<Vec<Vec<i16x8>>>,
+    /// `weights` as linear factors, for [`Mixture::Wide`], made when first used.
+    linear_weights: Arc<std::sync::OnceLock<Vec<Vec<f32x8>>>>,
+    /// The scores' unit in nats (natural log): [`super::sphinx::SCORE_SHIFT`] bits of log
+    /// base [`super::sphinx::LOG_BASE`].
+    unit_nats: f32,
+    /// The senones of each phone and triphone.
+    triphones: Arc<Triphones>,
     /// The base phones' names, by codebook.
     phone_names: Arc<Vec<String>>,
     /// The log-add table as its steps: `table[d]` is how many of these exceed `d` (the table
@@ -58,23 +85,45 @@ pub struct SenoneModel {
 
 /// Which codebooks (base phones) a search can use.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Codebooks(Vec<bool>);
+pub struct Codebooks {
+    used: Vec<bool>,
+    /// The senones of the used codebooks that are scored, by senone; None for all of them.
+    senones: Option<Vec<bool>>,
+}
 
 impl Codebooks {
     /// How many are used.
     pub fn count(&self) -> usize {
-        self.0.iter().filter(|u| **u).count()
+        self.used.iter().filter(|u| **u).count()
     }
 
     /// How many codebooks the model has.
     pub fn len(&self) -> usize {
-        self.0.len()
+        self.used.len()
     }
 
     /// Whether the model has none.
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.used.is_empty()
     }
+
+    /// How many senones are scored, of the `model`'s.
+    pub fn senones(&self, model: &SenoneModel) -> usize {
+        match &self.senones {
+            Some(mask) => mask.iter().filter(|s| **s).count(),
+            None => (0..model.n_codebooks).filter(|&c| self.used[c]).map(|c| model.senones_of[c].len()).sum(),
+        }
+    }
+}
+
+/// What is scored of one codebook: its senones that are wanted, and their mixture weights laid
+/// out as [`SenoneModel`]'s (`weights`, and `linear` for [`Mixture::Wide`], else empty),
+/// borrowed from the model when every senone is wanted.
+struct Book<'a> {
+    cb: usize,
+    senones: Cow<'a, [u32]>,
+    weights: Cow<'a, [i16x8]>,
+    linear: Cow<'a, [f32x8]>,
 }
 
 /// A little-endian reader over a model file, each failure naming the file.
@@ -105,7 +154,7 @@ impl Bytes<'_> {
 
 /// The binary phone definitions (`mdef`, "BMDF"): the base phones' names and, per senone, its
 /// base phone (its codebook).
-fn read_mdef(path: &Path) -> Result<(Vec<String>, Vec<i32>), AdaptError> {
+fn read_mdef(path: &Path) -> Result<(Vec<String>, Vec<i32>, Triphones), AdaptError> {
     let bytes = read(path)?;
     let mut r = Bytes { bytes: &bytes, at: 0, path };
     if r.take(4)? != b"BMDF" {
@@ -141,16 +190,35 @@ fn read_mdef(path: &Path) -> Result<(Vec<String>, Vec<i32>), AdaptError> {
         let ssid = r.count(n_sseq as i32 - 1)?;
         let _tmat = r.i32()?;
         let attr = r.take(4)?;
-        phones.push((ssid, attr[1]));
+        phones.push((ssid, [attr[0], attr[1], attr[2], attr[3]]));
     }
     // The senone sequences, after their count.
     if r.count(1 << 28)? != n_sseq * n_emit {
         return Err(format_error(path, "the senone sequences' count does not match"));
     }
     let sseq = r.take(n_sseq * n_emit * 2)?.to_vec();
+    let senones_of_phone = |ssid: usize| -> Vec<u32> {
+        (0..n_emit)
+            .map(|state| {
+                u32::from(u16::from_le_bytes([
+                    sseq[(ssid * n_emit + state) * 2],
+                    sseq[(ssid * n_emit + state) * 2 + 1],
+                ]))
+            })
+            .collect()
+    };
+    let mut triphones = Triphones { ci: Vec::with_capacity(n_ci), by_context: Vec::with_capacity(phones.len()) };
+    for (p, &(ssid, attr)) in phones.iter().enumerate() {
+        if p < n_ci {
+            triphones.ci.push(senones_of_phone(ssid));
+        } else {
+            triphones.by_context.push(([attr[1], attr[2], attr[3]], senones_of_phone(ssid)));
+        }
+    }
+    triphones.by_context.sort_unstable();
     let mut sen2cb = vec![-1i32; n_sen];
-    for (p, &(ssid, base)) in phones.iter().enumerate() {
-        let ci = if p < n_ci { p } else { usize::from(base) };
+    for (p, &(ssid, attr)) in phones.iter().enumerate() {
+        let ci = if p < n_ci { p } else { usize::from(attr[1]) };
         if ci >= n_ci {
             return Err(format_error(path, "a triphone's base phone is out of range"));
         }
@@ -163,7 +231,24 @@ fn read_mdef(path: &Path) -> Result<(Vec<String>, Vec<i32>), AdaptError> {
             }
         }
     }
-    Ok((names, sen2cb))
+    Ok((names, sen2cb, triphones))
+}
+
+/// The senones of the model's phones: of each base phone alone, and of each triphone (base,
+/// left and right context, as base phone numbers) in any of its word positions.
+#[derive(Debug, Default)]
+struct Triphones {
+    ci: Vec<Vec<u32>>,
+    /// Sorted by context; a context appears once per word position.
+    by_context: Vec<([u8; 3], Vec<u32>)>,
+}
+
+impl Triphones {
+    /// The senones of the triphone `[base, left, right]` in every word position it has.
+    fn senones(&self, context: [u8; 3]) -> impl Iterator<Item = u32> + '_ {
+        let from = self.by_context.partition_point(|(c, _)| *c < context);
+        self.by_context[from..].iter().take_while(move |(c, _)| *c == context).flat_map(|(_, s)| s.iter().copied())
+    }
 }
 
 /// The 8-bit mixture weights (`sendump`): `[stream][density][senone]`.
@@ -249,7 +334,7 @@ impl SenoneModel {
         let (n_codebooks, n_density) = (parameters.n_codebooks, parameters.n_density);
         let stream_dims = parameters.stream_dims.clone();
         let mdef_path = dir.join("mdef");
-        let (phone_names, sen2cb) = read_mdef(&mdef_path)?;
+        let (phone_names, sen2cb, triphones) = read_mdef(&mdef_path)?;
         if phone_names.len() != n_codebooks {
             return Err(format_error(&mdef_path, "not one codebook per base phone (not a tied-phone model)"));
         }
@@ -300,7 +385,10 @@ impl SenoneModel {
             parameters: Arc::new(parameters),
             senones_of: Arc::new(senones_of),
             weights: Arc::new(weights),
+            linear_weights: Arc::default(),
+            unit_nats: ((1u32 << super::sphinx::SCORE_SHIFT) as f64 * super::sphinx::LOG_BASE.ln()) as f32,
             phone_names: Arc::new(phone_names),
+            triphones: Arc::new(triphones),
             add_steps: add_steps(&math.add_table())
                 .ok_or_else(|| format_error(dir, "the log-add table is not a falling step table"))?,
             mdef_path: mdef_path.display().to_string(),
@@ -320,7 +408,9 @@ impl SenoneModel {
             parameters: Arc::clone(&self.parameters),
             senones_of: Arc::clone(&self.senones_of),
             weights: Arc::clone(&self.weights),
+            linear_weights: Arc::clone(&self.linear_weights),
             phone_names: Arc::clone(&self.phone_names),
+            triphones: Arc::clone(&self.triphones),
             mdef_path: self.mdef_path.clone(),
             ..*self
         }
@@ -338,7 +428,7 @@ impl SenoneModel {
 
     /// Every codebook.
     pub fn all_codebooks(&self) -> Codebooks {
-        Codebooks(vec![true; self.n_codebooks])
+        Codebooks { used: vec![true; self.n_codebooks], senones: None }
     }
 
     /// The codebooks of the base phones named in `phones` (ARPAbet, any case), with those of
@@ -350,16 +440,51 @@ impl SenoneModel {
                 used[i] = true;
             }
         }
-        Codebooks(used)
+        Codebooks { used, senones: None }
+    }
+
+    /// The codebooks of the base phones of `contexts` (each `[base, left, right]`, ARPAbet
+    /// names in any case, SIL for silence), with those of silence and the noise fillers; of the
+    /// base phones' codebooks, only the senones that a search through these phones can reach
+    /// are scored: those of each base phone alone, and of its triphones with these contexts,
+    /// or silence instead of either, in any word position. That covers every phone that
+    /// PocketSphinx's search takes for a phone in such a context, backing off as it does when
+    /// the model lacks the triphone (`bin_mdef_phone_id_nearest`). A phone the model does not
+    /// know is left out; an unknown context counts as silence.
+    pub fn codebooks_in_contexts<'p>(&self, contexts: impl IntoIterator<Item = [&'p str; 3]>) -> Codebooks {
+        let mut codebooks = self.codebooks_of([]);
+        let mut mask = vec![false; self.n_senones];
+        for (cb, used) in codebooks.used.iter().enumerate() {
+            if *used {
+                self.senones_of[cb].iter().for_each(|&s| mask[s as usize] = true);
+            }
+        }
+        let id = |name: &str| self.phone_names.iter().position(|n| n.eq_ignore_ascii_case(name));
+        let silence = id("SIL");
+        for [base, left, right] in contexts {
+            let Some(b) = id(base) else { continue };
+            codebooks.used[b] = true;
+            let mut mark = |senones: &mut dyn Iterator<Item = u32>| senones.for_each(|s| mask[s as usize] = true);
+            mark(&mut self.triphones.ci[b].iter().copied());
+            let sides = |name: &str| [id(name).or(silence), silence];
+            for l in sides(left).into_iter().flatten() {
+                for r in sides(right).into_iter().flatten() {
+                    let context = [b, l, r].map(|p| p as u8);
+                    mark(&mut self.triphones.senones(context));
+                }
+            }
+        }
+        codebooks.senones = Some(mask);
+        codebooks
     }
 
     /// The senone scores of `features` (`frame_dims()` values a frame) for the senones of
     /// `codebooks`, frame by frame on up to `threads` threads, in PocketSphinx's senone dump
     /// format, as one buffer ([`SenoneModel::write_scores`] into memory).
     #[cfg(test)]
-    pub fn score_dump(&self, features: &[f32], codebooks: &Codebooks, threads: usize) -> Vec<u8> {
+    pub fn score_dump(&self, features: &[f32], codebooks: &Codebooks, mixture: Mixture, threads: usize) -> Vec<u8> {
         let mut dump = Vec::new();
-        self.write_scores(features, codebooks, threads, &mut dump).expect("writing to memory does not fail");
+        self.write_scores(features, codebooks, mixture, threads, &mut dump).expect("writing to memory does not fail");
         dump
     }
 
@@ -375,15 +500,31 @@ impl SenoneModel {
         &self,
         features: &[f32],
         codebooks: &Codebooks,
+        mixture: Mixture,
+        threads: usize,
+        out: &mut dyn std::io::Write,
+    ) -> std::io::Result<()> {
+        match mixture {
+            Mixture::Decoder => self.write_scores_top::<TOP_N>(features, codebooks, threads, out),
+            Mixture::Wide => self.write_scores_top::<WIDE_TOP_N>(features, codebooks, threads, out),
+        }
+    }
+
+    /// [`SenoneModel::write_scores`] from the best `N` Gaussians per codebook and stream:
+    /// [`Mixture::Decoder`]'s arithmetic when `N` is [`TOP_N`], else [`Mixture::Wide`]'s.
+    fn write_scores_top<const N: usize>(
+        &self,
+        features: &[f32],
+        codebooks: &Codebooks,
         threads: usize,
         out: &mut dyn std::io::Write,
     ) -> std::io::Result<()> {
         let dims = self.frame_dims().max(1);
         let frames = features.len() / dims;
-        let active: Vec<usize> = (0..self.n_codebooks).filter(|&c| codebooks.0.get(c) == Some(&true)).collect();
+        let books = self.books(codebooks, N != TOP_N);
         let mut computed = vec![false; self.n_senones];
-        for &cb in &active {
-            for &sen in &self.senones_of[cb] {
+        for book in &books {
+            for &sen in book.senones.iter() {
                 computed[sen as usize] = true;
             }
         }
@@ -404,17 +545,17 @@ impl SenoneModel {
             let receivers: Vec<_> = (0..threads)
                 .map(|t| {
                     let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(2);
-                    let (active, computed) = (&active, &computed);
+                    let (books, computed) = (&books, &computed);
                     scope.spawn(move || {
                         let mut scores = vec![0i32; self.n_senones];
-                        let mut work = FrameWork::default();
+                        let mut work = FrameWork::<N>::default();
                         for block in (t..blocks).step_by(threads) {
                             let first = block * BLOCK_FRAMES;
                             let last = (first + BLOCK_FRAMES).min(frames);
                             let mut bytes = vec![0u8; (last - first) * record];
                             for (f, out) in (first..last).zip(bytes.chunks_exact_mut(record)) {
                                 let frame = &features[f * dims..][..dims];
-                                let best = self.score_frame(frame, active, &mut scores, &mut work);
+                                let best = self.score_frame(frame, books, &mut scores, &mut work);
                                 out[..2].copy_from_slice(&(self.n_senones as i16).to_le_bytes());
                                 for ((o, &s), &c) in out[2..].chunks_exact_mut(2).zip(&scores).zip(computed) {
                                     let s = if c {
@@ -445,16 +586,69 @@ impl SenoneModel {
         })
     }
 
-    /// One frame's scores of the senones of `active` codebooks, into `scores` (by senone; the
-    /// others are left as they are); returns the best of them.
-    fn score_frame(&self, frame: &[f32], active: &[usize], scores: &mut [i32], work: &mut FrameWork) -> i32 {
+    /// What [`SenoneModel::write_scores`] scores of each codebook `codebooks` uses, with the
+    /// linear weights when `wide`.
+    fn books(&self, codebooks: &Codebooks, wide: bool) -> Vec<Book<'_>> {
+        let n_rows = self.stream_dims.len() * self.n_density;
+        (0..self.n_codebooks)
+            .filter(|&cb| codebooks.used.get(cb) == Some(&true))
+            .filter_map(|cb| {
+                let all = &self.senones_of[cb];
+                let Some(mask) = &codebooks.senones else {
+                    let linear =
+                        if wide { Cow::Borrowed(&self.linear_weights()[cb][..]) } else { Cow::Borrowed(&[][..]) };
+                    return Some(Book {
+                        cb,
+                        senones: Cow::Borrowed(&all[..]),
+                        weights: Cow::Borrowed(&self.weights[cb][..]),
+                        linear,
+                    });
+                };
+                let kept: Vec<usize> = (0..all.len()).filter(|&i| mask[all[i] as usize]).collect();
+                if kept.is_empty() {
+                    return None;
+                }
+                let (lanes_in, lanes) = (all.len().div_ceil(8), kept.len().div_ceil(8));
+                let mut weights = Vec::with_capacity(n_rows * lanes);
+                for row in self.weights[cb].chunks_exact(lanes_in) {
+                    let row: Vec<[i16; 8]> = row.iter().map(|w| w.to_array()).collect();
+                    for lane in kept.chunks(8) {
+                        let mut v = [0i16; 8];
+                        for (v, &i) in v.iter_mut().zip(lane) {
+                            *v = row[i / 8][i % 8];
+                        }
+                        weights.push(i16x8::new(v));
+                    }
+                }
+                let linear = if wide { weights.iter().map(|&w| self.linear_lane(w)).collect() } else { Vec::new() };
+                let senones = kept.iter().map(|&i| all[i]).collect::<Vec<u32>>();
+                Some(Book {
+                    cb,
+                    senones: Cow::Owned(senones),
+                    weights: Cow::Owned(weights),
+                    linear: Cow::Owned(linear),
+                })
+            })
+            .collect()
+    }
+
+    /// One frame's scores of the senones of `books`, into `scores` (by senone; the others are
+    /// left as they are); returns the best of them.
+    fn score_frame<const N: usize>(
+        &self,
+        frame: &[f32],
+        books: &[Book],
+        scores: &mut [i32],
+        work: &mut FrameWork<N>,
+    ) -> i32 {
         let n = self.n_density;
         let streams = self.stream_dims.len();
         // Per active codebook and stream: its best Gaussians (density, score), and per stream
         // the best of all, which the scores are counted down from.
         work.top.clear();
         let mut norms = vec![i32::MIN; streams];
-        for &cb in active {
+        for book in books {
+            let cb = book.cb;
             let mut at = 0;
             for (k, &dims) in self.stream_dims.iter().enumerate() {
                 let obs = &frame[at..at + dims];
@@ -462,23 +656,37 @@ impl SenoneModel {
                 // Eight Gaussians at a time, each score summed dimension by dimension in the
                 // decoder's order, then truncated to an integer, as the decoder ranks them.
                 let blocks = n / 8;
-                let mut best = [(0usize, i32::MIN); TOP_N];
-                for b in 0..blocks {
-                    let block = cb * blocks + b;
-                    let (means, precisions) =
-                        (&self.means[k][block * dims..][..dims], &self.precisions[k][block * dims..][..dims]);
-                    let mut acc = self.dets[k][block];
-                    for ((&x, &m), &p) in obs.iter().zip(means).zip(precisions) {
-                        let diff = f32x8::splat(x) - m;
-                        acc -= (diff * diff) * p;
+                let mut best = [(0usize, i32::MIN); N];
+                if N != TOP_N {
+                    // Every Gaussian's score, then the best N of them (unordered).
+                    let all = &mut work.all;
+                    all.clear();
+                    for b in 0..blocks {
+                        all.extend_from_slice(&self.block_scores(k, cb * blocks + b, obs).to_array());
                     }
-                    let rounded = acc.trunc_int();
-                    if rounded.reduce_max() <= best[TOP_N - 1].1 {
+                    work.ranked.clear();
+                    work.ranked.extend_from_slice(all);
+                    let (_, &mut floor, _) = work.ranked.select_nth_unstable_by(N - 1, |a, b| b.cmp(a));
+                    let mut kept = 0;
+                    for (g, &v) in all.iter().enumerate() {
+                        if v >= floor && kept < N {
+                            best[kept] = (g, v);
+                            kept += 1;
+                        }
+                    }
+                    let top = best.iter().map(|&(_, v)| v).max().unwrap_or(i32::MIN);
+                    norms[k] = norms[k].max(top >> super::sphinx::SCORE_SHIFT);
+                    work.top.push(best);
+                    continue;
+                }
+                for b in 0..blocks {
+                    let rounded = self.block_scores(k, cb * blocks + b, obs);
+                    if rounded.reduce_max() <= best[N - 1].1 {
                         continue;
                     }
                     for (lane, &v) in rounded.to_array().iter().enumerate() {
-                        if v > best[TOP_N - 1].1 {
-                            let mut j = TOP_N - 1;
+                        if v > best[N - 1].1 {
+                            let mut j = N - 1;
                             while j > 0 && v > best[j - 1].1 {
                                 best[j] = best[j - 1];
                                 j -= 1;
@@ -491,14 +699,17 @@ impl SenoneModel {
                 work.top.push(best);
             }
         }
+        if N != TOP_N {
+            return self.wide_senone_scores(books, &norms, scores, work);
+        }
         // Per senone and stream: the log-sum of its best Gaussians' scores plus their mixture
         // weights; the senone's score is the sum over the streams.
         let mut best_score = i32::MAX;
         let steps = self.add_steps.map(|s| i16x8::splat(s as i16));
-        for (a, &cb) in active.iter().enumerate() {
-            let senones = &self.senones_of[cb];
+        for (a, book) in books.iter().enumerate() {
+            let senones = &book.senones;
             let lanes = senones.len().div_ceil(8);
-            let weights = &self.weights[cb];
+            let weights = &book.weights;
             work.total.clear();
             work.total.resize(lanes, i16x8::ZERO);
             for (k, norm) in norms.iter().enumerate() {
@@ -538,6 +749,89 @@ impl SenoneModel {
         }
         best_score
     }
+
+    /// The scores of the eight Gaussians of `block` in stream `k` for the stream's values
+    /// `obs`: summed dimension by dimension in the decoder's order, then truncated to integers,
+    /// as the decoder ranks them.
+    fn block_scores(&self, k: usize, block: usize, obs: &[f32]) -> wide::i32x8 {
+        let dims = obs.len();
+        let (means, precisions) = (&self.means[k][block * dims..][..dims], &self.precisions[k][block * dims..][..dims]);
+        let mut acc = self.dets[k][block];
+        for ((&x, &m), &p) in obs.iter().zip(means).zip(precisions) {
+            let diff = f32x8::splat(x) - m;
+            acc -= (diff * diff) * p;
+        }
+        acc.trunc_int()
+    }
+
+    /// The senone scores of [`Mixture::Wide`] from the best Gaussians that
+    /// [`SenoneModel::score_frame`] found (`work.top`, per active codebook and stream, and the
+    /// streams' best scores `norms`): per senone and stream, the likelihoods of its best
+    /// Gaussians times their mixture weights, summed, as a score in the decoder's units; the
+    /// senone's score is the sum over the streams. Returns the best score.
+    fn wide_senone_scores<const N: usize>(
+        &self,
+        books: &[Book],
+        norms: &[i32],
+        scores: &mut [i32],
+        work: &mut FrameWork<N>,
+    ) -> i32 {
+        let n = self.n_density;
+        let streams = self.stream_dims.len();
+        let unit = self.unit_nats;
+        let mut best_score = i32::MAX;
+        for (a, book) in books.iter().enumerate() {
+            let senones = &book.senones;
+            let lanes = senones.len().div_ceil(8);
+            let weights = &book.linear;
+            work.total_f32.clear();
+            work.total_f32.resize(lanes, f32x8::ZERO);
+            for (k, norm) in norms.iter().enumerate() {
+                work.likelihood.clear();
+                work.likelihood.resize(lanes, f32x8::ZERO);
+                let top = &work.top[a * streams + k];
+                // The Gaussians' likelihoods relative to the stream's best, eight at a time.
+                let mut densities = [0.0f32; N];
+                for (chunk, out) in top.chunks(8).zip(densities.chunks_mut(8)) {
+                    let mut scores = [0.0f32; 8];
+                    for (s, &(_, raw)) in scores.iter_mut().zip(chunk) {
+                        *s = (norm - (raw >> super::sphinx::SCORE_SHIFT)).min(MAX_NEG_SCORE) as f32;
+                    }
+                    let exp = (f32x8::new(scores) * f32x8::splat(-unit)).exp().to_array();
+                    out.copy_from_slice(&exp[..out.len()]);
+                }
+                for (&(g, _), &density) in top.iter().zip(&densities) {
+                    let density = f32x8::splat(density);
+                    for (l, &w) in work.likelihood.iter_mut().zip(&weights[(k * n + g) * lanes..][..lanes]) {
+                        *l = w.mul_add(density, *l);
+                    }
+                }
+                let to_units = f32x8::splat(-1.0 / unit);
+                for (t, &l) in work.total_f32.iter_mut().zip(&work.likelihood) {
+                    *t = l.ln().mul_add(to_units, *t);
+                }
+            }
+            for (lane, total) in senones.chunks(8).zip(&work.total_f32) {
+                for (&sen, &t) in lane.iter().zip(&total.round_int().to_array()) {
+                    best_score = best_score.min(t);
+                    scores[sen as usize] = t;
+                }
+            }
+        }
+        best_score
+    }
+
+    /// The mixture weights as linear factors, laid out as `weights`, made the first time they
+    /// are asked for (only [`Mixture::Wide`] uses them).
+    fn linear_weights(&self) -> &Vec<Vec<f32x8>> {
+        self.linear_weights
+            .get_or_init(|| self.weights.iter().map(|cb| cb.iter().map(|&w| self.linear_lane(w)).collect()).collect())
+    }
+
+    /// Eight mixture weights (negated logs in the scores' units) as linear factors.
+    fn linear_lane(&self, weights: i16x8) -> f32x8 {
+        f32x8::new(weights.to_array().map(|v| (-(f32::from(v)) * self.unit_nats).exp()))
+    }
 }
 
 /// The most steps a log-add table may have (its first entry, log(2) in shifted units, is 7).
@@ -558,11 +852,28 @@ fn add_steps(table: &[u8; 256]) -> Option<[i32; MAX_ADD_STEPS]> {
 }
 
 /// Scratch space of [`SenoneModel::score_frame`], kept between frames.
-#[derive(Default)]
-struct FrameWork {
-    top: Vec<[(usize, i32); TOP_N]>,
+struct FrameWork<const N: usize> {
+    top: Vec<[(usize, i32); N]>,
     density: Vec<i16x8>,
     total: Vec<i16x8>,
+    likelihood: Vec<f32x8>,
+    total_f32: Vec<f32x8>,
+    all: Vec<i32>,
+    ranked: Vec<i32>,
+}
+
+impl<const N: usize> Default for FrameWork<N> {
+    fn default() -> Self {
+        FrameWork {
+            top: Vec::new(),
+            density: Vec::new(),
+            total: Vec::new(),
+            likelihood: Vec::new(),
+            total_f32: Vec::new(),
+            all: Vec::new(),
+            ranked: Vec::new(),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -641,9 +952,9 @@ mod tests {
         // Frames of a quiet voice: every value a little off the origin.
         let features: Vec<f32> = (0..20 * 39).map(|i| ((i * 7919) % 13) as f32 * 0.1 - 0.6).collect();
         let all = model.all_codebooks();
-        let plain = model.score_dump(&features, &all, 2);
+        let plain = model.score_dump(&features, &all, Mixture::Decoder, 2);
         let identity = Mllr::identity(&model.stream_dims);
-        assert_eq!(model.adapted(&identity, &math).score_dump(&features, &all, 2), plain);
+        assert_eq!(model.adapted(&identity, &math).score_dump(&features, &all, Mixture::Decoder, 2), plain);
         // Means moved by b score the features moved by b as the model scores the features.
         let mut shifted = identity.clone();
         let shift = |i: usize| 0.25 * (i % 3) as f64;
@@ -654,8 +965,8 @@ mod tests {
         }
         let moved: Vec<f32> = features.iter().enumerate().map(|(i, x)| x + shift(i % 39) as f32).collect();
         let adapted = model.adapted(&shifted, &math);
-        assert_eq!(adapted.score_dump(&moved, &all, 2), plain);
-        assert_ne!(adapted.score_dump(&features, &all, 2), plain);
+        assert_eq!(adapted.score_dump(&moved, &all, Mixture::Decoder, 2), plain);
+        assert_ne!(adapted.score_dump(&features, &all, Mixture::Decoder, 2), plain);
     }
 
     /// A writer that takes `room` bytes, then fails as a closed pipe does.
@@ -679,6 +990,60 @@ mod tests {
     }
 
     #[test]
+    fn the_wide_mixture_scores_at_least_the_likelihood_of_the_decoders_best_four() {
+        let Some(model) = installed_model() else { return };
+        let frames = 40;
+        let features: Vec<f32> =
+            (0..frames * model.frame_dims()).map(|i| ((i * 7919) % 1000) as f32 / 200.0 - 2.5).collect();
+        let codebooks = model.codebooks_of(["aa", "s", "m"]);
+        let scores = |mixture| {
+            let dump = model.score_dump(&features, &codebooks, mixture, 2);
+            let record = 2 + 2 * model.senones();
+            let body = &dump[dump.len() - frames * record..];
+            body.chunks_exact(record)
+                .map(|r| r[2..].chunks_exact(2).map(|b| i16::from_le_bytes([b[0], b[1]])).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        };
+        let (decoder, wide) = (scores(Mixture::Decoder), scores(Mixture::Wide));
+        let (mut lower, mut all, mut difference) = (0, 0, 0i64);
+        for (d, w) in decoder.iter().zip(&wide) {
+            for (&d, &w) in d.iter().zip(w) {
+                assert_eq!(d == DUMMY_SCORE, w == DUMMY_SCORE, "the same senones are computed");
+                if d != DUMMY_SCORE {
+                    all += 1;
+                    lower += usize::from(w <= d);
+                    difference += i64::from(w) - i64::from(d);
+                }
+            }
+        }
+        // Scores count down from each frame's best; more of a mixture is a likelier senone,
+        // and the more so the further it is from the best, so most senones score as well or
+        // better, by a few units on average (a unit is 0.1 of the natural log).
+        let mean = difference as f64 / all.max(1) as f64;
+        assert!(all > 0 && lower * 10 >= all * 7, "{lower} of {all}");
+        assert!((-40.0..=0.0).contains(&mean), "mean difference {mean}");
+        assert_ne!(decoder, wide);
+    }
+
+    #[test]
+    fn contexts_select_the_senones_of_their_triphones_and_base_phones_only() {
+        let Some(model) = installed_model() else { return };
+        let one = model.codebooks_in_contexts([["T", "AA", "S"]]);
+        let wider = model.codebooks_in_contexts([["T", "AA", "S"], ["T", "IY", "SIL"]]);
+        let every = model.codebooks_of(["t"]);
+        assert_eq!((one.count(), every.count()), (every.count(), wider.count()), "T, silence and the fillers");
+        assert!(one.senones(&model) < wider.senones(&model) && wider.senones(&model) < every.senones(&model));
+        let t = model.phone_names.iter().position(|n| n == "T").unwrap();
+        let mask = one.senones.as_ref().unwrap();
+        assert!(model.triphones.ci[t].iter().all(|&s| mask[s as usize]), "the base phone's own senones");
+        // A phone the model does not know adds nothing.
+        assert_eq!(
+            model.codebooks_in_contexts([["QQ", "AA", "S"]]).senones(&model),
+            model.codebooks_in_contexts([]).senones(&model)
+        );
+    }
+
+    #[test]
     fn scores_are_written_in_frame_order_on_any_number_of_threads_and_stop_when_the_reader_does() {
         let Some(model) = installed_model() else { return };
         // Frames that differ from one to the next, over several blocks and a part block.
@@ -686,17 +1051,17 @@ mod tests {
         let features: Vec<f32> =
             (0..frames * model.frame_dims()).map(|i| ((i * 7919) % 1000) as f32 / 100.0 - 5.0).collect();
         let codebooks = model.codebooks_of(["aa", "s", "m"]);
-        let one = model.score_dump(&features, &codebooks, 1);
+        let one = model.score_dump(&features, &codebooks, Mixture::Decoder, 1);
         let record = 2 + 2 * model.senones();
         let header = one.len() - frames * record;
         assert!(one[..header].starts_with(b"s3\n") && one[..header].ends_with(&0x1122_3344u32.to_le_bytes()));
         assert_ne!(one[header..header + record], one[header + record..header + 2 * record], "frames differ");
         for threads in [2, 3, 16] {
-            assert!(model.score_dump(&features, &codebooks, threads) == one, "{threads} threads");
+            assert!(model.score_dump(&features, &codebooks, Mixture::Decoder, threads) == one, "{threads} threads");
         }
         // A reader that stops after two frames ends the scoring with its error.
         let mut pipe = ClosingPipe { room: header + 2 * record, taken: 0 };
-        let error = model.write_scores(&features, &codebooks, 2, &mut pipe).unwrap_err();
+        let error = model.write_scores(&features, &codebooks, Mixture::Decoder, 2, &mut pipe).unwrap_err();
         assert_eq!(error.kind(), std::io::ErrorKind::BrokenPipe);
     }
 }
