@@ -636,8 +636,17 @@ fn grammar_scoring(decoder: &mut Decoder, samples: &[f32], pcm: &[i16], grammar:
         None => model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END))),
     };
     let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
-    Some(Scoring::new(model, features, codebooks, Mixture::Wide).searching_sound_of(samples, ALIGN_FRAME_SECS))
+    let mixture = if codebooks.senones(model) <= WIDE_MAX_SENONES { Mixture::Wide } else { Mixture::Decoder };
+    Some(Scoring::new(model, features, codebooks, mixture).searching_sound_of(samples, ALIGN_FRAME_SECS))
 }
+
+/// The most senones an alignment scores with [`Mixture::Wide`]; with more, the decoder's own
+/// mixture, which costs about a third as much a senone. A sentence's grammar reaches about 300
+/// senones, a long file's window of transcript 1,300-1,700. On the 256 s file (the dev set four
+/// times over), with a transcript: the wide mixture 0.887 at RTF 0.058, the decoder's 0.887 at
+/// 0.039-0.046 (the thirteenth session's build, every senone of the grammar's phones: 0.887 at
+/// 0.046-0.052, run alternately).
+const WIDE_MAX_SENONES: usize = 1000;
 
 /// The vowels (ARPAbet without stress).
 const VOWELS: [&str; 15] = ["AA", "AE", "AH", "AO", "AW", "AY", "EH", "ER", "EY", "IH", "IY", "OW", "OY", "UH", "UW"];

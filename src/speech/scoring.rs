@@ -197,24 +197,12 @@ fn read_mdef(path: &Path) -> Result<(Vec<String>, Vec<i32>, Triphones), AdaptErr
         return Err(format_error(path, "the senone sequences' count does not match"));
     }
     let sseq = r.take(n_sseq * n_emit * 2)?.to_vec();
-    let senones_of_phone = |ssid: usize| -> Vec<u32> {
-        (0..n_emit)
-            .map(|state| {
-                u32::from(u16::from_le_bytes([
-                    sseq[(ssid * n_emit + state) * 2],
-                    sseq[(ssid * n_emit + state) * 2 + 1],
-                ]))
-            })
-            .collect()
+    let mut triphones = Triphones {
+        ci: phones[..n_ci.min(phones.len())].iter().map(|&(ssid, _)| ssid as u32).collect(),
+        by_context: phones.iter().skip(n_ci).map(|&(ssid, attr)| ([attr[1], attr[2], attr[3]], ssid as u32)).collect(),
+        sequences: sseq.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect(),
+        states: n_emit,
     };
-    let mut triphones = Triphones { ci: Vec::with_capacity(n_ci), by_context: Vec::with_capacity(phones.len()) };
-    for (p, &(ssid, attr)) in phones.iter().enumerate() {
-        if p < n_ci {
-            triphones.ci.push(senones_of_phone(ssid));
-        } else {
-            triphones.by_context.push(([attr[1], attr[2], attr[3]], senones_of_phone(ssid)));
-        }
-    }
     triphones.by_context.sort_unstable();
     let mut sen2cb = vec![-1i32; n_sen];
     for (p, &(ssid, attr)) in phones.iter().enumerate() {
@@ -238,16 +226,31 @@ fn read_mdef(path: &Path) -> Result<(Vec<String>, Vec<i32>, Triphones), AdaptErr
 /// left and right context, as base phone numbers) in any of its word positions.
 #[derive(Debug, Default)]
 struct Triphones {
-    ci: Vec<Vec<u32>>,
-    /// Sorted by context; a context appears once per word position.
-    by_context: Vec<([u8; 3], Vec<u32>)>,
+    /// Each base phone's senone sequence.
+    ci: Vec<u32>,
+    /// Each triphone's context and senone sequence, sorted by context; a context appears once
+    /// per word position.
+    by_context: Vec<([u8; 3], u32)>,
+    /// The senone sequences, `states` senones each.
+    sequences: Vec<u16>,
+    states: usize,
 }
 
 impl Triphones {
+    /// The senones of a senone sequence.
+    fn sequence(&self, id: u32) -> impl Iterator<Item = u32> + '_ {
+        self.sequences.iter().skip(id as usize * self.states).take(self.states).map(|&s| u32::from(s))
+    }
+
+    /// The senones of base phone `base` alone.
+    fn base(&self, base: usize) -> impl Iterator<Item = u32> + '_ {
+        self.ci.get(base).into_iter().flat_map(|&id| self.sequence(id))
+    }
+
     /// The senones of the triphone `[base, left, right]` in every word position it has.
     fn senones(&self, context: [u8; 3]) -> impl Iterator<Item = u32> + '_ {
         let from = self.by_context.partition_point(|(c, _)| *c < context);
-        self.by_context[from..].iter().take_while(move |(c, _)| *c == context).flat_map(|(_, s)| s.iter().copied())
+        self.by_context[from..].iter().take_while(move |(c, _)| *c == context).flat_map(|&(_, id)| self.sequence(id))
     }
 }
 
@@ -465,7 +468,7 @@ impl SenoneModel {
             let Some(b) = id(base) else { continue };
             codebooks.used[b] = true;
             let mut mark = |senones: &mut dyn Iterator<Item = u32>| senones.for_each(|s| mask[s as usize] = true);
-            mark(&mut self.triphones.ci[b].iter().copied());
+            mark(&mut self.triphones.base(b));
             let sides = |name: &str| [id(name).or(silence), silence];
             for l in sides(left).into_iter().flatten() {
                 for r in sides(right).into_iter().flatten() {
@@ -658,21 +661,38 @@ impl SenoneModel {
                 let blocks = n / 8;
                 let mut best = [(0usize, i32::MIN); N];
                 if N != TOP_N {
-                    // Every Gaussian's score, then the best N of them (unordered).
-                    let all = &mut work.all;
-                    all.clear();
+                    // Every Gaussian's score, then the best N of them (unordered, the first
+                    // of equal ones). Each block's best is one of the scores, so with at
+                    // least N blocks the worst of those is at most the N-th best score: only
+                    // the scores from there up are ranked.
+                    work.blocks.clear();
+                    let mut floor = i32::MAX;
                     for b in 0..blocks {
-                        all.extend_from_slice(&self.block_scores(k, cb * blocks + b, obs).to_array());
+                        let scores = self.block_scores(k, cb * blocks + b, obs);
+                        floor = floor.min(scores.reduce_max());
+                        work.blocks.push(scores);
                     }
-                    work.ranked.clear();
-                    work.ranked.extend_from_slice(all);
-                    let (_, &mut floor, _) = work.ranked.select_nth_unstable_by(N - 1, |a, b| b.cmp(a));
-                    let mut kept = 0;
-                    for (g, &v) in all.iter().enumerate() {
-                        if v >= floor && kept < N {
-                            best[kept] = (g, v);
-                            kept += 1;
+                    if blocks < N {
+                        floor = i32::MIN;
+                    }
+                    let candidates = &mut work.candidates;
+                    candidates.clear();
+                    for (b, scores) in work.blocks.iter().enumerate() {
+                        let mut lanes = scores.simd_ge(wide::i32x8::splat(floor)).to_bitmask();
+                        let values = scores.to_array();
+                        while lanes != 0 {
+                            let lane = lanes.trailing_zeros() as usize;
+                            candidates.push((b * 8 + lane, values[lane]));
+                            lanes &= lanes - 1;
                         }
+                    }
+                    if candidates.len() > N {
+                        work.ranked.clear();
+                        work.ranked.extend(candidates.iter().map(|&(_, v)| v));
+                        floor = *work.ranked.select_nth_unstable_by(N - 1, |a, b| b.cmp(a)).1;
+                    }
+                    for (slot, &candidate) in best.iter_mut().zip(candidates.iter().filter(|&&(_, v)| v >= floor)) {
+                        *slot = candidate;
                     }
                     let top = best.iter().map(|&(_, v)| v).max().unwrap_or(i32::MIN);
                     norms[k] = norms[k].max(top >> super::sphinx::SCORE_SHIFT);
@@ -858,7 +878,8 @@ struct FrameWork<const N: usize> {
     total: Vec<i16x8>,
     likelihood: Vec<f32x8>,
     total_f32: Vec<f32x8>,
-    all: Vec<i32>,
+    blocks: Vec<wide::i32x8>,
+    candidates: Vec<(usize, i32)>,
     ranked: Vec<i32>,
 }
 
@@ -870,7 +891,8 @@ impl<const N: usize> Default for FrameWork<N> {
             total: Vec::new(),
             likelihood: Vec::new(),
             total_f32: Vec::new(),
-            all: Vec::new(),
+            blocks: Vec::new(),
+            candidates: Vec::new(),
             ranked: Vec::new(),
         }
     }
@@ -1035,7 +1057,7 @@ mod tests {
         assert!(one.senones(&model) < wider.senones(&model) && wider.senones(&model) < every.senones(&model));
         let t = model.phone_names.iter().position(|n| n == "T").unwrap();
         let mask = one.senones.as_ref().unwrap();
-        assert!(model.triphones.ci[t].iter().all(|&s| mask[s as usize]), "the base phone's own senones");
+        assert!(model.triphones.base(t).all(|s| mask[s as usize]), "the base phone's own senones");
         // A phone the model does not know adds nothing.
         assert_eq!(
             model.codebooks_in_contexts([["QQ", "AA", "S"]]).senones(&model),
