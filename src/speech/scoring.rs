@@ -20,9 +20,10 @@ const TOP_N: usize = 4;
 
 /// The Gaussians kept per codebook and stream for [`Mixture::Wide`]. Viseme accuracy with a
 /// transcript, dev / held-out / blind (the aligner scored the decoder's way, top 4: 0.893 /
-/// 0.876 / 0.856): top 8 0.893 / 0.879, top 12 0.893 / 0.880, top 16 0.894 / 0.880 / 0.861
-/// (every blind voice gains), all log-added in the decoder's integer arithmetic, which made a
-/// transcript run half as slow again; summed in floating point, as here, see BENCHMARKS.md.
+/// 0.876 / 0.856): log-added in the decoder's integer arithmetic, top 8 0.893 / 0.879, top 12
+/// 0.893 / 0.880, top 16 0.894 / 0.880 / 0.861 (every blind voice gains), which made a
+/// transcript run half as slow again; summed in floating point, as here, top 8 0.893 / 0.879 /
+/// 0.859, top 16 0.893 / 0.881 / 0.860, top 32 0.894 / 0.879 (see BENCHMARKS.md).
 const WIDE_TOP_N: usize = 16;
 
 /// How a senone's score is made from its codebook's Gaussians.
