@@ -346,8 +346,8 @@ fn grammar_contexts(grammar: &str) -> Option<std::collections::HashSet<[String; 
     whole.first.iter().for_each(|&t| before.entry(t).or_default().push("SIL".into()));
     whole.last.iter().for_each(|&t| after.entry(t).or_default().push("SIL".into()));
     let mut contexts = std::collections::HashSet::new();
+    let silence = vec!["SIL".to_string()];
     for t in (0..tokens.len()).filter(|&t| !matches!(tokens[t], "(" | ")" | "[" | "]" | "|")) {
-        let silence = vec!["SIL".to_string()];
         for l in before.get(&t).unwrap_or(&silence) {
             for r in after.get(&t).unwrap_or(&silence) {
                 contexts.insert([phone(t), l.clone(), r.clone()]);

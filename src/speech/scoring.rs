@@ -26,6 +26,12 @@ const TOP_N: usize = 4;
 /// 0.859, top 16 0.893 / 0.881 / 0.860, top 32 0.894 / 0.879 (see BENCHMARKS.md).
 const WIDE_TOP_N: usize = 16;
 
+/// The scores' unit in nats (natural log): [`super::sphinx::SCORE_SHIFT`] bits of log base
+/// [`super::sphinx::LOG_BASE`].
+fn score_unit_nats() -> f64 {
+    f64::from(1u32 << super::sphinx::SCORE_SHIFT) * super::sphinx::LOG_BASE.ln()
+}
+
 /// How a senone's score is made from its codebook's Gaussians.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mixture {
@@ -71,9 +77,6 @@ pub struct SenoneModel {
     weights: Arc<Vec<Vec<i16x8>>>,
     /// `weights` as linear factors, for [`Mixture::Wide`], made when first used.
     linear_weights: Arc<std::sync::OnceLock<Vec<Vec<f32x8>>>>,
-    /// The scores' unit in nats (natural log): [`super::sphinx::SCORE_SHIFT`] bits of log
-    /// base [`super::sphinx::LOG_BASE`].
-    unit_nats: f32,
     /// The senones of each phone and triphone.
     triphones: Arc<Triphones>,
     /// The base phones' names, by codebook.
@@ -390,7 +393,6 @@ impl SenoneModel {
             senones_of: Arc::new(senones_of),
             weights: Arc::new(weights),
             linear_weights: Arc::default(),
-            unit_nats: ((1u32 << super::sphinx::SCORE_SHIFT) as f64 * super::sphinx::LOG_BASE.ln()) as f32,
             phone_names: Arc::new(phone_names),
             triphones: Arc::new(triphones),
             add_steps: add_steps(&math.add_table())
@@ -615,11 +617,10 @@ impl SenoneModel {
                 let (lanes_in, lanes) = (all.len().div_ceil(8), kept.len().div_ceil(8));
                 let mut weights = Vec::with_capacity(n_rows * lanes);
                 for row in self.weights[cb].chunks_exact(lanes_in) {
-                    let row: Vec<[i16; 8]> = row.iter().map(|w| w.to_array()).collect();
                     for lane in kept.chunks(8) {
                         let mut v = [0i16; 8];
                         for (v, &i) in v.iter_mut().zip(lane) {
-                            *v = row[i / 8][i % 8];
+                            *v = row[i / 8].to_array()[i % 8];
                         }
                         weights.push(i16x8::new(v));
                     }
@@ -659,64 +660,9 @@ impl SenoneModel {
                 at += dims;
                 // Eight Gaussians at a time, each score summed dimension by dimension in the
                 // decoder's order, then truncated to an integer, as the decoder ranks them.
-                let blocks = n / 8;
-                let mut best = [(0usize, i32::MIN); N];
-                if N != TOP_N {
-                    // Every Gaussian's score, then the best N of them (unordered, the first
-                    // of equal ones). Each block's best is one of the scores, so with at
-                    // least N blocks the worst of those is at most the N-th best score: only
-                    // the scores from there up are ranked.
-                    work.blocks.clear();
-                    let mut floor = i32::MAX;
-                    for b in 0..blocks {
-                        let scores = self.block_scores(k, cb * blocks + b, obs);
-                        floor = floor.min(scores.reduce_max());
-                        work.blocks.push(scores);
-                    }
-                    if blocks < N {
-                        floor = i32::MIN;
-                    }
-                    let candidates = &mut work.candidates;
-                    candidates.clear();
-                    for (b, scores) in work.blocks.iter().enumerate() {
-                        let mut lanes = scores.simd_ge(wide::i32x8::splat(floor)).to_bitmask();
-                        let values = scores.to_array();
-                        while lanes != 0 {
-                            let lane = lanes.trailing_zeros() as usize;
-                            candidates.push((b * 8 + lane, values[lane]));
-                            lanes &= lanes - 1;
-                        }
-                    }
-                    if candidates.len() > N {
-                        work.ranked.clear();
-                        work.ranked.extend(candidates.iter().map(|&(_, v)| v));
-                        floor = *work.ranked.select_nth_unstable_by(N - 1, |a, b| b.cmp(a)).1;
-                    }
-                    for (slot, &candidate) in best.iter_mut().zip(candidates.iter().filter(|&&(_, v)| v >= floor)) {
-                        *slot = candidate;
-                    }
-                    let top = best.iter().map(|&(_, v)| v).max().unwrap_or(i32::MIN);
-                    norms[k] = norms[k].max(top >> super::sphinx::SCORE_SHIFT);
-                    work.top.push(best);
-                    continue;
-                }
-                for b in 0..blocks {
-                    let rounded = self.block_scores(k, cb * blocks + b, obs);
-                    if rounded.reduce_max() <= best[N - 1].1 {
-                        continue;
-                    }
-                    for (lane, &v) in rounded.to_array().iter().enumerate() {
-                        if v > best[N - 1].1 {
-                            let mut j = N - 1;
-                            while j > 0 && v > best[j - 1].1 {
-                                best[j] = best[j - 1];
-                                j -= 1;
-                            }
-                            best[j] = (b * 8 + lane, v);
-                        }
-                    }
-                }
-                norms[k] = norms[k].max(best[0].1 >> super::sphinx::SCORE_SHIFT);
+                let best = if N == TOP_N { self.best_by_block(k, cb, obs) } else { self.best_of_all(k, cb, obs, work) };
+                let top = best.iter().map(|&(_, v)| v).max().unwrap_or(i32::MIN);
+                norms[k] = norms[k].max(top >> super::sphinx::SCORE_SHIFT);
                 work.top.push(best);
             }
         }
@@ -771,6 +717,76 @@ impl SenoneModel {
         best_score
     }
 
+    /// The best `N` Gaussians of codebook `cb` in stream `k` for the stream's values `obs`, as
+    /// the decoder picks them: best first, eight scored at a time, a block that cannot reach
+    /// the best `N` so far skipped.
+    fn best_by_block<const N: usize>(&self, k: usize, cb: usize, obs: &[f32]) -> [(usize, i32); N] {
+        let blocks = self.n_density / 8;
+        let mut best = [(0usize, i32::MIN); N];
+        for b in 0..blocks {
+            let rounded = self.block_scores(k, cb * blocks + b, obs);
+            if rounded.reduce_max() <= best[N - 1].1 {
+                continue;
+            }
+            for (lane, &v) in rounded.to_array().iter().enumerate() {
+                if v > best[N - 1].1 {
+                    let mut j = N - 1;
+                    while j > 0 && v > best[j - 1].1 {
+                        best[j] = best[j - 1];
+                        j -= 1;
+                    }
+                    best[j] = (b * 8 + lane, v);
+                }
+            }
+        }
+        best
+    }
+
+    /// The best `N` Gaussians of codebook `cb` in stream `k` for `obs`, from every Gaussian's
+    /// score (unordered; of equal ones, the first). Each block's best is one of the scores, so
+    /// with at least `N` blocks the worst of those is at most the `N`-th best score: only the
+    /// scores from there up are ranked.
+    fn best_of_all<const N: usize>(
+        &self,
+        k: usize,
+        cb: usize,
+        obs: &[f32],
+        work: &mut FrameWork<N>,
+    ) -> [(usize, i32); N] {
+        let blocks = self.n_density / 8;
+        work.blocks.clear();
+        let mut floor = i32::MAX;
+        for b in 0..blocks {
+            let scores = self.block_scores(k, cb * blocks + b, obs);
+            floor = floor.min(scores.reduce_max());
+            work.blocks.push(scores);
+        }
+        if blocks < N {
+            floor = i32::MIN;
+        }
+        let candidates = &mut work.candidates;
+        candidates.clear();
+        for (b, scores) in work.blocks.iter().enumerate() {
+            let mut lanes = scores.simd_ge(wide::i32x8::splat(floor)).to_bitmask();
+            let values = scores.to_array();
+            while lanes != 0 {
+                let lane = lanes.trailing_zeros() as usize;
+                candidates.push((b * 8 + lane, values[lane]));
+                lanes &= lanes - 1;
+            }
+        }
+        if candidates.len() > N {
+            work.ranked.clear();
+            work.ranked.extend(candidates.iter().map(|&(_, v)| v));
+            floor = *work.ranked.select_nth_unstable_by(N - 1, |a, b| b.cmp(a)).1;
+        }
+        let mut best = [(0usize, i32::MIN); N];
+        for (slot, &candidate) in best.iter_mut().zip(candidates.iter().filter(|&&(_, v)| v >= floor)) {
+            *slot = candidate;
+        }
+        best
+    }
+
     /// The scores of the eight Gaussians of `block` in stream `k` for the stream's values
     /// `obs`: summed dimension by dimension in the decoder's order, then truncated to integers,
     /// as the decoder ranks them.
@@ -799,7 +815,7 @@ impl SenoneModel {
     ) -> i32 {
         let n = self.n_density;
         let streams = self.stream_dims.len();
-        let unit = self.unit_nats;
+        let unit = score_unit_nats() as f32;
         let mut best_score = i32::MAX;
         for (a, book) in books.iter().enumerate() {
             let senones = &book.senones;
@@ -851,7 +867,8 @@ impl SenoneModel {
 
     /// Eight mixture weights (negated logs in the scores' units) as linear factors.
     fn linear_lane(&self, weights: i16x8) -> f32x8 {
-        f32x8::new(weights.to_array().map(|v| (-(f32::from(v)) * self.unit_nats).exp()))
+        let unit = score_unit_nats() as f32;
+        f32x8::new(weights.to_array().map(|v| (-(f32::from(v)) * unit).exp()))
     }
 }
 
@@ -906,7 +923,7 @@ mod tests {
     /// sphinxbase's shifted log-add table, rebuilt from its definition: entry d is
     /// log(1 + base^-(d << 10)) in units of 2^10, rounded.
     fn formula_table() -> [u8; 256] {
-        let unit = (1u32 << super::super::sphinx::SCORE_SHIFT) as f64 * super::super::sphinx::LOG_BASE.ln();
+        let unit = score_unit_nats();
         let mut t = [0u8; 256];
         for (d, v) in t.iter_mut().enumerate() {
             *v = ((1.0 + (-(d as f64) * unit).exp()).ln() / unit).round() as u8;
