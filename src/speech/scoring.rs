@@ -26,6 +26,9 @@ const TOP_N: usize = 4;
 /// 0.859, top 16 0.893 / 0.881 / 0.860, top 32 0.894 / 0.879 (see BENCHMARKS.md).
 const WIDE_TOP_N: usize = 16;
 
+// `write_scores_top` tells the two mixtures apart by their Gaussian counts.
+const _: () = assert!(WIDE_TOP_N != TOP_N, "the wide mixture must keep a different number of Gaussians");
+
 /// The scores' unit in nats (natural log): [`super::sphinx::SCORE_SHIFT`] bits of log base
 /// [`super::sphinx::LOG_BASE`].
 fn score_unit_nats() -> f64 {
