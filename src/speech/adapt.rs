@@ -9,6 +9,7 @@
 use std::path::Path;
 use std::sync::Arc;
 use thiserror::Error;
+use wide::f32x8;
 
 /// Errors reading the acoustic model.
 #[derive(Debug, Error)]
@@ -35,13 +36,18 @@ pub enum AdaptError {
 pub struct Gaussians {
     /// Dimensions of each feature stream.
     pub stream_dims: Vec<usize>,
-    /// Per stream: the Gaussians' means, dimension by dimension (`[dim][gaussian]`, so that a
-    /// frame is scored against all of them in one pass per dimension).
-    means: Vec<Vec<f32>>,
-    /// Per stream: their inverse variances (floored as the decoder floors them), as the means.
-    inv_vars: Vec<Vec<f32>>,
+    /// Gaussians per codebook (those of codebook c are numbered from c times this).
+    n_density: usize,
+    /// Per stream: the Gaussians' means eight at a time, `[block of 8][dim]` (the last block
+    /// padded), so that a block's values for every dimension lie together.
+    means: Vec<Vec<f32x8>>,
+    /// Per stream: half their inverse variances (the variances floored as the decoder floors
+    /// them), as the means (0 in the padding).
+    half_inv_vars: Vec<Vec<f32x8>>,
     /// Per stream: each Gaussian's log normaliser, -1/2 the sum of its log variances.
     log_norms: Vec<Vec<f32>>,
+    /// Per stream: the log normalisers eight at a time (minus infinity in the padding).
+    log_norm_lanes: Vec<Vec<f32x8>>,
     /// The means and inverse variances in double precision, for the estimate's sums; shared
     /// with the moved copies [`Gaussians::transformed`] makes, which keep the model's own.
     means64: Arc<Vec<Vec<f64>>>,
@@ -87,16 +93,12 @@ impl Gaussians {
         means: &[f32],
         vars: &[f32],
     ) -> Gaussians {
+        let means_in = means;
         let frame_dims: usize = stream_dims.iter().sum();
         let n = n_codebooks * n_density;
-        let mut g = Gaussians {
-            stream_dims: stream_dims.to_vec(),
-            means: stream_dims.iter().map(|&d| vec![0.0; d * n]).collect(),
-            inv_vars: stream_dims.iter().map(|&d| vec![0.0; d * n]).collect(),
-            log_norms: vec![vec![0.0; n]; stream_dims.len()],
-            means64: Arc::default(),
-            inv_vars64: Arc::default(),
-        };
+        let mut means: Vec<Vec<f32>> = stream_dims.iter().map(|&d| vec![0.0; d * n]).collect();
+        let mut inv_vars: Vec<Vec<f32>> = stream_dims.iter().map(|&d| vec![0.0; d * n]).collect();
+        let mut log_norms = vec![vec![0.0; n]; stream_dims.len()];
         for cb in 0..n_codebooks {
             let mut at = cb * n_density * frame_dims;
             for (k, &d) in stream_dims.iter().enumerate() {
@@ -105,33 +107,72 @@ impl Gaussians {
                     let mut log_norm = 0.0;
                     for i in 0..d {
                         let var = vars[at + i].max(VARIANCE_FLOOR);
-                        g.means[k][i * n + gauss] = means[at + i];
-                        g.inv_vars[k][i * n + gauss] = 1.0 / var;
+                        means[k][i * n + gauss] = means_in[at + i];
+                        inv_vars[k][i * n + gauss] = 1.0 / var;
                         log_norm -= 0.5 * var.ln();
                     }
-                    g.log_norms[k][gauss] = log_norm;
+                    log_norms[k][gauss] = log_norm;
                     at += d;
                 }
             }
         }
         let widen = |v: &Vec<Vec<f32>>| Arc::new(v.iter().map(|s| s.iter().map(|x| f64::from(*x)).collect()).collect());
-        g.means64 = widen(&g.means);
-        g.inv_vars64 = widen(&g.inv_vars);
-        g
+        let (means64, inv_vars64) = (widen(&means), widen(&inv_vars));
+        Gaussians::laid_out(stream_dims.to_vec(), n_density, &means, &inv_vars, log_norms, means64, inv_vars64)
+    }
+
+    /// Gaussians from per-stream means and inverse variances laid out `[dim][gaussian]`.
+    fn laid_out(
+        stream_dims: Vec<usize>,
+        n_density: usize,
+        means: &[Vec<f32>],
+        inv_vars: &[Vec<f32>],
+        log_norms: Vec<Vec<f32>>,
+        means64: Arc<Vec<Vec<f64>>>,
+        inv_vars64: Arc<Vec<Vec<f64>>>,
+    ) -> Gaussians {
+        let n = log_norms.first().map_or(0, Vec::len);
+        let blocks = n.div_ceil(8);
+        // `[block][dim]` lanes of `values` (`[dim][gaussian]`, d dimensions), `pad` past the end.
+        let lanes = |values: &[f32], d: usize, pad: f32| -> Vec<f32x8> {
+            let mut out = vec![f32x8::splat(pad); blocks * d];
+            for i in 0..d {
+                for g in 0..n {
+                    let mut lane = out[(g / 8) * d + i].to_array();
+                    lane[g % 8] = values[i * n + g];
+                    out[(g / 8) * d + i] = f32x8::new(lane);
+                }
+            }
+            out
+        };
+        Gaussians {
+            means: means.iter().zip(&stream_dims).map(|(m, &d)| lanes(m, d, 0.0)).collect(),
+            half_inv_vars: inv_vars
+                .iter()
+                .zip(&stream_dims)
+                .map(|(v, &d)| lanes(&v.iter().map(|iv| 0.5 * iv).collect::<Vec<f32>>(), d, 0.0))
+                .collect(),
+            log_norm_lanes: log_norms.iter().map(|l| lanes(l, 1, f32::NEG_INFINITY)).collect(),
+            log_norms,
+            stream_dims,
+            n_density,
+            means64,
+            inv_vars64,
+        }
     }
 
     /// These Gaussians with their means moved by `mllr`, to score frames with; the
     /// double-precision values stay the unmoved model's (the estimate's sums are of those).
     pub fn transformed(&self, mllr: &Mllr) -> Gaussians {
         let n = self.count();
-        let mut means = self.means.clone();
-        let mut inv_vars = self.inv_vars.clone();
+        let mut means: Vec<Vec<f32>> = self.stream_dims.iter().map(|&d| vec![0.0; d * n]).collect();
+        let mut inv_vars = means.clone();
         let mut log_norms = self.log_norms.clone();
         for (k, &d) in self.stream_dims.iter().enumerate() {
             for i in 0..d {
                 let h = mllr.h[k][i];
                 for g in 0..n {
-                    inv_vars[k][i * n + g] = (f64::from(inv_vars[k][i * n + g]) / h) as f32;
+                    inv_vars[k][i * n + g] = (self.inv_vars64[k][i * n + g] / h) as f32;
                     log_norms[k][g] -= (0.5 * h.ln()) as f32;
                 }
             }
@@ -145,14 +186,15 @@ impl Gaussians {
                 }
             }
         }
-        Gaussians {
-            stream_dims: self.stream_dims.clone(),
-            means,
-            inv_vars,
+        Gaussians::laid_out(
+            self.stream_dims.clone(),
+            self.n_density,
+            &means,
+            &inv_vars,
             log_norms,
-            means64: Arc::clone(&self.means64),
-            inv_vars64: Arc::clone(&self.inv_vars64),
-        }
+            Arc::clone(&self.means64),
+            Arc::clone(&self.inv_vars64),
+        )
     }
 
     /// Values a feature frame has (all streams).
@@ -362,6 +404,9 @@ pub struct MllrStats {
     frames: usize,
 }
 
+/// Frames whose likelihoods [`MllrStats::add`] computes in one pass over the Gaussians.
+const FRAMES_AT_ONCE: usize = 4;
+
 /// A Gaussian's share of a frame below which it is left out of the statistics.
 const MIN_SHARE: f32 = 1e-4;
 
@@ -370,8 +415,8 @@ impl MllrStats {
     pub fn new(model: &Gaussians) -> MllrStats {
         MllrStats {
             occupancy: model.log_norms.iter().map(|l| vec![0.0; l.len()]).collect(),
-            sums: model.means.iter().map(|m| vec![0.0; m.len()]).collect(),
-            squares: model.means.iter().map(|m| vec![0.0; m.len()]).collect(),
+            sums: model.stream_dims.iter().map(|&d| vec![0.0; d * model.count()]).collect(),
+            squares: model.stream_dims.iter().map(|&d| vec![0.0; d * model.count()]).collect(),
             frames: 0,
         }
     }
@@ -387,45 +432,74 @@ impl MllrStats {
     /// to the unmoved model all the same: they are occupancies and sums of frames).
     pub fn add(&mut self, scoring: &Gaussians, features: &[f32]) {
         let model = scoring;
-        let dims = model.frame_dims();
+        let dims = model.frame_dims().max(1);
         let n = model.count();
-        let mut log_like = vec![0.0f32; n];
+        let blocks = n.div_ceil(8);
+        let frames: Vec<&[f32]> = features.chunks_exact(dims).collect();
+        // The likelihoods of a group of frames, frame by frame, and each frame's best per lane.
+        let mut log_like = vec![f32x8::ZERO; FRAMES_AT_ONCE * blocks];
         let mut near: Vec<(usize, f32)> = Vec::new();
-        self.frames += features.len() / dims.max(1);
+        self.frames += frames.len();
         // Stream by stream, so that one stream's Gaussians and sums stay in the cache while
-        // every frame is gathered.
+        // every frame is gathered; a few frames at a time, so that each block of Gaussians is
+        // read once for all of them.
         let mut stream_at = 0;
         for (k, &d) in model.stream_dims.iter().enumerate() {
-            for frame in features.chunks_exact(dims.max(1)) {
-                let o = &frame[stream_at..stream_at + d];
-                log_like.copy_from_slice(&model.log_norms[k]);
-                for (i, x) in o.iter().enumerate() {
-                    let means = &model.means[k][i * n..(i + 1) * n];
-                    let inv_vars = &model.inv_vars[k][i * n..(i + 1) * n];
-                    for ((ll, mu), iv) in log_like.iter_mut().zip(means).zip(inv_vars) {
-                        let diff = x - mu;
-                        *ll -= 0.5 * diff * diff * iv;
+            let mut values = vec![[0.0f32; FRAMES_AT_ONCE]; d];
+            for group in frames.chunks(FRAMES_AT_ONCE) {
+                for (f, frame) in group.iter().enumerate() {
+                    for (i, v) in values.iter_mut().enumerate() {
+                        v[f] = frame[stream_at + i];
                     }
                 }
-                let best = log_like.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-                // Only the Gaussians whose share can reach MIN_SHARE count.
-                let floor = best + MIN_SHARE.ln();
-                near.clear();
-                near.extend(
-                    log_like.iter().enumerate().filter(|(_, ll)| **ll >= floor).map(|(g, ll)| (g, (ll - best).exp())),
-                );
-                let total: f32 = near.iter().map(|(_, share)| share).sum();
-                for &(g, share) in &near {
-                    let gamma = share / total;
-                    if gamma < MIN_SHARE {
-                        continue;
+                let mut best_lanes = [f32x8::splat(f32::NEG_INFINITY); FRAMES_AT_ONCE];
+                for block in 0..blocks {
+                    let means = &model.means[k][block * d..(block + 1) * d];
+                    let half_inv_vars = &model.half_inv_vars[k][block * d..(block + 1) * d];
+                    let mut acc = [model.log_norm_lanes[k][block]; FRAMES_AT_ONCE];
+                    // (diff * diff) * (iv / 2) rounds as (diff / 2 * diff) * iv did: halving is exact.
+                    for ((&mu, &half_iv), x) in means.iter().zip(half_inv_vars).zip(&values) {
+                        for f in 0..FRAMES_AT_ONCE {
+                            let diff = f32x8::splat(x[f]) - mu;
+                            acc[f] -= diff * diff * half_iv;
+                        }
                     }
-                    self.occupancy[k][g] += f64::from(gamma);
-                    for (sum, x) in self.sums[k][g * d..(g + 1) * d].iter_mut().zip(o) {
-                        *sum += f64::from(gamma * x);
+                    for (f, acc) in acc.iter().enumerate() {
+                        log_like[f * blocks + block] = *acc;
+                        best_lanes[f] = best_lanes[f].max(*acc);
                     }
-                    for (sq, x) in self.squares[k][g * d..(g + 1) * d].iter_mut().zip(o) {
-                        *sq += f64::from(gamma * x * x);
+                }
+                for (f, frame) in group.iter().enumerate() {
+                    let o = &frame[stream_at..stream_at + d];
+                    let best = best_lanes[f].to_array().into_iter().fold(f32::NEG_INFINITY, f32::max);
+                    // Only the Gaussians whose share can reach MIN_SHARE count.
+                    let floor = best + MIN_SHARE.ln();
+                    near.clear();
+                    for (block, ll) in log_like[f * blocks..(f + 1) * blocks].iter().enumerate() {
+                        let mut lanes = ll.simd_ge(f32x8::splat(floor)).to_bitmask();
+                        let values = ll.to_array();
+                        while lanes != 0 {
+                            let lane = lanes.trailing_zeros() as usize;
+                            lanes &= lanes - 1;
+                            let g = block * 8 + lane;
+                            if g < n {
+                                near.push((g, (values[lane] - best).exp()));
+                            }
+                        }
+                    }
+                    let total: f32 = near.iter().map(|(_, share)| share).sum();
+                    for &(g, share) in &near {
+                        let gamma = share / total;
+                        if gamma < MIN_SHARE {
+                            continue;
+                        }
+                        self.occupancy[k][g] += f64::from(gamma);
+                        for (sum, x) in self.sums[k][g * d..(g + 1) * d].iter_mut().zip(o) {
+                            *sum += f64::from(gamma * x);
+                        }
+                        for (sq, x) in self.squares[k][g * d..(g + 1) * d].iter_mut().zip(o) {
+                            *sq += f64::from(gamma * x * x);
+                        }
                     }
                 }
             }
@@ -578,6 +652,67 @@ mod tests {
         assert!((4.0 * x[0] + 2.0 * x[1] - 2.0).abs() < 1e-9 && (2.0 * x[0] + 3.0 * x[1] - 1.0).abs() < 1e-9);
         assert!(solve_spd(&[0.0], &[1.0]).is_none());
         assert!((dot(&[1.0, 2.0, 3.0, 4.0, 5.0], &[1.0, 1.0, 1.0, 1.0, 2.0]) - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_statistics_are_those_of_every_frame_shared_among_every_gaussian_one_at_a_time() {
+        // Three codebooks of three Gaussians (not a whole number of blocks of eight) in two
+        // streams, and seven frames (not a whole number of groups): each frame's shares worked
+        // out Gaussian by Gaussian, as the statistics were gathered before they were blocked,
+        // must give the same sums to the bit.
+        let (n_codebooks, stream_dims, n_density) = (3, [2usize, 3], 3);
+        let frame_dims = 5;
+        let wave = |k: usize, scale: f32| (k as f32 * 0.37).sin() * scale;
+        let count = n_codebooks * n_density * frame_dims;
+        let means: Vec<f32> = (0..count).map(|k| wave(k, 1.5)).collect();
+        let vars: Vec<f32> = (0..count).map(|k| 0.3 + wave(k + 11, 0.25).abs()).collect();
+        let model = Gaussians::from_parameters(n_codebooks, &stream_dims, n_density, &means, &vars);
+        let features: Vec<f32> = (0..7 * frame_dims).map(|k| wave(k * 3 + 5, 1.2)).collect();
+        let mut stats = MllrStats::new(&model);
+        stats.add(&model, &features);
+        let n = n_codebooks * n_density;
+        let mut stream_at = 0;
+        for (k, &d) in stream_dims.iter().enumerate() {
+            let (mut occupancy, mut sums) = (vec![0.0f64; n], vec![0.0f64; n * d]);
+            for frame in features.chunks_exact(frame_dims) {
+                let o = &frame[stream_at..stream_at + d];
+                // The model files' layout: [codebook][stream][density][dim].
+                let at =
+                    |g: usize| (g / n_density) * n_density * frame_dims + stream_at * n_density + (g % n_density) * d;
+                let log_like: Vec<f32> = (0..n)
+                    .map(|g| {
+                        let mut ll = 0.0f32;
+                        for i in 0..d {
+                            ll -= 0.5 * vars[at(g) + i].max(VARIANCE_FLOOR).ln();
+                        }
+                        for i in 0..d {
+                            let diff = o[i] - means[at(g) + i];
+                            ll -= 0.5 * diff * diff * (1.0 / vars[at(g) + i].max(VARIANCE_FLOOR));
+                        }
+                        ll
+                    })
+                    .collect();
+                let best = log_like.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                let near: Vec<(usize, f32)> = (0..n)
+                    .filter(|&g| log_like[g] >= best + MIN_SHARE.ln())
+                    .map(|g| (g, (log_like[g] - best).exp()))
+                    .collect();
+                let total: f32 = near.iter().map(|(_, share)| share).sum();
+                for &(g, share) in &near {
+                    let gamma = share / total;
+                    if gamma >= MIN_SHARE {
+                        occupancy[g] += f64::from(gamma);
+                        for i in 0..d {
+                            sums[g * d + i] += f64::from(gamma * o[i]);
+                        }
+                    }
+                }
+            }
+            assert_eq!(stats.occupancy[k], occupancy, "stream {k}");
+            assert_eq!(stats.sums[k], sums, "stream {k}");
+            stream_at += d;
+        }
+        assert_eq!(stats.frames(), 7);
     }
 
     /// Two codebooks of four Gaussians in one 2-dimensional stream, on a grid 3 apart, each
