@@ -55,6 +55,10 @@ const MAX_NEG_SCORE: i32 = 96;
 /// at the aligner's 200 frames a second, 330 KB of scores.
 pub const BLOCK_FRAMES: usize = 32;
 
+/// Frames whose Gaussians are scored in one pass over the model's blocks
+/// ([`SenoneModel::group_block_scores`]).
+const GROUP_FRAMES: usize = 4;
+
 /// The score of a senone that was not computed (PocketSphinx's `SENSCR_DUMMY`).
 const DUMMY_SCORE: i16 = 0x7fff;
 
@@ -563,8 +567,13 @@ impl SenoneModel {
                             let last = (first + BLOCK_FRAMES).min(frames);
                             let mut bytes = vec![0u8; (last - first) * record];
                             for (f, out) in (first..last).zip(bytes.chunks_exact_mut(record)) {
-                                let frame = &features[f * dims..][..dims];
-                                let best = self.score_frame(frame, books, &mut scores, &mut work);
+                                // The Gaussians are scored for a group of frames at once.
+                                let in_group = (f - first) % GROUP_FRAMES;
+                                if in_group == 0 {
+                                    let group_end = (f + GROUP_FRAMES).min(last);
+                                    self.group_block_scores(&features[f * dims..group_end * dims], books, &mut work);
+                                }
+                                let best = self.score_frame(in_group, books, &mut scores, &mut work);
                                 out[..2].copy_from_slice(&(self.n_senones as i16).to_le_bytes());
                                 for ((o, &s), &c) in out[2..].chunks_exact_mut(2).zip(&scores).zip(computed) {
                                     let s = if c {
@@ -640,32 +649,72 @@ impl SenoneModel {
             .collect()
     }
 
-    /// One frame's scores of the senones of `books`, into `scores` (by senone; the others are
-    /// left as they are); returns the best of them.
+    /// The Gaussians' scores of every block of `books`' codebooks, in every stream, for the
+    /// (at most [`GROUP_FRAMES`]) frames of `features`, into `work.group_scores` as
+    /// `[frame][book][stream][block]`: each block of eight is read once for all the frames.
+    /// Each score is summed dimension by dimension in the decoder's order, then truncated to an
+    /// integer, as the decoder ranks them.
+    fn group_block_scores<const N: usize>(&self, features: &[f32], books: &[Book], work: &mut FrameWork<N>) {
+        let dims = self.frame_dims().max(1);
+        let frames = (features.len() / dims).min(GROUP_FRAMES);
+        let blocks = self.n_density / 8;
+        let per_frame = books.len() * self.stream_dims.len() * blocks;
+        work.group_scores.clear();
+        work.group_scores.resize(GROUP_FRAMES * per_frame, wide::i32x8::ZERO);
+        // Per dimension, the frames' values side by side (frames past the last repeat it).
+        let values: Vec<[f32; GROUP_FRAMES]> =
+            (0..dims).map(|i| std::array::from_fn(|f| features[f.min(frames.saturating_sub(1)) * dims + i])).collect();
+        for (a, book) in books.iter().enumerate() {
+            let mut at = 0;
+            for (k, &d) in self.stream_dims.iter().enumerate() {
+                let values = &values[at..at + d];
+                at += d;
+                for b in 0..blocks {
+                    let block = book.cb * blocks + b;
+                    let (means, precisions) = (&self.means[k][block * d..][..d], &self.precisions[k][block * d..][..d]);
+                    let mut acc = [self.dets[k][block]; GROUP_FRAMES];
+                    for ((x, &m), &p) in values.iter().zip(means).zip(precisions) {
+                        for f in 0..GROUP_FRAMES {
+                            let diff = f32x8::splat(x[f]) - m;
+                            acc[f] -= (diff * diff) * p;
+                        }
+                    }
+                    let row = (a * self.stream_dims.len() + k) * blocks + b;
+                    for (f, acc) in acc.iter().enumerate().take(frames) {
+                        work.group_scores[f * per_frame + row] = acc.trunc_int();
+                    }
+                }
+            }
+        }
+    }
+
+    /// The scores of the senones of `books` for frame `in_group` of the group whose Gaussians
+    /// [`SenoneModel::group_block_scores`] scored last, into `scores` (by senone; the others
+    /// are left as they are); returns the best of them.
     fn score_frame<const N: usize>(
         &self,
-        frame: &[f32],
+        in_group: usize,
         books: &[Book],
         scores: &mut [i32],
         work: &mut FrameWork<N>,
     ) -> i32 {
         let n = self.n_density;
         let streams = self.stream_dims.len();
+        let blocks = n / 8;
+        let per_frame = books.len() * streams * blocks;
         // Per active codebook and stream: its best Gaussians (density, score), and per stream
         // the best of all, which the scores are counted down from.
         work.top.clear();
         let mut norms = vec![i32::MIN; streams];
-        for book in books {
-            let cb = book.cb;
-            let mut at = 0;
-            for (k, &dims) in self.stream_dims.iter().enumerate() {
-                let obs = &frame[at..at + dims];
-                at += dims;
-                // Eight Gaussians at a time, each score summed dimension by dimension in the
-                // decoder's order, then truncated to an integer, as the decoder ranks them.
-                let best = if N == TOP_N { self.best_by_block(k, cb, obs) } else { self.best_of_all(k, cb, obs, work) };
+        for a in 0..books.len() {
+            for (k, norm) in norms.iter_mut().enumerate() {
+                let row = in_group * per_frame + (a * streams + k) * blocks;
+                let block_scores = std::mem::take(&mut work.group_scores);
+                let rounded = &block_scores[row..row + blocks];
+                let best = if N == TOP_N { Self::best_by_block(rounded) } else { Self::best_of_all(rounded, work) };
+                work.group_scores = block_scores;
                 let top = best.iter().map(|&(_, v)| v).max().unwrap_or(i32::MIN);
-                norms[k] = norms[k].max(top >> super::sphinx::SCORE_SHIFT);
+                *norm = (*norm).max(top >> super::sphinx::SCORE_SHIFT);
                 work.top.push(best);
             }
         }
@@ -720,14 +769,12 @@ impl SenoneModel {
         best_score
     }
 
-    /// The best `N` Gaussians of codebook `cb` in stream `k` for the stream's values `obs`, as
-    /// the decoder picks them: best first, eight scored at a time, a block that cannot reach
-    /// the best `N` so far skipped.
-    fn best_by_block<const N: usize>(&self, k: usize, cb: usize, obs: &[f32]) -> [(usize, i32); N] {
-        let blocks = self.n_density / 8;
+    /// The best `N` Gaussians of a codebook in a stream from its blocks' scores, as the
+    /// decoder picks them: best first, eight at a time, a block that cannot reach the best `N`
+    /// so far skipped.
+    fn best_by_block<const N: usize>(block_scores: &[wide::i32x8]) -> [(usize, i32); N] {
         let mut best = [(0usize, i32::MIN); N];
-        for b in 0..blocks {
-            let rounded = self.block_scores(k, cb * blocks + b, obs);
+        for (b, &rounded) in block_scores.iter().enumerate() {
             if rounded.reduce_max() <= best[N - 1].1 {
                 continue;
             }
@@ -745,31 +792,18 @@ impl SenoneModel {
         best
     }
 
-    /// The best `N` Gaussians of codebook `cb` in stream `k` for `obs`, from every Gaussian's
-    /// score (unordered; of equal ones, the first). Each block's best is one of the scores, so
-    /// with at least `N` blocks the worst of those is at most the `N`-th best score: only the
-    /// scores from there up are ranked.
-    fn best_of_all<const N: usize>(
-        &self,
-        k: usize,
-        cb: usize,
-        obs: &[f32],
-        work: &mut FrameWork<N>,
-    ) -> [(usize, i32); N] {
-        let blocks = self.n_density / 8;
-        work.blocks.clear();
-        let mut floor = i32::MAX;
-        for b in 0..blocks {
-            let scores = self.block_scores(k, cb * blocks + b, obs);
-            floor = floor.min(scores.reduce_max());
-            work.blocks.push(scores);
-        }
-        if blocks < N {
+    /// The best `N` Gaussians of a codebook in a stream from its blocks' scores (unordered; of
+    /// equal ones, the first). Each block's best is one of the scores, so with at least `N`
+    /// blocks the worst of those is at most the `N`-th best score: only the scores from there
+    /// up are ranked.
+    fn best_of_all<const N: usize>(block_scores: &[wide::i32x8], work: &mut FrameWork<N>) -> [(usize, i32); N] {
+        let mut floor = block_scores.iter().map(|s| s.reduce_max()).min().unwrap_or(i32::MAX);
+        if block_scores.len() < N {
             floor = i32::MIN;
         }
         let candidates = &mut work.candidates;
         candidates.clear();
-        for (b, scores) in work.blocks.iter().enumerate() {
+        for (b, scores) in block_scores.iter().enumerate() {
             let mut lanes = scores.simd_ge(wide::i32x8::splat(floor)).to_bitmask();
             let values = scores.to_array();
             while lanes != 0 {
@@ -788,20 +822,6 @@ impl SenoneModel {
             *slot = candidate;
         }
         best
-    }
-
-    /// The scores of the eight Gaussians of `block` in stream `k` for the stream's values
-    /// `obs`: summed dimension by dimension in the decoder's order, then truncated to integers,
-    /// as the decoder ranks them.
-    fn block_scores(&self, k: usize, block: usize, obs: &[f32]) -> wide::i32x8 {
-        let dims = obs.len();
-        let (means, precisions) = (&self.means[k][block * dims..][..dims], &self.precisions[k][block * dims..][..dims]);
-        let mut acc = self.dets[k][block];
-        for ((&x, &m), &p) in obs.iter().zip(means).zip(precisions) {
-            let diff = f32x8::splat(x) - m;
-            acc -= (diff * diff) * p;
-        }
-        acc.trunc_int()
     }
 
     /// The senone scores of [`Mixture::Wide`] from the best Gaussians that
@@ -899,7 +919,8 @@ struct FrameWork<const N: usize> {
     total: Vec<i16x8>,
     likelihood: Vec<f32x8>,
     total_f32: Vec<f32x8>,
-    blocks: Vec<wide::i32x8>,
+    /// [`SenoneModel::group_block_scores`]'s scores.
+    group_scores: Vec<wide::i32x8>,
     candidates: Vec<(usize, i32)>,
     ranked: Vec<i32>,
 }
@@ -912,7 +933,7 @@ impl<const N: usize> Default for FrameWork<N> {
             total: Vec::new(),
             likelihood: Vec::new(),
             total_f32: Vec::new(),
-            blocks: Vec::new(),
+            group_scores: Vec::new(),
             candidates: Vec::new(),
             ranked: Vec::new(),
         }
@@ -1106,5 +1127,28 @@ mod tests {
         let mut pipe = ClosingPipe { room: header + 2 * record, taken: 0 };
         let error = model.write_scores(&features, &codebooks, Mixture::Decoder, 2, &mut pipe).unwrap_err();
         assert_eq!(error.kind(), std::io::ErrorKind::BrokenPipe);
+    }
+
+    #[test]
+    fn a_frames_scores_do_not_depend_on_the_frames_scored_beside_it() {
+        let Some(model) = installed_model() else { return };
+        // The Gaussians are scored GROUP_FRAMES frames at a time: each of 7 frames (a whole
+        // group and a part one) scored alone must give the bytes it gets among the others.
+        let dims = model.frame_dims();
+        let frames = GROUP_FRAMES + 3;
+        let features: Vec<f32> = (0..frames * dims).map(|i| ((i * 6007) % 1000) as f32 / 120.0 - 4.0).collect();
+        let codebooks = model.codebooks_of(["iy", "t", "n"]);
+        let record = 2 + 2 * model.senones();
+        for mixture in [Mixture::Decoder, Mixture::Wide] {
+            let together = model.score_dump(&features, &codebooks, mixture, 1);
+            let header = together.len() - frames * record;
+            for f in 0..frames {
+                let alone = model.score_dump(&features[f * dims..(f + 1) * dims], &codebooks, mixture, 1);
+                assert!(
+                    alone[header..] == together[header + f * record..header + (f + 1) * record],
+                    "frame {f}, {mixture:?}"
+                );
+            }
+        }
     }
 }
