@@ -135,15 +135,13 @@ impl Gaussians {
         let blocks = n.div_ceil(8);
         // `[block][dim]` lanes of `values` (`[dim][gaussian]`, d dimensions), `pad` past the end.
         let lanes = |values: &[f32], d: usize, pad: f32| -> Vec<f32x8> {
-            let mut out = vec![f32x8::splat(pad); blocks * d];
+            let mut out = vec![[pad; 8]; blocks * d];
             for i in 0..d {
-                for g in 0..n {
-                    let mut lane = out[(g / 8) * d + i].to_array();
-                    lane[g % 8] = values[i * n + g];
-                    out[(g / 8) * d + i] = f32x8::new(lane);
+                for (g, &v) in values[i * n..(i + 1) * n].iter().enumerate() {
+                    out[(g / 8) * d + i][g % 8] = v;
                 }
             }
-            out
+            out.into_iter().map(f32x8::new).collect()
         };
         Gaussians {
             means: means.iter().zip(&stream_dims).map(|(m, &d)| lanes(m, d, 0.0)).collect(),
@@ -177,12 +175,21 @@ impl Gaussians {
                 }
             }
         }
+        // Each moved mean is b + the sum over j of A_ij mean_j, summed in order of j from the
+        // float sum's start, Gaussian by Gaussian as one pass over each row of means.
+        let start = std::iter::empty::<f64>().sum::<f64>();
+        let mut sum = vec![0.0f64; n];
         for (k, &d) in self.stream_dims.iter().enumerate() {
-            for g in 0..n {
-                for i in 0..d {
-                    let moved: f64 =
-                        mllr.b[k][i] + (0..d).map(|j| mllr.a[k][i][j] * self.means64[k][j * n + g]).sum::<f64>();
-                    means[k][i * n + g] = moved as f32;
+            for i in 0..d {
+                sum.fill(start);
+                for j in 0..d {
+                    let a = mllr.a[k][i][j];
+                    for (s, mu) in sum.iter_mut().zip(&self.means64[k][j * n..(j + 1) * n]) {
+                        *s += a * mu;
+                    }
+                }
+                for (out, s) in means[k][i * n..(i + 1) * n].iter_mut().zip(&sum) {
+                    *out = (mllr.b[k][i] + s) as f32;
                 }
             }
         }
