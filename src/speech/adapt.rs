@@ -443,7 +443,7 @@ impl MllrStats {
         let n = model.count();
         let blocks = n.div_ceil(8);
         let frames: Vec<&[f32]> = features.chunks_exact(dims).collect();
-        // The likelihoods of a group of frames, frame by frame, and each frame's best per lane.
+        // The likelihoods of a group of frames, frame by frame.
         let mut log_like = vec![f32x8::ZERO; FRAMES_AT_ONCE * blocks];
         let mut near: Vec<(usize, f32)> = Vec::new();
         self.frames += frames.len();
