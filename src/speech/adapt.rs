@@ -36,8 +36,6 @@ pub enum AdaptError {
 pub struct Gaussians {
     /// Dimensions of each feature stream.
     pub stream_dims: Vec<usize>,
-    /// Gaussians per codebook (those of codebook c are numbered from c times this).
-    n_density: usize,
     /// Per stream: the Gaussians' means eight at a time, `[block of 8][dim]` (the last block
     /// padded), so that a block's values for every dimension lie together.
     means: Vec<Vec<f32x8>>,
@@ -118,13 +116,12 @@ impl Gaussians {
         }
         let widen = |v: &Vec<Vec<f32>>| Arc::new(v.iter().map(|s| s.iter().map(|x| f64::from(*x)).collect()).collect());
         let (means64, inv_vars64) = (widen(&means), widen(&inv_vars));
-        Gaussians::laid_out(stream_dims.to_vec(), n_density, &means, &inv_vars, log_norms, means64, inv_vars64)
+        Gaussians::laid_out(stream_dims.to_vec(), &means, &inv_vars, log_norms, means64, inv_vars64)
     }
 
     /// Gaussians from per-stream means and inverse variances laid out `[dim][gaussian]`.
     fn laid_out(
         stream_dims: Vec<usize>,
-        n_density: usize,
         means: &[Vec<f32>],
         inv_vars: &[Vec<f32>],
         log_norms: Vec<Vec<f32>>,
@@ -153,7 +150,6 @@ impl Gaussians {
             log_norm_lanes: log_norms.iter().map(|l| lanes(l, 1, f32::NEG_INFINITY)).collect(),
             log_norms,
             stream_dims,
-            n_density,
             means64,
             inv_vars64,
         }
@@ -195,7 +191,6 @@ impl Gaussians {
         }
         Gaussians::laid_out(
             self.stream_dims.clone(),
-            self.n_density,
             &means,
             &inv_vars,
             log_norms,
@@ -411,8 +406,30 @@ pub struct MllrStats {
     frames: usize,
 }
 
-/// Frames whose likelihoods [`MllrStats::add`] computes in one pass over the Gaussians.
-const FRAMES_AT_ONCE: usize = 4;
+/// Frames scored in one pass over a model's blocks of eight Gaussians, by [`MllrStats::add`]
+/// and by the senone scorer: each block is read once for all of them.
+pub(super) const FRAMES_AT_ONCE: usize = 4;
+
+/// For each of [`FRAMES_AT_ONCE`] frames, `start` less the sum over the dimensions of
+/// `(x - mean)^2 * weight`, for a block of eight Gaussians (`means` and `weights` one lane set
+/// per dimension; `values` per dimension the frames' values side by side), summed dimension by
+/// dimension in order.
+#[inline]
+pub(super) fn frames_against_block(
+    start: f32x8,
+    means: &[f32x8],
+    weights: &[f32x8],
+    values: &[[f32; FRAMES_AT_ONCE]],
+) -> [f32x8; FRAMES_AT_ONCE] {
+    let mut acc = [start; FRAMES_AT_ONCE];
+    for ((&mean, &weight), x) in means.iter().zip(weights).zip(values) {
+        for f in 0..FRAMES_AT_ONCE {
+            let diff = f32x8::splat(x[f]) - mean;
+            acc[f] -= (diff * diff) * weight;
+        }
+    }
+    acc
+}
 
 /// A Gaussian's share of a frame below which it is left out of the statistics.
 const MIN_SHARE: f32 = 1e-4;
@@ -461,16 +478,13 @@ impl MllrStats {
                 }
                 let mut best_lanes = [f32x8::splat(f32::NEG_INFINITY); FRAMES_AT_ONCE];
                 for block in 0..blocks {
-                    let means = &model.means[k][block * d..(block + 1) * d];
-                    let half_inv_vars = &model.half_inv_vars[k][block * d..(block + 1) * d];
-                    let mut acc = [model.log_norm_lanes[k][block]; FRAMES_AT_ONCE];
                     // (diff * diff) * (iv / 2) rounds as (diff / 2 * diff) * iv did: halving is exact.
-                    for ((&mu, &half_iv), x) in means.iter().zip(half_inv_vars).zip(&values) {
-                        for f in 0..FRAMES_AT_ONCE {
-                            let diff = f32x8::splat(x[f]) - mu;
-                            acc[f] -= diff * diff * half_iv;
-                        }
-                    }
+                    let acc = frames_against_block(
+                        model.log_norm_lanes[k][block],
+                        &model.means[k][block * d..(block + 1) * d],
+                        &model.half_inv_vars[k][block * d..(block + 1) * d],
+                        &values,
+                    );
                     for (f, acc) in acc.iter().enumerate() {
                         log_like[f * blocks + block] = *acc;
                         best_lanes[f] = best_lanes[f].max(*acc);
@@ -680,7 +694,7 @@ mod tests {
         let n = n_codebooks * n_density;
         let mut stream_at = 0;
         for (k, &d) in stream_dims.iter().enumerate() {
-            let (mut occupancy, mut sums) = (vec![0.0f64; n], vec![0.0f64; n * d]);
+            let (mut occupancy, mut sums, mut squares) = (vec![0.0f64; n], vec![0.0f64; n * d], vec![0.0f64; n * d]);
             for frame in features.chunks_exact(frame_dims) {
                 let o = &frame[stream_at..stream_at + d];
                 // The model files' layout: [codebook][stream][density][dim].
@@ -711,12 +725,14 @@ mod tests {
                         occupancy[g] += f64::from(gamma);
                         for i in 0..d {
                             sums[g * d + i] += f64::from(gamma * o[i]);
+                            squares[g * d + i] += f64::from(gamma * o[i] * o[i]);
                         }
                     }
                 }
             }
             assert_eq!(stats.occupancy[k], occupancy, "stream {k}");
             assert_eq!(stats.sums[k], sums, "stream {k}");
+            assert_eq!(stats.squares[k], squares, "stream {k}");
             stream_at += d;
         }
         assert_eq!(stats.frames(), 7);

@@ -8,7 +8,10 @@
 //! the frames are scored on several cores at once, where the decoder scores one frame at a
 //! time on one.
 
-use super::adapt::{AdaptError, Mllr, ModelParameters, VARIANCE_FLOOR, format_error, read};
+use super::adapt::{
+    AdaptError, FRAMES_AT_ONCE as GROUP_FRAMES, Mllr, ModelParameters, VARIANCE_FLOOR, format_error,
+    frames_against_block, read,
+};
 use super::sphinx::LogMath;
 use std::borrow::Cow;
 use std::path::Path;
@@ -54,10 +57,6 @@ const MAX_NEG_SCORE: i32 = 96;
 /// The frames scored and written at a time by [`SenoneModel::write_scores`]: 0.16 s of audio
 /// at the aligner's 200 frames a second, 330 KB of scores.
 pub const BLOCK_FRAMES: usize = 32;
-
-/// Frames whose Gaussians are scored in one pass over the model's blocks
-/// ([`SenoneModel::group_block_scores`]).
-const GROUP_FRAMES: usize = 4;
 
 /// The score of a senone that was not computed (PocketSphinx's `SENSCR_DUMMY`).
 const DUMMY_SCORE: i16 = 0x7fff;
@@ -671,14 +670,12 @@ impl SenoneModel {
                 at += d;
                 for b in 0..blocks {
                     let block = book.cb * blocks + b;
-                    let (means, precisions) = (&self.means[k][block * d..][..d], &self.precisions[k][block * d..][..d]);
-                    let mut acc = [self.dets[k][block]; GROUP_FRAMES];
-                    for ((x, &m), &p) in values.iter().zip(means).zip(precisions) {
-                        for f in 0..GROUP_FRAMES {
-                            let diff = f32x8::splat(x[f]) - m;
-                            acc[f] -= (diff * diff) * p;
-                        }
-                    }
+                    let acc = frames_against_block(
+                        self.dets[k][block],
+                        &self.means[k][block * d..][..d],
+                        &self.precisions[k][block * d..][..d],
+                        values,
+                    );
                     let row = (a * self.stream_dims.len() + k) * blocks + b;
                     for (f, acc) in acc.iter().enumerate().take(frames) {
                         work.group_scores[f * per_frame + row] = acc.trunc_int();
@@ -706,18 +703,19 @@ impl SenoneModel {
         // the best of all, which the scores are counted down from.
         work.top.clear();
         let mut norms = vec![i32::MIN; streams];
+        // Taken out while `work` lends its other buffers to the ranking, then put back.
+        let group_scores = std::mem::take(&mut work.group_scores);
         for a in 0..books.len() {
             for (k, norm) in norms.iter_mut().enumerate() {
                 let row = in_group * per_frame + (a * streams + k) * blocks;
-                let block_scores = std::mem::take(&mut work.group_scores);
-                let rounded = &block_scores[row..row + blocks];
+                let rounded = &group_scores[row..row + blocks];
                 let best = if N == TOP_N { Self::best_by_block(rounded) } else { Self::best_of_all(rounded, work) };
-                work.group_scores = block_scores;
                 let top = best.iter().map(|&(_, v)| v).max().unwrap_or(i32::MIN);
                 *norm = (*norm).max(top >> super::sphinx::SCORE_SHIFT);
                 work.top.push(best);
             }
         }
+        work.group_scores = group_scores;
         if N != TOP_N {
             return self.wide_senone_scores(books, &norms, scores, work);
         }
