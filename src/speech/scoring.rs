@@ -658,7 +658,8 @@ impl SenoneModel {
         let frames = (features.len() / dims).min(GROUP_FRAMES);
         let blocks = self.n_density / 8;
         let per_frame = books.len() * self.stream_dims.len() * blocks;
-        work.group_scores.clear();
+        // Every score the group's frames read is written below; only a change of size needs
+        // the buffer touched first (clearing it would rewrite it all for every group).
         work.group_scores.resize(GROUP_FRAMES * per_frame, wide::i32x8::ZERO);
         // Per dimension, the frames' values side by side (frames past the last repeat it).
         let values: Vec<[f32; GROUP_FRAMES]> =
