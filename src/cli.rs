@@ -120,6 +120,11 @@ pub enum Command {
         /// it to the voice first (a sixth less time on a sentence, less accurate).
         #[arg(long)]
         no_adapt: bool,
+        /// Without a transcript, also write the words heard to this text file: a draft
+        /// transcript to correct and pass back with --text-file, so that the phonemes follow
+        /// the words.
+        #[arg(long, conflicts_with_all = ["text", "text_file"])]
+        words_out: Option<PathBuf>,
     },
     /// Score lip-sync against ground truth: every sNN.wav under DIR with sNN.arpa.tsv (and
     /// sNN.txt for the transcript mode). Prints frame accuracy in viseme space, silence accuracy,
@@ -358,9 +363,14 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::Say { text, output, emotion, intensity, voice } => {
             say(&text, &output, &emotion, intensity, &voice, out)
         }
-        Command::Lipsync { audio, text, text_file, output, fps, no_adapt } => {
+        Command::Lipsync { audio, text, text_file, output, fps, no_adapt, words_out } => {
             let options = LipsyncOptions { adapt_to_voice: !no_adapt };
-            lipsync_cmd(&audio, text, text_file.as_deref(), &output, fps, options, out)
+            let transcript = match (text, text_file) {
+                (Some(t), _) => Some(t),
+                (None, Some(f)) => Some(read_text(&f)?),
+                (None, None) => None,
+            };
+            lipsync_cmd(&audio, transcript, &output, fps, words_out.as_deref(), options, out)
         }
         Command::EvalLipsync { dir, mode, per_file, save_hypotheses, no_adapt } => {
             let options = LipsyncOptions { adapt_to_voice: !no_adapt };
@@ -797,19 +807,14 @@ fn run_lipsync(
 
 fn lipsync_cmd(
     audio: &Path,
-    text: Option<String>,
-    text_file: Option<&Path>,
+    transcript: Option<String>,
     output: &Path,
     fps: f64,
+    words_out: Option<&Path>,
     options: LipsyncOptions,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
     let format = phoneme_format(output)?;
-    let transcript = match (text, text_file) {
-        (Some(t), _) => Some(t),
-        (None, Some(f)) => Some(read_text(f)?),
-        (None, None) => None,
-    };
     let started = std::time::Instant::now();
     crate::speech::align::preload(transcript.is_some());
     let samples = crate::speech::audio::read_for_analysis(audio).map_err(|e| match e {
@@ -847,11 +852,22 @@ fn lipsync_cmd(
     let phones = result.phones;
     let text = crate::speech::export_phonemes(&phones, format, fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
     crate::clip::io::write_atomic(output, text.as_bytes())?;
+    let heard = result.words_heard.join(" ");
+    if let Some(path) = words_out {
+        let line = if heard.is_empty() { String::new() } else { format!("{heard}\n") };
+        crate::clip::io::write_atomic(path, line.as_bytes())?;
+    }
     let rtf = started.elapsed().as_secs_f64() / secs.max(1e-9);
-    write_out(
-        out,
-        &format!("wrote {} phonemes for {secs:.2} s of audio to {} (RTF {rtf:.3})\n", phones.len(), output.display()),
-    )
+    let mut report =
+        format!("wrote {} phonemes for {secs:.2} s of audio to {} (RTF {rtf:.3})\n", phones.len(), output.display());
+    if !heard.is_empty() {
+        let again = match words_out {
+            Some(path) => format!("correct {} and run again with --text-file {0}", path.display()),
+            None => "correct them and run again with --text".to_string(),
+        };
+        report.push_str(&format!("heard: {heard}\n({again} for phonemes that follow the words)\n"));
+    }
+    write_out(out, &report)
 }
 
 fn eval_lipsync_cmd(

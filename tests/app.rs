@@ -282,6 +282,52 @@ fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() 
 }
 
 #[test]
+fn the_words_heard_are_offered_to_correct_and_lip_sync_again_with() {
+    if !sphinx_present() {
+        return;
+    }
+    let (clip, autosave) = scratch_demo("lipsync-again");
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &clip.with_file_name("demo.wav"));
+    h.run_steps(2);
+    h.get_by_label("Lip-sync").click();
+    h.run_steps(2);
+    step_until(&mut h, 120, |app| app.status_text().unwrap_or_default().starts_with("Lip-sync"));
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.starts_with("Lip-sync done"), "{status}");
+    // The demo says "Oh, hello there! I am so happy to see you. ..." (scripts/make-demo-clip.py).
+    let heard = status.split("heard \"").nth(1).and_then(|rest| rest.split('"').next()).unwrap_or_default();
+    assert!(heard.split_whitespace().count() >= 8, "{status}");
+    assert!(status.contains("Lip-sync again with a transcript"), "{status}");
+    // The command opens the dialog with the words heard filled in, all of them.
+    h.state_mut().run(dynafex::ui::AppCommand::LipsyncAgain);
+    h.run_steps(2);
+    assert!(h.query_by_label("The words the recogniser heard are filled in: correct them, then lip-sync.").is_some());
+    let field = h.get_by_label("Transcript (optional; with it the phonemes follow the words):");
+    let filled = field.value().unwrap_or_default();
+    assert!(filled.starts_with(heard.trim_end_matches(" …")), "{filled:?} against {heard:?}");
+    assert!(filled.split_whitespace().count() >= heard.split_whitespace().count());
+    // A correction, then the alignment: the status no longer reports words heard.
+    field.focus();
+    field.type_text(" you");
+    h.run_steps(2);
+    h.get_by_label("Lip-sync").click();
+    h.run_steps(2);
+    step_until(&mut h, 120, |app| {
+        app.status_text().is_some_and(|s| s.starts_with("Lip-sync done") && !s.contains("heard"))
+    });
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.starts_with("Lip-sync done") && !status.contains("heard"), "{status}");
+    assert!(h.state().document().clip().phonemes.segments.len() > 30);
+    // The next time, the dialog starts from the transcript given, with no note about hearing.
+    h.state_mut().run(dynafex::ui::AppCommand::LipsyncAgain);
+    h.run_steps(2);
+    assert!(h.query_by_label("The words the recogniser heard are filled in: correct them, then lip-sync.").is_none());
+    let field = h.get_by_label("Transcript (optional; with it the phonemes follow the words):");
+    assert_eq!(field.value().unwrap_or_default(), format!("{filled} you"));
+}
+
+#[test]
 fn a_transcript_longer_than_the_audio_is_lip_synced_with_a_warning_in_the_status_bar() {
     if !sphinx_present() {
         return;

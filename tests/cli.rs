@@ -317,6 +317,54 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
 }
 
 #[test]
+fn lipsync_without_a_transcript_says_the_words_heard_and_writes_them_to_correct() {
+    let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal/s01.wav");
+    if !wav.exists() {
+        return;
+    }
+    let dir = scratch("lipsync-words");
+    let (out, words) = (dir.join("s01.tsv"), dir.join("s01.txt"));
+    let args = ["lipsync", wav.to_str().unwrap(), "-o", out.to_str().unwrap(), "--words-out", words.to_str().unwrap()];
+    let o = dynafex(&args);
+    if sphinx_missing(&o) {
+        return;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let heard = std::fs::read_to_string(&words).unwrap();
+    assert!(stdout(&o).contains(&format!("heard: {}", heard.trim())), "{}", stdout(&o));
+    assert!(stdout(&o).contains("--text-file"), "{}", stdout(&o));
+    // "The birch canoe slid on the smooth planks.": most of its words are heard.
+    let truth = std::fs::read_to_string(wav.with_extension("txt")).unwrap().to_lowercase();
+    let truth: Vec<&str> = truth.split(|c: char| !c.is_alphabetic()).filter(|w| !w.is_empty()).collect();
+    let found = heard.split_whitespace().filter(|w| truth.contains(w)).count();
+    assert!(found * 2 >= truth.len(), "heard {heard:?} for {truth:?}");
+    // The file passes back as the transcript.
+    let o = dynafex(&[
+        "lipsync",
+        wav.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--text-file",
+        words.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stdout(&o).contains("heard:"), "{}", stdout(&o));
+    // With a transcript there are no words heard to write.
+    let o = dynafex(&[
+        "lipsync",
+        wav.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--text",
+        "hi",
+        "--words-out",
+        "w.txt",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn lipsync_of_a_silent_file_is_silence_and_refuses_a_transcript() {
     let dir = scratch("lipsync-silent");
     let wav = dir.join("silent.wav");

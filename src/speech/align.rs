@@ -967,8 +967,14 @@ fn silence_track(duration_secs: f64) -> Vec<TimedPhone> {
 
 /// [`recognize`] on the decoders of a `worker`.
 pub fn recognize_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, SphinxError> {
+    recognize_with_words_in(samples, worker).map(|(track, _)| track)
+}
+
+/// [`recognize_in`], and the words heard, in order: none when the audio is silent or the phone
+/// recogniser labelled it (no word was recognised, or their alignment failed).
+pub fn recognize_with_words_in(samples: &[f32], worker: Worker) -> Result<(Vec<TimedPhone>, Vec<String>), SphinxError> {
     if super::chunks::is_silent(samples) {
-        return Ok(silence_track(samples.len() as f64 / 16_000.0));
+        return Ok((silence_track(samples.len() as f64 / 16_000.0), Vec::new()));
     }
     // The aligner of the recognised words loads on the other core meanwhile.
     let slot = worker.slot.min(DECODER_SLOTS - 1);
@@ -982,9 +988,9 @@ pub fn recognize_in(samples: &[f32], worker: Worker) -> Result<Vec<TimedPhone>, 
     if !words.is_empty()
         && let Ok(track) = align_in(samples, &words.join(" "), worker.slot)
     {
-        return Ok(track);
+        return Ok((track, words));
     }
-    recognize_phones_in(samples, worker)
+    Ok((recognize_phones_in(samples, worker)?, Vec::new()))
 }
 
 /// The words spoken in 16 kHz mono `samples` (US English language model), fillers dropped, from

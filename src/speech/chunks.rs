@@ -2,7 +2,10 @@
 //! (PocketSphinx decodes a whole piece at once; an hour in one piece would not fit, and the
 //! aligner fails outright on long pieces). A pause is a run of 10 ms frames at least 40 dB below
 //! the loudest frame of the file (or below -60 dBFS), lasting 0.2 s or more; pieces are cut in
-//! the middle of the longest pause that keeps them under the limit.
+//! the middle of the longest pause that keeps them under the limit. A long pause (1.5 s or more)
+//! is cut out of the speech around it and left as pieces of its own ([`pause_pieces`]): the
+//! recogniser normalises a piece's cepstra by their mean, and a piece that is mostly pause
+//! is recognised badly.
 
 use std::ops::Range;
 
@@ -75,47 +78,93 @@ pub fn sound_span_secs(samples: &[f32]) -> Option<(f64, f64)> {
     Some((secs(first), secs(last + 1)))
 }
 
-/// Pieces of at most `max_secs` (and at least a few seconds where pauses allow), covering the
-/// samples contiguously, cut in pauses wherever there is one.
-pub fn split_at_pauses(samples: &[f32], max_secs: f64) -> Vec<Range<usize>> {
-    let max_frames = ((max_secs * 100.0) as usize).max(100);
-    let rms = frame_rms(samples);
-    if rms.len() <= max_frames {
-        return std::iter::once(0..samples.len()).collect();
-    }
-    let quiet = pause_level(&rms);
-    // Candidate cut points: the middle of every pause of >= 20 frames, with its length.
-    let mut pauses: Vec<(usize, usize)> = Vec::new();
+/// The shortest pause, in 10 ms frames, that [`split_at_pauses`] cuts out of the speech around
+/// it, whatever the length of the audio (1.5 s: longer than the pauses between the sentences of
+/// a read text).
+const LONG_PAUSE_FRAMES: usize = 150;
+
+/// How much of a long pause stays with the speech on either side of it, in 10 ms frames: as much
+/// as the dev set's sentences have around them (0.3 s).
+const KEPT_PAUSE_FRAMES: usize = 30;
+
+/// The pauses of frame energies `rms`: (first frame, frames) of every run of at least 20 frames
+/// below `quiet`.
+fn pauses(rms: &[f32], quiet: f32) -> Vec<(usize, usize)> {
+    let mut pauses = Vec::new();
     let mut run_start = None;
     for (i, e) in rms.iter().enumerate().chain(std::iter::once((rms.len(), &f32::INFINITY))) {
         match (run_start, *e < quiet) {
             (None, true) => run_start = Some(i),
             (Some(s), false) => {
                 if i - s >= 20 {
-                    pauses.push(((s + i) / 2, i - s));
+                    pauses.push((s, i - s));
                 }
                 run_start = None;
             }
             _ => {}
         }
     }
-    let mut cuts = vec![0usize];
-    let mut start = 0usize;
-    while rms.len() - start > max_frames {
-        let limit = start + max_frames;
-        // The longest pause in the second half of the allowed window, else anywhere in it, else
-        // a hard cut at the limit.
-        let best = |from: usize| {
-            pauses.iter().filter(|(m, _)| *m > from && *m <= limit).max_by_key(|(_, len)| *len).map(|(m, _)| *m)
-        };
-        let cut = best(start + max_frames / 2).or_else(|| best(start)).unwrap_or(limit);
-        cuts.push(cut);
-        start = cut;
+    pauses
+}
+
+/// Pieces of at most `max_secs` (and at least a few seconds where pauses allow), covering the
+/// samples contiguously, cut in pauses wherever there is one. Every pause of
+/// [`LONG_PAUSE_FRAMES`] or more is cut out, [`KEPT_PAUSE_FRAMES`] from its ends, into pieces of
+/// its own.
+pub fn split_at_pauses(samples: &[f32], max_secs: f64) -> Vec<Range<usize>> {
+    let max_frames = ((max_secs * 100.0) as usize).max(100);
+    let rms = frame_rms(samples);
+    let pauses = pauses(&rms, pause_level(&rms));
+    // The stretches between long pauses' cuts, then each cut within at most `max_frames`.
+    let mut bounds = vec![0usize];
+    for &(first, frames) in pauses.iter().filter(|(_, frames)| *frames >= LONG_PAUSE_FRAMES) {
+        let end = first + frames;
+        if first > 0 {
+            bounds.push(first + KEPT_PAUSE_FRAMES);
+        }
+        if end < rms.len() {
+            bounds.push(end - KEPT_PAUSE_FRAMES);
+        }
     }
-    cuts.push(rms.len());
+    bounds.push(rms.len());
+    bounds.dedup();
+    // Candidate cut points: the middle of every pause, with its length.
+    let middles: Vec<(usize, usize)> = pauses.iter().map(|&(first, frames)| (first + frames / 2, frames)).collect();
+    let mut cuts = vec![0usize];
+    for stretch in bounds.windows(2) {
+        let mut start = stretch[0];
+        while stretch[1] - start > max_frames {
+            let limit = start + max_frames;
+            // The longest pause in the second half of the allowed window, else anywhere in it,
+            // else a hard cut at the limit.
+            let best = |from: usize| {
+                middles.iter().filter(|(m, _)| *m > from && *m <= limit).max_by_key(|(_, len)| *len).map(|(m, _)| *m)
+            };
+            let cut = best(start + max_frames / 2).or_else(|| best(start)).unwrap_or(limit);
+            cuts.push(cut);
+            start = cut;
+        }
+        cuts.push(stretch[1]);
+    }
+    cuts.dedup();
     cuts.windows(2)
         .map(|w| (w[0] * FRAME).min(samples.len())..(w[1] * FRAME).min(samples.len()))
         .filter(|r| !r.is_empty())
+        .collect()
+}
+
+/// Which of `pieces` (of `samples`, as [`split_at_pauses`] cut them) are pause throughout: no
+/// 10 ms frame reaches the file's pause level. Such a piece holds no speech by the file's own
+/// measure, and is given silence without decoding it.
+pub fn pause_pieces(samples: &[f32], pieces: &[Range<usize>]) -> Vec<bool> {
+    let rms = frame_rms(samples);
+    let quiet = pause_level(&rms);
+    pieces
+        .iter()
+        .map(|p| {
+            let frames = &rms[(p.start / FRAME).min(rms.len())..p.end.div_ceil(FRAME).min(rms.len())];
+            frames.iter().all(|e| *e < quiet)
+        })
         .collect()
 }
 
@@ -185,6 +234,31 @@ mod tests {
                 assert_eq!(s[p.start], 0.0);
             }
         }
+    }
+
+    #[test]
+    fn a_long_pause_is_cut_out_into_pieces_of_its_own_even_in_short_audio() {
+        let secs = |samples: usize| samples as f64 / 16_000.0;
+        // 5 s of sound, a 10 s pause, 5 s of sound: under the 30 s limit, still three pieces.
+        let s = speech_with_pauses(&[(5.0, true), (10.0, false), (5.0, true)]);
+        let pieces = split_at_pauses(&s, 30.0);
+        let bounds: Vec<(f64, f64)> = pieces.iter().map(|p| (secs(p.start), secs(p.end))).collect();
+        assert_eq!(bounds, vec![(0.0, 5.3), (5.3, 14.7), (14.7, 20.0)]);
+        assert_eq!(pause_pieces(&s, &pieces), vec![false, true, false]);
+        // A 70 s pause is cut at the limit too, and every piece of it is pause.
+        let s = speech_with_pauses(&[(0.5, false), (5.0, true), (70.0, false), (5.0, true), (2.0, false)]);
+        let pieces = split_at_pauses(&s, 30.0);
+        assert!(pieces.windows(2).all(|w| w[0].end == w[1].start) && pieces.last().unwrap().end == s.len());
+        assert!(pieces.iter().all(|p| p.len() <= 30 * 16_000));
+        let pause = pause_pieces(&s, &pieces);
+        assert_eq!(pause.iter().filter(|p| !**p).count(), 2, "{pieces:?}");
+        // The speech pieces keep 0.3 s of the long pauses, and the short pause at the start.
+        assert_eq!((secs(pieces[0].start), secs(pieces[0].end)), (0.0, 5.8));
+        let last = &pieces[pause.iter().rposition(|p| !*p).unwrap()];
+        assert_eq!((secs(last.start), secs(last.end)), (75.2, 80.8));
+        // Pauses shorter than 1.5 s stay inside the pieces.
+        let s = speech_with_pauses(&[(5.0, true), (1.4, false), (5.0, true)]);
+        assert_eq!(split_at_pauses(&s, 30.0).len(), 1);
     }
 
     #[test]

@@ -6,9 +6,9 @@
 
 use super::align::{
     DECODER_SLOTS, VoiceFeatures, Worker, align_as_much_in, align_window_in, recognize_in, recognize_phones_in,
-    transcript_words_and_pauses, voice_features,
+    recognize_with_words_in, transcript_words_and_pauses, voice_features,
 };
-use super::chunks::{is_silent, loud_frames_before, sound_frames_before, split_at_pauses};
+use super::chunks::{is_silent, loud_frames_before, pause_pieces, sound_frames_before, split_at_pauses};
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
 use std::ops::Range;
@@ -36,6 +36,10 @@ pub enum LipsyncError {
 pub struct Lipsync {
     /// Timed phones over the whole audio.
     pub phones: Vec<TimedPhone>,
+    /// Without a transcript, the words the recogniser heard, in order: a draft transcript for
+    /// the user to correct and lip-sync again with (the phones then follow the words). Empty
+    /// with a transcript, and over audio that only the phone recogniser could label.
+    pub words_heard: Vec<String>,
     /// The end of the transcript that the audio does not hold (empty when all of it was
     /// placed, and without a transcript).
     pub words_left_out: Vec<String>,
@@ -173,6 +177,11 @@ fn run_pieces<T: Send>(
     Ok(out)
 }
 
+/// One silence over 16 kHz `samples`.
+fn silence_over(samples: &[f32]) -> Vec<TimedPhone> {
+    vec![TimedPhone { start_secs: 0.0, end_secs: samples.len() as f64 / 16_000.0, phone: "SIL".into() }]
+}
+
 /// Appends a phone, merging it into the last one when both are silence.
 fn push_merging_silence(track: &mut Vec<TimedPhone>, p: TimedPhone) {
     match track.last_mut() {
@@ -224,6 +233,8 @@ pub fn lipsync_with(
 ) -> Result<Lipsync, LipsyncError> {
     let total_secs = samples.len() as f64 / 16_000.0;
     let pieces = split_at_pauses(samples, PIECE_SECS);
+    // Long pauses, cut out into pieces of their own, are silence without decoding.
+    let pause = pause_pieces(samples, &pieces);
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(pieces.len());
     let piece_secs = |k: usize| pieces[k].len() as f64 / 16_000.0;
     // The pieces the voice is measured on.
@@ -240,7 +251,7 @@ pub fn lipsync_with(
     if let Some(t) = transcript {
         let words = transcript_words_and_pauses(t);
         let (phones, placed) = if pieces.len() > 1 {
-            align_windows(samples, &pieces, &words, cancel, &mut report)?
+            align_windows(samples, &pieces, &pause, &words, cancel, &mut report)?
         } else {
             if cancel.load(Ordering::Relaxed) {
                 return Err(LipsyncError::Cancelled);
@@ -252,27 +263,37 @@ pub fn lipsync_with(
         let words_left_out = words.get(placed..).unwrap_or_default().iter().map(|(w, _)| w.clone()).collect();
         let phones = join_pieces(&pieces, phones);
         let unscripted_sound = unscripted_sound(&phones, samples);
-        return Ok(Lipsync { phones, words_left_out, unscripted_sound });
+        return Ok(Lipsync { phones, words_heard: Vec::new(), words_left_out, unscripted_sound });
     }
     let recognise = |k: usize, worker: Worker| {
         let audio = &samples[pieces[k].clone()];
-        Ok(fill_unrecognised_speech(recognize_in(audio, worker)?, audio, worker))
+        if pause[k] {
+            return Ok((silence_over(audio), Vec::new()));
+        }
+        let (track, words) = recognize_with_words_in(audio, worker)?;
+        Ok((fill_unrecognised_speech(track, audio, worker), words))
     };
     let mut features = VoiceFeatures::default();
     // A voice whose features cannot be computed is recognised as it is; silent pieces (whose
     // features are degenerate) say nothing about it.
     let measured = run_pieces(first_pieces, workers, cancel, &mut |_| {}, |k, slot| {
         let audio = &samples[pieces[k].clone()];
-        Ok(if is_silent(audio) { None } else { voice_features(audio, Worker::plain(slot)).ok() })
+        Ok(if is_silent(audio) || pause[k] { None } else { voice_features(audio, Worker::plain(slot)).ok() })
     })?;
     for piece in measured.into_iter().flatten() {
         features.extend(&piece);
     }
     let voice = features.voice();
-    let phones = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
+    let recognised = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
         recognise(k, Worker { slot, voice: voice.as_ref() })
     })?;
-    Ok(Lipsync { phones: join_pieces(&pieces, phones), words_left_out: Vec::new(), unscripted_sound: Vec::new() })
+    let (phones, words): (Vec<_>, Vec<_>) = recognised.into_iter().unzip();
+    Ok(Lipsync {
+        phones: join_pieces(&pieces, phones),
+        words_heard: words.concat(),
+        words_left_out: Vec::new(),
+        unscripted_sound: Vec::new(),
+    })
 }
 
 /// Gives phones to the speech the word recogniser left out: where a recognised track is silent
@@ -331,12 +352,13 @@ fn join_pieces(pieces: &[Range<usize>], phones: Vec<Vec<TimedPhone>>) -> Vec<Tim
 /// share of the remaining audio's sound suggests, at least half of them, and may take up to
 /// half as many again and a few more, the aligner deciding where the piece's speech ends; the
 /// next piece starts at the first word not taken. One decoder, one pass over the audio. A
-/// silent piece takes no words; a piece that cannot be aligned is recognised instead and takes
-/// its estimated share of words; the last piece takes as many of the rest as it holds. Returns
+/// silent piece, or a long pause, takes no words; a piece that cannot be aligned is recognised instead and takes
+/// its estimated share of words; the last piece with sound takes as many of the rest as it holds. Returns
 /// the pieces' tracks and how many words were placed.
 fn align_windows(
     samples: &[f32],
     pieces: &[Range<usize>],
+    pause: &[bool],
     words: &[(String, bool)],
     cancel: &AtomicBool,
     report: &mut dyn FnMut(usize),
@@ -353,14 +375,15 @@ fn align_windows(
             return Err(LipsyncError::Cancelled);
         }
         let audio = &samples[piece.clone()];
-        if is_silent(audio) {
-            // A silent stretch takes none of the words (recognition gives it silence).
-            out.push(recognize_in(audio, Worker::plain(0))?);
+        if is_silent(audio) || pause[k] {
+            // A silent stretch, or a long pause, takes none of the words.
+            out.push(silence_over(audio));
             report(k);
             continue;
         }
         let left = &words[next.min(words.len())..];
-        let last = k + 1 == pieces.len();
+        // The last piece with sound takes the rest of the words.
+        let last = pause[k + 1..].iter().all(|p| *p);
         // The words are shared out by sound, not by time: a long silence takes none.
         let remaining_sound = sound(piece.start, samples.len()).max(1) as f64;
         let expected = left.len() as f64 * sound(piece.start, piece.end) as f64 / remaining_sound;
@@ -571,6 +594,27 @@ mod tests {
         let (before, after) = (spoken(0.0..gap.start + 0.5), spoken(gap.end - 0.5..total));
         // Both halves keep their words (the truth has 77 and 71 phones), none left in the gap.
         assert!(before > 60 && after > 60, "{before} phones before the gap, {after} after");
+    }
+
+    #[test]
+    fn the_words_heard_in_every_piece_come_back_in_order() {
+        let Some(dir) = festival_dev_set() else { return };
+        // Two sentences 65 s apart: the long pause is a piece (or two) of its own.
+        let read = |k: usize| crate::speech::audio::read_for_analysis(&dir.join(format!("s{k:02}.wav"))).unwrap();
+        let mut samples = read(1);
+        samples.extend(std::iter::repeat_n(0.0f32, 16_000 * 65));
+        samples.extend(read(2));
+        let never = AtomicBool::new(false);
+        let result = lipsync(&samples, None, &mut |_| {}, &never).unwrap();
+        let heard = result.words_heard.join(" ");
+        // "The birch canoe slid on the smooth planks." and "Glue the sheet to the dark blue
+        // background." (heard alone as "the birch canoe slid on those with blanks" and "blew
+        // the shade to the dark blue background").
+        let (first, second) = (heard.find("birch canoe"), heard.find("dark blue background"));
+        assert!(first.is_some() && second.is_some() && first < second, "{heard}");
+        // With a transcript, nothing is heard.
+        let text = "The birch canoe slid on the smooth planks. Glue the sheet to the dark blue background.";
+        assert!(lipsync(&samples, Some(text), &mut |_| {}, &never).unwrap().words_heard.is_empty());
     }
 
     #[test]

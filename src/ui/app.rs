@@ -81,6 +81,9 @@ pub enum AppCommand {
     AddEpisode,
     /// Import audio and lip-sync it.
     ImportAudio,
+    /// Lip-sync the clip's audio again with a transcript, starting from the words last heard
+    /// in it (or the transcript last given for it).
+    LipsyncAgain,
     /// Re-run recognition on the selected range.
     RelipsyncRange,
     /// Import a phoneme file.
@@ -136,6 +139,7 @@ impl AppCommand {
             AppCommand::Delete => S::new(M::NONE, Key::Delete),
             AppCommand::AddEpisode => S::new(M::NONE, Key::E),
             AppCommand::ImportAudio => S::new(M::COMMAND, Key::I),
+            AppCommand::LipsyncAgain => S::new(cs, Key::I),
             AppCommand::ExportFap => S::new(M::COMMAND, Key::E),
             AppCommand::ToggleScript => S::new(M::COMMAND, Key::T),
             AppCommand::ShowShortcuts => S::new(M::NONE, Key::F1),
@@ -149,7 +153,7 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 34] = [
+    pub const ALL: [AppCommand; 35] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
@@ -171,6 +175,7 @@ impl AppCommand {
         AppCommand::Delete,
         AppCommand::AddEpisode,
         AppCommand::ImportAudio,
+        AppCommand::LipsyncAgain,
         AppCommand::RelipsyncRange,
         AppCommand::ImportPhonemes,
         AppCommand::ImportFap,
@@ -210,6 +215,7 @@ impl AppCommand {
             AppCommand::Delete => "Delete selected",
             AppCommand::AddEpisode => "Add episode at playhead",
             AppCommand::ImportAudio => "Import audio…",
+            AppCommand::LipsyncAgain => "Lip-sync again with a transcript…",
             AppCommand::RelipsyncRange => "Re-run lip-sync on range",
             AppCommand::ImportPhonemes => "Import phonemes…",
             AppCommand::ImportFap => "Play FAP file…",
@@ -332,10 +338,18 @@ struct ClipAudio {
     peaks: Peaks,
 }
 
+/// The first `max` of `words` (separated by spaces), with an ellipsis when there are more.
+fn shortened_words(words: &str, max: usize) -> String {
+    let all: Vec<&str> = words.split_whitespace().collect();
+    if all.len() <= max { all.join(" ") } else { format!("{} …", all[..max].join(" ")) }
+}
+
 /// An audio import waiting for its optional transcript.
 struct PendingImport {
     audio: PathBuf,
     transcript: String,
+    /// Whether the transcript holds the words the recogniser heard, for the user to correct.
+    heard: bool,
 }
 
 /// A `.fap` file being played instead of the clip.
@@ -428,6 +442,9 @@ pub struct DynafexApp {
     settings: Settings,
     dialog: Option<FileDialog>,
     pending_import: Option<PendingImport>,
+    /// The words of the last whole-file lip-sync, with its audio: the transcript given, or
+    /// the words the recogniser heard (true). [`AppCommand::LipsyncAgain`] starts from them.
+    last_words: Option<(PathBuf, String, bool)>,
     confirm: Option<AfterConfirm>,
     recovery: Vec<Recovery>,
     job: Option<Job>,
@@ -507,6 +524,7 @@ impl DynafexApp {
             script: ScriptPanel::default(),
             dialog: None,
             pending_import: None,
+            last_words: None,
             confirm: None,
             recovery,
             job: None,
@@ -825,8 +843,14 @@ impl DynafexApp {
             JobMessage::Lipsync(Ok(result)) => {
                 let phones = &result.phones;
                 let mut clip = self.doc.clip().clone();
+                let mut heard = None;
                 match target {
-                    Some(LipsyncTarget::Whole { audio }) => {
+                    Some(LipsyncTarget::Whole { audio, transcript }) => {
+                        if !result.words_heard.is_empty() {
+                            heard = Some(result.words_heard.join(" "));
+                        }
+                        let words = heard.clone().or(transcript).unwrap_or_default();
+                        self.last_words = Some((audio.clone(), words, heard.is_some()));
                         clip.audio = Some(super::document::relative_to(&audio, &self.doc.dir()));
                         clip.phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(phones));
                         clip.duration_secs = None;
@@ -841,10 +865,18 @@ impl DynafexApp {
                 }
                 let n = phones.len();
                 self.edit(EditCommand::ReplaceClip(Box::new(clip)), None);
-                match result.note() {
-                    Some(note) => self.say(format!("Lip-sync done: {n} phonemes; {note}")),
-                    None => self.say(format!("Lip-sync done: {n} phonemes")),
+                let mut message = format!("Lip-sync done: {n} phonemes");
+                if let Some(note) = result.note() {
+                    message.push_str(&format!("; {note}"));
                 }
+                if let Some(heard) = heard {
+                    message.push_str(&format!(
+                        "; heard \"{}\" (File > {} to correct the words)",
+                        shortened_words(&heard, 12),
+                        AppCommand::LipsyncAgain.label()
+                    ));
+                }
+                self.say(message);
             }
             JobMessage::Lipsync(Err(e)) => self.fail(format!("Lip-sync failed: {e}")),
             JobMessage::Exported(Ok(summary)) => self.say(summary),
@@ -937,6 +969,7 @@ impl DynafexApp {
                 self.timeline.selection = Selection::Episode(index);
             }
             AppCommand::ImportAudio => self.open_dialog(FilePurpose::ImportAudio, ""),
+            AppCommand::LipsyncAgain => self.lipsync_again(),
             AppCommand::RelipsyncRange => self.relipsync_range(),
             AppCommand::ImportPhonemes => self.open_dialog(FilePurpose::ImportPhonemes, ""),
             AppCommand::ImportFap => self.open_dialog(FilePurpose::ImportFap, ""),
@@ -1096,6 +1129,20 @@ impl DynafexApp {
         }
     }
 
+    /// Opens the lip-sync dialog for the clip's audio, its transcript filled in with the words
+    /// of its last lip-sync, to correct and run again.
+    fn lipsync_again(&mut self) {
+        let Some(audio) = self.audio.as_ref().map(|a| a.path.clone()) else {
+            self.say("The clip has no audio to lip-sync");
+            return;
+        };
+        let (transcript, heard) = match &self.last_words {
+            Some((path, words, heard)) if *path == audio => (words.clone(), *heard),
+            _ => (String::new(), false),
+        };
+        self.pending_import = Some(PendingImport { audio, transcript, heard });
+    }
+
     fn relipsync_range(&mut self) {
         let Some((a, b)) = self.timeline.range else {
             self.say("Select a frame range first (shift-drag in the time ruler)");
@@ -1126,7 +1173,8 @@ impl DynafexApp {
             FilePurpose::Open => self.confirm_then(AfterConfirm::Open(path.to_path_buf())),
             FilePurpose::SaveAs => self.save_as(path),
             FilePurpose::ImportAudio => {
-                self.pending_import = Some(PendingImport { audio: path.to_path_buf(), transcript: String::new() })
+                self.pending_import =
+                    Some(PendingImport { audio: path.to_path_buf(), transcript: String::new(), heard: false })
             }
             FilePurpose::ImportPhonemes => self.import_phonemes(path),
             FilePurpose::ImportFap => self.import_fap(path),
@@ -1312,8 +1360,9 @@ impl DynafexApp {
                     }
                 });
                 ui.separator();
+                item(ui, AppCommand::ImportAudio, true, &mut run);
+                item(ui, AppCommand::LipsyncAgain, self.audio.is_some(), &mut run);
                 for c in [
-                    AppCommand::ImportAudio,
                     AppCommand::ImportPhonemes,
                     AppCommand::ImportFap,
                     AppCommand::LoadFace,
@@ -1654,6 +1703,9 @@ impl DynafexApp {
             egui::Modal::new(egui::Id::unique("import audio")).show(ctx, |ui| {
                 ui.heading("Lip-sync audio");
                 ui.label(p.audio.display().to_string());
+                if p.heard {
+                    ui.label("The words the recogniser heard are filled in: correct them, then lip-sync.");
+                }
                 let label = ui.label("Transcript (optional; with it the phonemes follow the words):");
                 ui.add(egui::TextEdit::multiline(&mut p.transcript).desired_rows(3).desired_width(420.0))
                     .labelled_by(label.id);
@@ -1671,7 +1723,8 @@ impl DynafexApp {
             {
                 let transcript = (!p.transcript.trim().is_empty()).then(|| p.transcript.clone());
                 let audio = p.audio.clone();
-                self.start_job(Job::lipsync(audio.clone(), transcript, LipsyncTarget::Whole { audio }));
+                let target = LipsyncTarget::Whole { audio: audio.clone(), transcript: transcript.clone() };
+                self.start_job(Job::lipsync(audio, transcript, target));
             }
         }
         if !self.recovery.is_empty() {

@@ -30,6 +30,8 @@ pub enum LipsyncTarget {
     Whole {
         /// The audio file.
         audio: PathBuf,
+        /// The transcript it is aligned to; None to recognise the words.
+        transcript: Option<String>,
     },
     /// Re-recognise `[start, end)` seconds, keeping the rest of the track.
     Range(f64, f64),
