@@ -634,8 +634,8 @@ fn import_phonemes_cmd(
         .map_err(|e| Failure::bad_input(e.with_path(file).into()))?;
     let track = PhonemeTrack {
         alphabet: crate::mpeg4::PhoneAlphabet::Arpabet,
-        file: None,
         segments: phones.iter().map(|p| PhonemeSegment(p.start_secs, p.end_secs, p.phone.clone())).collect(),
+        ..PhonemeTrack::default()
     };
     match History::default().apply(&mut loaded.clip, EditCommand::SetPhonemes(track)) {
         Ok(()) | Err(crate::clip::command::EditError::Unchanged) => {}
@@ -724,6 +724,7 @@ fn say(
     clip.episodes.push(episode);
     clip.phonemes = PhonemeTrack {
         segments: segments.into_iter().map(|s| PhonemeSegment(round_ms(s.0), round_ms(s.1), s.2)).collect(),
+        words: Some(text.trim().to_string()),
         ..PhonemeTrack::default()
     };
     // Check the clip synthesises before writing anything.

@@ -299,12 +299,17 @@ fn the_words_heard_are_offered_to_correct_and_lip_sync_again_with() {
     let heard = status.split("heard \"").nth(1).and_then(|rest| rest.split('"').next()).unwrap_or_default();
     assert!(heard.split_whitespace().count() >= 8, "{status}");
     assert!(status.contains("Lip-sync again with a transcript"), "{status}");
-    // The command opens the dialog with the words heard filled in, all of them.
+    // The track keeps the words it was made from, all of them.
+    let kept = h.state().document().clip().phonemes.words.clone().unwrap_or_default();
+    assert!(kept.starts_with(heard.trim_end_matches(" …")), "{kept:?} against {heard:?}");
+    // The command opens the dialog with them filled in.
     h.state_mut().run(dynafex::ui::AppCommand::LipsyncAgain);
     h.run_steps(2);
-    assert!(h.query_by_label("The words the recogniser heard are filled in: correct them, then lip-sync.").is_some());
+    let hint = "The words of the last lip-sync are filled in: correct them, then lip-sync.";
+    assert!(h.query_by_label(hint).is_some());
     let field = h.get_by_label("Transcript (optional; with it the phonemes follow the words):");
     let filled = field.value().unwrap_or_default();
+    assert_eq!(filled, kept);
     assert!(filled.starts_with(heard.trim_end_matches(" …")), "{filled:?} against {heard:?}");
     assert!(filled.split_whitespace().count() >= heard.split_whitespace().count());
     // A correction, then the alignment: the status no longer reports words heard.
@@ -319,12 +324,24 @@ fn the_words_heard_are_offered_to_correct_and_lip_sync_again_with() {
     let status = h.state().status_text().unwrap_or_default().to_string();
     assert!(status.starts_with("Lip-sync done") && !status.contains("heard"), "{status}");
     assert!(h.state().document().clip().phonemes.segments.len() > 30);
-    // The next time, the dialog starts from the transcript given, with no note about hearing.
+    // Now the track keeps the transcript given, and the dialog starts from it.
+    let corrected = format!("{filled} you");
+    assert_eq!(h.state().document().clip().phonemes.words.as_deref(), Some(corrected.as_str()));
     h.state_mut().run(dynafex::ui::AppCommand::LipsyncAgain);
     h.run_steps(2);
-    assert!(h.query_by_label("The words the recogniser heard are filled in: correct them, then lip-sync.").is_none());
+    assert!(h.query_by_label(hint).is_some());
     let field = h.get_by_label("Transcript (optional; with it the phonemes follow the words):");
-    assert_eq!(field.value().unwrap_or_default(), format!("{filled} you"));
+    assert_eq!(field.value().unwrap_or_default(), corrected);
+    // The words are saved with the clip, and undo takes them back with the track.
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::S);
+    h.run_steps(2);
+    let saved = dynafex::clip::io::load_clip(&clip).unwrap();
+    assert_eq!(saved.clip.phonemes.words.as_deref(), Some(corrected.as_str()));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().phonemes.words, Some(kept));
 }
 
 #[test]

@@ -201,6 +201,8 @@ fn say_makes_a_clip_that_checks_and_exports() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = std::fs::read_to_string(&clip).unwrap();
     assert!(text.contains("emotion = \"love\"") && text.contains("audio = \"speech.wav\""), "{text}");
+    // The phoneme track keeps the words it says, for lip-syncing again.
+    assert!(text.contains("words = \"I love you, my friend.\""), "{text}");
     let wav = std::fs::read(dir.join("speech.wav")).unwrap();
     assert!(wav.starts_with(b"RIFF") && wav.len() > 20_000);
     let fap = dir.join("clip.fap");

@@ -364,6 +364,10 @@ pub struct PhonemeTrack {
     /// A phoneme file relative to the clip (used when `segments` is empty).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
+    /// The words the track was made from: the transcript it was aligned to, the words the
+    /// recogniser heard, or the text `dynafex say` spoke. Lip-syncing again starts from them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub words: Option<String>,
     /// Inline segments, in time order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<PhonemeSegment>,

@@ -352,9 +352,9 @@ fn join_pieces(pieces: &[Range<usize>], phones: Vec<Vec<TimedPhone>>) -> Vec<Tim
 /// share of the remaining audio's sound suggests, at least half of them, and may take up to
 /// half as many again and a few more, the aligner deciding where the piece's speech ends; the
 /// next piece starts at the first word not taken. One decoder, one pass over the audio. A
-/// silent piece, or a long pause, takes no words; a piece that cannot be aligned is recognised instead and takes
-/// its estimated share of words; the last piece with sound takes as many of the rest as it holds. Returns
-/// the pieces' tracks and how many words were placed.
+/// silent piece, or a long pause (`pause`), takes no words; a piece that cannot be aligned is
+/// recognised instead and takes its estimated share of words; the last piece with sound takes
+/// as many of the rest as it holds. Returns the pieces' tracks and how many words were placed.
 fn align_windows(
     samples: &[f32],
     pieces: &[Range<usize>],

@@ -18,9 +18,10 @@ use super::inspector::{InspectorAction, InspectorInput, InspectorState};
 use super::jobs::{Job, JobMessage, LipsyncTarget, segments_of, splice_phonemes};
 use super::script_panel::ScriptPanel;
 use super::theme::Theme;
-use super::timeline::{Selection, TimelineAction, TimelineInput, TimelineState, TimelineView, inline_track};
+use super::timeline::{
+    Selection, TimelineAction, TimelineInput, TimelineState, TimelineView, edited_track, inline_track,
+};
 use super::viewport::{self, Orbit};
-use crate::clip::model::PhonemeTrack;
 use crate::clip::{EditCommand, Episode};
 use crate::face::FeaturePointMap;
 use crate::mpeg4::{FapFile, FapFrame, FapId, PhoneAlphabet};
@@ -81,8 +82,8 @@ pub enum AppCommand {
     AddEpisode,
     /// Import audio and lip-sync it.
     ImportAudio,
-    /// Lip-sync the clip's audio again with a transcript, starting from the words last heard
-    /// in it (or the transcript last given for it).
+    /// Lip-sync the clip's audio again with a transcript, starting from the words its phoneme
+    /// track was made from (`PhonemeTrack::words`: the words heard, or the transcript given).
     LipsyncAgain,
     /// Re-run recognition on the selected range.
     RelipsyncRange,
@@ -348,8 +349,8 @@ fn shortened_words(words: &str, max: usize) -> String {
 struct PendingImport {
     audio: PathBuf,
     transcript: String,
-    /// Whether the transcript holds the words the recogniser heard, for the user to correct.
-    heard: bool,
+    /// Whether the transcript holds the words of the clip's track, for the user to correct.
+    prefilled: bool,
 }
 
 /// A `.fap` file being played instead of the clip.
@@ -442,9 +443,6 @@ pub struct DynafexApp {
     settings: Settings,
     dialog: Option<FileDialog>,
     pending_import: Option<PendingImport>,
-    /// The words of the last whole-file lip-sync, with its audio: the transcript given, or
-    /// the words the recogniser heard (true). [`AppCommand::LipsyncAgain`] starts from them.
-    last_words: Option<(PathBuf, String, bool)>,
     confirm: Option<AfterConfirm>,
     recovery: Vec<Recovery>,
     job: Option<Job>,
@@ -524,7 +522,6 @@ impl DynafexApp {
             script: ScriptPanel::default(),
             dialog: None,
             pending_import: None,
-            last_words: None,
             confirm: None,
             recovery,
             job: None,
@@ -849,17 +846,19 @@ impl DynafexApp {
                         if !result.words_heard.is_empty() {
                             heard = Some(result.words_heard.join(" "));
                         }
-                        let words = heard.clone().or(transcript).unwrap_or_default();
-                        self.last_words = Some((audio.clone(), words, heard.is_some()));
                         clip.audio = Some(super::document::relative_to(&audio, &self.doc.dir()));
                         clip.phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(phones));
+                        // The words the track follows, kept with it for lip-syncing again.
+                        clip.phonemes.words = heard.clone().or(transcript).filter(|w| !w.trim().is_empty());
                         clip.duration_secs = None;
                     }
                     Some(LipsyncTarget::Range(a, b)) => {
                         let current =
                             crate::clip::io::arpabet_phones(self.doc.clip().phonemes.alphabet, self.doc.phonemes());
                         let merged = splice_phonemes(&segments_of(&current), phones, (a, b));
+                        let words = clip.phonemes.words.take();
                         clip.phonemes = inline_track(PhoneAlphabet::Arpabet, merged);
+                        clip.phonemes.words = words;
                     }
                     None => {}
                 }
@@ -1104,7 +1103,7 @@ impl DynafexApp {
             Selection::Phoneme(index) if index < self.doc.phonemes().len() => {
                 let mut segs = self.doc.phonemes().to_vec();
                 segs.remove(index);
-                Some(EditCommand::SetPhonemes(inline_track(clip.phonemes.alphabet, segs)))
+                Some(EditCommand::SetPhonemes(edited_track(&clip.phonemes, segs)))
             }
             Selection::AffectKey(index) if index < clip.character.keys.len() => {
                 let mut character = clip.character.clone();
@@ -1130,17 +1129,16 @@ impl DynafexApp {
     }
 
     /// Opens the lip-sync dialog for the clip's audio, its transcript filled in with the words
-    /// of its last lip-sync, to correct and run again.
+    /// its phoneme track was made from (the transcript of its last lip-sync, or the words heard),
+    /// to correct and run again.
     fn lipsync_again(&mut self) {
         let Some(audio) = self.audio.as_ref().map(|a| a.path.clone()) else {
             self.say("The clip has no audio to lip-sync");
             return;
         };
-        let (transcript, heard) = match &self.last_words {
-            Some((path, words, heard)) if *path == audio => (words.clone(), *heard),
-            _ => (String::new(), false),
-        };
-        self.pending_import = Some(PendingImport { audio, transcript, heard });
+        let words = self.doc.clip().phonemes.words.clone();
+        self.pending_import =
+            Some(PendingImport { audio, prefilled: words.is_some(), transcript: words.unwrap_or_default() });
     }
 
     fn relipsync_range(&mut self) {
@@ -1174,7 +1172,7 @@ impl DynafexApp {
             FilePurpose::SaveAs => self.save_as(path),
             FilePurpose::ImportAudio => {
                 self.pending_import =
-                    Some(PendingImport { audio: path.to_path_buf(), transcript: String::new(), heard: false })
+                    Some(PendingImport { audio: path.to_path_buf(), transcript: String::new(), prefilled: false })
             }
             FilePurpose::ImportPhonemes => self.import_phonemes(path),
             FilePurpose::ImportFap => self.import_fap(path),
@@ -1206,14 +1204,7 @@ impl DynafexApp {
         match result {
             Ok(phones) => {
                 let n = phones.len();
-                self.edit(
-                    EditCommand::SetPhonemes(PhonemeTrack {
-                        alphabet: PhoneAlphabet::Arpabet,
-                        file: None,
-                        segments: segments_of(&phones),
-                    }),
-                    None,
-                );
+                self.edit(EditCommand::SetPhonemes(inline_track(PhoneAlphabet::Arpabet, segments_of(&phones))), None);
                 self.say(format!("Imported {n} phonemes from {}", path.display()));
             }
             Err(e) => self.fail(e),
@@ -1703,8 +1694,8 @@ impl DynafexApp {
             egui::Modal::new(egui::Id::unique("import audio")).show(ctx, |ui| {
                 ui.heading("Lip-sync audio");
                 ui.label(p.audio.display().to_string());
-                if p.heard {
-                    ui.label("The words the recogniser heard are filled in: correct them, then lip-sync.");
+                if p.prefilled {
+                    ui.label("The words of the last lip-sync are filled in: correct them, then lip-sync.");
                 }
                 let label = ui.label("Transcript (optional; with it the phonemes follow the words):");
                 ui.add(egui::TextEdit::multiline(&mut p.transcript).desired_rows(3).desired_width(420.0))

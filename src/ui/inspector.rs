@@ -8,7 +8,7 @@
 
 use eframe::egui::{self, Color32, Pos2, Sense, Stroke, Vec2};
 
-use super::timeline::{Selection, inline_track};
+use super::timeline::{Selection, edited_track};
 use super::{theme, wheel};
 use crate::clip::model::{AffectKey, BlendRule, Character, DerivedBlend};
 use crate::clip::{Clip, EditCommand, EmotionSpec, Episode, PhonemeSegment};
@@ -377,10 +377,8 @@ fn phoneme_ui(
         actions.push(InspectorAction::Select(Selection::None));
     }
     if segs.as_slice() != input.phonemes {
-        actions.push(InspectorAction::Edit(
-            Box::new(EditCommand::SetPhonemes(inline_track(clip.phonemes.alphabet, segs))),
-            None,
-        ));
+        actions
+            .push(InspectorAction::Edit(Box::new(EditCommand::SetPhonemes(edited_track(&clip.phonemes, segs))), None));
     }
 }
 

@@ -254,7 +254,13 @@ pub fn move_boundary(segments: &[PhonemeSegment], index: usize, t: f64) -> Vec<P
 
 /// A phoneme track holding `segments` inline (edits from the timeline always inline the track).
 pub fn inline_track(alphabet: PhoneAlphabet, segments: Vec<PhonemeSegment>) -> PhonemeTrack {
-    PhonemeTrack { alphabet, file: None, segments }
+    PhonemeTrack { alphabet, segments, ..PhonemeTrack::default() }
+}
+
+/// `track` after a hand edit gave it `segments`: inline, in the track's alphabet, and still
+/// holding the words it was made from (a moved boundary does not change what was said).
+pub fn edited_track(track: &PhonemeTrack, segments: Vec<PhonemeSegment>) -> PhonemeTrack {
+    PhonemeTrack { words: track.words.clone(), ..inline_track(track.alphabet, segments) }
 }
 
 /// Assigns episodes to lanes so overlapping blocks stack.
@@ -712,7 +718,7 @@ impl TimelineState {
                 Drag::Boundary { index, original } => {
                     let moved = move_boundary(&original, index, snap(t));
                     if moved.as_slice() != input.phonemes {
-                        let track = inline_track(clip.phonemes.alphabet, moved);
+                        let track = edited_track(&clip.phonemes, moved);
                         actions.push(TimelineAction::Edit(Box::new(EditCommand::SetPhonemes(track)), gesture));
                     }
                 }
@@ -861,6 +867,18 @@ mod tests {
         assert_eq!((moved[0].1, moved[1].0), (0.3, 0.3));
         let clamped = move_boundary(&segs, 0, 9.0);
         assert!(clamped[0].1 < 0.5 && clamped[1].0 == clamped[0].1);
+        // A hand edit inlines the track and keeps the words it was made from.
+        let track = PhonemeTrack {
+            alphabet: PhoneAlphabet::Espeak,
+            file: Some("speech.tsv".into()),
+            words: Some("ha".into()),
+            segments: Vec::new(),
+        };
+        let edited = edited_track(&track, moved.clone());
+        assert_eq!(
+            (edited.alphabet, edited.file, edited.words, edited.segments),
+            (PhoneAlphabet::Espeak, None, Some("ha".into()), moved)
+        );
     }
 
     #[test]
