@@ -305,7 +305,7 @@ fn the_words_heard_are_offered_to_correct_and_lip_sync_again_with() {
     // The command opens the dialog with them filled in.
     h.state_mut().run(dynafex::ui::AppCommand::LipsyncAgain);
     h.run_steps(2);
-    let hint = "The words of the last lip-sync are filled in: correct them, then lip-sync.";
+    let hint = "The words the phoneme track was made from are filled in: correct them, then lip-sync.";
     assert!(h.query_by_label(hint).is_some());
     let field = h.get_by_label("Transcript (optional; with it the phonemes follow the words):");
     let filled = field.value().unwrap_or_default();

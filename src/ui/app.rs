@@ -1695,7 +1695,7 @@ impl DynafexApp {
                 ui.heading("Lip-sync audio");
                 ui.label(p.audio.display().to_string());
                 if p.prefilled {
-                    ui.label("The words of the last lip-sync are filled in: correct them, then lip-sync.");
+                    ui.label("The words the phoneme track was made from are filled in: correct them, then lip-sync.");
                 }
                 let label = ui.label("Transcript (optional; with it the phonemes follow the words):");
                 ui.add(egui::TextEdit::multiline(&mut p.transcript).desired_rows(3).desired_width(420.0))
