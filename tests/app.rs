@@ -252,16 +252,30 @@ fn feature_points_are_assigned_by_clicking_the_face_and_saved_as_a_map() {
     assert!(saved.points.len() >= 72, "the bundled map's other points are kept");
 }
 
+/// A scratch copy of the demo clip in the app, its own audio being imported: the lip-sync
+/// dialog is open. Returns the harness and the clip's path.
+fn importing_the_demo_audio(name: &str) -> (Harness<'static, DynafexApp>, PathBuf) {
+    let (clip, autosave) = scratch_demo(name);
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &clip.with_file_name("demo.wav"));
+    h.run_steps(2);
+    (h, clip)
+}
+
+/// Clicks the dialog's Lip-sync and waits for the job's status line, which it returns.
+fn lip_sync_and_wait(h: &mut Harness<'static, DynafexApp>) -> String {
+    h.get_by_label("Lip-sync").click();
+    h.run_steps(2);
+    step_until(h, 120, |app| app.status_text().unwrap_or_default().starts_with("Lip-sync"));
+    h.state().status_text().unwrap_or_default().to_string()
+}
+
 #[test]
 fn imported_audio_is_lip_synced_in_the_background_and_fills_the_phoneme_track() {
     if !sphinx_present() {
         return;
     }
-    let (clip, autosave) = scratch_demo("lipsync");
-    let mut h = harness(&clip, &autosave, false);
-    let audio = clip.with_file_name("demo.wav");
-    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &audio);
-    h.run_steps(2);
+    let (mut h, _) = importing_the_demo_audio("lipsync");
     assert!(h.query_by_label("Lip-sync audio").is_some());
     h.get_by_label("Lip-sync").click();
     h.run_steps(2);
@@ -286,14 +300,8 @@ fn the_words_heard_are_offered_to_correct_and_lip_sync_again_with() {
     if !sphinx_present() {
         return;
     }
-    let (clip, autosave) = scratch_demo("lipsync-again");
-    let mut h = harness(&clip, &autosave, false);
-    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &clip.with_file_name("demo.wav"));
-    h.run_steps(2);
-    h.get_by_label("Lip-sync").click();
-    h.run_steps(2);
-    step_until(&mut h, 120, |app| app.status_text().unwrap_or_default().starts_with("Lip-sync"));
-    let status = h.state().status_text().unwrap_or_default().to_string();
+    let (mut h, clip) = importing_the_demo_audio("lipsync-again");
+    let status = lip_sync_and_wait(&mut h);
     assert!(status.starts_with("Lip-sync done"), "{status}");
     // The demo says "Oh, hello there! I am so happy to see you. ..." (scripts/make-demo-clip.py).
     let heard = status.split("heard \"").nth(1).and_then(|rest| rest.split('"').next()).unwrap_or_default();
@@ -349,10 +357,7 @@ fn a_transcript_longer_than_the_audio_is_lip_synced_with_a_warning_in_the_status
     if !sphinx_present() {
         return;
     }
-    let (clip, autosave) = scratch_demo("lipsync-script");
-    let mut h = harness(&clip, &autosave, false);
-    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &clip.with_file_name("demo.wav"));
-    h.run_steps(2);
+    let (mut h, _) = importing_the_demo_audio("lipsync-script");
     // The demo's words (scripts/make-demo-clip.py), then a line that was never recorded.
     let script = "Oh, hello there! I am so happy to see you. Wait, what was that? I am scared. \
                   No, it is only you. I love you, my friend. And this line was never recorded.";
@@ -360,10 +365,7 @@ fn a_transcript_longer_than_the_audio_is_lip_synced_with_a_warning_in_the_status
     input.focus();
     input.type_text(script);
     h.run_steps(2);
-    h.get_by_label("Lip-sync").click();
-    h.run_steps(2);
-    step_until(&mut h, 120, |app| app.status_text().unwrap_or_default().starts_with("Lip-sync"));
-    let status = h.state().status_text().unwrap_or_default().to_string();
+    let status = lip_sync_and_wait(&mut h);
     assert!(status.starts_with("Lip-sync done"), "{status}");
     // ("and" may find a place in the last breath.)
     assert!(status.contains("this line was never recorded) were not placed"), "{status}");

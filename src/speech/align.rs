@@ -961,7 +961,7 @@ fn load_in_background(load: impl FnOnce() + Send + 'static) {
 }
 
 /// One silence over `duration_secs`.
-fn silence_track(duration_secs: f64) -> Vec<TimedPhone> {
+pub(super) fn silence_track(duration_secs: f64) -> Vec<TimedPhone> {
     vec![TimedPhone { start_secs: 0.0, end_secs: duration_secs, phone: "SIL".into() }]
 }
 

@@ -6,9 +6,9 @@
 
 use super::align::{
     DECODER_SLOTS, VoiceFeatures, Worker, align_as_much_in, align_window_in, recognize_in, recognize_phones_in,
-    recognize_with_words_in, transcript_words_and_pauses, voice_features,
+    recognize_with_words_in, silence_track, transcript_words_and_pauses, voice_features,
 };
-use super::chunks::{is_silent, loud_frames_before, pause_pieces, sound_frames_before, split_at_pauses};
+use super::chunks::{loud_frames_before, pause_pieces, sound_frames_before, split_at_pauses};
 use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
 use std::ops::Range;
@@ -177,11 +177,6 @@ fn run_pieces<T: Send>(
     Ok(out)
 }
 
-/// One silence over 16 kHz `samples`.
-fn silence_over(samples: &[f32]) -> Vec<TimedPhone> {
-    vec![TimedPhone { start_secs: 0.0, end_secs: samples.len() as f64 / 16_000.0, phone: "SIL".into() }]
-}
-
 /// Appends a phone, merging it into the last one when both are silence.
 fn push_merging_silence(track: &mut Vec<TimedPhone>, p: TimedPhone) {
     match track.last_mut() {
@@ -233,7 +228,8 @@ pub fn lipsync_with(
 ) -> Result<Lipsync, LipsyncError> {
     let total_secs = samples.len() as f64 / 16_000.0;
     let pieces = split_at_pauses(samples, PIECE_SECS);
-    // Long pauses, cut out into pieces of their own, are silence without decoding.
+    // Long pauses, cut out into pieces of their own, and silent audio are silence without
+    // decoding (a silent piece is pause throughout).
     let pause = pause_pieces(samples, &pieces);
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(pieces.len());
     let piece_secs = |k: usize| pieces[k].len() as f64 / 16_000.0;
@@ -268,17 +264,17 @@ pub fn lipsync_with(
     let recognise = |k: usize, worker: Worker| {
         let audio = &samples[pieces[k].clone()];
         if pause[k] {
-            return Ok((silence_over(audio), Vec::new()));
+            return Ok((silence_track(piece_secs(k)), Vec::new()));
         }
         let (track, words) = recognize_with_words_in(audio, worker)?;
         Ok((fill_unrecognised_speech(track, audio, worker), words))
     };
     let mut features = VoiceFeatures::default();
-    // A voice whose features cannot be computed is recognised as it is; silent pieces (whose
-    // features are degenerate) say nothing about it.
+    // A voice whose features cannot be computed is recognised as it is; pause pieces (whose
+    // features are degenerate when silent) say nothing about it.
     let measured = run_pieces(first_pieces, workers, cancel, &mut |_| {}, |k, slot| {
         let audio = &samples[pieces[k].clone()];
-        Ok(if is_silent(audio) || pause[k] { None } else { voice_features(audio, Worker::plain(slot)).ok() })
+        Ok(if pause[k] { None } else { voice_features(audio, Worker::plain(slot)).ok() })
     })?;
     for piece in measured.into_iter().flatten() {
         features.extend(&piece);
@@ -375,9 +371,9 @@ fn align_windows(
             return Err(LipsyncError::Cancelled);
         }
         let audio = &samples[piece.clone()];
-        if is_silent(audio) || pause[k] {
+        if pause[k] {
             // A silent stretch, or a long pause, takes none of the words.
-            out.push(silence_over(audio));
+            out.push(silence_track(audio.len() as f64 / 16_000.0));
             report(k);
             continue;
         }

@@ -22,6 +22,7 @@ use super::timeline::{
     Selection, TimelineAction, TimelineInput, TimelineState, TimelineView, edited_track, inline_track,
 };
 use super::viewport::{self, Orbit};
+use crate::clip::model::PhonemeTrack;
 use crate::clip::{EditCommand, Episode};
 use crate::face::FeaturePointMap;
 use crate::mpeg4::{FapFile, FapFrame, FapId, PhoneAlphabet};
@@ -856,9 +857,11 @@ impl DynafexApp {
                         let current =
                             crate::clip::io::arpabet_phones(self.doc.clip().phonemes.alphabet, self.doc.phonemes());
                         let merged = splice_phonemes(&segments_of(&current), phones, (a, b));
-                        let words = clip.phonemes.words.take();
-                        clip.phonemes = inline_track(PhoneAlphabet::Arpabet, merged);
-                        clip.phonemes.words = words;
+                        // The words the track was made from stay with it.
+                        clip.phonemes = PhonemeTrack {
+                            words: clip.phonemes.words.take(),
+                            ..inline_track(PhoneAlphabet::Arpabet, merged)
+                        };
                     }
                     None => {}
                 }
