@@ -176,6 +176,14 @@ impl FrameEnergies {
         (t / Self::FRAME_SECS) as usize
     }
 
+    /// How long the frames from `start_secs` to `end_secs` within `db` (negative) of the
+    /// loudest frame last together, in seconds.
+    pub fn loud_secs(&self, start_secs: f64, end_secs: f64, db: f32) -> f64 {
+        let first = (start_secs / Self::FRAME_SECS).round() as usize;
+        let last = (end_secs / Self::FRAME_SECS).round() as usize;
+        (first..last).filter(|f| self.is_loud(*f, db)).count() as f64 * Self::FRAME_SECS
+    }
+
     /// The share of frames from `start_secs` to `end_secs` that are quiet ([`QUIET_DB`]).
     pub fn quiet_share(&self, start_secs: f64, end_secs: f64) -> f64 {
         let first = (start_secs / Self::FRAME_SECS).round() as usize;
