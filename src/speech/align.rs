@@ -271,13 +271,13 @@ fn alignment_grammar_without(words: &[(String, bool)], required: usize, no_silen
                 phones.join(" ")
             })
             .collect();
-        let silence = if *pause && k + 1 < words.len() { "pau" } else { "sil" };
-        let open = if k >= required { "[ " } else { "" };
-        let silence = if silence == "sil" && no_silence_after.contains(&k) && k + 1 < words.len() {
-            String::new()
-        } else {
-            format!(" [ {silence} ]")
+        let inner = k + 1 < words.len();
+        let silence = match (*pause, no_silence_after.contains(&k)) {
+            (true, _) if inner => " [ pau ]",
+            (false, true) if inner => "",
+            _ => " [ sil ]",
         };
+        let open = if k >= required { "[ " } else { "" };
         body.push_str(&format!(" {open}( {} ){silence}", alts.join(" | ")));
     }
     body.push_str(&" ]".repeat(words.len().saturating_sub(required)));

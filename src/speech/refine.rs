@@ -179,17 +179,20 @@ impl FrameEnergies {
     /// How long the frames from `start_secs` to `end_secs` within `db` (negative) of the
     /// loudest frame last together, in seconds.
     pub fn loud_secs(&self, start_secs: f64, end_secs: f64, db: f32) -> f64 {
-        let first = (start_secs / Self::FRAME_SECS).round() as usize;
-        let last = (end_secs / Self::FRAME_SECS).round() as usize;
-        (first..last).filter(|f| self.is_loud(*f, db)).count() as f64 * Self::FRAME_SECS
+        Self::frames_between(start_secs, end_secs).filter(|f| self.is_loud(*f, db)).count() as f64 * Self::FRAME_SECS
     }
 
     /// The share of frames from `start_secs` to `end_secs` that are quiet ([`QUIET_DB`]).
     pub fn quiet_share(&self, start_secs: f64, end_secs: f64) -> f64 {
-        let first = (start_secs / Self::FRAME_SECS).round() as usize;
-        let last = (end_secs / Self::FRAME_SECS).round() as usize;
-        let quiet = (first..last).filter(|f| self.is_quiet(*f, QUIET_DB)).count();
-        quiet as f64 / last.saturating_sub(first).max(1) as f64
+        let frames = Self::frames_between(start_secs, end_secs);
+        let count = frames.len();
+        let quiet = frames.filter(|f| self.is_quiet(*f, QUIET_DB)).count();
+        quiet as f64 / count.max(1) as f64
+    }
+
+    /// The frames from `start_secs` to `end_secs`, each end rounded to the nearest frame.
+    fn frames_between(start_secs: f64, end_secs: f64) -> std::ops::Range<usize> {
+        (start_secs / Self::FRAME_SECS).round() as usize..(end_secs / Self::FRAME_SECS).round() as usize
     }
 }
 
