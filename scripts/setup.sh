@@ -10,6 +10,23 @@
 # gives the GPU tests an adapter on machines without a GPU.
 DYNAFEX_DEB_PACKAGES=(libasound2-dev libopus-dev pkg-config libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us mesa-vulkan-drivers libvulkan1 ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
 
+# Khronos glTF-Validator (npm), which tests/gltf_export.rs runs on every kind of GLB the
+# project writes; installed under tools/gltf-check from its lock file.
+dynafex_setup_gltf_validator() {
+    local dir
+    dir="$(dirname "${BASH_SOURCE[0]}")/../tools/gltf-check"
+    [ -d "$dir/node_modules/gltf-validator" ] && return 0
+    if ! command -v npm >/dev/null 2>&1; then
+        if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+            apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq nodejs npm
+        else
+            echo "error: Node.js and npm are needed for the glTF checks. Run: sudo apt-get install -y nodejs npm" >&2
+            return 1
+        fi
+    fi
+    (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
+}
+
 dynafex_setup() {
     # Mesa wants a private runtime folder; without one it warns on every GPU test.
     if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
@@ -46,4 +63,5 @@ dynafex_setup() {
             return 1
         fi
     fi
+    dynafex_setup_gltf_validator
 }

@@ -12,6 +12,8 @@ use clap::{Parser, Subcommand};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+mod export_cmd;
+
 /// DynaFeX: emotional, lip-synced MPEG-4 talking heads.
 #[derive(Debug, Parser)]
 #[command(name = "dynafex", version, about, long_about = None)]
@@ -19,6 +21,18 @@ pub struct Cli {
     /// What to do; without a command the editor opens on the bundled demo clip.
     #[command(subcommand)]
     pub command: Option<Command>,
+}
+
+/// The face a clip is drawn or exported on.
+#[derive(Debug, clap::Args)]
+pub struct FaceArgs {
+    /// The face mesh (OBJ or glTF; a GLB blendshape rig needs no map); the clip's face, else the
+    /// bundled MakeHuman head, when not given.
+    #[arg(long)]
+    pub face: Option<PathBuf>,
+    /// Its feature-point map (default: FACE with the extension .fp.json, when there).
+    #[arg(long, requires = "face")]
+    pub map: Option<PathBuf>,
 }
 
 /// The subcommands.
@@ -73,13 +87,18 @@ pub enum Command {
         #[arg(long)]
         tier: Option<String>,
     },
-    /// Write a clip's phoneme track as TSV (start_s end_s PHONE), JSON or Moho .dat.
+    /// Write a clip's phoneme track in any format import-phonemes reads: TSV (start_s end_s
+    /// PHONE), JSON, Moho .dat, Rhubarb TSV/JSON/XML, Praat TextGrid or HTK .lab.
     ExportPhonemes {
         /// The clip script.
         clip: PathBuf,
-        /// Output file: .tsv, .json or .dat (written atomically).
+        /// Output file (written atomically); its extension picks the format unless --format does.
         #[arg(short, long)]
         output: PathBuf,
+        /// tsv, json, rhubarb-tsv, rhubarb-json, rhubarb-xml, moho, textgrid or lab (Rhubarb's
+        /// TSV and JSON share their extensions with ours, so they are asked for by name).
+        #[arg(long)]
+        format: Option<String>,
     },
     /// Make a talking-head clip from text with espeak-ng: DIR/clip.toml, DIR/speech.wav and exact
     /// phoneme timings, with an emotion over the whole line.
@@ -147,7 +166,7 @@ pub enum Command {
     },
     /// Summarise a face mesh (OBJ) and, with its feature-point map, the FAPUs measured on it.
     FaceInfo {
-        /// The OBJ file.
+        /// The face mesh (OBJ, or glTF: its morph targets, and how DynaFeX finds its face).
         obj: PathBuf,
         /// Feature-point map JSON (`{"2.1": vertex, ...}`).
         #[arg(long)]
@@ -179,11 +198,11 @@ pub enum Command {
     /// Render a face mesh posed by FAPs, an emotion or a clip frame to PNG (wgpu; software Vulkan
     /// works). `--contact-sheet` draws the eight basic emotions at intensity 1 instead.
     FaceRender {
-        /// The OBJ file.
+        /// The face mesh (OBJ or glTF; a GLB blendshape rig needs no map).
         obj: PathBuf,
-        /// Its feature-point map.
+        /// Its feature-point map (default: OBJ with the extension .fp.json, when there).
         #[arg(long)]
-        map: PathBuf,
+        map: Option<PathBuf>,
         /// FAP values, e.g. "3=600,12=200".
         #[arg(long, default_value = "")]
         faps: String,
@@ -208,12 +227,9 @@ pub enum Command {
         /// Output folder for frame_00000.png ..., or a .mp4 file.
         #[arg(short, long)]
         output: PathBuf,
-        /// The face mesh (OBJ); the bundled MakeHuman head when not given.
-        #[arg(long, requires = "map")]
-        face: Option<PathBuf>,
-        /// Its feature-point map.
-        #[arg(long, requires = "face")]
-        map: Option<PathBuf>,
+        /// The face to draw the clip on.
+        #[command(flatten)]
+        face: FaceArgs,
         /// Image size, WxH.
         #[arg(long, default_value = "512x512", value_parser = parse_size)]
         size: (u32, u32),
@@ -223,6 +239,34 @@ pub enum Command {
         /// Render this .fap file instead of synthesising the clip (its frame rate is used).
         #[arg(long)]
         fap: Option<PathBuf>,
+    },
+    /// Export a clip's animation for other tools, by OUT's extension: .glb (the face with a morph
+    /// target per FAP direction, eyes and head as turning nodes, one animation; the clip's audio
+    /// beside it as OUT.wav), .json (Audio2Face blendshape curves) or .csv (Live Link Face).
+    Export {
+        /// The clip script.
+        clip: PathBuf,
+        /// Output .glb, .json or .csv (written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The face (.json and .csv curves are solved on it when it is a blendshape rig).
+        #[command(flatten)]
+        face: FaceArgs,
+    },
+    /// Bake an MPEG-4 face (its FAP rig) into the 52 ARKit blendshapes as a GLB, so that any
+    /// ARKit tool (and DynaFeX, as a blendshape rig) can drive it.
+    ExportHead {
+        /// The face mesh (OBJ or glTF).
+        head: PathBuf,
+        /// Its feature-point map (default: HEAD with the extension .fp.json).
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Bake the ARKit shapes (the only kind of head export so far; required).
+        #[arg(long, required = true)]
+        arkit: bool,
+        /// Output .glb (written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Write a face's whole rig as a map file: its feature points, the vertices of every part
     /// and the influences of every FAP, to inspect and hand-tune, then load as the face's map.
@@ -359,7 +403,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::ImportPhonemes { clip, file, fps, tier } => {
             import_phonemes_cmd(&clip, &file, fps, tier.as_deref(), out)
         }
-        Command::ExportPhonemes { clip, output } => export_phonemes_cmd(&clip, &output, out),
+        Command::ExportPhonemes { clip, output, format } => export_phonemes_cmd(&clip, &output, format.as_deref(), out),
         Command::Say { text, output, emotion, intensity, voice } => {
             say(&text, &output, &emotion, intensity, &voice, out)
         }
@@ -377,29 +421,27 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
             eval_lipsync_cmd(&dir, &mode, per_file, save_hypotheses.as_deref(), options, out)
         }
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
-        Command::Render { clip, output, face, map, size, frames, fap } => {
-            // The face given, else the one the clip names, else the bundled head.
-            let (face, map) = match face.zip(map) {
-                Some(f) => f,
-                None => match load_clip(&clip)?.clip.face {
-                    Some(f) => {
-                        let obj = clip.parent().unwrap_or(Path::new(".")).join(f);
-                        let map = obj.with_extension("fp.json");
-                        (obj, map)
-                    }
-                    None => crate::assets::bundled_face(),
-                },
-            };
-            render_cmd(&clip, &output, &face, &map, size, frames, fap.as_deref(), out)
+        Command::Render { clip, output, face: FaceArgs { face, map }, size, frames, fap } => {
+            let (face, map) = face_of_clip(&clip, face, map)?;
+            render_cmd(&clip, &output, &face, map.as_deref(), size, frames, fap.as_deref(), out)
+        }
+        Command::Export { clip, output, face: FaceArgs { face, map } } => {
+            let given = face.is_some();
+            let face = face_of_clip(&clip, face, map)?;
+            export_cmd::export(&clip, &output, face, given, out)
         }
         Command::FaceRig { obj, map, output } => face_rig(&obj, &map, &output, out),
+        Command::ExportHead { head, map, arkit: _, output } => {
+            let map = map.unwrap_or_else(|| head.with_extension("fp.json"));
+            export_cmd::export_head(&head, &map, &output, out)
+        }
         Command::MakeHead { density, output } => make_head(&density, &output, out),
         Command::Edit { clip, face, map, play } => {
             let options = crate::ui::AppOptions { clip, face: face.zip(map), play, ..Default::default() };
             crate::ui::run_app(options).map_err(Failure::runtime)
         }
         Command::FaceRender { obj, map, faps, emotion, contact_sheet, size, output } => {
-            face_render(&obj, &map, &faps, emotion.as_deref(), contact_sheet, size, &output, out)
+            face_render(&obj, map.as_deref(), &faps, emotion.as_deref(), contact_sheet, size, &output, out)
         }
         Command::FacePose { obj, map, faps, emotion, clip, frame, output } => {
             let pose = match (emotion, clip) {
@@ -425,6 +467,37 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
             write_out(out, &format!("wrote {}\n", target.display()))
         }
     }
+}
+
+/// The face given (its map given or beside it), else the one the clip names (its map beside
+/// it), else the bundled head.
+fn face_of_clip(
+    clip: &Path,
+    face: Option<PathBuf>,
+    map: Option<PathBuf>,
+) -> Result<(PathBuf, Option<PathBuf>), Failure> {
+    Ok(match face {
+        Some(f) => (f, map),
+        None => match load_clip(clip)?.clip.face {
+            Some(f) => {
+                let obj = clip.parent().unwrap_or(Path::new(".")).join(f);
+                (obj, None)
+            }
+            None => {
+                let (obj, map) = crate::assets::bundled_face();
+                (obj, Some(map))
+            }
+        },
+    })
+}
+
+/// Opens a face for drawing (see `FaceView::open`), its notes on standard error.
+fn open_face(face: &Path, map: Option<&Path>) -> Result<crate::render::OpenedFace, Failure> {
+    let opened = crate::render::FaceView::open(face, map).map_err(|e| Failure::bad_input(anyhow!(e)))?;
+    for note in &opened.notes {
+        eprintln!("note: {}: {note}", face.display());
+    }
+    Ok(opened)
 }
 
 fn write_out(out: &mut dyn std::io::Write, text: &str) -> Result<(), Failure> {
@@ -655,8 +728,19 @@ fn import_phonemes_cmd(
     )
 }
 
-fn export_phonemes_cmd(clip_path: &Path, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
-    let format = phoneme_format(output)?;
+fn export_phonemes_cmd(
+    clip_path: &Path,
+    output: &Path,
+    format: Option<&str>,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    let format = match format {
+        Some(name) => crate::speech::PhonemeFormat::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = crate::speech::PhonemeFormat::NAMES.iter().map(|(n, _)| *n).collect();
+            Failure::bad_input(anyhow!("unknown phoneme format '{name}' (expected one of {})", names.join(", ")))
+        })?,
+        None => phoneme_format(output)?,
+    };
     let loaded = load_clip(clip_path)?;
     let phones = crate::clip::io::arpabet_phones(loaded.clip.phonemes.alphabet, &loaded.phonemes);
     let text =
@@ -976,8 +1060,14 @@ fn eval_lipsync_cmd(
 
 fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::Write) -> Result<(), Failure> {
     use crate::face::{FeaturePointMap, parse_obj};
-    let text = read_text(obj)?;
-    let mesh = parse_obj(&text).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?;
+    let is_gltf = obj.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+    let (mesh, scene) = if is_gltf {
+        let scene = crate::face::read_gltf_scene(obj).map_err(|e| Failure::bad_input(e.into()))?;
+        (scene.mesh.clone(), Some(scene))
+    } else {
+        let text = read_text(obj)?;
+        (parse_obj(&text).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?, None)
+    };
     let mut s = format!("{}: {} vertices, {} triangles\n", obj.display(), mesh.positions.len(), mesh.triangles.len());
     for g in &mesh.groups {
         s.push_str(&format!(
@@ -1001,6 +1091,36 @@ fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::Write) -> Re
             "  FAPU reference distances: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",
             f.es0, f.irisd0, f.ens0, f.mns0, f.mw0
         ));
+    }
+    if let Some(scene) = scene {
+        for n in &scene.notices {
+            s.push_str(&format!("  note: {n}\n"));
+        }
+        if !scene.targets.is_empty() {
+            let names: Vec<&str> = scene.targets.iter().map(|t| t.name.as_str()).collect();
+            let arkit = names.iter().filter(|n| crate::blendshape::arkit_index(n).is_some()).count();
+            s.push_str(&format!("  morph targets: {} ({arkit} ARKit-named)\n", names.len()));
+            if map.is_none() {
+                // What DynaFeX finds when it drives the file as a blendshape rig.
+                match crate::face::BlendRig::new(&mesh, scene.targets.clone(), None) {
+                    Ok(rig) => {
+                        s.push_str(&format!("  as a blendshape rig: {} feature points found\n", rig.placements.len()));
+                        for p in &rig.placements {
+                            s.push_str(&format!("    {:<5} vertex {:>7}  {}\n", p.point.to_string(), p.vertex, p.how));
+                        }
+                        let f = rig.fapu;
+                        s.push_str(&format!(
+                            "  FAPU measured on them: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",
+                            f.es0, f.irisd0, f.ens0, f.mns0, f.mw0
+                        ));
+                        if !rig.missing.is_empty() {
+                            s.push_str(&format!("  ARKit shapes it lacks: {}\n", rig.missing.join(", ")));
+                        }
+                    }
+                    Err(e) => s.push_str(&format!("  not drivable as a blendshape rig without a map: {e}\n")),
+                }
+            }
+        }
     }
     write_out(out, &s)
 }
@@ -1047,13 +1167,17 @@ fn load_face(obj: &Path, map: &Path) -> Result<(crate::face::ObjMesh, crate::fac
     let mesh = crate::face::read_mesh(obj).map_err(|e| Failure::bad_input(anyhow!(e)))?;
     let fp = crate::face::FeaturePointMap::parse(&read_text(map)?)
         .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let (fp, note) = fp.fitted_to(&mesh).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    if let Some(note) = note {
+        eprintln!("note: {}: {note}", map.display());
+    }
     Ok((mesh, fp))
 }
 
 #[allow(clippy::too_many_arguments)] // one per command-line option
 fn face_render(
     obj: &Path,
-    map: &Path,
+    map: Option<&Path>,
     faps: &str,
     emotion: Option<&str>,
     contact_sheet: bool,
@@ -1061,9 +1185,8 @@ fn face_render(
     output: &Path,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    use crate::render::{FaceRenderer, FaceView, GpuContext};
-    let (mesh, fp) = load_face(obj, map)?;
-    let view = FaceView::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    use crate::render::{FaceRenderer, GpuContext};
+    let view = open_face(obj, map)?.view;
     let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
     let mut renderer = FaceRenderer::new(&gpu, width, height);
     let image = if contact_sheet {
@@ -1125,7 +1248,7 @@ fn face_rig(obj: &Path, map: &Path, output: &Path, out: &mut dyn std::io::Write)
     let (mesh, fp) = load_face(obj, map)?;
     let rig =
         crate::face::FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
-    let written = rig.to_map(&fp);
+    let written = rig.to_map(&fp).with_positions(&mesh);
     crate::clip::io::write_atomic(output, written.to_json().as_bytes())?;
     let influences: usize = written.influences.values().map(Vec::len).sum();
     write_out(
@@ -1172,13 +1295,13 @@ fn render_cmd(
     clip: &Path,
     output: &Path,
     face: &Path,
-    map: &Path,
+    map: Option<&Path>,
     (width, height): (u32, u32),
     frames: Option<(u64, u64)>,
     fap: Option<&Path>,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    use crate::render::{FaceView, GpuContext};
+    use crate::render::GpuContext;
     use std::sync::atomic::{AtomicBool, Ordering};
     let (loaded, synth) = load_synth(clip)?;
     // Frames come from the clip, or from a .fap file made by any MPEG-4 system.
@@ -1195,8 +1318,7 @@ fn render_cmd(
     if a >= b {
         return Err(Failure::bad_input(anyhow!("no frames to render in {a}..{b} (the clip has {total})")));
     }
-    let (mesh, fp) = load_face(face, map)?;
-    let view = FaceView::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let view = open_face(face, map)?.view;
     let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
     let cancel = std::sync::Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();

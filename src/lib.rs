@@ -6,6 +6,7 @@
 //! reads files and reports errors. See ARCHITECTURE.md.
 
 pub mod assets;
+pub mod blendshape;
 pub mod cli;
 pub mod clip;
 pub mod diagnostics;

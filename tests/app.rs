@@ -513,3 +513,44 @@ fn a_new_clip_plays_and_a_broken_clip_on_the_command_line_opens_as_a_clear_error
     assert!(status.contains("broken.toml") && status.contains("fps"), "{status}");
     assert_eq!(h2.state().document().title(), "untitled");
 }
+
+#[test]
+fn the_animation_exports_as_glb_and_arkit_curves_from_the_file_menu() {
+    let (clip, autosave) = scratch_demo("export-animation");
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("File").click();
+    h.run_steps(2);
+    h.get_by_label("Export animation (glTF, ARKit curves)…").click();
+    h.run_steps(2);
+    assert!(h.query_by_label_contains(".glb (glTF)").is_some(), "the export dialog opens");
+    let glb = clip.with_file_name("demo.glb");
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ExportAnimation, &glb);
+    step_until(&mut h, 60, |app| app.status_text().unwrap_or_default().starts_with("wrote"));
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.contains("demo.glb") && status.contains("demo.wav"), "{status}");
+    assert_eq!(&std::fs::read(&glb).unwrap()[..4], b"glTF");
+    let csv = clip.with_file_name("demo.csv");
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ExportAnimation, &csv);
+    step_until(&mut h, 60, |app| app.status_text().unwrap_or_default().contains("demo.csv"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + h.state().frames().len());
+}
+
+#[test]
+fn a_blendshape_rig_loads_as_the_face_with_no_map() {
+    let (clip, autosave) = scratch_demo("rig-face");
+    let dir = clip.parent().unwrap().to_path_buf();
+    let heads = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/dynafex");
+    let mesh = dynafex::face::read_mesh(&heads.join("dynafex_head.obj")).unwrap();
+    let map =
+        dynafex::face::FeaturePointMap::parse(&std::fs::read_to_string(heads.join("dynafex_head.fp.json")).unwrap())
+            .unwrap();
+    let view = dynafex::render::FaceView::new(&mesh, &map).unwrap();
+    std::fs::write(dir.join("rig.glb"), dynafex::export::gltf::arkit_head_glb(&view, "rig")).unwrap();
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &dir.join("rig.glb"));
+    h.run_steps(2);
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.starts_with("Face") && status.contains("rig.glb"), "{status}");
+    assert_eq!(h.state().document().clip().face.as_deref(), Some("rig.glb"));
+}

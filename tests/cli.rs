@@ -164,9 +164,22 @@ fn phonemes_export_and_import_through_every_writable_format() {
         std::fs::copy(&f, dir.join(f.file_name().unwrap())).unwrap();
     }
     let clip = dir.join("demo.toml");
-    for ext in ["tsv", "json", "dat"] {
+    for (ext, format) in [
+        ("tsv", None),
+        ("json", None),
+        ("dat", None),
+        ("xml", None),
+        ("TextGrid", None),
+        ("lab", None),
+        ("tsv", Some("rhubarb-tsv")),
+        ("json", Some("rhubarb-json")),
+    ] {
         let track = dir.join(format!("track.{ext}"));
-        let o = dynafex(&["export-phonemes", clip.to_str().unwrap(), "-o", track.to_str().unwrap()]);
+        let mut args = vec!["export-phonemes", clip.to_str().unwrap(), "-o", track.to_str().unwrap()];
+        if let Some(f) = format {
+            args.extend(["--format", f]);
+        }
+        let o = dynafex(&args);
         assert_eq!(o.status.code(), Some(0), "{ext}: {}", stderr(&o));
         let o = dynafex(&["import-phonemes", clip.to_str().unwrap(), track.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "{ext}: {}", stderr(&o));
@@ -176,6 +189,9 @@ fn phonemes_export_and_import_through_every_writable_format() {
     }
     let text = std::fs::read_to_string(&clip).unwrap();
     assert!(text.contains("alphabet = \"arpabet\"") && text.contains("segments = ["));
+    let o = dynafex(&["export-phonemes", clip.to_str().unwrap(), "-o", "x.tsv", "--format", "papagayo"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("expected one of tsv, json"), "{}", stderr(&o));
     let bad = dir.join("bad.lab");
     std::fs::write(&bad, "0 100 sil\n100 x aa\n").unwrap();
     let o = dynafex(&["import-phonemes", clip.to_str().unwrap(), bad.to_str().unwrap()]);
@@ -624,4 +640,45 @@ fn make_head_writes_the_built_in_head_as_committed_and_refuses_an_unknown_densit
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--density huge"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn export_writes_a_glb_with_its_audio_and_arkit_curves() {
+    let dir = scratch("export-engines");
+    let glb = dir.join("demo.glb");
+    let o = dynafex(&["export", &demo(), "-o", glb.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("229 frames"), "{}", stdout(&o));
+    assert_eq!(&std::fs::read(&glb).unwrap()[..4], b"glTF");
+    let wav = hound::WavReader::open(dir.join("demo.wav")).unwrap();
+    let demo_wav = hound::WavReader::open(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo/demo.wav")).unwrap();
+    assert_eq!(wav.duration(), demo_wav.duration(), "the clip's whole audio beside the GLB");
+
+    let csv = dir.join("demo.csv");
+    let o = dynafex(&["export", &demo(), "-o", csv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + 229);
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let jaw = header.iter().position(|h| *h == "JawOpen").unwrap();
+    let most_open =
+        text.lines().skip(1).map(|l| l.split(',').nth(jaw).unwrap().parse::<f32>().unwrap()).fold(0.0f32, f32::max);
+    assert!(most_open > 0.2, "the demo speaks: the jaw opens ({most_open})");
+
+    let json = dir.join("demo.json");
+    let o = dynafex(&["export", &demo(), "-o", json.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["numPoses"], 52);
+    assert_eq!(v["numFrames"], 229);
+    assert_eq!(v["weightMat"].as_array().unwrap().len(), 229);
+}
+
+#[test]
+fn export_refuses_an_output_it_cannot_write_with_exit_2() {
+    let dir = scratch("export-bad");
+    let o = dynafex(&["export", &demo(), "-o", dir.join("demo.obj").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("use .glb"), "{}", stderr(&o));
+    assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "nothing written");
 }

@@ -27,11 +27,22 @@ pub enum ExportError {
         /// The cause.
         source: std::io::Error,
     },
-    /// Writing a PNG.
+    /// Writing a file atomically.
     #[error(transparent)]
     Clip(#[from] crate::clip::io::ClipError),
+    /// The clip's audio could not be read.
+    #[error("cannot read the clip's audio: {0}")]
+    Audio(String),
+    /// An output this export cannot write.
+    #[error("{}: {what}", path.display())]
+    Unsupported {
+        /// The output.
+        path: PathBuf,
+        /// What to do instead.
+        what: String,
+    },
     /// Stopped by the user.
-    #[error("cancelled after {done} of {total} frames{}", if *.video { "; no video was written" } else { "; the PNGs written so far are complete" })]
+    #[error("cancelled after {done} of {total} frames{}", if *.video { "; nothing was written" } else { "; the PNGs written so far are complete" })]
     Cancelled {
         /// Frames done.
         done: u64,

@@ -14,11 +14,12 @@
 //! point itself moves by exactly FAP x FAPU along the FAP's direction (Xface's direction table,
 //! mpeg4-fa.md 8.3). Opening the jaw (FAP 3) moves the jaw, the lower lip, the lower teeth and
 //! half the tongue, weighted by height from the lip line (0) to the chin (1); it never drags the
-//! upper lip. Eyeball yaw and pitch (23-26) turn the eye groups about their centres; head pitch,
+//! upper lip. Thrusting and shifting it (FAPs 14, 15) move the same weights forward and sideways. Eyeball yaw and pitch (23-26) turn the eye groups about their centres; head pitch,
 //! yaw and roll (48-50) turn everything about the top of the spine (FP 7.1, or a point between
 //! the ears and below them when the map lacks it). The table is a sparse list per FAP, one
 //! matrix-vector product per frame; normals are recomputed after deformation.
 
+use super::blend_rig::BlendRig;
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::obj::ObjMesh;
 use crate::mpeg4::fap::{FAP_COUNT, FapId};
@@ -286,7 +287,7 @@ fn lid_radius(
 }
 
 /// Xface's direction of a positive FAP value (model axes: +x the face's left, +y up, +z out).
-fn direction(fap: u8) -> [f32; 3] {
+pub fn fap_direction(fap: u8) -> [f32; 3] {
     match fap {
         3 | 4 | 8 | 9 | 19 | 20 | 51 | 55 | 56 => [0.0, -1.0, 0.0],
         5 | 10..=13 | 18 | 21 | 22 | 31..=36 | 41 | 42 | 44 | 46 | 52 | 57..=60 | 63 | 65 | 66 => [0.0, 1.0, 0.0],
@@ -358,6 +359,29 @@ pub struct FaceRig {
     limits: Vec<(f32, f32)>,
     eyes: Vec<Eyeball>,
     head_pivot: [f32; 3],
+    /// A blendshape rig's targets and solver, when the rig moves by its morph targets.
+    blend: Option<Box<BlendRig>>,
+}
+
+/// The eyeballs: each eye part turns about its centre (the mean of its vertices) by its yaw
+/// and pitch FAPs (23/25 left, 24/26 right).
+fn eyeballs_of(mesh: &ObjMesh, parts: &[Part]) -> Vec<Eyeball> {
+    let mut eyes = Vec::new();
+    for (side, yaw, pitch) in [(Side::Left, 22, 24), (Side::Right, 23, 25)] {
+        let vertices: Vec<u32> = (0..parts.len() as u32).filter(|v| parts[*v as usize] == Part::Eye(side)).collect();
+        if vertices.is_empty() {
+            continue;
+        }
+        let mut c = [0.0f32; 3];
+        for v in &vertices {
+            for (ck, pk) in c.iter_mut().zip(mesh.positions[*v as usize]) {
+                *ck += pk;
+            }
+        }
+        let centre = c.map(|x| x / vertices.len() as f32);
+        eyes.push(Eyeball { centre, vertices, yaw, pitch });
+    }
+    eyes
 }
 
 /// How far each FAP may go before it pushes an inner lip (2.2, 2.3) through the front of its
@@ -406,6 +430,7 @@ impl FaceRig {
             limits: vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT],
             eyes: Vec::new(),
             head_pivot: sum.map(|c| c / n),
+            blend: None,
         }
     }
 
@@ -415,17 +440,22 @@ impl FaceRig {
         let fapu = map.measure_fapu(mesh)?;
         let parts = derive_parts(mesh, map, &fapu)?;
         let mut columns = Vec::new();
+        let mut jaw: Option<Vec<(u32, f32)>> = None;
         for fap in FapId::all().filter(|f| !f.is_high_level()) {
             let n = fap.number();
             let Some(unit) = fap.info().unit else { continue };
-            let dir = direction(n);
+            let dir = fap_direction(n);
             if dir == [0.0; 3] {
                 continue;
             }
             let scale = fapu.unit_value(unit);
             let step = dir.map(|d| d * scale);
-            if n == 3 {
-                columns.push(Column { fap: fap.index(), step, vertices: jaw_weights(mesh, map, &parts)? });
+            // Opening, thrusting and shifting the jaw move the same bone: the jaw's weights.
+            if matches!(n, 3 | 14 | 15) {
+                if jaw.is_none() {
+                    jaw = Some(jaw_weights(mesh, map, &parts)?);
+                }
+                columns.push(Column { fap: fap.index(), step, vertices: jaw.clone().unwrap_or_default() });
                 continue;
             }
             if (19..=22).contains(&n) {
@@ -484,22 +514,7 @@ impl FaceRig {
                 columns.push(Column { fap: fap.index(), step, vertices });
             }
         }
-        let mut eyes = Vec::new();
-        for (side, yaw, pitch) in [(Side::Left, 22, 24), (Side::Right, 23, 25)] {
-            let vertices: Vec<u32> =
-                (0..parts.len() as u32).filter(|v| parts[*v as usize] == Part::Eye(side)).collect();
-            if vertices.is_empty() {
-                continue;
-            }
-            let mut c = [0.0f32; 3];
-            for v in &vertices {
-                for (ck, pk) in c.iter_mut().zip(mesh.positions[*v as usize]) {
-                    *ck += pk;
-                }
-            }
-            let centre = c.map(|x| x / vertices.len() as f32);
-            eyes.push(Eyeball { centre, vertices, yaw, pitch });
-        }
+        let eyes = eyeballs_of(mesh, &parts);
         // Eyelids: the margin (3.1-3.4) moves by FAP x IRISD; across the eye the whole margin
         // moves, tapering at the corners (3.7-3.12), and up the lid the weight fades to 0
         // at the edge of the lid part, so nothing tears where the lid meets the skin.
@@ -532,7 +547,7 @@ impl FaceRig {
                     (w > 1e-4).then_some((v as u32, w))
                 })
                 .collect();
-            let step = direction(fap_number).map(|d| d * fapu.unit_value(crate::mpeg4::Fapu::Irisd));
+            let step = fap_direction(fap_number).map(|d| d * fapu.unit_value(crate::mpeg4::Fapu::Irisd));
             columns.push(Column { fap: fap_number as usize - 1, step, vertices });
         }
         // Hand-tuned influences from the map replace the computed ones, FAP by FAP.
@@ -542,7 +557,7 @@ impl FaceRig {
                 Some(c) => c.vertices = pairs.clone(),
                 None => {
                     let Some(unit) = FapId::new(*n).and_then(|f| f.info().unit) else { continue };
-                    let step = direction(*n).map(|d| d * fapu.unit_value(unit));
+                    let step = fap_direction(*n).map(|d| d * fapu.unit_value(unit));
                     if step != [0.0; 3] {
                         columns.push(Column { fap: index, step, vertices: pairs.clone() });
                     }
@@ -570,7 +585,45 @@ impl FaceRig {
             limits,
             eyes,
             head_pivot,
+            blend: None,
         })
+    }
+
+    /// A blendshape rig: the mesh moves by its morph targets at the weights each frame's FAPs
+    /// call for, and the head turns it about a pivot behind the jaw; parts come from group
+    /// names (teeth, tongue, eyes), for drawing.
+    pub fn from_blendshapes(mesh: &ObjMesh, blend: BlendRig) -> FaceRig {
+        let mut parts = vec![Part::Skin; mesh.positions.len()];
+        for g in &mesh.groups {
+            if let Some(part) = group_part(&g.name) {
+                for v in mesh.group_vertices(&g.name) {
+                    if let Some(p) = parts.get_mut(v as usize) {
+                        *p = part;
+                    }
+                }
+            }
+        }
+        let map = blend.map();
+        let chin = map.position(mesh, fp(2, 1)).unwrap_or([0.0; 3]);
+        let head_pivot = [chin[0], chin[1], chin[2] - 2.0 * blend.fapu.mw0];
+        // A rig with no eyeLook shapes turns its eyeballs (groups or materials named for eyes)
+        // about their centres, as the FAP rig does.
+        let eyes = if blend.eye_shapes { Vec::new() } else { eyeballs_of(mesh, &parts) };
+        FaceRig {
+            rest: mesh.positions.clone(),
+            triangles: mesh.triangles.clone(),
+            parts,
+            columns: Vec::new(),
+            limits: vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT],
+            eyes,
+            head_pivot,
+            blend: Some(Box::new(blend)),
+        }
+    }
+
+    /// The blendshape rig, when this is one.
+    pub fn blend(&self) -> Option<&BlendRig> {
+        self.blend.as_deref()
     }
 
     /// The rig written out as a map: `map`'s feature points, every vertex's part (skin left
@@ -585,7 +638,7 @@ impl FaceRig {
         }
         let influences =
             self.columns.iter().filter_map(|c| u8::try_from(c.fap + 1).ok().map(|n| (n, c.vertices.clone()))).collect();
-        FeaturePointMap { points: map.points.clone(), parts, influences }
+        FeaturePointMap { points: map.points.clone(), parts, influences, positions: map.positions.clone() }
     }
 
     /// Rest (neutral) positions.
@@ -646,6 +699,53 @@ impl FaceRig {
         value.clamp(lo, hi)
     }
 
+    /// The translation FAPs' displacement fields: the rig moves vertex v by
+    /// `value x step x weight` for each FAP, so each field is exactly one morph target per sign.
+    pub fn fap_fields(&self) -> impl Iterator<Item = FapField<'_>> {
+        self.columns.iter().map(|c| FapField { fap_index: c.fap, step: c.step, vertices: &c.vertices })
+    }
+
+    /// `value` of FAP index `fap_index` within what this face allows (lips stop at the teeth),
+    /// as [`Self::deform`] applies it.
+    pub fn limited_value(&self, fap_index: usize, value: f32) -> f32 {
+        self.limited(fap_index, value)
+    }
+
+    /// How each of `vertices` moves per unit of each translation FAP: (FAP index,
+    /// displacement) lists, in the order given (one pass over the influence table).
+    pub fn responses_of(&self, vertices: &[u32]) -> Vec<Vec<(usize, [f32; 3])>> {
+        let slot: std::collections::HashMap<u32, usize> = vertices.iter().enumerate().map(|(k, v)| (*v, k)).collect();
+        let mut out = vec![Vec::new(); vertices.len()];
+        for c in &self.columns {
+            for (v, w) in &c.vertices {
+                if let Some(&k) = slot.get(v) {
+                    out[k].push((c.fap, c.step.map(|s| s * w)));
+                }
+            }
+        }
+        out
+    }
+
+    /// The eyeballs: each turns rigidly about its centre by its yaw and pitch FAPs.
+    pub fn eyeballs(&self) -> impl Iterator<Item = EyeballRig<'_>> {
+        self.eyes.iter().map(|e| EyeballRig {
+            centre: e.centre,
+            vertices: &e.vertices,
+            yaw_index: e.yaw,
+            pitch_index: e.pitch,
+        })
+    }
+
+    /// The point the head turns about (FP 7.1, or its stand-in).
+    pub fn head_pivot(&self) -> [f32; 3] {
+        self.head_pivot
+    }
+
+    /// The mesh's triangles.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
     /// Number of (vertex, FAP) influences in the table.
     pub fn influence_count(&self) -> usize {
         self.columns.iter().map(|c| c.vertices.len()).sum()
@@ -653,6 +753,29 @@ impl FaceRig {
 
     /// Deformed positions for a frame into `out` (resized to the vertex count).
     pub fn deform(&self, frame: &FapFrame, out: &mut Vec<[f32; 3]>) {
+        match &self.blend {
+            Some(b) => {
+                let w = b.weights(frame);
+                self.deform_with_weights(frame, &w, out);
+            }
+            None => {
+                self.translate(frame, out);
+                self.turn(frame, out);
+            }
+        }
+    }
+
+    /// A blendshape rig's frame with its weights already solved (in order, for an export).
+    pub fn deform_with_weights(&self, frame: &FapFrame, weights: &[f32], out: &mut Vec<[f32; 3]>) {
+        match &self.blend {
+            Some(b) => b.apply(&self.rest, weights, out),
+            None => self.translate(frame, out),
+        }
+        self.turn(frame, out);
+    }
+
+    /// The translation FAPs' displacements (and the rest) into `out`.
+    fn translate(&self, frame: &FapFrame, out: &mut Vec<[f32; 3]>) {
         out.clear();
         out.extend_from_slice(&self.rest);
         let values: &[f32; FAP_COUNT] = &frame.values;
@@ -669,6 +792,11 @@ impl FaceRig {
                 p[2] += d[2] * w;
             }
         }
+    }
+
+    /// The eyeballs' and the head's rotations applied to `out`.
+    fn turn(&self, frame: &FapFrame, out: &mut [[f32; 3]]) {
+        let values: &[f32; FAP_COUNT] = &frame.values;
         for e in &self.eyes {
             // Yaw about +y (positive: toward the face's left), pitch about +x (positive: down).
             let yaw = values[e.yaw] * crate::mpeg4::fapu::AU_RAD;
@@ -716,6 +844,30 @@ impl FaceRig {
     pub fn normals_into(&self, positions: &[[f32; 3]], out: &mut Vec<[f32; 3]>) {
         super::obj::vertex_normals_into(positions, &self.triangles, out);
     }
+}
+
+/// One translation FAP's effect on the mesh (see [`FaceRig::fap_fields`]).
+#[derive(Clone, Copy, Debug)]
+pub struct FapField<'a> {
+    /// 0-based FAP index.
+    pub fap_index: usize,
+    /// Model units moved per FAP unit (direction times FAPU).
+    pub step: [f32; 3],
+    /// (vertex, weight) of every vertex it moves.
+    pub vertices: &'a [(u32, f32)],
+}
+
+/// One eyeball of a rig (see [`FaceRig::eyeballs`]).
+#[derive(Clone, Copy, Debug)]
+pub struct EyeballRig<'a> {
+    /// The point it turns about.
+    pub centre: [f32; 3],
+    /// Its vertices.
+    pub vertices: &'a [u32],
+    /// 0-based index of its yaw FAP.
+    pub yaw_index: usize,
+    /// 0-based index of its pitch FAP.
+    pub pitch_index: usize,
 }
 
 /// Flat tables of a rig for a GPU (see [`FaceRig::gpu_tables`]).

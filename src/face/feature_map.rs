@@ -52,6 +52,9 @@ pub enum FaceError {
         /// What to check.
         hint: &'static str,
     },
+    /// A blendshape rig whose face cannot be found.
+    #[error("{0}")]
+    Rig(String),
 }
 
 /// The part names a map may give vertex sets for.
@@ -80,6 +83,9 @@ pub struct FeaturePointMap {
     pub parts: BTreeMap<String, Vec<u32>>,
     /// Hand-tuned influences by FAP number: (vertex, weight) pairs replacing the computed ones.
     pub influences: BTreeMap<u8, Vec<(u32, f32)>>,
+    /// Where each point lay on the mesh the map was made on, so that it can be found again on
+    /// a copy of that mesh numbered differently (a re-export).
+    pub positions: BTreeMap<FeaturePointId, [f32; 3]>,
 }
 
 impl FeaturePointMap {
@@ -95,6 +101,7 @@ impl FeaturePointMap {
         let mut points = BTreeMap::new();
         let mut parts = BTreeMap::new();
         let mut influences = BTreeMap::new();
+        let mut positions = BTreeMap::new();
         let vertex_of = |key: &str, v: &serde_json::Value| {
             v.as_u64()
                 .filter(|v| *v <= u32::MAX as u64)
@@ -118,6 +125,22 @@ impl FeaturePointMap {
                         .ok_or_else(|| locate(name, format!("parts.{name}: expected a list of vertices")))?;
                     let vertices = list.iter().map(|v| vertex_of(name, v)).collect::<Result<Vec<u32>, _>>()?;
                     parts.insert(name.clone(), vertices);
+                }
+                continue;
+            }
+            if key == "positions" {
+                let table = value
+                    .as_object()
+                    .ok_or_else(|| locate(&key, "positions: expected an object of [x, y, z] by point".into()))?;
+                for (point, xyz) in table {
+                    let id: FeaturePointId = point.parse().map_err(|e: String| locate(point, e))?;
+                    let bad = || locate(point, format!("positions.{point}: expected [x, y, z], found {xyz}"));
+                    let list = xyz.as_array().filter(|l| l.len() == 3).ok_or_else(bad)?;
+                    let mut p = [0.0f32; 3];
+                    for (slot, c) in p.iter_mut().zip(list) {
+                        *slot = c.as_f64().filter(|c| c.is_finite()).ok_or_else(bad)? as f32;
+                    }
+                    positions.insert(id, p);
                 }
                 continue;
             }
@@ -150,7 +173,7 @@ impl FeaturePointMap {
                 .ok_or_else(|| locate(&key, format!("feature point {key}: expected a vertex index, found {value}")))?;
             points.insert(id, vertex as u32);
         }
-        Ok(FeaturePointMap { points, parts, influences })
+        Ok(FeaturePointMap { points, parts, influences, positions })
     }
 
     /// Writes the map as JSON (points in standard order, then parts and influences if any).
@@ -173,7 +196,73 @@ impl FeaturePointMap {
                 .collect();
             entries.push(format!(" \"influences\": {{\n{}\n }}", cols.join(",\n")));
         }
+        if !self.positions.is_empty() {
+            let rows: Vec<String> =
+                self.positions.iter().map(|(id, p)| format!("  \"{id}\": [{}, {}, {}]", p[0], p[1], p[2])).collect();
+            entries.push(format!(" \"positions\": {{\n{}\n }}", rows.join(",\n")));
+        }
         format!("{{\n{}\n}}\n", entries.join(",\n"))
+    }
+
+    /// The map with every point's position on `mesh` recorded (what a saved map carries).
+    pub fn with_positions(&self, mesh: &ObjMesh) -> FeaturePointMap {
+        let mut map = self.clone();
+        map.positions =
+            self.points.iter().filter_map(|(id, v)| mesh.positions.get(*v as usize).map(|p| (*id, *p))).collect();
+        map
+    }
+
+    /// The map made to fit `mesh`: as it is when its vertices are where it says its points
+    /// were; else (a copy of its mesh numbered differently) each point found again at the
+    /// vertex nearest its recorded position, with a note saying so. Refused when the points do
+    /// not lie on this mesh (another head). Vertex sets and influences, which name vertices
+    /// by number, do not carry over.
+    pub fn fitted_to(&self, mesh: &ObjMesh) -> Result<(FeaturePointMap, Option<String>), FaceError> {
+        let (lo, hi) = mesh.positions.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+            (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k])))
+        });
+        let size = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt().max(1e-12);
+        let dist =
+            |a: [f32; 3], b: [f32; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        let fits = self.positions.is_empty()
+            || self.positions.iter().all(|(id, p)| {
+                self.points
+                    .get(id)
+                    .and_then(|v| mesh.positions.get(*v as usize))
+                    .is_some_and(|q| dist(*p, *q) <= 1e-5 * size)
+            });
+        if fits {
+            self.validate(mesh)?;
+            return Ok((self.clone(), None));
+        }
+        let mut map = FeaturePointMap { positions: self.positions.clone(), ..FeaturePointMap::default() };
+        let mut gaps = Vec::new();
+        for (id, p) in &self.positions {
+            let nearest = (0..mesh.positions.len())
+                .min_by(|a, b| dist(mesh.positions[*a], *p).total_cmp(&dist(mesh.positions[*b], *p)));
+            let Some(v) = nearest else { continue };
+            gaps.push(dist(mesh.positions[v], *p) / size);
+            map.points.insert(*id, v as u32);
+        }
+        gaps.sort_by(f32::total_cmp);
+        let median = gaps.get(gaps.len() / 2).copied().unwrap_or(f32::INFINITY);
+        if median > 0.005 {
+            return Err(FaceError::Rig(format!(
+                "the map's feature points do not lie on this mesh (the median is {:.1}% of the head's size from the nearest vertex): is it another head, or moved or scaled?",
+                100.0 * median
+            )));
+        }
+        let note = format!(
+            "the map's vertex numbers do not fit this mesh: its {} feature points were found again by position (worst {:.2}% of the head's size off){}",
+            map.points.len(),
+            100.0 * gaps.last().copied().unwrap_or(0.0),
+            if self.parts.is_empty() && self.influences.is_empty() {
+                ""
+            } else {
+                "; its vertex sets and influences were left out"
+            }
+        );
+        Ok((map, Some(note)))
     }
 
     /// Checks every vertex exists in `mesh`.
@@ -239,6 +328,42 @@ mod tests {
     use super::*;
     use crate::face::obj::parse_obj;
     use std::path::Path;
+
+    fn bundled(folder: &str, stem: &str) -> (ObjMesh, FeaturePointMap) {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
+        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+        let map =
+            FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
+        (mesh, map)
+    }
+
+    #[test]
+    fn a_map_with_positions_finds_its_points_on_a_renumbered_copy_and_refuses_another_head() {
+        let (mesh, map) = bundled("makehuman", "makehuman_head");
+        let saved = FeaturePointMap::parse(&map.with_positions(&mesh).to_json()).unwrap();
+        assert_eq!(saved.positions.len(), map.points.len());
+        // On its own mesh it fits as it is.
+        let (same, note) = saved.fitted_to(&mesh).unwrap();
+        assert!(note.is_none());
+        assert_eq!(same.points, map.points);
+        // The same mesh numbered backwards (as a re-export renumbers it).
+        let n = mesh.positions.len() as u32;
+        let mut copy = mesh.clone();
+        copy.positions.reverse();
+        for t in &mut copy.triangles {
+            *t = t.map(|v| n - 1 - v);
+        }
+        let (found, note) = saved.fitted_to(&copy).unwrap();
+        assert!(note.unwrap().contains("found again by position"));
+        for (id, v) in &map.points {
+            assert_eq!(copy.positions[found.points[id] as usize], mesh.positions[*v as usize], "{id}");
+        }
+        assert_eq!(found.measure_fapu(&copy).unwrap(), map.measure_fapu(&mesh).unwrap());
+        // Another head is not this one.
+        let (other, _) = bundled("dynafex", "dynafex_head");
+        let e = saved.fitted_to(&other).err().unwrap().to_string();
+        assert!(e.contains("do not lie on this mesh"), "{e}");
+    }
 
     fn makehuman() -> Option<(ObjMesh, FeaturePointMap)> {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");

@@ -41,12 +41,98 @@ pub enum GltfError {
 /// The largest glTF file (and buffer) read: a face, not a city.
 const MAX_BYTES: u64 = 512 << 20;
 
-/// Reads a `.glb` or `.gltf` file.
+/// A morph target in the mesh's own vertex numbering.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MorphTarget {
+    /// Its name (`extras.targetNames`, else `MESH.targetK`).
+    pub name: String,
+    /// (vertex, displacement at weight 1) of every vertex it moves.
+    pub deltas: Vec<(u32, [f32; 3])>,
+}
+
+/// Everything DynaFeX takes from a glTF file.
+#[derive(Clone, Debug, Default)]
+pub struct GltfScene {
+    /// The triangles of every mesh of the scene, node transforms applied.
+    pub mesh: ObjMesh,
+    /// Morph targets, those of one name on several meshes merged (a face and its teeth that
+    /// share a shape key); displacements turned by the node transforms.
+    pub targets: Vec<MorphTarget>,
+    /// Per vertex, the material's base colour factor times the vertex colour (linear RGBA),
+    /// when some primitive has a material or vertex colours.
+    pub colours: Option<Vec<[f32; 4]>>,
+    /// What was read but is not used (skins, animations, textures), for the user.
+    pub notices: Vec<String>,
+}
+
+/// Reads a `.glb` or `.gltf` file's triangles.
 pub fn read_gltf(path: &Path) -> Result<ObjMesh, GltfError> {
+    read_gltf_scene(path).map(|s| s.mesh)
+}
+
+/// The most vertices, triangles or target entries read from one file (a head, not a city).
+const MAX_ELEMENTS: usize = 50_000_000;
+
+/// Checks that every accessor's bytes lie inside its view and every view inside its buffer
+/// (the parser checks references, not byte ranges).
+fn check_ranges(gltf: &gltf::Gltf, buffers: &[Vec<u8>], path: &Path) -> Result<(), GltfError> {
+    let invalid = |message: String| GltfError::Invalid { path: path.to_path_buf(), message };
+    for view in gltf.views() {
+        let have = buffers.get(view.buffer().index()).map_or(0, Vec::len);
+        let end = view.offset().saturating_add(view.length());
+        if end > have {
+            return Err(invalid(format!("buffer view {} ends at byte {end}, past its buffer's {have}", view.index())));
+        }
+    }
+    let check = |accessor: gltf::Accessor, view: Option<gltf::buffer::View>, offset: usize, size: usize| {
+        let Some(view) = view else { return Ok(()) };
+        let stride = view.stride().unwrap_or(size).max(size);
+        let count = accessor.count();
+        if count == 0 {
+            return Err(invalid(format!("accessor {} has no elements", accessor.index())));
+        }
+        if count > MAX_ELEMENTS {
+            return Err(invalid(format!("accessor {} claims {count} elements", accessor.index())));
+        }
+        let end = offset.checked_add((count - 1).saturating_mul(stride)).and_then(|e| e.checked_add(size));
+        match end {
+            Some(e) if e <= view.length() => Ok(()),
+            _ => Err(invalid(format!(
+                "accessor {} ({count} elements) runs past the end of buffer view {}",
+                accessor.index(),
+                view.index()
+            ))),
+        }
+    };
+    for accessor in gltf.accessors() {
+        check(accessor.clone(), accessor.view(), accessor.offset(), accessor.size())?;
+        if let Some(sparse) = accessor.sparse() {
+            let n = sparse.count();
+            if n > accessor.count() {
+                return Err(invalid(format!("accessor {} has more sparse entries than elements", accessor.index())));
+            }
+            let indices = sparse.indices();
+            let index_size = indices.index_type().size();
+            let need = indices.offset() + n * index_size;
+            if need > indices.view().length() {
+                return Err(invalid(format!("accessor {}'s sparse indices run past their view", accessor.index())));
+            }
+            let values = sparse.values();
+            if values.offset() + n * accessor.size() > values.view().length() {
+                return Err(invalid(format!("accessor {}'s sparse values run past their view", accessor.index())));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Reads a `.glb` or `.gltf` file: triangles, morph targets, colours.
+pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
     let io = |p: &Path| {
         let p = p.to_path_buf();
         move |source| GltfError::Io { path: p, source }
     };
+    let invalid = |message: String| GltfError::Invalid { path: path.to_path_buf(), message };
     let bytes = read_bounded(path).map_err(io(path))?;
     let gltf = gltf::Gltf::from_slice(&bytes)
         .map_err(|e| GltfError::Invalid { path: path.to_path_buf(), message: e.to_string() })?;
@@ -78,26 +164,103 @@ pub fn read_gltf(path: &Path) -> Result<ObjMesh, GltfError> {
         }
         buffers.push(data);
     }
-    let mut mesh = ObjMesh::default();
-    let scene = gltf.default_scene().or_else(|| gltf.scenes().next());
-    let roots: Vec<gltf::Node> = match scene {
+    check_ranges(&gltf, &buffers, path)?;
+    let mut scene = GltfScene::default();
+    if gltf.skins().next().is_some() {
+        scene
+            .notices
+            .push("its skins (skeletal rigging) are ignored: DynaFeX drives the mesh and its morph targets".into());
+    }
+    if gltf.animations().next().is_some() {
+        scene.notices.push("its animations are ignored".into());
+    }
+    let mesh = &mut scene.mesh;
+    let mut colours: Vec<[f32; 4]> = Vec::new();
+    let mut coloured = false;
+    let mut textured = false;
+    let mut by_name: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let default_scene = gltf.default_scene().or_else(|| gltf.scenes().next());
+    let roots: Vec<gltf::Node> = match default_scene {
         Some(s) => s.nodes().collect(),
-        None => gltf.nodes().collect(),
+        None => gltf.nodes().filter(|n| !gltf.nodes().any(|p| p.children().any(|c| c.index() == n.index()))).collect(),
     };
     let identity = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
     let mut stack: Vec<(gltf::Node, [[f32; 4]; 4])> = roots.into_iter().rev().map(|n| (n, identity)).collect();
+    let mut visited = vec![false; gltf.nodes().len()];
+    let mut shared: std::collections::HashMap<(usize, usize), u32> = std::collections::HashMap::new();
+    let mut images: std::collections::HashMap<usize, Result<image::RgbaImage, String>> =
+        std::collections::HashMap::new();
     while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut visited[node.index()], true) {
+            return Err(invalid(format!(
+                "node {} is reached twice: the node tree has a cycle or a shared subtree",
+                node.index()
+            )));
+        }
         let world = mul(parent, node.transform().matrix());
+        if world.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(invalid(format!("node {}'s transform is not finite", node.index())));
+        }
         if let Some(m) = node.mesh() {
+            let names: Vec<String> = m
+                .extras()
+                .as_ref()
+                .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
+                .and_then(|v| v.get("targetNames").and_then(|t| t.as_array()).cloned())
+                .map(|a| a.iter().map(|n| n.as_str().unwrap_or_default().to_string()).collect())
+                .unwrap_or_default();
+            let mesh_name = m.name().map_or_else(|| format!("mesh{}", m.index()), str::to_string);
+            let target_counts: Vec<usize> = m.primitives().map(|p| p.morph_targets().len()).collect();
+            if target_counts.windows(2).any(|w| w[0] != w[1]) {
+                return Err(invalid(format!(
+                    "mesh {} ({mesh_name}): its primitives have different numbers of morph targets ({target_counts:?})",
+                    m.index()
+                )));
+            }
+            // A primitive's group: its material's name (a part's name in files DynaFeX and
+            // most tools write), else its mesh's.
+            let group_name =
+                |p: &gltf::Primitive| p.material().name().map_or_else(|| mesh_name.clone(), str::to_string);
             for primitive in m.primitives() {
                 if primitive.mode() != gltf::mesh::Mode::Triangles {
                     continue;
                 }
                 let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
                 let Some(positions) = reader.read_positions() else { continue };
-                let base = mesh.positions.len() as u32;
                 let count = positions.len() as u32;
-                mesh.positions.extend(positions.map(|p| transform(world, p)));
+                // Primitives of one node that share their vertices (one POSITION accessor, as
+                // DynaFeX writes one- and two-sided halves of a mesh) share them here too.
+                let key = (node.index(), primitive.get(&gltf::Semantic::Positions).map_or(usize::MAX, |a| a.index()));
+                if let Some(&base) = shared.get(&key) {
+                    let first = mesh.triangles.len();
+                    let indices: Vec<u32> = match reader.read_indices() {
+                        Some(i) => i.into_u32().collect(),
+                        None => (0..count).collect(),
+                    };
+                    if let Some(bad) = indices.iter().find(|i| **i >= count) {
+                        return Err(invalid(format!("mesh {} indexes vertex {bad} of {count}", m.index())));
+                    }
+                    for t in indices.chunks_exact(3) {
+                        mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
+                        mesh.triangle_texcoords.push([None; 3]);
+                    }
+                    mesh.groups.push(ObjGroup { name: group_name(&primitive), triangles: first..mesh.triangles.len() });
+                    continue;
+                }
+                let base = mesh.positions.len() as u32;
+                shared.insert(key, base);
+                if mesh.positions.len() + count as usize > MAX_ELEMENTS {
+                    return Err(invalid(format!("more than {MAX_ELEMENTS} vertices")));
+                }
+                for p in positions {
+                    if p.iter().any(|c| !c.is_finite()) {
+                        return Err(invalid(format!(
+                            "mesh {} ({mesh_name}) has a vertex that is not finite",
+                            m.index()
+                        )));
+                    }
+                    mesh.positions.push(transform(world, p));
+                }
                 let indices: Vec<u32> = match reader.read_indices() {
                     Some(i) => i.into_u32().collect(),
                     None => (0..count).collect(),
@@ -113,8 +276,63 @@ pub fn read_gltf(path: &Path) -> Result<ObjMesh, GltfError> {
                     mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
                     mesh.triangle_texcoords.push([None; 3]);
                 }
-                let name = m.name().map_or_else(|| format!("mesh{}", m.index()), str::to_string);
-                mesh.groups.push(ObjGroup { name, triangles: first..mesh.triangles.len() });
+                mesh.groups.push(ObjGroup { name: group_name(&primitive), triangles: first..mesh.triangles.len() });
+                // The look: base colour factor times vertex colours.
+                let material = primitive.material();
+                let pbr = material.pbr_metallic_roughness();
+                let factor = pbr.base_color_factor();
+                coloured |= material.index().is_some() || reader.read_colors(0).is_some();
+                textured |= pbr.base_color_texture().is_some();
+                let mut vertex_colours: Vec<[f32; 4]> = match reader.read_colors(0) {
+                    Some(c) => c.into_rgba_f32().collect(),
+                    None => vec![[1.0; 4]; count as usize],
+                };
+                // The base colour texture, sampled at each vertex's texture coordinate.
+                if let Some(info) = pbr.base_color_texture()
+                    && let Some(uvs) = reader.read_tex_coords(info.tex_coord())
+                {
+                    let index = info.texture().source().index();
+                    let decoded =
+                        images.entry(index).or_insert_with(|| decode_image(&info.texture().source(), &buffers, dir));
+                    if let Ok(image) = decoded {
+                        for (c, uv) in vertex_colours.iter_mut().zip(uvs.into_f32()) {
+                            let t = sample_srgb(image, uv);
+                            for k in 0..4 {
+                                c[k] *= t[k];
+                            }
+                        }
+                    }
+                }
+                colours.extend((0..count as usize).map(|v| {
+                    let c = vertex_colours.get(v).copied().unwrap_or([1.0; 4]);
+                    std::array::from_fn(|k| c[k] * factor[k])
+                }));
+                for (k, target) in reader.read_morph_targets().enumerate() {
+                    let name = names
+                        .get(k)
+                        .filter(|n| !n.is_empty())
+                        .cloned()
+                        .unwrap_or_else(|| format!("{mesh_name}.target{k}"));
+                    let slot = *by_name.entry(name.clone()).or_insert_with(|| {
+                        scene.targets.push(MorphTarget { name, deltas: Vec::new() });
+                        scene.targets.len() - 1
+                    });
+                    let Some(deltas) = target.0 else { continue };
+                    for (v, d) in deltas.enumerate() {
+                        if d.iter().any(|c| !c.is_finite()) {
+                            return Err(invalid(format!("a morph target of mesh {} is not finite", m.index())));
+                        }
+                        if d != [0.0; 3] && v < count as usize {
+                            // Displacements turn with the node, without its translation.
+                            let t: [f32; 3] =
+                                std::array::from_fn(|r| world[0][r] * d[0] + world[1][r] * d[1] + world[2][r] * d[2]);
+                            scene.targets[slot].deltas.push((base + v as u32, t));
+                        }
+                    }
+                    if scene.targets[slot].deltas.len() > MAX_ELEMENTS {
+                        return Err(invalid(format!("more than {MAX_ELEMENTS} morph target entries")));
+                    }
+                }
             }
         }
         for child in node.children().collect::<Vec<_>>().into_iter().rev() {
@@ -127,7 +345,85 @@ pub fn read_gltf(path: &Path) -> Result<ObjMesh, GltfError> {
             message: "no triangle meshes in the scene".into(),
         });
     }
-    Ok(mesh)
+    if coloured {
+        scene.colours = Some(colours);
+    }
+    if textured {
+        scene.notices.push(
+            "its base colour textures are sampled at each vertex (a texture finer than the mesh is drawn blurred)"
+                .into(),
+        );
+    }
+    for (index, image) in &images {
+        if let Err(e) = image {
+            scene.notices.push(format!("its image {index} could not be read ({e}); drawn without it"));
+        }
+    }
+    Ok(scene)
+}
+
+/// A GLB file: the 12-byte header, the JSON chunk (padded with spaces) and the binary chunk
+/// (padded with zeros), each 4-byte aligned.
+pub fn glb_container(json: &[u8], bin: &[u8]) -> Vec<u8> {
+    let pad = |n: usize| (4 - n % 4) % 4;
+    let (json_len, bin_len) = (json.len() + pad(json.len()), bin.len() + pad(bin.len()));
+    let total = 12 + 8 + json_len + 8 + bin_len;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_len as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(json);
+    out.resize(out.len() + pad(json.len()), b' ');
+    out.extend_from_slice(&(bin_len as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    out.resize(out.len() + pad(bin.len()), 0);
+    out
+}
+
+/// The largest texture decoded (pixels): a face's, not a film's.
+const MAX_TEXTURE_PIXELS: u64 = 8192 * 8192;
+
+/// An image of the file: in a buffer view, or a file beside it.
+fn decode_image(image: &gltf::Image, buffers: &[Vec<u8>], dir: &Path) -> Result<image::RgbaImage, String> {
+    let bytes: Vec<u8> = match image.source() {
+        gltf::image::Source::View { view, .. } => {
+            let data = buffers.get(view.buffer().index()).ok_or("its buffer is missing")?;
+            data.get(view.offset()..view.offset() + view.length()).ok_or("its view runs past its buffer")?.to_vec()
+        }
+        gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
+            return Err("data: URIs are not read".into());
+        }
+        gltf::image::Source::Uri { uri, .. } => read_bounded(&dir.join(uri)).map_err(|e| e.to_string())?,
+    };
+    let reader =
+        image::ImageReader::new(std::io::Cursor::new(&bytes)).with_guessed_format().map_err(|e| e.to_string())?;
+    let (w, h) = reader.into_dimensions().map_err(|e| e.to_string())?;
+    if u64::from(w) * u64::from(h) > MAX_TEXTURE_PIXELS {
+        return Err(format!("{w}x{h} is larger than the {MAX_TEXTURE_PIXELS}-pixel limit"));
+    }
+    image::load_from_memory(&bytes).map(|i| i.to_rgba8()).map_err(|e| e.to_string())
+}
+
+/// The texture's colour at `uv` (glTF's origin top left, repeating), bilinear, sRGB texels made
+/// linear.
+fn sample_srgb(image: &image::RgbaImage, uv: [f32; 2]) -> [f32; 4] {
+    let (w, h) = (image.width().max(1), image.height().max(1));
+    let x = uv[0].rem_euclid(1.0) * w as f32 - 0.5;
+    let y = uv[1].rem_euclid(1.0) * h as f32 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let texel = |dx: f32, dy: f32| {
+        let px = ((x0 + dx) as i64).rem_euclid(i64::from(w)) as u32;
+        let py = ((y0 + dy) as i64).rem_euclid(i64::from(h)) as u32;
+        let p = image.get_pixel(px, py).0;
+        let lin = |c: u8| (f32::from(c) / 255.0).powf(2.2);
+        [lin(p[0]), lin(p[1]), lin(p[2]), f32::from(p[3]) / 255.0]
+    };
+    let (a, b, c, d) = (texel(0.0, 0.0), texel(1.0, 0.0), texel(0.0, 1.0), texel(1.0, 1.0));
+    std::array::from_fn(|k| (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy)
 }
 
 fn read_bounded(path: &Path) -> std::io::Result<Vec<u8>> {
@@ -193,22 +489,7 @@ mod tests {
             hi[2],
             triangles.len() * 3
         );
-        let mut json = json.into_bytes();
-        while !json.len().is_multiple_of(4) {
-            json.push(b' ');
-        }
-        let total = 12 + 8 + json.len() + 8 + bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend(b"glTF");
-        out.extend(2u32.to_le_bytes());
-        out.extend((total as u32).to_le_bytes());
-        out.extend((json.len() as u32).to_le_bytes());
-        out.extend(b"JSON");
-        out.extend(&json);
-        out.extend((bin.len() as u32).to_le_bytes());
-        out.extend(b"BIN\0");
-        out.extend(&bin);
-        out
+        glb_container(json.as_bytes(), &bin)
     }
 
     #[test]
@@ -227,6 +508,143 @@ mod tests {
                 .unwrap();
         assert_eq!(map.measure_fapu(&mesh).unwrap(), map.measure_fapu(&obj).unwrap());
         assert!(crate::face::FaceRig::new(&mesh, &map).is_ok());
+    }
+
+    /// A GLB of `doc` (buffers filled in) over `bin`.
+    fn glb_of(mut doc: serde_json::Value, mut bin: Vec<u8>) -> Vec<u8> {
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        doc["asset"] = serde_json::json!({ "version": "2.0" });
+        if doc.get("buffers").is_none() {
+            doc["buffers"] = serde_json::json!([{ "byteLength": bin.len() }]);
+        }
+        glb_container(doc.to_string().as_bytes(), &bin)
+    }
+
+    /// A triangle with one morph target, as a document to break.
+    fn triangle_doc() -> (serde_json::Value, Vec<u8>) {
+        let floats: [f32; 18] =
+            [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut bin: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+        bin.extend([0u32, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
+        let doc = serde_json::json!({
+            "scene": 0,
+            "scenes": [{ "nodes": [0] }],
+            "nodes": [{ "mesh": 0, "children": [] }],
+            "meshes": [{ "primitives": [{ "attributes": { "POSITION": 0 }, "indices": 2, "targets": [{ "POSITION": 1 }] }],
+                         "extras": { "targetNames": ["jawOpen"] } }],
+            "bufferViews": [
+                { "buffer": 0, "byteOffset": 0, "byteLength": 36 },
+                { "buffer": 0, "byteOffset": 36, "byteLength": 36 },
+                { "buffer": 0, "byteOffset": 72, "byteLength": 12 }
+            ],
+            "accessors": [
+                { "bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0] },
+                { "bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.5] },
+                { "bufferView": 2, "componentType": 5125, "count": 3, "type": "SCALAR" }
+            ]
+        });
+        (doc, bin)
+    }
+
+    #[test]
+    fn morph_targets_are_read_with_their_names() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (doc, bin) = triangle_doc();
+        let path = tmp.path().join("t.glb");
+        std::fs::write(&path, glb_of(doc, bin)).unwrap();
+        let scene = read_gltf_scene(&path).unwrap();
+        assert_eq!(scene.targets.len(), 1);
+        assert_eq!(scene.targets[0].name, "jawOpen");
+        assert_eq!(scene.targets[0].deltas, vec![(0, [0.0, 0.0, 0.5])]);
+    }
+
+    #[test]
+    fn a_base_colour_texture_is_sampled_at_each_vertex() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (mut doc, mut bin) = triangle_doc();
+        // Texture coordinates on a 2x1 image, red on the left, blue on the right.
+        let uv_at = bin.len();
+        bin.extend([0.25f32, 0.5, 0.75, 0.5, 0.25, 0.5].iter().flat_map(|f| f.to_le_bytes()));
+        let mut png = Vec::new();
+        image::RgbaImage::from_raw(2, 1, vec![255, 0, 0, 255, 0, 0, 255, 255])
+            .unwrap()
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let png_at = bin.len();
+        bin.extend(&png);
+        doc["bufferViews"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({ "buffer": 0, "byteOffset": uv_at, "byteLength": 24 }));
+        doc["bufferViews"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({ "buffer": 0, "byteOffset": png_at, "byteLength": png.len() }));
+        doc["accessors"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({ "bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC2" }));
+        doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = serde_json::json!(3);
+        doc["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
+        doc["materials"] = serde_json::json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "baseColorFactor": [1.0, 1.0, 0.5, 1.0] } }]);
+        doc["textures"] = serde_json::json!([{ "source": 0 }]);
+        doc["images"] = serde_json::json!([{ "bufferView": 4, "mimeType": "image/png" }]);
+        let path = tmp.path().join("tex.glb");
+        std::fs::write(&path, glb_of(doc, bin)).unwrap();
+        let scene = read_gltf_scene(&path).unwrap();
+        let c = scene.colours.unwrap();
+        assert_eq!(c[0], [1.0, 0.0, 0.0, 1.0], "red texel");
+        assert_eq!(c[1], [0.0, 0.0, 0.5, 1.0], "blue texel times the factor");
+        assert!(scene.notices.iter().any(|n| n.contains("sampled at each vertex")));
+    }
+
+    #[test]
+    fn broken_gltf_files_are_refused_with_what_is_wrong() {
+        let tmp = tempfile::tempdir().unwrap();
+        type Breaker = Box<dyn Fn(&mut serde_json::Value, &mut Vec<u8>)>;
+        let cases: Vec<(&str, Breaker, &str)> = vec![
+            (
+                "cycle",
+                Box::new(|d, _| d["nodes"] = serde_json::json!([{ "mesh": 0, "children": [1] }, { "children": [0] }])),
+                "node",
+            ),
+            (
+                "shared",
+                Box::new(|d, _| {
+                    d["nodes"] = serde_json::json!([{ "children": [1, 2] }, { "children": [3] }, { "children": [3] }, { "mesh": 0 }]);
+                }),
+                "reached twice",
+            ),
+            ("zero count", Box::new(|d, _| d["accessors"][0]["count"] = serde_json::json!(0)), ""),
+            ("past the view", Box::new(|d, _| d["accessors"][0]["count"] = serde_json::json!(1000)), "past"),
+            ("past the buffer", Box::new(|d, _| d["bufferViews"][0]["byteLength"] = serde_json::json!(100_000)), ""),
+            (
+                "claims more bytes",
+                Box::new(|d, _| d["buffers"] = serde_json::json!([{ "byteLength": 1_000_000 }])),
+                "bytes",
+            ),
+            (
+                "target counts differ",
+                Box::new(|d, _| {
+                    let mut second = d["meshes"][0]["primitives"][0].clone();
+                    second["targets"] = serde_json::json!([]);
+                    d["meshes"][0]["primitives"].as_array_mut().unwrap().push(second);
+                }),
+                "different numbers of morph targets",
+            ),
+            ("not finite", Box::new(|_, b| b[0..4].copy_from_slice(&f32::NAN.to_le_bytes())), "not finite"),
+        ];
+        for (name, break_it, says) in cases {
+            let (mut doc, mut bin) = triangle_doc();
+            break_it(&mut doc, &mut bin);
+            let path = tmp.path().join(format!("{}.glb", name.replace(' ', "_")));
+            std::fs::write(&path, glb_of(doc, bin)).unwrap();
+            let e = read_gltf_scene(&path).err().unwrap_or_else(|| panic!("{name}: accepted")).to_string();
+            assert!(e.contains(path.file_name().unwrap().to_str().unwrap()), "{name}: {e}");
+            assert!(e.contains(says), "{name}: {e}");
+        }
     }
 
     #[test]

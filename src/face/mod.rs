@@ -3,13 +3,15 @@
 //! parts and FAP influence table built from the map, and the CPU reference deformation. Pure: no
 //! GPU (drawing is `render`'s).
 
+pub mod blend_rig;
 pub mod deform;
 pub mod feature_map;
 pub mod generator;
 pub mod gltf;
 pub mod obj;
 
-pub use deform::{FaceRig, FrameTransforms, GpuTables, Part, Side};
+pub use blend_rig::{BlendRig, Placement};
+pub use deform::{EyeballRig, FaceRig, FapField, FrameTransforms, GpuTables, Part, Side};
 pub use feature_map::{FaceError, FeaturePointMap};
-pub use gltf::{read_gltf, read_mesh};
+pub use gltf::{GltfScene, MorphTarget, read_gltf, read_gltf_scene, read_mesh};
 pub use obj::{ObjMesh, parse_obj};

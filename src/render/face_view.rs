@@ -16,6 +16,8 @@ pub struct FaceView {
     triangles: Vec<[u32; 3]>,
     /// How many of `triangles` face outwards consistently (see [`outward_first`]).
     culled: usize,
+    /// The mesh's groups over `triangles` (their names and ranges, in that order).
+    groups: Vec<(String, std::ops::Range<usize>)>,
     colours: Vec<[f32; 4]>,
     /// The camera framing the face.
     pub camera: Camera,
@@ -28,7 +30,28 @@ fn fp(g: u8, i: u8) -> FeaturePointId {
 impl FaceView {
     /// Rigs a mesh and prepares it for drawing.
     pub fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<FaceView, FaceError> {
-        let rig = FaceRig::new(mesh, map)?;
+        FaceView::with_rig(mesh, map, FaceRig::new(mesh, map)?, None)
+    }
+
+    /// A blendshape rig ready to draw: its feature points (found or given) frame it and colour
+    /// its eyes and lips, unless the file gave colours of its own.
+    pub fn of_blendshapes(
+        mesh: &ObjMesh,
+        blend: crate::face::BlendRig,
+        colours: Option<Vec<[f32; 4]>>,
+    ) -> Result<FaceView, FaceError> {
+        let map = blend.map();
+        FaceView::with_rig(mesh, &map, FaceRig::from_blendshapes(mesh, blend), colours)
+    }
+
+    /// A face drawn with `rig`; `colours` (linear RGBA per vertex, from the file's materials)
+    /// replace the part colours when given.
+    fn with_rig(
+        mesh: &ObjMesh,
+        map: &FeaturePointMap,
+        rig: FaceRig,
+        colours: Option<Vec<[f32; 4]>>,
+    ) -> Result<FaceView, FaceError> {
         let fapu = map.measure_fapu(mesh)?;
         let pupils = [map.position(mesh, fp(3, 5))?, map.position(mesh, fp(3, 6))?];
         let iris = 0.5 * fapu.irisd0;
@@ -73,7 +96,7 @@ impl FaceView {
             let w = t * t * (3.0 - 2.0 * t);
             std::array::from_fn::<f32, 4, _>(|k| skin[k] + w * (lip[k] - skin[k]))
         };
-        let colours = rig
+        let from_parts: Vec<[f32; 4]> = rig
             .parts
             .iter()
             .zip(&mesh.positions)
@@ -102,6 +125,11 @@ impl FaceView {
                 _ => skin,
             })
             .collect();
+        // The file's own colours (sheen 0.2, a little less matte than skin).
+        let colours = match colours {
+            Some(c) if c.len() == from_parts.len() => c.iter().map(|c| [c[0], c[1], c[2], 0.2]).collect(),
+            _ => from_parts,
+        };
         let chin = map.position(mesh, fp(2, 1))?;
         let eyes_y = 0.5 * (pupils[0][1] + pupils[1][1]);
         let height = (eyes_y - chin[1]) * 2.1;
@@ -115,7 +143,8 @@ impl FaceView {
             background: [0.05, 0.06, 0.08, 1.0],
         };
         let (triangles, culled) = outward_first(mesh);
-        Ok(FaceView { rig, triangles, culled, colours, camera })
+        let groups = groups_in_order(mesh, &triangles);
+        Ok(FaceView { rig, triangles, culled, colours, camera, groups })
     }
 
     /// A mesh without a feature-point map, drawn in skin colour with a camera on its bounding
@@ -143,7 +172,23 @@ impl FaceView {
             background: [0.05, 0.06, 0.08, 1.0],
         };
         let colours = vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()];
-        FaceView { rig, triangles: mesh.triangles.clone(), culled: 0, colours, camera }
+        let groups = groups_in_order(mesh, &mesh.triangles);
+        FaceView { rig, triangles: mesh.triangles.clone(), culled: 0, colours, camera, groups }
+    }
+
+    /// The triangles, and how many of the first ones face outwards (drawn one-sided).
+    pub fn triangles(&self) -> (&[[u32; 3]], usize) {
+        (&self.triangles, self.culled)
+    }
+
+    /// The mesh's groups over [`Self::triangles`]' order: names and triangle ranges.
+    pub fn groups(&self) -> &[(String, std::ops::Range<usize>)] {
+        &self.groups
+    }
+
+    /// Per-vertex colours (linear RGB, then the surface's sheen in the fourth channel).
+    pub fn colours(&self) -> &[[f32; 4]] {
+        &self.colours
     }
 
     /// Deforms the face by `frame` (CPU) and records its draw seen by `camera` into `encoder`;
@@ -197,6 +242,96 @@ impl FaceView {
         let normals = self.rig.normals(&positions);
         renderer.render(gpu, camera, &self.triangles, self.culled, &positions, &normals, &self.colours)
     }
+}
+
+/// A face file opened: the mesh, the feature-point map that rigs it (given, found beside it,
+/// or found from a blendshape rig's shapes), the view, and what the user should know.
+pub struct OpenedFace {
+    /// The neutral mesh.
+    pub mesh: ObjMesh,
+    /// Its feature points.
+    pub map: FeaturePointMap,
+    /// Ready to draw.
+    pub view: FaceView,
+    /// How it was rigged, and what of the file is not used.
+    pub notes: Vec<String>,
+}
+
+impl FaceView {
+    /// Opens a face: with `map` (or `HEAD.fp.json` beside it) as an MPEG-4 FAP rig; a glTF
+    /// with morph targets and no map as a blendshape rig whose feature points its ARKit-named
+    /// shapes give.
+    pub fn open(path: &std::path::Path, map: Option<&std::path::Path>) -> Result<OpenedFace, String> {
+        let is_gltf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+        let beside = path.with_extension("fp.json");
+        let map_path = map.map(std::path::Path::to_path_buf).or_else(|| beside.exists().then_some(beside));
+        let (mesh, targets, colours, mut notes) = if is_gltf {
+            let scene = crate::face::read_gltf_scene(path).map_err(|e| e.to_string())?;
+            (scene.mesh, scene.targets, scene.colours, scene.notices)
+        } else {
+            (crate::face::read_mesh(path)?, Vec::new(), None, Vec::new())
+        };
+        if mesh.positions.is_empty() || mesh.triangles.is_empty() {
+            return Err(format!("{}: the mesh has no triangles", path.display()));
+        }
+        match map_path {
+            Some(m) => {
+                let text = crate::clip::io::read_text(&m).map_err(|e| e.to_string())?;
+                let map = FeaturePointMap::parse(&text).map_err(|e| format!("{}: {e}", m.display()))?;
+                let (map, refound) = map.fitted_to(&mesh).map_err(|e| format!("{}: {e}", m.display()))?;
+                let view = FaceView::new(&mesh, &map).map_err(|e| format!("{}: {e}", m.display()))?;
+                notes.insert(0, format!("rigged by the feature-point map {}", m.display()));
+                notes.extend(refound);
+                Ok(OpenedFace { mesh, map, view, notes })
+            }
+            None if !targets.is_empty() => {
+                let count = targets.len();
+                let blend =
+                    crate::face::BlendRig::new(&mesh, targets, None).map_err(|e| format!("{}: {e}", path.display()))?;
+                let map = blend.map();
+                notes.insert(
+                    0,
+                    format!("a blendshape rig: {count} shapes, its feature points found from what they move"),
+                );
+                if !blend.missing.is_empty() {
+                    notes.push(format!("it lacks {} ARKit shapes: {}", blend.missing.len(), blend.missing.join(", ")));
+                }
+                let view =
+                    FaceView::of_blendshapes(&mesh, blend, colours).map_err(|e| format!("{}: {e}", path.display()))?;
+                Ok(OpenedFace { mesh, map, view, notes })
+            }
+            None => Err(format!(
+                "{}: no feature-point map (give --map, or put {} beside it) and no morph targets to drive",
+                path.display(),
+                path.with_extension("fp.json").display()
+            )),
+        }
+    }
+}
+
+/// The groups of `mesh` over `triangles` (the mesh's triangles reordered group by group, as
+/// [`outward_first`] does): runs of triangles of one group, named after it.
+fn groups_in_order(mesh: &ObjMesh, triangles: &[[u32; 3]]) -> Vec<(String, std::ops::Range<usize>)> {
+    let mut group_of: std::collections::HashMap<[u32; 3], usize> = std::collections::HashMap::new();
+    for (g, group) in mesh.groups.iter().enumerate() {
+        for t in &mesh.triangles[group.triangles.clone()] {
+            group_of.entry(*t).or_insert(g);
+        }
+    }
+    let mut out: Vec<(String, std::ops::Range<usize>)> = Vec::new();
+    let mut last = usize::MAX;
+    for (k, t) in triangles.iter().enumerate() {
+        let g = group_of.get(t).copied().unwrap_or(usize::MAX);
+        match out.last_mut() {
+            Some((_, range)) if g == last => range.end = k + 1,
+            _ => {
+                let name = mesh.groups.get(g).map_or_else(|| "default".to_string(), |gr| gr.name.clone());
+                out.push((name, k..k + 1));
+            }
+        }
+        last = g;
+    }
+    out
 }
 
 /// The mesh's triangles with those of its consistently outward-facing groups first, and how

@@ -9,5 +9,5 @@ pub mod gpu;
 
 pub use deform_gpu::GpuDeformer;
 pub use face_renderer::{Camera, FaceRenderer};
-pub use face_view::FaceView;
+pub use face_view::{FaceView, OpenedFace};
 pub use gpu::{GpuContext, RenderError};

@@ -68,6 +68,66 @@ impl PhonemeFormat {
     }
 }
 
+impl PhonemeFormat {
+    /// Every format with the name `--format` takes.
+    pub const NAMES: [(&'static str, PhonemeFormat); 8] = [
+        ("tsv", PhonemeFormat::Tsv),
+        ("json", PhonemeFormat::Json),
+        ("rhubarb-tsv", PhonemeFormat::RhubarbTsv),
+        ("rhubarb-json", PhonemeFormat::RhubarbJson),
+        ("rhubarb-xml", PhonemeFormat::RhubarbXml),
+        ("moho", PhonemeFormat::MohoDat),
+        ("textgrid", PhonemeFormat::TextGrid),
+        ("lab", PhonemeFormat::Lab),
+    ];
+
+    /// A format by its `--format` name.
+    pub fn from_name(name: &str) -> Option<PhonemeFormat> {
+        Self::NAMES.iter().find(|(n, _)| n.eq_ignore_ascii_case(name)).map(|(_, f)| *f)
+    }
+}
+
+/// Rhubarb's mouth shape for an ARPAbet phone (A closed MBP, B clenched consonants and EE, C open
+/// EH/AE/AH, D wide AA, E rounded AO/ER, F puckered UW/OW/W, G F/V, H L, X rest); the inverse of
+/// [`rhubarb_phone`] on its representatives.
+fn rhubarb_shape(phone: &str) -> &'static str {
+    match phone {
+        "SIL" => "X",
+        "M" | "B" | "P" => "A",
+        "F" | "V" => "G",
+        "L" => "H",
+        "AA" | "AY" | "AW" => "D",
+        "EH" | "AE" | "AH" | "EY" => "C",
+        "AO" | "ER" | "OY" => "E",
+        "UW" | "UH" | "OW" | "W" => "F",
+        _ => "B",
+    }
+}
+
+/// Rhubarb's cues of a track: (start, shape), a shape repeated by the next phone merged into one
+/// cue, a gap between phones given to X, and X at the end.
+fn rhubarb_cues(phones: &[TimedPhone]) -> Vec<(f64, f64, &'static str)> {
+    let mut cues: Vec<(f64, f64, &'static str)> = Vec::new();
+    for p in phones {
+        let shape = rhubarb_shape(&p.phone);
+        if let Some(&(_, end, _)) = cues.last()
+            && p.start_secs > end + 1e-9
+        {
+            cues.push((end, p.start_secs, "X"));
+        }
+        match cues.last_mut() {
+            Some(last) if last.2 == shape => last.1 = p.end_secs,
+            _ => cues.push((p.start_secs, p.end_secs, shape)),
+        }
+    }
+    cues
+}
+
+/// Quotes a TextGrid string (a double quote is written twice).
+fn praat_string(text: &str) -> String {
+    format!("\"{}\"", text.replace('"', "\"\""))
+}
+
 fn rhubarb_phone(shape: &str) -> Option<&'static str> {
     Some(match shape {
         "A" => "M",
@@ -666,8 +726,9 @@ fn to_millis(secs: f64) -> f64 {
     (secs * 1000.0).round() / 1000.0
 }
 
-/// Writes a track as TSV (`start_s<TAB>end_s<TAB>PHONE`), our JSON, or a Moho switch file at
-/// `fps`. Other formats are import-only.
+/// Writes a track in any format [`import_phonemes`] reads: TSV (`start_s<TAB>end_s<TAB>PHONE`),
+/// our JSON, a Moho switch file at `fps`, Rhubarb's TSV, JSON and XML (mouth shapes A-H and X),
+/// a Praat TextGrid (long text form, one "phones" tier) or an HTK label file.
 pub fn export_phonemes(phones: &[TimedPhone], format: PhonemeFormat, fps: f64) -> Result<String, String> {
     let mut out = String::new();
     match format {
@@ -711,7 +772,70 @@ pub fn export_phonemes(phones: &[TimedPhone], format: PhonemeFormat, fps: f64) -
                 }
             }
         }
-        other => return Err(format!("{other:?} is an import-only format; export TSV, JSON or Moho .dat")),
+        PhonemeFormat::RhubarbTsv => {
+            for (start, _, shape) in rhubarb_cues(phones) {
+                let _ = writeln!(out, "{:.2}\t{shape}", start);
+            }
+            if let Some(last) = phones.last() {
+                let _ = writeln!(out, "{:.2}\tX", last.end_secs);
+            }
+        }
+        PhonemeFormat::RhubarbJson => {
+            let cues: Vec<serde_json::Value> = rhubarb_cues(phones)
+                .into_iter()
+                .map(|(a, b, shape)| serde_json::json!({ "start": to_millis(a), "end": to_millis(b), "value": shape }))
+                .collect();
+            let duration = phones.last().map_or(0.0, |p| to_millis(p.end_secs));
+            let doc = serde_json::json!({ "metadata": { "duration": duration }, "mouthCues": cues });
+            out = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
+            out.push('\n');
+        }
+        PhonemeFormat::RhubarbXml => {
+            let duration = phones.last().map_or(0.0, |p| p.end_secs);
+            let _ = writeln!(out, "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<rhubarbResult>");
+            let _ = writeln!(out, "  <metadata>\n    <duration>{duration:.2}</duration>\n  </metadata>\n  <mouthCues>");
+            for (a, b, shape) in rhubarb_cues(phones) {
+                let _ = writeln!(out, "    <mouthCue start=\"{a:.2}\" end=\"{b:.2}\">{shape}</mouthCue>");
+            }
+            out.push_str("  </mouthCues>\n</rhubarbResult>\n");
+        }
+        PhonemeFormat::TextGrid => {
+            // Praat's tiers cover their whole range: gaps become empty (silent) intervals.
+            let mut intervals: Vec<(f64, f64, &str)> = Vec::new();
+            let mut at = 0.0;
+            for p in phones {
+                if p.start_secs > at + 1e-9 {
+                    intervals.push((at, p.start_secs, ""));
+                }
+                intervals.push((p.start_secs, p.end_secs, if p.phone == "SIL" { "" } else { p.phone.as_str() }));
+                at = p.end_secs;
+            }
+            let _ = writeln!(out, "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n");
+            let _ = writeln!(out, "xmin = 0\nxmax = {at}\ntiers? <exists>\nsize = 1\nitem []:");
+            let _ = writeln!(out, "    item [1]:\n        class = \"IntervalTier\"\n        name = \"phones\"");
+            let _ =
+                writeln!(out, "        xmin = 0\n        xmax = {at}\n        intervals: size = {}", intervals.len());
+            for (k, (a, b, text)) in intervals.iter().enumerate() {
+                let _ = writeln!(out, "        intervals [{}]:", k + 1);
+                let _ = writeln!(
+                    out,
+                    "            xmin = {a}\n            xmax = {b}\n            text = {}",
+                    praat_string(text)
+                );
+            }
+        }
+        PhonemeFormat::Lab => {
+            // HTK: integer times in 100 ns.
+            for p in phones {
+                let label = if p.phone == "SIL" { "sil" } else { p.phone.as_str() };
+                let _ = writeln!(
+                    out,
+                    "{} {} {label}",
+                    (p.start_secs * 1e7).round() as u64,
+                    (p.end_secs * 1e7).round() as u64
+                );
+            }
+        }
     }
     Ok(out)
 }
@@ -722,6 +846,57 @@ mod tests {
 
     fn phones(list: &[(f64, f64, &str)]) -> Vec<TimedPhone> {
         list.iter().map(|(a, b, p)| TimedPhone::new(*a, *b, *p)).collect()
+    }
+
+    #[test]
+    fn every_format_written_reads_back() {
+        let track = phones(&[
+            (0.0, 0.25, "SIL"),
+            (0.25, 0.32, "HH"),
+            (0.32, 0.45, "AH"),
+            (0.45, 0.5, "L"),
+            (0.5, 0.7, "OW"),
+            (0.8, 0.9, "M"),
+            (0.9, 1.2, "SIL"),
+        ]);
+        for (name, format) in PhonemeFormat::NAMES {
+            let text = export_phonemes(&track, format, 100.0).unwrap();
+            let back = import_phonemes(&text, format, 100.0, None).unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+            match format {
+                PhonemeFormat::Tsv | PhonemeFormat::Json | PhonemeFormat::Lab => assert_eq!(back, track, "{name}"),
+                PhonemeFormat::TextGrid => {
+                    // The gap at 0.7-0.8 comes back as a silent interval.
+                    let mut want = track.clone();
+                    want.insert(5, TimedPhone::new(0.7, 0.8, "SIL"));
+                    assert_eq!(back, want, "{name}");
+                }
+                _ => {
+                    // Mouth-shape formats: each phone's shape holds over its time.
+                    let shape = |p: &TimedPhone| match format {
+                        PhonemeFormat::MohoDat => {
+                            moho_shape(viseme_for(PhoneAlphabet::Arpabet, &p.phone).unwrap_or(Viseme::Sil))
+                        }
+                        _ => rhubarb_shape(&p.phone),
+                    };
+                    let shape_at = |list: &[TimedPhone], t: f64| {
+                        list.iter().find(|p| p.start_secs <= t && t < p.end_secs).map(shape)
+                    };
+                    // A Moho file has no end time: its last mouth holds for a tenth of a second.
+                    let checked = if format == PhonemeFormat::MohoDat { track.len() - 1 } else { track.len() };
+                    for p in &track[..checked] {
+                        let mid = 0.5 * (p.start_secs + p.end_secs);
+                        assert_eq!(shape_at(&back, mid), Some(shape(p)), "{name} at {mid}\n{text}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rhubarb_shapes_read_back_as_the_same_shapes() {
+        for shape in ["A", "B", "C", "D", "E", "F", "G", "H", "X"] {
+            assert_eq!(rhubarb_shape(rhubarb_phone(shape).unwrap()), shape);
+        }
     }
 
     #[test]
@@ -881,6 +1056,5 @@ item []:
         let dat = export_phonemes(&track, PhonemeFormat::MohoDat, 24.0).unwrap();
         assert!(dat.starts_with("MohoSwitch1\n1 rest\n6 etc\n9 AI\n15 MBP\n"), "{dat}");
         assert!(import_phonemes(&dat, PhonemeFormat::MohoDat, 24.0, None).is_ok());
-        assert!(export_phonemes(&track, PhonemeFormat::TextGrid, 24.0).is_err());
     }
 }

@@ -100,6 +100,8 @@ pub enum AppCommand {
     ExportPhonemes,
     /// Export video or PNGs.
     ExportVideo,
+    /// Export the animation for other tools (glTF, ARKit curves).
+    ExportAnimation,
     /// Load another face.
     LoadFace,
     /// Switch to the built-in head (`assets/faces/dynafex`).
@@ -155,7 +157,7 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 35] = [
+    pub const ALL: [AppCommand; 36] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
@@ -185,6 +187,7 @@ impl AppCommand {
         AppCommand::ExportFap,
         AppCommand::ExportPhonemes,
         AppCommand::ExportVideo,
+        AppCommand::ExportAnimation,
         AppCommand::LoadFace,
         AppCommand::UseBuiltinHead,
         AppCommand::AssignFeaturePoints,
@@ -225,6 +228,7 @@ impl AppCommand {
             AppCommand::ExportFap => "Export FAP…",
             AppCommand::ExportPhonemes => "Export phonemes…",
             AppCommand::ExportVideo => "Export video/PNG…",
+            AppCommand::ExportAnimation => "Export animation (glTF, ARKit curves)…",
             AppCommand::LoadFace => "Load face…",
             AppCommand::UseBuiltinHead => "Use the built-in head",
             AppCommand::AssignFeaturePoints => "Assign feature points…",
@@ -302,9 +306,19 @@ pub struct LoadedFace {
     pub unrigged_because: Option<String>,
 }
 
-/// Reads a face and rigs it. A mesh whose map is missing or incomplete still loads, unrigged,
-/// so its feature points can be assigned in the app.
+/// Reads a face and rigs it: by its map, or (a glTF with morph targets and no map) as a
+/// blendshape rig. A mesh whose map is missing or incomplete still loads, unrigged, so its
+/// feature points can be assigned in the app.
 pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
+    let given = map.exists().then_some(map);
+    if let Ok(opened) = FaceView::open(obj, given) {
+        return Ok(LoadedFace {
+            mesh: Arc::new(opened.mesh),
+            map: opened.map,
+            view: opened.view,
+            unrigged_because: None,
+        });
+    }
     let mesh = Arc::new(crate::face::read_mesh(obj)?);
     if mesh.positions.is_empty() || mesh.triangles.is_empty() {
         return Err(format!("{}: the mesh has no triangles", obj.display()));
@@ -991,6 +1005,10 @@ impl DynafexApp {
                 let name = format!("{}.mp4", self.export_stem());
                 self.open_dialog(FilePurpose::ExportVideo, &name);
             }
+            AppCommand::ExportAnimation => {
+                let name = format!("{}.glb", self.export_stem());
+                self.open_dialog(FilePurpose::ExportAnimation, &name);
+            }
             AppCommand::LoadFace => self.open_dialog(FilePurpose::LoadFace, ""),
             AppCommand::UseBuiltinHead => self.load_face_file(&crate::assets::builtin_head(false).0),
             AppCommand::AssignFeaturePoints => match (&self.fp_editor, &self.face_source) {
@@ -1182,11 +1200,14 @@ impl DynafexApp {
             FilePurpose::ExportFap => self.export_fap(path),
             FilePurpose::ExportPhonemes => self.export_phonemes(path),
             FilePurpose::ExportVideo => self.export_video(path),
+            FilePurpose::ExportAnimation => self.export_animation(path),
             FilePurpose::LoadFace => self.load_face_file(path),
             FilePurpose::SaveMap => {
                 if let Some(editor) = &self.fp_editor {
                     let n = editor.map.points.len();
-                    match crate::clip::io::write_atomic(path, editor.map.to_json().as_bytes()) {
+                    // Saved with each point's position, so a re-export of the mesh finds them.
+                    let map = editor.map.with_positions(&editor.mesh);
+                    match crate::clip::io::write_atomic(path, map.to_json().as_bytes()) {
                         Ok(()) => self.say(format!("Saved {n} feature points to {}", path.display())),
                         Err(e) => self.fail(format!("Cannot save the map: {e}")),
                     }
@@ -1246,7 +1267,7 @@ impl DynafexApp {
 
     fn export_phonemes(&mut self, path: &Path) {
         let Some(format) = crate::speech::PhonemeFormat::from_path(path) else {
-            self.fail(format!("{}: use .tsv, .json or .dat", path.display()));
+            self.fail(format!("{}: use .tsv, .json, .dat, .xml, .TextGrid or .lab", path.display()));
             return;
         };
         let phones = crate::clip::io::arpabet_phones(self.doc.clip().phonemes.alphabet, self.doc.phonemes());
@@ -1278,6 +1299,28 @@ impl DynafexApp {
         let audio = self.audio.as_ref().map(|a| a.path.clone());
         let job =
             Job::export_video(face, frames, first, self.fps(), self.settings.export_size_px, path.to_path_buf(), audio);
+        self.start_job(job);
+    }
+
+    fn export_animation(&mut self, path: &Path) {
+        if self.frames.is_empty() {
+            self.fail("No frames to export");
+            return;
+        }
+        let is_glb = crate::export::animation::AnimationFormat::from_path(path)
+            == Some(crate::export::animation::AnimationFormat::Glb);
+        let face = if is_glb {
+            let Some(face) = self.face.clone() else {
+                self.fail("No face to export");
+                return;
+            };
+            Some(face)
+        } else {
+            None
+        };
+        let name = if self.doc.clip().name.is_empty() { self.export_stem() } else { self.doc.clip().name.clone() };
+        let audio = self.audio.as_ref().map(|a| a.path.clone());
+        let job = Job::export_animation(face, self.frames.clone(), self.fps(), name, path.to_path_buf(), audio);
         self.start_job(job);
     }
 
@@ -1367,7 +1410,12 @@ impl DynafexApp {
                 }
                 item(ui, AppCommand::CloseFap, self.fap_playback.is_some(), &mut run);
                 ui.separator();
-                for c in [AppCommand::ExportFap, AppCommand::ExportPhonemes, AppCommand::ExportVideo] {
+                for c in [
+                    AppCommand::ExportFap,
+                    AppCommand::ExportPhonemes,
+                    AppCommand::ExportVideo,
+                    AppCommand::ExportAnimation,
+                ] {
                     item(ui, c, true, &mut run);
                 }
             });

@@ -25,6 +25,8 @@ pub enum FilePurpose {
     ExportPhonemes,
     /// Export video (`.mp4`) or a PNG folder.
     ExportVideo,
+    /// Export the animation: an animated GLB, or ARKit curves (Audio2Face JSON, Live Link CSV).
+    ExportAnimation,
     /// Load a face: an OBJ with a `.fp.json` map beside it.
     LoadFace,
     /// Save a feature-point map.
@@ -43,6 +45,9 @@ impl FilePurpose {
             FilePurpose::ExportFap => "Export FAP file",
             FilePurpose::ExportPhonemes => "Export phonemes",
             FilePurpose::ExportVideo => "Export video or PNG frames",
+            FilePurpose::ExportAnimation => {
+                "Export animation: .glb (glTF), .json (Audio2Face) or .csv (Live Link Face)"
+            }
             FilePurpose::LoadFace => "Load face (OBJ or glTF, with NAME.fp.json beside it if it has one)",
             FilePurpose::SaveMap => "Save feature-point map",
         }
@@ -58,6 +63,7 @@ impl FilePurpose {
             }
             FilePurpose::ImportFap | FilePurpose::ExportFap => &["fap"],
             FilePurpose::ExportVideo => &["mp4", "gif"],
+            FilePurpose::ExportAnimation => &["glb", "json", "csv"],
             FilePurpose::LoadFace => &["obj", "glb", "gltf"],
             FilePurpose::SaveMap => &["json"],
         }

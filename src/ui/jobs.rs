@@ -105,6 +105,34 @@ impl Job {
         })
     }
 
+    /// Exports the animation (`frames` from frame 0) as a GLB on `face`, or as ARKit curves.
+    pub fn export_animation(
+        face: Option<Arc<FaceView>>,
+        frames: Vec<FapFrame>,
+        fps: f64,
+        name: String,
+        output: PathBuf,
+        audio: Option<PathBuf>,
+    ) -> std::io::Result<Job> {
+        let label = format!("Export {}", output.display());
+        Job::spawn("export", label, None, move |tx, cancel| {
+            let job = crate::export::animation::AnimationExport {
+                face: face.as_deref(),
+                frames: &frames,
+                fps,
+                name: &name,
+                output: &output,
+                audio: audio.as_deref(),
+            };
+            let mut progress = |p: f32| {
+                tx.try_send(JobMessage::Progress(p)).ok();
+            };
+            let result =
+                crate::export::animation::export_animation(&job, &mut progress, cancel).map_err(|e| e.to_string());
+            tx.send(JobMessage::Exported(result)).ok();
+        })
+    }
+
     /// Exports `frames` (`first_frame` is the index of the first) as video or PNGs.
     pub fn export_video(
         face: Arc<FaceView>,

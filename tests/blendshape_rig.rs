@@ -1,0 +1,246 @@
+//! Blendshape rigs driven by FAP frames. The round trip: the built-in head baked into the 52
+//! ARKit shapes (`export-head --arkit`), read back as a rig with no map (its feature points
+//! found from what its shapes move), driven by the demo clip and compared with the FAP rig's
+//! own frames.
+#![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
+
+mod validator;
+
+use std::path::{Path, PathBuf};
+
+use dynafex::face::{BlendRig, FaceRig, FeaturePointMap, read_gltf_scene, read_mesh};
+use dynafex::mpeg4::{FapFrame, FeaturePointId};
+use dynafex::render::FaceView;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn builtin() -> (dynafex::face::ObjMesh, FeaturePointMap) {
+    let dir = root().join("assets/faces/dynafex");
+    let mesh = read_mesh(&dir.join("dynafex_head.obj")).unwrap();
+    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("dynafex_head.fp.json")).unwrap()).unwrap();
+    (mesh, map)
+}
+
+fn demo_frames() -> Vec<FapFrame> {
+    let loaded = dynafex::clip::io::load_clip(&root().join("assets/demo/demo.toml")).unwrap();
+    dynafex::synth::Synthesizer::new(&loaded.clip, &loaded.phonemes).unwrap().render()
+}
+
+fn arkit_glb(dir: &Path) -> PathBuf {
+    let (mesh, map) = builtin();
+    let view = FaceView::new(&mesh, &map).unwrap();
+    let path = dir.join("arkit.glb");
+    std::fs::write(&path, dynafex::export::gltf::arkit_head_glb(&view, "builtin")).unwrap();
+    path
+}
+
+#[test]
+fn an_arkit_rig_finds_its_feature_points_from_its_shapes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = read_gltf_scene(&arkit_glb(tmp.path())).unwrap();
+    assert_eq!(scene.targets.len(), 52);
+    let rig = BlendRig::new(&scene.mesh, scene.targets.clone(), None).unwrap();
+    assert!(rig.missing.is_empty(), "{:?}", rig.missing);
+    let (mesh, map) = builtin();
+    let fapu = map.measure_fapu(&mesh).unwrap();
+    // Each point found lies near the hand-placed one.
+    let mut errors: Vec<(f32, String)> = Vec::new();
+    for p in &rig.placements {
+        let Some(&truth) = map.points.get(&p.point) else { continue };
+        let a = scene.mesh.positions[p.vertex as usize];
+        let b = mesh.positions[truth as usize];
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt() / fapu.ens0;
+        errors.push((d, format!("{} ({})", p.point, p.how)));
+    }
+    errors.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (d, what) in &errors {
+        eprintln!("{d:.3} ENS0  {what}");
+    }
+    let median = errors[errors.len() / 2].0;
+    assert!(median < 0.15, "median {median:.3} ENS0");
+    assert!(errors[0].0 < 0.45, "worst {:.3} ENS0 at {}", errors[0].0, errors[0].1);
+    for (name, got, want) in [
+        ("MW0", rig.fapu.mw0, fapu.mw0),
+        ("ES0", rig.fapu.es0, fapu.es0),
+        ("IRISD0", rig.fapu.irisd0, fapu.irisd0),
+        ("ENS0", rig.fapu.ens0, fapu.ens0),
+        ("MNS0", rig.fapu.mns0, fapu.mns0),
+    ] {
+        eprintln!("{name}: {got} against {want}");
+        assert!((got / want - 1.0).abs() < 0.15, "{name}: {got} against {want}");
+    }
+    let chin = rig.placements.iter().find(|p| p.point == FeaturePointId { group: 2, index: 1 }).unwrap();
+    assert!(chin.how.contains("jawOpen"));
+}
+
+/// The demo on the ARKit rig against the FAP rig: the mean vertex error and, with `with_best`,
+/// the best any weights of the 52 shapes reach (a heavy fit to every vertex, the same whichever
+/// points the rig has), both as a fraction of the FAP rig's mean vertex motion.
+fn drive_error(use_map: bool, with_best: bool) -> (f64, Option<f64>) {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = read_gltf_scene(&arkit_glb(tmp.path())).unwrap();
+    let (mesh, map) = builtin();
+    let blend = BlendRig::new(&scene.mesh, scene.targets.clone(), use_map.then_some(&map)).unwrap();
+    assert!(blend.watched.1 && blend.watched.0 > 500, "{:?}", blend.watched);
+    let rig = FaceRig::from_blendshapes(&scene.mesh, blend);
+    let fap_rig = FaceRig::new(&mesh, &map).unwrap();
+    let frames = demo_frames();
+    let fapu = map.measure_fapu(&mesh).unwrap();
+    let (mut sum_err, mut sum_motion, mut worst) = (0.0f64, 0.0f64, 0.0f32);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    // The head's turn is the same rotation in both: compare the faces without it.
+    for f in frames.iter().step_by(5) {
+        let mut still = *f;
+        for i in 47..50 {
+            still.values[i] = 0.0;
+        }
+        fap_rig.deform(&still, &mut a);
+        rig.deform(&still, &mut b);
+        for ((p, q), r) in a.iter().zip(&b).zip(&mesh.positions) {
+            let e = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+            let m = ((p[0] - r[0]).powi(2) + (p[1] - r[1]).powi(2) + (p[2] - r[2]).powi(2)).sqrt();
+            sum_err += f64::from(e);
+            sum_motion += f64::from(m);
+            worst = worst.max(e / fapu.mw0);
+        }
+    }
+    let ratio = sum_err / sum_motion.max(1e-12);
+    eprintln!("worst vertex {worst:.3} MW0");
+    if !with_best {
+        return (ratio, None);
+    }
+    // The best the 52 shapes can do: weights fitted to every vertex of the FAP rig's frame.
+    let n = mesh.positions.len();
+    let columns: Vec<Vec<f32>> = scene
+        .targets
+        .iter()
+        .map(|t| {
+            let mut c = vec![0.0f32; 3 * n];
+            for (v, d) in &t.deltas {
+                c[3 * *v as usize..3 * *v as usize + 3].copy_from_slice(d);
+            }
+            c
+        })
+        .collect();
+    let mut best = dynafex::blendshape::BoundedSolver::new(&columns, &vec![1.0; 3 * n], 1e-6);
+    let (mut best_err, mut w) = (0.0f64, Vec::new());
+    for f in frames.iter().step_by(5) {
+        let mut still = *f;
+        for i in 47..50 {
+            still.values[i] = 0.0;
+        }
+        fap_rig.deform(&still, &mut a);
+        let target: Vec<f32> =
+            a.iter().zip(&mesh.positions).flat_map(|(p, r)| [p[0] - r[0], p[1] - r[1], p[2] - r[2]]).collect();
+        best.reset();
+        best.solve(&target, &mut w);
+        rig.deform_with_weights(&still, &w, &mut b);
+        for (p, q) in a.iter().zip(&b) {
+            best_err += f64::from(((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt());
+        }
+    }
+    (ratio, Some(best_err / sum_motion.max(1e-12)))
+}
+
+#[test]
+fn the_arkit_rig_driven_by_the_demo_follows_the_fap_rig() {
+    let (found, best) = drive_error(false, true);
+    let best = best.unwrap_or(f64::INFINITY);
+    let (mapped, _) = drive_error(true, false);
+    eprintln!(
+        "mean vertex error, as a share of the FAP rig's motion: {:.1}% with the points found, {:.1}% with the hand-made map; the best the 52 shapes allow {:.1}%",
+        100.0 * found,
+        100.0 * mapped,
+        100.0 * best
+    );
+    assert!(best < 0.08, "the baked shapes span the demo's frames ({:.1}%)", 100.0 * best);
+    assert!(mapped < 0.12, "with the map: {:.1}%", 100.0 * mapped);
+    assert!(found < 0.2, "with the points found: {:.1}%", 100.0 * found);
+}
+
+fn dynafex(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_dynafex")).args(args).output().unwrap()
+}
+
+#[test]
+fn a_rig_with_no_map_renders_and_exports_its_own_shapes_and_curves() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rig = arkit_glb(tmp.path());
+    let rig_s = rig.to_str().unwrap();
+    let demo = root().join("assets/demo/demo.toml");
+    let demo_s = demo.to_str().unwrap();
+    let png = tmp.path().join("joy.png");
+    let o = dynafex(&["face-render", rig_s, "--emotion", "joy", "--size", "128x128", "-o", png.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a blendshape rig: 52 shapes"));
+    let o = dynafex(&["face-info", rig_s]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let info = String::from_utf8_lossy(&o.stdout);
+    assert!(info.contains("morph targets: 52 (52 ARKit-named)"), "{info}");
+    assert!(info.contains("moved most by mouthSmileLeft") && info.contains("FAPU measured on them"), "{info}");
+    let glb = tmp.path().join("on_rig.glb");
+    let o = dynafex(&["export", demo_s, "--face", rig_s, "-o", glb.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    validator::validate(&[&glb, &rig]);
+    let scene = read_gltf_scene(&glb).unwrap();
+    assert_eq!(scene.targets.len(), 52, "the rig's own shapes");
+    assert_eq!(scene.targets[17].name, "jawOpen");
+    let csv = tmp.path().join("on_rig.csv");
+    let o = dynafex(&["export", demo_s, "--face", rig_s, "-o", csv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("solved on the rig"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let jaw: f32 =
+        text.lines().skip(1).map(|l| l.split(',').nth(2 + 17).unwrap().parse::<f32>().unwrap()).fold(0.0, f32::max);
+    assert!(jaw > 0.2, "the jaw opens on the rig ({jaw})");
+}
+
+#[test]
+fn a_glb_with_neither_map_nor_shapes_is_refused_clearly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (mesh, map) = builtin();
+    let view = FaceView::new(&mesh, &map).unwrap();
+    // A still GLB of the built-in head: no morph targets.
+    let bare = tmp.path().join("bare.glb");
+    std::fs::write(&bare, dynafex::export::gltf::glb_of_frames(&view, 25.0, "bare", &[FapFrame::NEUTRAL])).unwrap();
+    let o = dynafex(&["face-render", bare.to_str().unwrap(), "-o", tmp.path().join("x.png").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bare.glb") && err.contains("no feature-point map"), "{err}");
+}
+
+#[test]
+fn a_rig_without_eye_look_shapes_turns_its_eyeballs_as_rigid_parts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = read_gltf_scene(&arkit_glb(tmp.path())).unwrap();
+    let targets: Vec<_> = scene.targets.iter().filter(|t| !t.name.starts_with("eyeLook")).cloned().collect();
+    let blend = BlendRig::new(&scene.mesh, targets, None).unwrap();
+    assert!(!blend.eye_shapes);
+    assert_eq!(blend.missing.iter().filter(|n| n.starts_with("eyeLook")).count(), 8);
+    let view = FaceView::of_blendshapes(&scene.mesh, blend, None).unwrap();
+    assert_eq!(view.rig.eyeballs().count(), 2, "the eye_l and eye_r groups turn");
+    let mut look = FapFrame::NEUTRAL;
+    look.values[22] = 40_000.0; // yaw_l_eyeball
+    look.values[23] = 40_000.0;
+    let (mut moved, mut rest) = (Vec::new(), Vec::new());
+    view.rig.deform(&look, &mut moved);
+    view.rig.deform(&FapFrame::NEUTRAL, &mut rest);
+    let eye = view.rig.eyeballs().next().unwrap();
+    let v = eye.vertices[0] as usize;
+    assert!((moved[v][0] - rest[v][0]).abs() + (moved[v][2] - rest[v][2]).abs() > 1e-3, "the eyeball turned");
+    // Exported, the eyeballs are nodes with rotation channels; the file validates.
+    let frames: Vec<FapFrame> = (0..10).map(|k| if k % 2 == 0 { look } else { FapFrame::NEUTRAL }).collect();
+    let glb = tmp.path().join("eyes.glb");
+    std::fs::write(&glb, dynafex::export::gltf::glb_of_frames(&view, 25.0, "eyes", &frames)).unwrap();
+    validator::validate(&[&glb]);
+    let gltf = gltf::Gltf::from_slice(&std::fs::read(&glb).unwrap()).unwrap();
+    let turned: Vec<String> = gltf
+        .animations()
+        .flat_map(|a| a.channels().collect::<Vec<_>>())
+        .filter(|c| c.target().property() == gltf::animation::Property::Rotation)
+        .filter_map(|c| c.target().node().name().map(str::to_string))
+        .collect();
+    assert!(turned.contains(&"eye_left".to_string()) && turned.contains(&"eye_right".to_string()), "{turned:?}");
+}
