@@ -4,6 +4,8 @@
 //! the software Vulkan adapter; `UPDATE_SNAPSHOTS=1` re-records).
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
+mod rigs;
+
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -553,4 +555,41 @@ fn a_blendshape_rig_loads_as_the_face_with_no_map() {
     let status = h.state().status_text().unwrap_or_default().to_string();
     assert!(status.starts_with("Face") && status.contains("rig.glb"), "{status}");
     assert_eq!(h.state().document().clip().face.as_deref(), Some("rig.glb"));
+}
+
+#[test]
+fn a_rig_with_shapes_of_its_own_is_rigged_in_the_editor_by_its_feature_points() {
+    let (clip, autosave) = scratch_demo("own-rig");
+    let dir = clip.parent().unwrap().to_path_buf();
+    let rig = rigs::own_names_glb(&dir);
+    // Its map lacks 9.15, which the FAPU need: the rig loads unrigged, its shapes kept.
+    let mut map: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rigs::builtin_map_path()).unwrap()).unwrap();
+    map.as_object_mut().unwrap().remove("9.15");
+    std::fs::write(rig.with_extension("fp.json"), map.to_string()).unwrap();
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &rig);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
+    h.run_steps(2);
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.contains("not rigged") && status.contains("9.15"), "{status}");
+    assert!(h.state().face().unwrap().rig.blend().is_none());
+    // Assign 9.15 by clicking the face, then Apply: a blendshape rig of the file's own shapes.
+    h.state_mut().run(dynafex::ui::AppCommand::AssignFeaturePoints);
+    h.run_steps(2);
+    h.get_by_label("Find").focus();
+    h.get_by_label("Find").type_text("9.15");
+    h.run_steps(2);
+    h.get_by_label_contains("9.15 ").click();
+    h.run_steps(2);
+    let centre = h.state().viewport_rect().center();
+    click_at(&h, centre);
+    h.run_steps(3);
+    h.get_by_label("Apply to face").click();
+    h.run_steps(3);
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.contains("rigged with the new map"), "{status}");
+    let blend = h.state().face().unwrap().rig.blend().expect("a blendshape rig");
+    assert_eq!(blend.targets.len(), 52);
+    assert_eq!(blend.targets[17].name, "shape_17");
 }

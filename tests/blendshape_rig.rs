@@ -4,36 +4,18 @@
 //! own frames.
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
+mod rigs;
 mod validator;
 
-use std::path::{Path, PathBuf};
+use rigs::{arkit_glb, builtin, root};
 
-use dynafex::face::{BlendRig, FaceRig, FeaturePointMap, read_gltf_scene, read_mesh};
+use dynafex::face::{BlendRig, FaceRig, read_gltf_scene};
 use dynafex::mpeg4::{FapFrame, FeaturePointId};
 use dynafex::render::FaceView;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn builtin() -> (dynafex::face::ObjMesh, FeaturePointMap) {
-    let dir = root().join("assets/faces/dynafex");
-    let mesh = read_mesh(&dir.join("dynafex_head.obj")).unwrap();
-    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join("dynafex_head.fp.json")).unwrap()).unwrap();
-    (mesh, map)
-}
 
 fn demo_frames() -> Vec<FapFrame> {
     let loaded = dynafex::clip::io::load_clip(&root().join("assets/demo/demo.toml")).unwrap();
     dynafex::synth::Synthesizer::new(&loaded.clip, &loaded.phonemes).unwrap().render()
-}
-
-fn arkit_glb(dir: &Path) -> PathBuf {
-    let (mesh, map) = builtin();
-    let view = FaceView::new(&mesh, &map).unwrap();
-    let path = dir.join("arkit.glb");
-    std::fs::write(&path, dynafex::export::gltf::arkit_head_glb(&view, "builtin")).unwrap();
-    path
 }
 
 #[test]
@@ -243,4 +225,39 @@ fn a_rig_without_eye_look_shapes_turns_its_eyeballs_as_rigid_parts() {
         .filter_map(|c| c.target().node().name().map(str::to_string))
         .collect();
     assert!(turned.contains(&"eye_left".to_string()) && turned.contains(&"eye_right".to_string()), "{turned:?}");
+}
+
+#[test]
+fn a_rig_with_shapes_of_its_own_is_placed_by_a_map_and_driven_through_its_shapes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rig = rigs::own_names_glb(tmp.path());
+    let rig_s = rig.to_str().unwrap();
+    let png = tmp.path().join("x.png");
+    let png_s = png.to_str().unwrap();
+    // With no map its shapes say nothing of where the face is: refused, saying what to give.
+    let o = dynafex(&["face-render", rig_s, "--size", "64x64", "-o", png_s]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("own_names.glb") && err.contains("--map"), "{err}");
+    // With the map, a blendshape rig of its 52 shapes.
+    let map = rigs::builtin_map_path();
+    let map_s = map.to_str().unwrap();
+    let o = dynafex(&["face-render", rig_s, "--map", map_s, "--emotion", "joy", "--size", "64x64", "-o", png_s]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(said.contains("a blendshape rig: 52 shapes, its feature points from"), "{said}");
+    let glb = tmp.path().join("driven.glb");
+    let demo = root().join("assets/demo/demo.toml");
+    let o = dynafex(&["export", demo.to_str().unwrap(), "--face", rig_s, "--map", map_s, "-o", glb.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    validator::validate(&[&glb]);
+    let scene = read_gltf_scene(&glb).unwrap();
+    assert_eq!(scene.targets.len(), 52);
+    assert_eq!(scene.targets[17].name, "shape_17", "the rig's own shapes, by their own names");
+    // Its jaw shape (ARKit's jawOpen, index 17) opens with the demo's speech.
+    let (_, map) = builtin();
+    let own = read_gltf_scene(&rig).unwrap();
+    let blend = BlendRig::new(&own.mesh, own.targets, Some(&map)).unwrap();
+    let jaw = blend.weights_of_frames(&demo_frames()).iter().map(|w| w[17]).fold(0.0f32, f32::max);
+    assert!(jaw > 0.2, "the jaw shape opens ({jaw})");
 }

@@ -114,11 +114,12 @@ impl GlbBuilder {
         if entries.is_empty() {
             (lo, hi) = ([0.0; 3], [0.0; 3]);
         }
-        // A sparse entry costs 16 bytes (index and value), a dense one 12; a target that moves
-        // nothing is an accessor with no data (all zeros).
-        let accessor = if entries.is_empty() {
-            json!({ "componentType": FLOAT, "count": count, "type": "VEC3", "min": lo, "max": hi })
-        } else if entries.len() * 16 < count * 12 {
+        // A sparse entry costs 16 bytes (index and value), a dense one 12. A target that moves
+        // nothing gets one zero entry: an accessor with no data at all is valid glTF, but some
+        // readers (the gltf crate's among them) refuse it.
+        let zero = [(0u32, [0.0f32; 3])];
+        let entries = if entries.is_empty() && count > 0 { &zero[..] } else { entries };
+        let accessor = if entries.len() * 16 < count * 12 {
             let idx: Vec<u32> = entries.iter().map(|(i, _)| *i).collect();
             let val: Vec<f32> = entries.iter().flat_map(|(_, v)| *v).collect();
             let idx_view = self.view(bytemuck::cast_slice(&idx), ViewKind::Other);
@@ -191,5 +192,8 @@ mod tests {
         assert_eq!(doc[0]["max"], json!([1.0, 2.0, 3.0]));
         assert!(doc[1].get("sparse").is_none(), "every vertex moved: dense is smaller");
         assert_eq!(doc[1]["min"], json!([-1.0, 0.5, 3.0]));
+        b = GlbBuilder::default();
+        b.sparse_vec3(50, &[]);
+        assert_eq!(b.accessors[0]["sparse"]["count"], 1, "a target that moves nothing still has data");
     }
 }

@@ -156,7 +156,7 @@ impl BlendRig {
             }
         }
         let mut watches: Vec<Watch> = Vec::new();
-        let point_vertices: std::collections::BTreeSet<u32> = map.points.values().copied().collect();
+        let mut point_vertices: std::collections::BTreeSet<u32> = map.points.values().copied().collect();
         let mut add_vertex = |v: u32, per_axis: [Vec<(usize, f32)>; 3], weight: f32| {
             for (axis, per_fap) in per_axis.into_iter().enumerate() {
                 let mut per_target = vec![0.0f32; targets.len()];
@@ -174,14 +174,19 @@ impl BlendRig {
         // on the rig as on DynaFeX's own heads, and it says how every vertex moves, not only
         // the feature points. Without such a rig, each point moves by its own FAPs only (the
         // standard's definition).
+        let eye_shapes = arkit.iter().flatten().any(|&k| (1..=4).contains(&k) || (8..=11).contains(&k));
         let limits;
         let watched;
         match super::deform::FaceRig::new(mesh, &map) {
             Ok(rig) => {
                 limits =
                     (0..FAP_COUNT).map(|i| (rig.limited_value(i, f32::MIN), rig.limited_value(i, f32::MAX))).collect();
+                // Without eyeLook shapes the eyeballs turn as rigid parts: no shape is fitted to
+                // their motion, or they would turn twice.
+                let on_eye = |v: u32| !eye_shapes && matches!(rig.parts.get(v as usize), Some(super::Part::Eye(_)));
+                point_vertices.retain(|v| !on_eye(*v));
                 let others: Vec<u32> = (0..n as u32)
-                    .filter(|v| !moved_by[*v as usize].is_empty() && !point_vertices.contains(v))
+                    .filter(|v| !moved_by[*v as usize].is_empty() && !point_vertices.contains(v) && !on_eye(*v))
                     .collect();
                 let stride = others.len().div_ceil(MAX_WATCHED).max(1);
                 let sample: Vec<u32> = others.into_iter().step_by(stride).collect();
@@ -205,7 +210,6 @@ impl BlendRig {
             }
         }
         // The eyeballs' FAPs, fitted through the ARKit table's eyeLook signatures.
-        let eye_shapes = arkit.iter().flatten().any(|&k| (1..=4).contains(&k) || (8..=11).contains(&k));
         if eye_shapes {
             for i in 22..26 {
                 let per_target = arkit.iter().map(|a| a.map_or(0.0, |k| ARKIT_TABLE[k].signature()[i])).collect();

@@ -19,6 +19,10 @@ pub struct FaceView {
     /// The mesh's groups over `triangles` (their names and ranges, in that order).
     groups: Vec<(String, std::ops::Range<usize>)>,
     colours: Vec<[f32; 4]>,
+    /// The colours the file gave (its materials), kept for rigging it again.
+    file_colours: Option<Vec<[f32; 4]>>,
+    /// An unrigged blendshape rig's shapes, kept until a map rigs it.
+    unrigged_targets: Vec<crate::face::MorphTarget>,
     /// The camera framing the face.
     pub camera: Camera,
 }
@@ -126,9 +130,10 @@ impl FaceView {
             })
             .collect();
         // The file's own colours (sheen 0.2, a little less matte than skin).
-        let colours = match colours {
-            Some(c) if c.len() == from_parts.len() => c.iter().map(|c| [c[0], c[1], c[2], 0.2]).collect(),
-            _ => from_parts,
+        let file_colours = colours.filter(|c| c.len() == from_parts.len());
+        let colours = match &file_colours {
+            Some(c) => c.iter().map(|c| [c[0], c[1], c[2], 0.2]).collect(),
+            None => from_parts,
         };
         let chin = map.position(mesh, fp(2, 1))?;
         let eyes_y = 0.5 * (pupils[0][1] + pupils[1][1]);
@@ -144,12 +149,22 @@ impl FaceView {
         };
         let (triangles, culled) = outward_first(mesh);
         let groups = groups_in_order(mesh, &triangles);
-        Ok(FaceView { rig, triangles, culled, colours, camera, groups })
+        Ok(FaceView { rig, triangles, culled, colours, file_colours, unrigged_targets: Vec::new(), camera, groups })
     }
 
     /// A mesh without a feature-point map, drawn in skin colour with a camera on its bounding
     /// box (for assigning its feature points).
     pub fn unrigged(mesh: &ObjMesh) -> FaceView {
+        FaceView::unrigged_with(mesh, Vec::new(), None)
+    }
+
+    /// An unrigged mesh that keeps its morph targets and material colours, so that a map
+    /// assigned later ([`Self::rigged_again`]) makes it a blendshape rig.
+    pub fn unrigged_with(
+        mesh: &ObjMesh,
+        targets: Vec<crate::face::MorphTarget>,
+        file_colours: Option<Vec<[f32; 4]>>,
+    ) -> FaceView {
         let rig = FaceRig::unrigged(mesh);
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for p in &mesh.positions {
@@ -171,9 +186,33 @@ impl FaceView {
             fov_y,
             background: [0.05, 0.06, 0.08, 1.0],
         };
-        let colours = vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()];
+        let file_colours = file_colours.filter(|c| c.len() == mesh.positions.len());
+        let colours = match &file_colours {
+            Some(c) => c.iter().map(|c| [c[0], c[1], c[2], 0.2]).collect(),
+            None => vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()],
+        };
         let groups = groups_in_order(mesh, &mesh.triangles);
-        FaceView { rig, triangles: mesh.triangles.clone(), culled: 0, colours, camera, groups }
+        FaceView {
+            rig,
+            triangles: mesh.triangles.clone(),
+            culled: 0,
+            colours,
+            file_colours,
+            unrigged_targets: targets,
+            camera,
+            groups,
+        }
+    }
+
+    /// The same face rigged by another map (the feature-point editor's Apply): a blendshape rig
+    /// stays one, its shapes fitted at the new points; any other face becomes a FAP rig.
+    pub fn rigged_again(&self, mesh: &ObjMesh, map: &FeaturePointMap) -> Result<FaceView, FaceError> {
+        let targets = self.rig.blend().map_or(&self.unrigged_targets, |b| &b.targets);
+        if targets.is_empty() {
+            return FaceView::new(mesh, map);
+        }
+        let blend = crate::face::BlendRig::new(mesh, targets.clone(), Some(map))?;
+        FaceView::of_blendshapes(mesh, blend, self.file_colours.clone())
     }
 
     /// The triangles, and how many of the first ones face outwards (drawn one-sided).
@@ -258,9 +297,9 @@ pub struct OpenedFace {
 }
 
 impl FaceView {
-    /// Opens a face: with `map` (or `HEAD.fp.json` beside it) as an MPEG-4 FAP rig; a glTF
-    /// with morph targets and no map as a blendshape rig whose feature points its ARKit-named
-    /// shapes give.
+    /// Opens a face: a mesh with `map` (or `HEAD.fp.json` beside it) as an MPEG-4 FAP rig; a
+    /// glTF with morph targets as a blendshape rig whose feature points the map gives, or with
+    /// no map its ARKit-named shapes.
     pub fn open(path: &std::path::Path, map: Option<&std::path::Path>) -> Result<OpenedFace, String> {
         let is_gltf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
         let beside = path.with_extension("fp.json");
@@ -274,24 +313,43 @@ impl FaceView {
         if mesh.positions.is_empty() || mesh.triangles.is_empty() {
             return Err(format!("{}: the mesh has no triangles", path.display()));
         }
-        match map_path {
+        let map = match &map_path {
             Some(m) => {
-                let text = crate::clip::io::read_text(&m).map_err(|e| e.to_string())?;
+                let text = crate::clip::io::read_text(m).map_err(|e| e.to_string())?;
                 let map = FeaturePointMap::parse(&text).map_err(|e| format!("{}: {e}", m.display()))?;
                 let (map, refound) = map.fitted_to(&mesh).map_err(|e| format!("{}: {e}", m.display()))?;
+                notes.extend(refound);
+                Some((m.clone(), map))
+            }
+            None => None,
+        };
+        match map {
+            // A mesh without shapes of its own: DynaFeX's FAP rig moves its vertices.
+            Some((m, map)) if targets.is_empty() => {
                 let view = FaceView::new(&mesh, &map).map_err(|e| format!("{}: {e}", m.display()))?;
                 notes.insert(0, format!("rigged by the feature-point map {}", m.display()));
-                notes.extend(refound);
                 Ok(OpenedFace { mesh, map, view, notes })
             }
-            None if !targets.is_empty() => {
+            None if targets.is_empty() => Err(format!(
+                "{}: no feature-point map (give --map, or put {} beside it) and no morph targets to drive",
+                path.display(),
+                path.with_extension("fp.json").display()
+            )),
+            // A blendshape rig: its own shapes carry the frames, at the feature points the map
+            // gives (a rig whose shapes are not ARKit's) or its ARKit shapes say.
+            map => {
                 let count = targets.len();
-                let blend =
-                    crate::face::BlendRig::new(&mesh, targets, None).map_err(|e| format!("{}: {e}", path.display()))?;
+                let blend = crate::face::BlendRig::new(&mesh, targets, map.as_ref().map(|(_, m)| m))
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
                 let map = blend.map();
                 notes.insert(
                     0,
-                    format!("a blendshape rig: {count} shapes, its feature points found from what they move"),
+                    match &map_path {
+                        Some(m) => format!("a blendshape rig: {count} shapes, its feature points from {}", m.display()),
+                        None => {
+                            format!("a blendshape rig: {count} shapes, its feature points found from what they move")
+                        }
+                    },
                 );
                 if !blend.missing.is_empty() {
                     notes.push(format!("it lacks {} ARKit shapes: {}", blend.missing.len(), blend.missing.join(", ")));
@@ -300,11 +358,6 @@ impl FaceView {
                     FaceView::of_blendshapes(&mesh, blend, colours).map_err(|e| format!("{}: {e}", path.display()))?;
                 Ok(OpenedFace { mesh, map, view, notes })
             }
-            None => Err(format!(
-                "{}: no feature-point map (give --map, or put {} beside it) and no morph targets to drive",
-                path.display(),
-                path.with_extension("fp.json").display()
-            )),
         }
     }
 }

@@ -311,31 +311,35 @@ pub struct LoadedFace {
 /// feature points can be assigned in the app.
 pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
     let given = map.exists().then_some(map);
-    if let Ok(opened) = FaceView::open(obj, given) {
-        return Ok(LoadedFace {
-            mesh: Arc::new(opened.mesh),
-            map: opened.map,
-            view: opened.view,
-            unrigged_because: None,
-        });
-    }
-    let mesh = Arc::new(crate::face::read_mesh(obj)?);
+    let why = match FaceView::open(obj, given) {
+        Ok(opened) => {
+            return Ok(LoadedFace {
+                mesh: Arc::new(opened.mesh),
+                map: opened.map,
+                view: opened.view,
+                unrigged_because: None,
+            });
+        }
+        Err(why) => why,
+    };
+    let is_gltf = obj.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+    // A blendshape rig that its shapes alone cannot place keeps them until a map is assigned.
+    let (mesh, targets, colours) = if is_gltf {
+        let scene = crate::face::read_gltf_scene(obj).map_err(|e| e.to_string())?;
+        (Arc::new(scene.mesh), scene.targets, scene.colours)
+    } else {
+        (Arc::new(crate::face::read_mesh(obj)?), Vec::new(), None)
+    };
     if mesh.positions.is_empty() || mesh.triangles.is_empty() {
         return Err(format!("{}: the mesh has no triangles", obj.display()));
     }
-    let parsed = crate::clip::io::read_text(map)
-        .map_err(|e| e.to_string())
-        .and_then(|t| FeaturePointMap::parse(&t).map_err(|e| format!("{}: {e}", map.display())));
-    let (fp, rigged) = match parsed {
-        Ok(fp) => {
-            let rigged = FaceView::new(&mesh, &fp).map_err(|e| format!("{}: {e}", map.display()));
-            (fp, rigged)
-        }
-        Err(e) => (FeaturePointMap::default(), Err(e)),
-    };
-    Ok(match rigged {
-        Ok(view) => LoadedFace { mesh, map: fp, view, unrigged_because: None },
-        Err(why) => LoadedFace { view: FaceView::unrigged(&mesh), mesh, map: fp, unrigged_because: Some(why) },
+    // What of the map there is (a partial one) is where the feature-point editor starts.
+    let fp = crate::clip::io::read_text(map).ok().and_then(|t| FeaturePointMap::parse(&t).ok()).unwrap_or_default();
+    Ok(LoadedFace {
+        view: FaceView::unrigged_with(&mesh, targets, colours),
+        mesh,
+        map: fp,
+        unrigged_because: Some(why),
     })
 }
 
@@ -628,6 +632,11 @@ impl DynafexApp {
     /// Whether the face is loaded.
     pub fn has_face(&self) -> bool {
         self.face.is_some()
+    }
+
+    /// The face on screen, when one is loaded.
+    pub fn face(&self) -> Option<&FaceView> {
+        self.face.as_deref()
     }
 
     /// Waits (up to `timeout`) for the face loader to finish; whether a face is shown.
@@ -1683,7 +1692,11 @@ impl DynafexApp {
             }
             super::fp_editor::EditorRequest::Apply => {
                 let (mesh, map) = (editor.mesh.clone(), editor.map.clone());
-                match FaceView::new(&mesh, &map) {
+                let rigged = match &self.face {
+                    Some(face) => face.rigged_again(&mesh, &map),
+                    None => FaceView::new(&mesh, &map),
+                };
+                match rigged {
                     Ok(view) => {
                         self.face = Some(Arc::new(view));
                         self.face_source = Some((mesh, map));
