@@ -70,6 +70,55 @@ def reexport(src, dst):
     print(f"Blender wrote {dst} with {keys} shape keys")
 
 
+def make_rig(obj, map_path, dst):
+    """A rig made by hand in Blender: the head's OBJ imported, shape keys of its own names posed
+    there with bpy (jaw, grins, brows, pucker), written by Blender's own glTF exporter."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.wm.obj_import(filepath=obj)
+    rest = read_obj(obj)
+    with open(map_path) as f:
+        points = {k: v for k, v in json.load(f).items() if isinstance(v, int)}
+    at = lambda fp: rest[points[fp]]
+    height = max(p[1] for p in rest) - min(p[1] for p in rest)
+    line = 0.5 * (at("8.3")[1] + at("8.4")[1])
+    chin = at("2.1")[1]
+    front = at("9.3")[2] - 0.25 * height
+
+    def near(centre, radius):
+        return lambda p: max(0.0, 1.0 - sum((a - b) ** 2 for a, b in zip(p, centre)) ** 0.5 / radius)
+
+    jaw = lambda p: min(1.0, max(0.0, (line - p[1]) / (line - chin))) if p[2] > front else 0.0
+    shapes = {
+        # (name, weight of a vertex at OBJ position p, displacement in OBJ axes at weight 1)
+        "JawDrop": (jaw, (0.0, -0.06 * height, -0.01 * height)),
+        "GrinL": (near(at("8.3"), 0.08 * height), (0.012 * height, 0.015 * height, -0.004 * height)),
+        "GrinR": (near(at("8.4"), 0.08 * height), (-0.012 * height, 0.015 * height, -0.004 * height)),
+        "BrowLift": (
+            lambda p: max(near(at("4.3"), 0.1 * height)(p), near(at("4.4"), 0.1 * height)(p)),
+            (0.0, 0.02 * height, 0.0),
+        ),
+        "Pucker": (near([0.5 * (a + b) for a, b in zip(at("8.1"), at("8.2"))], 0.07 * height), (0.0, 0.0, 0.02 * height)),
+    }
+    objects = [o for o in bpy.context.scene.objects if o.type == "MESH"]
+    # The importer turns the head upright by the object's rotation: bake it into the vertices,
+    # so that they and the shapes' displacements are in the scene's axes.
+    for o in objects:
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = objects[0]
+    bpy.ops.object.transform_apply(location=True, rotation=True, scale=True)
+    for o in objects:
+        o.shape_key_add(name="Basis")
+        for name, (weight, d) in shapes.items():
+            key = o.shape_key_add(name=name, from_mix=False)
+            for v, point in zip(o.data.vertices, key.data):
+                p = to_gltf(o.matrix_world @ v.co)
+                w = weight(p)
+                if w > 0.0:
+                    point.co = v.co + mathutils.Vector((d[0], -d[2], d[1])) * w
+    bpy.ops.export_scene.gltf(filepath=dst, export_format="GLB", export_morph=True, export_animations=False)
+    print(f"Blender wrote {dst} with {len(shapes)} shape keys of its own: {', '.join(shapes)}")
+
+
 def driven(glb, shape, fps):
     """A GLB DynaFeX drove: its shape keys survive Blender's import and `shape` moves."""
     import_glb(glb, fps)
@@ -95,6 +144,9 @@ def main():
     args = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else sys.argv[1:]
     if args[0] == "--reexport":
         reexport(args[1], args[2])
+        return
+    if args[0] == "--make-rig":
+        make_rig(args[1], args[2], args[3])
         return
     if args[0] == "--driven":
         driven(args[1], args[2], int(args[3]))

@@ -237,12 +237,20 @@ impl FeaturePointMap {
         }
         let mut map = FeaturePointMap { positions: self.positions.clone(), ..FeaturePointMap::default() };
         let mut gaps = Vec::new();
+        // A point with no vertex near it (a loose vertex an exporter dropped) is left out rather
+        // than put on a wrong vertex: a point the rig needs then says so by name.
+        let mut dropped = Vec::new();
         for (id, p) in &self.positions {
             let nearest = (0..mesh.positions.len())
                 .min_by(|a, b| dist(mesh.positions[*a], *p).total_cmp(&dist(mesh.positions[*b], *p)));
             let Some(v) = nearest else { continue };
-            gaps.push(dist(mesh.positions[v], *p) / size);
-            map.points.insert(*id, v as u32);
+            let gap = dist(mesh.positions[v], *p) / size;
+            gaps.push(gap);
+            if gap > 0.01 {
+                dropped.push(id.to_string());
+            } else {
+                map.points.insert(*id, v as u32);
+            }
         }
         gaps.sort_by(f32::total_cmp);
         let median = gaps.get(gaps.len() / 2).copied().unwrap_or(f32::INFINITY);
@@ -252,10 +260,17 @@ impl FeaturePointMap {
                 100.0 * median
             )));
         }
+        let worst = gaps.iter().copied().filter(|g| *g <= 0.01).fold(0.0f32, f32::max);
         let note = format!(
-            "the map's vertex numbers do not fit this mesh: its {} feature points were found again by position (worst {:.2}% of the head's size off){}",
+            "the map's vertex numbers do not fit this mesh: {} feature points were found again by position (worst {:.2}% of the head's size off){}{}",
             map.points.len(),
-            100.0 * gaps.last().copied().unwrap_or(0.0),
+            100.0 * worst,
+            if dropped.is_empty() {
+                String::new()
+            } else {
+                let (has, was) = if dropped.len() == 1 { ("has", "it and was") } else { ("have", "them and were") };
+                format!("; {} {has} no vertex near {was} left out", dropped.join(", "))
+            },
             if self.parts.is_empty() && self.influences.is_empty() {
                 ""
             } else {
@@ -359,6 +374,13 @@ mod tests {
             assert_eq!(copy.positions[found.points[id] as usize], mesh.positions[*v as usize], "{id}");
         }
         assert_eq!(found.measure_fapu(&copy).unwrap(), map.measure_fapu(&mesh).unwrap());
+        // A point whose vertex the copy lost (far from every vertex left) is left out, named.
+        let mut moved = saved.clone();
+        let p = moved.positions.get_mut(&FeaturePointId { group: 9, index: 3 }).unwrap();
+        p[2] += 10.0;
+        let (found, note) = moved.fitted_to(&copy).unwrap();
+        assert!(note.unwrap().contains("9.3 has no vertex near it and was left out"));
+        assert!(!found.points.contains_key(&FeaturePointId { group: 9, index: 3 }));
         // Another head is not this one.
         let (other, _) = bundled("dynafex", "dynafex_head");
         let e = saved.fitted_to(&other).err().unwrap().to_string();
