@@ -10,18 +10,25 @@
 //! whose gradient points inside released. Warm-started from the previous frame's active set,
 //! a frame usually takes one or two solves of a few shapes.
 
-/// A solver for one set of shapes.
+/// A solver for one set of shapes. Cloning it is cheap (the matrices are shared), so each
+/// still frame or export can start from a fresh copy.
 #[derive(Clone, Debug)]
 pub struct BoundedSolver {
     shapes: usize,
     rows: usize,
+    m: std::sync::Arc<Matrices>,
+    lambda: f64,
+    previous: Vec<f64>,
+    scratch: Scratch,
+}
+
+/// What a set of shapes fixes, built once.
+#[derive(Debug)]
+struct Matrices {
     /// Row-major shapes x shapes: A^T D^2 A + lambda I.
     normal: Vec<f64>,
     /// Row-major rows x shapes: (A^T D^2)^T, a row per target value.
     project: Vec<f64>,
-    lambda: f64,
-    previous: Vec<f64>,
-    scratch: Scratch,
 }
 
 /// Buffers reused from frame to frame.
@@ -81,8 +88,7 @@ impl BoundedSolver {
         BoundedSolver {
             shapes,
             rows,
-            normal,
-            project,
+            m: std::sync::Arc::new(Matrices { normal, project }),
             lambda,
             previous: vec![0.0; shapes],
             scratch: Scratch::default(),
@@ -105,11 +111,11 @@ impl BoundedSolver {
                 }
                 let c = f64::from(*c);
                 for k in 0..n {
-                    folded[i * n + k] += solver.project[r * n + k] * c;
+                    folded[i * n + k] += solver.m.project[r * n + k] * c;
                 }
             }
         }
-        solver.project = folded;
+        solver.m = std::sync::Arc::new(Matrices { normal: solver.m.normal.clone(), project: folded });
         solver.rows = inputs;
         solver
     }
@@ -136,7 +142,7 @@ impl BoundedSolver {
         for (r, &t) in target.iter().enumerate().take(self.rows) {
             if t != 0.0 {
                 let t = f64::from(t);
-                for (x, a) in s.rhs.iter_mut().zip(&self.project[r * n..(r + 1) * n]) {
+                for (x, a) in s.rhs.iter_mut().zip(&self.m.project[r * n..(r + 1) * n]) {
                     *x += a * t;
                 }
             }
@@ -154,7 +160,7 @@ impl BoundedSolver {
                 Hold::Free
             }
         }));
-        let normal = &self.normal;
+        let normal = &self.m.normal;
         // Each pass either holds one more shape or releases some; a strictly convex problem
         // needs few. The bound is a guard against rounding cycling between two sets.
         let mut first_check = true;
@@ -374,10 +380,10 @@ mod tests {
             let got: Vec<f64> = w.iter().map(|x| f64::from(*x)).collect();
             // Reference: projected gradient descent, many small steps.
             let mut r = vec![0.0f64; n];
-            let step = 0.5 / s.normal.iter().map(|x| x.abs()).sum::<f64>().max(1e-9) * n as f64;
+            let step = 0.5 / s.m.normal.iter().map(|x| x.abs()).sum::<f64>().max(1e-9) * n as f64;
             for _ in 0..10_000 {
                 for i in 0..n {
-                    let g: f64 = (0..n).map(|j| s.normal[i * n + j] * r[j]).sum::<f64>() - s.scratch.rhs[i];
+                    let g: f64 = (0..n).map(|j| s.m.normal[i * n + j] * r[j]).sum::<f64>() - s.scratch.rhs[i];
                     r[i] = (r[i] - step * g).clamp(0.0, 1.0);
                 }
             }

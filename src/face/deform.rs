@@ -352,6 +352,10 @@ struct Eyeball {
 pub struct FaceRig {
     rest: Vec<[f32; 3]>,
     triangles: Vec<[u32; 3]>,
+    /// Per vertex, the first vertex at its rest position: an exporter splits vertices at seams
+    /// (Blender's at every sharp face), and copies still together share one smooth normal.
+    /// `None` when no two vertices coincide.
+    welds: Option<Vec<u32>>,
     /// The part of each vertex.
     pub parts: Vec<Part>,
     columns: Vec<Column>,
@@ -425,6 +429,7 @@ impl FaceRig {
         FaceRig {
             rest: mesh.positions.clone(),
             triangles: mesh.triangles.clone(),
+            welds: super::obj::coincident_vertices(&mesh.positions),
             parts: vec![Part::Skin; mesh.positions.len()],
             columns: Vec::new(),
             limits: vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT],
@@ -580,6 +585,7 @@ impl FaceRig {
         Ok(FaceRig {
             rest: mesh.positions.clone(),
             triangles: mesh.triangles.clone(),
+            welds: super::obj::coincident_vertices(&mesh.positions),
             parts,
             columns,
             limits,
@@ -612,6 +618,7 @@ impl FaceRig {
         FaceRig {
             rest: mesh.positions.clone(),
             triangles: mesh.triangles.clone(),
+            welds: super::obj::coincident_vertices(&mesh.positions),
             parts,
             columns: Vec::new(),
             limits: vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT],
@@ -842,7 +849,10 @@ impl FaceRig {
 
     /// Area-weighted normals of deformed positions into a reused buffer.
     pub fn normals_into(&self, positions: &[[f32; 3]], out: &mut Vec<[f32; 3]>) {
-        super::obj::vertex_normals_into(positions, &self.triangles, out);
+        match &self.welds {
+            Some(welds) => super::obj::welded_normals_into(positions, &self.triangles, welds, out),
+            None => super::obj::vertex_normals_into(positions, &self.triangles, out),
+        }
     }
 }
 

@@ -242,9 +242,73 @@ pub fn vertex_normals_into(positions: &[[f32; 3]], triangles: &[[u32; 3]], out: 
     }
 }
 
+/// Per vertex, the first vertex at exactly its position, or `None` when all differ.
+pub fn coincident_vertices(positions: &[[f32; 3]]) -> Option<Vec<u32>> {
+    let mut first: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::with_capacity(positions.len());
+    let welds: Vec<u32> =
+        positions.iter().enumerate().map(|(v, p)| *first.entry(p.map(f32::to_bits)).or_insert(v as u32)).collect();
+    (first.len() < positions.len()).then_some(welds)
+}
+
+/// [`vertex_normals_into`], with vertices that still coincide with their first copy (`welds`,
+/// from [`coincident_vertices`] at rest) given one normal: the area-weighted sum over all their
+/// triangles. Copies that a deformation has moved apart (lips closed at rest, opened now) keep
+/// their own.
+pub fn welded_normals_into(positions: &[[f32; 3]], triangles: &[[u32; 3]], welds: &[u32], out: &mut Vec<[f32; 3]>) {
+    out.clear();
+    out.resize(positions.len(), [0.0, 0.0, 1.0]);
+    let mut sums = vec![[0.0f32; 3]; positions.len()];
+    let together = |v: usize| {
+        let c = welds[v] as usize;
+        c != v && positions[c] == positions[v]
+    };
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+        for &i in t {
+            let i = i as usize;
+            let into = if together(i) { welds[i] as usize } else { i };
+            for k in 0..3 {
+                sums[into][k] += n[k];
+            }
+        }
+    }
+    for v in 0..positions.len() {
+        let from = if together(v) { welds[v] as usize } else { v };
+        let n = sums[from];
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        if len > 0.0 {
+            out[v] = [n[0] / len, n[1] / len, n[2] / len];
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn copies_of_a_vertex_share_one_normal_until_they_move_apart() {
+        // Two triangles folded along x = 0, each with its own copies of the shared edge.
+        let mut positions =
+            vec![[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 1.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 1.0]];
+        let triangles = [[0, 1, 2], [3, 5, 4]];
+        let welds = coincident_vertices(&positions).unwrap();
+        assert_eq!(welds, vec![0, 1, 2, 0, 1, 5]);
+        let mut n = Vec::new();
+        vertex_normals_into(&positions, &triangles, &mut n);
+        assert_ne!(n[0], n[3], "split, each copy has its face's normal");
+        welded_normals_into(&positions, &triangles, &welds, &mut n);
+        assert_eq!(n[0], n[3], "welded, one normal");
+        assert!(n[0][0].abs() < 1e-6, "the mean of the two faces");
+        // Moved apart, each keeps its own.
+        positions[3][2] -= 0.5;
+        welded_normals_into(&positions, &triangles, &welds, &mut n);
+        assert_ne!(n[0], n[3]);
+        assert!(coincident_vertices(&positions[..3]).is_none());
+    }
 
     #[test]
     fn subdividing_keeps_the_vertex_numbers_and_quadruples_the_triangles() {
