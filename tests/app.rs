@@ -593,3 +593,21 @@ fn a_rig_with_shapes_of_its_own_is_rigged_in_the_editor_by_its_feature_points() 
     assert_eq!(blend.targets.len(), 52);
     assert_eq!(blend.targets[17].name, "shape_17");
 }
+
+#[test]
+fn the_face_exports_as_an_arkit_rig_from_the_file_menu() {
+    let (clip, autosave) = scratch_demo("arkit-head");
+    let mut h = harness(&clip, &autosave, false);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
+    h.state_mut().run(dynafex::ui::AppCommand::ExportArkitHead);
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("ARKit rig").is_some(), "the export dialog opens");
+    let glb = clip.with_file_name("head_arkit.glb");
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ExportArkitHead, &glb);
+    step_until(&mut h, 120, |app| app.status_text().unwrap_or_default().starts_with("wrote"));
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.contains("head_arkit.glb") && status.contains("52 blendshapes"), "{status}");
+    let scene = dynafex::face::read_gltf_scene(&glb).unwrap();
+    assert_eq!(scene.targets.len(), 52);
+    assert_eq!(scene.targets[17].name, "jawOpen");
+}

@@ -628,6 +628,11 @@ impl FaceRig {
         }
     }
 
+    /// Whether FAPs move it (false for [`FaceRig::unrigged`]).
+    pub fn is_rigged(&self) -> bool {
+        !self.columns.is_empty() || self.blend.is_some()
+    }
+
     /// The blendshape rig, when this is one.
     pub fn blend(&self) -> Option<&BlendRig> {
         self.blend.as_deref()

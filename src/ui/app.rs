@@ -102,6 +102,8 @@ pub enum AppCommand {
     ExportVideo,
     /// Export the animation for other tools (glTF, ARKit curves).
     ExportAnimation,
+    /// Export the face baked into ARKit's 52 blendshapes, for any ARKit tool.
+    ExportArkitHead,
     /// Load another face.
     LoadFace,
     /// Switch to the built-in head (`assets/faces/dynafex`).
@@ -157,7 +159,7 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 36] = [
+    pub const ALL: [AppCommand; 37] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
@@ -188,6 +190,7 @@ impl AppCommand {
         AppCommand::ExportPhonemes,
         AppCommand::ExportVideo,
         AppCommand::ExportAnimation,
+        AppCommand::ExportArkitHead,
         AppCommand::LoadFace,
         AppCommand::UseBuiltinHead,
         AppCommand::AssignFeaturePoints,
@@ -229,6 +232,7 @@ impl AppCommand {
             AppCommand::ExportPhonemes => "Export phonemes…",
             AppCommand::ExportVideo => "Export video/PNG…",
             AppCommand::ExportAnimation => "Export animation (glTF, ARKit curves)…",
+            AppCommand::ExportArkitHead => "Export face as ARKit rig (GLB)…",
             AppCommand::LoadFace => "Load face…",
             AppCommand::UseBuiltinHead => "Use the built-in head",
             AppCommand::AssignFeaturePoints => "Assign feature points…",
@@ -1018,6 +1022,10 @@ impl DynafexApp {
                 let name = format!("{}.glb", self.export_stem());
                 self.open_dialog(FilePurpose::ExportAnimation, &name);
             }
+            AppCommand::ExportArkitHead => {
+                let name = format!("{}_arkit.glb", self.face_stem());
+                self.open_dialog(FilePurpose::ExportArkitHead, &name);
+            }
             AppCommand::LoadFace => self.open_dialog(FilePurpose::LoadFace, ""),
             AppCommand::UseBuiltinHead => self.load_face_file(&crate::assets::builtin_head(false).0),
             AppCommand::AssignFeaturePoints => match (&self.fp_editor, &self.face_source) {
@@ -1210,6 +1218,7 @@ impl DynafexApp {
             FilePurpose::ExportPhonemes => self.export_phonemes(path),
             FilePurpose::ExportVideo => self.export_video(path),
             FilePurpose::ExportAnimation => self.export_animation(path),
+            FilePurpose::ExportArkitHead => self.export_arkit_head(path),
             FilePurpose::LoadFace => self.load_face_file(path),
             FilePurpose::SaveMap => {
                 if let Some(editor) = &self.fp_editor {
@@ -1333,6 +1342,33 @@ impl DynafexApp {
         self.start_job(job);
     }
 
+    fn export_arkit_head(&mut self, path: &Path) {
+        let Some(face) = self.face.clone() else {
+            self.fail("No face to export");
+            return;
+        };
+        if face.rig.blend().is_some() {
+            self.fail("The face is a blendshape rig already: File > Export animation writes it with its own shapes");
+            return;
+        }
+        if !face.rig.is_rigged() {
+            self.fail("The face is not rigged yet: assign its feature points first (File > Assign feature points)");
+            return;
+        }
+        let job = Job::export_arkit_head(face, self.face_stem(), path.to_path_buf());
+        self.start_job(job);
+    }
+
+    /// The face file's name without its extension ("head" for the built-in one).
+    fn face_stem(&self) -> String {
+        self.doc
+            .clip()
+            .face
+            .as_deref()
+            .and_then(|f| Path::new(f).file_stem())
+            .map_or_else(|| "head".into(), |s| s.to_string_lossy().into_owned())
+    }
+
     /// Restores the newest autosave found at start-up.
     pub fn restore_recovery(&mut self) {
         if self.recovery.is_empty() {
@@ -1424,6 +1460,7 @@ impl DynafexApp {
                     AppCommand::ExportPhonemes,
                     AppCommand::ExportVideo,
                     AppCommand::ExportAnimation,
+                    AppCommand::ExportArkitHead,
                 ] {
                     item(ui, c, true, &mut run);
                 }

@@ -27,6 +27,8 @@ pub enum FilePurpose {
     ExportVideo,
     /// Export the animation: an animated GLB, or ARKit curves (Audio2Face JSON, Live Link CSV).
     ExportAnimation,
+    /// Export the face baked into ARKit's 52 blendshapes (a GLB rig).
+    ExportArkitHead,
     /// Load a face: an OBJ with a `.fp.json` map beside it.
     LoadFace,
     /// Save a feature-point map.
@@ -48,6 +50,9 @@ impl FilePurpose {
             FilePurpose::ExportAnimation => {
                 "Export animation: .glb (glTF), .json (Audio2Face) or .csv (Live Link Face)"
             }
+            FilePurpose::ExportArkitHead => {
+                "Export the face as an ARKit rig: its FAP rig baked into the 52 blendshapes (.glb)"
+            }
             FilePurpose::LoadFace => "Load face (OBJ or glTF, with NAME.fp.json beside it if it has one)",
             FilePurpose::SaveMap => "Save feature-point map",
         }
@@ -64,6 +69,7 @@ impl FilePurpose {
             FilePurpose::ImportFap | FilePurpose::ExportFap => &["fap"],
             FilePurpose::ExportVideo => &["mp4", "gif"],
             FilePurpose::ExportAnimation => &["glb", "json", "csv"],
+            FilePurpose::ExportArkitHead => &["glb"],
             FilePurpose::LoadFace => &["obj", "glb", "gltf"],
             FilePurpose::SaveMap => &["json"],
         }
@@ -77,6 +83,8 @@ impl FilePurpose {
                 | FilePurpose::ExportFap
                 | FilePurpose::ExportPhonemes
                 | FilePurpose::ExportVideo
+                | FilePurpose::ExportAnimation
+                | FilePurpose::ExportArkitHead
                 | FilePurpose::SaveMap
         )
     }

@@ -133,6 +133,24 @@ impl Job {
         })
     }
 
+    /// Bakes `face` (a FAP rig) into ARKit's 52 blendshapes and writes the GLB atomically.
+    pub fn export_arkit_head(face: Arc<FaceView>, name: String, output: PathBuf) -> std::io::Result<Job> {
+        let label = format!("Export {}", output.display());
+        Job::spawn("export", label, None, move |tx, _cancel| {
+            let bytes = crate::export::gltf::arkit_head_glb(&face, &name);
+            let result = crate::clip::io::write_atomic(&output, &bytes)
+                .map(|()| {
+                    format!(
+                        "wrote {} (the face in ARKit's 52 blendshapes, {:.1} MB)",
+                        output.display(),
+                        bytes.len() as f64 / 1e6
+                    )
+                })
+                .map_err(|e| e.to_string());
+            tx.send(JobMessage::Exported(result)).ok();
+        })
+    }
+
     /// Exports `frames` (`first_frame` is the index of the first) as video or PNGs.
     pub fn export_video(
         face: Arc<FaceView>,
