@@ -6,8 +6,8 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use dynafex::audio::read_for_analysis;
 use dynafex::speech::align::{Worker, voice_features};
-use dynafex::speech::audio::read_for_analysis;
 use std::hint::black_box;
 use std::path::Path;
 

@@ -2,8 +2,9 @@
 //! library errors into messages with context, and maps failures to exit codes: 0 ok, 1 runtime
 //! error (I/O, synthesis), 2 bad input (invalid files or arguments).
 
-use crate::clip::io::{ClipError, LoadedClip, load_clip, read_text, write_atomic_with};
+use crate::clip::io::{ClipError, LoadedClip, load_clip};
 use crate::emotion::{Axis, EmotionVector, Hypercube, name_of, names, parse_name};
+use crate::files::{FileError, read_text, write_atomic_with};
 use crate::mpeg4::{FapFile, FapId, FapWriter};
 use crate::speech::lipsync::LipsyncOptions;
 use crate::synth::Synthesizer;
@@ -355,9 +356,15 @@ impl Failure {
 impl From<ClipError> for Failure {
     fn from(e: ClipError) -> Self {
         match e {
-            ClipError::Io { .. } => Failure::runtime(e.into()),
-            ClipError::TooLarge { .. } | ClipError::Invalid(_) => Failure::bad_input(e.into()),
+            ClipError::File(e) => e.into(),
+            ClipError::Invalid(_) => Failure::bad_input(e.into()),
         }
+    }
+}
+
+impl From<FileError> for Failure {
+    fn from(e: FileError) -> Self {
+        if e.is_bad_input() { Failure::bad_input(e.into()) } else { Failure::runtime(e.into()) }
     }
 }
 
@@ -682,8 +689,8 @@ fn check(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
     write_out(out, &s)
 }
 
-fn phoneme_format(path: &Path) -> Result<crate::speech::PhonemeFormat, Failure> {
-    crate::speech::PhonemeFormat::from_path(path).ok_or_else(|| {
+fn phoneme_format(path: &Path) -> Result<crate::phonemes::PhonemeFormat, Failure> {
+    crate::phonemes::PhonemeFormat::from_path(path).ok_or_else(|| {
         Failure::bad_input(anyhow!(
             "{}: unknown phoneme file type (expected .tsv, .txt, .json, .xml, .dat, .TextGrid or .lab)",
             path.display()
@@ -703,7 +710,7 @@ fn import_phonemes_cmd(
     let format = phoneme_format(file)?;
     let mut loaded = load_clip(clip_path)?;
     let text = read_text(file)?;
-    let phones = crate::speech::import_phonemes(&text, format, fps.unwrap_or(loaded.clip.fps), tier)
+    let phones = crate::phonemes::import_phonemes(&text, format, fps.unwrap_or(loaded.clip.fps), tier)
         .map_err(|e| Failure::bad_input(e.with_path(file).into()))?;
     let track = PhonemeTrack {
         alphabet: crate::mpeg4::PhoneAlphabet::Arpabet,
@@ -735,17 +742,17 @@ fn export_phonemes_cmd(
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
     let format = match format {
-        Some(name) => crate::speech::PhonemeFormat::from_name(name).ok_or_else(|| {
-            let names: Vec<&str> = crate::speech::PhonemeFormat::NAMES.iter().map(|(n, _)| *n).collect();
+        Some(name) => crate::phonemes::PhonemeFormat::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = crate::phonemes::PhonemeFormat::NAMES.iter().map(|(n, _)| *n).collect();
             Failure::bad_input(anyhow!("unknown phoneme format '{name}' (expected one of {})", names.join(", ")))
         })?,
         None => phoneme_format(output)?,
     };
     let loaded = load_clip(clip_path)?;
     let phones = crate::clip::io::arpabet_phones(loaded.clip.phonemes.alphabet, &loaded.phonemes);
-    let text =
-        crate::speech::export_phonemes(&phones, format, loaded.clip.fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
-    crate::clip::io::write_atomic(output, text.as_bytes())?;
+    let text = crate::phonemes::export_phonemes(&phones, format, loaded.clip.fps)
+        .map_err(|e| Failure::bad_input(anyhow!(e)))?;
+    crate::files::write_atomic(output, text.as_bytes())?;
     write_out(out, &format!("wrote {} phonemes to {}\n", phones.len(), output.display()))
 }
 
@@ -883,7 +890,7 @@ fn run_lipsync(
     samples: &[f32],
     transcript: Option<&str>,
     options: LipsyncOptions,
-) -> Result<Vec<crate::speech::TimedPhone>, Failure> {
+) -> Result<Vec<crate::phonemes::TimedPhone>, Failure> {
     let never = std::sync::atomic::AtomicBool::new(false);
     crate::speech::lipsync::lipsync_with(samples, transcript, options, &mut |_| {}, &never)
         .map(|l| l.phones)
@@ -902,11 +909,11 @@ fn lipsync_cmd(
     let format = phoneme_format(output)?;
     let started = std::time::Instant::now();
     crate::speech::align::preload(transcript.is_some());
-    let samples = crate::speech::audio::read_for_analysis(audio).map_err(|e| match e {
-        crate::speech::audio::AudioError::Io { .. } => Failure::runtime(e.into()),
+    let samples = crate::audio::read_for_analysis(audio).map_err(|e| match e {
+        crate::audio::AudioError::Io { .. } => Failure::runtime(e.into()),
         _ => Failure::bad_input(e.into()),
     })?;
-    let secs = samples.len() as f64 / crate::speech::audio::ANALYSIS_RATE as f64;
+    let secs = samples.len() as f64 / crate::audio::ANALYSIS_RATE as f64;
     // A background job with a progress bar (shown on a terminal only); Ctrl-C cancels it and
     // nothing is written.
     let job = crate::speech::lipsync::LipsyncJob::spawn(samples, transcript, options)
@@ -935,12 +942,12 @@ fn lipsync_cmd(
         eprintln!("warning: {note}");
     }
     let phones = result.phones;
-    let text = crate::speech::export_phonemes(&phones, format, fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
-    crate::clip::io::write_atomic(output, text.as_bytes())?;
+    let text = crate::phonemes::export_phonemes(&phones, format, fps).map_err(|e| Failure::bad_input(anyhow!(e)))?;
+    crate::files::write_atomic(output, text.as_bytes())?;
     let heard = result.words_heard.join(" ");
     if let Some(path) = words_out {
         let line = if heard.is_empty() { String::new() } else { format!("{heard}\n") };
-        crate::clip::io::write_atomic(path, line.as_bytes())?;
+        crate::files::write_atomic(path, line.as_bytes())?;
     }
     let rtf = started.elapsed().as_secs_f64() / secs.max(1e-9);
     let mut report =
@@ -963,7 +970,7 @@ fn eval_lipsync_cmd(
     options: LipsyncOptions,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    use crate::speech::eval::{Score, score};
+    use crate::phonemes::eval::{Score, score};
     let modes: Vec<bool> = match mode {
         "transcript" => vec![true],
         "recognition" => vec![false],
@@ -1011,11 +1018,11 @@ fn eval_lipsync_cmd(
         let mut groups: std::collections::BTreeMap<String, (Score, f64, f64, usize)> = Default::default();
         for wav in &wavs {
             let truth_text = read_text(&wav.with_extension("arpa.tsv"))?;
-            let truth = crate::speech::import_phonemes(&truth_text, crate::speech::PhonemeFormat::Tsv, 100.0, None)
+            let truth = crate::phonemes::import_phonemes(&truth_text, crate::phonemes::PhonemeFormat::Tsv, 100.0, None)
                 .map_err(|e| Failure::bad_input(e.with_path(&wav.with_extension("arpa.tsv")).into()))?;
             let transcript = if with_text { Some(read_text(&wav.with_extension("txt"))?) } else { None };
             let started = std::time::Instant::now();
-            let samples = crate::speech::audio::read_for_analysis(wav).map_err(|e| Failure::bad_input(e.into()))?;
+            let samples = crate::audio::read_for_analysis(wav).map_err(|e| Failure::bad_input(e.into()))?;
             let hyp = run_lipsync(&samples, transcript.as_deref(), options)?;
             let elapsed = started.elapsed().as_secs_f64();
             let s = score(&truth, &hyp);
@@ -1023,14 +1030,14 @@ fn eval_lipsync_cmd(
             let name = wav.strip_prefix(dir).unwrap_or(wav).with_extension("");
             if let Some(save_dir) = save_hypotheses {
                 let path = save_dir.join(&name).with_extension(format!("{mode_name}.tsv"));
-                let text = crate::speech::export_phonemes(&hyp, crate::speech::PhonemeFormat::Tsv, 100.0)
+                let text = crate::phonemes::export_phonemes(&hyp, crate::phonemes::PhonemeFormat::Tsv, 100.0)
                     .map_err(|e| Failure::runtime(anyhow!(e)))?;
                 if let Some(parent) = path.parent() {
                     std::fs::create_dir_all(parent)
                         .with_context(|| format!("cannot create {}", parent.display()))
                         .map_err(Failure::runtime)?;
                 }
-                crate::clip::io::write_atomic(&path, text.as_bytes())?;
+                crate::files::write_atomic(&path, text.as_bytes())?;
             }
             files_report.push_str(&format!(
                 "| {mode_name} | {} | {} |\n",
@@ -1211,7 +1218,7 @@ fn face_render(
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
         .context("encoding the PNG")
         .map_err(Failure::runtime)?;
-    crate::clip::io::write_atomic(output, &png)?;
+    crate::files::write_atomic(output, &png)?;
     let what = if contact_sheet { "8 emotions" } else { "1 pose" };
     write_out(out, &format!("wrote {} ({what} on {})\n", output.display(), gpu.adapter_name))
 }
@@ -1229,8 +1236,8 @@ fn make_head(density: &str, dir: &Path, out: &mut dyn std::io::Write) -> Result<
         .map_err(Failure::runtime)?;
     let obj = dir.join(format!("{}.obj", density.file_stem()));
     let fp = dir.join(format!("{}.fp.json", density.file_stem()));
-    crate::clip::io::write_atomic(&obj, mesh.write_with_positions(&mesh.positions).as_bytes())?;
-    crate::clip::io::write_atomic(&fp, map.to_json().as_bytes())?;
+    crate::files::write_atomic(&obj, mesh.write_with_positions(&mesh.positions).as_bytes())?;
+    crate::files::write_atomic(&fp, map.to_json().as_bytes())?;
     write_out(
         out,
         &format!(
@@ -1249,7 +1256,7 @@ fn face_rig(obj: &Path, map: &Path, output: &Path, out: &mut dyn std::io::Write)
     let rig =
         crate::face::FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     let written = rig.to_map(&fp).with_positions(&mesh);
-    crate::clip::io::write_atomic(output, written.to_json().as_bytes())?;
+    crate::files::write_atomic(output, written.to_json().as_bytes())?;
     let influences: usize = written.influences.values().map(Vec::len).sum();
     write_out(
         out,
@@ -1278,7 +1285,7 @@ fn face_pose(
     let rig = FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     let mut posed = Vec::new();
     rig.deform(&frame, &mut posed);
-    crate::clip::io::write_atomic(output, mesh.write_with_positions(&posed).as_bytes())?;
+    crate::files::write_atomic(output, mesh.write_with_positions(&posed).as_bytes())?;
     write_out(
         out,
         &format!(

@@ -6,6 +6,7 @@
 //! reads files and reports errors. See ARCHITECTURE.md.
 
 pub mod assets;
+pub mod audio;
 pub mod blendshape;
 pub mod cli;
 pub mod clip;
@@ -13,7 +14,9 @@ pub mod diagnostics;
 pub mod emotion;
 pub mod export;
 pub mod face;
+pub mod files;
 pub mod mpeg4;
+pub mod phonemes;
 pub mod playback;
 pub mod render;
 pub mod speech;

@@ -7,8 +7,8 @@
 use std::num::NonZero;
 use std::path::Path;
 
+use dynafex::audio::read_audio;
 use dynafex::playback::{ClipSource, frame_index_at};
-use dynafex::speech::audio::read_audio;
 
 #[test]
 fn the_frame_follows_the_audio_pulled_through_the_mixer_within_one_frame() {

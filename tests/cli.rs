@@ -433,7 +433,8 @@ fn eval_lipsync_scores_a_folder_against_its_truth() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     // The saved hypothesis is a phoneme file that reads back, covering the whole sentence.
     let hyp_text = std::fs::read_to_string(saved.join("voice/s02.transcript.tsv")).unwrap();
-    let hyp = dynafex::speech::import_phonemes(&hyp_text, dynafex::speech::PhonemeFormat::Tsv, 100.0, None).unwrap();
+    let hyp =
+        dynafex::phonemes::import_phonemes(&hyp_text, dynafex::phonemes::PhonemeFormat::Tsv, 100.0, None).unwrap();
     assert!(hyp.iter().filter(|p| p.phone != "SIL").count() > 10, "{hyp_text}");
     let report = stdout(&o);
     let pooled = report.lines().find(|l| l.starts_with("| transcript | pooled | 1 |")).expect("a pooled row");

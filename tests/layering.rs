@@ -1,11 +1,13 @@
-//! The pure core (emotion, mpeg4, clip, synth, speech, face) imports no UI, GPU or audio-device crate.
+//! Imports run one way. A table says which room (a top-level module of `src`) may import which;
+//! any other `crate::` import fails. The pure core imports no UI, GPU or audio-device crate, and
+//! nothing below the shell names the UI or the CLI.
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
 #[test]
 fn the_core_imports_no_egui_wgpu_or_rodio() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut checked = 0;
-    for dir in ["emotion", "mpeg4", "clip", "synth", "speech", "face", "blendshape"] {
+    for dir in ["emotion", "mpeg4", "phonemes", "audio", "clip", "synth", "speech", "face", "blendshape"] {
         for entry in std::fs::read_dir(root.join(dir)).unwrap() {
             let path = entry.unwrap().path();
             let text = std::fs::read_to_string(&path).unwrap();
@@ -27,7 +29,20 @@ fn the_core_imports_no_egui_wgpu_or_rodio() {
 fn the_renderer_player_and_exporters_import_no_ui() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut checked = 0;
-    for dir in ["emotion", "mpeg4", "clip", "synth", "speech", "face", "blendshape", "render", "playback", "export"] {
+    for dir in [
+        "emotion",
+        "mpeg4",
+        "phonemes",
+        "audio",
+        "clip",
+        "synth",
+        "speech",
+        "face",
+        "blendshape",
+        "render",
+        "playback",
+        "export",
+    ] {
         for entry in std::fs::read_dir(root.join(dir)).unwrap() {
             let path = entry.unwrap().path();
             let text = std::fs::read_to_string(&path).unwrap();
@@ -41,6 +56,166 @@ fn the_renderer_player_and_exporters_import_no_ui() {
         }
     }
     assert!(checked >= 22, "only {checked} files checked");
+}
+
+/// Which room may import which: the pipeline (emotion -> clip -> synth -> FAP frames -> face ->
+/// render -> pixels), the audio clock beside it (audio -> playback), speech making phonemes, the
+/// exports at the end, and the shell (ui, cli) over all. `files` and `diagnostics` serve every
+/// layer.
+const ROOMS: &[(&str, &[&str])] = &[
+    ("diagnostics", &[]),
+    ("files", &["diagnostics"]),
+    ("mpeg4", &["diagnostics"]),
+    ("emotion", &[]),
+    ("phonemes", &["diagnostics", "mpeg4"]),
+    ("audio", &[]),
+    ("blendshape", &["mpeg4"]),
+    ("clip", &["diagnostics", "emotion", "files", "mpeg4", "phonemes"]),
+    ("synth", &["clip", "emotion", "mpeg4"]),
+    ("speech", &["audio", "diagnostics", "files", "mpeg4", "phonemes"]),
+    ("face", &["blendshape", "diagnostics", "files", "mpeg4"]),
+    ("render", &["diagnostics", "face", "files", "mpeg4"]),
+    ("playback", &["audio"]),
+    (
+        "export",
+        &["audio", "blendshape", "clip", "diagnostics", "face", "files", "mpeg4", "phonemes", "render", "synth"],
+    ),
+    ("assets", &[]),
+    (
+        "ui",
+        &[
+            "assets",
+            "audio",
+            "blendshape",
+            "clip",
+            "diagnostics",
+            "emotion",
+            "export",
+            "face",
+            "files",
+            "mpeg4",
+            "phonemes",
+            "playback",
+            "render",
+            "speech",
+            "synth",
+        ],
+    ),
+    (
+        "cli",
+        &[
+            "assets",
+            "audio",
+            "blendshape",
+            "clip",
+            "diagnostics",
+            "emotion",
+            "export",
+            "face",
+            "files",
+            "mpeg4",
+            "phonemes",
+            "playback",
+            "render",
+            "speech",
+            "synth",
+            "ui",
+        ],
+    ),
+];
+
+/// The rooms a line of code names: `crate::x`, also inside `crate::{x, y::z}`. (Rooms name each
+/// other by `crate::` paths; a `super::` path stays inside its room.)
+fn rooms_named(code: &str) -> Vec<String> {
+    let first = |path: &str| {
+        path.trim().split(|c: char| !c.is_ascii_alphanumeric() && c != '_').next().unwrap_or("").to_string()
+    };
+    let mut out = Vec::new();
+    for part in code.split("crate::").skip(1) {
+        if let Some(group) = part.strip_prefix('{') {
+            // Top-level items of the group: split at commas outside nested braces.
+            let (mut level, mut item) = (0, String::new());
+            for c in group.chars() {
+                match c {
+                    '{' => level += 1,
+                    '}' if level == 0 => break,
+                    '}' => level -= 1,
+                    ',' if level == 0 => {
+                        out.push(first(&item));
+                        item.clear();
+                        continue;
+                    }
+                    _ => {}
+                }
+                item.push(c);
+            }
+            out.push(first(&item));
+        } else {
+            out.push(first(part));
+        }
+    }
+    out.retain(|r| !r.is_empty());
+    out
+}
+
+#[test]
+fn every_import_between_rooms_is_in_the_table() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    let mut stack = vec![src.clone()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                files.push(path);
+            }
+        }
+    }
+    let mut imports = 0;
+    for path in &files {
+        let rel = path.strip_prefix(&src).unwrap();
+        let room = rel.components().next().unwrap().as_os_str().to_string_lossy().trim_end_matches(".rs").to_string();
+        if room == "lib" || room == "main" {
+            continue; // the crate root declares the rooms; the binary calls the CLI
+        }
+        let allowed = ROOMS
+            .iter()
+            .find(|(r, _)| *r == room)
+            .unwrap_or_else(|| panic!("{}: room `{room}` is not in the table", path.display()))
+            .1;
+        let text = std::fs::read_to_string(path).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for named in rooms_named(code) {
+                if named == room {
+                    continue;
+                }
+                assert!(
+                    ROOMS.iter().any(|(r, _)| *r == named),
+                    "{}:{} names `{named}`, which is not a room",
+                    path.display(),
+                    n + 1
+                );
+                assert!(
+                    allowed.contains(&named.as_str()),
+                    "{}:{}: `{room}` may not import `{named}`",
+                    path.display(),
+                    n + 1
+                );
+                imports += 1;
+            }
+        }
+    }
+    assert!(files.len() > 80 && imports > 300, "{} files, {imports} imports checked", files.len());
+}
+
+#[test]
+fn the_import_reader_sees_groups() {
+    assert_eq!(rooms_named("use crate::{clip::Clip, mpeg4::{FapFrame, FapId}};"), ["clip", "mpeg4"]);
+    assert_eq!(rooms_named("let p = crate::face::Part::Skin; crate::files::read_text(p)"), ["face", "files"]);
+    assert_eq!(rooms_named("use super::model::Clip;"), Vec::<String>::new());
 }
 
 /// The blendshape maths (the ARKit table, the solver) stands on the standard's tables alone:

@@ -63,7 +63,7 @@ pub fn export_head(head: &Path, map_path: &Path, output: &Path, out: &mut dyn st
         .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map_path.display())))?;
     let name = head.file_stem().map_or_else(|| "head".to_string(), |s| s.to_string_lossy().into_owned());
     let bytes = crate::export::gltf::arkit_head_glb(&view, &name);
-    crate::clip::io::write_atomic(output, &bytes)?;
+    crate::files::write_atomic(output, &bytes)?;
     write_out(
         out,
         &format!(

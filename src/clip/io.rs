@@ -6,36 +6,18 @@ use super::model::{Clip, PhonemeSegment};
 use super::script::{parse_clip, write_clip};
 use super::validate::segment_problem;
 use crate::diagnostics::SourceError;
+use crate::files::{FileError, read_text, write_atomic};
 use crate::mpeg4::PhoneAlphabet;
-use crate::speech::{PhonemeFormat, import_phonemes};
-use std::io::Write as _;
+use crate::phonemes::{PhonemeFormat, import_phonemes};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
-
-/// Largest clip script or phoneme file read (text formats; anything bigger is not a clip).
-pub const MAX_TEXT_BYTES: u64 = 64 * 1024 * 1024;
 
 /// Errors of loading or saving a clip.
 #[derive(Debug, Error)]
 pub enum ClipError {
-    /// The file could not be read or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The file is larger than any clip.
-    #[error("{}: file is {bytes} bytes, more than the {limit}-byte limit for this kind of file", path.display())]
-    TooLarge {
-        /// The file.
-        path: PathBuf,
-        /// Its size.
-        bytes: u64,
-        /// The limit.
-        limit: u64,
-    },
+    /// The file could not be read or written, or is not a text file of a clip's size.
+    #[error(transparent)]
+    File(#[from] FileError),
     /// The script or its phoneme file has errors (all of them, located).
     #[error("{}", format_errors(.0))]
     Invalid(Vec<SourceError>),
@@ -68,28 +50,6 @@ impl LoadedClip {
     pub fn audio_path(&self) -> Option<PathBuf> {
         self.clip.audio.as_ref().map(|a| self.dir().join(a))
     }
-}
-
-/// Reads a text file with the size bound.
-pub fn read_text(path: &Path) -> Result<String, ClipError> {
-    read_text_bounded(path, MAX_TEXT_BYTES)
-}
-
-/// Reads a text file of at most `max_bytes` (meshes are allowed more than scripts).
-pub fn read_text_bounded(path: &Path, max_bytes: u64) -> Result<String, ClipError> {
-    let io = |source| ClipError::Io { path: path.to_path_buf(), source };
-    let bytes = std::fs::metadata(path).map_err(io)?.len();
-    if bytes > max_bytes {
-        return Err(ClipError::TooLarge { path: path.to_path_buf(), bytes, limit: max_bytes });
-    }
-    let raw = std::fs::read(path).map_err(io)?;
-    String::from_utf8(raw).map_err(|e| {
-        let prefix = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        let text = String::from_utf8_lossy(prefix);
-        ClipError::Invalid(vec![
-            SourceError::at_offset(&text, text.len(), "the file is not UTF-8 text").with_path(path),
-        ])
-    })
 }
 
 /// Loads a clip script and its phoneme file.
@@ -128,7 +88,7 @@ pub fn resolve_phonemes(clip: &Clip, dir: &Path) -> Result<Vec<PhonemeSegment>, 
 
 /// A track's phonemes in ARPAbet (as exports write them): festival's silences become `SIL`,
 /// espeak symbols map to their ARPAbet phone (the first, for r-coloured vowels).
-pub fn arpabet_phones(alphabet: PhoneAlphabet, segments: &[PhonemeSegment]) -> Vec<crate::speech::TimedPhone> {
+pub fn arpabet_phones(alphabet: PhoneAlphabet, segments: &[PhonemeSegment]) -> Vec<crate::phonemes::TimedPhone> {
     use crate::mpeg4::viseme::{arpabet_for_espeak, normalize_arpabet};
     segments
         .iter()
@@ -145,7 +105,7 @@ pub fn arpabet_phones(alphabet: PhoneAlphabet, segments: &[PhonemeSegment]) -> V
                     .and_then(|v| v.first().map(|s| s.to_string()))
                     .unwrap_or_else(|| "SIL".into()),
             };
-            crate::speech::TimedPhone { start_secs: p.start_secs(), end_secs: p.end_secs(), phone }
+            crate::phonemes::TimedPhone { start_secs: p.start_secs(), end_secs: p.end_secs(), phone }
         })
         .collect()
 }
@@ -153,7 +113,7 @@ pub fn arpabet_phones(alphabet: PhoneAlphabet, segments: &[PhonemeSegment]) -> V
 /// Parses a plain `start end phone` phoneme file (tabs or spaces, `#` comments).
 pub fn parse_phoneme_tsv(text: &str, alphabet: PhoneAlphabet) -> Result<Vec<PhonemeSegment>, SourceError> {
     let mut out: Vec<PhonemeSegment> = Vec::new();
-    for row in crate::speech::phoneme_files::tsv_rows(text)? {
+    for row in crate::phonemes::files::tsv_rows(text)? {
         let prev_end = out.last().map_or(f64::NEG_INFINITY, |s| s.1);
         if let Some(msg) = segment_problem(alphabet, row.start_secs, row.end_secs, row.phone, prev_end) {
             return Err(SourceError::new(row.line, 1, msg));
@@ -163,38 +123,9 @@ pub fn parse_phoneme_tsv(text: &str, alphabet: PhoneAlphabet) -> Result<Vec<Phon
     Ok(out)
 }
 
-/// Writes `contents` to `path` atomically: a temporary file in the same folder, flushed and
-/// synced, then renamed over the target.
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), ClipError> {
-    write_atomic_with(path, |w| w.write_all(contents))
-}
-
-/// Writes a file atomically by streaming into a buffered temporary file, then renaming it over
-/// the target. On any error the temporary file is removed and the target is untouched.
-pub fn write_atomic_with(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), ClipError> {
-    let io = |source| ClipError::Io { path: path.to_path_buf(), source };
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        write(&mut w)?;
-        let f = w.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
-}
-
 /// Saves a clip script atomically.
 pub fn save_clip(path: &Path, clip: &Clip) -> Result<(), ClipError> {
-    write_atomic(path, write_clip(clip).as_bytes())
+    Ok(write_atomic(path, write_clip(clip).as_bytes())?)
 }
 
 #[cfg(test)]

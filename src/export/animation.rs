@@ -54,14 +54,14 @@ pub struct AnimationExport<'a> {
 
 /// The clip's audio as a 16-bit WAV at `path`.
 fn write_wav(path: &Path, source: &Path) -> Result<(), ExportError> {
-    let audio = crate::speech::audio::read_audio(source).map_err(|e| ExportError::Audio(e.to_string()))?;
+    let audio = crate::audio::read_audio(source).map_err(|e| ExportError::Audio(e.to_string()))?;
     let spec = hound::WavSpec {
         channels: audio.channels,
         sample_rate: audio.sample_rate,
         bits_per_sample: 16,
         sample_format: hound::SampleFormat::Int,
     };
-    crate::clip::io::write_atomic_with(path, |w| {
+    crate::files::write_atomic_with(path, |w| {
         let mut writer = hound::WavWriter::new(w, spec).map_err(std::io::Error::other)?;
         for s in &audio.samples {
             writer.write_sample((s.clamp(-1.0, 1.0) * 32767.0).round() as i16).map_err(std::io::Error::other)?;
@@ -101,7 +101,7 @@ pub fn export_animation(
             if cancel.load(Ordering::Relaxed) {
                 return Err(stopped(total));
             }
-            crate::clip::io::write_atomic(job.output, &bytes)?;
+            crate::files::write_atomic(job.output, &bytes)?;
             let mut note = format!(
                 "wrote {} ({} frames, {seconds:.2} s at {} fps, {:.1} MB)",
                 job.output.display(),
@@ -172,7 +172,7 @@ pub fn export_animation(
                     .collect();
                 live_link_csv(job.fps, &arkit, job.frames)
             };
-            crate::clip::io::write_atomic(job.output, text.as_bytes())?;
+            crate::files::write_atomic(job.output, text.as_bytes())?;
             progress(1.0);
             Ok(format!(
                 "wrote {} ({} curves{}, {} frames, {seconds:.2} s at {} fps)",

@@ -29,7 +29,7 @@ pub enum ExportError {
     },
     /// Writing a file atomically.
     #[error(transparent)]
-    Clip(#[from] crate::clip::io::ClipError),
+    File(#[from] crate::files::FileError),
     /// The clip's audio could not be read.
     #[error("cannot read the clip's audio: {0}")]
     Audio(String),
@@ -184,7 +184,7 @@ pub fn export_video(
             image::DynamicImage::ImageRgba8(img)
                 .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
                 .map_err(|e| ExportError::Io { path: job.output.to_path_buf(), source: std::io::Error::other(e) })?;
-            crate::clip::io::write_atomic(&job.output.join(format!("frame_{i:05}.png")), &png)?;
+            crate::files::write_atomic(&job.output.join(format!("frame_{i:05}.png")), &png)?;
             progress(done as u64 + 1, total);
         }
     }

@@ -449,7 +449,7 @@ pub fn read_mesh(path: &Path) -> Result<ObjMesh, String> {
     if ext == "glb" || ext == "gltf" {
         return read_gltf(path).map_err(|e| e.to_string());
     }
-    let text = crate::clip::io::read_text_bounded(path, MAX_BYTES).map_err(|e| e.to_string())?;
+    let text = crate::files::read_text_bounded(path, MAX_BYTES).map_err(|e| e.to_string())?;
     super::obj::parse_obj(&text).map_err(|e| e.with_path(path).to_string())
 }
 

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use crate::speech::audio::Audio;
+use crate::audio::Audio;
 
 const NO_SEEK: u64 = u64::MAX;
 

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::source::{ClipSource, SharedClock};
-use crate::speech::audio::Audio;
+use crate::audio::Audio;
 
 /// How far the audio clock may run on between two bursts of the device (rodio's buffer is about
 /// 50 ms): past that the device has stalled, and the picture waits for the sound.

@@ -315,7 +315,7 @@ impl FaceView {
         }
         let map = match &map_path {
             Some(m) => {
-                let text = crate::clip::io::read_text(m).map_err(|e| e.to_string())?;
+                let text = crate::files::read_text(m).map_err(|e| e.to_string())?;
                 let map = FeaturePointMap::parse(&text).map_err(|e| format!("{}: {e}", m.display()))?;
                 let (map, refound) = map.fitted_to(&mesh).map_err(|e| format!("{}: {e}", m.display()))?;
                 notes.extend(refound);

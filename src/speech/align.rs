@@ -10,11 +10,11 @@
 //! time (shared/reference/speech.md).
 
 use super::adapt::{Gaussians, Mllr, estimate_mllr};
-use super::phoneme_files::TimedPhone;
 use super::refine::FrameEnergies;
 use super::scoring::{Codebooks, Mixture, SenoneModel};
 use super::sphinx::{Decoder, LogMath, MODEL_DIR, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, arpabet_for_espeak_lossy, normalize_arpabet};
+use crate::phonemes::TimedPhone;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
@@ -232,7 +232,7 @@ fn write_cached(cache: &Path, stem: &str, text: &str) -> Result<PathBuf, String>
         return Ok(path);
     }
     std::fs::create_dir_all(cache).map_err(|e| format!("{}: {e}", cache.display()))?;
-    crate::clip::io::write_atomic(&path, text.as_bytes()).map_err(|e| e.to_string())?;
+    crate::files::write_atomic(&path, text.as_bytes()).map_err(|e| e.to_string())?;
     Ok(path)
 }
 
@@ -974,7 +974,7 @@ fn word_dictionary(cache: &Path, lm: &Path, dict: &Path) -> PathBuf {
             return None;
         }
         std::fs::create_dir_all(cached.parent()?).ok()?;
-        crate::clip::io::write_atomic(&cached, &out).ok()
+        crate::files::write_atomic(&cached, &out).ok()
     })();
     if made.is_some() { cached } else { dict.to_path_buf() }
 }
@@ -1303,10 +1303,11 @@ mod tests {
         if !wav.exists() {
             return None;
         }
-        let samples = crate::speech::audio::read_for_analysis(&wav).ok()?;
+        let samples = crate::audio::read_for_analysis(&wav).ok()?;
         let text = std::fs::read_to_string(base.with_extension("txt")).ok()?;
         let truth_text = std::fs::read_to_string(base.with_extension("arpa.tsv")).ok()?;
-        let truth = crate::speech::import_phonemes(&truth_text, crate::speech::PhonemeFormat::Tsv, 100.0, None).ok()?;
+        let truth =
+            crate::phonemes::import_phonemes(&truth_text, crate::phonemes::PhonemeFormat::Tsv, 100.0, None).ok()?;
         Some((samples, text, truth))
     }
 
@@ -1591,14 +1592,14 @@ mod tests {
         }
         let Some((samples, text, truth)) = eval_file("festival_kal/s02") else { return };
         let aligned = align(&samples, &text).unwrap();
-        let s = crate::speech::eval::score(&truth, &aligned);
+        let s = crate::phonemes::eval::score(&truth, &aligned);
         assert!(s.accuracy() > 0.8, "aligned accuracy {}", s.accuracy());
         assert!(s.median_boundary_error_secs() < 0.03);
         let recognised = recognize(&samples).unwrap();
-        let r = crate::speech::eval::score(&truth, &recognised);
+        let r = crate::phonemes::eval::score(&truth, &recognised);
         assert!(r.accuracy() > 0.6, "recognised accuracy {}", r.accuracy());
         let phones = recognize_phones_in(&samples, Worker::plain(0)).unwrap();
-        assert!(crate::speech::eval::score(&truth, &phones).accuracy() > 0.5);
+        assert!(crate::phonemes::eval::score(&truth, &phones).accuracy() > 0.5);
         // The track covers the whole file, contiguously.
         assert_eq!(aligned.first().map(|p| p.start_secs), Some(0.0));
         assert!((aligned.last().unwrap().end_secs - samples.len() as f64 / 16_000.0).abs() < 1e-6);
@@ -1830,7 +1831,7 @@ mod tests {
             return;
         };
         let mono: Vec<f32> = u.samples.iter().map(|x| *x as f32 / 32_768.0).collect();
-        let samples = crate::speech::audio::resample(&mono, u.sample_rate, 16_000);
+        let samples = crate::audio::resample(&mono, u.sample_rate, 16_000);
         let track = align(&samples, "A small creek cut across the field.").unwrap();
         let phones: Vec<&str> = track.iter().map(|p| p.phone.as_str()).collect();
         let cut = phones.windows(5).position(|w| w == ["K", "AH", "T", "AH", "K"]);

@@ -9,8 +9,8 @@ use super::align::{
     recognize_with_words_in, silence_track, transcript_words_and_pauses, voice_features,
 };
 use super::chunks::{loud_frames_before, pause_pieces, sound_frames_before, split_at_pauses};
-use super::phoneme_files::TimedPhone;
 use super::sphinx::SphinxError;
+use crate::phonemes::TimedPhone;
 use std::ops::Range;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -514,15 +514,15 @@ mod tests {
     fn adapting_to_an_unusual_voice_recognises_it_better_and_leaves_the_decoders_as_they_were() {
         let Some(festival) = festival_dev_set() else { return };
         let dir = festival.with_file_name("espeak");
-        let samples = crate::speech::audio::read_for_analysis(&dir.join("s03.wav")).unwrap();
+        let samples = crate::audio::read_for_analysis(&dir.join("s03.wav")).unwrap();
         let truth_text = std::fs::read_to_string(dir.join("s03.arpa.tsv")).unwrap();
         let truth =
-            crate::speech::import_phonemes(&truth_text, crate::speech::PhonemeFormat::Tsv, 100.0, None).unwrap();
+            crate::phonemes::import_phonemes(&truth_text, crate::phonemes::PhonemeFormat::Tsv, 100.0, None).unwrap();
         let never = AtomicBool::new(false);
         let plain = LipsyncOptions { adapt_to_voice: false };
         let accuracy = |options: LipsyncOptions| {
             let track = lipsync_with(&samples, None, options, &mut |_| {}, &never).unwrap().phones;
-            crate::speech::eval::score(&truth, &track).accuracy()
+            crate::phonemes::eval::score(&truth, &track).accuracy()
         };
         let before = accuracy(plain);
         let adapted = accuracy(LipsyncOptions::default());
@@ -537,7 +537,7 @@ mod tests {
     #[test]
     fn speech_the_word_recogniser_left_silent_gets_phones_from_the_phone_recogniser() {
         let Some(dir) = festival_dev_set() else { return };
-        let samples = crate::speech::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
+        let samples = crate::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
         let secs = samples.len() as f64 / 16_000.0;
         // As if only the first word had been recognised: the rest of the sentence is silent.
         let track = vec![
@@ -577,7 +577,7 @@ mod tests {
                 gap = start..samples.len() as f64 / 16_000.0;
             }
             let base = dir.join(format!("s{k:02}"));
-            samples.extend(crate::speech::audio::read_for_analysis(&base.with_extension("wav")).unwrap());
+            samples.extend(crate::audio::read_for_analysis(&base.with_extension("wav")).unwrap());
             text.push_str(&std::fs::read_to_string(base.with_extension("txt")).unwrap());
             text.push(' ');
         }
@@ -596,7 +596,7 @@ mod tests {
     fn the_words_heard_in_every_piece_come_back_in_order() {
         let Some(dir) = festival_dev_set() else { return };
         // Two sentences 65 s apart: the long pause is a piece (or two) of its own.
-        let read = |k: usize| crate::speech::audio::read_for_analysis(&dir.join(format!("s{k:02}.wav"))).unwrap();
+        let read = |k: usize| crate::audio::read_for_analysis(&dir.join(format!("s{k:02}.wav"))).unwrap();
         let mut samples = read(1);
         samples.extend(std::iter::repeat_n(0.0f32, 16_000 * 65));
         samples.extend(read(2));
@@ -617,7 +617,7 @@ mod tests {
     fn a_transcript_and_audio_that_do_not_cover_each_other_are_placed_as_far_as_they_go_and_named() {
         let Some(dir) = festival_dev_set() else { return };
         let read = |name: &str, ext: &str| std::fs::read_to_string(dir.join(name).with_extension(ext)).unwrap();
-        let samples = crate::speech::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
+        let samples = crate::audio::read_for_analysis(&dir.join("s01.wav")).unwrap();
         // The first line was recorded; the script goes on with the second.
         let script = format!("{} {}", read("s01", "txt"), read("s02", "txt"));
         let never = AtomicBool::new(false);
@@ -626,10 +626,14 @@ mod tests {
         assert_eq!(result.words_left_out, second, "exactly the unspoken line is left out");
         let note = result.note().unwrap();
         assert!(note.contains("last 8 words") && note.contains("(glue the sheet to the dark ...)"), "{note}");
-        let truth =
-            crate::speech::import_phonemes(&read("s01", "arpa.tsv"), crate::speech::PhonemeFormat::Tsv, 100.0, None)
-                .unwrap();
-        let accuracy = crate::speech::eval::score(&truth, &result.phones).accuracy();
+        let truth = crate::phonemes::import_phonemes(
+            &read("s01", "arpa.tsv"),
+            crate::phonemes::PhonemeFormat::Tsv,
+            100.0,
+            None,
+        )
+        .unwrap();
+        let accuracy = crate::phonemes::eval::score(&truth, &result.phones).accuracy();
         assert!(accuracy > 0.85, "the spoken line is aligned as well as alone: {accuracy}");
         let whole = lipsync(&samples, Some(&read("s01", "txt")), &mut |_| {}, &never).unwrap();
         assert!(whole.words_left_out.is_empty() && whole.note().is_none());
@@ -655,11 +659,11 @@ mod tests {
             let k = (i - 1) % 10 + 1;
             let base = dir.join(format!("s{k:02}"));
             let offset = samples.len() as f64 / 16_000.0;
-            samples.extend(crate::speech::audio::read_for_analysis(&base.with_extension("wav")).unwrap());
+            samples.extend(crate::audio::read_for_analysis(&base.with_extension("wav")).unwrap());
             text.push_str(&std::fs::read_to_string(base.with_extension("txt")).unwrap());
             text.push(' ');
             let tsv = std::fs::read_to_string(base.with_extension("arpa.tsv")).unwrap();
-            for p in crate::speech::import_phonemes(&tsv, crate::speech::PhonemeFormat::Tsv, 100.0, None).unwrap() {
+            for p in crate::phonemes::import_phonemes(&tsv, crate::phonemes::PhonemeFormat::Tsv, 100.0, None).unwrap() {
                 push_merging_silence(
                     &mut truth,
                     TimedPhone { start_secs: p.start_secs + offset, end_secs: p.end_secs + offset, ..p },
@@ -683,7 +687,7 @@ mod tests {
         assert!(track.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-6));
         assert!(track.iter().filter(|p| p.phone != "SIL").count() > 250);
         // Each piece took its own words: as accurate as the sentences one by one (0.89).
-        let accuracy = crate::speech::eval::score(&truth, &track).accuracy();
+        let accuracy = crate::phonemes::eval::score(&truth, &track).accuracy();
         assert!(accuracy > 0.85, "accuracy {accuracy}");
     }
 }

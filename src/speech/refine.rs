@@ -8,7 +8,7 @@
 //! silence goes back to the stop ([`release_stops_from_silence`]), and silences give way to
 //! sound at their edges ([`trim_silences_to_sound`]). Pure: no decoder involved.
 
-use super::phoneme_files::TimedPhone;
+use crate::phonemes::TimedPhone;
 use rustfft::{FftPlanner, num_complex::Complex};
 
 /// Hop of the change curve.

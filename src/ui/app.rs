@@ -22,13 +22,13 @@ use super::timeline::{
     Selection, TimelineAction, TimelineInput, TimelineState, TimelineView, edited_track, inline_track,
 };
 use super::viewport::{self, Orbit};
+use crate::audio::{Audio, Peaks, peaks, read_audio};
 use crate::clip::model::PhonemeTrack;
 use crate::clip::{EditCommand, Episode};
 use crate::face::FeaturePointMap;
 use crate::mpeg4::{FapFile, FapFrame, FapId, PhoneAlphabet};
 use crate::playback::{ClockKind, Transport, frame_index_at};
 use crate::render::FaceView;
-use crate::speech::audio::{Audio, Peaks, peaks, read_audio};
 use crate::synth::Synthesizer;
 
 const SETTINGS_KEY: &str = "dynafex-settings";
@@ -338,7 +338,7 @@ pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
         return Err(format!("{}: the mesh has no triangles", obj.display()));
     }
     // What of the map there is (a partial one) is where the feature-point editor starts.
-    let fp = crate::clip::io::read_text(map).ok().and_then(|t| FeaturePointMap::parse(&t).ok()).unwrap_or_default();
+    let fp = crate::files::read_text(map).ok().and_then(|t| FeaturePointMap::parse(&t).ok()).unwrap_or_default();
     Ok(LoadedFace {
         view: FaceView::unrigged_with(&mesh, targets, colours),
         mesh,
@@ -1225,7 +1225,7 @@ impl DynafexApp {
                     let n = editor.map.points.len();
                     // Saved with each point's position, so a re-export of the mesh finds them.
                     let map = editor.map.with_positions(&editor.mesh);
-                    match crate::clip::io::write_atomic(path, map.to_json().as_bytes()) {
+                    match crate::files::write_atomic(path, map.to_json().as_bytes()) {
                         Ok(()) => self.say(format!("Saved {n} feature points to {}", path.display())),
                         Err(e) => self.fail(format!("Cannot save the map: {e}")),
                     }
@@ -1235,12 +1235,12 @@ impl DynafexApp {
     }
 
     fn import_phonemes(&mut self, path: &Path) {
-        let Some(format) = crate::speech::PhonemeFormat::from_path(path) else {
+        let Some(format) = crate::phonemes::PhonemeFormat::from_path(path) else {
             self.fail(format!("{}: unknown phoneme file type", path.display()));
             return;
         };
-        let result = crate::clip::io::read_text(path).map_err(|e| e.to_string()).and_then(|text| {
-            crate::speech::import_phonemes(&text, format, self.doc.clip().fps, None)
+        let result = crate::files::read_text(path).map_err(|e| e.to_string()).and_then(|text| {
+            crate::phonemes::import_phonemes(&text, format, self.doc.clip().fps, None)
                 .map_err(|e| e.with_path(path).to_string())
         });
         match result {
@@ -1254,7 +1254,7 @@ impl DynafexApp {
     }
 
     fn import_fap(&mut self, path: &Path) {
-        let result = crate::clip::io::read_text(path)
+        let result = crate::files::read_text(path)
             .map_err(|e| e.to_string())
             .and_then(|t| FapFile::parse(&t).map_err(|e| e.with_path(path).to_string()));
         match result {
@@ -1277,21 +1277,21 @@ impl DynafexApp {
         };
         let name = if self.doc.clip().name.is_empty() { self.export_stem() } else { self.doc.clip().name.clone() };
         let file = crate::export::fap::fap_file_of(&name, synth, None);
-        match crate::clip::io::write_atomic(path, file.write().as_bytes()) {
+        match crate::files::write_atomic(path, file.write().as_bytes()) {
             Ok(()) => self.say(format!("Exported {} frames to {}", file.frames.len(), path.display())),
             Err(e) => self.fail(format!("Export failed: {e}")),
         }
     }
 
     fn export_phonemes(&mut self, path: &Path) {
-        let Some(format) = crate::speech::PhonemeFormat::from_path(path) else {
+        let Some(format) = crate::phonemes::PhonemeFormat::from_path(path) else {
             self.fail(format!("{}: use .tsv, .json, .dat, .xml, .TextGrid or .lab", path.display()));
             return;
         };
         let phones = crate::clip::io::arpabet_phones(self.doc.clip().phonemes.alphabet, self.doc.phonemes());
-        let result = crate::speech::export_phonemes(&phones, format, self.doc.clip().fps)
+        let result = crate::phonemes::export_phonemes(&phones, format, self.doc.clip().fps)
             .map_err(|e| e.to_string())
-            .and_then(|text| crate::clip::io::write_atomic(path, text.as_bytes()).map_err(|e| e.to_string()));
+            .and_then(|text| crate::files::write_atomic(path, text.as_bytes()).map_err(|e| e.to_string()));
         match result {
             Ok(()) => self.say(format!("Exported {} phonemes to {}", phones.len(), path.display())),
             Err(e) => self.fail(format!("Export failed: {e}")),

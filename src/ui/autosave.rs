@@ -7,8 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
-use crate::clip::io::{ClipError, read_text, write_atomic};
+use crate::clip::io::ClipError;
 use crate::clip::{Clip, parse_clip, write_clip};
+use crate::files::{read_text, write_atomic};
 
 const HEADER: &str = "# dynafex autosave of: ";
 
@@ -49,7 +50,7 @@ pub fn autosave_path(dir: &Path, original: Option<&Path>) -> PathBuf {
 
 /// Writes the autosave of `clip`.
 pub fn write(dir: &Path, original: Option<&Path>, clip: &Clip) -> Result<PathBuf, ClipError> {
-    std::fs::create_dir_all(dir).map_err(|source| ClipError::Io { path: dir.to_path_buf(), source })?;
+    crate::files::create_dir_all(dir)?;
     let path = autosave_path(dir, original);
     let original_text = original
         .map(|p| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()).to_string_lossy().into_owned())

@@ -6,9 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::clip::command::EditError;
-use crate::clip::io::{ClipError, read_text, resolve_phonemes, save_clip};
+use crate::clip::io::{ClipError, resolve_phonemes, save_clip};
 use crate::clip::model::PhonemeTrack;
 use crate::clip::{Clip, EditCommand, History, PhonemeSegment, parse_clip};
+use crate::files::read_text;
 
 /// Why a document operation failed.
 #[derive(Debug, thiserror::Error)]
@@ -68,7 +69,7 @@ impl Document {
 
     /// Opens a clip script (and its phoneme file: a broken one is an error here, located).
     pub fn open(path: &Path) -> Result<Document, DocumentError> {
-        let text = read_text(path)?;
+        let text = read_text(path).map_err(ClipError::from)?;
         let parsed = parse_clip(&text)
             .map_err(|errs| ClipError::Invalid(errs.into_iter().map(|e| e.with_path(path)).collect()))?;
         let mut doc = Document::unresolved(parsed.clip, Some(path.to_path_buf()));

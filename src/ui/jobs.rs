@@ -9,8 +9,8 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 use crate::clip::PhonemeSegment;
 use crate::mpeg4::FapFrame;
+use crate::phonemes::TimedPhone;
 use crate::render::{FaceView, GpuContext};
-use crate::speech::TimedPhone;
 
 /// What a job reports.
 #[derive(Debug)]
@@ -89,9 +89,9 @@ impl Job {
         Job::spawn("lipsync", label, Some(target), move |tx, cancel| {
             let result = (|| {
                 crate::speech::align::preload(transcript.is_some());
-                let mut samples = crate::speech::audio::read_for_analysis(&audio).map_err(|e| e.to_string())?;
+                let mut samples = crate::audio::read_for_analysis(&audio).map_err(|e| e.to_string())?;
                 if let Some((a, b)) = range {
-                    let rate = crate::speech::audio::ANALYSIS_RATE as f64;
+                    let rate = crate::audio::ANALYSIS_RATE as f64;
                     let (i, j) = ((a * rate) as usize, ((b * rate) as usize).min(samples.len()));
                     samples = samples.get(i..j).map(<[f32]>::to_vec).unwrap_or_default();
                 }
@@ -138,7 +138,7 @@ impl Job {
         let label = format!("Export {}", output.display());
         Job::spawn("export", label, None, move |tx, _cancel| {
             let bytes = crate::export::gltf::arkit_head_glb(&face, &name);
-            let result = crate::clip::io::write_atomic(&output, &bytes)
+            let result = crate::files::write_atomic(&output, &bytes)
                 .map(|()| {
                     format!(
                         "wrote {} (the face in ARKit's 52 blendshapes, {:.1} MB)",

@@ -12,12 +12,12 @@
 use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 
 use super::theme;
+use crate::audio::Peaks;
 use crate::clip::model::{AffectKey, PhonemeTrack};
 use crate::clip::{Clip, EditCommand, EmotionSpec, Episode, PhonemeSegment};
 use crate::emotion::names::name_of;
 use crate::mpeg4::viseme::viseme_for;
 use crate::mpeg4::{FapFrame, FapId, PhoneAlphabet};
-use crate::speech::audio::Peaks;
 
 const HEADER_WIDTH: f32 = 112.0;
 const RULER_HEIGHT: f32 = 22.0;

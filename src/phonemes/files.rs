@@ -1,7 +1,7 @@
 //! Phoneme timing files: import from Rhubarb Lip Sync (TSV, JSON, XML), Papagayo/Moho switch
 //! files (`.dat`, MohoSwitch1), Praat TextGrid (long and short text forms, as the Montreal Forced
 //! Aligner writes them), HTK and festival label files (`.lab`) and plain `start end phone` TSV;
-//! export to TSV, JSON and Moho `.dat`. Errors say the line and column; the caller adds the path.
+//! every format read is also written. Errors say the line and column; the caller adds the path.
 //!
 //! Phones come out in ARPAbet (upper case, `SIL` for silence). Rhubarb and Moho files carry
 //! mouth shapes, not phonemes; each shape becomes a representative phone of its viseme:

@@ -3,7 +3,7 @@
 //! covering (i + 0.5) / 100 s), accuracy on the frames that are silence in the truth, and the
 //! median distance from each true phone boundary to the nearest hypothesised one.
 
-use super::phoneme_files::TimedPhone;
+use super::files::TimedPhone;
 use crate::mpeg4::viseme::{PhoneAlphabet, Viseme, viseme_for};
 
 /// Frame-level agreement of one hypothesis with its truth.
