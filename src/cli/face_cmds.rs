@@ -1,0 +1,251 @@
+//! Commands on faces: `face-info`, `face-render`, `make-head`, `face-rig`, `face-pose`, `render`.
+
+use super::{Failure, apply_fap_list, emotion_frame, load_face, load_synth, open_face, write_out};
+use crate::files::read_text;
+use crate::mpeg4::FapFile;
+use anyhow::{Context as _, anyhow};
+use std::path::Path;
+
+pub(super) fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::face::{FeaturePointMap, parse_obj};
+    let is_gltf = obj.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+    let (mesh, scene) = if is_gltf {
+        let scene = crate::face::read_gltf_scene(obj).map_err(|e| Failure::bad_input(e.into()))?;
+        (scene.mesh.clone(), Some(scene))
+    } else {
+        let text = read_text(obj)?;
+        (parse_obj(&text).map_err(|e| Failure::bad_input(e.with_path(obj).into()))?, None)
+    };
+    let mut s = format!("{}: {} vertices, {} triangles\n", obj.display(), mesh.positions.len(), mesh.triangles.len());
+    for g in &mesh.groups {
+        s.push_str(&format!(
+            "  group {:<16} {:>6} triangles {:>6} vertices\n",
+            g.name,
+            g.triangles.len(),
+            mesh.group_vertices(&g.name).len()
+        ));
+    }
+    if let Some(map_path) = map {
+        let map_text = read_text(map_path)?;
+        let located = |e: crate::face::FaceError| match e {
+            crate::face::FaceError::Map(se) => Failure::bad_input(se.with_path(map_path).into()),
+            other => Failure::bad_input(anyhow!("{}: {other}", map_path.display())),
+        };
+        let fp = FeaturePointMap::parse(&map_text).map_err(located)?;
+        fp.validate(&mesh).map_err(located)?;
+        s.push_str(&format!("  feature points: {} of 84\n", fp.points.len()));
+        let f = fp.measure_fapu(&mesh).map_err(located)?;
+        s.push_str(&format!(
+            "  FAPU reference distances: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",
+            f.es0, f.irisd0, f.ens0, f.mns0, f.mw0
+        ));
+    }
+    if let Some(scene) = scene {
+        for n in &scene.notices {
+            s.push_str(&format!("  note: {n}\n"));
+        }
+        if !scene.targets.is_empty() {
+            let names: Vec<&str> = scene.targets.iter().map(|t| t.name.as_str()).collect();
+            let arkit = names.iter().filter(|n| crate::blendshape::arkit_index(n).is_some()).count();
+            s.push_str(&format!("  morph targets: {} ({arkit} ARKit-named)\n", names.len()));
+            if map.is_none() {
+                // What DynaFeX finds when it drives the file as a blendshape rig.
+                match crate::face::BlendRig::new(&mesh, scene.targets.clone(), None) {
+                    Ok(rig) => {
+                        s.push_str(&format!("  as a blendshape rig: {} feature points found\n", rig.placements.len()));
+                        for p in &rig.placements {
+                            s.push_str(&format!("    {:<5} vertex {:>7}  {}\n", p.point.to_string(), p.vertex, p.how));
+                        }
+                        let f = rig.fapu;
+                        s.push_str(&format!(
+                            "  FAPU measured on them: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",
+                            f.es0, f.irisd0, f.ens0, f.mns0, f.mw0
+                        ));
+                        if !rig.missing.is_empty() {
+                            s.push_str(&format!("  ARKit shapes it lacks: {}\n", rig.missing.join(", ")));
+                        }
+                    }
+                    Err(e) => s.push_str(&format!("  not drivable as a blendshape rig without a map: {e}\n")),
+                }
+            }
+        }
+    }
+    write_out(out, &s)
+}
+
+#[allow(clippy::too_many_arguments)] // one per command-line option
+pub(super) fn face_render(
+    obj: &Path,
+    map: Option<&Path>,
+    faps: &str,
+    emotion: Option<&str>,
+    contact_sheet: bool,
+    (width, height): (u32, u32),
+    output: &Path,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    use crate::render::{FaceRenderer, GpuContext};
+    let view = open_face(obj, map)?.view;
+    let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
+    let mut renderer = FaceRenderer::new(&gpu, width, height);
+    let image = if contact_sheet {
+        let names = ["joy", "sadness", "anger", "fear", "disgust", "surprise", "trust", "anticipation"];
+        let mut sheet = image::RgbaImage::new(width * 4, height * 2);
+        for (k, name) in names.iter().enumerate() {
+            let tile =
+                view.render(&gpu, &mut renderer, &emotion_frame(name)?).map_err(|e| Failure::runtime(e.into()))?;
+            image::imageops::overlay(&mut sheet, &tile, (k as u32 % 4 * width) as i64, (k as u32 / 4 * height) as i64);
+        }
+        sheet
+    } else {
+        let mut frame = match emotion {
+            Some(e) => emotion_frame(e)?,
+            None => crate::mpeg4::FapFrame::NEUTRAL,
+        };
+        apply_fap_list(&mut frame, faps)?;
+        view.render(&gpu, &mut renderer, &frame).map_err(|e| Failure::runtime(e.into()))?
+    };
+    let mut png = Vec::new();
+    image::DynamicImage::ImageRgba8(image)
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .context("encoding the PNG")
+        .map_err(Failure::runtime)?;
+    crate::files::write_atomic(output, &png)?;
+    let what = if contact_sheet { "8 emotions" } else { "1 pose" };
+    write_out(out, &format!("wrote {} ({what} on {})\n", output.display(), gpu.adapter_name))
+}
+
+pub(super) fn make_head(density: &str, dir: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::face::generator::{HeadDensity, generate_head};
+    let density = match density {
+        "standard" => HeadDensity::Standard,
+        "high" => HeadDensity::High,
+        other => return Err(Failure::bad_input(anyhow!("--density {other}: expected standard or high"))),
+    };
+    let (mesh, map) = generate_head(density);
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create {}", dir.display()))
+        .map_err(Failure::runtime)?;
+    let obj = dir.join(format!("{}.obj", density.file_stem()));
+    let fp = dir.join(format!("{}.fp.json", density.file_stem()));
+    crate::files::write_atomic(&obj, mesh.write_with_positions(&mesh.positions).as_bytes())?;
+    crate::files::write_atomic(&fp, map.to_json().as_bytes())?;
+    write_out(
+        out,
+        &format!(
+            "wrote {} ({} vertices, {} triangles) and {} ({} feature points)\n",
+            obj.display(),
+            mesh.positions.len(),
+            mesh.triangles.len(),
+            fp.display(),
+            map.points.len()
+        ),
+    )
+}
+
+pub(super) fn face_rig(obj: &Path, map: &Path, output: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    let (mesh, fp) = load_face(obj, map)?;
+    let rig =
+        crate::face::FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let written = rig.to_map(&fp).with_positions(&mesh);
+    crate::files::write_atomic(output, written.to_json().as_bytes())?;
+    let influences: usize = written.influences.values().map(Vec::len).sum();
+    write_out(
+        out,
+        &format!(
+            "wrote {} feature points, {} parts and {} FAP columns ({influences} influences) to {}\n",
+            written.points.len(),
+            written.parts.len(),
+            written.influences.len(),
+            output.display()
+        ),
+    )
+}
+
+pub(super) fn face_pose(
+    obj: &Path,
+    map: &Path,
+    faps: &str,
+    base: crate::mpeg4::FapFrame,
+    output: &Path,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    use crate::face::FaceRig;
+    let mut frame = base;
+    apply_fap_list(&mut frame, faps)?;
+    let (mesh, fp) = load_face(obj, map)?;
+    let rig = FaceRig::new(&mesh, &fp).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let mut posed = Vec::new();
+    rig.deform(&frame, &mut posed);
+    crate::files::write_atomic(output, mesh.write_with_positions(&posed).as_bytes())?;
+    write_out(
+        out,
+        &format!(
+            "wrote {} ({} FAPs set, {} influences in the rig)\n",
+            output.display(),
+            frame.mask.count(),
+            rig.influence_count()
+        ),
+    )
+}
+
+#[allow(clippy::too_many_arguments)] // one per command-line option
+pub(super) fn render_cmd(
+    clip: &Path,
+    output: &Path,
+    face: &Path,
+    map: Option<&Path>,
+    (width, height): (u32, u32),
+    frames: Option<(u64, u64)>,
+    fap: Option<&Path>,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    use crate::render::GpuContext;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let (loaded, synth) = load_synth(clip)?;
+    // Frames come from the clip, or from a .fap file made by any MPEG-4 system.
+    let fap_file = match fap {
+        Some(p) => Some(FapFile::parse(&read_text(p)?).map_err(|e| Failure::bad_input(e.with_path(p).into()))?),
+        None => None,
+    };
+    let (fps, total) = match &fap_file {
+        Some(f) => (f.fps, f.frames.len() as u64),
+        None => (synth.fps(), synth.frame_count()),
+    };
+    let (a, b) = frames.unwrap_or((0, total));
+    let b = b.min(total);
+    if a >= b {
+        return Err(Failure::bad_input(anyhow!("no frames to render in {a}..{b} (the clip has {total})")));
+    }
+    let view = open_face(face, map)?.view;
+    let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
+    let cancel = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let bar = indicatif::ProgressBar::new(b - a);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message("render");
+    let frame_at = |i: u64| match &fap_file {
+        Some(f) => f.frames[i as usize].frame,
+        None => synth.frame(i),
+    };
+    let audio = loaded.audio_path().filter(|p| p.exists() && fap_file.is_none());
+    let job = crate::export::VideoExport {
+        face: &view,
+        size_px: (width, height),
+        fps,
+        frames: (a, b),
+        output,
+        audio: audio.as_deref(),
+    };
+    crate::export::export_video(&job, &gpu, &frame_at, &mut |done, _| bar.set_position(done), &cancel)
+        .map_err(|e| Failure::runtime(e.into()))?;
+    bar.finish_and_clear();
+    write_out(
+        out,
+        &format!("rendered frames {a}..{b} ({:.2} s at {fps} fps) to {}\n", (b - a) as f64 / fps, output.display()),
+    )
+}
