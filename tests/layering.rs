@@ -3,59 +3,64 @@
 //! nothing below the shell names the UI or the CLI.
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
-#[test]
-fn the_core_imports_no_egui_wgpu_or_rodio() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut checked = 0;
-    for dir in ["emotion", "mpeg4", "phonemes", "audio", "clip", "synth", "speech", "face", "blendshape"] {
-        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+/// The Rust files under `dir` (a room's folder, or a room that is one file), at any depth.
+fn rust_files(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let single = dir.with_extension("rs");
+    if single.is_file() {
+        return vec![single];
+    }
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(d).unwrap() {
             let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Fails on any line of code (comments left out) in `rooms` that contains one of `banned`;
+/// returns how many files it read.
+fn banned_in(rooms: &[&str], banned: &[&str]) -> usize {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut checked = 0;
+    for room in rooms {
+        for path in rust_files(&src.join(room)) {
             let text = std::fs::read_to_string(&path).unwrap();
-            for banned in ["egui", "eframe", "wgpu", "rodio", "winit"] {
-                for (n, line) in text.lines().enumerate() {
-                    let code = line.split("//").next().unwrap_or("");
-                    assert!(!code.contains(banned), "{}:{} uses {banned}", path.display(), n + 1);
+            for (n, line) in text.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or("");
+                for word in banned {
+                    assert!(!code.contains(word), "{}:{} uses {word}", path.display(), n + 1);
                 }
             }
             checked += 1;
         }
     }
-    assert!(checked >= 15, "only {checked} files checked");
+    checked
+}
+
+const CORE: &[&str] =
+    &["emotion", "mpeg4", "phonemes", "audio", "clip", "synth", "speech", "face", "blendshape", "files"];
+
+#[test]
+fn the_core_imports_no_egui_wgpu_or_rodio() {
+    let checked = banned_in(CORE, &["egui", "eframe", "wgpu", "rodio", "winit"]);
+    assert!(checked >= 50, "only {checked} files checked");
 }
 
 /// The renderer, the audio clock and the exporters depend on the core, never on the UI; and no
 /// core or middle layer names the `ui` module.
 #[test]
 fn the_renderer_player_and_exporters_import_no_ui() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut checked = 0;
-    for dir in [
-        "emotion",
-        "mpeg4",
-        "phonemes",
-        "audio",
-        "clip",
-        "synth",
-        "speech",
-        "face",
-        "blendshape",
-        "render",
-        "playback",
-        "export",
-    ] {
-        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
-            let path = entry.unwrap().path();
-            let text = std::fs::read_to_string(&path).unwrap();
-            for banned in ["egui", "eframe", "crate::ui::", "crate::cli::"] {
-                for (n, line) in text.lines().enumerate() {
-                    let code = line.split("//").next().unwrap_or("");
-                    assert!(!code.contains(banned), "{}:{} uses {banned}", path.display(), n + 1);
-                }
-            }
-            checked += 1;
-        }
-    }
-    assert!(checked >= 22, "only {checked} files checked");
+    let rooms: Vec<&str> = CORE.iter().copied().chain(["render", "playback", "export"]).collect();
+    let checked = banned_in(&rooms, &["egui", "eframe", "crate::ui::", "crate::cli::"]);
+    assert!(checked >= 70, "only {checked} files checked");
 }
 
 /// Which room may import which: the pipeline (emotion -> clip -> synth -> FAP frames -> face ->
@@ -161,18 +166,7 @@ fn rooms_named(code: &str) -> Vec<String> {
 #[test]
 fn every_import_between_rooms_is_in_the_table() {
     let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = Vec::new();
-    let mut stack = vec![src.clone()];
-    while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                files.push(path);
-            }
-        }
-    }
+    let files = rust_files(&src);
     let mut imports = 0;
     for path in &files {
         let rel = path.strip_prefix(&src).unwrap();
@@ -224,10 +218,9 @@ fn the_import_reader_sees_groups() {
 fn blendshape_imports_only_mpeg4() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/blendshape");
     let mut checked = 0;
-    for entry in std::fs::read_dir(root).unwrap() {
-        let path = entry.unwrap().path();
+    for path in rust_files(&root) {
         let text = std::fs::read_to_string(&path).unwrap();
-        let mut in_tests = false;
+        let mut in_tests = path.ends_with("tests.rs");
         for (n, line) in text.lines().enumerate() {
             in_tests |= line.starts_with("#[cfg(test)]");
             let code = line.split("//").next().unwrap_or("");

@@ -1,0 +1,66 @@
+use super::*;
+
+fn joy() -> Episode {
+    Episode::at(EmotionSpec::Named("joy".into()), 1.0, 0.5, 2.0, 1.0)
+}
+
+#[test]
+fn dragging_an_episode_body_moves_it_and_its_edges_reshape_it() {
+    let e = joy();
+    let moved = drag_episode(&e, EpisodePart::Body, 2.0, 2.5, 25.0);
+    assert_eq!(episode_knees(&moved, 25.0).unwrap(), [1.5, 2.0, 4.0, 5.0]);
+    let start = drag_episode(&e, EpisodePart::Start, 1.0, 0.8, 25.0);
+    let k = episode_knees(&start, 25.0).unwrap();
+    assert!((k[0] - 0.8).abs() < 1e-9 && (k[1] - 1.5).abs() < 1e-9 && (k[3] - 4.5).abs() < 1e-9, "{k:?}");
+    let onset = drag_episode(&e, EpisodePart::Onset, 1.5, 2.0, 25.0);
+    let k = episode_knees(&onset, 25.0).unwrap();
+    assert!((k[1] - 2.0).abs() < 1e-9 && (k[2] - 3.5).abs() < 1e-9, "{k:?}");
+    let end = drag_episode(&e, EpisodePart::End, 4.5, 6.0, 25.0);
+    assert!((episode_knees(&end, 25.0).unwrap()[3] - 6.0).abs() < 1e-9);
+    // Dragging past the other knees clamps instead of making negative times.
+    let crushed = drag_episode(&e, EpisodePart::Decay, 3.5, 0.0, 25.0);
+    assert!(crushed.sustain_secs.unwrap() >= 0.0 && crushed.decay_secs >= 0.0);
+}
+
+#[test]
+fn frame_range_episodes_stay_frame_ranges_when_dragged() {
+    let mut e = joy();
+    e.start_secs = None;
+    e.sustain_secs = None;
+    e.frames = Some([25, 100]);
+    let moved = drag_episode(&e, EpisodePart::Body, 2.0, 3.0, 25.0);
+    assert_eq!(moved.frames, Some([50, 125]));
+    let end = drag_episode(&e, EpisodePart::End, 4.0, 5.0, 25.0);
+    assert_eq!(end.frames, Some([25, 125]));
+}
+
+#[test]
+fn a_phoneme_boundary_moves_within_its_two_segments() {
+    let segs = vec![PhonemeSegment(0.0, 0.2, "HH".into()), PhonemeSegment(0.2, 0.5, "AH".into())];
+    let moved = move_boundary(&segs, 0, 0.3);
+    assert_eq!((moved[0].1, moved[1].0), (0.3, 0.3));
+    let clamped = move_boundary(&segs, 0, 9.0);
+    assert!(clamped[0].1 < 0.5 && clamped[1].0 == clamped[0].1);
+    // A hand edit inlines the track and keeps the words it was made from.
+    let track = PhonemeTrack {
+        alphabet: PhoneAlphabet::Espeak,
+        file: Some("speech.tsv".into()),
+        words: Some("ha".into()),
+        segments: Vec::new(),
+    };
+    let edited = edited_track(&track, moved.clone());
+    assert_eq!(
+        (edited.alphabet, edited.file, edited.words, edited.segments),
+        (PhoneAlphabet::Espeak, None, Some("ha".into()), moved)
+    );
+}
+
+#[test]
+fn zooming_keeps_the_time_under_the_pointer() {
+    let mut s = TimelineState::default();
+    s.view.scroll_secs = 1.0;
+    let axis = |s: &TimelineState| Axis { left: 0.0, px_per_sec: s.view.px_per_sec, scroll_secs: s.view.scroll_secs };
+    let x = axis(&s).x(3.0);
+    s.zoom_about(3.0, 2.0);
+    assert!((axis(&s).x(3.0) - x).abs() < 1e-3);
+}
