@@ -4,5 +4,6 @@
 
 pub mod eval;
 pub mod files;
+mod praat;
 
 pub use files::{PhonemeFormat, TimedPhone, export_phonemes, import_phonemes};
