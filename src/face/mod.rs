@@ -9,6 +9,7 @@ pub mod feature_map;
 pub mod generator;
 pub mod gltf;
 pub mod obj;
+pub mod parts;
 
 pub use blend_rig::{BlendRig, Placement};
 pub use deform::{EyeballRig, FaceRig, FapField, FrameTransforms, GpuTables, Part, Side};

@@ -1,0 +1,260 @@
+//! Parts: every vertex of a face belongs to one. Eyeballs, teeth and tongue come from the mesh's
+//! groups (names containing eye+l/r, teeth/tooth+upper/lower, tongue). Skin vertices are split
+//! by the face's landmarks: the upper and lower lips are the skin within 0.6 MW0 of the mouth
+//! centre, above and below the lip line (the height of the inner lip corners 2.4/2.5); the jaw is
+//! the skin below the lip line and in front of the ears; eyelids are the skin within 0.3 ES0 of
+//! each pupil, above or below it.
+
+use super::feature_map::{FaceError, FeaturePointMap};
+use super::obj::ObjMesh;
+use crate::mpeg4::{FapuDistances, FeaturePointId};
+
+/// Eyelids are the skin within this many ES0 of the pupil.
+pub(super) const LID_RADIUS: f32 = 0.3;
+
+/// What a vertex belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Part {
+    /// Skin not in another part.
+    Skin,
+    /// Upper lip skin.
+    UpperLip,
+    /// Lower lip skin.
+    LowerLip,
+    /// Skin of the jaw and chin.
+    Jaw,
+    /// Upper eyelid, face's left / right.
+    UpperLid(Side),
+    /// Lower eyelid.
+    LowerLid(Side),
+    /// Eyeball.
+    Eye(Side),
+    /// Upper teeth.
+    UpperTeeth,
+    /// Lower teeth.
+    LowerTeeth,
+    /// Tongue.
+    Tongue,
+}
+
+impl Part {
+    /// The part's name in map files (see `feature_map::PART_NAMES`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Part::Skin => "skin",
+            Part::UpperLip => "upper_lip",
+            Part::LowerLip => "lower_lip",
+            Part::Jaw => "jaw",
+            Part::UpperLid(Side::Left) => "upper_lid_left",
+            Part::UpperLid(Side::Right) => "upper_lid_right",
+            Part::LowerLid(Side::Left) => "lower_lid_left",
+            Part::LowerLid(Side::Right) => "lower_lid_right",
+            Part::Eye(Side::Left) => "eye_left",
+            Part::Eye(Side::Right) => "eye_right",
+            Part::UpperTeeth => "upper_teeth",
+            Part::LowerTeeth => "lower_teeth",
+            Part::Tongue => "tongue",
+        }
+    }
+
+    /// The part of a map-file name.
+    pub fn from_name(name: &str) -> Option<Part> {
+        use Side::{Left, Right};
+        [
+            Part::Skin,
+            Part::UpperLip,
+            Part::LowerLip,
+            Part::Jaw,
+            Part::UpperLid(Left),
+            Part::UpperLid(Right),
+            Part::LowerLid(Left),
+            Part::LowerLid(Right),
+            Part::Eye(Left),
+            Part::Eye(Right),
+            Part::UpperTeeth,
+            Part::LowerTeeth,
+            Part::Tongue,
+        ]
+        .into_iter()
+        .find(|p| p.name() == name)
+    }
+}
+
+/// The face's own left or right.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// +x.
+    Left,
+    /// -x.
+    Right,
+}
+
+pub(super) fn fp(g: u8, i: u8) -> FeaturePointId {
+    FeaturePointId { group: g, index: i }
+}
+
+pub(super) fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(super) fn dist(a: [f32; 3], b: [f32; 3]) -> f32 {
+    let d = sub(a, b);
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// The line between the lips: at each x, halfway between the inner upper and inner lower lip
+/// contours (through the corners 2.4/2.5, the midpoints 2.6-2.9 and the middle 2.2/2.3), flat
+/// beyond the corners. Real lips are not level (the middle sits lower than the corners), so one
+/// height for the whole mouth would put the upper lip's middle on the wrong side.
+#[derive(Clone, Debug)]
+pub(super) struct LipLine {
+    points: Vec<(f32, f32)>,
+}
+
+impl LipLine {
+    pub(super) fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<LipLine, FaceError> {
+        let p = |id| map.position(mesh, id);
+        let mid = |a: [f32; 3], b: [f32; 3]| (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]));
+        let mut points = vec![
+            (p(fp(2, 5))?[0], p(fp(2, 5))?[1]),
+            (p(fp(2, 4))?[0], p(fp(2, 4))?[1]),
+            mid(p(fp(2, 2))?, p(fp(2, 3))?),
+        ];
+        for (upper, lower) in [(fp(2, 6), fp(2, 8)), (fp(2, 7), fp(2, 9))] {
+            if let (Ok(a), Ok(b)) = (p(upper), p(lower)) {
+                points.push(mid(a, b));
+            }
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(LipLine { points })
+    }
+
+    pub(super) fn y_at(&self, x: f32) -> f32 {
+        let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else { return 0.0 };
+        if x <= first.0 {
+            return first.1;
+        }
+        if x >= last.0 {
+            return last.1;
+        }
+        let i = self.points.partition_point(|p| p.0 < x).max(1);
+        let ((x0, y0), (x1, y1)) = (self.points[i - 1], self.points[i]);
+        y0 + (x - x0) / (x1 - x0).max(1e-9) * (y1 - y0)
+    }
+}
+
+pub(super) fn group_part(name: &str) -> Option<Part> {
+    let n = name.to_ascii_lowercase();
+    let side = |n: &str| if n.ends_with("_r") || n.contains("right") { Side::Right } else { Side::Left };
+    if n.contains("eye") {
+        Some(Part::Eye(side(&n)))
+    } else if n.contains("teeth") || n.contains("tooth") {
+        Some(if n.contains("low") || n.contains("bottom") { Part::LowerTeeth } else { Part::UpperTeeth })
+    } else if n.contains("tongue") {
+        Some(Part::Tongue)
+    } else {
+        None
+    }
+}
+
+/// The part of every vertex (see the module docs for the rules).
+pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances) -> Result<Vec<Part>, FaceError> {
+    let mut parts = vec![Part::Skin; mesh.positions.len()];
+    for g in &mesh.groups {
+        if let Some(part) = group_part(&g.name) {
+            for v in mesh.group_vertices(&g.name) {
+                parts[v as usize] = part;
+            }
+        }
+    }
+    let p = |id| map.position(mesh, id);
+    let (corner_l, corner_r) = (p(fp(2, 4))?, p(fp(2, 5))?);
+    let line = LipLine::new(mesh, map)?;
+    let mouth_x = 0.5 * (corner_l[0] + corner_r[0]);
+    let mouth = [mouth_x, line.y_at(mouth_x), 0.5 * (corner_l[2] + corner_r[2])];
+    let chin = p(fp(2, 1))?;
+    let ear_z =
+        [fp(10, 1), fp(10, 2)].iter().filter_map(|id| p(*id).ok()).map(|e| e[2]).fold(f32::NEG_INFINITY, f32::max);
+    let ear_z = if ear_z.is_finite() { ear_z } else { mouth[2] - fapu.mw0 * 2.0 };
+    let pupils = [(Side::Left, p(fp(3, 5))?), (Side::Right, p(fp(3, 6))?)];
+    for (v, part) in parts.iter_mut().enumerate() {
+        if *part != Part::Skin {
+            continue;
+        }
+        let x = mesh.positions[v];
+        let lip_y = line.y_at(x[0]);
+        if dist(x, mouth) < 0.6 * fapu.mw0 && x[1] > chin[1] {
+            *part = if x[1] >= lip_y { Part::UpperLip } else { Part::LowerLip };
+            continue;
+        }
+        if x[1] < lip_y && x[2] > ear_z && x[1] > chin[1] - fapu.mns0 * 3.0 {
+            *part = Part::Jaw;
+            continue;
+        }
+        for (side, pupil) in pupils {
+            if dist(x, pupil) < LID_RADIUS * fapu.es0 {
+                *part = if x[1] >= pupil[1] { Part::UpperLid(side) } else { Part::LowerLid(side) };
+            }
+        }
+    }
+    settle_lip_seam(mesh, &line, fapu, &mut parts);
+    // Parts the map lists explicitly win over the derived ones.
+    for (name, vertices) in &map.parts {
+        let Some(part) = Part::from_name(name) else { continue };
+        for v in vertices {
+            if let Some(slot) = parts.get_mut(*v as usize) {
+                *slot = part;
+            }
+        }
+    }
+    Ok(parts)
+}
+
+/// Lips roll inward, so a vertex of the lower lip's inner surface can sit a hair above the lip
+/// line (and one of the upper lip below it). Near the line, a lip vertex takes the side most of
+/// its lip neighbours are on, so the cut where the mouth opens follows the mesh's own seam
+/// instead of splitting a lip (which shows as a spike when the jaw drops).
+fn settle_lip_seam(mesh: &ObjMesh, line: &LipLine, fapu: &FapuDistances, parts: &mut [Part]) {
+    let band = 0.1 * fapu.mns0;
+    let near: Vec<usize> = (0..parts.len())
+        .filter(|&v| {
+            matches!(parts[v], Part::UpperLip | Part::LowerLip)
+                && mesh.positions.get(v).is_some_and(|x| (x[1] - line.y_at(x[0])).abs() < band)
+        })
+        .collect();
+    if near.is_empty() {
+        return;
+    }
+    let mut neighbours: std::collections::HashMap<usize, Vec<usize>> = near.iter().map(|v| (*v, Vec::new())).collect();
+    for t in &mesh.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (a, b) = (a as usize, b as usize);
+            if let Some(n) = neighbours.get_mut(&a) {
+                n.push(b);
+            }
+            if let Some(n) = neighbours.get_mut(&b) {
+                n.push(a);
+            }
+        }
+    }
+    for _ in 0..3 {
+        let mut changed = false;
+        for v in &near {
+            let Some(ns) = neighbours.get(v) else { continue };
+            let count = |p: Part| ns.iter().filter(|n| parts.get(**n) == Some(&p)).count();
+            let (upper, lower) = (count(Part::UpperLip), count(Part::LowerLip));
+            let flip = match parts[*v] {
+                Part::UpperLip if lower > upper => Some(Part::LowerLip),
+                Part::LowerLip if upper > lower => Some(Part::UpperLip),
+                _ => None,
+            };
+            if let Some(p) = flip {
+                parts[*v] = p;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
