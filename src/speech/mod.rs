@@ -1,12 +1,17 @@
 //! Speech analysis: timed phonemes from audio and text. Pure (no audio device, no UI): sound
 //! comes decoded from the `audio` room and phones leave in the `phonemes` room's model.
-//! Recognition and forced alignment through PocketSphinx (`sphinx`, `align`, `scoring`, `adapt`,
-//! `refine`), the lip-sync job cut at pauses (`lipsync`, `chunks`) and text to speech (`tts`).
+//! PocketSphinx (`sphinx`) with our own senone scorer (`scoring`) and voice adaptation (`adapt`);
+//! text to phones (`lexicon`); forced alignment (`align`) and the rules after it (`boundaries`,
+//! `refine`); recognition without a transcript (`recognize`); the lip-sync job cut at pauses
+//! (`lipsync`, `chunks`); text to speech (`tts`).
 
 pub mod adapt;
 pub mod align;
+mod boundaries;
 pub mod chunks;
+mod lexicon;
 pub mod lipsync;
+mod recognize;
 pub mod refine;
 pub mod scoring;
 pub mod sphinx;

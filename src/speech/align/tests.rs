@@ -1,4 +1,9 @@
 use super::*;
+use crate::speech::lexicon::{cmudict, write_cached};
+use crate::speech::recognize::{
+    cache_dir, decode_words_from_scores, model_gaussians, new_word_decoder, word_dictionary,
+};
+use std::path::PathBuf;
 
 #[test]
 fn derived_dictionaries_are_written_once_to_the_cache() {
