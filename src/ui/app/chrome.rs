@@ -1,0 +1,477 @@
+//! The window around the face: menu bar, transport bar, status bar, the timeline and inspector
+//! panels as the app wires them, and the dialogs.
+
+use super::*;
+
+/// `DYNAFEX_TIMING=1`: prints the first frame's time after launch and, once a second, the UI's
+/// frame rate and its slowest frame (BENCHMARKS.md uses these).
+#[derive(Debug, Default)]
+pub(super) struct TimingLog {
+    first_frame_done: bool,
+    window_start: Option<Instant>,
+    frames: u32,
+    worst: Duration,
+    last: Option<Instant>,
+    pub(super) ui_time: Duration,
+    pub(super) position_secs: f64,
+}
+
+impl TimingLog {
+    pub(super) fn frame(&mut self, playing: bool) {
+        let now = Instant::now();
+        if !self.first_frame_done {
+            self.first_frame_done = true;
+            if let Some(t0) = LAUNCHED.get() {
+                eprintln!("timing: first frame {:.0} ms after launch", now.duration_since(*t0).as_secs_f64() * 1e3);
+            }
+        }
+        if let Some(last) = self.last {
+            self.worst = self.worst.max(now.duration_since(last));
+        }
+        self.last = Some(now);
+        self.frames += 1;
+        let start = *self.window_start.get_or_insert(now);
+        let span = now.duration_since(start);
+        if span >= Duration::from_secs(1) {
+            eprintln!(
+                "timing: {:.1} fps, slowest frame {:.1} ms, building the UI {:.1} ms a frame{}, at {:.3} s ({:.3} s after launch)",
+                f64::from(self.frames - 1) / span.as_secs_f64(),
+                self.worst.as_secs_f64() * 1e3,
+                self.ui_time.as_secs_f64() * 1e3 / f64::from(self.frames),
+                if playing { " (playing)" } else { "" },
+                self.position_secs,
+                LAUNCHED.get().map_or(0.0, |t| t.elapsed().as_secs_f64()),
+            );
+            *self =
+                TimingLog { first_frame_done: true, window_start: Some(now), last: Some(now), ..TimingLog::default() };
+        }
+    }
+}
+
+impl DynafexApp {
+    pub(super) fn menu_ui(&mut self, ui: &mut egui::Ui) {
+        let mut run = None;
+        let item = |ui: &mut egui::Ui, c: AppCommand, enabled: bool, run: &mut Option<AppCommand>| {
+            let mut b = egui::Button::new(c.label());
+            if let Some(s) = c.shortcut() {
+                b = b.shortcut_text(ui.ctx().format_shortcut(&s));
+            }
+            if ui.add_enabled(enabled, b).clicked() {
+                *run = Some(c);
+            }
+        };
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                for c in [AppCommand::New, AppCommand::Open, AppCommand::Save, AppCommand::SaveAs] {
+                    item(ui, c, true, &mut run);
+                }
+                ui.menu_button("Open recent", |ui| {
+                    for p in self.settings.recent.clone() {
+                        if ui.button(p.display().to_string()).clicked() {
+                            self.confirm = None;
+                            self.confirm_then(AfterConfirm::Open(p));
+                        }
+                    }
+                });
+                ui.separator();
+                item(ui, AppCommand::ImportAudio, true, &mut run);
+                item(ui, AppCommand::LipsyncAgain, self.audio.is_some(), &mut run);
+                for c in [
+                    AppCommand::ImportPhonemes,
+                    AppCommand::ImportFap,
+                    AppCommand::LoadFace,
+                    AppCommand::UseBuiltinHead,
+                    AppCommand::AssignFeaturePoints,
+                ] {
+                    item(ui, c, true, &mut run);
+                }
+                item(ui, AppCommand::CloseFap, self.fap_playback.is_some(), &mut run);
+                ui.separator();
+                for c in [
+                    AppCommand::ExportFap,
+                    AppCommand::ExportPhonemes,
+                    AppCommand::ExportVideo,
+                    AppCommand::ExportAnimation,
+                    AppCommand::ExportArkitHead,
+                ] {
+                    item(ui, c, true, &mut run);
+                }
+            });
+            ui.menu_button("Edit", |ui| {
+                item(ui, AppCommand::Undo, self.doc.can_undo(), &mut run);
+                item(ui, AppCommand::Redo, self.doc.can_redo(), &mut run);
+                ui.separator();
+                item(ui, AppCommand::AddEpisode, true, &mut run);
+                item(ui, AppCommand::Delete, self.timeline.selection != Selection::None, &mut run);
+                item(ui, AppCommand::RelipsyncRange, self.timeline.range.is_some() && self.audio.is_some(), &mut run);
+            });
+            ui.menu_button("Playback", |ui| {
+                for c in [
+                    AppCommand::PlayPause,
+                    AppCommand::Stop,
+                    AppCommand::PreviousFrame,
+                    AppCommand::NextFrame,
+                    AppCommand::ToStart,
+                    AppCommand::ToEnd,
+                    AppCommand::ToggleLoop,
+                ] {
+                    item(ui, c, true, &mut run);
+                }
+            });
+            ui.menu_button("View", |ui| {
+                for c in [
+                    AppCommand::ZoomIn,
+                    AppCommand::ZoomOut,
+                    AppCommand::ZoomFit,
+                    AppCommand::ToggleScript,
+                    AppCommand::ToggleTheme,
+                ] {
+                    item(ui, c, true, &mut run);
+                }
+                ui.checkbox(&mut self.settings.show_fps, "Show UI frame rate");
+                ui.menu_button("Export size", |ui| {
+                    for s in [(256, 256), (512, 512), (720, 720), (1024, 1024), (1280, 720), (1920, 1080)] {
+                        if ui.radio(self.settings.export_size_px == s, format!("{}x{}", s.0, s.1)).clicked() {
+                            self.settings.export_size_px = s;
+                        }
+                    }
+                });
+            });
+            ui.menu_button("Help", |ui| item(ui, AppCommand::ShowShortcuts, true, &mut run));
+        });
+        if let Some(c) = run {
+            self.run(c);
+        }
+    }
+
+    pub(super) fn transport_ui(&mut self, ui: &mut egui::Ui) {
+        let mut run = None;
+        ui.horizontal(|ui| {
+            let playing = self.transport.is_playing();
+            if ui.button("|<").on_hover_text("To start (Home)").clicked() {
+                run = Some(AppCommand::ToStart);
+            }
+            if ui.button("<").on_hover_text("Previous frame (Left)").clicked() {
+                run = Some(AppCommand::PreviousFrame);
+            }
+            if ui
+                .add(egui::Button::new(if playing { "Pause" } else { "Play" }).min_size(egui::vec2(64.0, 0.0)))
+                .clicked()
+            {
+                run = Some(AppCommand::PlayPause);
+            }
+            if ui.button("Stop").clicked() {
+                run = Some(AppCommand::Stop);
+            }
+            if ui.button(">").on_hover_text("Next frame (Right)").clicked() {
+                run = Some(AppCommand::NextFrame);
+            }
+            if ui.button(">|").on_hover_text("To end (End)").clicked() {
+                run = Some(AppCommand::ToEnd);
+            }
+            let looping = self.transport.loop_secs().is_some();
+            if ui.selectable_label(looping, "Loop").on_hover_text("Loop the selected range (L)").clicked() {
+                run = Some(AppCommand::ToggleLoop);
+            }
+            ui.separator();
+            let t = self.transport.position_secs();
+            let frame = self.current_frame_index();
+            let total = self.fap_playback.as_ref().map_or(self.frames.len(), |f| f.frames.len());
+            ui.monospace(format!("{t:7.3} s   frame {frame:>5} / {}", total.saturating_sub(1)));
+            ui.separator();
+            let mut speed = self.transport.speed();
+            egui::ComboBox::from_label("speed").selected_text(format!("{speed}x")).width(60.0).show_ui(ui, |ui| {
+                for s in [0.25, 0.5, 1.0, 1.5, 2.0] {
+                    ui.selectable_value(&mut speed, s, format!("{s}x"));
+                }
+            });
+            if speed != self.transport.speed() {
+                self.transport.set_speed(speed);
+            }
+            ui.separator();
+            match self.transport.clock_kind() {
+                ClockKind::Audio => {
+                    ui.label("Audio clock");
+                }
+                ClockKind::WallClock(why) => {
+                    ui.colored_label(ui.visuals().warn_fg_color, format!("Wall clock: {why}"));
+                }
+            }
+            if let Some(f) = &self.fap_playback {
+                ui.separator();
+                ui.colored_label(ui.visuals().warn_fg_color, format!("Playing FAP file '{}'", f.name));
+                if ui.button("Back to clip").clicked() {
+                    run = Some(AppCommand::CloseFap);
+                }
+            }
+        });
+        if let Some(c) = run {
+            self.run(c);
+        }
+    }
+
+    pub(super) fn status_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            if let Some(job) = &self.job {
+                ui.label(&job.label);
+                ui.add(egui::ProgressBar::new(job.progress).desired_width(160.0).show_percentage());
+                if ui.button("Cancel").clicked() {
+                    job.cancel();
+                }
+                ui.ctx().request_repaint_after(Duration::from_millis(100));
+                ui.separator();
+            }
+            if !self.warnings.is_empty() {
+                let warnings = &self.warnings;
+                ui.colored_label(ui.visuals().warn_fg_color, format!("{} warning(s)", warnings.len())).on_hover_ui(
+                    |ui| {
+                        for w in warnings {
+                            ui.label(format!("{}: {}", w.path_text(), w.message));
+                        }
+                    },
+                );
+                ui.separator();
+            }
+            for note in [&self.synth_error, &self.audio_error, &self.doc.phoneme_error].into_iter().flatten() {
+                ui.colored_label(ui.visuals().error_fg_color, note);
+                ui.separator();
+            }
+            if let Some(s) = &self.status {
+                let colour = if s.error { ui.visuals().error_fg_color } else { ui.visuals().text_color() };
+                if s.error || s.at.elapsed() < Duration::from_secs(8) {
+                    ui.colored_label(colour, &s.text);
+                }
+            }
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                if self.settings.show_fps {
+                    ui.weak(format!("{:.0} fps", self.ui_fps()));
+                }
+                ui.weak(self.doc.title());
+            });
+        });
+    }
+
+    pub(super) fn ui_fps(&self) -> f64 {
+        match (self.frame_times.front(), self.frame_times.back()) {
+            (Some(a), Some(b)) if self.frame_times.len() > 1 => {
+                (self.frame_times.len() - 1) as f64 / b.duration_since(*a).as_secs_f64().max(1e-9)
+            }
+            _ => 0.0,
+        }
+    }
+
+    pub(super) fn timeline_toolbar_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            if ui.button("-").on_hover_text("Zoom out (-)").clicked() {
+                self.run(AppCommand::ZoomOut);
+            }
+            if ui.button("+").on_hover_text("Zoom in (+)").clicked() {
+                self.run(AppCommand::ZoomIn);
+            }
+            if ui.button("Fit").on_hover_text("Fit the clip (F)").clicked() {
+                self.run(AppCommand::ZoomFit);
+            }
+            if ui.button("Add episode").on_hover_text("An emotion episode at the playhead (E)").clicked() {
+                self.run(AppCommand::AddEpisode);
+            }
+            ui.separator();
+            let curves_label = ui.label("FAP curves:");
+            let curves = self.timeline.fap_curves.clone();
+            for (i, fap) in curves.iter().enumerate() {
+                if ui.small_button(format!("{} x", fap.info().name)).clicked() {
+                    self.timeline.fap_curves.remove(i);
+                }
+            }
+            egui::ComboBox::from_id_salt("add curve")
+                .selected_text("add…")
+                .show_ui(ui, |ui| {
+                    for fap in FapId::all().filter(|f| !f.is_high_level()) {
+                        if ui.selectable_label(false, format!("{} {}", fap.number(), fap.info().name)).clicked()
+                            && !self.timeline.fap_curves.contains(&fap)
+                        {
+                            self.timeline.fap_curves.push(fap);
+                        }
+                    }
+                })
+                .response
+                .labelled_by(curves_label.id);
+            if let Some((a, b)) = self.timeline.range {
+                ui.separator();
+                ui.label(format!("Range {a}..{b}"));
+            }
+        });
+    }
+
+    pub(super) fn timeline_ui(&mut self, ui: &mut egui::Ui) {
+        let playhead = self.transport.position_secs();
+        if self.transport.is_playing() {
+            self.timeline.follow(playhead, ui.available_width());
+        }
+        if self.fit_pending {
+            self.timeline.fit(self.duration_secs(), ui.available_width());
+            self.fit_pending = false;
+        }
+        let duration_secs = self.duration_secs();
+        let input = TimelineInput {
+            clip: self.doc.clip(),
+            phonemes: self.doc.phonemes(),
+            peaks: self.audio.as_ref().map(|a| &a.peaks),
+            frames: self.fap_playback.as_ref().map_or(&self.frames, |f| &f.frames),
+            blinks_secs: &self.blinks,
+            playhead_secs: playhead,
+            duration_secs,
+            paint_background: self.fill_panels,
+        };
+        let timeline = &mut self.timeline;
+        let actions = egui::ScrollArea::vertical().id_salt("timeline").show(ui, |ui| timeline.ui(ui, &input)).inner;
+        for a in actions {
+            match a {
+                TimelineAction::Seek(t) => self.transport.seek(t),
+                TimelineAction::Edit(c, g) => self.edit(*c, g.map(|k| k | (1 << 63))),
+            }
+        }
+    }
+
+    pub(super) fn inspector_ui(&mut self, ui: &mut egui::Ui) {
+        let input = InspectorInput {
+            clip: self.doc.clip(),
+            phonemes: self.doc.phonemes(),
+            selection: self.timeline.selection,
+            range: self.timeline.range,
+            playhead_secs: self.transport.position_secs(),
+        };
+        let actions = self.inspector.ui(ui, &input);
+        for a in actions {
+            match a {
+                InspectorAction::Edit(c, g) => self.edit(*c, g),
+                InspectorAction::Select(s) => self.timeline.selection = s,
+                InspectorAction::ClearRange => self.timeline.range = None,
+            }
+        }
+    }
+
+    pub(super) fn dialogs_ui(&mut self, ctx: &egui::Context) {
+        if let Some(dialog) = &mut self.dialog {
+            let purpose = dialog.purpose;
+            match dialog.ui(ctx) {
+                DialogResult::Pending => {}
+                DialogResult::Cancelled => self.dialog = None,
+                DialogResult::Chosen(p) => {
+                    self.dialog = None;
+                    self.file_chosen(purpose, &p);
+                }
+            }
+        }
+        if let Some(then) = self.confirm.clone() {
+            let mut choice = None;
+            egui::Modal::new(egui::Id::unique("confirm")).show(ctx, |ui| {
+                ui.heading("Unsaved changes");
+                ui.label(format!("{} has changes that are not saved.", self.doc.title().trim_start_matches('*')));
+                ui.horizontal(|ui| {
+                    if ui.button("Save").clicked() {
+                        choice = Some(0);
+                    }
+                    if ui.button("Discard").clicked() {
+                        choice = Some(1);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        choice = Some(2);
+                    }
+                });
+            });
+            match choice {
+                Some(0) => {
+                    self.save();
+                    self.confirm = None;
+                    if !self.doc.is_dirty() {
+                        self.do_after_confirm(then);
+                    }
+                }
+                Some(1) => {
+                    self.confirm = None;
+                    self.do_after_confirm(then);
+                }
+                Some(_) => self.confirm = None,
+                None => {}
+            }
+        }
+        if let Some(p) = &mut self.pending_import {
+            let mut go = None;
+            egui::Modal::new(egui::Id::unique("import audio")).show(ctx, |ui| {
+                ui.heading("Lip-sync audio");
+                ui.label(p.audio.display().to_string());
+                if p.prefilled {
+                    ui.label("The words the phoneme track was made from are filled in: correct them, then lip-sync.");
+                }
+                let label = ui.label("Transcript (optional; with it the phonemes follow the words):");
+                ui.add(egui::TextEdit::multiline(&mut p.transcript).desired_rows(3).desired_width(420.0))
+                    .labelled_by(label.id);
+                ui.horizontal(|ui| {
+                    if ui.button("Lip-sync").clicked() {
+                        go = Some(true);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        go = Some(false);
+                    }
+                });
+            });
+            if let Some(go) = go
+                && let Some(p) = self.pending_import.take().filter(|_| go)
+            {
+                let transcript = (!p.transcript.trim().is_empty()).then(|| p.transcript.clone());
+                let audio = p.audio.clone();
+                let target = LipsyncTarget::Whole { audio: audio.clone(), transcript: transcript.clone() };
+                self.start_job(Job::lipsync(audio, transcript, target));
+            }
+        }
+        if !self.recovery.is_empty() {
+            let r = &self.recovery[0];
+            let what = r.original.as_ref().map_or_else(|| "an untitled clip".to_string(), |p| p.display().to_string());
+            let mut choice = None;
+            egui::Modal::new(egui::Id::unique("recovery")).show(ctx, |ui| {
+                ui.heading("Recover unsaved changes?");
+                ui.label(format!("DynaFeX did not close cleanly. Unsaved changes to {what} were autosaved."));
+                ui.horizontal(|ui| {
+                    if ui.button("Restore").clicked() {
+                        choice = Some(true);
+                    }
+                    if ui.button("Discard").clicked() {
+                        choice = Some(false);
+                    }
+                });
+            });
+            match choice {
+                Some(true) => {
+                    self.restore_recovery();
+                    self.discard_recovery();
+                }
+                Some(false) => self.discard_recovery(),
+                None => {}
+            }
+        }
+        if self.show_shortcuts {
+            let mut open = true;
+            egui::Window::new("Keyboard shortcuts").open(&mut open).show(ctx, |ui| {
+                egui::Grid::new("shortcuts").striped(true).show(ui, |ui| {
+                    for c in AppCommand::ALL.iter() {
+                        if let Some(s) = c.shortcut() {
+                            ui.label(c.label());
+                            ui.monospace(ctx.format_shortcut(&s));
+                            ui.end_row();
+                        }
+                    }
+                    ui.label("Orbit / zoom / reset the face");
+                    ui.monospace("drag / wheel / double-click");
+                    ui.end_row();
+                    ui.label("Zoom / pan the timeline");
+                    ui.monospace("Ctrl+wheel / wheel");
+                    ui.end_row();
+                    ui.label("Select a frame range");
+                    ui.monospace("Shift+drag in the ruler");
+                    ui.end_row();
+                });
+            });
+            self.show_shortcuts = open;
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! The face on screen: the face the clip asks for, loaded and rigged on the loader thread,
+//! shown when ready, its failure said; the feature-point editor that rigs it again.
+
+use super::*;
+
+/// A face as loaded: the mesh and map it came from, and the view to draw.
+pub struct LoadedFace {
+    /// The neutral mesh.
+    pub mesh: Arc<crate::face::ObjMesh>,
+    /// Its feature-point map (empty when there was none).
+    pub map: FeaturePointMap,
+    /// The rigged face (or the bare mesh when the map is missing or incomplete).
+    pub view: FaceView,
+    /// Why the face is not rigged, when it is not.
+    pub unrigged_because: Option<String>,
+}
+
+/// Reads a face and rigs it: by its map, or (a glTF with morph targets and no map) as a
+/// blendshape rig. A mesh whose map is missing or incomplete still loads, unrigged, so its
+/// feature points can be assigned in the app.
+pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
+    let given = map.exists().then_some(map);
+    let why = match FaceView::open(obj, given) {
+        Ok(opened) => {
+            return Ok(LoadedFace {
+                mesh: Arc::new(opened.mesh),
+                map: opened.map,
+                view: opened.view,
+                unrigged_because: None,
+            });
+        }
+        Err(why) => why,
+    };
+    let is_gltf = obj.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
+    // A blendshape rig that its shapes alone cannot place keeps them until a map is assigned.
+    let (mesh, targets, colours) = if is_gltf {
+        let scene = crate::face::read_gltf_scene(obj).map_err(|e| e.to_string())?;
+        (Arc::new(scene.mesh), scene.targets, scene.colours)
+    } else {
+        (Arc::new(crate::face::read_mesh(obj)?), Vec::new(), None)
+    };
+    if mesh.positions.is_empty() || mesh.triangles.is_empty() {
+        return Err(format!("{}: the mesh has no triangles", obj.display()));
+    }
+    // What of the map there is (a partial one) is where the feature-point editor starts.
+    let fp = crate::files::read_text(map).ok().and_then(|t| FeaturePointMap::parse(&t).ok()).unwrap_or_default();
+    Ok(LoadedFace {
+        view: FaceView::unrigged_with(&mesh, targets, colours),
+        mesh,
+        map: fp,
+        unrigged_because: Some(why),
+    })
+}
+
+impl DynafexApp {
+    /// Waits (up to `timeout`) for the face loader to finish; whether a face is shown.
+    pub fn wait_for_face(&mut self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        while (self.face.is_none() || self.face_loader.is_some()) && Instant::now() < deadline {
+            self.poll_face();
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        self.face.is_some()
+    }
+
+    pub(super) fn poll_face(&mut self) {
+        if let Some(rx) = &self.face_loader
+            && let Ok(result) = rx.try_recv()
+        {
+            self.face_loader = None;
+            match result {
+                Ok(face) => {
+                    self.set_face(face);
+                    if let (Some(_), Some(t0)) = (&self.timing, LAUNCHED.get()) {
+                        eprintln!("timing: face ready {:.0} ms after launch", t0.elapsed().as_secs_f64() * 1e3);
+                    }
+                }
+                Err(e) => {
+                    self.face_note = Some(format!("No face: {e}"));
+                    self.fail(format!("Cannot load the face: {e}"));
+                }
+            }
+        }
+    }
+
+    /// The face the document asks for: the command line's, the clip's, or the bundled head.
+    pub(super) fn wanted_face(&self) -> (PathBuf, PathBuf) {
+        if let Some(f) = &self.face_override {
+            return f.clone();
+        }
+        match self.doc.face_path() {
+            Some(obj) => {
+                let map = obj.with_extension("fp.json");
+                (obj, map)
+            }
+            None => bundled_face(),
+        }
+    }
+
+    /// Starts loading the wanted face on its own thread, unless it is loaded or loading.
+    pub(super) fn load_wanted_face(&mut self) {
+        let wanted = self.wanted_face();
+        if self.face_requested.as_ref() == Some(&wanted) {
+            return;
+        }
+        self.face_requested = Some(wanted.clone());
+        self.fp_editor = None;
+        let (obj, map) = wanted;
+        let (tx, rx) = std::sync::mpsc::sync_channel(1);
+        let ctx = self.egui_ctx.clone();
+        let spawned = std::thread::Builder::new().name("face-loader".into()).spawn(move || {
+            tx.send(load_face(&obj, &map)).ok();
+            if let Some(ctx) = ctx {
+                ctx.request_repaint();
+            }
+        });
+        match spawned {
+            Ok(_) => {
+                self.face_loader = Some(rx);
+                self.face_note = Some("Loading the face…".into());
+            }
+            Err(e) => self.face_note = Some(format!("cannot start the face loader: {e}")),
+        }
+    }
+
+    /// Loads a face mesh (its `.fp.json` map beside it) and makes the clip name it, as one
+    /// undoable edit. Loaded here once; the loader is told it has it.
+    pub(super) fn load_face_file(&mut self, path: &Path) {
+        match load_face(path, &path.with_extension("fp.json")) {
+            Ok(face) => {
+                self.face_override = None;
+                let relative = crate::ui::document::relative_to(path, &self.doc.dir());
+                let obj = self.doc.dir().join(&relative);
+                self.face_requested = Some((obj.clone(), obj.with_extension("fp.json")));
+                self.face_loader = None;
+                self.fp_editor = None;
+                let rigged = face.unrigged_because.is_none();
+                self.set_face(face);
+                self.edit(EditCommand::SetFace(Some(relative)), None);
+                if rigged {
+                    self.say(format!("Face {}", path.display()));
+                }
+            }
+            Err(e) => self.fail(format!("Cannot load the face: {e}")),
+        }
+    }
+
+    pub(super) fn set_face(&mut self, face: LoadedFace) {
+        if let Some(why) = &face.unrigged_because {
+            self.fail(format!("The face is not rigged ({why}); use File > Assign feature points"));
+        }
+        self.face = Some(Arc::new(face.view));
+        self.face_source = Some((face.mesh, face.map));
+        self.face_note = None;
+    }
+
+    pub(super) fn fp_editor_ui(&mut self, ctx: &egui::Context) {
+        let Some(editor) = &mut self.fp_editor else { return };
+        match editor.window_ui(ctx) {
+            crate::ui::fp_editor::EditorRequest::None => {}
+            crate::ui::fp_editor::EditorRequest::Close => self.fp_editor = None,
+            crate::ui::fp_editor::EditorRequest::Save => {
+                let name = "face.fp.json".to_string();
+                self.open_dialog(FilePurpose::SaveMap, &name);
+            }
+            crate::ui::fp_editor::EditorRequest::Apply => {
+                let (mesh, map) = (editor.mesh.clone(), editor.map.clone());
+                let rigged = match &self.face {
+                    Some(face) => face.rigged_again(&mesh, &map),
+                    None => FaceView::new(&mesh, &map),
+                };
+                match rigged {
+                    Ok(view) => {
+                        self.face = Some(Arc::new(view));
+                        self.face_source = Some((mesh, map));
+                        self.say("The face is rigged with the new map");
+                    }
+                    Err(e) => self.fail(format!("Not rigged yet: {e}")),
+                }
+            }
+        }
+    }
+}
