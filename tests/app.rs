@@ -384,9 +384,10 @@ fn a_face_loaded_from_a_file_is_named_by_the_clip_and_a_mesh_without_a_map_loads
     std::fs::copy(bundled.join("makehuman_head.obj"), dir.join("bare.obj")).unwrap();
     let mut h = harness(&clip, &autosave, false);
     h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &dir.join("head.obj"));
+    // The face loads on the loader thread; the clip names it once it has.
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
     h.run_steps(2);
     assert_eq!(h.state().document().clip().face.as_deref(), Some("head.obj"));
-    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
     // A mesh with no map beside it still loads, so its points can be assigned.
     h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &dir.join("bare.obj"));
     h.run_steps(2);
@@ -408,10 +409,10 @@ fn the_file_menu_switches_to_the_built_in_head_and_undo_switches_back() {
     h.run_steps(2);
     h.get_by_label("Use the built-in head").click();
     h.run_steps(2);
-    let face = h.state().document().clip().face.clone().unwrap_or_default();
-    assert!(face.ends_with("dynafex_head.obj"), "{face}");
     assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
     h.run_steps(2);
+    let face = h.state().document().clip().face.clone().unwrap_or_default();
+    assert!(face.ends_with("dynafex_head.obj"), "{face}");
     let status = h.state().status_text().unwrap_or_default().to_string();
     assert!(status.contains("dynafex_head.obj"), "{status}");
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
@@ -551,6 +552,7 @@ fn a_blendshape_rig_loads_as_the_face_with_no_map() {
     std::fs::write(dir.join("rig.glb"), dynafex::export::gltf::arkit_head_glb(&view, "rig")).unwrap();
     let mut h = harness(&clip, &autosave, false);
     h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &dir.join("rig.glb"));
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
     h.run_steps(2);
     let status = h.state().status_text().unwrap_or_default().to_string();
     assert!(status.starts_with("Face") && status.contains("rig.glb"), "{status}");
@@ -586,7 +588,9 @@ fn a_rig_with_shapes_of_its_own_is_rigged_in_the_editor_by_its_feature_points() 
     click_at(&h, centre);
     h.run_steps(3);
     h.get_by_label("Apply to face").click();
-    h.run_steps(3);
+    h.run_steps(2);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)), "rigged on the loader thread");
+    h.run_steps(2);
     let status = h.state().status_text().unwrap_or_default().to_string();
     assert!(status.contains("rigged with the new map"), "{status}");
     let blend = h.state().face().unwrap().rig.blend().expect("a blendshape rig");

@@ -112,7 +112,7 @@ pub struct DynafexApp {
     no_audio: bool,
     face: Option<Arc<FaceView>>,
     face_note: Option<String>,
-    face_loader: Option<Receiver<Result<LoadedFace, String>>>,
+    face_loader: Option<face::FaceLoader>,
     face_source: Option<(Arc<crate::face::ObjMesh>, FeaturePointMap)>,
     fp_editor: Option<super::fp_editor::FeaturePointEditor>,
     viewport_rect: egui::Rect,

@@ -52,6 +52,28 @@ pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
     })
 }
 
+/// What the loader thread is doing, and what becomes of its result. Every face is read and
+/// rigged there, so the UI thread never waits for one.
+pub(super) enum FaceTask {
+    /// The face the document asks for (at start, after undo, on a new clip).
+    Wanted,
+    /// A face file the user chose: the clip names it (`relative`) once it loads.
+    FromFile {
+        /// The file as chosen.
+        path: PathBuf,
+        /// As the clip will name it.
+        relative: String,
+    },
+    /// The face rigged again by the feature-point editor's map.
+    Rigged,
+}
+
+/// A face being loaded or rigged on its own thread.
+pub(super) struct FaceLoader {
+    task: FaceTask,
+    result: Receiver<Result<LoadedFace, String>>,
+}
+
 impl DynafexApp {
     /// Waits (up to `timeout`) for the face loader to finish; whether a face is shown.
     pub fn wait_for_face(&mut self, timeout: Duration) -> bool {
@@ -63,23 +85,58 @@ impl DynafexApp {
         self.face.is_some()
     }
 
+    /// Runs `work` on the face loader's thread (a newer task replaces an older one).
+    fn start_face_task(&mut self, task: FaceTask, work: impl FnOnce() -> Result<LoadedFace, String> + Send + 'static) {
+        let (tx, rx) = std::sync::mpsc::sync_channel(1);
+        let ctx = self.egui_ctx.clone();
+        let spawned = std::thread::Builder::new().name("face-loader".into()).spawn(move || {
+            tx.send(work()).ok();
+            if let Some(ctx) = ctx {
+                ctx.request_repaint();
+            }
+        });
+        match spawned {
+            Ok(_) => {
+                self.face_loader = Some(FaceLoader { task, result: rx });
+                self.face_note = Some("Loading the face…".into());
+            }
+            Err(e) => self.fail(format!("Cannot start the face loader: {e}")),
+        }
+    }
+
     pub(super) fn poll_face(&mut self) {
-        if let Some(rx) = &self.face_loader
-            && let Ok(result) = rx.try_recv()
-        {
-            self.face_loader = None;
-            match result {
-                Ok(face) => {
-                    self.set_face(face);
-                    if let (Some(_), Some(t0)) = (&self.timing, LAUNCHED.get()) {
-                        eprintln!("timing: face ready {:.0} ms after launch", t0.elapsed().as_secs_f64() * 1e3);
-                    }
-                }
-                Err(e) => {
-                    self.face_note = Some(format!("No face: {e}"));
-                    self.fail(format!("Cannot load the face: {e}"));
+        let Some(loader) = &self.face_loader else { return };
+        let Ok(result) = loader.result.try_recv() else { return };
+        let Some(FaceLoader { task, .. }) = self.face_loader.take() else { return };
+        self.face_note = None;
+        match (task, result) {
+            (FaceTask::Wanted, Ok(face)) => {
+                self.set_face(face);
+                if let (Some(_), Some(t0)) = (&self.timing, LAUNCHED.get()) {
+                    eprintln!("timing: face ready {:.0} ms after launch", t0.elapsed().as_secs_f64() * 1e3);
                 }
             }
+            (FaceTask::FromFile { path, relative }, Ok(face)) => {
+                self.face_override = None;
+                let obj = self.doc.dir().join(&relative);
+                self.face_requested = Some((obj.clone(), obj.with_extension("fp.json")));
+                let rigged = face.unrigged_because.is_none();
+                self.set_face(face);
+                self.edit(EditCommand::SetFace(Some(relative)), None);
+                if rigged {
+                    self.say(format!("Face {}", path.display()));
+                }
+            }
+            (FaceTask::Rigged, Ok(face)) => {
+                self.set_face(face);
+                self.say("The face is rigged with the new map");
+            }
+            (FaceTask::Wanted, Err(e)) => {
+                self.face_note = Some(format!("No face: {e}"));
+                self.fail(format!("Cannot load the face: {e}"));
+            }
+            (FaceTask::FromFile { .. }, Err(e)) => self.fail(format!("Cannot load the face: {e}")),
+            (FaceTask::Rigged, Err(e)) => self.fail(format!("Not rigged yet: {e}")),
         }
     }
 
@@ -106,43 +163,17 @@ impl DynafexApp {
         self.face_requested = Some(wanted.clone());
         self.fp_editor = None;
         let (obj, map) = wanted;
-        let (tx, rx) = std::sync::mpsc::sync_channel(1);
-        let ctx = self.egui_ctx.clone();
-        let spawned = std::thread::Builder::new().name("face-loader".into()).spawn(move || {
-            tx.send(load_face(&obj, &map)).ok();
-            if let Some(ctx) = ctx {
-                ctx.request_repaint();
-            }
-        });
-        match spawned {
-            Ok(_) => {
-                self.face_loader = Some(rx);
-                self.face_note = Some("Loading the face…".into());
-            }
-            Err(e) => self.face_note = Some(format!("cannot start the face loader: {e}")),
-        }
+        self.start_face_task(FaceTask::Wanted, move || load_face(&obj, &map));
     }
 
-    /// Loads a face mesh (its `.fp.json` map beside it) and makes the clip name it, as one
-    /// undoable edit. Loaded here once; the loader is told it has it.
+    /// Loads a face mesh (its `.fp.json` map beside it) on the loader thread; once it loads,
+    /// the clip names it, as one undoable edit.
     pub(super) fn load_face_file(&mut self, path: &Path) {
-        match load_face(path, &path.with_extension("fp.json")) {
-            Ok(face) => {
-                self.face_override = None;
-                let relative = crate::ui::document::relative_to(path, &self.doc.dir());
-                let obj = self.doc.dir().join(&relative);
-                self.face_requested = Some((obj.clone(), obj.with_extension("fp.json")));
-                self.face_loader = None;
-                self.fp_editor = None;
-                let rigged = face.unrigged_because.is_none();
-                self.set_face(face);
-                self.edit(EditCommand::SetFace(Some(relative)), None);
-                if rigged {
-                    self.say(format!("Face {}", path.display()));
-                }
-            }
-            Err(e) => self.fail(format!("Cannot load the face: {e}")),
-        }
+        self.fp_editor = None;
+        let relative = crate::ui::document::relative_to(path, &self.doc.dir());
+        let path = path.to_path_buf();
+        let task = FaceTask::FromFile { path: path.clone(), relative };
+        self.start_face_task(task, move || load_face(&path, &path.with_extension("fp.json")));
     }
 
     pub(super) fn set_face(&mut self, face: LoadedFace) {
@@ -165,18 +196,15 @@ impl DynafexApp {
             }
             crate::ui::fp_editor::EditorRequest::Apply => {
                 let (mesh, map) = (editor.mesh.clone(), editor.map.clone());
-                let rigged = match &self.face {
-                    Some(face) => face.rigged_again(&mesh, &map),
-                    None => FaceView::new(&mesh, &map),
-                };
-                match rigged {
-                    Ok(view) => {
-                        self.face = Some(Arc::new(view));
-                        self.face_source = Some((mesh, map));
-                        self.say("The face is rigged with the new map");
+                let face = self.face.clone();
+                self.start_face_task(FaceTask::Rigged, move || {
+                    let view = match &face {
+                        Some(face) => face.rigged_again(&mesh, &map),
+                        None => FaceView::new(&mesh, &map),
                     }
-                    Err(e) => self.fail(format!("Not rigged yet: {e}")),
-                }
+                    .map_err(|e| e.to_string())?;
+                    Ok(LoadedFace { mesh, map, view, unrigged_because: None })
+                });
             }
         }
     }
