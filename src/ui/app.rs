@@ -108,6 +108,8 @@ pub struct DynafexApp {
     synth_error: Option<String>,
     audio: Option<ClipAudio>,
     audio_error: Option<String>,
+    /// The clip's audio being decoded on its own thread: its path and the result to come.
+    audio_loader: Option<(PathBuf, Receiver<Result<ClipAudio, String>>)>,
     transport: Transport,
     no_audio: bool,
     face: Option<Arc<FaceView>>,
@@ -188,6 +190,7 @@ impl DynafexApp {
             synth_error: None,
             audio: None,
             audio_error: None,
+            audio_loader: None,
             transport: Transport::wall_clock(0.0, "starting".into()),
             no_audio: options.no_audio,
             face: None,
@@ -337,15 +340,12 @@ impl DynafexApp {
         }
         self.refresh();
     }
-
-    // ----- commands -----
-
-    // ----- frame -----
 }
 
 impl eframe::App for DynafexApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
         self.poll_face();
+        self.poll_audio();
         self.poll_job();
         self.shortcuts(ctx);
         self.refresh();
@@ -353,7 +353,11 @@ impl eframe::App for DynafexApp {
         if !ctx.input(|i| i.pointer.any_down()) {
             self.doc.seal();
         }
-        if self.transport.is_playing() || self.job.is_some() || self.face_loader.is_some() {
+        if self.transport.is_playing()
+            || self.job.is_some()
+            || self.face_loader.is_some()
+            || self.audio_loader.is_some()
+        {
             ctx.request_repaint();
         } else if self.doc.is_dirty() && self.doc.revision() != self.autosaved_revision {
             ctx.request_repaint_after(AUTOSAVE_DELAY);

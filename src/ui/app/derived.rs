@@ -25,17 +25,13 @@ impl DynafexApp {
             Err(e) => self.synth_error = Some(e.to_string()),
         }
         let audio_path = self.doc.audio_path();
-        if audio_path.as_ref() != self.audio.as_ref().map(|a| &a.path) {
+        let have = self.audio_loader.as_ref().map(|(p, _)| p).or(self.audio.as_ref().map(|a| &a.path));
+        if audio_path.as_ref() != have {
             self.audio = None;
             self.audio_error = None;
+            self.audio_loader = None;
             if let Some(path) = audio_path {
-                match read_audio(&path) {
-                    Ok(audio) => {
-                        let p = peaks(&audio.to_mono(), audio.sample_rate, 200);
-                        self.audio = Some(ClipAudio { path, audio, peaks: p });
-                    }
-                    Err(e) => self.audio_error = Some(e.to_string()),
-                }
+                self.start_audio_loader(path);
             }
             self.rebuild_transport();
         }
@@ -46,6 +42,40 @@ impl DynafexApp {
         if (self.transport.duration_secs() - duration).abs() > 1e-9 {
             self.transport.set_duration_secs(duration);
         }
+    }
+
+    /// Decodes the clip's audio (and its waveform peaks) on its own thread, so that opening a
+    /// long recording never stalls the UI; the transport takes it when it is ready.
+    fn start_audio_loader(&mut self, path: PathBuf) {
+        let (tx, rx) = std::sync::mpsc::sync_channel(1);
+        let ctx = self.egui_ctx.clone();
+        let file = path.clone();
+        let spawned = std::thread::Builder::new().name("audio-loader".into()).spawn(move || {
+            let decoded = read_audio(&file).map_err(|e| e.to_string()).map(|audio| {
+                let peaks = peaks(&audio.to_mono(), audio.sample_rate, 200);
+                ClipAudio { path: file, audio, peaks }
+            });
+            tx.send(decoded).ok();
+            if let Some(ctx) = ctx {
+                ctx.request_repaint();
+            }
+        });
+        match spawned {
+            Ok(_) => self.audio_loader = Some((path, rx)),
+            Err(e) => self.audio_error = Some(format!("cannot start the audio loader: {e}")),
+        }
+    }
+
+    /// Takes the decoded audio when it is ready.
+    pub(super) fn poll_audio(&mut self) {
+        let Some((_, rx)) = &self.audio_loader else { return };
+        let Ok(result) = rx.try_recv() else { return };
+        self.audio_loader = None;
+        match result {
+            Ok(audio) => self.audio = Some(audio),
+            Err(e) => self.audio_error = Some(e),
+        }
+        self.rebuild_transport();
     }
 
     pub(super) fn duration_secs(&self) -> f64 {

@@ -75,11 +75,15 @@ pub(super) struct FaceLoader {
 }
 
 impl DynafexApp {
-    /// Waits (up to `timeout`) for the face loader to finish; whether a face is shown.
+    /// Waits (up to `timeout`) for the face loader (and the audio's) to finish; whether a face
+    /// is shown.
     pub fn wait_for_face(&mut self, timeout: Duration) -> bool {
         let deadline = Instant::now() + timeout;
-        while (self.face.is_none() || self.face_loader.is_some()) && Instant::now() < deadline {
+        while (self.face.is_none() || self.face_loader.is_some() || self.audio_loader.is_some())
+            && Instant::now() < deadline
+        {
             self.poll_face();
+            self.poll_audio();
             std::thread::sleep(Duration::from_millis(10));
         }
         self.face.is_some()
