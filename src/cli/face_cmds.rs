@@ -39,6 +39,9 @@ pub(super) fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::W
             "  FAPU reference distances: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",
             f.es0, f.irisd0, f.ens0, f.mns0, f.mw0
         ));
+        if let Ok(parts) = crate::face::parts::derive_parts(&mesh, &fp, &f) {
+            s.push_str(&parts_summary(&mesh, &parts));
+        }
     }
     if let Some(scene) = scene {
         for n in &scene.notices {
@@ -248,4 +251,32 @@ pub(super) fn render_cmd(
         out,
         &format!("rendered frames {a}..{b} ({:.2} s at {fps} fps) to {}\n", (b - a) as f64 / fps, output.display()),
     )
+}
+
+/// The parts found, each with its vertex count and how it was found.
+fn parts_summary(mesh: &crate::face::ObjMesh, parts: &[crate::face::Part]) -> String {
+    use crate::face::Part;
+    let mut counts: std::collections::BTreeMap<&'static str, (usize, Part)> = std::collections::BTreeMap::new();
+    for p in parts {
+        counts.entry(p.name()).or_insert((0, *p)).0 += 1;
+    }
+    let mut s = String::from("  parts:\n");
+    for (name, (count, part)) in counts {
+        let groups: Vec<&str> = mesh
+            .groups
+            .iter()
+            .filter(|g| crate::face::parts::group_part(&g.name) == Some(part))
+            .map(|g| g.name.as_str())
+            .collect();
+        let how = match part {
+            _ if !groups.is_empty() => format!("its group (or material) {}", groups.join(", ")),
+            Part::Skin => "the rest of the skin".to_string(),
+            Part::UpperLip | Part::LowerLip => "skin near the mouth, above or below the lip line".to_string(),
+            Part::Jaw => "skin below the lip line, in front of the ears".to_string(),
+            Part::UpperLid(_) | Part::LowerLid(_) => "skin around the pupil, above or below it".to_string(),
+            _ => "the feature points".to_string(),
+        };
+        s.push_str(&format!("    {name:<16} {count:>7} vertices  {how}\n"));
+    }
+    s
 }

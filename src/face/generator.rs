@@ -531,7 +531,7 @@ fn append(out: &mut ObjMesh, part: Mesh, name: &str) -> u32 {
     let first = out.triangles.len();
     out.positions.extend(part.positions);
     out.triangles.extend(part.triangles.into_iter().map(|t| t.map(|v| v + offset)));
-    out.groups.push(ObjGroup { name: name.to_string(), triangles: first..out.triangles.len() });
+    out.groups.push(ObjGroup { name: name.to_string(), material: None, triangles: first..out.triangles.len() });
     offset
 }
 
@@ -568,7 +568,7 @@ pub fn generate_head(density: HeadDensity) -> (ObjMesh, FeaturePointMap) {
     append(&mut mesh, Mesh { positions: skin_mesh.positions, triangles: skin_only }, "head");
     let first = mesh.triangles.len();
     mesh.triangles.extend(cavity_mesh.triangles);
-    mesh.groups.push(ObjGroup { name: "mouth_cavity".into(), triangles: first..mesh.triangles.len() });
+    mesh.groups.push(ObjGroup { name: "mouth_cavity".into(), material: None, triangles: first..mesh.triangles.len() });
     let (rings, segments) = density.eye_resolution();
     let mut eye_fronts = [0u32; 2];
     for (k, (side, name)) in [(1.0f32, "eye_l"), (-1.0, "eye_r")].into_iter().enumerate() {

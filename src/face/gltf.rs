@@ -244,7 +244,11 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                         mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
                         mesh.triangle_texcoords.push([None; 3]);
                     }
-                    mesh.groups.push(ObjGroup { name: group_name(&primitive), triangles: first..mesh.triangles.len() });
+                    mesh.groups.push(ObjGroup {
+                        name: group_name(&primitive),
+                        material: None,
+                        triangles: first..mesh.triangles.len(),
+                    });
                     continue;
                 }
                 let base = mesh.positions.len() as u32;
@@ -276,7 +280,11 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                     mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
                     mesh.triangle_texcoords.push([None; 3]);
                 }
-                mesh.groups.push(ObjGroup { name: group_name(&primitive), triangles: first..mesh.triangles.len() });
+                mesh.groups.push(ObjGroup {
+                    name: group_name(&primitive),
+                    material: None,
+                    triangles: first..mesh.triangles.len(),
+                });
                 // The look: base colour factor times vertex colours.
                 let material = primitive.material();
                 let pbr = material.pbr_metallic_roughness();
@@ -398,18 +406,29 @@ fn decode_image(image: &gltf::Image, buffers: &[Vec<u8>], dir: &Path) -> Result<
         }
         gltf::image::Source::Uri { uri, .. } => read_bounded(&dir.join(uri)).map_err(|e| e.to_string())?,
     };
+    decode_bounded(&bytes)
+}
+
+/// An image file (PNG, JPEG) decoded, its size checked against the limit before its pixels are.
+pub(super) fn decode_bounded(bytes: &[u8]) -> Result<image::RgbaImage, String> {
     let reader =
-        image::ImageReader::new(std::io::Cursor::new(&bytes)).with_guessed_format().map_err(|e| e.to_string())?;
+        image::ImageReader::new(std::io::Cursor::new(bytes)).with_guessed_format().map_err(|e| e.to_string())?;
     let (w, h) = reader.into_dimensions().map_err(|e| e.to_string())?;
     if u64::from(w) * u64::from(h) > MAX_TEXTURE_PIXELS {
         return Err(format!("{w}x{h} is larger than the {MAX_TEXTURE_PIXELS}-pixel limit"));
     }
-    image::load_from_memory(&bytes).map(|i| i.to_rgba8()).map_err(|e| e.to_string())
+    image::load_from_memory(bytes).map(|i| i.to_rgba8()).map_err(|e| e.to_string())
+}
+
+/// A texture file beside a mesh, read within the size bound and decoded.
+pub(super) fn read_texture(path: &Path) -> Result<image::RgbaImage, String> {
+    decode_bounded(&read_bounded(path).map_err(|e| format!("{}: {e}", path.display()))?)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The texture's colour at `uv` (glTF's origin top left, repeating), bilinear, sRGB texels made
 /// linear.
-fn sample_srgb(image: &image::RgbaImage, uv: [f32; 2]) -> [f32; 4] {
+pub(super) fn sample_srgb(image: &image::RgbaImage, uv: [f32; 2]) -> [f32; 4] {
     let (w, h) = (image.width().max(1), image.height().max(1));
     let x = uv[0].rem_euclid(1.0) * w as f32 - 0.5;
     let y = uv[1].rem_euclid(1.0) * h as f32 - 0.5;
@@ -441,6 +460,63 @@ fn mul(a: [[f32; 4]; 4], b: [[f32; 4]; 4]) -> [[f32; 4]; 4] {
 
 fn transform(m: [[f32; 4]; 4], p: [f32; 3]) -> [f32; 3] {
     std::array::from_fn(|r| m[0][r] * p[0] + m[1][r] * p[1] + m[2][r] * p[2] + m[3][r])
+}
+
+/// An OBJ and the colours of its materials: each vertex takes its triangles' material's `Kd`
+/// times its `map_Kd` texture at the vertex's texture coordinate (OBJ's origin bottom left).
+/// `None` when the file names no material library; notes say what could not be read.
+pub fn read_obj_scene(path: &Path) -> Result<(ObjMesh, Option<Vec<[f32; 4]>>, Vec<String>), String> {
+    let mesh = read_mesh(path)?;
+    let mut notes = Vec::new();
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut materials = std::collections::HashMap::new();
+    for lib in &mesh.material_libraries {
+        match crate::files::read_text_bounded(&dir.join(lib), MAX_BYTES) {
+            Ok(text) => materials.extend(super::obj::parse_mtl(&text)),
+            Err(e) => notes.push(format!("material library not read: {e}")),
+        }
+    }
+    if materials.is_empty() {
+        return Ok((mesh, None, notes));
+    }
+    let mut textures: std::collections::HashMap<String, Option<image::RgbaImage>> = std::collections::HashMap::new();
+    let mut colours = vec![[0.62, 0.38, 0.28, 1.0]; mesh.positions.len()];
+    let mut done = vec![false; mesh.positions.len()];
+    for group in &mesh.groups {
+        let Some((kd, map)) = group.material.as_ref().and_then(|m| materials.get(m)) else { continue };
+        let texture = map.as_ref().and_then(|file| {
+            textures
+                .entry(file.clone())
+                .or_insert_with(|| match read_texture(&dir.join(file)) {
+                    Ok(t) => Some(t),
+                    Err(e) => {
+                        notes.push(format!("texture not read: {e}"));
+                        None
+                    }
+                })
+                .as_ref()
+        });
+        for t in group.triangles.clone() {
+            for c in 0..3 {
+                let v = mesh.triangles[t][c] as usize;
+                if done[v] {
+                    continue;
+                }
+                done[v] = true;
+                let mut colour = [kd[0], kd[1], kd[2], 1.0];
+                let uv =
+                    mesh.triangle_texcoords.get(t).and_then(|tc| tc[c]).and_then(|i| mesh.texcoords.get(i as usize));
+                if let (Some(texture), Some(uv)) = (texture, uv) {
+                    let texel = sample_srgb(texture, [uv[0], 1.0 - uv[1]]);
+                    for k in 0..3 {
+                        colour[k] *= texel[k];
+                    }
+                }
+                colours[v] = colour;
+            }
+        }
+    }
+    Ok((mesh, Some(colours), notes))
 }
 
 /// Reads a face mesh by its extension: `.glb`/`.gltf` through glTF, anything else as OBJ.

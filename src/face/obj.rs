@@ -1,8 +1,10 @@
 //! Wavefront OBJ reading that keeps the file's vertex numbering: feature-point maps name
 //! vertices by their index in the OBJ's `v` list, and tobj renumbers vertices per group (checked
 //! on the MakeHuman head), so faces are read here directly. Reads `v`, `vt`, `f` (any of the
-//! `v`, `v/vt`, `v//vn`, `v/vt/vn` forms, negative indices, polygons fanned into triangles) and
-//! `g`/`o` groups; other statements are skipped. Errors give line and column; the size is bounded.
+//! `v`, `v/vt`, `v//vn`, `v/vt/vn` forms, negative indices, polygons fanned into triangles),
+//! `g`/`o` groups, `usemtl` materials (a run of one material is a group of its own, named after
+//! it, so a head whose parts are materials has them as parts) and `mtllib`; other statements are
+//! skipped. Errors give line and column; the size is bounded.
 
 use crate::diagnostics::SourceError;
 
@@ -12,8 +14,11 @@ pub const MAX_OBJ_BYTES: usize = 512 * 1024 * 1024;
 /// A named group of triangles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjGroup {
-    /// The `g` or `o` name ("default" before any).
+    /// The `g` or `o` name ("default" before any), with the `usemtl` material after it when one
+    /// is in use ("head teeth_lower"; the material alone when there is no group).
     pub name: String,
+    /// The `usemtl` material of these triangles, if any.
+    pub material: Option<String>,
     /// Indices into `ObjMesh::triangles`.
     pub triangles: std::ops::Range<usize>,
 }
@@ -31,6 +36,8 @@ pub struct ObjMesh {
     pub triangle_texcoords: Vec<[Option<u32>; 3]>,
     /// Groups, in file order; together they cover every triangle.
     pub groups: Vec<ObjGroup>,
+    /// The material libraries the file names (`mtllib`), as written.
+    pub material_libraries: Vec<String>,
 }
 
 fn floats<const N: usize>(line_no: usize, line: &str, fields: &[&str], what: &str) -> Result<[f32; N], SourceError> {
@@ -65,6 +72,48 @@ fn resolve(index: &str, count: usize, line_no: usize, col: usize, what: &str) ->
     Ok(resolved as u32)
 }
 
+/// A group's name: its `g`/`o` name, the material after it when one is in use.
+fn group_label(group: &str, material: Option<&str>) -> String {
+    match material {
+        Some(m) if group == "default" => m.to_string(),
+        Some(m) => format!("{group} {m}"),
+        None => group.to_string(),
+    }
+}
+
+/// The diffuse colours (`Kd`) and colour textures (`map_Kd`, as written) of a `.mtl` file's
+/// materials, by name.
+pub fn parse_mtl(text: &str) -> std::collections::HashMap<String, ([f32; 3], Option<String>)> {
+    let mut out = std::collections::HashMap::new();
+    let mut current: Option<String> = None;
+    for raw in text.lines() {
+        let line = raw.split('#').next().unwrap_or("");
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        match (fields.first().copied(), &current) {
+            (Some("newmtl"), _) => {
+                let name = fields.get(1).map_or("default", |s| s).to_string();
+                out.insert(name.clone(), ([0.8, 0.8, 0.8], None));
+                current = Some(name);
+            }
+            (Some("Kd"), Some(name)) => {
+                let v: Vec<f32> =
+                    fields[1..].iter().filter_map(|t| t.parse().ok()).filter(|v: &f32| v.is_finite()).collect();
+                if let (Some(entry), [r, g, b, ..]) = (out.get_mut(name), v.as_slice()) {
+                    entry.0 = [r.clamp(0.0, 1.0), g.clamp(0.0, 1.0), b.clamp(0.0, 1.0)];
+                }
+            }
+            (Some("map_Kd"), Some(name)) => {
+                // The file name is the last field (options such as `-s 1 1 1` come first).
+                if let (Some(entry), Some(file)) = (out.get_mut(name), fields.last().filter(|_| fields.len() > 1)) {
+                    entry.1 = Some(file.to_string());
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
 /// Parses OBJ text.
 pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
     if text.len() > MAX_OBJ_BYTES {
@@ -72,6 +121,7 @@ pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
     }
     let mut mesh = ObjMesh::default();
     let mut group_name = "default".to_string();
+    let mut material: Option<String> = None;
     let mut group_start = 0usize;
     for (i, raw) in text.lines().enumerate() {
         let n = i + 1;
@@ -111,19 +161,32 @@ pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
                     mesh.triangle_texcoords.push([a.1, b.1, c.1]);
                 }
             }
-            "g" | "o" => {
+            "g" | "o" | "usemtl" => {
                 if mesh.triangles.len() > group_start {
-                    mesh.groups
-                        .push(ObjGroup { name: group_name.clone(), triangles: group_start..mesh.triangles.len() });
+                    mesh.groups.push(ObjGroup {
+                        name: group_label(&group_name, material.as_deref()),
+                        material: material.clone(),
+                        triangles: group_start..mesh.triangles.len(),
+                    });
                 }
-                group_name = fields.get(1).map_or("default", |s| s).to_string();
+                let value = fields.get(1).map_or("default", |s| s).to_string();
+                if keyword == "usemtl" {
+                    material = Some(value);
+                } else {
+                    group_name = value;
+                }
                 group_start = mesh.triangles.len();
             }
+            "mtllib" => mesh.material_libraries.extend(fields[1..].iter().map(|s| s.to_string())),
             _ => {}
         }
     }
     if mesh.triangles.len() > group_start {
-        mesh.groups.push(ObjGroup { name: group_name, triangles: group_start..mesh.triangles.len() });
+        mesh.groups.push(ObjGroup {
+            name: group_label(&group_name, material.as_deref()),
+            material,
+            triangles: group_start..mesh.triangles.len(),
+        });
     }
     if mesh.positions.is_empty() || mesh.triangles.is_empty() {
         return Err(SourceError::new(text.lines().count().max(1), 1, "the OBJ has no faces"));
@@ -187,7 +250,11 @@ impl ObjMesh {
         let groups = self
             .groups
             .iter()
-            .map(|g| ObjGroup { name: g.name.clone(), triangles: g.triangles.start * 4..g.triangles.end * 4 })
+            .map(|g| ObjGroup {
+                name: g.name.clone(),
+                material: g.material.clone(),
+                triangles: g.triangles.start * 4..g.triangles.end * 4,
+            })
             .collect();
         ObjMesh {
             positions,
@@ -195,6 +262,7 @@ impl ObjMesh {
             triangle_texcoords: vec![[None; 3]; triangles.len()],
             triangles,
             groups,
+            material_libraries: self.material_libraries.clone(),
         }
     }
 

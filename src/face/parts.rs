@@ -143,11 +143,17 @@ impl LipLine {
     }
 }
 
-pub(super) fn group_part(name: &str) -> Option<Part> {
+/// The rigid part a group's name (or material's) says it is: eyes (eye, eyeball, sclera, iris,
+/// cornea, pupil, but not lashes, brows or lids; `_r`, `.r`, `right` for the face's right, else
+/// its left), teeth (upper unless
+/// the name says lower or bottom) and the tongue. Other groups are skin, split by landmarks.
+pub fn group_part(name: &str) -> Option<Part> {
     let n = name.to_ascii_lowercase();
-    let side = |n: &str| if n.ends_with("_r") || n.contains("right") { Side::Right } else { Side::Left };
-    if n.contains("eye") {
-        Some(Part::Eye(side(&n)))
+    let right = ["_r", ".r", "-r", " r"].iter().any(|s| n.ends_with(s)) || n.contains("right") || n.contains("_r_");
+    let side = if right { Side::Right } else { Side::Left };
+    let near_the_eye = ["lash", "brow", "lid"].iter().any(|w| n.contains(w));
+    if ["eye", "sclera", "iris", "cornea", "pupil"].iter().any(|w| n.contains(w)) && !near_the_eye {
+        Some(Part::Eye(side))
     } else if n.contains("teeth") || n.contains("tooth") {
         Some(if n.contains("low") || n.contains("bottom") { Part::LowerTeeth } else { Part::UpperTeeth })
     } else if n.contains("tongue") {

@@ -308,7 +308,8 @@ impl FaceView {
             let scene = crate::face::read_gltf_scene(path).map_err(|e| e.to_string())?;
             (scene.mesh, scene.targets, scene.colours, scene.notices)
         } else {
-            (crate::face::read_mesh(path)?, Vec::new(), None, Vec::new())
+            let (mesh, colours, notes) = crate::face::read_obj_scene(path)?;
+            (mesh, Vec::new(), colours, notes)
         };
         if mesh.positions.is_empty() || mesh.triangles.is_empty() {
             return Err(format!("{}: the mesh has no triangles", path.display()));
@@ -326,7 +327,9 @@ impl FaceView {
         match map {
             // A mesh without shapes of its own: DynaFeX's FAP rig moves its vertices.
             Some((m, map)) if targets.is_empty() => {
-                let view = FaceView::new(&mesh, &map).map_err(|e| format!("{}: {e}", m.display()))?;
+                let view = FaceRig::new(&mesh, &map)
+                    .and_then(|rig| FaceView::with_rig(&mesh, &map, rig, colours))
+                    .map_err(|e| format!("{}: {e}", m.display()))?;
                 notes.insert(0, format!("rigged by the feature-point map {}", m.display()));
                 Ok(OpenedFace { mesh, map, view, notes })
             }
