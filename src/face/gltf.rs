@@ -462,10 +462,20 @@ fn transform(m: [[f32; 4]; 4], p: [f32; 3]) -> [f32; 3] {
     std::array::from_fn(|r| m[0][r] * p[0] + m[1][r] * p[1] + m[2][r] * p[2] + m[3][r])
 }
 
+/// An OBJ file read with its materials.
+#[derive(Clone, Debug)]
+pub struct ObjScene {
+    /// The mesh.
+    pub mesh: ObjMesh,
+    /// Linear RGBA per vertex from the materials; `None` when the file names no material library.
+    pub colours: Option<Vec<[f32; 4]>>,
+    /// What of the file could not be read (a missing library or texture).
+    pub notes: Vec<String>,
+}
+
 /// An OBJ and the colours of its materials: each vertex takes its triangles' material's `Kd`
 /// times its `map_Kd` texture at the vertex's texture coordinate (OBJ's origin bottom left).
-/// `None` when the file names no material library; notes say what could not be read.
-pub fn read_obj_scene(path: &Path) -> Result<(ObjMesh, Option<Vec<[f32; 4]>>, Vec<String>), String> {
+pub fn read_obj_scene(path: &Path) -> Result<ObjScene, String> {
     let mesh = read_mesh(path)?;
     let mut notes = Vec::new();
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -477,7 +487,7 @@ pub fn read_obj_scene(path: &Path) -> Result<(ObjMesh, Option<Vec<[f32; 4]>>, Ve
         }
     }
     if materials.is_empty() {
-        return Ok((mesh, None, notes));
+        return Ok(ObjScene { mesh, colours: None, notes });
     }
     let mut textures: std::collections::HashMap<String, Option<image::RgbaImage>> = std::collections::HashMap::new();
     let mut colours = vec![[0.62, 0.38, 0.28, 1.0]; mesh.positions.len()];
@@ -516,7 +526,7 @@ pub fn read_obj_scene(path: &Path) -> Result<(ObjMesh, Option<Vec<[f32; 4]>>, Ve
             }
         }
     }
-    Ok((mesh, Some(colours), notes))
+    Ok(ObjScene { mesh, colours: Some(colours), notes })
 }
 
 /// Reads a face mesh by its extension: `.glb`/`.gltf` through glTF, anything else as OBJ.

@@ -308,8 +308,8 @@ impl FaceView {
             let scene = crate::face::read_gltf_scene(path).map_err(|e| e.to_string())?;
             (scene.mesh, scene.targets, scene.colours, scene.notices)
         } else {
-            let (mesh, colours, notes) = crate::face::read_obj_scene(path)?;
-            (mesh, Vec::new(), colours, notes)
+            let scene = crate::face::read_obj_scene(path)?;
+            (scene.mesh, Vec::new(), scene.colours, scene.notes)
         };
         if mesh.positions.is_empty() || mesh.triangles.is_empty() {
             return Err(format!("{}: the mesh has no triangles", path.display()));
