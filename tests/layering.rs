@@ -234,3 +234,28 @@ fn blendshape_imports_only_mpeg4() {
     }
     assert!(checked >= 3, "only {checked} files checked");
 }
+
+/// Colours come from the theme: no other file of the editor makes a raw colour.
+#[test]
+fn the_editor_takes_its_colours_from_the_theme() {
+    let ui = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/ui");
+    let mut checked = 0;
+    for path in rust_files(&ui).into_iter().filter(|p| !p.ends_with("theme.rs")) {
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for raw in
+                ["Color32::from_", "Color32::BLACK", "Color32::WHITE", "Color32::RED", "Color32::GRAY", "Rgba::from"]
+            {
+                assert!(
+                    !code.contains(raw),
+                    "{}:{} makes a colour ({raw}); name it in theme.rs",
+                    path.display(),
+                    n + 1
+                );
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 15, "only {checked} files checked");
+}

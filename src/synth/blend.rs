@@ -29,8 +29,11 @@ pub const NEUTRAL_EMOTION_MASK: FapMask = FapMask::MOUTH.complement().without(Fa
 /// The stage-1 mask when one or more vectors are given.
 pub const EMOTION_MASK: FapMask = FapMask::ALL.without(FapId::VISEME);
 
-/// Stage 1 over 0, 1, 2 (or more) emotion FAP vectors.
-pub fn stage1(vectors: &[&[f32; FAP_COUNT]]) -> EmotionStage {
+/// Stage 1 over 0, 1, 2 (or more) emotion FAP vectors, as the paper states it: the reference
+/// the synthesiser's [`stage1_in_place`] (which combines the vectors as it goes) is tested
+/// against.
+#[cfg(test)]
+pub(crate) fn stage1(vectors: &[&[f32; FAP_COUNT]]) -> EmotionStage {
     match vectors {
         [] => EmotionStage { values: [0.0; FAP_COUNT], mask: NEUTRAL_EMOTION_MASK },
         [one] => EmotionStage { values: **one, mask: EMOTION_MASK },
@@ -50,7 +53,9 @@ pub fn stage1(vectors: &[&[f32; FAP_COUNT]]) -> EmotionStage {
 }
 
 /// Stage 1 in place for an emotion already combined into `out.values` (`present`) or for no
-/// emotion (`!present`): sets the mask and FAPs 1 and 2 (or the neutral values).
+/// emotion (`!present`): sets the mask and FAPs 1 and 2 (or the neutral values). FAP 2 is set
+/// to 0 for one vector too, where the paper keeps it: the same, since emotion profiles carry no
+/// high-level FAPs.
 #[inline]
 pub fn stage1_in_place(present: bool, out: &mut EmotionStage) {
     if present {
@@ -144,6 +149,27 @@ mod tests {
     }
     fn brow_index() -> usize {
         FapId::new(31).unwrap().index()
+    }
+
+    #[test]
+    fn stage1_in_place_is_the_papers_stage1() {
+        let (mut a, mut b) = ([0.0; FAP_COUNT], [0.0; FAP_COUNT]);
+        a[brow_index()] = 100.0;
+        b[mouth_index()] = -40.0;
+        b[brow_index()] = 20.0;
+        for vectors in [vec![], vec![&a], vec![&a, &b]] {
+            // The synthesiser sums the vectors' mean into the frame first.
+            let mut out = EmotionStage { values: [0.0; FAP_COUNT], mask: FapMask::NONE };
+            for v in &vectors {
+                for i in 0..FAP_COUNT {
+                    out.values[i] += v[i] / vectors.len() as f32;
+                }
+            }
+            stage1_in_place(!vectors.is_empty(), &mut out);
+            let reference = stage1(&vectors);
+            assert_eq!(out.mask, reference.mask, "{} vectors", vectors.len());
+            assert_eq!(out.values, reference.values, "{} vectors", vectors.len());
+        }
     }
 
     #[test]

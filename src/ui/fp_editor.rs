@@ -82,8 +82,7 @@ impl FeaturePointEditor {
             let (x, y) = camera.project(*p, w, h);
             let at = rect.min + egui::vec2(x, y);
             let selected = *id == self.selected;
-            let colour =
-                if selected { egui::Color32::from_rgb(255, 220, 0) } else { egui::Color32::from_rgb(80, 220, 255) };
+            let colour = if selected { super::theme::FP_SELECTED } else { super::theme::FP_ASSIGNED };
             painter.circle_filled(at, if selected { 4.5 } else { 3.0 }, colour);
             if selected || rect.width() > 500.0 {
                 painter.text(

@@ -6,7 +6,7 @@
 //! draggable (kept monotonic). For a phoneme: symbol, times, split, delete. Otherwise the clip's
 //! settings. Every change is returned as an [`EditCommand`]; drags become one undo step.
 
-use eframe::egui::{self, Color32, Pos2, Sense, Stroke, Vec2};
+use eframe::egui::{self, Pos2, Sense, Stroke, Vec2};
 
 use super::timeline::{Selection, edited_track};
 use super::{theme, wheel};
@@ -674,7 +674,7 @@ fn curve_editor_ui(ui: &mut egui::Ui, points: &mut Vec<[f64; 2]>, gamma: f64) {
         make_monotonic(points, at, gamma);
     }
     for p in &line {
-        painter.circle_filled(*p, 4.0, Color32::WHITE);
+        painter.circle_filled(*p, 4.0, super::theme::ON_DARK);
     }
 }
 

@@ -24,6 +24,23 @@ impl Theme {
     }
 }
 
+/// Text and outlines drawn over a coloured fill (wheel petals, episode envelopes).
+pub const ON_FILL: Color32 = Color32::BLACK;
+/// Text and points drawn over a dark fill (labels in episode envelopes, curve points).
+pub const ON_DARK: Color32 = Color32::WHITE;
+/// The tint of the face's image in the viewport: none, drawn as rendered.
+pub const IMAGE_TINT: Color32 = Color32::WHITE;
+/// The timeline past the clip's end, shaded.
+pub const PAST_THE_END: Color32 = Color32::from_black_alpha(60);
+/// Affect keys on the timeline.
+pub const AFFECT_KEY: Color32 = Color32::from_rgb(200, 170, 90);
+/// Blinks on the timeline.
+pub const BLINK: Color32 = Color32::from_gray(150);
+/// The feature point the next click assigns, and the other assigned ones.
+pub const FP_SELECTED: Color32 = Color32::from_rgb(255, 220, 0);
+/// A feature point already assigned.
+pub const FP_ASSIGNED: Color32 = Color32::from_rgb(80, 220, 255);
+
 /// Plutchik's colours: positive then negative family of each axis (x joy/sadness, y
 /// anger/fear, z trust/disgust, w surprise/anticipation).
 pub const FAMILY_COLOURS: [[Color32; 2]; 4] = [

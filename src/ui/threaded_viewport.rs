@@ -129,7 +129,7 @@ impl ThreadedViewport {
         match &self.texture {
             Some(t) => {
                 let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-                ui.painter_at(rect).image(t.id(), rect, uv, egui::Color32::WHITE);
+                ui.painter_at(rect).image(t.id(), rect, uv, super::theme::IMAGE_TINT);
             }
             None => {
                 ui.painter_at(rect).rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);

@@ -9,7 +9,7 @@
 //! phoneme boundary; double-click an empty spot to add an episode, a key or a blink. Scroll
 //! pans, Ctrl+scroll zooms. Times snap to frames (hold Alt to place freely).
 
-use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
+use eframe::egui::{self, Align2, FontId, Pos2, Rect, Sense, Stroke, StrokeKind, Vec2};
 
 use super::theme;
 use crate::audio::Peaks;
@@ -394,7 +394,7 @@ impl TimelineState {
         content_painter.rect_filled(
             Rect::from_min_max(Pos2::new(end_x, rect.top()), rect.max),
             0.0,
-            Color32::from_black_alpha(60),
+            theme::PAST_THE_END,
         );
 
         // Frame range.
@@ -460,7 +460,7 @@ impl TimelineState {
                     Align2::CENTER_CENTER,
                     seg.phone(),
                     FontId::monospace(10.0),
-                    Color32::WHITE,
+                    theme::ON_DARK,
                 );
             }
         }
@@ -505,7 +505,7 @@ impl TimelineState {
                 Align2::LEFT_CENTER,
                 name,
                 FontId::proportional(11.0),
-                Color32::BLACK,
+                theme::ON_FILL,
             );
         }
 
@@ -516,8 +516,8 @@ impl TimelineState {
             let selected = self.selection == Selection::AffectKey(i);
             content_painter.add(egui::Shape::convex_polygon(
                 vec![c + Vec2::new(0.0, -s), c + Vec2::new(s, 0.0), c + Vec2::new(0.0, s), c + Vec2::new(-s, 0.0)],
-                Color32::from_rgb(200, 170, 90),
-                Stroke::new(if selected { 2.0 } else { 1.0 }, if selected { theme::SELECTION } else { Color32::BLACK }),
+                theme::AFFECT_KEY,
+                Stroke::new(if selected { 2.0 } else { 1.0 }, if selected { theme::SELECTION } else { theme::ON_FILL }),
             ));
         }
 
@@ -527,10 +527,7 @@ impl TimelineState {
             let selected = self.selection == Selection::AutoBlink((f64::from(*t) * 1000.0).round() as u64);
             content_painter.line_segment(
                 [Pos2::new(x, blink.top() + 4.0), Pos2::new(x, blink.bottom() - 4.0)],
-                Stroke::new(
-                    if selected { 3.0 } else { 2.0 },
-                    if selected { theme::SELECTION } else { Color32::from_gray(150) },
-                ),
+                Stroke::new(if selected { 3.0 } else { 2.0 }, if selected { theme::SELECTION } else { theme::BLINK }),
             );
         }
         for (i, t) in clip.nonverbal.extra_blinks_secs.iter().enumerate() {
@@ -539,7 +536,7 @@ impl TimelineState {
             content_painter.circle_filled(
                 Pos2::new(x, blink.center().y),
                 if selected { 5.0 } else { 4.0 },
-                Color32::WHITE,
+                theme::ON_DARK,
             );
         }
 

@@ -87,7 +87,7 @@ pub fn wheel_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64, diameter: f32) ->
             Align2::CENTER_CENTER,
             family.name(),
             FontId::proportional(9.0),
-            egui::Color32::BLACK,
+            theme::ON_FILL,
         );
     }
     // Band rings: the basic intensity and the attenuated / extrapolated thresholds.
@@ -95,7 +95,7 @@ pub fn wheel_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64, diameter: f32) ->
         painter.circle_stroke(c, radius * (k / gamma) as f32, Stroke::new(w, ui.visuals().weak_text_color()));
     }
     let marker = c + position_of(axes, gamma) * radius;
-    painter.circle(marker, 5.0, theme::SELECTION, Stroke::new(1.5, egui::Color32::BLACK));
+    painter.circle(marker, 5.0, theme::SELECTION, Stroke::new(1.5, theme::ON_FILL));
     if let Some(p) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
         let offset = (p - c) / radius;
         let mut v = vector_at(offset, gamma);
