@@ -50,7 +50,20 @@ pub enum EditCommand {
     SetFace(Option<String>),
     /// Set the blend settings.
     SetSynthesis(SynthesisSettings),
-    /// Replace the whole clip (the script editor applying a valid text).
+    /// Rename the clip.
+    SetName(String),
+    /// A lip-sync of the clip's audio: the audio it was made from, its phoneme track, and the
+    /// clip's length reset to follow the track (`None`), in one undo step.
+    ApplyLipsync {
+        /// The audio file (relative to the clip file).
+        audio: Option<String>,
+        /// The recognised or aligned track.
+        phonemes: PhonemeTrack,
+        /// The clip's length.
+        duration_secs: Option<f64>,
+    },
+    /// Replace the whole clip (the script editor applying a valid text, a save rewriting its
+    /// paths for a new folder).
     ReplaceClip(Box<Clip>),
 }
 
@@ -109,6 +122,12 @@ impl EditCommand {
             EditCommand::SetAudio(a) => EditCommand::SetAudio(std::mem::replace(&mut clip.audio, a)),
             EditCommand::SetFace(f) => EditCommand::SetFace(std::mem::replace(&mut clip.face, f)),
             EditCommand::SetSynthesis(s) => EditCommand::SetSynthesis(std::mem::replace(&mut clip.synthesis, s)),
+            EditCommand::SetName(n) => EditCommand::SetName(std::mem::replace(&mut clip.name, n)),
+            EditCommand::ApplyLipsync { audio, phonemes, duration_secs } => EditCommand::ApplyLipsync {
+                audio: std::mem::replace(&mut clip.audio, audio),
+                phonemes: std::mem::replace(&mut clip.phonemes, phonemes),
+                duration_secs: std::mem::replace(&mut clip.duration_secs, duration_secs),
+            },
             EditCommand::ReplaceClip(c) => EditCommand::ReplaceClip(Box::new(std::mem::replace(clip, *c))),
         })
     }
@@ -200,7 +219,7 @@ impl History {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::clip::model::EmotionSpec;
+    use crate::clip::model::{EmotionSpec, PhonemeSegment};
 
     #[test]
     fn adding_an_episode_then_undoing_restores_the_clip() {
@@ -240,5 +259,32 @@ mod tests {
         assert!(matches!(h.apply(&mut clip, EditCommand::SetBeta(2.0)), Err(EditError::Invalid(_))));
         assert_eq!(clip.beta, 0.65);
         assert!(!h.can_undo());
+    }
+
+    #[test]
+    fn a_rename_and_a_lip_sync_result_are_one_undo_step_each() {
+        let mut clip = Clip::new(25.0);
+        clip.duration_secs = Some(3.0);
+        let before = clip.clone();
+        let mut h = History::default();
+        h.apply(&mut clip, EditCommand::SetName("take 2".into())).unwrap();
+        let track = PhonemeTrack {
+            segments: vec![PhonemeSegment(0.0, 0.5, "SIL".into()), PhonemeSegment(0.5, 0.8, "AA".into())],
+            words: Some("ah".into()),
+            ..Default::default()
+        };
+        let lipsync =
+            EditCommand::ApplyLipsync { audio: Some("take2.wav".into()), phonemes: track.clone(), duration_secs: None };
+        h.apply(&mut clip, lipsync).unwrap();
+        assert_eq!(
+            (clip.name.as_str(), clip.audio.as_deref(), clip.duration_secs),
+            ("take 2", Some("take2.wav"), None)
+        );
+        assert_eq!(clip.phonemes, track);
+        assert_eq!(h.undo_len(), 2);
+        h.undo(&mut clip).unwrap();
+        assert_eq!((clip.audio.clone(), clip.duration_secs, clip.name.as_str()), (None, Some(3.0), "take 2"));
+        h.undo(&mut clip).unwrap();
+        assert_eq!(clip, before);
     }
 }

@@ -430,9 +430,7 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
         ui.text_edit_singleline(&mut name).labelled_by(l.id);
     });
     if name != clip.name {
-        let mut c = clip.clone();
-        c.name = name;
-        actions.push(InspectorAction::Edit(Box::new(EditCommand::ReplaceClip(Box::new(c))), gesture));
+        actions.push(InspectorAction::Edit(Box::new(EditCommand::SetName(name)), gesture));
     }
     let (mut beta, mut gamma, mut seed) = (clip.beta, clip.gamma, clip.seed);
     let mut synthesis = clip.synthesis.clone();

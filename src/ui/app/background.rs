@@ -19,33 +19,37 @@ impl DynafexApp {
         match done {
             JobMessage::Lipsync(Ok(result)) => {
                 let phones = &result.phones;
-                let mut clip = self.doc.clip().clone();
                 let mut heard = None;
-                match target {
+                let edit = match target {
                     Some(LipsyncTarget::Whole { audio, transcript }) => {
                         if !result.words_heard.is_empty() {
                             heard = Some(result.words_heard.join(" "));
                         }
-                        clip.audio = Some(crate::ui::document::relative_to(&audio, &self.doc.dir()));
-                        clip.phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(phones));
+                        let mut phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(phones));
                         // The words the track follows, kept with it for lip-syncing again.
-                        clip.phonemes.words = heard.clone().or(transcript).filter(|w| !w.trim().is_empty());
-                        clip.duration_secs = None;
+                        phonemes.words = heard.clone().or(transcript).filter(|w| !w.trim().is_empty());
+                        Some(EditCommand::ApplyLipsync {
+                            audio: Some(crate::ui::document::relative_to(&audio, &self.doc.dir())),
+                            phonemes,
+                            duration_secs: None,
+                        })
                     }
                     Some(LipsyncTarget::Range(a, b)) => {
                         let current =
                             crate::clip::io::arpabet_phones(self.doc.clip().phonemes.alphabet, self.doc.phonemes());
                         let merged = splice_phonemes(&segments_of(&current), phones, (a, b));
                         // The words the track was made from stay with it.
-                        clip.phonemes = PhonemeTrack {
-                            words: clip.phonemes.words.take(),
+                        Some(EditCommand::SetPhonemes(PhonemeTrack {
+                            words: self.doc.clip().phonemes.words.clone(),
                             ..inline_track(PhoneAlphabet::Arpabet, merged)
-                        };
+                        }))
                     }
-                    None => {}
-                }
+                    None => None,
+                };
                 let n = phones.len();
-                self.edit(EditCommand::ReplaceClip(Box::new(clip)), None);
+                if let Some(edit) = edit {
+                    self.edit(edit, None);
+                }
                 let mut message = format!("Lip-sync done: {n} phonemes");
                 if let Some(note) = result.note() {
                     message.push_str(&format!("; {note}"));
