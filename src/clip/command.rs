@@ -133,13 +133,29 @@ impl EditCommand {
     }
 }
 
+/// What a run of edits that undo as one step belongs to: the steps of one drag, of editing one
+/// item's fields, of one stretch of typing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Gesture {
+    /// One drag on the timeline (each drag numbered anew).
+    TimelineDrag(u64),
+    /// The fields of one episode in the inspector.
+    EpisodeFields(usize),
+    /// The fields of one affect key in the inspector.
+    AffectKeyFields(usize),
+    /// The clip's own settings in the inspector.
+    ClipSettings,
+    /// One stretch of typing in the script panel (numbered anew after a pause).
+    ScriptTyping(u64),
+}
+
 /// Undo and redo stacks over one clip.
 #[derive(Debug, Default)]
 pub struct History {
     undo: Vec<EditCommand>,
     redo: Vec<EditCommand>,
     /// The gesture (a drag) whose edits merge into the last undo step, until sealed.
-    open_gesture: Option<u64>,
+    open_gesture: Option<Gesture>,
 }
 
 impl History {
@@ -151,7 +167,7 @@ impl History {
 
     /// Applies one step of a continuous gesture (a drag): all the steps of gesture `key` until
     /// [`History::seal`] become one undo step, so undo puts back what was there before the drag.
-    pub fn apply_gesture(&mut self, clip: &mut Clip, command: EditCommand, key: u64) -> Result<(), EditError> {
+    pub fn apply_gesture(&mut self, clip: &mut Clip, command: EditCommand, key: Gesture) -> Result<(), EditError> {
         let merge = self.open_gesture == Some(key) && !self.undo.is_empty();
         self.apply_checked(clip, command, merge)?;
         self.open_gesture = Some(key);
@@ -241,10 +257,10 @@ mod tests {
         let mut clip = Clip::new(25.0);
         let mut h = History::default();
         for beta in [0.5, 0.4, 0.3] {
-            h.apply_gesture(&mut clip, EditCommand::SetBeta(beta), 7).unwrap();
+            h.apply_gesture(&mut clip, EditCommand::SetBeta(beta), Gesture::ClipSettings).unwrap();
         }
         h.seal();
-        h.apply_gesture(&mut clip, EditCommand::SetBeta(0.2), 7).unwrap();
+        h.apply_gesture(&mut clip, EditCommand::SetBeta(0.2), Gesture::ClipSettings).unwrap();
         assert_eq!(h.undo_len(), 2);
         h.undo(&mut clip).unwrap();
         assert_eq!(clip.beta, 0.3);

@@ -8,7 +8,7 @@ pub mod model;
 pub mod script;
 pub mod validate;
 
-pub use command::{EditCommand, History};
+pub use command::{EditCommand, Gesture, History};
 pub use io::{LoadedClip, load_clip, save_clip};
 pub use model::{Clip, EmotionSpec, Episode, PhonemeSegment};
 pub use script::{parse_clip, write_clip};

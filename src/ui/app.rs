@@ -330,7 +330,7 @@ impl DynafexApp {
     // ----- the model -----
 
     /// Applies an edit to the document, reporting a refusal in the status bar.
-    pub fn edit(&mut self, command: EditCommand, gesture: Option<u64>) {
+    pub fn edit(&mut self, command: EditCommand, gesture: Option<crate::clip::Gesture>) {
         let result = match gesture {
             Some(key) => self.doc.apply_gesture(command, key),
             None => self.doc.apply(command),
@@ -416,7 +416,7 @@ impl eframe::App for DynafexApp {
             egui::Panel::left("script").frame(tracks).resizable(true).default_size(340.0).show(ui, |ui| {
                 let revision = self.doc.revision();
                 if let Some((command, gesture)) = self.script.ui(ui, self.doc.clip(), revision, !self.fill_panels) {
-                    self.edit(command, Some((1 << 61) + gesture));
+                    self.edit(command, Some(crate::clip::Gesture::ScriptTyping(gesture)));
                     // The text the user typed stays as typed.
                     self.script.sync(self.doc.clip(), self.doc.revision());
                 }

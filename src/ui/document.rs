@@ -166,7 +166,7 @@ impl Document {
     }
 
     /// Applies one step of a drag; the steps of gesture `key` undo together until sealed.
-    pub fn apply_gesture(&mut self, command: EditCommand, key: u64) -> Result<(), DocumentError> {
+    pub fn apply_gesture(&mut self, command: EditCommand, key: crate::clip::Gesture) -> Result<(), DocumentError> {
         match self.history.apply_gesture(&mut self.clip, command, key) {
             Err(EditError::Unchanged) => Ok(()),
             other => {

@@ -20,7 +20,7 @@ use crate::mpeg4::viseme::viseme_for;
 #[derive(Clone, Debug, PartialEq)]
 pub enum InspectorAction {
     /// Change the clip (with a gesture key for drags).
-    Edit(Box<EditCommand>, Option<u64>),
+    Edit(Box<EditCommand>, Option<crate::clip::Gesture>),
     /// Select something else.
     Select(Selection),
     /// Clear the frame range.
@@ -50,8 +50,6 @@ pub struct InspectorInput<'a> {
     /// The playhead.
     pub playhead_secs: f64,
 }
-
-const GESTURE_BASE: u64 = 1 << 62;
 
 fn axis_label(axis: Axis) -> String {
     format!("{} {} / {}", axis.letter(), axis.family(true).name(), axis.family(false).name())
@@ -203,7 +201,7 @@ impl InspectorState {
         e: &Episode,
         actions: &mut Vec<InspectorAction>,
     ) {
-        let gesture = Some(GESTURE_BASE + index as u64);
+        let gesture = Some(crate::clip::Gesture::EpisodeFields(index));
         let mut edited = e.clone();
         let gamma = clip.gamma;
         ui.heading(format!("Episode {}", index + 1));
@@ -409,7 +407,7 @@ fn affect_key_ui(ui: &mut egui::Ui, clip: &Clip, index: usize, key: &AffectKey, 
         character.keys.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
         actions.push(InspectorAction::Edit(
             Box::new(EditCommand::SetCharacter(character)),
-            Some(GESTURE_BASE + 10_000 + index as u64),
+            Some(crate::clip::Gesture::AffectKeyFields(index)),
         ));
     }
     if ui.button("Delete key").clicked() {
@@ -423,7 +421,7 @@ fn affect_key_ui(ui: &mut egui::Ui, clip: &Clip, index: usize, key: &AffectKey, 
 /// The clip's settings and its character (shown when nothing is selected).
 fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
     ui.heading("Clip");
-    let gesture = Some(GESTURE_BASE + 20_000);
+    let gesture = Some(crate::clip::Gesture::ClipSettings);
     let mut name = clip.name.clone();
     ui.horizontal(|ui| {
         let l = ui.label("Name");

@@ -144,7 +144,7 @@ pub enum TimelineAction {
     /// Move the playhead.
     Seek(f64),
     /// Change the clip; a gesture key merges the steps of one drag into one undo step.
-    Edit(Box<EditCommand>, Option<u64>),
+    Edit(Box<EditCommand>, Option<crate::clip::Gesture>),
 }
 
 /// Time to x and back.
@@ -696,7 +696,7 @@ impl TimelineState {
         }
         if let (Some(drag), Some(p)) = (self.drag.clone(), response.interact_pointer_pos()) {
             let t = axis.t(p.x);
-            let gesture = Some(self.gesture_counter);
+            let gesture = Some(crate::clip::Gesture::TimelineDrag(self.gesture_counter));
             match drag {
                 Drag::Scrub => actions.push(TimelineAction::Seek(snap(t))),
                 Drag::Range { anchor_frame } => {

@@ -327,7 +327,7 @@ impl DynafexApp {
         for a in actions {
             match a {
                 TimelineAction::Seek(t) => self.transport.seek(t),
-                TimelineAction::Edit(c, g) => self.edit(*c, g.map(|k| k | (1 << 63))),
+                TimelineAction::Edit(c, g) => self.edit(*c, g),
             }
         }
     }
