@@ -169,8 +169,7 @@ pub(super) fn to_i16(samples: &[f32]) -> Vec<i16> {
 const ALIGN_FRAME_SECS: f64 = 0.005;
 
 /// Where a frame's boundary lies in audio time: frame k is a 25.6 ms analysis window starting at
-/// k frames, so its content is centred half a window (12.8 ms) later. On the dev set: at 100
-/// frames/s, no offset 0.837, one frame (10 ms) 0.850; at 200 frames/s with 12.8 ms, 0.868.
+/// k frames, so its content is centred half a window (12.8 ms) later.
 const FRAME_CENTRE_OFFSET_SECS: f64 = 0.0128;
 
 /// Where a decoder segment lies in audio time, for frames of `frame_secs` whose content is
@@ -182,14 +181,8 @@ fn segment_secs(s: &Segment, frame_secs: f64, offset_secs: f64) -> (f64, f64) {
 
 /// The words (numbered in the grammar) after which the aligner put an optional silence over
 /// sound: a `sil` between two words holding at least [`MIN_SILENCE_OVER_SOUND_SECS`] of audio
-/// within [`SILENCE_OVER_SOUND_DB`] of the loudest. espeak-ng's m7 voice saying "A small creek
-/// cut across the field." closes the T and the K with exact zeros, and the aligner took the
-/// 170 ms from one closure to the other, the T's burst and the vowel of "a-" included, as a
-/// pause. Aligned again without those silences, with a transcript: held-out 0.881 -> 0.882
-/// (espeak m3 0.878 -> 0.882), the blind set 0.860 -> 0.864 (m7 0.845 -> 0.858); dev, the
-/// flite voices, the gaps set and the human set unchanged. Without one: held-out 0.759, blind
-/// 0.739 -> 0.742. -15 to -30 dB and 10 to 40 ms give the same within 0.001 on dev and
-/// held-out. Found on the blind set's m7, so that set is no longer blind to this rule.
+/// within [`SILENCE_OVER_SOUND_DB`] of the loudest: a voice that closes its stops with exact
+/// zeros makes the aligner take a closure, burst and vowel for a pause.
 fn silences_over_sound(segments: &[Segment], energies: &FrameEnergies) -> Vec<usize> {
     let mut words_done = 0;
     let mut junctions = Vec::new();
@@ -469,12 +462,8 @@ impl<'m> Scoring<'m> {
 
 /// How much of the silence before and after the sound the fed-score searches take in (the word
 /// recogniser's and the aligner's). The features are computed from the whole audio first, so the
-/// cepstral mean stays that of the whole (trimming the audio itself changed it, and cost
-/// accuracy: fifth session). Dev / held-out, viseme accuracy with a transcript and without, and
-/// RTF without (same machine, same hour): everything searched 0.893 / 0.876, 0.825 / 0.757,
-/// RTF 0.169 / 0.161; 0.3 s 0.893, 0.825, 0.139; 0.2 s 0.893 / 0.876, 0.825 / 0.758, 0.142 /
-/// 0.145; 0.1 s 0.893 / 0.876, 0.825 / 0.758, 0.132 / 0.143; 0.05 s held-out 0.877, 0.758,
-/// 0.132. A tenth of a second keeps a margin for a faint first or last sound.
+/// cepstral mean stays that of the whole (trimming the audio itself changes it). A tenth of a
+/// second keeps a margin for a faint first or last sound.
 const SEARCHED_SILENCE_SECS: f64 = 0.1;
 
 /// How an alignment to `grammar` of the audio `pcm` is scored outside `decoder`; None when
@@ -496,10 +485,8 @@ fn grammar_scoring(decoder: &mut Decoder, samples: &[f32], pcm: &[i16], grammar:
 
 /// The most senones an alignment scores with [`Mixture::Wide`]; with more, the decoder's own
 /// mixture, which costs about a third as much a senone. A sentence's grammar reaches about 300
-/// senones, a long file's window of transcript 1,300-1,700. On the 256 s file (the dev set four
-/// times over), with a transcript: the wide mixture 0.887 at RTF 0.058, the decoder's 0.887 at
-/// 0.039-0.046 (the thirteenth session's build, every senone of the grammar's phones: 0.887 at
-/// 0.046-0.052, run alternately).
+/// senones, a long file's window of transcript 1,300-1,700, where the decoder's mixture is as
+/// accurate and faster.
 const WIDE_MAX_SENONES: usize = 1000;
 
 /// Forced alignment of as much of a transcript (`words`, with their pause marks) as the audio

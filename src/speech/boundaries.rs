@@ -1,6 +1,7 @@
 //! Rules after the aligner: phone boundaries moved by the kind of phones they join (glides lag,
 //! fricatives lead, closures voice early), coda laterals shortened, and short silences between
-//! words given to the phones beside them unless the audio there is quiet.
+//! words given to the phones beside them unless the audio there is quiet. The trials behind each
+//! constant are in docs/benchmarks-history.md ("The rules after the aligner").
 
 use super::refine::FrameEnergies;
 use crate::phonemes::TimedPhone;
@@ -10,13 +11,8 @@ pub(super) const VOWELS: [&str; 15] =
     ["AA", "AE", "AH", "AO", "AW", "AY", "EH", "ER", "EY", "IH", "IY", "OW", "OY", "UH", "UW"];
 
 /// The longest an L after a vowel and before a consonant or a pause (a dark, vocalised L:
-/// "salt", "help", "all.") is left by [`shorten_coda_laterals`]. The aligner's acoustic model
-/// gives such an L 70-100 ms (medians on the held-out set), while the lips hold the vowel's
-/// shape through most of it and the synthesisers' own timings give it 38 ms (espeak-ng) and
-/// 53 ms (festival ked; festival kal's four in the dev set run longer). Viseme accuracy with a
-/// transcript, dev / held-out: not shortened 0.880 / 0.854, 30 ms 0.884 / 0.862 (festival kal
-/// 0.882), 45 ms 0.884 / 0.861, 50 ms 0.883 / 0.861, 60 ms 0.883 / 0.860, 80 ms 0.883 / 0.858.
-/// Without a transcript (45-50 ms): dev 0.771 -> 0.770, held-out 0.666 -> 0.672.
+/// "salt", "help", "all.") is left by [`shorten_coda_laterals`]: the lips hold the vowel's
+/// shape through most of it, while the acoustic model gives it 70-100 ms.
 pub(super) const MAX_CODA_L_SECS: f64 = 0.045;
 
 /// Moves the vowel/L boundary of a vowel + L + non-vowel so that the L lasts at most
@@ -40,22 +36,13 @@ pub(super) const GLIDES: [&str; 4] = ["L", "R", "W", "Y"];
 /// The fricatives, HH with them.
 pub(super) const FRICATIVES: [&str; 9] = ["F", "V", "TH", "DH", "S", "Z", "SH", "ZH", "HH"];
 
-/// How much later than the aligner a boundary from an approximant into a vowel is put. The
-/// aligner ends the approximant where its formant glide into the vowel begins; all five
-/// synthetic voices of the dev and held-out sets label the boundary later (median hyp - truth:
-/// espeak -12 / -20 / -9 ms for en-us / f3 / m3, festival -2 / -6 ms for kal / ked). Viseme
-/// accuracy with a transcript, dev / held-out: not moved 0.884 / 0.861, 5 ms 0.884 / 0.863
-/// (every voice holds or gains), 7.5 ms and 10 ms 0.884 / 0.864 (festival kal loses 0.002),
-/// 15 ms 0.882 / 0.864. Without a transcript (5 ms): 0.767 -> 0.768 / 0.680 -> 0.681.
+/// How much later than the aligner a boundary from an approximant into a vowel is put: the
+/// aligner ends the approximant where its glide into the vowel begins, every voice measured
+/// labels it later.
 pub(super) const GLIDE_VOWEL_LAG_SECS: f64 = 0.005;
 
 /// How much earlier than the aligner a boundary from a fricative into a vowel is put: the
-/// fricative's model runs on into the vowel's voiced onset (median hyp - truth: espeak -0.2 /
-/// +4.2 / +4.8 ms for en-us / f3 / m3, festival +5.8 / +10.4 ms for kal / ked). With the glide
-/// rule, with a transcript, dev / held-out: not moved 0.884 / 0.863, 2 ms 0.884 / 0.863, 3 ms
-/// 0.884 / 0.866, 4 ms 0.884 / 0.866 (espeak en-us 0.885 -> 0.883, every other voice gains
-/// 0.001-0.005), 6 ms 0.884 / 0.866; the step between 2 and 3 ms is the scoring's 10 ms frame
-/// grid. Without a transcript (4 ms): 0.767 -> 0.769 / 0.681 -> 0.684, every voice gains.
+/// fricative's model runs on into the vowel's voiced onset.
 pub(super) const FRICATIVE_VOWEL_LEAD_SECS: f64 = 0.004;
 
 /// Voiced consonants made with a closure of the mouth or a lip constriction, whose voicing
@@ -63,32 +50,18 @@ pub(super) const FRICATIVE_VOWEL_LEAD_SECS: f64 = 0.004;
 pub(super) const VOICED_CLOSURES: [&str; 5] = ["B", "D", "G", "JH", "V"];
 
 /// How much earlier than the aligner a boundary from a vowel into one of [`VOICED_CLOSURES`] is
-/// put: the vowel's model runs on through the voicing of the closure (median hyp - truth,
-/// espeak en-us / f3 / m3, festival kal / ked: into B +13 / +11 / +10 / +22 / +26 ms, into D
-/// +8 / +9 / +12 / +12 / +15.5, into V +31 / +11 / +12 / +6.5 / +6; into Z and DH the signs
-/// differ, and they are left alone). With a transcript, dev / held-out: not moved 0.887 / 0.871;
-/// B D G V 4 ms 0.889 / 0.872, 6 ms 0.889 / 0.872, 8 ms 0.890 / 0.873, 10 ms 0.890 / 0.873,
-/// 12 ms 0.890 / 0.873, 15 ms 0.889 / 0.873 (every voice gains at 8-12 ms); B D G alone 8 ms
-/// 0.889 / 0.873; with JH 0.891 / 0.873; with Z, ZH, DH and JH 0.890 / 0.873.
+/// put: the vowel's model runs on through the voicing of the closure.
 pub(super) const VOWEL_VOICED_CLOSURE_LEAD_SECS: f64 = 0.008;
 
-/// How much later than the aligner a boundary from a vowel into R is put: the aligner starts the
-/// R where the vowel's r-colouring begins (median hyp - truth, espeak en-us / f3 / m3, festival
-/// kal / ked: -27 / -1 / -11 / -5 / -6 ms). After the voiced-closure rule, with a transcript,
-/// dev / held-out: not moved 0.891 / 0.873, 5 ms 0.891 / 0.873, 7.5 ms and 10 ms 0.892 / 0.874,
-/// 15 ms 0.892 / 0.873 (festival ked 0.885 -> 0.884 at 7.5-15 ms); with the aspiration rule,
-/// 7.5 ms 0.893 / 0.874 (ked 0.884), 10 ms 0.893 / 0.874 (ked holds).
+/// How much later than the aligner a boundary from a vowel into R is put: the aligner starts
+/// the R where the vowel's r-colouring begins.
 pub(super) const VOWEL_R_LAG_SECS: f64 = 0.01;
 
 /// The voiceless stops whose aspiration the aligner gives to the vowel after them.
 pub(super) const ASPIRATED_STOPS: [&str; 2] = ["P", "K"];
 
-/// How much later than the aligner a boundary from P or K into a vowel is put: both
-/// synthesisers end the stop after its aspiration (median hyp - truth, espeak en-us / f3 / m3,
-/// festival kal / ked: P -7 / -4 / -5 / -21 / -12 ms, K -4 / -3 / -1.5 / -22 / -2; T into a vowel
-/// is 0 to +8.5 ms on every voice, and is left alone). Dev / held-out, without the R rule: 5 ms
-/// 0.891 / 0.874, 10 ms 0.892 / 0.873 (espeak m3 loses 0.001); with it: not moved 0.892 / 0.874,
-/// 5 ms 0.893 / 0.874, every voice holding or gaining.
+/// How much later than the aligner a boundary from P or K into a vowel is put: the stop ends
+/// after its aspiration, which the aligner gives to the vowel.
 pub(super) const ASPIRATION_LAG_SECS: f64 = 0.005;
 
 /// The boundary rules above, in order: the kinds of boundary the aligner places early or late
@@ -121,21 +94,12 @@ pub(super) fn move_boundaries(track: &mut [TimedPhone], from: &[&str], into: &[&
 pub(super) const CLOSURE_PHONES: [&str; 8] = ["P", "B", "T", "D", "K", "G", "CH", "JH"];
 
 /// The longest silence inside an utterance that [`absorb_short_silences`] gives to its
-/// neighbours, unless the transcript's punctuation expects a pause there. Stop closures taken
-/// for silence by the aligner ran up to about 0.14 s ("parked truck"), but festival pauses
-/// 0.12-0.25 s at phrase breaks that have no punctuation. Viseme accuracy with a transcript on
-/// the dev set / the held-out set of scripts/make-heldout-set: nothing absorbed 0.875 / 0.813
-/// (before the edge trim of `refine`), 0.08 s 0.877 / 0.820, 0.12 s 0.879 / 0.852, 0.14 s
-/// 0.881 / 0.850, 0.16 s 0.881 / 0.849, 0.2 s 0.878 / 0.847: 0.12 s is best on the held-out
-/// set.
+/// neighbours, unless the transcript's punctuation expects a pause there: stop closures taken
+/// for silence run up to about 0.14 s, phrase breaks without punctuation 0.12-0.25 s.
 pub(super) const MAX_ABSORBED_SILENCE_SECS: f64 = 0.12;
 
-/// The share of quiet 5 ms frames ([`FrameEnergies::quiet_share`]) from which a
-/// short silence between two phones that are not stops is a pause, kept as silence. With a
-/// transcript, dev / held-out, silence accuracy in brackets: always shared out 0.887 / 0.870
-/// (0.982 / 0.974); 0.1-0.9 of the frames at -40 dB 0.887-0.888 / 0.871 (0.983 / 0.977, espeak
-/// f3 0.954 -> 0.957-0.964); at -25 to -50 dB the same within 0.001; always kept 0.889 / 0.870
-/// (festival ked loses 0.001: weak frication labelled silence).
+/// The share of quiet 5 ms frames ([`FrameEnergies::quiet_share`]) from which a short silence
+/// between two phones that are not stops is a pause, kept as silence.
 pub(super) const MIN_QUIET_PAUSE_SHARE: f64 = 0.5;
 
 /// Gives a short silence inside an utterance (up to `max_secs`) to the phones beside it: the

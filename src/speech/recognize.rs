@@ -29,12 +29,8 @@ pub(super) fn new_word_decoder(extra: &[(&str, &str)]) -> Result<Decoder, Sphinx
     });
     let dict = dict.to_string_lossy().into_owned();
     // One forward pass without the flat-lexicon and lattice passes, and a cap on active
-    // HMMs per frame: on the dev set 0.755 viseme accuracy at RTF 0.11 (the full search
-    // gave 0.751 at RTF 0.23). The language weight is 6 instead of the model's 6.5: the
-    // Harvard sentences are unlikely English, and synthetic voices fit the acoustic model
-    // less well. Dev / held-out (scripts/make-heldout-set) after the alignment of the
-    // recognised words: -lw 5 0.759 / 0.684 (and a third slower), 5.5 0.765 / 0.682,
-    // 6 0.767 / 0.680, 6.5 0.769 / 0.672, 8 0.767 / 0.645 (before the dark-L rule).
+    // HMMs per frame: as accurate as the full search in half the time. The language weight is
+    // 6 instead of the model's 6.5: unlikely sentences and unusual voices fit the models less.
     let options = [
         ("-lw", "6"),
         ("-lm", &lm),
@@ -193,9 +189,8 @@ pub fn recognize_words_in(samples: &[f32], worker: Worker) -> Result<Vec<String>
 
 /// Decodes `pcm` on the word recogniser `decoder` from the senone scores of `model` (every
 /// codebook: the language model can reach every phone), computed on all cores while the
-/// decoder searches. Against the decoder scoring the audio itself: the same accuracy on the dev,
-/// held-out and blind sets (0.823 / 0.759 / 0.739 both ways), in two thirds of the time (RTF
-/// 0.17 -> 0.11 for the whole recognition of the dev set).
+/// decoder searches: the same accuracy as the decoder scoring the audio itself, in two thirds of
+/// the time.
 pub(super) fn decode_words_from_scores(
     decoder: &mut Decoder,
     model: &SenoneModel,
@@ -256,9 +251,8 @@ pub(super) fn model_gaussians() -> Result<&'static Gaussians, SphinxError> {
 
 /// A voice's adaptation of the acoustic model: an MLLR transform of its means and variances,
 /// in PocketSphinx's text form, for the recognisers (100 frames a second). The aligners (200
-/// frames a second, whose frame differences differ) are not adapted: with a transform of
-/// their own, estimated the same way at their rate, recognition scored held-out 0.751 (silence
-/// accuracy 0.940) and dev 0.816, without it 0.758 (0.958) and 0.823.
+/// frames a second, whose frame differences differ) are not adapted: a transform of their own
+/// made the recognition after them worse.
 #[derive(Clone)]
 pub struct Voice {
     pub(super) transform: String,
@@ -307,20 +301,11 @@ impl VoiceFeatures {
 /// The least audio a voice is adapted from: below it the transform would fit noise.
 pub const MIN_ADAPTATION_SECS: f64 = 0.5;
 
-/// How strongly a transform is pulled towards no change, in frames. Pooled viseme accuracy
-/// without a transcript on the held-out set (one sentence a file; unadapted 0.691), one round
-/// of the means alone: 30 frames 0.747, 100 0.744, 300 0.743. The variance scales use the same
-/// prior: held-out / dev, two rounds, with the means' prior at 100: variances unadapted 0.751
-/// / 0.802, prior 30 0.747 / 0.815, 100 0.751 / 0.816, 400 0.753 / 0.809 (these with the
-/// aligners adapted too).
+/// How strongly a transform is pulled towards no change, in frames: a second of speech weighs
+/// as much as the model.
 pub(super) const ADAPTATION_PRIOR_FRAMES: f64 = 100.0;
 
-/// Rounds of expectation-maximisation per estimate. Held-out, as above (means only): one round
-/// 0.744, two 0.751, three 0.757 but dev 0.802 -> 0.794. The final transform (means and
-/// variances, aligners not adapted): two rounds held-out 0.757, dev 0.823; three 0.763, 0.821,
-/// for a third more estimating. (With a first recognition pass's
-/// phones instead, each frame shared among its phone's Gaussians only: 0.739, at the cost of
-/// recognising twice.)
+/// Rounds of expectation-maximisation per estimate: a third gains little for a third more time.
 pub(super) const ADAPTATION_ROUNDS: usize = 2;
 
 /// The features of 16 kHz mono `samples` that a [`Voice`] is estimated from, computed by the

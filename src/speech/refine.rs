@@ -1,9 +1,8 @@
 //! Boundary refinement after forced alignment: each phone boundary the aligner placed moves
 //! toward the strongest spectral change near it, when there is a clear one. The aligner's
 //! boundaries are on a 5 ms grid and biased differently per voice (BENCHMARKS.md); the audio
-//! itself says where the spectrum changes. On the dev set: 0.868 -> 0.875 viseme frame accuracy
-//! with a transcript, 0.763 -> 0.768 without, silence accuracy 0.972 -> 0.984, at 0.4 ms per
-//! second of audio (RTF 0.0004). Then the track is squared with the audio's energy: the quiet
+//! itself says where the spectrum changes (the trials behind each constant are in
+//! docs/benchmarks-history.md, "The rules after the aligner"). Then the track is squared with the audio's energy: the quiet
 //! end of a phone becomes silence ([`silence_quiet_tails`]), a stop's release left inside a
 //! silence goes back to the stop ([`release_stops_from_silence`]), and silences give way to
 //! sound at their edges ([`trim_silences_to_sound`]). Pure: no decoder involved.
@@ -55,22 +54,16 @@ fn band_energies(samples: &[f32]) -> Vec<[f32; 24]> {
 
 /// How far from the aligner's boundary a spectral change is looked for.
 const RADIUS_SECS: f64 = 0.020;
-/// How much stronger than at the aligner's boundary the change must be to move it (with a 10 ms
-/// placement, radius 15-25 ms and prominence 1-3 all gave 0.870-0.875 on the dev set; 0.868
-/// without refinement).
+/// How much stronger than at the aligner's boundary the change must be to move it: a clear
+/// change only.
 const PROMINENCE: f32 = 2.0;
 /// Frames averaged on each side of a candidate (4 x 2.5 ms).
 const SPAN_FRAMES: usize = 4;
-/// How far toward the change a boundary moves (1 = all the way; 0.874 on the dev set, 0.7 gave
-/// 0.875): the aligner's own placement keeps some weight.
+/// How far toward the change a boundary moves (1 = all the way): the aligner's own placement
+/// keeps some weight.
 const PULL: f64 = 0.7;
 /// Where a boundary goes relative to the change: the change curve peaks at the frame whose
-/// window starts at the step (a synthetic step test finds it within a millisecond). The dev set's
-/// voices label boundaries at it (festival) or about 10 ms after it (espeak). Re-measured with
-/// the silence rules of `align` on the dev set / the held-out set of scripts/make-heldout-set
-/// (two espeak variants, one festival voice), pooled accuracy with a transcript: 0 ms 0.873 /
-/// 0.846, 5 ms 0.879 / 0.852, 7.5 ms 0.879 / 0.854, 10 ms 0.880 / 0.854, 12.5 ms 0.878 / 0.854,
-/// 15 ms 0.874 / 0.851; recognition is the same at 5 and 10 ms.
+/// window starts at the step, and voices label a boundary at it or up to 10 ms after it.
 const LABEL_LAG_SECS: f64 = 0.010;
 /// No phone is left shorter than this by a move.
 const MIN_PHONE_SECS: f64 = 0.015;
@@ -198,9 +191,8 @@ impl FrameEnergies {
 
 /// A 5 ms frame this close to the loudest frame of the audio (in dB) carries sound.
 const SOUND_DB: f32 = -35.0;
-/// The most a silence's end moves in [`trim_silences_to_sound`]. On the held-out set
-/// (scripts/make-heldout-set), 0.846 -> 0.852 with a transcript (-30, -35, -40 and -45 dB and
-/// 0.1-0.2 s all gave 0.851-0.852); the dev set stayed at 0.879.
+/// The most a silence's end moves in [`trim_silences_to_sound`]: the faint edge of a phone, not a
+/// word.
 const MAX_SHIFT_SECS: f64 = 0.1;
 
 /// Shrinks each silence of the track from both ends while the audio there still carries sound
@@ -244,11 +236,8 @@ pub fn trim_silences_to_sound(track: &mut [TimedPhone], energies: &FrameEnergies
 /// A 5 ms frame this far below the loudest frame of the audio (in dB) is quiet for
 /// [`silence_quiet_tails`].
 const QUIET_DB: f32 = -40.0;
-/// The shortest quiet end of a phone that [`silence_quiet_tails`] turns into silence. With a
-/// transcript, dev / held-out: no rule 0.884 / 0.866; 30-50 ms at -35 to -45 dB 0.885 / 0.868
-/// (festival ked 0.878 -> 0.882, the others hold or gain 0.002); 80 and 120 ms at -45 dB
-/// 0.884 / 0.867; 50 ms at -50 dB 0.884 / 0.866. Without a transcript: 0.769 / 0.684 ->
-/// 0.769 / 0.685.
+/// The shortest quiet end of a phone that [`silence_quiet_tails`] turns into silence: a pause,
+/// not a stop's closure.
 const MIN_QUIET_TAIL_SECS: f64 = 0.05;
 /// What a phone keeps of itself in [`silence_quiet_tails`], however quiet.
 const MIN_KEPT_SECS: f64 = 0.03;
@@ -299,10 +288,6 @@ const RELEASE_SECS: (f64, f64) = (0.015, 0.08);
 /// within `max_closure_secs` of the burst, the silence between them is a closure too and goes to
 /// the released stop. Silences in `expected_pauses` (from the transcript's punctuation) are left
 /// alone: sound there is the next word's onset.
-///
-/// With a transcript, dev / held-out: without the rule 0.885 / 0.868; with it 0.887 / 0.870
-/// (espeak m3 0.860 -> 0.866, festival kal 0.885 -> 0.888, no voice loses), the same for
-/// closures of 5-25 ms, releases up to 0.05-0.2 s and a quiet level of -35 to -45 dB.
 pub fn release_stops_from_silence(
     track: &mut Vec<TimedPhone>,
     energies: &FrameEnergies,
