@@ -85,36 +85,15 @@ pub(super) fn say(
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
     use crate::clip::model::{Clip, Episode, PhonemeSegment, PhonemeTrack};
-    use crate::mpeg4::viseme::arpabet_for_espeak_lossy;
     use crate::speech::tts::{TtsError, synthesize};
     let spec = emotion_arg(emotion)?;
     let utterance = synthesize(text, voice, 0.3).map_err(|e| match e {
         TtsError::BadText(_) | TtsError::UnknownVoice(_) => Failure::bad_input(e.into()),
         _ => Failure::runtime(e.into()),
     })?;
-    // espeak symbols to ARPAbet; a symbol of two phones (an r-coloured vowel: `A@` AA R) gives
-    // the vowel 60% of its time and the glide the rest, as the dev set's espeak truth does
-    // ("dark" AA 127 ms, R 85 ms). An r-coloured vowel followed by espeak's linking r ("four
-    // hours" f'o@r 'aU3z) is the vowel alone, the r being the R, as in the dev set's truth.
-    let mapped: Vec<Vec<&str>> = utterance.phonemes.iter().map(|(_, _, sym)| arpabet_for_espeak_lossy(sym)).collect();
-    let mut segments = Vec::new();
-    for (k, (a, b, _)) in utterance.phonemes.iter().enumerate() {
-        let mut phones = mapped[k].clone();
-        let linking_r = mapped.get(k + 1).is_some_and(|next| next == &["R"]);
-        if linking_r && phones.len() == 2 && phones[1] == "R" {
-            phones.truncate(1);
-        }
-        let ends: Vec<f64> = match phones.len() {
-            2 => vec![a + 0.6 * (b - a), *b],
-            n => (1..=n).map(|k| a + (b - a) * k as f64 / n as f64).collect(),
-        };
-        let mut start = *a;
-        for (p, end) in phones.iter().zip(ends) {
-            segments.push(PhonemeSegment(start, end, p.to_string()));
-            start = end;
-        }
-    }
-    let duration = utterance.samples.len() as f64 / utterance.sample_rate as f64;
+    let segments: Vec<PhonemeSegment> =
+        utterance.arpabet_phones().into_iter().map(|p| PhonemeSegment(p.start_secs, p.end_secs, p.phone)).collect();
+    let duration = utterance.duration_secs();
     let speech: Vec<&PhonemeSegment> = segments.iter().filter(|s| s.2 != "SIL").collect();
     let (first, last) = match (speech.first(), speech.last()) {
         (Some(f), Some(l)) => (f.0, l.1),
@@ -206,17 +185,6 @@ pub(super) fn lipsync_failure(e: crate::speech::lipsync::LipsyncError) -> Failur
     }
 }
 
-pub(super) fn run_lipsync(
-    samples: &[f32],
-    transcript: Option<&str>,
-    options: LipsyncOptions,
-) -> Result<Vec<crate::phonemes::TimedPhone>, Failure> {
-    let never = std::sync::atomic::AtomicBool::new(false);
-    crate::speech::lipsync::lipsync_with(samples, transcript, options, &mut |_| {}, &never)
-        .map(|l| l.phones)
-        .map_err(lipsync_failure)
-}
-
 pub(super) fn lipsync_cmd(
     audio: &Path,
     transcript: Option<String>,
@@ -290,34 +258,14 @@ pub(super) fn eval_lipsync_cmd(
     options: LipsyncOptions,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    use crate::phonemes::eval::{Score, score};
+    use crate::phonemes::eval::Score;
     let modes: Vec<bool> = match mode {
         "transcript" => vec![true],
         "recognition" => vec![false],
         "both" => vec![true, false],
         other => return Err(Failure::bad_input(anyhow!("--mode {other}: expected transcript, recognition or both"))),
     };
-    let mut wavs = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let entries =
-            std::fs::read_dir(&d).with_context(|| format!("cannot read {}", d.display())).map_err(Failure::runtime)?;
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "wav") {
-                let truth = p.with_extension("arpa.tsv");
-                if truth.exists() {
-                    wavs.push(p);
-                }
-            }
-        }
-    }
-    wavs.sort();
-    if wavs.is_empty() {
-        return Err(Failure::bad_input(anyhow!("{}: no sNN.wav with a sNN.arpa.tsv beside it", dir.display())));
-    }
+    let wavs = crate::speech::evaluate::recordings(dir).map_err(evaluate_failure)?;
     let mut report = String::from(
         "| mode | set | files | viseme frame accuracy | silence accuracy | median boundary error (ms) | RTF |\n|---|---|---|---|---|---|---|\n",
     );
@@ -337,20 +285,13 @@ pub(super) fn eval_lipsync_cmd(
         let mode_name = if with_text { "transcript" } else { "recognition" };
         let mut groups: std::collections::BTreeMap<String, (Score, f64, f64, usize)> = Default::default();
         for wav in &wavs {
-            let truth_text = read_text(&wav.with_extension("arpa.tsv"))?;
-            let truth = crate::phonemes::import_phonemes(&truth_text, crate::phonemes::PhonemeFormat::Tsv, 100.0, None)
-                .map_err(|e| Failure::bad_input(e.with_path(&wav.with_extension("arpa.tsv")).into()))?;
-            let transcript = if with_text { Some(read_text(&wav.with_extension("txt"))?) } else { None };
-            let started = std::time::Instant::now();
-            let samples = crate::audio::read_for_analysis(wav).map_err(|e| Failure::bad_input(e.into()))?;
-            let hyp = run_lipsync(&samples, transcript.as_deref(), options)?;
-            let elapsed = started.elapsed().as_secs_f64();
-            let s = score(&truth, &hyp);
-            let audio_secs = samples.len() as f64 / 16_000.0;
-            let name = wav.strip_prefix(dir).unwrap_or(wav).with_extension("");
+            let scored =
+                crate::speech::evaluate::score_recording(dir, wav, with_text, options).map_err(evaluate_failure)?;
+            let (s, elapsed, audio_secs, name, hyp) =
+                (&scored.score, scored.secs, scored.audio_secs, &scored.name, &scored.hypothesis);
             if let Some(save_dir) = save_hypotheses {
-                let path = save_dir.join(&name).with_extension(format!("{mode_name}.tsv"));
-                let text = crate::phonemes::export_phonemes(&hyp, crate::phonemes::PhonemeFormat::Tsv, 100.0)
+                let path = save_dir.join(name).with_extension(format!("{mode_name}.tsv"));
+                let text = crate::phonemes::export_phonemes(hyp, crate::phonemes::PhonemeFormat::Tsv, 100.0)
                     .map_err(|e| Failure::runtime(anyhow!(e)))?;
                 if let Some(parent) = path.parent() {
                     std::fs::create_dir_all(parent)
@@ -359,16 +300,10 @@ pub(super) fn eval_lipsync_cmd(
                 }
                 crate::files::write_atomic(&path, text.as_bytes())?;
             }
-            files_report.push_str(&format!(
-                "| {mode_name} | {} | {} |\n",
-                name.display(),
-                row(&s, elapsed, audio_secs)
-            ));
-            let set =
-                wav.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            for key in [set, "pooled".to_string()] {
+            files_report.push_str(&format!("| {mode_name} | {} | {} |\n", name.display(), row(s, elapsed, audio_secs)));
+            for key in [scored.set.clone(), "pooled".to_string()] {
                 let g = groups.entry(key).or_default();
-                g.0.add(&s);
+                g.0.add(s);
                 g.1 += elapsed;
                 g.2 += audio_secs;
                 g.3 += 1;
@@ -383,4 +318,16 @@ pub(super) fn eval_lipsync_cmd(
         report.push_str(&files_report);
     }
     write_out(out, &report)
+}
+
+/// An evaluation's failure with its exit code: the folder's files at fault are bad input, the
+/// recogniser's failure a runtime error.
+fn evaluate_failure(e: crate::speech::evaluate::EvaluateError) -> Failure {
+    use crate::speech::evaluate::EvaluateError;
+    match e {
+        EvaluateError::Lipsync(l) => lipsync_failure(l),
+        EvaluateError::Folder { .. } => Failure::runtime(e.into()),
+        EvaluateError::File(f) => f.into(),
+        EvaluateError::Empty(_) | EvaluateError::Truth(_) | EvaluateError::Audio(_) => Failure::bad_input(e.into()),
+    }
 }

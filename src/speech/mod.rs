@@ -3,12 +3,14 @@
 //! PocketSphinx (`sphinx`) with our own senone scorer (`scoring`) and voice adaptation (`adapt`);
 //! text to phones (`lexicon`); forced alignment (`align`) and the rules after it (`boundaries`,
 //! `refine`); recognition without a transcript (`recognize`); the lip-sync job cut at pauses
-//! (`lipsync`, `chunks`); text to speech (`tts`).
+//! (`lipsync`, `chunks`) and its scoring on a folder of recordings (`evaluate`); text to speech
+//! (`tts`).
 
 pub mod adapt;
 pub mod align;
 mod boundaries;
 pub mod chunks;
+pub mod evaluate;
 mod lexicon;
 pub mod lipsync;
 mod recognize;

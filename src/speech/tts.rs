@@ -42,6 +42,40 @@ pub struct Utterance {
     pub phonemes: Vec<(f64, f64, String)>,
 }
 
+impl Utterance {
+    /// The utterance's phonemes as timed ARPAbet phones. A symbol of two phones (an r-coloured
+    /// vowel: `A@` AA R) gives the vowel 60% of its time and the glide the rest, as espeak's own
+    /// timings of such vowels run; an r-coloured vowel followed by espeak's linking r ("four
+    /// hours" f'o@r 'aU3z) is the vowel alone, the r being the R.
+    pub fn arpabet_phones(&self) -> Vec<crate::phonemes::TimedPhone> {
+        use crate::mpeg4::viseme::arpabet_for_espeak_lossy;
+        let mapped: Vec<Vec<&str>> = self.phonemes.iter().map(|(_, _, sym)| arpabet_for_espeak_lossy(sym)).collect();
+        let mut out = Vec::new();
+        for (k, (a, b, _)) in self.phonemes.iter().enumerate() {
+            let mut phones = mapped[k].clone();
+            let linking_r = mapped.get(k + 1).is_some_and(|next| next == &["R"]);
+            if linking_r && phones.len() == 2 && phones[1] == "R" {
+                phones.truncate(1);
+            }
+            let ends: Vec<f64> = match phones.len() {
+                2 => vec![a + 0.6 * (b - a), *b],
+                n => (1..=n).map(|k| a + (b - a) * k as f64 / n as f64).collect(),
+            };
+            let mut start = *a;
+            for (p, end) in phones.iter().zip(ends) {
+                out.push(crate::phonemes::TimedPhone { start_secs: start, end_secs: end, phone: p.to_string() });
+                start = end;
+            }
+        }
+        out
+    }
+
+    /// Its length in seconds.
+    pub fn duration_secs(&self) -> f64 {
+        self.samples.len() as f64 / f64::from(self.sample_rate.max(1))
+    }
+}
+
 #[repr(C)]
 #[derive(Clone, Copy)]
 union EventId {
