@@ -15,6 +15,10 @@ pub const ANALYSIS_RATE: u32 = 16_000;
 /// The longest audio accepted (4 hours): beyond it, a file is not a line of dialogue.
 pub const MAX_SECS: f64 = 4.0 * 3600.0;
 
+/// The sample rates accepted: from telephone speech to the highest rate recorders write. A rate
+/// outside is a broken header, and would size the resampler from it.
+pub const SAMPLE_RATES_HZ: std::ops::RangeInclusive<u32> = 4_000..=768_000;
+
 /// Errors of reading audio.
 #[derive(Debug, Error)]
 pub enum AudioError {
@@ -211,8 +215,14 @@ fn read_wav(path: &Path) -> Result<Audio, AudioError> {
     let corrupt = |what: String| AudioError::Corrupt { path: path.to_path_buf(), what };
     let reader = hound::WavReader::open(path).map_err(|e| corrupt(format!("not a readable WAV file: {e}")))?;
     let spec = reader.spec();
-    if spec.channels == 0 || spec.sample_rate == 0 {
-        return Err(corrupt(format!("WAV header says {} channels at {} Hz", spec.channels, spec.sample_rate)));
+    if spec.channels == 0 || !SAMPLE_RATES_HZ.contains(&spec.sample_rate) {
+        return Err(corrupt(format!(
+            "WAV header says {} channels at {} Hz (rates from {} to {} Hz are read)",
+            spec.channels,
+            spec.sample_rate,
+            SAMPLE_RATES_HZ.start(),
+            SAMPLE_RATES_HZ.end()
+        )));
     }
     let frames = reader.duration() as f64;
     let secs = frames / spec.sample_rate as f64;
@@ -303,6 +313,9 @@ fn read_symphonia(path: &Path, container: Container) -> Result<Audio, AudioError
     }
     if channels == 0 || rate == 0 {
         return Err(AudioError::Empty { path: path.to_path_buf() });
+    }
+    if !SAMPLE_RATES_HZ.contains(&rate) {
+        return Err(corrupt(format!("{} Hz is not a sample rate of speech", rate)));
     }
     Ok(Audio { samples, channels, sample_rate: rate })
 }
@@ -620,5 +633,26 @@ mod tests {
         let pk = peaks(&mono, 16_000, 100);
         assert_eq!(pk.buckets.len(), mono.len().div_ceil(160));
         assert!(pk.buckets.iter().any(|(lo, hi)| hi - lo > 0.2));
+    }
+
+    #[test]
+    fn a_wav_with_an_absurd_sample_rate_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        for rate in [1_000_000u32, 100] {
+            let path = dir.path().join(format!("odd{rate}.wav"));
+            let spec = hound::WavSpec {
+                channels: 1,
+                sample_rate: rate,
+                bits_per_sample: 16,
+                sample_format: hound::SampleFormat::Int,
+            };
+            let mut w = hound::WavWriter::create(&path, spec).unwrap();
+            for _ in 0..100 {
+                w.write_sample(0i16).unwrap();
+            }
+            w.finalize().unwrap();
+            let e = read_audio(&path).unwrap_err().to_string();
+            assert!(e.contains(&format!("{rate} Hz")) && e.contains("768000"), "{e}");
+        }
     }
 }

@@ -260,6 +260,10 @@ pub fn segment_problem(
     if end < start {
         return Some(format!("phoneme '{phone}' ends ({end}) before it starts ({start})"));
     }
+    let limit = crate::phonemes::files::MAX_TRACK_SECS;
+    if end > limit {
+        return Some(format!("phoneme '{phone}' ends at {end} s: a track runs at most {} hours", limit / 3600.0));
+    }
     if start + 1e-6 < prev_end {
         return Some(format!(
             "phoneme '{phone}' starts at {start}, before the previous one ends at {prev_end}: segments must be in order and not overlap"

@@ -13,6 +13,10 @@ use crate::diagnostics::SourceError;
 use crate::mpeg4::viseme::{PhoneAlphabet, Viseme, normalize_arpabet, viseme_for};
 use std::fmt::Write as _;
 
+/// The latest a phone may end: as long as the longest audio a clip takes (4 hours). A later
+/// time is a broken file, and would size the clip's frames from it.
+pub const MAX_TRACK_SECS: f64 = 4.0 * 3600.0;
+
 /// One timed phone.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimedPhone {
@@ -213,6 +217,18 @@ fn content_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 fn check_track(phones: &[TimedPhone], lines: &[usize]) -> Result<(), SourceError> {
     let mut prev_end = f64::NEG_INFINITY;
     for (p, &line) in phones.iter().zip(lines) {
+        if !(p.start_secs.is_finite() && p.end_secs.is_finite()) || p.end_secs > MAX_TRACK_SECS {
+            return Err(SourceError::new(
+                line,
+                1,
+                format!(
+                    "'{}' ends at {} s: a track runs at most {} hours",
+                    p.phone,
+                    p.end_secs,
+                    MAX_TRACK_SECS / 3600.0
+                ),
+            ));
+        }
         if p.start_secs < 0.0 || p.end_secs < p.start_secs {
             return Err(SourceError::new(
                 line,

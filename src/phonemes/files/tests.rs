@@ -207,3 +207,12 @@ fn exports_read_back() {
     assert!(dat.starts_with("MohoSwitch1\n1 rest\n6 etc\n9 AI\n15 MBP\n"), "{dat}");
     assert!(import_phonemes(&dat, PhonemeFormat::MohoDat, 24.0, None).is_ok());
 }
+
+#[test]
+fn a_phone_ending_past_the_longest_track_is_refused_with_its_line() {
+    let e = import_phonemes("0 0.5 SIL\n0.5 10000000 AA\n", PhonemeFormat::Tsv, 25.0, None).unwrap_err();
+    assert_eq!(e.line, 2, "{e}");
+    assert!(e.message.contains("at most 4 hours"), "{e}");
+    let e = import_phonemes("0 0.5 SIL\n0.5 inf AA\n", PhonemeFormat::Tsv, 25.0, None).unwrap_err();
+    assert_eq!(e.line, 2, "{e}");
+}
