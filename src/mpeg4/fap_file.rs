@@ -55,20 +55,22 @@ pub struct FapFile {
 fn tokens(line: &str) -> Vec<(usize, &str)> {
     let content = line.split('#').next().unwrap_or("");
     let mut out = Vec::new();
-    let mut start = None;
-    for (i, c) in content.char_indices() {
+    // (byte offset, 1-based column) of the token being read; columns are counted as the line is
+    // walked, so a line of any length costs time linear in it.
+    let mut start: Option<(usize, usize)> = None;
+    for (column, (i, c)) in content.char_indices().enumerate() {
         if c.is_whitespace() {
-            if let Some(s) = start.take() {
-                out.push((s, &content[s..i]));
+            if let Some((s, col)) = start.take() {
+                out.push((col, &content[s..i]));
             }
         } else if start.is_none() {
-            start = Some(i);
+            start = Some((i, column + 1));
         }
     }
-    if let Some(s) = start {
-        out.push((s, &content[s..]));
+    if let Some((s, col)) = start {
+        out.push((col, &content[s..]));
     }
-    out.into_iter().map(|(byte, t)| (content[..byte].chars().count() + 1, t)).collect()
+    out
 }
 
 /// The meaningful lines of a file: (1-based line number, tokens), comments and blanks skipped.
@@ -412,5 +414,20 @@ mod tests {
     fn a_huge_declared_count_allocates_nothing_and_fails_cleanly() {
         let e = FapFile::parse("2.1 t 25 18446744073709551615\n").unwrap_err();
         assert!(e.message.contains("truncated"));
+    }
+
+    #[test]
+    fn a_frame_line_of_megabytes_is_read_once_with_exact_columns() {
+        // One mask line, then one value line of a million numbers: refused where the values run
+        // past the mask's count, its column exact (columns are counted as the line is walked;
+        // a count per token from the line's start made this quadratic: minutes for 6 MB).
+        let mut text = String::from("2.1 long 25 1\n");
+        text.push_str(&"1 ".repeat(FAP_COUNT));
+        text.push_str("\n0 ");
+        text.push_str(&"12 ".repeat(1_000_000));
+        let e = FapFile::parse(&text).unwrap_err();
+        assert_eq!(e.line, 3, "{e}");
+        // Columns stay exact across the long line: the error points just past its last value.
+        assert_eq!(e.column, 2 + 3 * 1_000_000, "{e}");
     }
 }
