@@ -184,7 +184,10 @@ fn an_autosave_left_by_a_crash_is_offered_and_restored() {
     let (clip, autosave) = scratch_demo("recover");
     let mut crashed = dynafex::ui::document::Document::open(&clip).unwrap().clip().clone();
     crashed.episodes.truncate(1);
-    dynafex::ui::autosave::write(&autosave, Some(&clip), &crashed).unwrap();
+    // Written by a window whose process has ended, as a crash leaves it.
+    let mut gone = std::process::Command::new("true").spawn().unwrap();
+    gone.wait().unwrap();
+    let left = dynafex::ui::autosave::write_for(&autosave, Some(&clip), &crashed, gone.id()).unwrap();
     let mut h = harness(&clip, &autosave, false);
     assert_eq!(h.state().pending_recoveries(), 1);
     assert!(h.query_by_label("Recover unsaved changes?").is_some());
@@ -193,6 +196,25 @@ fn an_autosave_left_by_a_crash_is_offered_and_restored() {
     assert_eq!(h.state().document().clip().episodes.len(), 1);
     assert!(h.state().document().is_dirty(), "restored changes still need saving");
     assert_eq!(h.state().pending_recoveries(), 0);
+    assert!(!left.exists(), "the crashed window's file is not offered again");
+}
+
+#[test]
+fn a_second_window_does_not_offer_the_first_ones_live_autosave() {
+    let (clip, autosave) = scratch_demo("two-windows");
+    let mut live = dynafex::ui::document::Document::open(&clip).unwrap().clip().clone();
+    live.episodes.truncate(1);
+    // The first window's autosave: its process (init stands in for it) is running.
+    let first = dynafex::ui::autosave::write_for(&autosave, Some(&clip), &live, 1).unwrap();
+    let mut h = harness(&clip, &autosave, false);
+    assert_eq!(h.state().pending_recoveries(), 0);
+    assert!(h.query_by_label("Recover unsaved changes?").is_none());
+    // This window's edits and clean close leave the first window's work where it was.
+    h.state_mut().run(dynafex::ui::AppCommand::AddEpisode);
+    h.run_steps(2);
+    h.state_mut().autosave_now();
+    h.state_mut().save_as(&clip);
+    assert!(first.exists(), "the first window's autosave is its own");
 }
 
 #[test]

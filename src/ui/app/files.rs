@@ -279,6 +279,9 @@ impl DynafexApp {
             return;
         }
         let r = self.recovery.remove(0);
+        // The work lives on in this window's document (and its autosave); the crashed window's
+        // file would be offered again.
+        std::fs::remove_file(&r.autosave).ok();
         let mut doc = Document::from_clip(r.clip, r.original.clone());
         doc.mark_dirty();
         self.doc = doc;
