@@ -21,12 +21,8 @@ use wide::{f32x8, i16x8};
 /// The Gaussians kept per codebook and stream for a senone's score (PocketSphinx's `-topn`).
 const TOP_N: usize = 4;
 
-/// The Gaussians kept per codebook and stream for [`Mixture::Wide`]. Viseme accuracy with a
-/// transcript, dev / held-out / blind (the aligner scored the decoder's way, top 4: 0.893 /
-/// 0.876 / 0.856): log-added in the decoder's integer arithmetic, top 8 0.893 / 0.879, top 12
-/// 0.893 / 0.880, top 16 0.894 / 0.880 / 0.861 (every blind voice gains), which made a
-/// transcript run half as slow again; summed in floating point, as here, top 8 0.893 / 0.879 /
-/// 0.859, top 16 0.893 / 0.881 / 0.860, top 32 0.894 / 0.879 (see BENCHMARKS.md).
+/// The Gaussians kept per codebook and stream for [`Mixture::Wide`]: more than the decoder's
+/// four place boundaries better, and sixteen summed in floating point cost little more.
 const WIDE_TOP_N: usize = 16;
 
 // `write_scores_top` tells the two mixtures apart by their Gaussian counts.
