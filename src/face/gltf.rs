@@ -184,8 +184,7 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
         Some(s) => s.nodes().collect(),
         None => gltf.nodes().filter(|n| !gltf.nodes().any(|p| p.children().any(|c| c.index() == n.index()))).collect(),
     };
-    let identity = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
-    let mut stack: Vec<(gltf::Node, [[f32; 4]; 4])> = roots.into_iter().rev().map(|n| (n, identity)).collect();
+    let mut stack: Vec<(gltf::Node, glam::Mat4)> = roots.into_iter().rev().map(|n| (n, glam::Mat4::IDENTITY)).collect();
     let mut visited = vec![false; gltf.nodes().len()];
     let mut shared: std::collections::HashMap<(usize, usize), u32> = std::collections::HashMap::new();
     let mut images: std::collections::HashMap<usize, Result<image::RgbaImage, String>> =
@@ -197,8 +196,8 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                 node.index()
             )));
         }
-        let world = mul(parent, node.transform().matrix());
-        if world.iter().flatten().any(|c| !c.is_finite()) {
+        let world = parent * glam::Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !world.is_finite() {
             return Err(invalid(format!("node {}'s transform is not finite", node.index())));
         }
         if let Some(m) = node.mesh() {
@@ -263,7 +262,7 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                             m.index()
                         )));
                     }
-                    mesh.positions.push(transform(world, p));
+                    mesh.positions.push(world.transform_point3(glam::Vec3::from(p)).to_array());
                 }
                 let indices: Vec<u32> = match reader.read_indices() {
                     Some(i) => i.into_u32().collect(),
@@ -332,8 +331,7 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                         }
                         if d != [0.0; 3] && v < count as usize {
                             // Displacements turn with the node, without its translation.
-                            let t: [f32; 3] =
-                                std::array::from_fn(|r| world[0][r] * d[0] + world[1][r] * d[1] + world[2][r] * d[2]);
+                            let t: [f32; 3] = world.transform_vector3(glam::Vec3::from(d)).to_array();
                             scene.targets[slot].deltas.push((base + v as u32, t));
                         }
                     }
@@ -451,15 +449,6 @@ fn read_bounded(path: &Path) -> std::io::Result<Vec<u8>> {
         return Err(std::io::Error::other(format!("{len} bytes, more than the {MAX_BYTES}-byte limit for a face")));
     }
     std::fs::read(path)
-}
-
-fn mul(a: [[f32; 4]; 4], b: [[f32; 4]; 4]) -> [[f32; 4]; 4] {
-    // Column-major: (a b)[c][r] = sum_k a[k][r] b[c][k].
-    std::array::from_fn(|c| std::array::from_fn(|r| (0..4).map(|k| a[k][r] * b[c][k]).sum()))
-}
-
-fn transform(m: [[f32; 4]; 4], p: [f32; 3]) -> [f32; 3] {
-    std::array::from_fn(|r| m[0][r] * p[0] + m[1][r] * p[1] + m[2][r] * p[2] + m[3][r])
 }
 
 /// An OBJ file read with its materials.

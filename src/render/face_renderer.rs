@@ -24,56 +24,22 @@ pub struct Camera {
     pub background: [f32; 4],
 }
 
-fn normalize(v: [f32; 3]) -> [f32; 3] {
-    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-12);
-    [v[0] / l, v[1] / l, v[2] / l]
-}
-
-fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 impl Camera {
-    /// Column-major view-projection matrix (right-handed, +y up, depth 0..1 as WebGPU wants).
+    /// Column-major view-projection matrix (right-handed, +y up, depth 0..1 as WebGPU wants),
+    /// the near and far planes a tenth and ten times the distance to the target.
     pub fn view_proj(&self, aspect: f32) -> [[f32; 4]; 4] {
-        let f = normalize([self.target[0] - self.eye[0], self.target[1] - self.eye[1], self.target[2] - self.eye[2]]);
-        let s = normalize(cross(f, [0.0, 1.0, 0.0]));
-        let u = cross(s, f);
-        let view = [
-            [s[0], u[0], -f[0], 0.0],
-            [s[1], u[1], -f[1], 0.0],
-            [s[2], u[2], -f[2], 0.0],
-            [-dot(s, self.eye), -dot(u, self.eye), dot(f, self.eye), 1.0],
-        ];
-        let distance =
-            dot(f, [self.target[0] - self.eye[0], self.target[1] - self.eye[1], self.target[2] - self.eye[2]]);
-        let (near, far) = (distance * 0.1, distance * 10.0);
-        let t = 1.0 / (self.fov_y * 0.5).tan();
-        let proj = [
-            [t / aspect, 0.0, 0.0, 0.0],
-            [0.0, t, 0.0, 0.0],
-            [0.0, 0.0, far / (near - far), -1.0],
-            [0.0, 0.0, near * far / (near - far), 0.0],
-        ];
-        let mut m = [[0.0f32; 4]; 4];
-        for (c, col) in m.iter_mut().enumerate() {
-            for (r, cell) in col.iter_mut().enumerate() {
-                *cell = (0..4).map(|k| proj[k][r] * view[c][k]).sum();
-            }
-        }
-        m
+        let (eye, target) = (glam::Vec3::from(self.eye), glam::Vec3::from(self.target));
+        let view = glam::Mat4::look_at_rh(eye, target, glam::Vec3::Y);
+        let distance = (target - eye).length();
+        let proj = glam::Mat4::perspective_rh(self.fov_y, aspect, distance * 0.1, distance * 10.0);
+        (proj * view).to_cols_array_2d()
     }
 
     /// Where a point lands in the image, in pixels from the top left.
     pub fn project(&self, p: [f32; 3], width: u32, height: u32) -> (f32, f32) {
-        let m = self.view_proj(width as f32 / height as f32);
-        let clip: [f32; 4] = std::array::from_fn(|r| m[0][r] * p[0] + m[1][r] * p[1] + m[2][r] * p[2] + m[3][r]);
-        let (x, y) = (clip[0] / clip[3], clip[1] / clip[3]);
-        ((x * 0.5 + 0.5) * width as f32, (0.5 - y * 0.5) * height as f32)
+        let m = glam::Mat4::from_cols_array_2d(&self.view_proj(width as f32 / height as f32));
+        let ndc = m.project_point3(glam::Vec3::from(p));
+        ((ndc.x * 0.5 + 0.5) * width as f32, (0.5 - ndc.y * 0.5) * height as f32)
     }
 }
 
