@@ -63,6 +63,25 @@ fn the_renderer_player_and_exporters_import_no_ui() {
     assert!(checked >= 70, "only {checked} files checked");
 }
 
+/// Every room below the shell: what the editor may use.
+const BELOW_THE_SHELL: &[&str] = &[
+    "assets",
+    "audio",
+    "blendshape",
+    "clip",
+    "diagnostics",
+    "emotion",
+    "export",
+    "face",
+    "files",
+    "mpeg4",
+    "phonemes",
+    "playback",
+    "render",
+    "speech",
+    "synth",
+];
+
 /// Which room may import which: the pipeline (emotion -> clip -> synth -> FAP frames -> face ->
 /// render -> pixels), the audio clock beside it (audio -> playback), speech making phonemes, the
 /// exports at the end, and the shell (ui, cli) over all. `files` and `diagnostics` serve every
@@ -86,47 +105,9 @@ const ROOMS: &[(&str, &[&str])] = &[
         &["audio", "blendshape", "clip", "diagnostics", "face", "files", "mpeg4", "phonemes", "render", "synth"],
     ),
     ("assets", &[]),
-    (
-        "ui",
-        &[
-            "assets",
-            "audio",
-            "blendshape",
-            "clip",
-            "diagnostics",
-            "emotion",
-            "export",
-            "face",
-            "files",
-            "mpeg4",
-            "phonemes",
-            "playback",
-            "render",
-            "speech",
-            "synth",
-        ],
-    ),
-    (
-        "cli",
-        &[
-            "assets",
-            "audio",
-            "blendshape",
-            "clip",
-            "diagnostics",
-            "emotion",
-            "export",
-            "face",
-            "files",
-            "mpeg4",
-            "phonemes",
-            "playback",
-            "render",
-            "speech",
-            "synth",
-            "ui",
-        ],
-    ),
+    ("ui", BELOW_THE_SHELL),
+    // The CLI may use every room the editor may, and opens the editor itself.
+    ("cli", &["ui"]),
 ];
 
 /// The rooms a line of code names: `crate::x`, also inside `crate::{x, y::z}`. (Rooms name each
@@ -192,8 +173,9 @@ fn every_import_between_rooms_is_in_the_table() {
                     path.display(),
                     n + 1
                 );
+                let shell_too = room == "cli" && BELOW_THE_SHELL.contains(&named.as_str());
                 assert!(
-                    allowed.contains(&named.as_str()),
+                    allowed.contains(&named.as_str()) || shell_too,
                     "{}:{}: `{room}` may not import `{named}`",
                     path.display(),
                     n + 1
