@@ -81,6 +81,17 @@ fn group_label(group: &str, material: Option<&str>) -> String {
     }
 }
 
+/// Ends the run of triangles from `start` as a group (none when the run is empty).
+fn close_group(mesh: &mut ObjMesh, group: &str, material: Option<&str>, start: usize) {
+    if mesh.triangles.len() > start {
+        mesh.groups.push(ObjGroup {
+            name: group_label(group, material),
+            material: material.map(str::to_string),
+            triangles: start..mesh.triangles.len(),
+        });
+    }
+}
+
 /// The diffuse colours (`Kd`) and colour textures (`map_Kd`, as written) of a `.mtl` file's
 /// materials, by name.
 pub fn parse_mtl(text: &str) -> std::collections::HashMap<String, ([f32; 3], Option<String>)> {
@@ -162,13 +173,7 @@ pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
                 }
             }
             "g" | "o" | "usemtl" => {
-                if mesh.triangles.len() > group_start {
-                    mesh.groups.push(ObjGroup {
-                        name: group_label(&group_name, material.as_deref()),
-                        material: material.clone(),
-                        triangles: group_start..mesh.triangles.len(),
-                    });
-                }
+                close_group(&mut mesh, &group_name, material.as_deref(), group_start);
                 let value = fields.get(1).map_or("default", |s| s).to_string();
                 if keyword == "usemtl" {
                     material = Some(value);
@@ -181,13 +186,7 @@ pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
             _ => {}
         }
     }
-    if mesh.triangles.len() > group_start {
-        mesh.groups.push(ObjGroup {
-            name: group_label(&group_name, material.as_deref()),
-            material,
-            triangles: group_start..mesh.triangles.len(),
-        });
-    }
+    close_group(&mut mesh, &group_name, material.as_deref(), group_start);
     if mesh.positions.is_empty() || mesh.triangles.is_empty() {
         return Err(SourceError::new(text.lines().count().max(1), 1, "the OBJ has no faces"));
     }
