@@ -230,24 +230,10 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                 // Primitives of one node that share their vertices (one POSITION accessor, as
                 // DynaFeX writes one- and two-sided halves of a mesh) share them here too.
                 let key = (node.index(), primitive.get(&gltf::Semantic::Positions).map_or(usize::MAX, |a| a.index()));
+                let indices = reader.read_indices().map(|i| i.into_u32().collect());
                 if let Some(&base) = shared.get(&key) {
-                    let first = mesh.triangles.len();
-                    let indices: Vec<u32> = match reader.read_indices() {
-                        Some(i) => i.into_u32().collect(),
-                        None => (0..count).collect(),
-                    };
-                    if let Some(bad) = indices.iter().find(|i| **i >= count) {
-                        return Err(invalid(format!("mesh {} indexes vertex {bad} of {count}", m.index())));
-                    }
-                    for t in indices.chunks_exact(3) {
-                        mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
-                        mesh.triangle_texcoords.push([None; 3]);
-                    }
-                    mesh.groups.push(ObjGroup {
-                        name: group_name(&primitive),
-                        material: None,
-                        triangles: first..mesh.triangles.len(),
-                    });
+                    push_triangles(mesh, indices, count, base, group_name(&primitive))
+                        .map_err(|e| invalid(format!("mesh {} {e}", m.index())))?;
                     continue;
                 }
                 let base = mesh.positions.len() as u32;
@@ -264,26 +250,8 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                     }
                     mesh.positions.push(world.transform_point3(glam::Vec3::from(p)).to_array());
                 }
-                let indices: Vec<u32> = match reader.read_indices() {
-                    Some(i) => i.into_u32().collect(),
-                    None => (0..count).collect(),
-                };
-                if let Some(bad) = indices.iter().find(|i| **i >= count) {
-                    return Err(GltfError::Invalid {
-                        path: path.to_path_buf(),
-                        message: format!("mesh {} indexes vertex {bad} of {count}", m.index()),
-                    });
-                }
-                let first = mesh.triangles.len();
-                for t in indices.chunks_exact(3) {
-                    mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
-                    mesh.triangle_texcoords.push([None; 3]);
-                }
-                mesh.groups.push(ObjGroup {
-                    name: group_name(&primitive),
-                    material: None,
-                    triangles: first..mesh.triangles.len(),
-                });
+                push_triangles(mesh, indices, count, base, group_name(&primitive))
+                    .map_err(|e| invalid(format!("mesh {} {e}", m.index())))?;
                 // The look: base colour factor times vertex colours.
                 let material = primitive.material();
                 let pbr = material.pbr_metallic_roughness();
@@ -443,79 +411,34 @@ pub(super) fn sample_srgb(image: &image::RgbaImage, uv: [f32; 2]) -> [f32; 4] {
     std::array::from_fn(|k| (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy)
 }
 
+/// Appends a primitive's triangles (its indices, else its vertices in order) on its `count`
+/// vertices from `base`, as one group named `name`; an index past its vertices is refused.
+fn push_triangles(
+    mesh: &mut ObjMesh,
+    indices: Option<Vec<u32>>,
+    count: u32,
+    base: u32,
+    name: String,
+) -> Result<(), String> {
+    let indices = indices.unwrap_or_else(|| (0..count).collect());
+    if let Some(bad) = indices.iter().find(|i| **i >= count) {
+        return Err(format!("indexes vertex {bad} of {count}"));
+    }
+    let first = mesh.triangles.len();
+    for t in indices.chunks_exact(3) {
+        mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
+        mesh.triangle_texcoords.push([None; 3]);
+    }
+    mesh.groups.push(ObjGroup { name, material: None, triangles: first..mesh.triangles.len() });
+    Ok(())
+}
+
 fn read_bounded(path: &Path) -> std::io::Result<Vec<u8>> {
     let len = std::fs::metadata(path)?.len();
     if len > MAX_BYTES {
         return Err(std::io::Error::other(format!("{len} bytes, more than the {MAX_BYTES}-byte limit for a face")));
     }
     std::fs::read(path)
-}
-
-/// An OBJ file read with its materials.
-#[derive(Clone, Debug)]
-pub struct ObjScene {
-    /// The mesh.
-    pub mesh: ObjMesh,
-    /// Linear RGBA per vertex from the materials; `None` when the file names no material library.
-    pub colours: Option<Vec<[f32; 4]>>,
-    /// What of the file could not be read (a missing library or texture).
-    pub notes: Vec<String>,
-}
-
-/// An OBJ and the colours of its materials: each vertex takes its triangles' material's `Kd`
-/// times its `map_Kd` texture at the vertex's texture coordinate (OBJ's origin bottom left).
-pub fn read_obj_scene(path: &Path) -> Result<ObjScene, String> {
-    let mesh = read_mesh(path)?;
-    let mut notes = Vec::new();
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let mut materials = std::collections::HashMap::new();
-    for lib in &mesh.material_libraries {
-        match crate::files::read_text_bounded(&dir.join(lib), MAX_BYTES) {
-            Ok(text) => materials.extend(super::obj::parse_mtl(&text)),
-            Err(e) => notes.push(format!("material library not read: {e}")),
-        }
-    }
-    if materials.is_empty() {
-        return Ok(ObjScene { mesh, colours: None, notes });
-    }
-    let mut textures: std::collections::HashMap<String, Option<image::RgbaImage>> = std::collections::HashMap::new();
-    let mut colours = vec![[0.62, 0.38, 0.28, 1.0]; mesh.positions.len()];
-    let mut done = vec![false; mesh.positions.len()];
-    for group in &mesh.groups {
-        let Some((kd, map)) = group.material.as_ref().and_then(|m| materials.get(m)) else { continue };
-        let texture = map.as_ref().and_then(|file| {
-            textures
-                .entry(file.clone())
-                .or_insert_with(|| match read_texture(&dir.join(file)) {
-                    Ok(t) => Some(t),
-                    Err(e) => {
-                        notes.push(format!("texture not read: {e}"));
-                        None
-                    }
-                })
-                .as_ref()
-        });
-        for t in group.triangles.clone() {
-            for c in 0..3 {
-                let v = mesh.triangles[t][c] as usize;
-                if done[v] {
-                    continue;
-                }
-                done[v] = true;
-                let mut colour = [kd[0], kd[1], kd[2], 1.0];
-                let uv =
-                    mesh.triangle_texcoords.get(t).and_then(|tc| tc[c]).and_then(|i| mesh.texcoords.get(i as usize));
-                if let (Some(texture), Some(uv)) = (texture, uv) {
-                    let texel = sample_srgb(texture, [uv[0], 1.0 - uv[1]]);
-                    for k in 0..3 {
-                        colour[k] *= texel[k];
-                    }
-                }
-                colours[v] = colour;
-            }
-        }
-    }
-    Ok(ObjScene { mesh, colours: Some(colours), notes })
 }
 
 /// Reads a face mesh by its extension: `.glb`/`.gltf` through glTF, anything else as OBJ.
@@ -710,6 +633,11 @@ mod tests {
                 "different numbers of morph targets",
             ),
             ("not finite", Box::new(|_, b| b[0..4].copy_from_slice(&f32::NAN.to_le_bytes())), "not finite"),
+            (
+                "index past the vertices",
+                Box::new(|_, b| b[80..84].copy_from_slice(&7u32.to_le_bytes())),
+                "indexes vertex 7 of 3",
+            ),
         ];
         for (name, break_it, says) in cases {
             let (mut doc, mut bin) = triangle_doc();

@@ -14,5 +14,5 @@ pub mod parts;
 pub use blend_rig::{BlendRig, Placement};
 pub use deform::{EyeballRig, FaceRig, FapField, FrameTransforms, GpuTables, Part, Side};
 pub use feature_map::{FaceError, FeaturePointMap};
-pub use gltf::{GltfScene, MorphTarget, ObjScene, read_gltf, read_gltf_scene, read_mesh, read_obj_scene};
-pub use obj::{ObjMesh, parse_obj};
+pub use gltf::{GltfScene, MorphTarget, read_gltf, read_gltf_scene, read_mesh};
+pub use obj::{ObjMesh, ObjScene, parse_obj, read_obj_scene};

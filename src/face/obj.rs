@@ -4,7 +4,8 @@
 //! `v`, `v/vt`, `v//vn`, `v/vt/vn` forms, negative indices, polygons fanned into triangles),
 //! `g`/`o` groups, `usemtl` materials (a run of one material is a group of its own, named after
 //! it, so a head whose parts are materials has them as parts) and `mtllib`; other statements are
-//! skipped. Errors give line and column; the size is bounded.
+//! skipped. Errors give line and column; the size is bounded. `read_obj_scene` reads a file with
+//! its `.mtl` libraries and colours each vertex by its material.
 
 use crate::diagnostics::SourceError;
 
@@ -193,6 +194,73 @@ pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
     Ok(mesh)
 }
 
+/// An OBJ file read with its materials.
+#[derive(Clone, Debug)]
+pub struct ObjScene {
+    /// The mesh.
+    pub mesh: ObjMesh,
+    /// Linear RGBA per vertex from the materials; `None` when the file names no material library.
+    pub colours: Option<Vec<[f32; 4]>>,
+    /// What of the file could not be read (a missing library or texture).
+    pub notes: Vec<String>,
+}
+
+/// An OBJ and the colours of its materials: each vertex takes its triangles' material's `Kd`
+/// times its `map_Kd` texture at the vertex's texture coordinate (OBJ's origin bottom left).
+pub fn read_obj_scene(path: &std::path::Path) -> Result<ObjScene, String> {
+    let mesh = super::gltf::read_mesh(path)?;
+    let mut notes = Vec::new();
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    let mut materials = std::collections::HashMap::new();
+    for lib in &mesh.material_libraries {
+        match crate::files::read_text_bounded(&dir.join(lib), MAX_OBJ_BYTES as u64) {
+            Ok(text) => materials.extend(parse_mtl(&text)),
+            Err(e) => notes.push(format!("material library not read: {e}")),
+        }
+    }
+    if materials.is_empty() {
+        return Ok(ObjScene { mesh, colours: None, notes });
+    }
+    let mut textures: std::collections::HashMap<String, Option<image::RgbaImage>> = std::collections::HashMap::new();
+    let mut colours = vec![[0.62, 0.38, 0.28, 1.0]; mesh.positions.len()];
+    let mut done = vec![false; mesh.positions.len()];
+    for group in &mesh.groups {
+        let Some((kd, map)) = group.material.as_ref().and_then(|m| materials.get(m)) else { continue };
+        let texture = map.as_ref().and_then(|file| {
+            textures
+                .entry(file.clone())
+                .or_insert_with(|| match super::gltf::read_texture(&dir.join(file)) {
+                    Ok(t) => Some(t),
+                    Err(e) => {
+                        notes.push(format!("texture not read: {e}"));
+                        None
+                    }
+                })
+                .as_ref()
+        });
+        for t in group.triangles.clone() {
+            for c in 0..3 {
+                let v = mesh.triangles[t][c] as usize;
+                if done[v] {
+                    continue;
+                }
+                done[v] = true;
+                let mut colour = [kd[0], kd[1], kd[2], 1.0];
+                let uv =
+                    mesh.triangle_texcoords.get(t).and_then(|tc| tc[c]).and_then(|i| mesh.texcoords.get(i as usize));
+                if let (Some(texture), Some(uv)) = (texture, uv) {
+                    let texel = super::gltf::sample_srgb(texture, [uv[0], 1.0 - uv[1]]);
+                    for k in 0..3 {
+                        colour[k] *= texel[k];
+                    }
+                }
+                colours[v] = colour;
+            }
+        }
+    }
+    Ok(ObjScene { mesh, colours: Some(colours), notes })
+}
+
 impl ObjMesh {
     /// Writes the mesh as OBJ text with `positions` in place of its own (same numbering,
     /// groups and texture coordinates), e.g. a deformed pose to inspect in a 3D tool.
@@ -289,6 +357,17 @@ impl ObjMesh {
 /// Area-weighted normals of `positions` over `triangles`, into `out` (resized; no other
 /// allocation), unit length, +z where a vertex has no area around it.
 pub fn vertex_normals_into(positions: &[[f32; 3]], triangles: &[[u32; 3]], out: &mut Vec<[f32; 3]>) {
+    face_normal_sums(positions, triangles, |v| v, out);
+    normalise(out);
+}
+
+/// Sums each triangle's area-weighted normal into the slot `slot` gives each of its corners.
+fn face_normal_sums(
+    positions: &[[f32; 3]],
+    triangles: &[[u32; 3]],
+    slot: impl Fn(usize) -> usize,
+    out: &mut Vec<[f32; 3]>,
+) {
     out.clear();
     out.resize(positions.len(), [0.0; 3]);
     for t in triangles {
@@ -297,13 +376,17 @@ pub fn vertex_normals_into(positions: &[[f32; 3]], triangles: &[[u32; 3]], out: 
         let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
         let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
         for &i in t {
-            let o = &mut out[i as usize];
+            let o = &mut out[slot(i as usize)];
             o[0] += n[0];
             o[1] += n[1];
             o[2] += n[2];
         }
     }
-    for n in out.iter_mut() {
+}
+
+/// Unit length, +z where a sum is zero.
+fn normalise(normals: &mut [[f32; 3]]) {
+    for n in normals.iter_mut() {
         let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         *n = if len > 0.0 { [n[0] / len, n[1] / len, n[2] / len] } else { [0.0, 0.0, 1.0] };
     }
@@ -322,32 +405,16 @@ pub fn coincident_vertices(positions: &[[f32; 3]]) -> Option<Vec<u32>> {
 /// triangles. Copies that a deformation has moved apart (lips closed at rest, opened now) keep
 /// their own.
 pub fn welded_normals_into(positions: &[[f32; 3]], triangles: &[[u32; 3]], welds: &[u32], out: &mut Vec<[f32; 3]>) {
-    out.clear();
-    out.resize(positions.len(), [0.0, 0.0, 1.0]);
-    let mut sums = vec![[0.0f32; 3]; positions.len()];
     let together = |v: usize| {
         let c = welds[v] as usize;
         c != v && positions[c] == positions[v]
     };
-    for t in triangles {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
-        for &i in t {
-            let i = i as usize;
-            let into = if together(i) { welds[i] as usize } else { i };
-            for k in 0..3 {
-                sums[into][k] += n[k];
-            }
-        }
-    }
+    face_normal_sums(positions, triangles, |v| if together(v) { welds[v] as usize } else { v }, out);
+    normalise(out);
+    // A first copy comes before its others (and is never a copy itself), so it is final here.
     for v in 0..positions.len() {
-        let from = if together(v) { welds[v] as usize } else { v };
-        let n = sums[from];
-        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        if len > 0.0 {
-            out[v] = [n[0] / len, n[1] / len, n[2] / len];
+        if together(v) {
+            out[v] = out[welds[v] as usize];
         }
     }
 }
