@@ -93,3 +93,28 @@ fn rigid_part_names_are_read_from_the_words_exporters_use() {
     assert_eq!(group_part("Tongue"), Some(Part::Tongue));
     assert_eq!(group_part("Skin"), None);
 }
+
+#[test]
+fn a_head_whose_file_names_no_parts_has_them_found_from_its_pieces_and_face_info_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The bundled head with every group line gone: one nameless mesh, as many exporters write.
+    let obj = std::fs::read_to_string(makehuman().join("makehuman_head.obj")).unwrap();
+    let bare: String = obj.lines().filter(|l| !l.starts_with("g ")).map(|l| format!("{l}\n")).collect();
+    let head = tmp.path().join("bare.obj");
+    std::fs::write(&head, bare).unwrap();
+    std::fs::copy(makehuman().join("makehuman_head.fp.json"), tmp.path().join("bare.fp.json")).unwrap();
+    let opened = FaceView::open(&head, None).unwrap();
+    assert_eq!(opened.view.rig.eyeballs().count(), 2, "the eyeballs turn");
+    let parts = &opened.view.rig.parts;
+    assert_eq!(parts.iter().filter(|p| **p == Part::LowerTeeth).count(), 68);
+    assert_eq!(parts.iter().filter(|p| **p == Part::Tongue).count(), 226);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_dynafex"))
+        .args(["face-info", head.to_str().unwrap(), "--map", tmp.path().join("bare.fp.json").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let info = String::from_utf8_lossy(&o.stdout);
+    assert!(info.contains("eye_right") && info.contains("a loose, nearly spherical piece at the pupil"), "{info}");
+    assert!(info.contains("tongue") && info.contains("at the midline behind the lower teeth"), "{info}");
+    assert!(info.contains("upper_teeth") && info.contains("inside the mouth, above or below the lip line"), "{info}");
+}

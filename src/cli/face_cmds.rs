@@ -39,8 +39,8 @@ pub(super) fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::W
             "  FAPU reference distances: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",
             f.es0, f.irisd0, f.ens0, f.mns0, f.mw0
         ));
-        if let Ok(parts) = crate::face::parts::derive_parts(&mesh, &fp, &f) {
-            s.push_str(&parts_summary(&mesh, &parts));
+        if let Ok(found) = crate::face::parts::derive_parts(&mesh, &fp, &f) {
+            s.push_str(&parts_summary(&mesh, &found));
         }
     }
     if let Some(scene) = scene {
@@ -253,11 +253,13 @@ pub(super) fn render_cmd(
     )
 }
 
-/// The parts found, each with its vertex count and how it was found.
-fn parts_summary(mesh: &crate::face::ObjMesh, parts: &[crate::face::Part]) -> String {
+/// The parts found, each with its vertex count and how it was found, and the loose pieces that
+/// ride the skin.
+fn parts_summary(mesh: &crate::face::ObjMesh, found: &crate::face::parts::FoundParts) -> String {
     use crate::face::Part;
+    use crate::face::pieces::PieceRole;
     let mut counts: std::collections::BTreeMap<&'static str, (usize, Part)> = std::collections::BTreeMap::new();
-    for p in parts {
+    for p in &found.parts {
         counts.entry(p.name()).or_insert((0, *p)).0 += 1;
     }
     let mut s = String::from("  parts:\n");
@@ -268,8 +270,14 @@ fn parts_summary(mesh: &crate::face::ObjMesh, parts: &[crate::face::Part]) -> St
             .filter(|g| crate::face::parts::group_part(&g.name) == Some(part))
             .map(|g| g.name.as_str())
             .collect();
+        let piece = found.pieces.iter().find(|p| match p.role {
+            PieceRole::Eyeball(side) => part == Part::Eye(side),
+            PieceRole::Mouth(q) => part == q,
+            _ => false,
+        });
         let how = match part {
             _ if !groups.is_empty() => format!("its group (or material) {}", groups.join(", ")),
+            _ if piece.is_some() => piece.map_or("", |p| p.role.rule()).to_string(),
             Part::Skin => "the rest of the skin".to_string(),
             Part::UpperLip | Part::LowerLip => "skin near the mouth, above or below the lip line".to_string(),
             Part::Jaw => "skin below the lip line, in front of the ears".to_string(),
@@ -277,6 +285,15 @@ fn parts_summary(mesh: &crate::face::ObjMesh, parts: &[crate::face::Part]) -> St
             _ => "the feature points".to_string(),
         };
         s.push_str(&format!("    {name:<16} {count:>7} vertices  {how}\n"));
+    }
+    let riders = found.pieces.iter().filter(|p| p.role == PieceRole::Rider).count();
+    if riders > 0 {
+        s.push_str(&format!(
+            "  {riders} loose piece{} ({} vertices) ride the skin under {} (lashes, brows, hair)\n",
+            if riders == 1 { "" } else { "s" },
+            found.riders.len(),
+            if riders == 1 { "it" } else { "them" }
+        ));
     }
     s
 }

@@ -18,6 +18,7 @@ use std::collections::BTreeMap;
 use super::deform::fap_direction;
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::gltf::MorphTarget;
+use super::nearest::VertexTree;
 use super::obj::ObjMesh;
 use crate::blendshape::{ARKIT_TABLE, BoundedSolver, arkit_index};
 use crate::mpeg4::fap::FAP_COUNT;
@@ -100,10 +101,8 @@ fn most_moved(target: &MorphTarget, keep: impl Fn(u32) -> bool) -> Option<(u32, 
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
-fn nearest(mesh: &ObjMesh, p: [f32; 3]) -> u32 {
-    let d = |q: &[f32; 3]| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
-    (0..mesh.positions.len()).min_by(|a, b| d(&mesh.positions[*a]).total_cmp(&d(&mesh.positions[*b]))).unwrap_or(0)
-        as u32
+fn nearest(tree: &VertexTree, p: [f32; 3]) -> u32 {
+    tree.nearest(p).map_or(0, |(v, _)| v)
 }
 
 /// One watched quantity: a vertex's motion along an axis, or an eyeball FAP. `per_fap` is its
@@ -352,6 +351,7 @@ fn place_points<'a>(
         ))
     };
     let pos = |v: u32| mesh.positions.get(v as usize).copied().unwrap_or([0.0; 3]);
+    let tree = VertexTree::all(&mesh.positions);
     let mut out: Vec<Placement> = Vec::new();
     let corner = |name: &str| by_arkit(name).and_then(|t| most_moved(t, |_| true)).map(|(v, _)| v);
     let (Some(left), Some(right)) = (corner("mouthSmileLeft"), corner("mouthSmileRight")) else {
@@ -453,10 +453,10 @@ fn place_points<'a>(
         let Some(u) = get(&out, upper) else { continue };
         let gap = by_arkit(blink).and_then(|t| most_moved(t, |_| true)).map_or(0.18 * mw0, |(_, d)| d);
         if get(&out, pupil).is_none() {
-            let v = nearest(mesh, [u[0], u[1] - 0.5 * gap, u[2]]);
+            let v = nearest(&tree, [u[0], u[1] - 0.5 * gap, u[2]]);
             out.push(Placement { point: pupil, vertex: v, how: format!("half {blink}'s travel below the upper lid") });
         }
-        let v = nearest(mesh, [u[0], u[1] - gap, u[2]]);
+        let v = nearest(&tree, [u[0], u[1] - gap, u[2]]);
         out.push(Placement { point: lower, vertex: v, how: format!("{blink}'s travel below the upper lid") });
     }
     // The bottom of the nose (9.15): between the nostrils, or a third of the way from the upper
@@ -470,10 +470,10 @@ fn place_points<'a>(
         (Some(a), Some(b)) => [centre_x, 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])],
         _ => [centre_x, upper_lip[1] + 0.3 * (eyes_y - upper_lip[1]), upper_lip[2] + 0.2 * mw0],
     };
-    let (v, how) = (nearest(mesh, nose), "between the nostrils (or from the lips and eyes)");
+    let (v, how) = (nearest(&tree, nose), "between the nostrils (or from the lips and eyes)");
     out.push(Placement { point: fp(9, 15), vertex: v, how: how.into() });
     if get(&out, fp(2, 2)).is_none() {
-        let v = nearest(mesh, upper_lip);
+        let v = nearest(&tree, upper_lip);
         out.push(Placement { point: fp(2, 2), vertex: v, how: "above the lip corners at the midline".into() });
     }
     Ok(out)

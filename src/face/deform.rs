@@ -9,10 +9,11 @@
 //! point itself moves by exactly FAP x FAPU along the FAP's direction (Xface's direction table,
 //! mpeg4-fa.md 8.3). Opening the jaw (FAP 3) moves the jaw, the lower lip, the lower teeth and
 //! half the tongue, weighted by height from the lip line (0) to the chin (1); it never drags the
-//! upper lip. Thrusting and shifting it (FAPs 14, 15) move the same weights forward and sideways. Eyeball yaw and pitch (23-26) turn the eye groups about their centres; head pitch,
+//! upper lip. Thrusting and shifting it (FAPs 14, 15) move the same weights forward and sideways. Eyeball yaw and pitch (23-26) turn the eye parts about their centres; head pitch,
 //! yaw and roll (48-50) turn everything about the top of the spine (FP 7.1, or a point between
 //! the ears and below them when the map lacks it). The table is a sparse list per FAP, one
-//! matrix-vector product per frame; normals are recomputed after deformation.
+//! matrix-vector product per frame; normals are recomputed after deformation. Loose pieces that
+//! ride the skin (lashes, brows) take the weights of the skin vertex under them.
 
 use super::blend_rig::BlendRig;
 use super::feature_map::{FaceError, FeaturePointMap};
@@ -190,7 +191,8 @@ impl FaceRig {
     pub fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<FaceRig, FaceError> {
         map.validate(mesh)?;
         let fapu = map.measure_fapu(mesh)?;
-        let parts = derive_parts(mesh, map, &fapu)?;
+        let found = derive_parts(mesh, map, &fapu)?;
+        let parts = found.parts;
         let mut columns = Vec::new();
         let mut jaw: Option<Vec<(u32, f32)>> = None;
         for fap in FapId::all().filter(|f| !f.is_high_level()) {
@@ -302,6 +304,7 @@ impl FaceRig {
             let step = fap_direction(fap_number).map(|d| d * fapu.unit_value(crate::mpeg4::Fapu::Irisd));
             columns.push(Column { fap: fap_number as usize - 1, step, vertices });
         }
+        ride_anchors(&mut columns, &found.riders, mesh.positions.len());
         // Hand-tuned influences from the map replace the computed ones, FAP by FAP.
         for (n, pairs) in &map.influences {
             let index = usize::from(*n) - 1;
@@ -675,6 +678,31 @@ fn rotation(roll: f32, yaw: f32, pitch: f32) -> [[f32; 3]; 3] {
         m
     };
     mul(rz, mul(ry, rx))
+}
+
+/// Loose pieces that ride the skin (lashes, brows) move as the skin vertex under them does:
+/// each rider takes its anchor's weight in every FAP's column.
+fn ride_anchors(columns: &mut [Column], riders: &[(u32, u32)], vertex_count: usize) {
+    if riders.is_empty() {
+        return;
+    }
+    let is_rider: std::collections::HashSet<u32> = riders.iter().map(|r| r.0).collect();
+    let mut weight = vec![0.0f32; vertex_count];
+    for c in columns.iter_mut() {
+        for &(v, w) in &c.vertices {
+            weight[v as usize] = w;
+        }
+        c.vertices.retain(|(v, _)| !is_rider.contains(v));
+        c.vertices
+            .extend(riders.iter().filter(|(_, a)| weight[*a as usize] > 0.0).map(|(v, a)| (*v, weight[*a as usize])));
+        c.vertices.sort_by_key(|(v, _)| *v);
+        for &(v, _) in &c.vertices {
+            weight[v as usize] = 0.0;
+        }
+        for (_, a) in riders {
+            weight[*a as usize] = 0.0;
+        }
+    }
 }
 
 /// The mean length of the edges at vertex `v`.

@@ -240,16 +240,15 @@ impl FeaturePointMap {
         // A point with no vertex near it (a loose vertex an exporter dropped) is left out rather
         // than put on a wrong vertex: a point the rig needs then says so by name.
         let mut dropped = Vec::new();
+        let tree = super::nearest::VertexTree::all(&mesh.positions);
         for (id, p) in &self.positions {
-            let nearest = (0..mesh.positions.len())
-                .min_by(|a, b| dist(mesh.positions[*a], *p).total_cmp(&dist(mesh.positions[*b], *p)));
-            let Some(v) = nearest else { continue };
-            let gap = dist(mesh.positions[v], *p) / size;
+            let Some((v, gap)) = tree.nearest(*p) else { continue };
+            let gap = gap / size;
             gaps.push(gap);
             if gap > 0.01 {
                 dropped.push(id.to_string());
             } else {
-                map.points.insert(*id, v as u32);
+                map.points.insert(*id, v);
             }
         }
         gaps.sort_by(f32::total_cmp);

@@ -8,8 +8,10 @@ pub mod deform;
 pub mod feature_map;
 pub mod generator;
 pub mod gltf;
+pub mod nearest;
 pub mod obj;
 pub mod parts;
+pub mod pieces;
 
 pub use blend_rig::{BlendRig, Placement};
 pub use deform::{EyeballRig, FaceRig, FapField, FrameTransforms, GpuTables, Part, Side};

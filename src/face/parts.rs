@@ -1,5 +1,6 @@
 //! Parts: every vertex of a face belongs to one. Eyeballs, teeth and tongue come from the mesh's
-//! groups (names containing eye+l/r, teeth/tooth+upper/lower, tongue). Skin vertices are split
+//! groups or materials (names containing eye+l/r, teeth/tooth+upper/lower, tongue), else from
+//! its loose pieces (`pieces`); loose pieces of no part take the part of the skin they ride. Skin vertices are split
 //! by the face's landmarks: the upper and lower lips are the skin within 0.6 MW0 of the mouth
 //! centre, above and below the lip line (the height of the inner lip corners 2.4/2.5); the jaw is
 //! the skin below the lip line and in front of the ears; eyelids are the skin within 0.3 ES0 of
@@ -7,6 +8,7 @@
 
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::obj::ObjMesh;
+use super::pieces::{FoundPiece, PieceRole, classify_pieces, rider_anchors};
 use crate::mpeg4::{FapuDistances, FeaturePointId};
 
 /// Eyelids are the skin within this many ES0 of the pupil.
@@ -107,7 +109,7 @@ pub(super) fn dist(a: [f32; 3], b: [f32; 3]) -> f32 {
 /// beyond the corners. Real lips are not level (the middle sits lower than the corners), so one
 /// height for the whole mouth would put the upper lip's middle on the wrong side.
 #[derive(Clone, Debug)]
-pub(super) struct LipLine {
+pub struct LipLine {
     points: Vec<(f32, f32)>,
 }
 
@@ -163,13 +165,28 @@ pub fn group_part(name: &str) -> Option<Part> {
     }
 }
 
-/// The part of every vertex (see the module docs for the rules).
-pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances) -> Result<Vec<Part>, FaceError> {
+/// The parts of a face: each vertex's, and the mesh's pieces with what each was found to be.
+#[derive(Clone, Debug)]
+pub struct FoundParts {
+    /// The part of every vertex.
+    pub parts: Vec<Part>,
+    /// The mesh's connected pieces and their roles.
+    pub pieces: Vec<FoundPiece>,
+    /// (vertex, the skin vertex it rides) for the vertices of loose pieces that ride the skin.
+    pub riders: Vec<(u32, u32)>,
+}
+
+/// The part of every vertex (see the module docs, and `pieces` for loose pieces).
+pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances) -> Result<FoundParts, FaceError> {
     let mut parts = vec![Part::Skin; mesh.positions.len()];
+    let mut named = vec![false; mesh.positions.len()];
     for g in &mesh.groups {
         if let Some(part) = group_part(&g.name) {
             for v in mesh.group_vertices(&g.name) {
-                parts[v as usize] = part;
+                if let Some(slot) = parts.get_mut(v as usize) {
+                    *slot = part;
+                    named[v as usize] = true;
+                }
             }
         }
     }
@@ -178,13 +195,27 @@ pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances)
     let line = LipLine::new(mesh, map)?;
     let mouth_x = 0.5 * (corner_l[0] + corner_r[0]);
     let mouth = [mouth_x, line.y_at(mouth_x), 0.5 * (corner_l[2] + corner_r[2])];
+    let pieces = classify_pieces(mesh, map, fapu, &line, mouth, &named);
+    let mut rides = vec![false; mesh.positions.len()];
+    for piece in &pieces {
+        let part = match piece.role {
+            PieceRole::Eyeball(side) => Part::Eye(side),
+            PieceRole::Mouth(part) => part,
+            PieceRole::Rider => {
+                piece.vertices.iter().for_each(|v| rides[*v as usize] = true);
+                continue;
+            }
+            PieceRole::Skin | PieceRole::Named => continue,
+        };
+        piece.vertices.iter().for_each(|v| parts[*v as usize] = part);
+    }
     let chin = p(fp(2, 1))?;
     let ear_z =
         [fp(10, 1), fp(10, 2)].iter().filter_map(|id| p(*id).ok()).map(|e| e[2]).fold(f32::NEG_INFINITY, f32::max);
     let ear_z = if ear_z.is_finite() { ear_z } else { mouth[2] - fapu.mw0 * 2.0 };
     let pupils = [(Side::Left, p(fp(3, 5))?), (Side::Right, p(fp(3, 6))?)];
     for (v, part) in parts.iter_mut().enumerate() {
-        if *part != Part::Skin {
+        if *part != Part::Skin || rides[v] {
             continue;
         }
         let x = mesh.positions[v];
@@ -204,6 +235,11 @@ pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances)
         }
     }
     settle_lip_seam(mesh, &line, fapu, &mut parts);
+    // A rider is whatever the skin under it is (a lash is lid, a brow is skin).
+    let riders = rider_anchors(mesh, &pieces);
+    for (v, anchor) in &riders {
+        parts[*v as usize] = parts[*anchor as usize];
+    }
     // Parts the map lists explicitly win over the derived ones.
     for (name, vertices) in &map.parts {
         let Some(part) = Part::from_name(name) else { continue };
@@ -213,7 +249,7 @@ pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances)
             }
         }
     }
-    Ok(parts)
+    Ok(FoundParts { parts, pieces, riders })
 }
 
 /// Lips roll inward, so a vertex of the lower lip's inner surface can sit a hair above the lip
