@@ -70,6 +70,19 @@ def reexport(src, dst):
     print(f"Blender wrote {dst} with {keys} shape keys")
 
 
+def rescaled(obj, dst):
+    """The head as a scene in other units writes it: the OBJ imported, its object scaled to a
+    hundredth and moved (left on the node, not applied), written by Blender's glTF exporter."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.wm.obj_import(filepath=obj)
+    for o in bpy.context.scene.objects:
+        if o.type == "MESH":
+            o.scale = (0.01, 0.01, 0.01)
+            o.location = (0.3, -0.2, 1.5)
+    bpy.ops.export_scene.gltf(filepath=dst, export_format="GLB", export_animations=False)
+    print(f"Blender wrote {dst} at a hundredth of the scale, moved")
+
+
 def make_rig(obj, map_path, dst):
     """A rig made by hand in Blender: the head's OBJ imported, shape keys of its own names posed
     there with bpy (jaw, grins, brows, pucker), written by Blender's own glTF exporter."""
@@ -144,6 +157,9 @@ def main():
     args = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else sys.argv[1:]
     if args[0] == "--reexport":
         reexport(args[1], args[2])
+        return
+    if args[0] == "--rescaled":
+        rescaled(args[1], args[2])
         return
     if args[0] == "--make-rig":
         make_rig(args[1], args[2], args[3])

@@ -32,8 +32,11 @@ pub(super) fn face_info(obj: &Path, map: Option<&Path>, out: &mut dyn std::io::W
             other => Failure::bad_input(anyhow!("{}: {other}", map_path.display())),
         };
         let fp = FeaturePointMap::parse(&map_text).map_err(located)?;
-        fp.validate(&mesh).map_err(located)?;
+        let (fp, note) = fp.fitted_to(&mesh).map_err(located)?;
         s.push_str(&format!("  feature points: {} of 84\n", fp.points.len()));
+        if let Some(note) = note {
+            s.push_str(&format!("  note: {note}\n"));
+        }
         let f = fp.measure_fapu(&mesh).map_err(located)?;
         s.push_str(&format!(
             "  FAPU reference distances: ES0 {:.4}  IRISD0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}\n",

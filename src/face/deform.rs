@@ -400,7 +400,13 @@ impl FaceRig {
         }
         let influences =
             self.columns.iter().filter_map(|c| u8::try_from(c.fap + 1).ok().map(|n| (n, c.vertices.clone()))).collect();
-        FeaturePointMap { points: map.points.clone(), parts, influences, positions: map.positions.clone() }
+        FeaturePointMap {
+            points: map.points.clone(),
+            parts,
+            influences,
+            positions: map.positions.clone(),
+            frame: map.frame,
+        }
     }
 
     /// Rest (neutral) positions.

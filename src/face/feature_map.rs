@@ -86,6 +86,9 @@ pub struct FeaturePointMap {
     /// Where each point lay on the mesh the map was made on, so that it can be found again on
     /// a copy of that mesh numbered differently (a re-export).
     pub positions: BTreeMap<FeaturePointId, [f32; 3]>,
+    /// The frame of the surface the map was made on, so that it can be laid on a copy in
+    /// other units or axes (see [`super::align::SurfaceFrame`]).
+    pub frame: Option<super::align::SurfaceFrame>,
 }
 
 impl FeaturePointMap {
@@ -102,6 +105,7 @@ impl FeaturePointMap {
         let mut parts = BTreeMap::new();
         let mut influences = BTreeMap::new();
         let mut positions = BTreeMap::new();
+        let mut frame = None;
         let vertex_of = |key: &str, v: &serde_json::Value| {
             v.as_u64()
                 .filter(|v| *v <= u32::MAX as u64)
@@ -126,6 +130,12 @@ impl FeaturePointMap {
                     let vertices = list.iter().map(|v| vertex_of(name, v)).collect::<Result<Vec<u32>, _>>()?;
                     parts.insert(name.clone(), vertices);
                 }
+                continue;
+            }
+            if key == "frame" {
+                let parsed = serde_json::from_value(value)
+                    .map_err(|e| locate(&key, format!("frame: expected {{\"centre\", \"axes\", \"spread\"}}: {e}")))?;
+                frame = Some(parsed);
                 continue;
             }
             if key == "positions" {
@@ -173,7 +183,7 @@ impl FeaturePointMap {
                 .ok_or_else(|| locate(&key, format!("feature point {key}: expected a vertex index, found {value}")))?;
             points.insert(id, vertex as u32);
         }
-        Ok(FeaturePointMap { points, parts, influences, positions })
+        Ok(FeaturePointMap { points, parts, influences, positions, frame })
     }
 
     /// Writes the map as JSON (points in standard order, then parts and influences if any).
@@ -201,6 +211,11 @@ impl FeaturePointMap {
                 self.positions.iter().map(|(id, p)| format!("  \"{id}\": [{}, {}, {}]", p[0], p[1], p[2])).collect();
             entries.push(format!(" \"positions\": {{\n{}\n }}", rows.join(",\n")));
         }
+        if let Some(frame) = &self.frame
+            && let Ok(text) = serde_json::to_string(frame)
+        {
+            entries.push(format!(" \"frame\": {text}"));
+        }
         format!("{{\n{}\n}}\n", entries.join(",\n"))
     }
 
@@ -209,18 +224,19 @@ impl FeaturePointMap {
         let mut map = self.clone();
         map.positions =
             self.points.iter().filter_map(|(id, v)| mesh.positions.get(*v as usize).map(|p| (*id, *p))).collect();
+        map.frame = super::align::surface_frame(&mesh.positions, &mesh.triangles);
         map
     }
 
     /// The map made to fit `mesh`: as it is when its vertices are where it says its points
     /// were; else (a copy of its mesh numbered differently) each point found again at the
-    /// vertex nearest its recorded position, with a note saying so. Refused when the points do
-    /// not lie on this mesh (another head). Vertex sets and influences, which name vertices
-    /// by number, do not carry over.
+    /// vertex nearest its recorded position, with a note saying so. A copy in other units or
+    /// axes (centimetres y-up re-exported in metres z-up) is fitted first: the recorded points
+    /// are carried by the similarity that lays them on the mesh. Refused when the points do not
+    /// lie on this mesh (another head). Vertex sets and influences, which name vertices by
+    /// number, do not carry over.
     pub fn fitted_to(&self, mesh: &ObjMesh) -> Result<(FeaturePointMap, Option<String>), FaceError> {
-        let (lo, hi) = mesh.positions.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
-            (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k])))
-        });
+        let (lo, hi) = super::pieces::bounds(&mesh.positions);
         let size = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt().max(1e-12);
         let dist =
             |a: [f32; 3], b: [f32; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
@@ -235,33 +251,69 @@ impl FeaturePointMap {
             self.validate(mesh)?;
             return Ok((self.clone(), None));
         }
-        let mut map = FeaturePointMap { positions: self.positions.clone(), ..FeaturePointMap::default() };
-        let mut gaps = Vec::new();
+        let tree = super::nearest::VertexTree::all(&mesh.positions);
+        let median_gap = |positions: &BTreeMap<FeaturePointId, [f32; 3]>| {
+            let mut gaps: Vec<f32> = positions.values().filter_map(|p| tree.nearest(*p)).map(|n| n.1 / size).collect();
+            gaps.sort_by(f32::total_cmp);
+            gaps.get(gaps.len() / 2).copied().unwrap_or(f32::INFINITY)
+        };
+        let mut positions = self.positions.clone();
+        let mut fitted = None;
+        let median = median_gap(&positions);
+        if median > 0.005 {
+            // Another head, or this one in other units or axes: a copy's points lie on it
+            // exactly once fitted (within a thousandth of its size), another head's do not.
+            let points: Vec<[f32; 3]> = positions.values().copied().collect();
+            let starts = match (&self.frame, super::align::surface_frame(&mesh.positions, &mesh.triangles)) {
+                (Some(old), Some(new)) => super::align::starts_from_frames(old, &new),
+                _ => super::align::starts_from_bounds(&points, (lo, hi)),
+            };
+            if let Some((s, _)) = super::align::fit_to_mesh(&points, &tree, &starts) {
+                let carried: BTreeMap<FeaturePointId, [f32; 3]> =
+                    positions.iter().map(|(id, p)| (*id, s.apply(*p))).collect();
+                if median_gap(&carried) <= 0.001 {
+                    positions = carried;
+                    fitted = Some(s);
+                }
+            }
+            if fitted.is_none() {
+                return Err(FaceError::Rig(format!(
+                    "the map's feature points do not lie on this mesh, even scaled, turned and moved (the median is {:.1}% of the head's size from the nearest vertex): is it another head?",
+                    100.0 * median
+                )));
+            }
+        }
+        let frame =
+            if fitted.is_some() { super::align::surface_frame(&mesh.positions, &mesh.triangles) } else { self.frame };
+        let mut map = FeaturePointMap { positions: positions.clone(), frame, ..FeaturePointMap::default() };
+        let mut worst = 0.0f32;
         // A point with no vertex near it (a loose vertex an exporter dropped) is left out rather
         // than put on a wrong vertex: a point the rig needs then says so by name.
         let mut dropped = Vec::new();
-        let tree = super::nearest::VertexTree::all(&mesh.positions);
-        for (id, p) in &self.positions {
+        for (id, p) in &positions {
             let Some((v, gap)) = tree.nearest(*p) else { continue };
             let gap = gap / size;
-            gaps.push(gap);
             if gap > 0.01 {
                 dropped.push(id.to_string());
             } else {
+                worst = worst.max(gap);
                 map.points.insert(*id, v);
             }
         }
-        gaps.sort_by(f32::total_cmp);
-        let median = gaps.get(gaps.len() / 2).copied().unwrap_or(f32::INFINITY);
-        if median > 0.005 {
-            return Err(FaceError::Rig(format!(
-                "the map's feature points do not lie on this mesh (the median is {:.1}% of the head's size from the nearest vertex): is it another head, or moved or scaled?",
-                100.0 * median
-            )));
-        }
-        let worst = gaps.iter().copied().filter(|g| *g <= 0.01).fold(0.0f32, f32::max);
+        let how = match fitted {
+            Some(s) => {
+                let (degrees, axis) = s.turn_degrees();
+                let turned = if degrees < 0.5 {
+                    String::new()
+                } else {
+                    format!(", turned {degrees:.0} degrees about ({:.2}, {:.2}, {:.2})", axis.x, axis.y, axis.z)
+                };
+                format!(" after fitting the map to it (scaled by {:.4}{turned}, moved)", s.scale)
+            }
+            None => String::new(),
+        };
         let note = format!(
-            "the map's vertex numbers do not fit this mesh: {} feature points were found again by position (worst {:.2}% of the head's size off){}{}",
+            "the map's vertex numbers do not fit this mesh: {} feature points were found again by position{how} (worst {:.2}% of the head's size off){}{}",
             map.points.len(),
             100.0 * worst,
             if dropped.is_empty() {
@@ -384,6 +436,51 @@ mod tests {
         let (other, _) = bundled("dynafex", "dynafex_head");
         let e = saved.fitted_to(&other).err().unwrap().to_string();
         assert!(e.contains("do not lie on this mesh"), "{e}");
+    }
+
+    #[test]
+    fn a_map_is_fitted_to_its_head_in_other_units_and_axes_and_still_refuses_another_head() {
+        let (mesh, map) = bundled("makehuman", "makehuman_head");
+        let saved = FeaturePointMap::parse(&map.with_positions(&mesh).to_json()).unwrap();
+        // The head as a re-export writes it: in metres (the OBJ is in decimetres), z-up (a
+        // quarter turn about x), moved, and numbered backwards.
+        let turn = glam::DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+        let moved = |p: [f32; 3]| {
+            let q = turn * glam::DVec3::from(p.map(f64::from)) * 0.1 + glam::DVec3::new(0.3, -2.0, 0.05);
+            q.to_array().map(|c| c as f32)
+        };
+        let n = mesh.positions.len() as u32;
+        let mut copy = mesh.clone();
+        copy.positions = mesh.positions.iter().rev().map(|p| moved(*p)).collect();
+        for t in &mut copy.triangles {
+            *t = t.map(|v| n - 1 - v);
+        }
+        let (found, note) = saved.fitted_to(&copy).unwrap();
+        let note = note.unwrap();
+        assert!(note.contains("after fitting the map to it (scaled by 0.1000, turned 90 degrees"), "{note}");
+        for (id, v) in &map.points {
+            assert_eq!(found.points[id], n - 1 - v, "{id}");
+        }
+        // The points it saves are where they are on this mesh now.
+        let p = FeaturePointId { group: 2, index: 1 };
+        assert_eq!(found.positions[&p], copy.positions[found.points[&p] as usize]);
+        // A copy in centimetres with its axes kept (as a glTF reader gives it once its node
+        // transform is applied) measures the same face, a hundredth the size.
+        let mut metres = mesh.clone();
+        metres.positions = mesh.positions.iter().map(|p| p.map(|c| 0.01 * c + 0.5)).collect();
+        let (found, note) = saved.fitted_to(&metres).unwrap();
+        assert!(note.unwrap().contains("scaled by 0.0100"));
+        assert_eq!(found.points, map.points);
+        let (a, b) = (found.measure_fapu(&metres).unwrap(), map.measure_fapu(&mesh).unwrap());
+        assert!((a.mw0 / b.mw0 - 0.01).abs() < 1e-5 && (a.es0 / b.es0 - 0.01).abs() < 1e-5, "{a:?} {b:?}");
+        // Another head, even scaled and turned to fit as well as it can, is not this one.
+        let (other, _) = bundled("dynafex", "dynafex_head");
+        let mut other_moved = other.clone();
+        other_moved.positions = other.positions.iter().map(|p| moved(*p)).collect();
+        for head in [&other, &other_moved] {
+            let e = saved.fitted_to(head).err().unwrap().to_string();
+            assert!(e.contains("even scaled, turned and moved"), "{e}");
+        }
     }
 
     fn makehuman() -> Option<(ObjMesh, FeaturePointMap)> {

@@ -767,7 +767,7 @@ fn place_feature_points(
     let top_p = positions[top as usize];
     mesh.positions[hair as usize] = [top_p[0], top_p[1] + 1.0, top_p[2]];
     put(11, 5, hair);
-    FeaturePointMap { points, parts: BTreeMap::new(), influences: BTreeMap::new(), positions: BTreeMap::new() }
+    FeaturePointMap { points, ..FeaturePointMap::default() }
 }
 
 #[cfg(test)]

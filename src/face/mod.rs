@@ -3,6 +3,7 @@
 //! parts and FAP influence table built from the map, and the CPU reference deformation. Pure: no
 //! GPU (drawing is `render`'s).
 
+pub mod align;
 pub mod blend_rig;
 pub mod deform;
 pub mod feature_map;

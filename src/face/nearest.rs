@@ -26,11 +26,15 @@ impl VertexTree {
 
     /// The vertex nearest `p` and its distance, or `None` for an empty tree.
     pub fn nearest(&self, p: [f32; 3]) -> Option<(u32, f32)> {
-        self.tree.nearest_neighbor(p).map(|e| {
-            let q = e.geom();
+        self.nearest_vertex(p).map(|(v, q)| {
             let d = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt();
-            (e.data, d)
+            (v, d)
         })
+    }
+
+    /// The vertex nearest `p` and its position.
+    pub fn nearest_vertex(&self, p: [f32; 3]) -> Option<(u32, [f32; 3])> {
+        self.tree.nearest_neighbor(p).map(|e| (e.data, *e.geom()))
     }
 }
 

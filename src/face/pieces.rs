@@ -278,7 +278,8 @@ fn centroid(points: &[[f32; 3]]) -> [f32; 3] {
     s.map(|c| c / n)
 }
 
-fn bounds(points: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+/// The least and greatest corners of the points' box.
+pub(super) fn bounds(points: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
     points.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
         (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k])))
     })
