@@ -276,6 +276,17 @@ fn feature_points_are_assigned_by_clicking_the_face_and_saved_as_a_map() {
     assert!(saved.points.len() >= 72, "the bundled map's other points are kept");
 }
 
+#[test]
+fn the_feature_point_window_checks_the_face_as_face_check_does() {
+    let (clip, autosave) = scratch_demo("fp-check");
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().run(dynafex::ui::AppCommand::AssignFeaturePoints);
+    h.run_steps(2);
+    h.get_by_label("Check face").click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("Check: no defects").is_some(), "the bundled head passes the check");
+}
+
 /// A scratch copy of the demo clip in the app, its own audio being imported: the lip-sync
 /// dialog is open. Returns the harness and the clip's path.
 fn importing_the_demo_audio(name: &str) -> (Harness<'static, DynafexApp>, PathBuf) {

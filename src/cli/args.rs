@@ -161,6 +161,19 @@ pub enum Command {
         #[arg(long)]
         map: Option<PathBuf>,
     },
+    /// Check a head before animating it: every FAP at its range's ends (stretch, folds, rigid
+    /// parts, motion where it should be and nowhere else), and whether lids and lips close.
+    /// Exits 1 when it finds a defect.
+    FaceCheck {
+        /// The head (OBJ, or glTF).
+        head: PathBuf,
+        /// Its feature-point map (default: HEAD.fp.json beside it).
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// List every FAP checked, not only those with findings.
+        #[arg(long)]
+        all: bool,
+    },
     /// Pose a face mesh with FAP values and write the deformed mesh as OBJ (to check a rig).
     FacePose {
         /// The OBJ file.

@@ -1,4 +1,4 @@
-//! Commands on faces: `face-info`, `face-render`, `make-head`, `face-rig`, `face-pose`, `render`.
+//! Commands on faces: `face-info`, `face-check`, `face-render`, `make-head`, `face-rig`, `face-pose`, `render`.
 
 use super::{Failure, apply_fap_list, emotion_frame, load_face, load_synth, open_face, write_out};
 use crate::files::read_text;
@@ -254,6 +254,98 @@ pub(super) fn render_cmd(
         out,
         &format!("rendered frames {a}..{b} ({:.2} s at {fps} fps) to {}\n", (b - a) as f64 / fps, output.display()),
     )
+}
+
+/// `face-check`: the findings of [`crate::face::check::check_face`], a line per FAP with one
+/// (every FAP with `all`), then the lids and lips; exit 1 on a defect.
+pub(super) fn face_check(
+    head: &Path,
+    map: Option<&Path>,
+    all: bool,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    let opened = open_face(head, map)?;
+    if !opened.view.rig.is_rigged() {
+        return Err(Failure::bad_input(anyhow!(
+            "{}: the head has no feature points to check it by; give its map with --map (or make one in the editor)",
+            head.display()
+        )));
+    }
+    let closed = crate::synth::viseme_profiles::viseme_frame(crate::mpeg4::Viseme::PP);
+    let ranges = crate::synth::profiles::working_ranges();
+    let report = crate::face::check::check_face(&opened.mesh, &opened.map, &opened.view.rig, &ranges, &closed)
+        .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", head.display())))?;
+    write_out(out, &check_report(head, &report, all))?;
+    let defects = report.defects();
+    if defects.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::runtime(anyhow!("{}: {} defect(s) found (listed above)", head.display(), defects.len())))
+    }
+}
+
+/// The report as `face-check` prints it.
+pub fn check_report(head: &Path, report: &crate::face::check::FaceReport, all: bool) -> String {
+    let mut s = format!(
+        "{}: {} FAP settings checked (each FAP at the ends of the range animation drives it over)\n",
+        head.display(),
+        report.faps.len()
+    );
+    s.push_str("   FAP  value  point  stretch  folded  rigid  stray\n");
+    let notable = |f: &&crate::face::check::FapCheck| {
+        all || !f.defects.is_empty()
+            || f.stretch > crate::face::check::MAX_STRETCH
+            || f.folded_area > crate::face::check::FOLDED_AREA_WARNING
+    };
+    for f in report.faps.iter().filter(notable) {
+        let point = f.point_motion.map_or("-".to_string(), |m| format!("{m:.2}"));
+        let stray = f.stray.map_or("-".to_string(), |(_, s)| format!("{s:.2}"));
+        s.push_str(&format!(
+            "  {:>4} {:>6.0} {:>6} {:>8.2} {:>7} {:>6.3} {:>6}\n",
+            f.fap, f.value, point, f.stretch, f.folded, f.rigid_strain, stray
+        ));
+    }
+    let worst = report.faps.iter().max_by(|a, b| a.stretch.total_cmp(&b.stretch));
+    if let Some(w) = worst {
+        s.push_str(&format!(
+            "  worst stretch: {:.2} times an edge's length, by FAP {} at {:.0}\n",
+            w.stretch, w.fap, w.value
+        ));
+    }
+    if !report.still.is_empty() {
+        let list: Vec<String> = report.still.iter().map(u8::to_string).collect();
+        s.push_str(&format!(
+            "  FAPs that move nothing on this head: {} (DynaFeX does not model {})\n",
+            list.join(", "),
+            crate::face::check::NOT_MODELLED.map(|n| n.to_string()).join(", ")
+        ));
+    }
+    for c in &report.closures {
+        let gaps: Vec<String> = c.gaps.iter().map(|(at, g)| format!("{at} {g:.2}")).collect();
+        s.push_str(&format!(
+            "  {}: {} (gaps {})\n",
+            c.what,
+            if c.closed { "close" } else { "DO NOT CLOSE" },
+            gaps.join(", ")
+        ));
+    }
+    let warnings = report.warnings();
+    if !warnings.is_empty() {
+        s.push_str(&format!("  {} warning(s), worth a look:\n", warnings.len()));
+        for w in warnings {
+            s.push_str(&format!("    - {w}\n"));
+        }
+    }
+    let defects = report.defects();
+    if defects.is_empty() {
+        s.push_str("  no defects found\n");
+    } else {
+        s.push_str(&format!("  {} defect(s):\n", defects.len()));
+        for d in defects {
+            s.push_str(&format!("    - {d}\n"));
+        }
+    }
+    s
 }
 
 /// The parts found, each with its vertex count and how it was found, and the loose pieces that

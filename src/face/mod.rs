@@ -5,6 +5,7 @@
 
 pub mod align;
 pub mod blend_rig;
+pub mod check;
 pub mod deform;
 pub mod feature_map;
 pub mod generator;

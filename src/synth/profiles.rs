@@ -291,6 +291,43 @@ pub fn profile(family: Family) -> [f32; FAP_COUNT] {
     v
 }
 
+/// How far an animator turns the eyes: 30 degrees to a side (1e-5 rad units); synthesised
+/// gaze stays within 12.
+const GAZE_REACH_AU: f32 = 30.0 * 1745.33;
+
+/// The values synthesis drives each FAP over (index: FAP number - 1): every emotion profile at
+/// full intensity (the named emotion, "joy"; stronger ones extrapolate it), every viseme, blinks (upper lids to one iris) and gaze (to
+/// [`GAZE_REACH_AU`]). A FAP synthesis never drives (tongue, ears, head turns, which are drawn apart) gets
+/// a quarter of the table's range, for a check that it does not break the face.
+pub fn working_ranges() -> [(f32, f32); FAP_COUNT] {
+    let mut out = [(0.0f32, 0.0f32); FAP_COUNT];
+    let mut widen = |k: usize, v: f32| out[k] = (out[k].0.min(v), out[k].1.max(v));
+    for family in Family::ALL {
+        for &(fap, value) in sparse_profile(family) {
+            widen(fap as usize - 1, value);
+        }
+    }
+    for v in crate::mpeg4::Viseme::ALL {
+        for (k, value) in super::viseme_profiles::viseme_faps(v).iter().enumerate() {
+            widen(k, *value);
+        }
+    }
+    widen(18, 1024.0);
+    widen(19, 1024.0);
+    for fap in FapId::all() {
+        let k = fap.index();
+        let (lo, hi) = plausible_range(fap);
+        if (23..=26).contains(&fap.number()) {
+            out[k] = (-GAZE_REACH_AU, GAZE_REACH_AU);
+        } else if out[k] == (0.0, 0.0) {
+            out[k] = (0.25 * lo, 0.25 * hi);
+        } else {
+            out[k] = (out[k].0.max(lo), out[k].1.min(hi));
+        }
+    }
+    out
+}
+
 /// 68 FAP values padded to 72 lanes: nine 8-lane vectors.
 type Lanes = [f32x8; 9];
 

@@ -113,6 +113,19 @@ pub fn viseme_faps(v: Viseme) -> [f32; FAP_COUNT] {
     out
 }
 
+/// The viseme as a frame: its mouth FAPs set, the rest neutral.
+pub fn viseme_frame(v: Viseme) -> crate::mpeg4::FapFrame {
+    let mut frame = crate::mpeg4::FapFrame::NEUTRAL;
+    for (k, value) in viseme_faps(v).iter().enumerate() {
+        if let Some(fap) = u8::try_from(k + 1).ok().and_then(crate::mpeg4::FapId::new)
+            && *value != 0.0
+        {
+            frame.set(fap, *value);
+        }
+    }
+    frame
+}
+
 /// All 15 shapes, indexed by viseme number.
 pub fn all_shapes() -> [[f32; 26]; VISEME_COUNT] {
     std::array::from_fn(|i| *mouth_shape(Viseme::ALL[i]))

@@ -23,9 +23,14 @@ pub enum EditorRequest {
     Apply,
     /// Save the map to a file.
     Save,
+    /// Check the rigged face (`face-check`'s findings).
+    Check,
     /// Leave the mode.
     Close,
 }
+
+/// A check's findings: (defects, warnings), or why it could not run.
+pub type Findings = Result<(Vec<String>, Vec<String>), String>;
 
 /// The feature-point assignment mode.
 pub struct FeaturePointEditor {
@@ -36,6 +41,8 @@ pub struct FeaturePointEditor {
     /// The feature point the next click assigns.
     pub selected: FeaturePointId,
     filter: String,
+    /// The last check's findings: (defects, warnings), or why it could not run.
+    pub findings: Option<Findings>,
 }
 
 /// The vertex under a click at `click` (pixels in a `size`-pixel view seen by `camera`): of the
@@ -60,7 +67,7 @@ impl FeaturePointEditor {
     /// Starts editing `map` on `mesh`.
     pub fn new(mesh: Arc<ObjMesh>, map: FeaturePointMap) -> FeaturePointEditor {
         let selected = FEATURE_POINTS.first().map_or(FeaturePointId { group: 2, index: 1 }, |f| f.id);
-        FeaturePointEditor { mesh, map, selected, filter: String::new() }
+        FeaturePointEditor { mesh, map, selected, filter: String::new(), findings: None }
     }
 
     /// Assigns the selected feature point to the vertex under `click` and moves on to the next
@@ -136,7 +143,35 @@ impl FeaturePointEditor {
                     if ui.button("Save map…").clicked() {
                         request = EditorRequest::Save;
                     }
+                    if ui
+                        .button("Check face")
+                        .on_hover_text("Every FAP at its range's ends, lids and lips (as face-check)")
+                        .clicked()
+                    {
+                        request = EditorRequest::Check;
+                    }
                 });
+                match &self.findings {
+                    None => {}
+                    Some(Err(why)) => {
+                        ui.colored_label(ui.visuals().warn_fg_color, why);
+                    }
+                    Some(Ok((defects, warnings))) => {
+                        if defects.is_empty() {
+                            ui.label(format!("Check: no defects ({} warnings)", warnings.len()));
+                        } else {
+                            ui.colored_label(ui.visuals().error_fg_color, format!("Check: {} defects", defects.len()));
+                        }
+                        egui::ScrollArea::vertical().id_salt("findings").max_height(160.0).show(ui, |ui| {
+                            for d in defects {
+                                ui.colored_label(ui.visuals().error_fg_color, d);
+                            }
+                            for w in warnings {
+                                ui.label(w);
+                            }
+                        });
+                    }
+                }
             },
         );
         if !open {

@@ -198,6 +198,18 @@ impl DynafexApp {
                 let name = "face.fp.json".to_string();
                 self.open_dialog(FilePurpose::SaveMap, &name);
             }
+            crate::ui::fp_editor::EditorRequest::Check => {
+                editor.findings = Some(match (&self.face, &self.face_source) {
+                    (Some(face), Some((mesh, map))) if face.rig.is_rigged() => {
+                        let ranges = crate::synth::profiles::working_ranges();
+                        let closed = crate::synth::viseme_profiles::viseme_frame(crate::mpeg4::Viseme::PP);
+                        crate::face::check::check_face(mesh, map, &face.rig, &ranges, &closed)
+                            .map(|r| (r.defects(), r.warnings()))
+                            .map_err(|e| format!("Cannot check the face: {e}"))
+                    }
+                    _ => Err("Apply the map to the face first: the check runs on the rigged face".to_string()),
+                });
+            }
             crate::ui::fp_editor::EditorRequest::Apply => {
                 let (mesh, map) = (editor.mesh.clone(), editor.map.clone());
                 let face = self.face.clone();
