@@ -632,6 +632,30 @@ fn a_rig_with_shapes_of_its_own_is_rigged_in_the_editor_by_its_feature_points() 
 }
 
 #[test]
+fn a_head_with_no_map_gets_its_feature_points_guessed_in_the_editor_and_rigged() {
+    let (clip, autosave) = scratch_demo("guess");
+    let dir = clip.parent().unwrap().to_path_buf();
+    let head = dir.join("bare_head.obj");
+    std::fs::copy(rigs::root().join("assets/faces/dynafex/dynafex_head.obj"), &head).unwrap();
+    let mut h = harness(&clip, &autosave, false);
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &head);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
+    h.run_steps(2);
+    assert!(!h.state().face().unwrap().rig.is_rigged(), "no map: unrigged");
+    h.state_mut().run(dynafex::ui::AppCommand::AssignFeaturePoints);
+    h.run_steps(2);
+    h.get_by_label("Guess feature points").click();
+    h.run_steps(2);
+    let status = h.state().status_text().unwrap_or_default().to_string();
+    assert!(status.starts_with("Guessed 8") || status.starts_with("Guessed 7"), "{status}");
+    h.get_by_label("Apply to face").click();
+    h.run_steps(2);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)), "rigged on the loader thread");
+    h.run_steps(2);
+    assert!(h.state().face().unwrap().rig.is_rigged(), "{:?}", h.state().status_text());
+}
+
+#[test]
 fn the_face_exports_as_an_arkit_rig_from_the_file_menu() {
     let (clip, autosave) = scratch_demo("arkit-head");
     let mut h = harness(&clip, &autosave, false);

@@ -161,6 +161,18 @@ pub enum Command {
         #[arg(long)]
         map: Option<PathBuf>,
     },
+    /// Guess a head's 84 feature points from its geometry (y up, facing +z; eyeballs as loose
+    /// pieces): a first placement to correct in the editor's feature-point window.
+    FaceGuess {
+        /// The head (OBJ, or glTF).
+        head: PathBuf,
+        /// The map to write (.fp.json, written atomically).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// A hand-placed map of the same head to measure the guess against.
+        #[arg(long, value_name = "MAP")]
+        compare: Option<PathBuf>,
+    },
     /// Check a head before animating it: every FAP at its range's ends (stretch, folds, rigid
     /// parts, motion where it should be and nowhere else), and whether lids and lips close.
     /// Exits 1 when it finds a defect.

@@ -256,6 +256,51 @@ pub(super) fn render_cmd(
     )
 }
 
+/// `face-guess`: the guessed map written, each point with how it was placed; with `compare`,
+/// the guess measured against a hand-placed map (ENS0 distances, FAPU).
+pub(super) fn face_guess(
+    head: &Path,
+    output: &Path,
+    compare: Option<&Path>,
+    out: &mut dyn std::io::Write,
+) -> Result<(), Failure> {
+    let mesh = crate::face::read_mesh(head).map_err(|e| Failure::bad_input(anyhow!(e)))?;
+    let guess = crate::face::guess::guess_feature_points(&mesh)
+        .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", head.display())))?;
+    crate::files::write_atomic(output, guess.map.to_json().as_bytes())?;
+    let mut s = format!(
+        "{}: guessed {} of 84 feature points, written to {}\n",
+        head.display(),
+        guess.map.points.len(),
+        output.display()
+    );
+    for (id, how) in &guess.how {
+        s.push_str(&format!("  {:<5} vertex {:>7}  {how}\n", id.to_string(), guess.map.points[id]));
+    }
+    for (id, why) in &guess.missing {
+        s.push_str(&format!("  {:<5} left out: {why}\n", id.to_string()));
+    }
+    if let Some(map_path) = compare {
+        let (_, hand) = load_face(head, map_path)?;
+        let c = crate::face::guess::compare(&mesh, &guess.map, &hand)
+            .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map_path.display())))?;
+        s.push_str(&format!(
+            "against {}: {} points, median {:.3} ENS0, worst {:.3} ENS0 ({})\n",
+            map_path.display(),
+            c.distances.len(),
+            c.median,
+            c.worst.1,
+            c.worst.0
+        ));
+        for (name, g, h) in &c.fapu {
+            s.push_str(&format!("  {name:<7} guessed {g:.4}  hand-placed {h:.4}  ({:+.1}%)\n", 100.0 * (g / h - 1.0)));
+        }
+        let far: Vec<String> = c.distances.iter().filter(|d| d.1 > 0.1).map(|(id, d)| format!("{id} {d:.2}")).collect();
+        s.push_str(&format!("  over 0.1 ENS0: {}\n", if far.is_empty() { "none".to_string() } else { far.join(", ") }));
+    }
+    write_out(out, &s)
+}
+
 /// `face-check`: the findings of [`crate::face::check::check_face`], a line per FAP with one
 /// (every FAP with `all`), then the lids and lips; exit 1 on a defect.
 pub(super) fn face_check(

@@ -24,7 +24,7 @@ mod speech_cmds;
 
 pub use args::{Cli, Command, FaceArgs};
 use clip_cmds::{check, emotion, export_fap, info};
-use face_cmds::{face_check, face_info, face_pose, face_render, face_rig, make_head, render_cmd};
+use face_cmds::{face_check, face_guess, face_info, face_pose, face_render, face_rig, make_head, render_cmd};
 use speech_cmds::{eval_lipsync_cmd, export_phonemes_cmd, import_phonemes_cmd, lipsync_cmd, say};
 
 /// A failure with its exit code.
@@ -121,6 +121,7 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         }
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::FaceCheck { head, map, all } => face_check(&head, map.as_deref(), all, out),
+        Command::FaceGuess { head, output, compare } => face_guess(&head, &output, compare.as_deref(), out),
         Command::Render { clip, output, face: FaceArgs { face, map }, size, frames, fap } => {
             let (face, map) = face_of_clip(&clip, face, map)?;
             render_cmd(&clip, &output, &face, map.as_deref(), size, frames, fap.as_deref(), out)

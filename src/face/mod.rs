@@ -10,6 +10,7 @@ pub mod deform;
 pub mod feature_map;
 pub mod generator;
 pub mod gltf;
+pub mod guess;
 pub mod nearest;
 pub mod obj;
 pub mod parts;

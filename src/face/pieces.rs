@@ -272,7 +272,8 @@ pub fn rider_anchors(mesh: &ObjMesh, pieces: &[FoundPiece]) -> Vec<(u32, u32)> {
         .collect()
 }
 
-fn centroid(points: &[[f32; 3]]) -> [f32; 3] {
+/// The mean of the points.
+pub(super) fn centroid(points: &[[f32; 3]]) -> [f32; 3] {
     let n = points.len().max(1) as f32;
     let s = points.iter().fold([0.0f32; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
     s.map(|c| c / n)

@@ -1,5 +1,6 @@
-//! Making any mesh MPEG-4 compliant by hand: pick a feature point from the list, click its
-//! vertex on the neutral face, repeat; the markers show what is assigned. "Apply" rigs the face
+//! Making any mesh MPEG-4 compliant by hand: "Guess feature points" places the points not yet
+//! assigned from the head's shape (`face::guess`); then pick a feature point from the list, click
+//! its vertex on the neutral face, repeat; the markers show what is assigned. "Apply" rigs the face
 //! with the new map (so the FAPs move it at once), "Save map" writes the `.fp.json` file (the
 //! format of `shared/faces`). Picking is pure and tested: of the vertices within a few pixels of
 //! the click, the one nearest the camera wins, so a click never lands on the back of the head.
@@ -25,6 +26,8 @@ pub enum EditorRequest {
     Save,
     /// Check the rigged face (`face-check`'s findings).
     Check,
+    /// Place the points not yet assigned by guessing them from the geometry (`face-guess`).
+    Guess,
     /// Leave the mode.
     Close,
 }
@@ -115,6 +118,13 @@ impl FeaturePointEditor {
                     self.map.points.len(),
                     FEATURE_POINTS.len()
                 ));
+                if ui
+                    .button("Guess feature points")
+                    .on_hover_text("Place every point not yet assigned from the head's shape, then correct them")
+                    .clicked()
+                {
+                    request = EditorRequest::Guess;
+                }
                 ui.horizontal(|ui| {
                     let l = ui.label("Find");
                     ui.text_edit_singleline(&mut self.filter).labelled_by(l.id);

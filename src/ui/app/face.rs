@@ -198,6 +198,21 @@ impl DynafexApp {
                 let name = "face.fp.json".to_string();
                 self.open_dialog(FilePurpose::SaveMap, &name);
             }
+            crate::ui::fp_editor::EditorRequest::Guess => {
+                match crate::face::guess::guess_feature_points(&editor.mesh) {
+                    Ok(guess) => {
+                        let before = editor.map.points.len();
+                        for (id, v) in guess.map.points {
+                            editor.map.points.entry(id).or_insert(v);
+                        }
+                        let placed = editor.map.points.len() - before;
+                        self.say(format!(
+                            "Guessed {placed} feature points from the head's shape: check them, then Apply"
+                        ));
+                    }
+                    Err(e) => self.fail(e.to_string()),
+                }
+            }
             crate::ui::fp_editor::EditorRequest::Check => {
                 editor.findings = Some(match (&self.face, &self.face_source) {
                     (Some(face), Some((mesh, map))) if face.rig.is_rigged() => {
