@@ -261,3 +261,25 @@ fn a_rig_with_shapes_of_its_own_is_placed_by_a_map_and_driven_through_its_shapes
     let jaw = blend.weights_of_frames(&demo_frames()).iter().map(|w| w[17]).fold(0.0f32, f32::max);
     assert!(jaw > 0.2, "the jaw shape opens ({jaw})");
 }
+
+#[test]
+fn the_makehuman_head_baked_to_arkit_is_found_again_with_no_map() {
+    // Its jawOpen bake moves the lower lip three times as far as the chin: the chin is found
+    // from the jaw's own motion below the lips, not the lips'.
+    let tmp = tempfile::tempdir().unwrap();
+    let glb = tmp.path().join("mh.glb");
+    let head = rigs::root().join("assets/faces/makehuman/makehuman_head.obj");
+    let bin = env!("CARGO_BIN_EXE_dynafex");
+    let o = std::process::Command::new(bin)
+        .arg("export-head")
+        .arg(&head)
+        .args(["--arkit", "-o"])
+        .arg(&glb)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = std::process::Command::new(bin).arg("face-info").arg(&glb).output().unwrap();
+    let info = String::from_utf8_lossy(&o.stdout);
+    assert!(info.contains("as a blendshape rig: 27 feature points found"), "{info}");
+    assert!(info.contains("2.1   vertex") && info.contains("the bottom of what jawOpen moves"), "{info}");
+}

@@ -357,7 +357,20 @@ fn place_points<'a>(
     let (Some(left), Some(right)) = (corner("mouthSmileLeft"), corner("mouthSmileRight")) else {
         return Err(need("mouthSmileLeft/mouthSmileRight"));
     };
-    let centre_x = 0.5 * (pos(left)[0] + pos(right)[0]);
+    // The midline: the mean x of what jawOpen moves, weighted by how far (a symmetric shape),
+    // else halfway between the smile's corners (which a mesh's uneven vertices can skew).
+    let centre_x = by_arkit("jawOpen")
+        .map(|t| {
+            let (mut sum, mut weight) = (0.0f64, 0.0f64);
+            for (v, d) in &t.deltas {
+                let w = f64::from((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
+                sum += w * f64::from(pos(*v)[0]);
+                weight += w;
+            }
+            (weight > 0.0).then(|| (sum / weight) as f32)
+        })
+        .flatten()
+        .unwrap_or(0.5 * (pos(left)[0] + pos(right)[0]));
     let mw0 = (pos(left)[0] - pos(right)[0]).abs().max(1e-6);
     let corner_y = 0.5 * (pos(left)[1] + pos(right)[1]);
     for &((g, i), shape, side) in ANCHORS {
@@ -418,17 +431,18 @@ fn place_points<'a>(
     // jawOpen moves (the lower lip and teeth move as far or further, and the neck under the jaw
     // as far but further back).
     let jaw = by_arkit("jawOpen").ok_or_else(|| need("jawOpen"))?;
-    let (_, full) = most_moved(jaw, |_| true).ok_or_else(|| need("jawOpen"))?;
     let below = get(&out, fp(8, 2)).map_or(corner_y, |p| p[1]) - 0.3 * mw0;
+    let under_lips = |v: u32| {
+        let p = pos(v);
+        (p[0] - centre_x).abs() < 0.1 * mw0 && p[1] < below
+    };
+    // How far jawOpen moves the jaw there (its lips may move further, by the lip shapes a bake
+    // folds into it).
+    let (_, full) = most_moved(jaw, under_lips).ok_or_else(|| need("jawOpen"))?;
     let candidates: Vec<u32> = jaw
         .deltas
         .iter()
-        .filter(|(v, d)| {
-            let p = pos(*v);
-            (p[0] - centre_x).abs() < 0.1 * mw0
-                && p[1] < below
-                && (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() > 0.3 * full
-        })
+        .filter(|(v, d)| under_lips(*v) && (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() > 0.3 * full)
         .map(|(v, _)| *v)
         .collect();
     let front = candidates.iter().map(|v| pos(*v)[2]).fold(f32::NEG_INFINITY, f32::max);
