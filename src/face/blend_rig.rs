@@ -360,7 +360,7 @@ fn place_points<'a>(
     // The midline: the mean x of what jawOpen moves, weighted by how far (a symmetric shape),
     // else halfway between the smile's corners (which a mesh's uneven vertices can skew).
     let centre_x = by_arkit("jawOpen")
-        .map(|t| {
+        .and_then(|t| {
             let (mut sum, mut weight) = (0.0f64, 0.0f64);
             for (v, d) in &t.deltas {
                 let w = f64::from((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
@@ -369,7 +369,6 @@ fn place_points<'a>(
             }
             (weight > 0.0).then(|| (sum / weight) as f32)
         })
-        .flatten()
         .unwrap_or(0.5 * (pos(left)[0] + pos(right)[0]));
     let mw0 = (pos(left)[0] - pos(right)[0]).abs().max(1e-6);
     let corner_y = 0.5 * (pos(left)[1] + pos(right)[1]);
