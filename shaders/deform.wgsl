@@ -1,7 +1,7 @@
 // FAP deformation of a face on the GPU: the same computation as FaceRig::deform on the CPU.
 // Per vertex: rest position + sum of (weight x displacement of its FAP) over its influences, then
-// the rotation of its eyeball about the eye centre (if it belongs to one), then the head's
-// rotation about its pivot.
+// the rotation of its rigid part about that part's pivot (an eyeball about its centre, the
+// lower teeth and tongue about the jaw's hinge), then the head's rotation about its pivot.
 
 struct Influence {
     fap: u32,
@@ -11,9 +11,9 @@ struct Influence {
 struct Frame {
     // Displacement per FAP (xyz; w unused).
     displacement: array<vec4<f32>, 68>,
-    // Rows of the eyeballs' rotations and their centres (xyz), two eyes.
-    eye_rows: array<vec4<f32>, 6>,
-    eye_centres: array<vec4<f32>, 2>,
+    // Rows of the rigid parts' rotations and their pivots (xyz): two eyes, lower teeth, tongue.
+    eye_rows: array<vec4<f32>, 12>,
+    eye_centres: array<vec4<f32>, 4>,
     // Rows of the head rotation, and its pivot.
     head_rows: array<vec4<f32>, 3>,
     head_pivot: vec4<f32>,

@@ -107,8 +107,9 @@ fn check_exact(view: &FaceView, fps: f64, frames: &[FapFrame]) -> Vec<u8> {
     let rest = view.rig.rest();
     let (lo, hi) = rest.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p[1]), b.max(p[1])));
     let tolerance = 1e-5 * (hi - lo);
-    // The GLB's vertex order: the face's (all but the eyeballs), then each eyeball's.
-    let eyes: Vec<Vec<u32>> = view.rig.eyeballs().map(|e| e.vertices.to_vec()).collect();
+    // The GLB's vertex order: the face's (all but the rigid parts that turn: eyeballs, lower
+    // teeth, tongue), then each of those.
+    let eyes: Vec<Vec<u32>> = view.rig.rigid_turns().map(|e| e.vertices.to_vec()).collect();
     let in_eye: std::collections::HashSet<u32> = eyes.iter().flatten().copied().collect();
     let order: Vec<usize> = (0..rest.len() as u32)
         .filter(|v| !in_eye.contains(v))

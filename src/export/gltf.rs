@@ -8,7 +8,7 @@ use glam::Quat;
 use serde_json::{Value, json};
 
 use super::glb::{GlbBuilder, ViewKind};
-use crate::face::{MorphTarget, Part};
+use crate::face::MorphTarget;
 use crate::mpeg4::fap::Directionality;
 use crate::mpeg4::fapu::AU_RAD;
 use crate::mpeg4::{FapFrame, FapId};
@@ -100,7 +100,7 @@ impl Piece {
 /// its piece.
 fn split(face: &FaceView, rigid_eyes: bool) -> (Vec<Piece>, Vec<u32>) {
     let n = face.rig.rest().len();
-    let eyes: Vec<_> = if rigid_eyes { face.rig.eyeballs().collect() } else { Vec::new() };
+    let eyes: Vec<_> = if rigid_eyes { face.rig.rigid_turns().collect() } else { Vec::new() };
     let mut piece_of = vec![0usize; n];
     for (k, e) in eyes.iter().enumerate() {
         for &v in e.vertices {
@@ -282,29 +282,27 @@ fn scene_glb(
         body["extras"] = json!({ "targetNames": targets.iter().map(|t| t.name.clone()).collect::<Vec<_>>() });
     }
     let mut meshes = vec![body];
-    let side = |e: &crate::face::EyeballRig| match face.rig.parts.get(e.vertices.first().map_or(0, |v| *v as usize)) {
-        Some(Part::Eye(crate::face::Side::Right)) => "right",
-        _ => "left",
-    };
+    // eye_left, eye_right, lower_teeth, tongue.
+    let side = |e: &crate::face::EyeballRig| e.part.name();
     let mut nodes = vec![json!({ "name": "head", "translation": pivot, "children": [] })];
     nodes.push(json!({ "name": "face", "mesh": 0, "translation": pivot.map(|c| -c) }));
     let mut children = vec![1];
     let mut eye_nodes = Vec::new();
-    let eyes: Vec<_> = if rigid_eyes { face.rig.eyeballs().collect() } else { Vec::new() };
+    let eyes: Vec<_> = if rigid_eyes { face.rig.rigid_turns().collect() } else { Vec::new() };
     for (k, e) in eyes.iter().enumerate() {
         let piece = &pieces[k + 1];
         if piece.is_empty() {
             continue;
         }
         let primitives = primitives(&mut glb, &mut materials, face, &normals, piece, &[], e.centre);
-        meshes.push(json!({ "name": format!("eye_{}", side(e)), "primitives": primitives }));
+        meshes.push(json!({ "name": side(e), "primitives": primitives }));
         let turn = nodes.len();
         nodes.push(json!({
-            "name": format!("eye_{}", side(e)),
+            "name": side(e),
             "translation": [e.centre[0] - pivot[0], e.centre[1] - pivot[1], e.centre[2] - pivot[2]],
             "children": [turn + 1]
         }));
-        nodes.push(json!({ "name": format!("eye_{}_mesh", side(e)), "mesh": meshes.len() - 1 }));
+        nodes.push(json!({ "name": format!("{}_mesh", side(e)), "mesh": meshes.len() - 1 }));
         children.push(turn);
         eye_nodes.push((turn, k));
     }
@@ -351,21 +349,8 @@ fn scene_glb(
 /// direction some frame uses, the eyeballs and the head turning on nodes.
 pub fn glb_of_frames(face: &FaceView, fps: f64, name: &str, frames: &[FapFrame]) -> Vec<u8> {
     // A blendshape rig keeps its own targets, at the weights solved frame by frame.
-    let eyes: Vec<Option<Vec<Quat>>> = face
-        .rig
-        .eyeballs()
-        .map(|e| {
-            turning(
-                frames
-                    .iter()
-                    .map(|f| {
-                        Quat::from_rotation_y(f.values[e.yaw_index] * AU_RAD)
-                            * Quat::from_rotation_x(f.values[e.pitch_index] * AU_RAD)
-                    })
-                    .collect(),
-            )
-        })
-        .collect();
+    let eyes: Vec<Option<Vec<Quat>>> =
+        face.rig.rigid_turns().map(|e| turning(frames.iter().map(|f| e.rotation(f)).collect())).collect();
     let head = turning(frames.iter().map(head_rotation).collect());
     if let Some(blend) = face.rig.blend() {
         let weights = blend.weights_of_frames(frames);

@@ -7,9 +7,11 @@
 //! Influence. Each low-level FAP with a feature point moves the vertices of its parts within a
 //! radius R of that point with the raised-cosine weight 0.5 (1 + cos(pi d / R)), so the feature
 //! point itself moves by exactly FAP x FAPU along the FAP's direction (Xface's direction table,
-//! mpeg4-fa.md 8.3). Opening the jaw (FAP 3) moves the jaw, the lower lip, the lower teeth and
-//! half the tongue, weighted by height from the lip line (0) to the chin (1); it never drags the
-//! upper lip. Thrusting and shifting it (FAPs 14, 15) move the same weights forward and sideways. Eyeball yaw and pitch (23-26) turn the eye parts about their centres; head pitch,
+//! mpeg4-fa.md 8.3). Opening the jaw (FAP 3) moves the jaw's skin and the lower lip, weighted by
+//! height from the lip line (0) to the chin (1), and never drags the upper lip; it turns the
+//! lower teeth (and the tongue, half as far) rigidly about the jaw's hinge, so that the chin's arc
+//! matches the skin's travel. Thrusting and shifting it (FAPs 14, 15) move the same weights, the
+//! teeth (1) and the tongue (0.5) included, forward and sideways. Eyeball yaw and pitch (23-26) turn the eye parts about their centres; head pitch,
 //! yaw and roll (48-50) turn everything about the top of the spine (FP 7.1, or a point between
 //! the ears and below them when the map lacks it). The table is a sparse list per FAP, one
 //! matrix-vector product per frame; normals are recomputed after deformation. Loose pieces that
@@ -86,13 +88,17 @@ struct Column {
     vertices: Vec<(u32, f32)>,
 }
 
-/// A rigid part turned about a pivot by two FAPs.
+/// A rigid part turned about a pivot: an eyeball by its yaw and pitch FAPs, the lower teeth
+/// (and, half as far, the tongue) about the jaw's hinge by open_jaw.
 #[derive(Clone, Debug)]
 struct Eyeball {
     centre: [f32; 3],
     vertices: Vec<u32>,
-    yaw: usize,
-    pitch: usize,
+    /// What it is.
+    part: Part,
+    /// FAP index and radians per FAP unit about +y (yaw) and about +x (pitch).
+    yaw: (usize, f32),
+    pitch: (usize, f32),
 }
 
 /// A mesh made MPEG-4 compliant: rest positions, influence table, rigid parts.
@@ -131,7 +137,8 @@ fn eyeballs_of(mesh: &ObjMesh, parts: &[Part]) -> Vec<Eyeball> {
             }
         }
         let centre = c.map(|x| x / vertices.len() as f32);
-        eyes.push(Eyeball { centre, vertices, yaw, pitch });
+        let au = crate::mpeg4::fapu::AU_RAD;
+        eyes.push(Eyeball { centre, vertices, part: Part::Eye(side), yaw: (yaw, au), pitch: (pitch, au) });
     }
     eyes
 }
@@ -193,6 +200,7 @@ impl FaceRig {
         let fapu = map.measure_fapu(mesh)?;
         let found = derive_parts(mesh, map, &fapu)?;
         let parts = found.parts;
+        let hinge = jaw_hinge(mesh, map, &fapu);
         let mut columns = Vec::new();
         let mut jaw: Option<Vec<(u32, f32)>> = None;
         for fap in FapId::all().filter(|f| !f.is_high_level()) {
@@ -209,7 +217,12 @@ impl FaceRig {
                 if jaw.is_none() {
                     jaw = Some(jaw_weights(mesh, map, &parts)?);
                 }
-                columns.push(Column { fap: fap.index(), step, vertices: jaw.clone().unwrap_or_default() });
+                let mut vertices = jaw.clone().unwrap_or_default();
+                // Opening turns the lower teeth and tongue about the hinge (below) instead.
+                if n == 3 && hinge.is_some() {
+                    vertices.retain(|(v, _)| !matches!(parts[*v as usize], Part::LowerTeeth | Part::Tongue));
+                }
+                columns.push(Column { fap: fap.index(), step, vertices });
                 continue;
             }
             if (19..=22).contains(&n) {
@@ -268,7 +281,17 @@ impl FaceRig {
                 columns.push(Column { fap: fap.index(), step, vertices });
             }
         }
-        let eyes = eyeballs_of(mesh, &parts);
+        let mut eyes = eyeballs_of(mesh, &parts);
+        if let Some((centre, lever)) = hinge {
+            // Radians per FAP unit: the chin travels the arc the skin below it translates.
+            let per_unit = fapu.unit_value(crate::mpeg4::Fapu::Mns) / lever;
+            for (part, share) in [(Part::LowerTeeth, 1.0), (Part::Tongue, 0.5)] {
+                let vertices: Vec<u32> = (0..parts.len() as u32).filter(|v| parts[*v as usize] == part).collect();
+                if !vertices.is_empty() {
+                    eyes.push(Eyeball { centre, vertices, part, yaw: (2, 0.0), pitch: (2, share * per_unit) });
+                }
+            }
+        }
         // Eyelids: the margin (3.1-3.4) moves by FAP x IRISD; across the eye the whole margin
         // moves, tapering at the corners (3.7-3.12), and up the lid the weight fades to 0
         // at the edge of the lid part, so nothing tears where the lid meets the skin.
@@ -452,13 +475,13 @@ impl FaceRig {
             }
         }
         let a = crate::mpeg4::fapu::AU_RAD;
-        let eyes = self
+        let turns = self
             .eyes
             .iter()
-            .map(|e| (rotation(0.0, frame.values[e.yaw] * a, frame.values[e.pitch] * a), e.centre))
+            .map(|e| (rotation(0.0, frame.values[e.yaw.0] * e.yaw.1, frame.values[e.pitch.0] * e.pitch.1), e.centre))
             .collect();
         let head = rotation(frame.values[49] * a, frame.values[48] * a, frame.values[47] * a);
-        FrameTransforms { displacement, eyes, head: (head, self.head_pivot) }
+        FrameTransforms { displacement, turns, head: (head, self.head_pivot) }
     }
 
     /// `value` of FAP index `fap` within what this face allows (lips stop at the teeth).
@@ -480,7 +503,8 @@ impl FaceRig {
     }
 
     /// How each of `vertices` moves per unit of each translation FAP: (FAP index,
-    /// displacement) lists, in the order given (one pass over the influence table).
+    /// displacement) lists, in the order given (one pass over the influence table; the jaw's
+    /// turn of the lower teeth and tongue to first order).
     pub fn responses_of(&self, vertices: &[u32]) -> Vec<Vec<(usize, [f32; 3])>> {
         let slot: std::collections::HashMap<u32, usize> = vertices.iter().enumerate().map(|(k, v)| (*v, k)).collect();
         let mut out = vec![Vec::new(); vertices.len()];
@@ -491,17 +515,35 @@ impl FaceRig {
                 }
             }
         }
+        // The jaw's rigid turns, to first order: a turn down about +x moves r by (0, -r.z, r.y).
+        for e in self.eyes.iter().filter(|e| matches!(e.part, Part::LowerTeeth | Part::Tongue)) {
+            for v in &e.vertices {
+                if let Some(&k) = slot.get(v) {
+                    let r = sub(self.rest[*v as usize], e.centre);
+                    out[k].push((e.pitch.0, [0.0, -r[2] * e.pitch.1, r[1] * e.pitch.1]));
+                }
+            }
+        }
         out
     }
 
-    /// The eyeballs: each turns rigidly about its centre by its yaw and pitch FAPs.
-    pub fn eyeballs(&self) -> impl Iterator<Item = EyeballRig<'_>> {
+    /// The rigid parts that turn about a pivot: the eyeballs (by their yaw and pitch FAPs),
+    /// then the lower teeth and tongue (about the jaw's hinge, by open_jaw).
+    pub fn rigid_turns(&self) -> impl Iterator<Item = EyeballRig<'_>> {
         self.eyes.iter().map(|e| EyeballRig {
             centre: e.centre,
             vertices: &e.vertices,
-            yaw_index: e.yaw,
-            pitch_index: e.pitch,
+            part: e.part,
+            yaw_index: e.yaw.0,
+            yaw_rad_per_unit: e.yaw.1,
+            pitch_index: e.pitch.0,
+            pitch_rad_per_unit: e.pitch.1,
         })
+    }
+
+    /// The eyeballs among [`Self::rigid_turns`].
+    pub fn eyeballs(&self) -> impl Iterator<Item = EyeballRig<'_>> {
+        self.rigid_turns().filter(|t| matches!(t.part, Part::Eye(_)))
     }
 
     /// The point the head turns about (FP 7.1, or its stand-in).
@@ -562,13 +604,13 @@ impl FaceRig {
         }
     }
 
-    /// The eyeballs' and the head's rotations applied to `out`.
+    /// The rigid parts' (eyeballs, the jaw's teeth) and the head's rotations applied to `out`.
     fn turn(&self, frame: &FapFrame, out: &mut [[f32; 3]]) {
         let values: &[f32; FAP_COUNT] = &frame.values;
         for e in &self.eyes {
             // Yaw about +y (positive: toward the face's left), pitch about +x (positive: down).
-            let yaw = values[e.yaw] * crate::mpeg4::fapu::AU_RAD;
-            let pitch = values[e.pitch] * crate::mpeg4::fapu::AU_RAD;
+            let yaw = values[e.yaw.0] * e.yaw.1;
+            let pitch = values[e.pitch.0] * e.pitch.1;
             if yaw == 0.0 && pitch == 0.0 {
                 continue;
             }
@@ -628,17 +670,31 @@ pub struct FapField<'a> {
     pub vertices: &'a [(u32, f32)],
 }
 
-/// One eyeball of a rig (see [`FaceRig::eyeballs`]).
+/// One rigid part of a rig that turns about a pivot (see [`FaceRig::rigid_turns`]).
 #[derive(Clone, Copy, Debug)]
 pub struct EyeballRig<'a> {
     /// The point it turns about.
     pub centre: [f32; 3],
     /// Its vertices.
     pub vertices: &'a [u32],
+    /// What it is (an eye, the lower teeth, the tongue).
+    pub part: Part,
     /// 0-based index of its yaw FAP.
     pub yaw_index: usize,
+    /// Radians about +y per unit of it (0: it does not yaw).
+    pub yaw_rad_per_unit: f32,
     /// 0-based index of its pitch FAP.
     pub pitch_index: usize,
+    /// Radians about +x (down) per unit of it.
+    pub pitch_rad_per_unit: f32,
+}
+
+impl EyeballRig<'_> {
+    /// Its rotation for `frame` (pitch, then yaw).
+    pub fn rotation(&self, frame: &FapFrame) -> glam::Quat {
+        glam::Quat::from_rotation_y(frame.values[self.yaw_index] * self.yaw_rad_per_unit)
+            * glam::Quat::from_rotation_x(frame.values[self.pitch_index] * self.pitch_rad_per_unit)
+    }
 }
 
 /// Flat tables of a rig for a GPU (see [`FaceRig::gpu_tables`]).
@@ -659,8 +715,8 @@ pub struct GpuTables {
 pub struct FrameTransforms {
     /// Displacement per FAP (model units).
     pub displacement: [[f32; 3]; FAP_COUNT],
-    /// (rotation, centre) per eyeball.
-    pub eyes: Vec<([[f32; 3]; 3], [f32; 3])>,
+    /// (rotation, centre) per rigid turn ([`FaceRig::rigid_turns`]'s order).
+    pub turns: Vec<([[f32; 3]; 3], [f32; 3])>,
     /// (rotation, pivot) of the head.
     pub head: ([[f32; 3]; 3], [f32; 3]),
 }
@@ -725,6 +781,25 @@ fn mean_edge_at(mesh: &ObjMesh, v: u32) -> f32 {
         }
     }
     if n > 0.0 { sum / n } else { 0.0 }
+}
+
+/// The jaw's hinge: at the height of the bottom of the nose (where the jaw's joint sits, level
+/// with the ear canal), just in front of the ears (or two mouth widths behind the chin without
+/// them); and its distance from the chin in the mid-plane.
+fn jaw_hinge(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances) -> Option<([f32; 3], f32)> {
+    let chin = map.position(mesh, fp(2, 1)).ok()?;
+    let nose = map.position(mesh, fp(9, 15)).ok()?;
+    let ears: Vec<[f32; 3]> = [fp(10, 1), fp(10, 2), fp(10, 5), fp(10, 6), fp(10, 7), fp(10, 8), fp(10, 9), fp(10, 10)]
+        .iter()
+        .filter_map(|id| map.position(mesh, *id).ok())
+        .collect();
+    let z = match ears.iter().map(|p| p[2]).fold(f32::NEG_INFINITY, f32::max) {
+        front if front.is_finite() => front + 0.1 * fapu.mw0,
+        _ => chin[2] - 2.0 * fapu.mw0,
+    };
+    let hinge = [chin[0], nose[1], z];
+    let lever = ((chin[1] - hinge[1]).powi(2) + (chin[2] - hinge[2]).powi(2)).sqrt();
+    (lever > 0.1 * fapu.mw0).then_some((hinge, lever))
 }
 
 /// open_jaw's weights: 0 at the lip line rising to 1 at the chin (smoothstep), on the jaw, the

@@ -1,5 +1,5 @@
 //! The face deformation as a compute shader: the rig's tables are uploaded once, each frame
-//! uploads 68 displacements and three rotations, and one dispatch writes the deformed positions
+//! uploads 68 displacements and the rotations of its rigid parts and head, and one dispatch writes the deformed positions
 //! into a storage buffer the renderer can draw from (or that `read_back` copies to the CPU).
 
 use super::gpu::{GpuContext, RenderError};
@@ -8,13 +8,16 @@ use crate::mpeg4::FapFrame;
 use crate::mpeg4::fap::FAP_COUNT;
 use wgpu::util::DeviceExt as _;
 
+/// Rigid turns the shader holds: two eyeballs, the lower teeth and the tongue.
+const MAX_TURNS: usize = 4;
+
 /// The shader's `Frame` uniform.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct FrameUniform {
     displacement: [[f32; 4]; FAP_COUNT],
-    eye_rows: [[f32; 4]; 6],
-    eye_centres: [[f32; 4]; 2],
+    eye_rows: [[f32; 4]; 3 * MAX_TURNS],
+    eye_centres: [[f32; 4]; MAX_TURNS],
     head_rows: [[f32; 4]; 3],
     head_pivot: [f32; 4],
     vertex_count: u32,
@@ -106,15 +109,15 @@ impl GpuDeformer {
         let identity = [[1.0f32, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut u = FrameUniform {
             displacement: t.displacement.map(|d| [d[0], d[1], d[2], 0.0]),
-            eye_rows: [[0.0; 4]; 6],
-            eye_centres: [[0.0; 4]; 2],
+            eye_rows: [[0.0; 4]; 3 * MAX_TURNS],
+            eye_centres: [[0.0; 4]; MAX_TURNS],
             head_rows: rows(t.head.0),
             head_pivot: [t.head.1[0], t.head.1[1], t.head.1[2], 0.0],
             vertex_count: self.vertex_count,
             _pad: [0; 3],
         };
-        for k in 0..2 {
-            let (m, c) = t.eyes.get(k).copied().unwrap_or((identity, [0.0; 3]));
+        for k in 0..MAX_TURNS {
+            let (m, c) = t.turns.get(k).copied().unwrap_or((identity, [0.0; 3]));
             let r = rows(m);
             u.eye_rows[3 * k..3 * k + 3].copy_from_slice(&r);
             u.eye_centres[k] = [c[0], c[1], c[2], 0.0];

@@ -268,3 +268,33 @@ fn deformed_normals_stay_unit_length() {
         assert!(n.iter().all(|v| ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-4));
     }
 }
+
+#[test]
+fn opening_the_jaw_turns_the_lower_teeth_rigidly_about_the_hinge_down_and_back() {
+    for (stem, mesh, _, rig) in rigs() {
+        let teeth: Vec<u32> =
+            (0..rig.parts.len() as u32).filter(|v| rig.parts[*v as usize] == Part::LowerTeeth).collect();
+        assert!(!teeth.is_empty(), "{stem}");
+        let mut out = Vec::new();
+        rig.deform(&frame(&[(3, 520.0)]), &mut out);
+        // Rigid: distances between the teeth's vertices kept.
+        for pair in teeth.windows(2).step_by(7) {
+            let (a, b) = (pair[0] as usize, pair[1] as usize);
+            let (rest, now) = (dist(mesh.positions[a], mesh.positions[b]), dist(out[a], out[b]));
+            assert!((rest - now).abs() < 1e-5 * rest.max(1e-3), "{stem}: {rest} -> {now}");
+        }
+        // The front teeth move down, and back (a turn about a hinge behind and above them).
+        let front = *teeth
+            .iter()
+            .max_by(|a, b| mesh.positions[**a as usize][2].total_cmp(&mesh.positions[**b as usize][2]))
+            .unwrap();
+        let (r, p) = (mesh.positions[front as usize], out[front as usize]);
+        assert!(p[1] < r[1] - 1e-4 && p[2] < r[2], "{stem}: {r:?} -> {p:?}");
+        // FAP 3's translation table leaves them to the turn; thrusting the jaw still moves them.
+        let column = rig.fap_fields().find(|f| f.fap_index == 2).unwrap();
+        assert!(!column.vertices.iter().any(|(v, _)| teeth.contains(v)));
+        let thrust = rig.fap_fields().find(|f| f.fap_index == 13).unwrap();
+        assert!(thrust.vertices.iter().any(|(v, _)| teeth.contains(v)));
+        assert!(rig.rigid_turns().any(|t| t.part == Part::LowerTeeth));
+    }
+}
