@@ -118,13 +118,6 @@ impl FeaturePointEditor {
                     self.map.points.len(),
                     FEATURE_POINTS.len()
                 ));
-                if ui
-                    .button("Guess feature points")
-                    .on_hover_text("Place every point not yet assigned from the head's shape, then correct them")
-                    .clicked()
-                {
-                    request = EditorRequest::Guess;
-                }
                 ui.horizontal(|ui| {
                     let l = ui.label("Find");
                     ui.text_edit_singleline(&mut self.filter).labelled_by(l.id);
@@ -144,6 +137,13 @@ impl FeaturePointEditor {
                     }
                 });
                 ui.horizontal(|ui| {
+                    if ui
+                        .button("Guess feature points")
+                        .on_hover_text("Place every point not yet assigned from the head's shape, then correct them")
+                        .clicked()
+                    {
+                        request = EditorRequest::Guess;
+                    }
                     if ui.button("Unassign").clicked() {
                         self.map.points.remove(&self.selected);
                     }
