@@ -110,7 +110,7 @@ impl FeaturePointEditor {
     pub fn window_ui(&mut self, ctx: &egui::Context) -> EditorRequest {
         let mut request = EditorRequest::None;
         let mut open = true;
-        egui::Window::new("Feature points").open(&mut open).default_pos([360.0, 80.0]).default_width(300.0).show(
+        egui::Window::new("Feature points").open(&mut open).default_pos([12.0, 64.0]).default_width(300.0).show(
             ctx,
             |ui| {
                 ui.label(format!(
@@ -122,7 +122,7 @@ impl FeaturePointEditor {
                     let l = ui.label("Find");
                     ui.text_edit_singleline(&mut self.filter).labelled_by(l.id);
                 });
-                egui::ScrollArea::vertical().max_height(300.0).show(ui, |ui| {
+                egui::ScrollArea::vertical().max_height(240.0).show(ui, |ui| {
                     let filter = self.filter.trim().to_lowercase();
                     for f in FEATURE_POINTS.iter().filter(|f| {
                         filter.is_empty()
