@@ -566,13 +566,8 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
         front(&mut g, ids[6], x(0.15), y(-0.97), "the nose's base beside its bottom (proportion)");
         front(&mut g, ids[7], x(0.1), y(0.1), "the nose's root by the inner eye corner (proportion)");
         front(&mut g, ids[8], x(0.08), y(-0.4), "the nose's bridge (proportion)");
-        front(
-            &mut g,
-            ids[9],
-            x_mid + sign * 0.45 * mw0,
-            mouth_y - 0.75 * (mouth_y - chin_front[1]),
-            "the chin's side (proportion)",
-        );
+        let chin_bottom_y = at(&g, fp(2, 1)).map_or(chin_front[1] - 0.3 * ens0, |p| p[1]);
+        front(&mut g, ids[9], x(0.2), 0.5 * (chin_front[1] + chin_bottom_y), "the chin's side, halfway down it (proportion)");
         front(&mut g, ids[10], x(0.62), y(1.2), "the hairline's side (proportion)");
     }
     front(&mut g, fp(9, 12), x_mid, eye_y - 0.35 * ens0, "the nose's bridge at the midline (proportion)");
@@ -617,14 +612,15 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
         if let Some(p) = pick(&|p| p[1] + p[2] - side(p)) {
             put(&mut g, up_contact, &skin_tree, p, "where the ear's top meets the face");
         }
-        // The jaw's corner: below the lobe, the extreme out, down and back.
-        let lobe_p = at(&g, lobe);
-        if let Some(l) = lobe_p
+        // The jaw's corner: a quarter of the way from the mouth down to the chin, the head's
+        // outermost point there, no further back than the ear lobe.
+        let jaw_y = mouth_y - 0.25 * (mouth_y - chin_front[1]);
+        if let Some(l) = at(&g, lobe)
             && let Some(p) = skin_points()
-                .filter(|p| p[1] < l[1] && p[1] > chin_front[1] && side(p) > 0.3 * widest && p[2] > l[2] - 0.2 * es0)
-                .max_by(|a, b| (side(a) - a[1] - 0.3 * a[2]).total_cmp(&(side(b) - b[1] - 0.3 * b[2])))
+                .filter(|p| (p[1] - jaw_y).abs() < 0.05 * ens0 && p[2] > l[2] - 0.1 * es0)
+                .max_by(|a, b| side(a).total_cmp(&side(b)))
         {
-            put(&mut g, jaw, &skin_tree, p, "the jaw's corner below the ear");
+            put(&mut g, jaw, &skin_tree, p, "the jaw's corner: the outermost point a quarter of the way down to the chin");
         }
     }
 
@@ -654,6 +650,38 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
         ] {
             if let Some(p) = extreme(points, key) {
                 put(&mut g, id, &all_tree, p, how);
+            }
+        }
+        // Brows as loose pieces (riders) above the eyes: their ends and top, on the skin under
+        // them (in place of the proportions).
+        for (pupil, sign, ids) in
+            [(pupil_l, 1.0f32, [fp(4, 1), fp(4, 3), fp(4, 5)]), (pupil_r, -1.0, [fp(4, 2), fp(4, 4), fp(4, 6)])]
+        {
+            let brow = found
+                .pieces
+                .iter()
+                .filter(|p| p.role == super::pieces::PieceRole::Rider)
+                .map(|p| p.vertices.iter().map(|v| mesh.positions[*v as usize]).collect::<Vec<_>>())
+                .filter(|points| {
+                    let c = super::pieces::centroid(points);
+                    c[1] > pupil[1] && c[1] < pupil[1] + ens0 && (c[0] - pupil[0]).abs() < 0.4 * es0
+                })
+                .min_by(|a, b| {
+                    let d = |p: &Vec<[f32; 3]>| super::parts::dist(super::pieces::centroid(p), pupil);
+                    d(a).total_cmp(&d(b))
+                });
+            let Some(brow) = brow else { continue };
+            let side = |p: &[f32; 3]| sign * (p[0] - x_mid);
+            let pick = |key: &dyn Fn(&[f32; 3]) -> f32| brow.iter().copied().max_by(|a, b| key(a).total_cmp(&key(b)));
+            let c = super::pieces::centroid(&brow);
+            for (id, point, how) in [
+                (ids[0], pick(&|p| -side(p)), "the inner end of the brow (a loose piece above the eye)"),
+                (ids[1], pick(&|p| p[1] - 4.0 * (p[0] - c[0]).abs()), "the top of the brow (a loose piece above the eye)"),
+                (ids[2], pick(&|p| side(p)), "the outer end of the brow (a loose piece above the eye)"),
+            ] {
+                if let Some(p) = point {
+                    put(&mut g, id, &skin_tree, p, how);
+                }
             }
         }
         let tongue = of(Part::Tongue);
