@@ -266,10 +266,10 @@ fn read_track(path: &Path) -> Vec<(f64, f64, String)> {
 /// vowels, linking r, glottal stops and all) and within 15 ms.
 #[test]
 fn say_reproduces_the_dev_sets_espeak_truth() {
-    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/espeak");
+    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync/espeak");
     let probe = dynafex(&["say", "probe", "-o", scratch("say-probe-dev").to_str().unwrap()]);
-    if !dev.is_dir() || (probe.status.code() == Some(1) && stderr(&probe).contains("not installed")) {
-        assert!(std::env::var_os("CI").is_none(), "espeak-ng and the dev set must be there in CI");
+    if probe.status.code() == Some(1) && stderr(&probe).contains("not installed") {
+        assert!(std::env::var_os("CI").is_none(), "espeak-ng must be installed in CI");
         return;
     }
     let dir = scratch("say-dev");
@@ -303,10 +303,7 @@ fn sphinx_missing(o: &std::process::Output) -> bool {
 
 #[test]
 fn lipsync_writes_a_tsv_covering_the_whole_file() {
-    let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/espeak/s03.wav");
-    if !wav.exists() {
-        return;
-    }
+    let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync/espeak/s03.wav");
     let dir = scratch("lipsync");
     let out = dir.join("s03.tsv");
     let text = std::fs::read_to_string(wav.with_extension("txt")).unwrap();
@@ -336,10 +333,7 @@ fn lipsync_writes_a_tsv_covering_the_whole_file() {
 
 #[test]
 fn lipsync_without_a_transcript_says_the_words_heard_and_writes_them_to_correct() {
-    let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal/s01.wav");
-    if !wav.exists() {
-        return;
-    }
+    let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync/festival_kal/s01.wav");
     let dir = scratch("lipsync-words");
     let (out, words) = (dir.join("s01.tsv"), dir.join("s01.txt"));
     let args = ["lipsync", wav.to_str().unwrap(), "-o", out.to_str().unwrap(), "--words-out", words.to_str().unwrap()];
@@ -407,10 +401,7 @@ fn lipsync_of_a_silent_file_is_silence_and_refuses_a_transcript() {
 
 #[test]
 fn eval_lipsync_scores_a_folder_against_its_truth() {
-    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
-    if !dev.exists() {
-        return;
-    }
+    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync/festival_kal");
     let dir = scratch("eval-lipsync");
     let set = dir.join("voice");
     std::fs::create_dir_all(&set).unwrap();
@@ -456,9 +447,6 @@ fn eval_lipsync_scores_a_folder_against_its_truth() {
 #[test]
 fn face_info_reads_the_makehuman_head_and_measures_its_fapu() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-    if !dir.exists() {
-        return;
-    }
     let obj = dir.join("makehuman_head.obj");
     let map = dir.join("makehuman_head.fp.json");
     let o = dynafex(&["face-info", obj.to_str().unwrap(), "--map", map.to_str().unwrap()]);
@@ -476,9 +464,6 @@ fn face_info_reads_the_makehuman_head_and_measures_its_fapu() {
 #[test]
 fn face_pose_with_an_emotion_moves_the_face_the_right_way() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-    if !dir.exists() {
-        return;
-    }
     let (obj, map) = (dir.join("makehuman_head.obj"), dir.join("makehuman_head.fp.json"));
     let out = scratch("pose");
     let pose = |args: &[&str], name: &str| {
@@ -514,9 +499,6 @@ fn face_pose_with_an_emotion_moves_the_face_the_right_way() {
 #[test]
 fn render_writes_a_png_per_frame_of_the_range() {
     let head = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-    if !head.exists() {
-        return;
-    }
     let dir = scratch("render");
     let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
         .args(["render", &demo(), "--face"])

@@ -622,10 +622,7 @@ mod tests {
 
     #[test]
     fn the_evaluation_wavs_read_for_analysis() {
-        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/espeak/s01.wav");
-        if !p.exists() {
-            return; // shared/ is beside the checkout in CI and here; elsewhere nothing to read.
-        }
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync/espeak/s01.wav");
         let a = read_audio(&p).unwrap();
         assert_eq!((a.sample_rate, a.channels), (16_000, 1));
         let mono = read_for_analysis(&p).unwrap();

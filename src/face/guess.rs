@@ -567,7 +567,13 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
         front(&mut g, ids[7], x(0.1), y(0.1), "the nose's root by the inner eye corner (proportion)");
         front(&mut g, ids[8], x(0.08), y(-0.4), "the nose's bridge (proportion)");
         let chin_bottom_y = at(&g, fp(2, 1)).map_or(chin_front[1] - 0.3 * ens0, |p| p[1]);
-        front(&mut g, ids[9], x(0.2), 0.5 * (chin_front[1] + chin_bottom_y), "the chin's side, halfway down it (proportion)");
+        front(
+            &mut g,
+            ids[9],
+            x(0.2),
+            0.5 * (chin_front[1] + chin_bottom_y),
+            "the chin's side, halfway down it (proportion)",
+        );
         front(&mut g, ids[10], x(0.62), y(1.2), "the hairline's side (proportion)");
     }
     front(&mut g, fp(9, 12), x_mid, eye_y - 0.35 * ens0, "the nose's bridge at the midline (proportion)");
@@ -620,7 +626,13 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
                 .filter(|p| (p[1] - jaw_y).abs() < 0.05 * ens0 && p[2] > l[2] - 0.1 * es0)
                 .max_by(|a, b| side(a).total_cmp(&side(b)))
         {
-            put(&mut g, jaw, &skin_tree, p, "the jaw's corner: the outermost point a quarter of the way down to the chin");
+            put(
+                &mut g,
+                jaw,
+                &skin_tree,
+                p,
+                "the jaw's corner: the outermost point a quarter of the way down to the chin",
+            );
         }
     }
 
@@ -676,7 +688,11 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
             let c = super::pieces::centroid(&brow);
             for (id, point, how) in [
                 (ids[0], pick(&|p| -side(p)), "the inner end of the brow (a loose piece above the eye)"),
-                (ids[1], pick(&|p| p[1] - 4.0 * (p[0] - c[0]).abs()), "the top of the brow (a loose piece above the eye)"),
+                (
+                    ids[1],
+                    pick(&|p| p[1] - 4.0 * (p[0] - c[0]).abs()),
+                    "the top of the brow (a loose piece above the eye)",
+                ),
                 (ids[2], pick(&|p| side(p)), "the outer end of the brow (a loose piece above the eye)"),
             ] {
                 if let Some(p) = point {

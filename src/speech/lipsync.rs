@@ -499,15 +499,14 @@ mod tests {
         assert!(matches!(r, Err(LipsyncError::Cancelled)));
     }
 
-    /// The dev set's festival voice, when PocketSphinx and the shared folder are here (CI must
-    /// have PocketSphinx).
+    /// The dev set's festival voice (its copy in tests/data/lipsync), when PocketSphinx is
+    /// installed (CI must have it).
     fn festival_dev_set() -> Option<std::path::PathBuf> {
         if !super::super::sphinx::available() {
             assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
             return None;
         }
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev/festival_kal");
-        dir.exists().then_some(dir)
+        Some(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync/festival_kal"))
     }
 
     #[test]

@@ -56,17 +56,15 @@ fn segments_become_a_contiguous_track() {
     assert!(track.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9));
 }
 
-fn eval_file(name: &str) -> Option<(Vec<f32>, String, Vec<TimedPhone>)> {
-    let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/eval/lipsync/dev").join(name);
-    let wav = base.with_extension("wav");
-    if !wav.exists() {
-        return None;
-    }
-    let samples = crate::audio::read_for_analysis(&wav).ok()?;
-    let text = std::fs::read_to_string(base.with_extension("txt")).ok()?;
-    let truth_text = std::fs::read_to_string(base.with_extension("arpa.tsv")).ok()?;
-    let truth = crate::phonemes::import_phonemes(&truth_text, crate::phonemes::PhonemeFormat::Tsv, 100.0, None).ok()?;
-    Some((samples, text, truth))
+/// A sentence of the dev set's copy in tests/data/lipsync: audio, transcript, phone truth.
+fn eval_file(name: &str) -> (Vec<f32>, String, Vec<TimedPhone>) {
+    let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync").join(name);
+    let samples = crate::audio::read_for_analysis(&base.with_extension("wav")).unwrap();
+    let text = std::fs::read_to_string(base.with_extension("txt")).unwrap();
+    let truth_text = std::fs::read_to_string(base.with_extension("arpa.tsv")).unwrap();
+    let truth =
+        crate::phonemes::import_phonemes(&truth_text, crate::phonemes::PhonemeFormat::Tsv, 100.0, None).unwrap();
+    (samples, text, truth)
 }
 
 fn recogniser_or_skip() -> bool {
@@ -96,9 +94,7 @@ fn what_a_decoder_did_before_does_not_change_what_it_makes_of_audio() {
     if !recogniser_or_skip() {
         return;
     }
-    let (Some((first, _, _)), Some((other, _, _))) = (eval_file("espeak/s04"), eval_file("festival_kal/s07")) else {
-        return;
-    };
+    let ((first, _, _), (other, _, _)) = (eval_file("espeak/s04"), eval_file("festival_kal/s07"));
     let (first, other) = (to_i16(&first), to_i16(&other));
     let mut decoder = new_word_decoder(&[]).unwrap();
     let dims = model_gaussians().unwrap().frame_dims();
@@ -118,7 +114,7 @@ fn the_word_recogniser_fed_scores_finds_the_words_it_finds_in_the_audio() {
     }
     let model = senone_model().expect("the installed model reads as a tied-phone model");
     for name in ["espeak/s03", "festival_kal/s05"] {
-        let Some((samples, text, _)) = eval_file(name) else { return };
+        let (samples, text, _) = eval_file(name);
         let pcm = to_i16(&samples);
         let from_audio = new_word_decoder(&[]).unwrap().decode(&pcm).unwrap();
         // With the phone-loop lookahead (the default `-pl_window`), which reads frames
@@ -197,7 +193,7 @@ fn senone_scores_computed_here_match_the_decoders_own() {
     if !recogniser_or_skip() {
         return;
     }
-    let Some((samples, text, _)) = eval_file("espeak/s02") else { return };
+    let (samples, text, _) = eval_file("espeak/s02");
     let model = senone_model().expect("the installed model reads as a tied-phone model");
     let log_dir = tempfile::tempdir().unwrap();
     let dict = phone_dictionary().unwrap().to_string_lossy().into_owned();
@@ -333,7 +329,7 @@ fn alignment_follows_the_transcript_and_recognition_works_without_one() {
     if !recogniser_or_skip() {
         return;
     }
-    let Some((samples, text, truth)) = eval_file("festival_kal/s02") else { return };
+    let (samples, text, truth) = eval_file("festival_kal/s02");
     let aligned = align(&samples, &text).unwrap();
     let s = crate::phonemes::eval::score(&truth, &aligned);
     assert!(s.accuracy() > 0.8, "aligned accuracy {}", s.accuracy());
@@ -354,11 +350,7 @@ fn a_window_of_a_long_transcript_takes_the_words_its_audio_holds() {
     if !recogniser_or_skip() {
         return;
     }
-    let (Some(a), Some(b), Some(c)) =
-        (eval_file("festival_kal/s01"), eval_file("festival_kal/s02"), eval_file("festival_kal/s03"))
-    else {
-        return;
-    };
+    let (a, b, c) = (eval_file("festival_kal/s01"), eval_file("festival_kal/s02"), eval_file("festival_kal/s03"));
     // The audio of two sentences; the transcript of three, only the first one required.
     let samples: Vec<f32> = a.0.iter().chain(&b.0).copied().collect();
     let words = transcript_words_and_pauses(&format!("{} {} {}", a.1, b.1, c.1));
@@ -373,7 +365,7 @@ fn a_transcript_with_unknown_words_and_numbers_still_aligns() {
     if !recogniser_or_skip() {
         return;
     }
-    let Some((samples, _, _)) = eval_file("espeak/s01") else { return };
+    let (samples, _, _) = eval_file("espeak/s01");
     // Not what is said, but alignable: out-of-dictionary words get a pronunciation.
     let track = align(&samples, "The birchwoodx canoe slid on 2 smooth planks.").unwrap();
     assert!(track.iter().filter(|p| p.phone != "SIL").count() > 15);
