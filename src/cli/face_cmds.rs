@@ -1,6 +1,6 @@
 //! Commands on faces: `face-info`, `face-check`, `face-render`, `make-head`, `face-rig`, `face-pose`, `render`.
 
-use super::{Failure, apply_fap_list, emotion_frame, load_face, load_synth, open_face, write_out};
+use super::{Failure, apply_fap_list, emotion_frame, load_face, load_map, load_synth, open_face, write_out};
 use crate::files::read_text;
 use crate::mpeg4::FapFile;
 use anyhow::{Context as _, anyhow};
@@ -281,7 +281,7 @@ pub(super) fn face_guess(
         s.push_str(&format!("  {:<5} left out: {why}\n", id.to_string()));
     }
     if let Some(map_path) = compare {
-        let (_, hand) = load_face(head, map_path)?;
+        let hand = load_map(map_path, &mesh)?;
         let c = crate::face::guess::compare(&mesh, &guess.map, &hand)
             .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map_path.display())))?;
         s.push_str(&format!(

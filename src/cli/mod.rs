@@ -256,11 +256,17 @@ fn apply_fap_list(frame: &mut crate::mpeg4::FapFrame, faps: &str) -> Result<(), 
 /// Reads a mesh and its feature-point map.
 fn load_face(obj: &Path, map: &Path) -> Result<(crate::face::ObjMesh, crate::face::FeaturePointMap), Failure> {
     let mesh = crate::face::read_mesh(obj).map_err(|e| Failure::bad_input(anyhow!(e)))?;
+    let fp = load_map(map, &mesh)?;
+    Ok((mesh, fp))
+}
+
+/// Reads a feature-point map and fits it to `mesh` (a note when its points were found again).
+fn load_map(map: &Path, mesh: &crate::face::ObjMesh) -> Result<crate::face::FeaturePointMap, Failure> {
     let fp = crate::face::FeaturePointMap::parse(&read_text(map)?)
         .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
-    let (fp, note) = fp.fitted_to(&mesh).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
+    let (fp, note) = fp.fitted_to(mesh).map_err(|e| Failure::bad_input(anyhow!("{}: {e}", map.display())))?;
     if let Some(note) = note {
         eprintln!("note: {}: {note}", map.display());
     }
-    Ok((mesh, fp))
+    Ok(fp)
 }

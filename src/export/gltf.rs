@@ -283,7 +283,7 @@ fn scene_glb(
     }
     let mut meshes = vec![body];
     // eye_left, eye_right, lower_teeth, tongue.
-    let side = |e: &crate::face::EyeballRig| e.part.name();
+    let side = |e: &crate::face::RigidTurn| e.part.name();
     let mut nodes = vec![json!({ "name": "head", "translation": pivot, "children": [] })];
     nodes.push(json!({ "name": "face", "mesh": 0, "translation": pivot.map(|c| -c) }));
     let mut children = vec![1];

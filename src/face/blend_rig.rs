@@ -20,13 +20,10 @@ use super::feature_map::{FaceError, FeaturePointMap};
 use super::gltf::MorphTarget;
 use super::nearest::VertexTree;
 use super::obj::ObjMesh;
+use super::parts::fp;
 use crate::blendshape::{ARKIT_TABLE, BoundedSolver, arkit_index};
 use crate::mpeg4::fap::FAP_COUNT;
 use crate::mpeg4::{FapFrame, FapId, FapuDistances, FeaturePointId};
-
-fn fp(group: u8, index: u8) -> FeaturePointId {
-    FeaturePointId { group, index }
-}
 
 /// Feature points found as the vertex an ARKit shape moves most, on one side of the face
 /// (+1 the face's left, -1 its right, 0 either).

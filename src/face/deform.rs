@@ -91,7 +91,7 @@ struct Column {
 /// A rigid part turned about a pivot: an eyeball by its yaw and pitch FAPs, the lower teeth
 /// (and, half as far, the tongue) about the jaw's hinge by open_jaw.
 #[derive(Clone, Debug)]
-struct Eyeball {
+struct Turn {
     centre: [f32; 3],
     vertices: Vec<u32>,
     /// What it is.
@@ -115,7 +115,7 @@ pub struct FaceRig {
     columns: Vec<Column>,
     /// Per FAP index, the range its value is clamped to (see [`teeth_limits`]).
     limits: Vec<(f32, f32)>,
-    eyes: Vec<Eyeball>,
+    turns: Vec<Turn>,
     head_pivot: [f32; 3],
     /// A blendshape rig's targets and solver, when the rig moves by its morph targets.
     blend: Option<Box<BlendRig>>,
@@ -123,7 +123,7 @@ pub struct FaceRig {
 
 /// The eyeballs: each eye part turns about its centre (the mean of its vertices) by its yaw
 /// and pitch FAPs (23/25 left, 24/26 right).
-fn eyeballs_of(mesh: &ObjMesh, parts: &[Part]) -> Vec<Eyeball> {
+fn eyeballs_of(mesh: &ObjMesh, parts: &[Part]) -> Vec<Turn> {
     let mut eyes = Vec::new();
     for (side, yaw, pitch) in [(Side::Left, 22, 24), (Side::Right, 23, 25)] {
         let vertices: Vec<u32> = (0..parts.len() as u32).filter(|v| parts[*v as usize] == Part::Eye(side)).collect();
@@ -138,7 +138,7 @@ fn eyeballs_of(mesh: &ObjMesh, parts: &[Part]) -> Vec<Eyeball> {
         }
         let centre = c.map(|x| x / vertices.len() as f32);
         let au = crate::mpeg4::fapu::AU_RAD;
-        eyes.push(Eyeball { centre, vertices, part: Part::Eye(side), yaw: (yaw, au), pitch: (pitch, au) });
+        eyes.push(Turn { centre, vertices, part: Part::Eye(side), yaw: (yaw, au), pitch: (pitch, au) });
     }
     eyes
 }
@@ -188,7 +188,7 @@ impl FaceRig {
             parts: vec![Part::Skin; mesh.positions.len()],
             columns: Vec::new(),
             limits: vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT],
-            eyes: Vec::new(),
+            turns: Vec::new(),
             head_pivot: sum.map(|c| c / n),
             blend: None,
         }
@@ -281,14 +281,14 @@ impl FaceRig {
                 columns.push(Column { fap: fap.index(), step, vertices });
             }
         }
-        let mut eyes = eyeballs_of(mesh, &parts);
+        let mut turns = eyeballs_of(mesh, &parts);
         if let Some((centre, lever)) = hinge {
             // Radians per FAP unit: the chin travels the arc the skin below it translates.
             let per_unit = fapu.unit_value(crate::mpeg4::Fapu::Mns) / lever;
             for (part, share) in [(Part::LowerTeeth, 1.0), (Part::Tongue, 0.5)] {
                 let vertices: Vec<u32> = (0..parts.len() as u32).filter(|v| parts[*v as usize] == part).collect();
                 if !vertices.is_empty() {
-                    eyes.push(Eyeball { centre, vertices, part, yaw: (2, 0.0), pitch: (2, share * per_unit) });
+                    turns.push(Turn { centre, vertices, part, yaw: (2, 0.0), pitch: (2, share * per_unit) });
                 }
             }
         }
@@ -362,7 +362,7 @@ impl FaceRig {
             parts,
             columns,
             limits,
-            eyes,
+            turns,
             head_pivot,
             blend: None,
         })
@@ -387,7 +387,7 @@ impl FaceRig {
         let head_pivot = [chin[0], chin[1], chin[2] - 2.0 * blend.fapu.mw0];
         // A rig with no eyeLook shapes turns its eyeballs (groups or materials named for eyes)
         // about their centres, as the FAP rig does.
-        let eyes = if blend.eye_shapes { Vec::new() } else { eyeballs_of(mesh, &parts) };
+        let turns = if blend.eye_shapes { Vec::new() } else { eyeballs_of(mesh, &parts) };
         FaceRig {
             rest: mesh.positions.clone(),
             triangles: mesh.triangles.clone(),
@@ -395,7 +395,7 @@ impl FaceRig {
             parts,
             columns: Vec::new(),
             limits: vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT],
-            eyes,
+            turns,
             head_pivot,
             blend: Some(Box::new(blend)),
         }
@@ -438,7 +438,7 @@ impl FaceRig {
     }
 
     /// The rig as flat tables for a GPU: per vertex, its influences (FAP index, weight) in CSR
-    /// form, and which eyeball it turns with (0 none, 1 + index into the eyes).
+    /// form, and which rigid turn it moves with (0 none, 1 + index into [`Self::rigid_turns`]).
     pub fn gpu_tables(&self) -> GpuTables {
         let n = self.rest.len();
         let mut per_vertex: Vec<Vec<(u32, f32)>> = vec![Vec::new(); n];
@@ -455,7 +455,7 @@ impl FaceRig {
             offsets.push(influences.len() as u32);
         }
         let mut eye_of_vertex = vec![0u32; n];
-        for (k, e) in self.eyes.iter().enumerate() {
+        for (k, e) in self.turns.iter().enumerate() {
             for &v in &e.vertices {
                 eye_of_vertex[v as usize] = k as u32 + 1;
             }
@@ -476,7 +476,7 @@ impl FaceRig {
         }
         let a = crate::mpeg4::fapu::AU_RAD;
         let turns = self
-            .eyes
+            .turns
             .iter()
             .map(|e| (rotation(0.0, frame.values[e.yaw.0] * e.yaw.1, frame.values[e.pitch.0] * e.pitch.1), e.centre))
             .collect();
@@ -516,7 +516,7 @@ impl FaceRig {
             }
         }
         // The jaw's rigid turns, to first order: a turn down about +x moves r by (0, -r.z, r.y).
-        for e in self.eyes.iter().filter(|e| matches!(e.part, Part::LowerTeeth | Part::Tongue)) {
+        for e in self.turns.iter().filter(|e| matches!(e.part, Part::LowerTeeth | Part::Tongue)) {
             for v in &e.vertices {
                 if let Some(&k) = slot.get(v) {
                     let r = sub(self.rest[*v as usize], e.centre);
@@ -529,8 +529,8 @@ impl FaceRig {
 
     /// The rigid parts that turn about a pivot: the eyeballs (by their yaw and pitch FAPs),
     /// then the lower teeth and tongue (about the jaw's hinge, by open_jaw).
-    pub fn rigid_turns(&self) -> impl Iterator<Item = EyeballRig<'_>> {
-        self.eyes.iter().map(|e| EyeballRig {
+    pub fn rigid_turns(&self) -> impl Iterator<Item = RigidTurn<'_>> {
+        self.turns.iter().map(|e| RigidTurn {
             centre: e.centre,
             vertices: &e.vertices,
             part: e.part,
@@ -542,7 +542,7 @@ impl FaceRig {
     }
 
     /// The eyeballs among [`Self::rigid_turns`].
-    pub fn eyeballs(&self) -> impl Iterator<Item = EyeballRig<'_>> {
+    pub fn eyeballs(&self) -> impl Iterator<Item = RigidTurn<'_>> {
         self.rigid_turns().filter(|t| matches!(t.part, Part::Eye(_)))
     }
 
@@ -607,7 +607,7 @@ impl FaceRig {
     /// The rigid parts' (eyeballs, the jaw's teeth) and the head's rotations applied to `out`.
     fn turn(&self, frame: &FapFrame, out: &mut [[f32; 3]]) {
         let values: &[f32; FAP_COUNT] = &frame.values;
-        for e in &self.eyes {
+        for e in &self.turns {
             // Yaw about +y (positive: toward the face's left), pitch about +x (positive: down).
             let yaw = values[e.yaw.0] * e.yaw.1;
             let pitch = values[e.pitch.0] * e.pitch.1;
@@ -672,7 +672,7 @@ pub struct FapField<'a> {
 
 /// One rigid part of a rig that turns about a pivot (see [`FaceRig::rigid_turns`]).
 #[derive(Clone, Copy, Debug)]
-pub struct EyeballRig<'a> {
+pub struct RigidTurn<'a> {
     /// The point it turns about.
     pub centre: [f32; 3],
     /// Its vertices.
@@ -689,7 +689,7 @@ pub struct EyeballRig<'a> {
     pub pitch_rad_per_unit: f32,
 }
 
-impl EyeballRig<'_> {
+impl RigidTurn<'_> {
     /// Its rotation for `frame` (pitch, then yaw).
     pub fn rotation(&self, frame: &FapFrame) -> glam::Quat {
         glam::Quat::from_rotation_y(frame.values[self.yaw_index] * self.yaw_rad_per_unit)

@@ -238,14 +238,12 @@ impl FeaturePointMap {
     pub fn fitted_to(&self, mesh: &ObjMesh) -> Result<(FeaturePointMap, Option<String>), FaceError> {
         let (lo, hi) = super::pieces::bounds(&mesh.positions);
         let size = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt().max(1e-12);
-        let dist =
-            |a: [f32; 3], b: [f32; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
         let fits = self.positions.is_empty()
             || self.positions.iter().all(|(id, p)| {
                 self.points
                     .get(id)
                     .and_then(|v| mesh.positions.get(*v as usize))
-                    .is_some_and(|q| dist(*p, *q) <= 1e-5 * size)
+                    .is_some_and(|q| super::parts::dist(*p, *q) <= 1e-5 * size)
             });
         if fits {
             self.validate(mesh)?;
@@ -268,13 +266,11 @@ impl FeaturePointMap {
                 (Some(old), Some(new)) => super::align::starts_from_frames(old, &new),
                 _ => super::align::starts_from_bounds(&points, (lo, hi)),
             };
-            if let Some((s, _)) = super::align::fit_to_mesh(&points, &tree, &starts) {
-                let carried: BTreeMap<FeaturePointId, [f32; 3]> =
-                    positions.iter().map(|(id, p)| (*id, s.apply(*p))).collect();
-                if median_gap(&carried) <= 0.001 {
-                    positions = carried;
-                    fitted = Some(s);
-                }
+            if let Some((s, left)) = super::align::fit_to_mesh(&points, &tree, &starts)
+                && left <= 0.001 * f64::from(size)
+            {
+                positions = positions.iter().map(|(id, p)| (*id, s.apply(*p))).collect();
+                fitted = Some(s);
             }
             if fitted.is_none() {
                 return Err(FaceError::Rig(format!(

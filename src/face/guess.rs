@@ -14,6 +14,7 @@ use super::feature_map::{FaceError, FeaturePointMap};
 use super::nearest::VertexTree;
 use super::obj::ObjMesh;
 use super::parts::Part;
+use super::parts::fp;
 use super::pieces::{bounds, connected_pieces, fit_sphere};
 use crate::mpeg4::FeaturePointId;
 
@@ -28,8 +29,11 @@ pub struct Guess {
     pub missing: Vec<(FeaturePointId, &'static str)>,
 }
 
-fn fp(group: u8, index: u8) -> FeaturePointId {
-    FeaturePointId { group, index }
+impl Guess {
+    fn place(&mut self, id: FeaturePointId, vertex: u32, how: &'static str) {
+        self.map.points.insert(id, vertex);
+        self.how.insert(id, how);
+    }
 }
 
 /// How deep (in ES0) the dip between the lips still is at the inner corners (2.4/2.5), and at
@@ -153,8 +157,7 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
     let mut g = Guess { map: FeaturePointMap::default(), how: BTreeMap::new(), missing: Vec::new() };
     let put = |g: &mut Guess, id: FeaturePointId, tree: &VertexTree, p: [f32; 3], how: &'static str| {
         if let Some((v, _)) = tree.nearest(p) {
-            g.map.points.insert(id, v);
-            g.how.insert(id, how);
+            g.place(id, v, how);
         }
     };
     let at = |g: &Guess, id: FeaturePointId| g.map.points.get(&id).map(|v| mesh.positions[*v as usize]);
@@ -198,8 +201,7 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
             .copied()
             .max_by(|a, b| mesh.positions[*a as usize][2].total_cmp(&mesh.positions[*b as usize][2]));
         if let Some(v) = front {
-            g.map.points.insert(pupil_id, v);
-            g.how.insert(pupil_id, "the front of a loose, nearly spherical piece (an eyeball)");
+            g.place(pupil_id, v, "the front of a loose, nearly spherical piece (an eyeball)");
         }
         eyes.push((ball.0, ball.1, ball.2.clone()));
     }
@@ -253,15 +255,14 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
         } else {
             (fp(3, 2), fp(3, 4), fp(3, 12), fp(3, 8), fp(3, 10), fp(3, 14))
         };
-        let edge = |x: f32, y: f32| view.point(x, y);
-        if let Some(p) = edge(pupil[0], up) {
+        if let Some(p) = view.point(pupil[0], up) {
             put(&mut g, upper, &skin_tree, p, "the upper edge of where the eyeball shows, above the pupil");
         }
-        if let Some(p) = edge(pupil[0], down) {
+        if let Some(p) = view.point(pupil[0], down) {
             put(&mut g, lower, &skin_tree, p, "the lower edge of where the eyeball shows, below the pupil");
         }
         for (id, x) in [(outer, outer_x), (inner, inner_x)] {
-            if let Some(p) = edge(x, corner_y(x)) {
+            if let Some(p) = view.point(x, corner_y(x)) {
                 put(&mut g, id, &skin_tree, p, "the corner of where the eyeball shows");
             }
         }
@@ -269,10 +270,10 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
         let half = 0.5 * (pupil[0] + outer_x);
         let ys: Vec<f32> = (-20..=20).map(|k| mid_y + k as f32 * view.cell).filter(|y| shows(half, *y)).collect();
         if let (Some(top), Some(bottom)) = (ys.last(), ys.first()) {
-            if let Some(p) = edge(half, top + view.cell) {
+            if let Some(p) = view.point(half, top + view.cell) {
                 put(&mut g, upper_outer, &skin_tree, p, "the upper lid's edge halfway to the outer corner");
             }
-            if let Some(p) = edge(half, bottom - view.cell) {
+            if let Some(p) = view.point(half, bottom - view.cell) {
                 put(&mut g, lower_outer, &skin_tree, p, "the lower lid's edge halfway to the outer corner");
             }
         }
@@ -346,8 +347,7 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
     let on_mid = |i: usize| [x_mid, smooth[i].0, below[i].1];
     match turn {
         Some(v) => {
-            g.map.points.insert(fp(9, 15), v);
-            g.how.insert(fp(9, 15), "below the nose tip, where the surface turns from facing down to facing forward");
+            g.place(fp(9, 15), v, "below the nose tip, where the surface turns from facing down to facing forward");
         }
         None => put(&mut g, fp(9, 15), &skin_tree, on_mid(dip), "the deepest point of the profile below the nose tip"),
     }
@@ -404,8 +404,7 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
             });
         for (id, v, how) in [(ids.0, upper, how.0), (ids.1, lower, how.1)] {
             if let Some(v) = v {
-                g.map.points.insert(id, v);
-                g.how.insert(id, how);
+                g.place(id, v, how);
             }
         }
     };

@@ -17,7 +17,7 @@ pub mod parts;
 pub mod pieces;
 
 pub use blend_rig::{BlendRig, Placement};
-pub use deform::{EyeballRig, FaceRig, FapField, FrameTransforms, GpuTables, Part, Side};
+pub use deform::{FaceRig, FapField, FrameTransforms, GpuTables, Part, RigidTurn, Side};
 pub use feature_map::{FaceError, FeaturePointMap};
 pub use gltf::{GltfScene, MorphTarget, read_gltf, read_gltf_scene, read_mesh};
 pub use obj::{ObjMesh, ObjScene, parse_obj, read_obj_scene};

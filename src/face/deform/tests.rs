@@ -157,7 +157,7 @@ fn a_smile_raises_the_lip_corners_and_eyes_turn_about_their_centres() {
         assert!(pupil[0] > 0.0, "{pupil:?}");
         let mut out = Vec::new();
         rig.deform(&look, &mut out);
-        let e = &rig.eyes[0];
+        let e = &rig.turns[0];
         for &v in e.vertices.iter().take(50) {
             let (a, b) = (dist(rig.rest()[v as usize], e.centre), dist(out[v as usize], e.centre));
             assert!((a - b).abs() < 1e-5, "rotation keeps the radius");
