@@ -672,3 +672,94 @@ fn the_face_exports_as_an_arkit_rig_from_the_file_menu() {
     assert_eq!(scene.targets.len(), 52);
     assert_eq!(scene.targets[17].name, "jawOpen");
 }
+
+/// A press and, some frames later, a release at one place, as a hand clicks.
+fn press_release_at(h: &mut Harness<'static, DynafexApp>, pos: egui::Pos2) {
+    h.event(egui::Event::PointerMoved(pos));
+    h.run_steps(1);
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+        h.run_steps(2);
+    }
+}
+
+#[test]
+fn an_invalid_script_keeps_the_keyboard_and_a_timeline_edit_made_meanwhile_survives_the_fix() {
+    let (clip, autosave) = scratch_demo("script-focus");
+    let mut h = harness(&clip, &autosave, false);
+    let episodes = h.state().document().clip().episodes.len();
+    let text = h.state().script().text().to_string();
+    h.get_by_label("Clip script").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run_steps(1);
+    h.get_by_label("Clip script").type_text(&format!("{text}[[broken"));
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("not applied").is_some(), "the text is invalid");
+    assert!(h.get_by_label("Clip script").is_focused(), "the script keeps the keyboard while invalid");
+    // "e" is the Add episode shortcut: typed in the script it is text.
+    h.key_press(egui::Key::E);
+    h.get_by_label("Clip script").type_text("e");
+    h.run_steps(3);
+    assert_eq!(h.state().document().clip().episodes.len(), episodes, "no shortcut ran while typing");
+    assert!(h.state().script().text().ends_with("[[brokene"), "{:?}", h.state().script().text());
+    // An edit elsewhere while the text is invalid (the timeline's Add episode).
+    h.state_mut().run(dynafex::ui::AppCommand::AddEpisode);
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().episodes.len(), episodes + 1);
+    // The text is fixed, with a change of its own: both edits are kept.
+    let name = &h.state().document().clip().name.clone();
+    let fixed = text.replace(&format!("name = \"{name}\""), "name = \"renamed\"");
+    assert_ne!(fixed, text);
+    h.get_by_label("Clip script").focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run_steps(1);
+    h.get_by_label("Clip script").type_text(&fixed);
+    h.run_steps(3);
+    let now = h.state().document().clip().clone();
+    assert_eq!(now.name, "renamed", "the script's change is applied");
+    assert_eq!(now.episodes.len(), episodes + 1, "the episode added meanwhile is not deleted");
+}
+
+#[test]
+fn a_petal_click_on_the_wheel_is_one_undo_step_and_undo_reverts_it_with_the_episode_selected() {
+    let (clip, autosave) = scratch_demo("wheel-undo");
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("Add episode").click();
+    h.run_steps(3);
+    let before = h.state().document().clip().clone();
+    let selection = h.state().selection();
+    let steps = h.state().document().undo_len();
+    let wheel = h.get_by_label("Plutchik wheel").rect();
+    // Trust's petal (top right) at the basic ring, radius / g.
+    let radius = wheel.width() * 0.5 - 2.0;
+    let a = std::f32::consts::TAU / 8.0;
+    let at = wheel.center() + egui::vec2(a.sin(), -a.cos()) * radius * 0.5;
+    press_release_at(&mut h, at);
+    h.run_steps(2);
+    let after = h.state().document().clip().clone();
+    assert_ne!(after, before, "the click changed the emotion");
+    let episode = after.episodes.iter().find(|e| !before.episodes.contains(e)).unwrap();
+    assert_eq!(episode.emotion, dynafex::clip::EmotionSpec::Named("trust".into()), "the petal keeps its name");
+    assert_eq!(h.state().document().undo_len(), steps + 1, "one click, one undo step");
+    assert_eq!(h.state().selection(), selection, "the episode stays selected");
+    assert_eq!(h.get_by_label("Name").value().as_deref(), Some("trust"), "the Name field shows it");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(3);
+    assert_eq!(*h.state().document().clip(), before, "Ctrl+Z undoes the wheel change");
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.run_steps(3);
+    assert_eq!(*h.state().document().clip(), after);
+    // Edit > Undo does the same.
+    h.get_by_label("Edit").click();
+    h.run_steps(2);
+    h.get_by_label_contains("Undo").click();
+    h.run_steps(3);
+    assert_eq!(*h.state().document().clip(), before, "Edit > Undo undoes the wheel change");
+}

@@ -1,9 +1,10 @@
 //! The authored document: the `Clip` model, its TOML script form with located errors, the
-//! validation and lints, file loading and atomic saving, and the edit commands through which
+//! validation and lints, file loading and atomic saving, the three-way merge of two edits, and the edit commands through which
 //! every change to a clip goes.
 
 pub mod command;
 pub mod io;
+pub mod merge;
 pub mod model;
 pub mod script;
 pub mod validate;

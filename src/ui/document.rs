@@ -196,6 +196,11 @@ impl Document {
         Ok(())
     }
 
+    /// How many steps undo can take back.
+    pub fn undo_len(&self) -> usize {
+        self.history.undo_len()
+    }
+
     /// Whether undo has something to do.
     pub fn can_undo(&self) -> bool {
         self.history.can_undo()

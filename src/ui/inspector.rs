@@ -34,7 +34,7 @@ pub struct InspectorState {
     name_error: Option<String>,
     name_for: Option<usize>,
     /// The emotion the range tool paints.
-    pub range_emotion: Option<[f64; 4]>,
+    pub range_emotion: Option<EmotionSpec>,
 }
 
 /// What the inspector reads.
@@ -63,6 +63,13 @@ pub fn axis_value_name(axis: Axis, value: f64) -> &'static str {
     }
 }
 
+/// A slider that never changes a value the user did not touch: egui's default clamps (and
+/// rounds to the shown decimals) on every frame, which would be a silent edit of a value read
+/// from the file.
+fn slider<Num: egui::emath::Numeric>(value: &mut Num, range: std::ops::RangeInclusive<Num>) -> egui::Slider<'_> {
+    egui::Slider::new(value, range).clamping(egui::SliderClamping::Edits)
+}
+
 /// Sliders for a vector of H; returns the new value when one moved.
 fn axes_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64) -> Option<[f64; 4]> {
     let mut out = axes;
@@ -71,7 +78,7 @@ fn axes_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64) -> Option<[f64; 4]> {
         for (i, axis) in Axis::ALL.into_iter().enumerate() {
             ui.label(axis_label(axis));
             let name = axis_value_name(axis, out[i]);
-            changed |= ui.add(egui::Slider::new(&mut out[i], -gamma..=gamma).fixed_decimals(2).text(name)).changed();
+            changed |= ui.add(slider(&mut out[i], -gamma..=gamma).fixed_decimals(2).text(name)).changed();
             ui.end_row();
         }
     });
@@ -148,15 +155,17 @@ impl InspectorState {
         ui.heading(format!("Frames {a}..{b}"));
         ui.label(format!("{:.2} s to {:.2} s", a as f64 / fps, b as f64 / fps));
         let gamma = input.clip.gamma;
-        let mut axes = self.range_emotion.unwrap_or([1.0, 0.0, 0.0, 0.0]);
+        let mut spec = self.range_emotion.clone().unwrap_or_else(|| EmotionSpec::Named("joy".into()));
+        let axes = spec.axes().unwrap_or([0.0; 4]);
         if let Some(v) = axes_ui(ui, axes, gamma) {
-            axes = v;
+            spec = EmotionSpec::Vector(v);
         }
         let r = wheel::wheel_ui(ui, axes, gamma, 150.0);
-        if let Some(v) = wheel::picked(ui, &r) {
-            axes = v;
+        if let Some(picked) = wheel::picked(ui, &r) {
+            spec = picked;
         }
-        self.range_emotion = Some(axes);
+        let axes = spec.axes().unwrap_or([0.0; 4]);
+        self.range_emotion = Some(spec.clone());
         ui.label(format!("Emotion: {}", emotion_name(axes)));
         ui.horizontal(|ui| {
             // The existing episode on exactly this range is refined, not duplicated.
@@ -167,7 +176,7 @@ impl InspectorState {
                 let ramp = (span / 4.0).min(0.3);
                 let episode = Episode {
                     label: None,
-                    emotion: EmotionSpec::Vector(axes),
+                    emotion: spec,
                     intensity: 1.0,
                     start_secs: None,
                     frames: Some([a, b]),
@@ -230,9 +239,8 @@ impl InspectorState {
         }
         ui.horizontal(|ui| {
             let l = ui.label("Name");
-            let r = ui
-                .add(egui::TextEdit::singleline(&mut self.name_text).hint_text("joy, love, terror..."))
-                .labelled_by(l.id);
+            let r =
+                ui.add(egui::TextEdit::singleline(&mut self.name_text).hint_text(emotion_name(axes))).labelled_by(l.id);
             if r.lost_focus() || (r.changed() && parse_name(&self.name_text).is_ok()) {
                 match parse_name(&self.name_text) {
                     Ok(_) => {
@@ -252,13 +260,13 @@ impl InspectorState {
             self.name_for = None;
         }
         let r = wheel::wheel_ui(ui, axes, gamma, 170.0);
-        if let Some(v) = wheel::picked(ui, &r) {
-            edited.emotion = EmotionSpec::Vector(v);
+        if let Some(picked) = wheel::picked(ui, &r) {
+            edited.emotion = picked;
             self.name_for = None;
         }
         egui::Grid::new("episode timing").num_columns(2).show(ui, |ui| {
             ui.label("Intensity");
-            ui.add(egui::Slider::new(&mut edited.intensity, 0.0..=2.0).text("x"));
+            ui.add(slider(&mut edited.intensity, 0.0..=2.0).text("x"));
             ui.end_row();
             match (edited.start_secs, edited.frames) {
                 (_, Some(mut fr)) => {
@@ -434,8 +442,8 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
     let mut synthesis = clip.synthesis.clone();
     let mut nv = clip.nonverbal.clone();
     ui.label(format!("{} frames/s", clip.fps));
-    ui.add(egui::Slider::new(&mut beta, 0.0..=1.0).text("viseme weight beta"));
-    ui.add(egui::Slider::new(&mut gamma, 1.0..=4.0).text("hypercube bound g"));
+    ui.add(slider(&mut beta, 0.0..=1.0).text("viseme weight beta"));
+    ui.add(slider(&mut gamma, 1.0..=4.0).text("hypercube bound g"));
     ui.horizontal(|ui| {
         let l = ui.label("Seed");
         ui.add(egui::DragValue::new(&mut seed)).labelled_by(l.id);
@@ -453,8 +461,8 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
         },
     );
     ui.checkbox(&mut nv.blinks, "automatic blinks");
-    ui.add(egui::Slider::new(&mut nv.blink_rate_per_min, 1.0..=60.0).text("blinks per minute"));
-    ui.add(egui::Slider::new(&mut nv.head_motion, 0.0..=3.0).text("head motion"));
+    ui.add(slider(&mut nv.blink_rate_per_min, 1.0..=60.0).text("blinks per minute"));
+    ui.add(slider(&mut nv.head_motion, 0.0..=3.0).text("head motion"));
     ui.checkbox(&mut nv.gaze, "gaze saccades");
     if beta != clip.beta {
         actions.push(InspectorAction::Edit(Box::new(EditCommand::SetBeta(beta)), gesture));
@@ -530,15 +538,15 @@ fn layer_ui(ui: &mut egui::Ui, name: &str, layer: &mut AffectLayer, gamma: f64) 
                         ("agreeableness", agreeableness),
                         ("neuroticism", neuroticism),
                     ] {
-                        ui.add(egui::Slider::new(v, 0.0..=1.0).text(n));
+                        ui.add(slider(v, 0.0..=1.0).text(n));
                     }
                 }
                 AffectLayer::Thayer { energy, tension } => {
-                    ui.add(egui::Slider::new(energy, -1.0..=1.0).text("energy"));
-                    ui.add(egui::Slider::new(tension, -1.0..=1.0).text("tension"));
+                    ui.add(slider(energy, -1.0..=1.0).text("energy"));
+                    ui.add(slider(tension, -1.0..=1.0).text("tension"));
                 }
                 AffectLayer::Formal { level } | AffectLayer::Intimate { level } => {
-                    ui.add(egui::Slider::new(level, 0.0..=1.0).text("level"));
+                    ui.add(slider(level, 0.0..=1.0).text("level"));
                 }
                 AffectLayer::Custom { x, y, z, w } => {
                     for (axis, warp) in [(Axis::X, x), (Axis::Y, y), (Axis::Z, z), (Axis::W, w)] {
@@ -581,17 +589,17 @@ fn warp_ui(ui: &mut egui::Ui, axis: Axis, warp: &mut AxisWarp, gamma: f64) {
     });
     match warp {
         AxisWarp::Gain { k } => {
-            ui.add(egui::Slider::new(k, 0.0..=3.0).text("k"));
+            ui.add(slider(k, 0.0..=3.0).text("k"));
         }
         AxisWarp::SideGain { positive, negative } => {
-            ui.add(egui::Slider::new(positive, 0.0..=3.0).text(axis.family(true).name()));
-            ui.add(egui::Slider::new(negative, 0.0..=3.0).text(axis.family(false).name()));
+            ui.add(slider(positive, 0.0..=3.0).text(axis.family(true).name()));
+            ui.add(slider(negative, 0.0..=3.0).text(axis.family(false).name()));
         }
         AxisWarp::Power { p } => {
-            ui.add(egui::Slider::new(p, 0.2..=5.0).text("p"));
+            ui.add(slider(p, 0.2..=5.0).text("p"));
         }
         AxisWarp::Bias { b } => {
-            ui.add(egui::Slider::new(b, -1.0..=1.0).text("b"));
+            ui.add(slider(b, -1.0..=1.0).text("b"));
         }
         AxisWarp::Curve { points } => curve_editor_ui(ui, points, gamma),
         AxisWarp::Identity => {}

@@ -1,11 +1,15 @@
 //! The script editor: the clip's text beside the timeline, one document in two views. Each
 //! keystroke re-parses the text; a valid text that differs from the clip is applied as one
 //! edit (undoable like any other), an invalid one shows its errors at line and column and is
-//! kept as typed. When the clip changes elsewhere (the timeline), the text is rewritten, unless
-//! the user is in the middle of an invalid edit, which is never thrown away.
+//! kept as typed, with the keyboard. When the clip changes elsewhere (the timeline), the text is
+//! rewritten, unless the user is in the middle of an invalid edit, which is never thrown away.
+//! A text written from an older revision is never applied over the newer clip: it is merged
+//! with the edits made since ([`merge_clips`]), and where both changed one value the user is
+//! asked which to keep.
 
 use eframe::egui;
 
+use crate::clip::merge::{MergeError, merge_clips};
 use crate::clip::{Clip, EditCommand, parse_clip, write_clip};
 use crate::diagnostics::SourceError;
 
@@ -15,6 +19,11 @@ pub struct ScriptPanel {
     text: String,
     errors: Vec<SourceError>,
     synced_revision: Option<u64>,
+    /// The clip the text was last written from or applied as, and its revision: the base of a
+    /// merge when the clip moved on while the text was invalid.
+    base: Option<(u64, Clip)>,
+    /// A valid text that does not merge with the clip's newer edits, waiting for the user.
+    conflict: Option<(Box<Clip>, MergeError)>,
     /// Gesture key of typing (consecutive keystrokes merge into one undo step per pause).
     typing_gesture: u64,
 }
@@ -30,40 +39,66 @@ impl ScriptPanel {
         &self.errors
     }
 
+    /// The value both the text and the clip changed, while the user is asked.
+    pub fn conflict(&self) -> Option<&MergeError> {
+        self.conflict.as_ref().map(|(_, e)| e)
+    }
+
     /// Brings the text in line with the clip after an edit made elsewhere.
     pub fn sync(&mut self, clip: &Clip, revision: u64) {
         if self.synced_revision == Some(revision) {
             return;
         }
-        if self.errors.is_empty() {
-            self.text = write_clip(clip);
+        if self.errors.is_empty() && self.conflict.is_none() {
+            self.show(clip, revision);
         }
         self.synced_revision = Some(revision);
     }
 
-    /// Replaces the text as if typed (for tests and scripts); returns the edit to apply.
-    pub fn set_text(&mut self, text: &str, clip: &Clip) -> Option<EditCommand> {
-        self.text = text.to_string();
-        self.reparse(clip)
-    }
-
-    /// Throws away an invalid edit and shows the clip again.
-    pub fn revert(&mut self, clip: &Clip) {
-        self.errors.clear();
+    fn show(&mut self, clip: &Clip, revision: u64) {
         self.text = write_clip(clip);
+        self.base = Some((revision, clip.clone()));
     }
 
-    fn reparse(&mut self, clip: &Clip) -> Option<EditCommand> {
-        match parse_clip(&self.text) {
-            Ok(parsed) => {
-                self.errors.clear();
-                (parsed.clip != *clip).then(|| EditCommand::ReplaceClip(Box::new(parsed.clip)))
-            }
+    /// Replaces the text as if typed (for tests and scripts); returns the edit to apply.
+    pub fn set_text(&mut self, text: &str, clip: &Clip, revision: u64) -> Option<EditCommand> {
+        self.text = text.to_string();
+        self.reparse(clip, revision)
+    }
+
+    /// Throws away an invalid or conflicting edit and shows the clip again.
+    pub fn revert(&mut self, clip: &Clip, revision: u64) {
+        self.errors.clear();
+        self.conflict = None;
+        self.show(clip, revision);
+    }
+
+    /// Resolves a conflict for the text: the clip as the text says, over the edits made since.
+    pub fn use_text(&mut self) -> Option<EditCommand> {
+        self.conflict.take().map(|(clip, _)| EditCommand::ReplaceClip(clip))
+    }
+
+    fn reparse(&mut self, clip: &Clip, revision: u64) -> Option<EditCommand> {
+        let parsed = match parse_clip(&self.text) {
+            Ok(parsed) => parsed.clip,
             Err(errors) => {
                 self.errors = errors;
-                None
+                return None;
             }
-        }
+        };
+        self.errors.clear();
+        self.conflict = None;
+        let wanted = match &self.base {
+            Some((at, base)) if *at != revision => match merge_clips(base, &parsed, clip) {
+                Ok(merged) => merged,
+                Err(e) => {
+                    self.conflict = Some((Box::new(parsed), e));
+                    return None;
+                }
+            },
+            _ => parsed,
+        };
+        (wanted != *clip).then(|| EditCommand::ReplaceClip(Box::new(wanted)))
     }
 
     /// Draws the editor; returns the edit to apply (a gesture key when typing continues). With
@@ -81,7 +116,10 @@ impl ScriptPanel {
         let mut command = None;
         let header_background = ui.painter().add(egui::Shape::Noop);
         ui.horizontal(|ui| {
-            if self.errors.is_empty() {
+            if let Some((_, e)) = &self.conflict {
+                ui.colored_label(ui.visuals().warn_fg_color, "Script: not applied")
+                    .on_hover_text(format!("The clip was edited while this text was invalid, and {e}."));
+            } else if self.errors.is_empty() {
                 ui.label("Script");
             } else {
                 ui.colored_label(
@@ -89,10 +127,21 @@ impl ScriptPanel {
                     format!("Script: {} error(s), not applied", self.errors.len()),
                 );
                 if ui.button("Revert").on_hover_text("Throw away the invalid text and show the clip").clicked() {
-                    self.revert(clip);
+                    self.revert(clip, revision);
                 }
             }
         });
+        if let Some((_, e)) = &self.conflict {
+            ui.label(format!("The clip was edited while this text was invalid, and {e}."));
+            ui.horizontal(|ui| {
+                if ui.button("Use the script").on_hover_text("Apply this text over the clip's newer edits").clicked() {
+                    command = self.use_text().map(|c| (c, self.typing_gesture));
+                }
+                if ui.button("Keep the clip").on_hover_text("Throw away this text and show the clip").clicked() {
+                    self.revert(clip, revision);
+                }
+            });
+        }
         for e in self.errors.iter().take(4) {
             ui.colored_label(ui.visuals().error_fg_color, format!("{}:{}: {}", e.line, e.column, e.message));
         }
@@ -105,7 +154,10 @@ impl ScriptPanel {
             ui.visuals().extreme_bg_color
         };
         egui::ScrollArea::vertical().id_salt("script scroll").auto_shrink([false, false]).show(ui, |ui| {
+            // A fixed id: the error lines above it come and go, and an id from its place would
+            // change with them and take the keyboard away mid-edit.
             let editor = egui::TextEdit::multiline(&mut self.text)
+                .id_salt("clip script text")
                 .code_editor()
                 .desired_width(f32::INFINITY)
                 .desired_rows(30)
@@ -113,7 +165,7 @@ impl ScriptPanel {
             let response = ui.add(editor);
             response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::MultilineTextInput, true, "Clip script"));
             if response.changed()
-                && let Some(c) = self.reparse(clip)
+                && let Some(c) = self.reparse(clip, revision)
             {
                 command = Some((c, self.typing_gesture));
             }
@@ -135,17 +187,48 @@ mod tests {
         let mut panel = ScriptPanel::default();
         panel.sync(&clip, 0);
         let changed = panel.text().replace("fps = 25.0", "fps = 30.0");
-        let Some(EditCommand::ReplaceClip(new)) = panel.set_text(&changed, &clip) else { panic!("no edit") };
+        let Some(EditCommand::ReplaceClip(new)) = panel.set_text(&changed, &clip, 0) else { panic!("no edit") };
         assert_eq!(new.fps, 30.0);
         let broken = panel.text().replace("fps = 30.0", "fps = \"fast\"");
-        assert!(panel.set_text(&broken, &clip).is_none());
+        assert!(panel.set_text(&broken, &clip, 0).is_none());
         assert_eq!(panel.errors().len(), 1);
         assert!(panel.errors()[0].line > 1);
         // An edit elsewhere does not throw the invalid text away.
         panel.sync(&clip, 1);
         assert_eq!(panel.text(), broken);
-        panel.revert(&clip);
+        panel.revert(&clip, 1);
         assert!(panel.errors().is_empty());
         assert_eq!(panel.text(), write_clip(&clip));
+    }
+
+    #[test]
+    fn a_text_older_than_the_clip_is_merged_and_a_clash_waits_for_the_user() {
+        let base = Clip::new(25.0);
+        let mut panel = ScriptPanel::default();
+        panel.sync(&base, 0);
+        let text = panel.text().to_string();
+        assert!(panel.set_text(&format!("{text}[[broken"), &base, 0).is_none());
+        // Meanwhile the clip is edited elsewhere.
+        let mut newer = base.clone();
+        newer.beta = 0.8;
+        panel.sync(&newer, 1);
+        // The fixed text changes fps: both changes are kept.
+        let fixed = text.replace("fps = 25.0", "fps = 30.0");
+        let Some(EditCommand::ReplaceClip(merged)) = panel.set_text(&fixed, &newer, 1) else { panic!("no edit") };
+        assert_eq!((merged.fps, merged.beta), (30.0, 0.8));
+        // Both changing beta: nothing applied until the user chooses.
+        let mut panel = ScriptPanel::default();
+        panel.sync(&base, 0);
+        panel.set_text(&format!("{text}[[broken"), &base, 0);
+        panel.sync(&newer, 1);
+        let clash = text.replace("beta = 0.65", "beta = 0.2");
+        assert_ne!(clash, text);
+        assert!(panel.set_text(&clash, &newer, 1).is_none());
+        assert_eq!(panel.conflict(), Some(&MergeError::Conflict { path: "beta".into() }));
+        // Another edit elsewhere does not overwrite the text while the user is asked.
+        panel.sync(&newer, 2);
+        assert_eq!(panel.text(), clash);
+        let Some(EditCommand::ReplaceClip(chosen)) = panel.use_text() else { panic!("no edit") };
+        assert_eq!(chosen.beta, 0.2);
     }
 }

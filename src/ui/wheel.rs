@@ -1,13 +1,17 @@
 //! The Plutchik wheel: eight petals in Plutchik's order (joy, trust, fear, surprise, sadness,
 //! disgust, anger, anticipation), opposites facing. Click a petal for its basic emotion, drag
 //! between two petals to mix them (the dyad sits midway: love between joy and trust), and the
-//! distance from the centre is the intensity, up to g at the rim. The mapping is pure and tested;
-//! the widget only draws it.
+//! distance from the centre is the intensity, up to g at the rim. A pick snaps to the nearest
+//! named emotion (Table 1's three bands of each petal, Table 2's dyads of neighbours, neutral at
+//! the centre) so that the episode keeps its name; Shift places freely. The mapping is pure and
+//! tested; the widget only draws it.
 
 use eframe::egui::{self, Align2, FontId, Sense, Shape, Stroke, Vec2};
 
 use super::theme;
-use crate::emotion::Family;
+use crate::clip::EmotionSpec;
+use crate::emotion::names::all_names;
+use crate::emotion::{Family, parse_name};
 
 /// Petals clockwise from the top.
 pub const PETALS: [Family; 8] = [
@@ -65,7 +69,35 @@ pub fn position_of(axes: [f64; 4], gamma: f64) -> Vec2 {
     p.normalized() * (strongest / gamma).min(1.0) as f32
 }
 
-/// Draws the wheel; returns the new vector while the user clicks or drags on it.
+/// The names a pick snaps to, with their places on the wheel: those the wheel shows where it
+/// makes them (a dyad of two petals apart would sit on the petal between and is left out).
+fn snap_targets(gamma: f64) -> Vec<(String, Vec2)> {
+    all_names()
+        .into_iter()
+        .filter_map(|name| {
+            let axes = parse_name(&name).ok()?.axes().map(f64::from);
+            let at = position_of(axes, gamma);
+            let back = vector_at(at, gamma);
+            (0..4).all(|j| (back[j] - axes[j]).abs() < 1e-4).then_some((name, at))
+        })
+        .collect()
+}
+
+/// What a pick at `offset` (as for [`vector_at`]) gives: the nearest named emotion, or with
+/// `free` the exact vector there.
+pub fn pick_at(offset: Vec2, gamma: f64, free: bool) -> EmotionSpec {
+    let exact = || EmotionSpec::Vector(vector_at(offset, gamma));
+    if free {
+        return exact();
+    }
+    let offset = if offset.length() > 1.0 { offset.normalized() } else { offset };
+    snap_targets(gamma)
+        .into_iter()
+        .min_by(|a, b| (a.1 - offset).length().total_cmp(&(b.1 - offset).length()))
+        .map_or_else(exact, |(name, _)| EmotionSpec::Named(name))
+}
+
+/// Draws the wheel; returns the new emotion while the user clicks or drags on it.
 pub fn wheel_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64, diameter: f32) -> egui::Response {
     let (rect, mut response) = ui.allocate_exact_size(Vec2::splat(diameter), Sense::click_and_drag());
     let painter = ui.painter_at(rect);
@@ -97,22 +129,18 @@ pub fn wheel_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64, diameter: f32) ->
     let marker = c + position_of(axes, gamma) * radius;
     painter.circle(marker, 5.0, theme::SELECTION, Stroke::new(1.5, theme::ON_FILL));
     if let Some(p) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
-        let offset = (p - c) / radius;
-        let mut v = vector_at(offset, gamma);
-        // A click near a petal's middle ring snaps to the basic emotion.
-        if response.clicked() && ((offset.length() * gamma as f32) - 1.0).abs() < 0.15 {
-            v = v.map(|a| if a.abs() > 0.0 { a / v.iter().map(|x| x.abs()).fold(0.0, f64::max) } else { 0.0 });
-        }
-        ui.data_mut(|d| d.insert_temp(response.id, v));
+        let free = ui.input(|i| i.modifiers.shift);
+        let spec = pick_at((p - c) / radius, gamma, free);
+        ui.data_mut(|d| d.insert_temp(response.id, spec));
         response.mark_changed();
     }
     response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Slider, true, "Plutchik wheel"));
-    response
+    response.on_hover_text("Click or drag: the nearest named emotion. Shift: place freely.")
 }
 
-/// The vector picked by the last interaction with the wheel whose response is given.
-pub fn picked(ui: &egui::Ui, response: &egui::Response) -> Option<[f64; 4]> {
-    response.changed().then(|| ui.data(|d| d.get_temp::<[f64; 4]>(response.id))).flatten()
+/// The emotion picked by the last interaction with the wheel whose response is given.
+pub fn picked(ui: &egui::Ui, response: &egui::Response) -> Option<EmotionSpec> {
+    response.changed().then(|| ui.data(|d| d.get_temp::<EmotionSpec>(response.id))).flatten()
 }
 
 #[cfg(test)]
@@ -134,6 +162,26 @@ mod tests {
         let grief = vector_at(Vec2::new(0.0, 1.0), 2.0);
         assert!((grief[0] + 2.0).abs() < 1e-6, "{grief:?}");
         assert_eq!(vector_at(Vec2::ZERO, 2.0), [0.0; 4]);
+    }
+
+    #[test]
+    fn a_pick_snaps_to_the_nearest_name_and_shift_places_freely() {
+        let near_trust = Vec2::new(0.6, -0.62) * 0.52;
+        assert_eq!(pick_at(near_trust, 2.0, false), EmotionSpec::Named("trust".into()));
+        assert!(matches!(pick_at(near_trust, 2.0, true), EmotionSpec::Vector(v) if v[2] > 0.8 && v[0] > 0.0));
+        // Midway between joy and trust, further out: intense love.
+        let a = std::f32::consts::TAU / 16.0;
+        assert_eq!(pick_at(Vec2::new(a.sin(), -a.cos()) * 0.72, 2.0, false), EmotionSpec::Named("intense love".into()));
+        assert_eq!(pick_at(Vec2::new(0.0, 0.02), 2.0, false), EmotionSpec::Named("neutral".into()));
+        assert_eq!(pick_at(Vec2::new(0.0, 0.3), 2.0, false), EmotionSpec::Named("pensiveness".into()));
+        // Every snapped name shows where it snaps: no two names share a place.
+        let targets = snap_targets(2.0);
+        for (i, (a, pa)) in targets.iter().enumerate() {
+            for (b, pb) in &targets[i + 1..] {
+                assert!((*pa - *pb).length() > 0.05, "{a} and {b} at one place");
+            }
+        }
+        assert!(targets.len() >= 1 + 24 + 24, "{}", targets.len());
     }
 
     #[test]
