@@ -235,6 +235,29 @@ fn a_frame_range_gets_its_emotion_from_the_inspector() {
 }
 
 #[test]
+fn an_emotion_set_on_a_range_wins_over_an_episode_starting_inside_it() {
+    let (clip, autosave) = scratch_demo("range-override");
+    let mut h = harness(&clip, &autosave, false);
+    // Frames 75..110 (3.0 s to 4.4 s): the demo's surprise starts inside, at 3.3 s.
+    let surprise = h.state().document().clip().episodes.iter().position(|e| e.start_secs == Some(3.3)).unwrap();
+    assert_eq!(h.state().frame_emotions()[100].lead(), Some(surprise));
+    h.state_mut().select_range(Some((75, 110)));
+    h.run_steps(2);
+    h.get_by_label("Set emotion on range").click();
+    h.run_steps(3);
+    let set = h.state().document().clip().episodes.len() - 1;
+    assert_eq!(h.state().document().clip().episodes[set].mode, dynafex::emotion::EpisodeMode::Override);
+    let f = &h.state().frame_emotions()[100];
+    assert_eq!(f.lead(), Some(set), "the range's own emotion shapes its frames");
+    // Joy as the character's pattern warps it; none of the surprise.
+    let [x, _, _, w] = f.emotion.axes();
+    assert!(x > 0.9 && w.abs() < 1e-6, "{f:?}");
+    assert!(f.episodes.iter().all(|(i, share)| *i == set || *share < 1e-3), "{f:?}");
+    // Past the range the surprise shows again.
+    assert_eq!(h.state().frame_emotions()[112].lead(), Some(surprise));
+}
+
+#[test]
 fn the_editor_window_matches_its_recorded_image() {
     if dynafex::render::GpuContext::new_headless().is_err() {
         assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");

@@ -8,6 +8,7 @@
 use serde_json::Value;
 
 use super::model::Clip;
+use super::validate::{PathPart, path_label};
 
 /// Why two edits of one base do not merge.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -15,7 +16,7 @@ pub enum MergeError {
     /// Both sides changed one value differently.
     #[error("both the script and the clip changed {path}")]
     Conflict {
-        /// Where, as `episodes[2].intensity`.
+        /// Where, counted from 1: `episode 3, intensity`.
         path: String,
     },
     /// The merged value is not a valid clip (or a clip did not serialise).
@@ -26,18 +27,20 @@ pub enum MergeError {
 /// Merges `ours` and `theirs`, two edits of `base`.
 pub fn merge_clips(base: &Clip, ours: &Clip, theirs: &Clip) -> Result<Clip, MergeError> {
     let value = |c: &Clip| serde_json::to_value(c).map_err(|e| MergeError::Invalid(e.to_string()));
-    let merged = merge_values(&value(base)?, &value(ours)?, &value(theirs)?, "")?;
+    let merged = merge_values(&value(base)?, &value(ours)?, &value(theirs)?, &mut Vec::new())?;
     serde_json::from_value(merged).map_err(|e| MergeError::Invalid(e.to_string()))
 }
 
-fn merge_values(base: &Value, ours: &Value, theirs: &Value, path: &str) -> Result<Value, MergeError> {
+fn merge_values(base: &Value, ours: &Value, theirs: &Value, path: &mut Vec<PathPart>) -> Result<Value, MergeError> {
     if ours == base || ours == theirs {
         return Ok(theirs.clone());
     }
     if theirs == base {
         return Ok(ours.clone());
     }
-    let conflict = || MergeError::Conflict { path: if path.is_empty() { "the clip".into() } else { path.into() } };
+    let conflict = |path: &[PathPart]| MergeError::Conflict {
+        path: if path.is_empty() { "the clip".into() } else { path_label(path) },
+    };
     match (base, ours, theirs) {
         (Value::Object(b), Value::Object(o), Value::Object(t)) => {
             let mut keys: Vec<&String> = b.keys().chain(o.keys()).chain(t.keys()).collect();
@@ -45,27 +48,33 @@ fn merge_values(base: &Value, ours: &Value, theirs: &Value, path: &str) -> Resul
             keys.dedup();
             let mut out = serde_json::Map::new();
             for key in keys {
-                let at = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
                 let get = |m: &serde_json::Map<String, Value>| m.get(key).cloned().unwrap_or(Value::Null);
-                let v = merge_values(&get(b), &get(o), &get(t), &at)?;
+                path.push(PathPart::Key(key.clone()));
+                let v = merge_values(&get(b), &get(o), &get(t), path)?;
+                path.pop();
                 if !v.is_null() {
                     out.insert(key.clone(), v);
                 }
             }
             Ok(Value::Object(out))
         }
-        (Value::Array(b), Value::Array(o), Value::Array(t)) => merge_arrays(b, o, t, path).ok_or_else(conflict)?,
-        _ => Err(conflict()),
+        (Value::Array(b), Value::Array(o), Value::Array(t)) => {
+            merge_arrays(b, o, t, path).unwrap_or_else(|| Err(conflict(path)))
+        }
+        _ => Err(conflict(path)),
     }
 }
 
 /// Lists merge element by element where both kept the base's length, and where one side only
 /// appended: the other side's changes to the shared elements, then the appended ones.
-fn merge_arrays(b: &[Value], o: &[Value], t: &[Value], path: &str) -> Option<Result<Value, MergeError>> {
-    let shared = |n: usize, extra: &[Value]| -> Result<Value, MergeError> {
+fn merge_arrays(b: &[Value], o: &[Value], t: &[Value], path: &mut Vec<PathPart>) -> Option<Result<Value, MergeError>> {
+    let mut shared = |n: usize, extra: &[Value]| -> Result<Value, MergeError> {
         let mut out = Vec::with_capacity(n + extra.len());
         for i in 0..n {
-            out.push(merge_values(&b[i], &o[i], &t[i], &format!("{path}[{i}]"))?);
+            path.push(PathPart::Index(i));
+            let v = merge_values(&b[i], &o[i], &t[i], path);
+            path.pop();
+            out.push(v?);
         }
         out.extend_from_slice(extra);
         Ok(Value::Array(out))
@@ -124,7 +133,7 @@ mod tests {
         ours.episodes[1].intensity = 0.5;
         theirs.episodes[1].intensity = 1.5;
         let err = merge_clips(&base, &ours, &theirs).unwrap_err();
-        assert_eq!(err, MergeError::Conflict { path: "episodes[1].intensity".into() });
+        assert_eq!(err, MergeError::Conflict { path: "episode 2, intensity".into() });
         // Both removing and adding episodes: no guess at which is which.
         let (mut ours, mut theirs) = (base.clone(), base.clone());
         ours.episodes.remove(0);

@@ -50,6 +50,32 @@ impl Finding {
         }
         s
     }
+
+    /// The path as the editor says it, counting items from 1 as the inspector and the
+    /// timeline do: `episode 3, onset_secs`.
+    pub fn label(&self) -> String {
+        path_label(&self.path)
+    }
+}
+
+/// A path counted from 1 with singular item names: `episodes[2].onset_secs` is
+/// `episode 3, onset_secs`.
+pub fn path_label(path: &[PathPart]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    for p in path {
+        match p {
+            PathPart::Key(k) => out.push(k.clone()),
+            PathPart::Index(i) => {
+                let item = match out.pop() {
+                    Some(k) if k.ends_with("secs") => k,
+                    Some(k) => k.strip_suffix('s').map_or_else(|| k.clone(), str::to_string),
+                    None => "item".into(),
+                };
+                out.push(format!("{item} {}", i + 1));
+            }
+        }
+    }
+    out.join(", ")
 }
 
 fn key(k: &str) -> PathPart {
@@ -167,9 +193,9 @@ pub fn validate(clip: &Clip) -> Report {
                 format!(
                     "emotional instability: {} (episode {}) swaps to the opposite family {} (episode {}) on axis {} after only {:.2} s (threshold {} s)",
                     name_of(a),
-                    inst.first,
+                    inst.first + 1,
                     name_of(b),
-                    inst.second,
+                    inst.second + 1,
                     inst.axis.letter(),
                     inst.gap_secs,
                     clip.synthesis.instability_secs
@@ -354,6 +380,9 @@ mod tests {
         let r = validate(&c);
         assert_eq!(r.errors.len(), 1);
         assert_eq!(r.errors[0].path_text(), "episodes[0].emotion");
+        assert_eq!(r.errors[0].label(), "episode 1, emotion");
+        let blink = [PathPart::Key("nonverbal".into()), PathPart::Key("extra_blinks_secs".into()), PathPart::Index(2)];
+        assert_eq!(path_label(&blink), "nonverbal, extra_blinks_secs 3");
         c.gamma = 3.0;
         assert!(validate(&c).errors.is_empty());
         c.gamma = 1.0;

@@ -7,7 +7,9 @@
 //! episode contributes r_j(t) v_j times the product over later, started `blend` episodes k of
 //! (1 - c_k(t)), where c_k rises from 0 to 1 over the transition time after k starts (smoothstep)
 //! and follows k's decay at its end. So a new emotion replaces the previous one over the
-//! transition time, and the previous one returns if it outlasts the new one. The weighted vectors
+//! transition time, and the previous one returns if it outlasts the new one. `override` episodes
+//! combine among themselves as blend episodes do, and come first: the others share only what the
+//! overrides leave uncovered, (1 - c) over every override felt. The weighted vectors
 //! are summed in H: opposite families on one axis cancel. The sum is clamped to H (it is computed,
 //! not user input) and then warped by the affective pattern in force.
 //!
@@ -56,6 +58,10 @@ pub enum EpisodeMode {
     Blend,
     /// Add to whatever else is felt.
     Add,
+    /// Win over every other episode on its frames, before or after it (the paper's per-frame
+    /// authoring: an emotion set on a range is what the range shows); overrides that overlap
+    /// crossfade like blend episodes.
+    Override,
 }
 
 /// r(t): onset, sustain and decay of one episode, times in seconds from its start.
@@ -121,8 +127,10 @@ pub struct TimedEpisode {
     pub curve: ReactionCurve,
     /// Intensity times emotion vector.
     pub target: EmotionVector,
-    /// Blend or add.
+    /// Blend, add or override.
     pub mode: EpisodeMode,
+    /// The episode's index in its clip (episodes are sorted by start for synthesis).
+    pub source: usize,
 }
 
 impl TimedEpisode {
@@ -186,19 +194,54 @@ pub fn active_range(episodes: &[TimedEpisode], t_secs: f32, longest_secs: f32, r
 #[inline]
 pub fn combine_range(episodes: &[TimedEpisode], t_secs: f32, transition_secs: f32) -> [f32; 4] {
     let mut sum = [0.0f32; 4];
-    let mut keep = 1.0f32;
-    for e in episodes.iter().rev() {
+    for_each_weight(episodes, t_secs, transition_secs, |e, weight, _| add_scaled(&mut sum, e.target, weight));
+    sum
+}
+
+/// Calls `f(episode, weight, envelope)` for each episode felt at `t_secs`: the state is the sum
+/// of weight times target, and weight / envelope is the share of the episode that shows (below
+/// 1 where a later blend or an override covers it). Overrides are layered first; the other
+/// episodes share what they leave.
+#[inline]
+pub fn for_each_weight(
+    episodes: &[TimedEpisode],
+    t_secs: f32,
+    transition_secs: f32,
+    mut f: impl FnMut(&TimedEpisode, f32, f32),
+) {
+    let over = |e: &TimedEpisode| e.mode == EpisodeMode::Override;
+    let left = if episodes.iter().any(over) {
+        layer(episodes.iter().filter(|e| over(e)), t_secs, transition_secs, 1.0, &mut f)
+    } else {
+        1.0
+    };
+    if left > 0.0 {
+        layer(episodes.iter().filter(|e| !over(e)), t_secs, transition_secs, left, &mut f);
+    }
+}
+
+/// One layer of episodes, latest first, sharing `keep` of the state; returns what is left
+/// uncovered for the layers below.
+#[inline]
+fn layer<'a>(
+    episodes: impl DoubleEndedIterator<Item = &'a TimedEpisode>,
+    t_secs: f32,
+    transition_secs: f32,
+    mut keep: f32,
+    f: &mut impl FnMut(&TimedEpisode, f32, f32),
+) -> f32 {
+    for e in episodes.rev() {
         let local = t_secs - e.start_secs;
         let r = e.curve.value(local);
         match e.mode {
             EpisodeMode::Add => {
                 if r > 0.0 {
-                    add_scaled(&mut sum, e.target, r);
+                    f(e, r, r);
                 }
             }
-            EpisodeMode::Blend => {
+            EpisodeMode::Blend | EpisodeMode::Override => {
                 if r > 0.0 && keep > 0.0 {
-                    add_scaled(&mut sum, e.target, r * keep);
+                    f(e, r * keep, r);
                 }
                 if local < e.curve.duration_secs() {
                     let rise =
@@ -209,7 +252,7 @@ pub fn combine_range(episodes: &[TimedEpisode], t_secs: f32, transition_secs: f3
             }
         }
     }
-    sum
+    keep
 }
 
 #[inline]
@@ -277,6 +320,7 @@ mod tests {
             curve: curve(0.2, 1.0, 0.5, CurveShape::Linear),
             target: EmotionVector(v),
             mode,
+            source: 0,
         }
     }
 
@@ -311,6 +355,33 @@ mod tests {
         let after = combine(&eps, 1.0, 0.3, 10.0);
         assert_eq!(after[0], 0.0);
         assert_eq!(after[2], 1.0);
+    }
+
+    #[test]
+    fn an_override_wins_over_a_blend_episode_that_starts_inside_it() {
+        let mut grief = ep(0.0, [-1.5, 0.0, 0.0, 0.0], EpisodeMode::Override);
+        grief.curve.sustain_secs = 3.0;
+        let mut surprise = ep(1.0, [0.0, 0.0, 0.0, 1.5], EpisodeMode::Blend);
+        surprise.source = 1;
+        let eps = [grief, surprise];
+        // Inside the override the later blend does not show; once the override has decayed it does.
+        let inside = combine(&eps, 1.6, 0.3, 10.0);
+        assert_eq!(inside, [-1.5, 0.0, 0.0, 0.0]);
+        let mut shares = Vec::new();
+        for_each_weight(&eps, 1.6, 0.3, |e, w, r| shares.push((e.source, w / r)));
+        assert_eq!(shares, [(0, 1.0)], "the blend is fully covered");
+        // Without the override, the blend takes over.
+        let plain = [ep(0.0, [-1.5, 0.0, 0.0, 0.0], EpisodeMode::Blend), surprise];
+        let mut plain = plain;
+        plain[0].curve.sustain_secs = 3.0;
+        assert_eq!(combine(&plain, 1.6, 0.3, 10.0)[0], 0.0);
+        // Weights are the sum, for every mode.
+        let mixed = [grief, surprise, ep(0.5, [0.0, 0.4, 0.0, 0.0], EpisodeMode::Add)];
+        for t in [0.1f32, 0.7, 1.2, 3.9, 4.3] {
+            let mut sum = [0.0f32; 4];
+            for_each_weight(&mixed, t, 0.3, |e, w, _| add_scaled(&mut sum, e.target, w));
+            assert_eq!(sum, combine(&mixed, t, 0.3, 10.0));
+        }
     }
 
     #[test]

@@ -19,7 +19,7 @@ pub mod viseme_profiles;
 use crate::clip::model::{BlendRule, Clip, DerivedBlend, PhonemeSegment};
 use crate::clip::validate::validate;
 use crate::emotion::dynamics::{
-    ReactionCurve, TimedEpisode, active_range, combine_range, dominant_axis, modulation_factor,
+    ReactionCurve, TimedEpisode, active_range, combine_range, dominant_axis, for_each_weight, modulation_factor,
 };
 use crate::emotion::pattern::CompiledPattern;
 use crate::emotion::{EmotionVector, Hypercube};
@@ -147,6 +147,24 @@ pub struct FrameDetail {
     pub frame: FapFrame,
 }
 
+/// What one frame's emotion is made of, for the editor's result track.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameEmotion {
+    /// u~(t): the emotion on the face, after the affective pattern.
+    pub emotion: EmotionVector,
+    /// The episodes felt, by their index in the clip, with the share of each that shows
+    /// (1 in full; less where a later blend or an override covers it), the one that moves the
+    /// face most first.
+    pub episodes: Vec<(usize, f32)>,
+}
+
+impl FrameEmotion {
+    /// The episode that shapes the frame most, if any is felt.
+    pub fn lead(&self) -> Option<usize> {
+        self.episodes.first().map(|e| e.0)
+    }
+}
+
 impl Synthesizer {
     /// Compiles a clip whose phoneme track is `phonemes` (the clip's inline segments or those of
     /// its phoneme file). Fails with the first validation error.
@@ -184,6 +202,7 @@ impl Synthesizer {
                 },
                 target,
                 mode: e.mode,
+                source: i,
             });
         }
         episodes.sort_by(|a, b| a.start_secs.total_cmp(&b.start_secs));
@@ -338,6 +357,28 @@ impl Synthesizer {
         }));
     }
 
+    /// Each frame's emotion and the episodes that make it, in frame order.
+    pub fn emotion_track(&self) -> Vec<FrameEmotion> {
+        let mut cursor = FrameCursor::default();
+        (0..self.frame_count)
+            .map(|i| {
+                let t = self.frame_time_secs(i) as f32;
+                let (_, emotion) = self.emotion_at_with(t, &mut cursor);
+                let (from, upto) = cursor.episodes;
+                let mut felt = Vec::new();
+                for_each_weight(&self.episodes[from..upto], t, self.transition_secs, |e, weight, envelope| {
+                    // Ranked by how much the episode moves the face: weight times its strongest axis.
+                    let strength = e.target.axes().iter().fold(0.0f32, |m, a| m.max(a.abs()));
+                    if weight * strength > 1e-4 {
+                        felt.push((e.source, weight * strength, weight / envelope));
+                    }
+                });
+                felt.sort_by(|a, b| b.1.total_cmp(&a.1));
+                FrameEmotion { emotion, episodes: felt.into_iter().map(|(i, _, share)| (i, share)).collect() }
+            })
+            .collect()
+    }
+
     /// Every frame of the clip.
     pub fn render(&self) -> Vec<FapFrame> {
         let mut out = Vec::new();
@@ -372,6 +413,35 @@ mod tests {
         assert_eq!(s.frame_count(), 50);
         assert_eq!(s.frame(0).values[fap(12)], 0.0);
         assert_eq!(s.frame(25).values[fap(12)], 156.0);
+    }
+
+    #[test]
+    fn an_emotion_set_on_a_range_is_what_the_range_shows_and_the_track_says_so() {
+        let mut c = clip();
+        let mut grief = Episode::at(EmotionSpec::Named("grief".into()), 0.0, 0.1, 0.0, 0.1);
+        grief.start_secs = None;
+        grief.sustain_secs = None;
+        grief.frames = Some([25, 75]);
+        grief.mode = crate::emotion::EpisodeMode::Override;
+        let surprise = Episode::at(EmotionSpec::Named("amazement".into()), 1.5, 0.1, 2.0, 0.2);
+        c.episodes = vec![grief, surprise];
+        let synth = Synthesizer::new(&c, &[]).unwrap();
+        let track = synth.emotion_track();
+        assert_eq!(track.len() as u64, synth.frame_count());
+        // Frame 60 (2.4 s): inside the range and inside the later surprise.
+        let f = &track[60];
+        assert!(f.emotion.axes()[0] < -1.0 && f.emotion.axes()[3].abs() < 1e-6, "{f:?}");
+        assert_eq!(f.lead(), Some(0));
+        assert_eq!(f.episodes, [(0, 1.0)], "the surprise is covered there");
+        // Past the range the surprise shapes the face, in full.
+        let after = &track[90];
+        assert_eq!(after.lead(), Some(1));
+        assert!(after.emotion.axes()[3] > 1.0);
+        assert!(track[10].episodes.is_empty() && track[10].emotion.axes() == [0.0; 4]);
+        // The same emotions as the frames are made from.
+        for (i, f) in track.iter().enumerate() {
+            assert_eq!(f.emotion, synth.emotion_at(synth.frame_time_secs(i as u64) as f32).1);
+        }
     }
 
     #[test]

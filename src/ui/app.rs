@@ -101,6 +101,8 @@ pub struct DynafexApp {
     doc: Document,
     synth: Option<Synthesizer>,
     frames: Vec<FapFrame>,
+    /// Each frame's emotion and the episodes that make it, for the result track.
+    emotions: Vec<crate::synth::FrameEmotion>,
     blinks: Vec<f32>,
     /// The clip's lint warnings, found when it last changed.
     warnings: Vec<crate::clip::validate::Finding>,
@@ -184,6 +186,7 @@ impl DynafexApp {
             doc,
             synth: None,
             frames: Vec::new(),
+            emotions: Vec::new(),
             blinks: Vec::new(),
             warnings: Vec::new(),
             synth_revision: None,
@@ -264,6 +267,11 @@ impl DynafexApp {
     /// The synthesized frames.
     pub fn frames(&self) -> &[FapFrame] {
         &self.frames
+    }
+
+    /// Each frame's emotion and the episodes that make it (the result track).
+    pub fn frame_emotions(&self) -> &[crate::synth::FrameEmotion] {
+        &self.emotions
     }
 
     /// The script editor.

@@ -184,7 +184,8 @@ impl InspectorState {
                     sustain_secs: None,
                     decay_secs: ramp,
                     shape: CurveShape::default(),
-                    mode: EpisodeMode::default(),
+                    // Per-frame authoring: what is set on the range is what the range shows.
+                    mode: EpisodeMode::Override,
                 };
                 let (command, index) = match existing {
                     Some(index) => (EditCommand::ReplaceEpisode { index, episode }, index),
@@ -317,7 +318,7 @@ impl InspectorState {
             egui::ComboBox::from_id_salt("mode")
                 .selected_text(format!("{:?}", edited.mode))
                 .show_ui(ui, |ui| {
-                    for m in [EpisodeMode::Blend, EpisodeMode::Add] {
+                    for m in [EpisodeMode::Blend, EpisodeMode::Add, EpisodeMode::Override] {
                         ui.selectable_value(&mut edited.mode, m, format!("{m:?}"));
                     }
                 })

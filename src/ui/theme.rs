@@ -42,12 +42,13 @@ pub const FP_SELECTED: Color32 = Color32::from_rgb(255, 220, 0);
 pub const FP_ASSIGNED: Color32 = Color32::from_rgb(80, 220, 255);
 
 /// Plutchik's colours: positive then negative family of each axis (x joy/sadness, y
-/// anger/fear, z trust/disgust, w surprise/anticipation).
+/// anger/fear, z trust/disgust, w surprise/anticipation). His wheel has trust and fear both
+/// green; here fear is teal so that the two never read as one family.
 pub const FAMILY_COLOURS: [[Color32; 2]; 4] = [
     [Color32::from_rgb(250, 205, 40), Color32::from_rgb(70, 110, 210)],
-    [Color32::from_rgb(225, 45, 45), Color32::from_rgb(40, 150, 80)],
-    [Color32::from_rgb(150, 210, 70), Color32::from_rgb(150, 80, 190)],
-    [Color32::from_rgb(70, 180, 220), Color32::from_rgb(245, 140, 40)],
+    [Color32::from_rgb(225, 45, 45), Color32::from_rgb(20, 140, 130)],
+    [Color32::from_rgb(125, 200, 80), Color32::from_rgb(150, 80, 190)],
+    [Color32::from_rgb(70, 180, 220), Color32::from_rgb(245, 125, 35)],
 ];
 
 /// The colour of an emotion vector: the family colours weighted by |a|; grey when neutral.
@@ -101,6 +102,34 @@ pub fn viseme_colour(class: u8) -> Color32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn hue_deg(c: Color32) -> f32 {
+        let (r, g, b) = (f32::from(c.r()), f32::from(c.g()), f32::from(c.b()));
+        let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+        let d = (max - min).max(1e-6);
+        let h = if max == r {
+            60.0 * ((g - b) / d)
+        } else if max == g {
+            120.0 + 60.0 * ((b - r) / d)
+        } else {
+            240.0 + 60.0 * ((r - g) / d)
+        };
+        h.rem_euclid(360.0)
+    }
+
+    #[test]
+    fn the_eight_families_have_hues_apart() {
+        let all: Vec<Color32> = FAMILY_COLOURS.iter().flatten().copied().collect();
+        for (i, a) in all.iter().enumerate() {
+            for b in &all[i + 1..] {
+                let d = (hue_deg(*a) - hue_deg(*b)).abs();
+                assert!(d.min(360.0 - d) >= 18.0, "{a:?} and {b:?}: {d} degrees");
+            }
+        }
+        // Trust and fear, green on Plutchik's wheel, apart here.
+        let d = (hue_deg(FAMILY_COLOURS[2][0]) - hue_deg(FAMILY_COLOURS[1][1])).abs();
+        assert!(d >= 60.0, "{d}");
+    }
 
     #[test]
     fn basic_emotions_take_their_family_colour_and_mixes_blend() {

@@ -1,7 +1,8 @@
 //! The multi-track timeline: a ruler with the playhead and the selected frame range, the audio
 //! waveform, phonemes (coloured by viseme), emotion episodes (reaction-curve envelopes coloured
-//! and named by their emotion, with handles), affect keys, blinks and FAP curves of the final
-//! frames. It draws from plain inputs and returns [`TimelineAction`]s; the app turns edits into
+//! and named by their emotion, as tall as they are intense, dimmed where another episode
+//! covers them, with handles), the result (the emotion on the face at each frame and the
+//! episode that shapes it), affect keys, blinks and FAP curves of the final frames. It draws from plain inputs and returns [`TimelineAction`]s; the app turns edits into
 //! [`EditCommand`]s on the document, so every timeline edit is undoable.
 //!
 //! Mouse: click or drag in the ruler to scrub, shift-drag to select a frame range; drag an
@@ -18,12 +19,14 @@ use crate::clip::{Clip, EditCommand, EmotionSpec, Episode, PhonemeSegment};
 use crate::emotion::names::name_of;
 use crate::mpeg4::viseme::viseme_for;
 use crate::mpeg4::{FapFrame, FapId, PhoneAlphabet};
+use crate::synth::FrameEmotion;
 
 const HEADER_WIDTH: f32 = 112.0;
 const RULER_HEIGHT: f32 = 22.0;
 const WAVE_HEIGHT: f32 = 44.0;
 const PHONEME_HEIGHT: f32 = 30.0;
 const LANE_HEIGHT: f32 = 30.0;
+const RESULT_HEIGHT: f32 = 22.0;
 const AFFECT_HEIGHT: f32 = 24.0;
 const BLINK_HEIGHT: f32 = 22.0;
 const CURVE_HEIGHT: f32 = 84.0;
@@ -127,6 +130,8 @@ pub struct TimelineInput<'a> {
     pub peaks: Option<&'a Peaks>,
     /// The synthesized frames.
     pub frames: &'a [FapFrame],
+    /// Each frame's emotion and the episodes that make it (empty while a FAP file plays).
+    pub emotions: &'a [FrameEmotion],
     /// Automatic blink times.
     pub blinks_secs: &'a [f32],
     /// Where the playhead is.
@@ -263,6 +268,118 @@ pub fn edited_track(track: &PhonemeTrack, segments: Vec<PhonemeSegment>) -> Phon
     PhonemeTrack { words: track.words.clone(), ..inline_track(track.alphabet, segments) }
 }
 
+/// How much of its lane an episode's envelope fills: the square root of its strongest axis over
+/// g, so that a mild emotion still shows and g fills the lane.
+pub fn envelope_height(axes: [f64; 4], gamma: f64) -> f32 {
+    let strongest = axes.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    ((strongest / gamma).clamp(0.0, 1.0).sqrt() as f32).max(0.15)
+}
+
+/// An episode's title on the timeline: its label with its emotion, or its emotion alone (the
+/// name it was given when it has one and full intensity).
+pub fn episode_title(e: &Episode) -> String {
+    let axes = e.emotion.axes().unwrap_or([0.0; 4]).map(|a| a * e.intensity);
+    let emotion = match &e.emotion {
+        EmotionSpec::Named(n) if (e.intensity - 1.0).abs() < 1e-9 => n.clone(),
+        _ => name_of(crate::emotion::EmotionVector(axes.map(|a| a as f32))).primary_text(),
+    };
+    match e.label.as_deref().filter(|l| !l.is_empty()) {
+        Some(l) => format!("{l} ({emotion})"),
+        None => emotion,
+    }
+}
+
+/// A run of frames with one emotion name and one leading episode, for the result track.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResultRun {
+    /// First frame.
+    pub first: usize,
+    /// One past the last frame.
+    pub end: usize,
+    /// The name of the emotion on the face ("neutral" when none).
+    pub name: String,
+    /// The mean emotion over the run.
+    pub axes: [f64; 4],
+    /// Its strongest axis.
+    pub strength: f32,
+    /// The episode that shapes the run most, by index in the clip.
+    pub lead: Option<usize>,
+}
+
+/// Splits the frames into runs of one name and one leading episode.
+pub fn result_runs(emotions: &[FrameEmotion]) -> Vec<ResultRun> {
+    let mut runs: Vec<ResultRun> = Vec::new();
+    let mut sum = [0.0f64; 4];
+    for (i, f) in emotions.iter().enumerate() {
+        let name = name_of(f.emotion).primary_text();
+        let lead = f.lead();
+        let a = f.emotion.axes().map(f64::from);
+        match runs.last_mut() {
+            Some(r) if r.name == name && r.lead == lead => {
+                r.end = i + 1;
+                for j in 0..4 {
+                    sum[j] += a[j];
+                }
+            }
+            _ => {
+                if let Some(r) = runs.last_mut() {
+                    finish_run(r, sum);
+                }
+                sum = a;
+                runs.push(ResultRun { first: i, end: i + 1, name, axes: a, strength: 0.0, lead });
+            }
+        }
+    }
+    if let Some(r) = runs.last_mut() {
+        finish_run(r, sum);
+    }
+    runs
+}
+
+fn finish_run(r: &mut ResultRun, sum: [f64; 4]) {
+    let n = (r.end - r.first) as f64;
+    r.axes = sum.map(|a| a / n);
+    r.strength = r.axes.iter().fold(0.0f64, |m, a| m.max(a.abs())) as f32;
+}
+
+/// A run's label: its emotion and the episode that shapes it, counted from 1.
+fn run_label(run: &ResultRun) -> String {
+    match run.lead {
+        Some(i) => format!("{} (episode {})", run.name, i + 1),
+        None => run.name.clone(),
+    }
+}
+
+/// The result track's tooltip for one frame: the emotion, its intensity, and every episode felt.
+pub fn frame_summary(frame: u64, f: &FrameEmotion, clip: &Clip) -> String {
+    let strength = f.emotion.axes().iter().fold(0.0f32, |m, a| m.max(a.abs()));
+    let mut text = format!("Frame {frame}: {} ({strength:.2})", name_of(f.emotion));
+    for (i, share) in &f.episodes {
+        let mode = clip.episodes.get(*i).map_or(String::new(), |e| format!("{:?}", e.mode).to_lowercase());
+        text.push_str(&format!("\nepisode {} ({mode}): {:.0}% shows", i + 1, share * 100.0));
+    }
+    text
+}
+
+/// The frame runs `[first, end)` inside episode `index`'s span (knees `k`) where less than half
+/// of it shows: another episode covers it there.
+pub fn covered_runs(emotions: &[FrameEmotion], index: usize, k: [f64; 4], fps: f64) -> Vec<(usize, usize)> {
+    let (first, end) = (((k[0] * fps).ceil().max(0.0)) as usize, ((k[3] * fps).floor().max(0.0)) as usize);
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for (f, frame) in emotions.iter().enumerate().take(end).skip(first) {
+        let share = frame.episodes.iter().find(|e| e.0 == index).map_or(0.0, |e| e.1);
+        // The envelope's own rise and fall are not a cover.
+        let inside = (f as f64 / fps) > k[0] + 0.5 / fps && (f as f64 / fps) < k[3] - 0.5 / fps;
+        if share < 0.5 && inside {
+            match out.last_mut() {
+                Some(run) if run.1 == f => run.1 = f + 1,
+                _ => out.push((f, f + 1)),
+            }
+        }
+    }
+    out
+}
+
 /// Assigns episodes to lanes so overlapping blocks stack.
 fn lanes(clip: &Clip) -> (Vec<usize>, usize) {
     let mut lane_end: Vec<f64> = Vec::new();
@@ -322,11 +439,12 @@ impl TimelineState {
         let fps = clip.fps;
         let (lane_of, lane_count) = lanes(clip);
         let episodes_height = LANE_HEIGHT * lane_count as f32;
-        let rows: [(&str, f32); 7] = [
+        let rows: [(&str, f32); 8] = [
             ("Time", RULER_HEIGHT),
             ("Audio", WAVE_HEIGHT),
             ("Phonemes", PHONEME_HEIGHT),
             ("Emotion", episodes_height),
+            ("Result", RESULT_HEIGHT),
             ("Affect", AFFECT_HEIGHT),
             ("Blinks", BLINK_HEIGHT),
             ("FAP curves", CURVE_HEIGHT),
@@ -361,8 +479,8 @@ impl TimelineState {
             row_rects.push(Rect::from_min_max(Pos2::new(axis.left, r.top()), r.max));
             y += h;
         }
-        let [ruler, wave, phon, emo, affect, blink, curves] =
-            [0, 1, 2, 3, 4, 5, 6].map(|i| row_rects.get(i).copied().unwrap_or(rect));
+        let [ruler, wave, phon, emo, result, affect, blink, curves] =
+            [0, 1, 2, 3, 4, 5, 6, 7].map(|i| row_rects.get(i).copied().unwrap_or(rect));
         let content_painter = painter.with_clip_rect(content);
         let text_colour = visuals.text_color();
         let weak = visuals.weak_text_color();
@@ -465,13 +583,15 @@ impl TimelineState {
             }
         }
 
-        // Episodes: the reaction-curve envelope, coloured and named by the emotion.
+        // Episodes: the reaction-curve envelope, coloured and named by the emotion, as tall as
+        // it is intense, dimmed where another episode covers it.
+        let gamma = clip.gamma;
         for (i, e) in clip.episodes.iter().enumerate() {
             let Some(k) = episode_knees(e, fps) else { continue };
             let lane = lane_of.get(i).copied().unwrap_or(0) as f32;
-            let top = emo.top() + lane * LANE_HEIGHT + 3.0;
-            let bottom = top + LANE_HEIGHT - 6.0;
+            let bottom = emo.top() + lane * LANE_HEIGHT + LANE_HEIGHT - 3.0;
             let axes = e.emotion.axes().unwrap_or([0.0; 4]).map(|a| a * e.intensity);
+            let top = bottom - (LANE_HEIGHT - 6.0) * envelope_height(axes, gamma);
             let colour = theme::emotion_colour(axes);
             let pts = vec![
                 Pos2::new(axis.x(k[0]), bottom),
@@ -488,25 +608,51 @@ impl TimelineState {
             for p in &pts {
                 content_painter.circle_filled(*p, 2.5, colour);
             }
-            let name = e
-                .label
-                .clone()
-                .filter(|l| l.len() < 24)
-                .unwrap_or_else(|| name_of(crate::emotion::EmotionVector(axes.map(|a| a as f32))).primary_text());
-            let name = match &e.emotion {
-                EmotionSpec::Named(n) if e.label.is_none() && (e.intensity - 1.0).abs() < 1e-9 => n.clone(),
-                _ => name,
-            };
+            let lane_top = bottom + 3.0 - LANE_HEIGHT;
+            for (a, b) in covered_runs(input.emotions, i, k, fps) {
+                let r = Rect::from_x_y_ranges(axis.x(a as f64 / fps)..=axis.x(b as f64 / fps), lane_top..=bottom);
+                content_painter.rect_filled(r, 0.0, visuals.extreme_bg_color.gamma_multiply(0.7));
+            }
             if axis.x(k[3]) < content.left() + 30.0 {
                 continue;
             }
             content_painter.text(
-                Pos2::new(axis.x(k[1]).max(content.left()) + 4.0, (top + bottom) * 0.5),
+                Pos2::new(axis.x(k[1]).max(content.left()) + 4.0, bottom - 8.0),
                 Align2::LEFT_CENTER,
-                name,
+                episode_title(e),
                 FontId::proportional(11.0),
                 theme::ON_FILL,
             );
+        }
+
+        // The result: the emotion on the face at each frame, coloured by its families, as
+        // strong as it is intense, named where there is room.
+        let visible = |first: usize, end: usize| {
+            axis.x(end as f64 / fps) >= content.left() && axis.x(first as f64 / fps) <= content.right()
+        };
+        let mut mesh = egui::Mesh::default();
+        let runs = result_runs(input.emotions);
+        for run in runs.iter().filter(|r| visible(r.first, r.end)) {
+            let (x0, x1) = (axis.x(run.first as f64 / fps), axis.x(run.end as f64 / fps));
+            let r = Rect::from_x_y_ranges(x0..=x1, (result.top() + 3.0)..=(result.bottom() - 3.0));
+            if run.strength > 0.0 {
+                let alpha = (0.25 + 0.75 * (run.strength / gamma as f32).min(1.0)).clamp(0.0, 1.0);
+                mesh.add_colored_rect(r, theme::emotion_colour(run.axes).gamma_multiply(alpha));
+            }
+        }
+        content_painter.add(egui::Shape::mesh(mesh));
+        for run in runs.iter().filter(|r| visible(r.first, r.end) && r.strength > 0.0) {
+            let (x0, x1) = (axis.x(run.first as f64 / fps), axis.x(run.end as f64 / fps));
+            let text = run_label(run);
+            if x1 - x0 > 7.0 * text.len() as f32 {
+                content_painter.text(
+                    Pos2::new(x0.max(content.left()) + 4.0, result.center().y),
+                    Align2::LEFT_CENTER,
+                    text,
+                    FontId::proportional(10.0),
+                    theme::ON_FILL,
+                );
+            }
         }
 
         // Affect keys.
@@ -658,6 +804,14 @@ impl TimelineState {
             Hit::Empty(Row::Other, t)
         };
 
+        if let Some(p) = response.hover_pos()
+            && result.contains(p)
+            && let Some(f) = input.emotions.get((axis.t(p.x) * fps).floor().max(0.0) as usize)
+        {
+            let frame = (axis.t(p.x) * fps).floor().max(0.0) as u64;
+            let text = frame_summary(frame, f, clip);
+            response.clone().on_hover_text_at_pointer(text);
+        }
         if let Some(p) = response.hover_pos() {
             let cursor = match hit(p) {
                 Hit::Episode(_, EpisodePart::Body) | Hit::AffectKey(_) => Some(egui::CursorIcon::Grab),
@@ -675,7 +829,9 @@ impl TimelineState {
             let t = axis.t(p.x);
             self.drag = match hit(p) {
                 Hit::Ruler if modifiers.shift => {
-                    let f = (snap(t) * fps).round() as u64;
+                    // From where the button went down, not where the drag was recognised.
+                    let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(p);
+                    let f = (snap(axis.t(origin.x)) * fps).round() as u64;
                     self.range = Some((f, f + 1));
                     Some(Drag::Range { anchor_frame: f })
                 }

@@ -226,7 +226,7 @@ impl DynafexApp {
                 ui.colored_label(ui.visuals().warn_fg_color, format!("{} warning(s)", warnings.len())).on_hover_ui(
                     |ui| {
                         for w in warnings {
-                            ui.label(format!("{}: {}", w.path_text(), w.message));
+                            ui.label(format!("{}: {}", w.label(), w.message));
                         }
                     },
                 );
@@ -317,6 +317,7 @@ impl DynafexApp {
             phonemes: self.doc.phonemes(),
             peaks: self.audio.as_ref().map(|a| &a.peaks),
             frames: self.fap_playback.as_ref().map_or(&self.frames, |f| &f.frames),
+            emotions: if self.fap_playback.is_some() { &[] } else { &self.emotions },
             blinks_secs: &self.blinks,
             playhead_secs: playhead,
             duration_secs,

@@ -18,6 +18,7 @@ impl DynafexApp {
         match Synthesizer::new(self.doc.clip(), self.doc.phonemes()) {
             Ok(s) => {
                 self.frames = s.render();
+                self.emotions = s.emotion_track();
                 self.blinks = s.blink_times_secs().to_vec();
                 self.synth = Some(s);
                 self.synth_error = None;

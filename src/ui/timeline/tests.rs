@@ -64,3 +64,51 @@ fn zooming_keeps_the_time_under_the_pointer() {
     s.zoom_about(3.0, 2.0);
     assert!((axis(&s).x(3.0) - x).abs() < 1e-3);
 }
+
+/// A clip where grief is set on frames 25..75 and amazement (blend) starts inside them.
+fn overridden() -> Clip {
+    let mut c = Clip::new(25.0);
+    c.nonverbal.blinks = false;
+    let mut grief = Episode::at(EmotionSpec::Named("grief".into()), 0.0, 0.1, 0.0, 0.1);
+    grief.start_secs = None;
+    grief.sustain_secs = None;
+    grief.frames = Some([25, 75]);
+    grief.mode = crate::emotion::EpisodeMode::Override;
+    c.episodes = vec![grief, Episode::at(EmotionSpec::Named("amazement".into()), 1.5, 0.1, 2.0, 0.2)];
+    c
+}
+
+#[test]
+fn the_result_track_names_what_each_frame_shows_and_which_episode_shapes_it() {
+    let clip = overridden();
+    let emotions = crate::synth::Synthesizer::new(&clip, &[]).unwrap().emotion_track();
+    let runs = result_runs(&emotions);
+    let at = |f: usize| runs.iter().find(|r| r.first <= f && f < r.end).unwrap();
+    assert_eq!((at(10).name.as_str(), at(10).lead), ("neutral", None));
+    assert_eq!((at(60).name.as_str(), at(60).lead), ("grief", Some(0)), "the override wins inside the range");
+    assert_eq!((at(85).name.as_str(), at(85).lead), ("amazement", Some(1)));
+    assert!(at(60).strength > 1.4);
+    assert_eq!(runs.last().unwrap().end, emotions.len());
+    assert!(runs.windows(2).all(|w| w[0].end == w[1].first), "the runs tile the clip");
+    // The later surprise is dimmed where the range covers it, and only there.
+    let k = episode_knees(&clip.episodes[1], clip.fps).unwrap();
+    let covered = covered_runs(&emotions, 1, k, clip.fps);
+    assert_eq!(covered.len(), 1, "{covered:?}");
+    let (a, b) = covered[0];
+    assert!(a <= 39 && (74..=79).contains(&b), "{covered:?}");
+    assert!(covered_runs(&emotions, 0, episode_knees(&clip.episodes[0], clip.fps).unwrap(), clip.fps).is_empty());
+    let summary = frame_summary(60, &emotions[60], &clip);
+    assert!(summary.contains("grief") && summary.contains("episode 1 (override)"), "{summary}");
+}
+
+#[test]
+fn an_episode_with_a_label_shows_its_emotion_and_its_height_grows_with_intensity() {
+    let mut e = joy();
+    assert_eq!(episode_title(&e), "joy");
+    e.label = Some("greeting".into());
+    assert_eq!(episode_title(&e), "greeting (joy)");
+    e.intensity = 1.5;
+    assert_eq!(episode_title(&e), "greeting (ecstasy)");
+    let h = |v: f64| envelope_height([v, 0.0, 0.0, 0.0], 2.0);
+    assert!(h(0.3) < h(1.0) && h(1.0) < h(2.0) && h(2.0) == 1.0 && h(0.0) > 0.0);
+}
