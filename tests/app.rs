@@ -786,3 +786,114 @@ fn a_petal_click_on_the_wheel_is_one_undo_step_and_undo_reverts_it_with_the_epis
     h.run_steps(3);
     assert_eq!(*h.state().document().clip(), before, "Edit > Undo undoes the wheel change");
 }
+
+/// Where a frame (at 25 fps) sits in the timeline's ruler.
+fn ruler_point(h: &Harness<'static, DynafexApp>, frame: u64) -> egui::Pos2 {
+    use dynafex::ui::timeline::{HEADER_WIDTH, RULER_HEIGHT};
+    let rect = h.get_by_label_contains("Timeline at").rect();
+    let view = h.state().timeline().view;
+    let x = rect.left() + HEADER_WIDTH + ((frame as f64 / 25.0 - view.scroll_secs) as f32) * view.px_per_sec;
+    egui::pos2(x, rect.top() + RULER_HEIGHT * 0.5)
+}
+
+#[test]
+fn a_shift_drag_range_starts_at_the_frame_pressed_and_a_frame_reads_the_same_however_reached() {
+    let (clip, autosave) = scratch_demo("range-drag");
+    let mut h = harness(&clip, &autosave, false);
+    let (from, to) = (ruler_point(&h, 50), ruler_point(&h, 80));
+    let shift = egui::Modifiers::SHIFT;
+    h.event(egui::Event::PointerMoved(from));
+    h.event(egui::Event::ModifiersChanged(shift));
+    h.run_steps(1);
+    h.event(egui::Event::PointerButton {
+        pos: from,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: shift,
+    });
+    h.run_steps(1);
+    for k in 1..=10 {
+        h.event(egui::Event::PointerMoved(from + (to - from) * (k as f32 / 10.0)));
+        h.run_steps(1);
+    }
+    h.event(egui::Event::PointerButton {
+        pos: to,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: shift,
+    });
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.run_steps(2);
+    assert_eq!(h.state().timeline().range, Some((50, 80)), "the range starts where the button went down");
+    // A click in the ruler, a step each way and Home/End all land on a frame's start.
+    let at = ruler_point(&h, 40);
+    press_release_at(&mut h, at);
+    let reads = |h: &Harness<'static, DynafexApp>| {
+        let (t, f) = (h.state().playhead_secs(), h.state().current_frame_index());
+        assert!((t - f as f64 / 25.0).abs() < 1e-9, "frame {f} reads {t} s");
+        f
+    };
+    assert_eq!(reads(&h), 40);
+    h.key_press(egui::Key::ArrowRight);
+    h.run_steps(2);
+    assert_eq!(reads(&h), 41);
+    h.key_press(egui::Key::ArrowLeft);
+    h.run_steps(2);
+    assert_eq!(reads(&h), 40);
+    h.key_press(egui::Key::End);
+    h.run_steps(2);
+    assert_eq!(reads(&h) as usize, h.state().frames().len() - 1);
+    h.key_press(egui::Key::Home);
+    h.run_steps(2);
+    assert_eq!(reads(&h), 0);
+}
+
+#[test]
+fn a_slider_dragged_with_shift_moves_a_tenth_as_fast_and_takes_a_typed_value() {
+    let (clip, autosave) = scratch_demo("fine-slider");
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("Add episode").click();
+    h.run_steps(3);
+    let index = h.state().document().clip().episodes.len() - 1;
+    let intensity = |h: &Harness<'static, DynafexApp>| h.state().document().clip().episodes[index].intensity;
+    assert_eq!(intensity(&h), 1.0);
+    let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "x").rect();
+    // The knob of 1.0 on 0..2 sits mid-rail; drag it 40 px right with Shift held.
+    let from = egui::pos2(rail.center().x, rail.center().y);
+    h.event(egui::Event::PointerMoved(from));
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::SHIFT));
+    h.run_steps(1);
+    let press = |pressed, pos| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::SHIFT,
+    };
+    h.event(press(true, from));
+    h.run_steps(1);
+    for k in 1..=8 {
+        h.event(egui::Event::PointerMoved(from + egui::vec2(5.0 * k as f32, 0.0)));
+        h.run_steps(1);
+    }
+    // Shift let go before the button: the drag stays fine to its end.
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.run_steps(1);
+    h.event(press(false, from + egui::vec2(40.0, 0.0)));
+    h.run_steps(2);
+    let fine = intensity(&h) - 1.0;
+    // 40 px of a 100 px rail over a range of 2 is 0.8; a tenth of it is 0.08.
+    assert!((fine - 0.08).abs() < 0.02, "moved {fine}");
+    // The value box beside the rail takes a typed value.
+    let value_box = h
+        .get_all_by_role(egui::accesskit::Role::SpinButton)
+        .map(|n| n.rect())
+        .find(|r| (r.center().y - rail.center().y).abs() < 4.0 && r.left() >= rail.right())
+        .unwrap();
+    press_release_at(&mut h, value_box.center());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.event(egui::Event::Text("1.25".into()));
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(intensity(&h), 1.25);
+}

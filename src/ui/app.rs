@@ -289,6 +289,11 @@ impl DynafexApp {
         self.timeline.selection
     }
 
+    /// The timeline: its view, selection and frame range.
+    pub fn timeline(&self) -> &crate::ui::timeline::TimelineState {
+        &self.timeline
+    }
+
     /// Sets the timeline's frame range (as a shift-drag in the ruler does).
     pub fn select_range(&mut self, range: Option<(u64, u64)>) {
         self.timeline.range = range;

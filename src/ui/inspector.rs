@@ -63,12 +63,38 @@ pub fn axis_value_name(axis: Axis, value: f64) -> &'static str {
     }
 }
 
-/// A slider that never changes a value the user did not touch: egui's default clamps (and
-/// rounds to the shown decimals) on every frame, which would be a silent edit of a value read
-/// from the file.
-fn slider<Num: egui::emath::Numeric>(value: &mut Num, range: std::ops::RangeInclusive<Num>) -> egui::Slider<'_> {
-    egui::Slider::new(value, range).clamping(egui::SliderClamping::Edits)
+/// A slider that never changes a value the user did not touch (egui's default clamps and
+/// rounds to the shown decimals on every frame: a silent edit of a value read from the file),
+/// with fine control: Shift while dragging moves a tenth as fast. The value box beside it takes
+/// a typed value.
+fn slider(
+    ui: &mut egui::Ui,
+    value: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+    text: impl Into<egui::WidgetText>,
+) -> egui::Response {
+    let before = *value;
+    let (lo, hi) = (*range.start(), *range.end());
+    let response = ui.add(egui::Slider::new(value, range).clamping(egui::SliderClamping::Edits).text(text));
+    // A fine drag keeps the value and the pointer's x where the button went down, and stays
+    // fine until the button is up (on the release frame too), even if Shift is let go first.
+    let id = response.id.with("fine start");
+    let started = ui.data(|d| d.get_temp::<(f64, f32)>(id));
+    let shift = ui.input(|i| i.modifiers.shift_only());
+    let origin = ui.input(|i| i.pointer.press_origin()).map(|p| p.x);
+    match (started.or(origin.filter(|_| shift).map(|x| (before, x))), response.interact_pointer_pos()) {
+        (Some((start, origin_x)), Some(at)) => {
+            ui.data_mut(|d| d.insert_temp(id, (start, origin_x)));
+            let rail_px = f64::from(ui.spacing().slider_width.max(1.0));
+            *value = (start + f64::from(at.x - origin_x) / rail_px * (hi - lo) * FINE).clamp(lo, hi);
+        }
+        _ => ui.data_mut(|d| d.remove::<(f64, f32)>(id)),
+    }
+    response
 }
+
+/// How much slower a slider moves with Shift held.
+const FINE: f64 = 0.1;
 
 /// Sliders for a vector of H; returns the new value when one moved.
 fn axes_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64) -> Option<[f64; 4]> {
@@ -78,7 +104,7 @@ fn axes_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64) -> Option<[f64; 4]> {
         for (i, axis) in Axis::ALL.into_iter().enumerate() {
             ui.label(axis_label(axis));
             let name = axis_value_name(axis, out[i]);
-            changed |= ui.add(slider(&mut out[i], -gamma..=gamma).fixed_decimals(2).text(name)).changed();
+            changed |= slider(ui, &mut out[i], -gamma..=gamma, name).changed();
             ui.end_row();
         }
     });
@@ -267,7 +293,7 @@ impl InspectorState {
         }
         egui::Grid::new("episode timing").num_columns(2).show(ui, |ui| {
             ui.label("Intensity");
-            ui.add(slider(&mut edited.intensity, 0.0..=2.0).text("x"));
+            slider(ui, &mut edited.intensity, 0.0..=2.0, "x");
             ui.end_row();
             match (edited.start_secs, edited.frames) {
                 (_, Some(mut fr)) => {
@@ -443,8 +469,8 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
     let mut synthesis = clip.synthesis.clone();
     let mut nv = clip.nonverbal.clone();
     ui.label(format!("{} frames/s", clip.fps));
-    ui.add(slider(&mut beta, 0.0..=1.0).text("viseme weight beta"));
-    ui.add(slider(&mut gamma, 1.0..=4.0).text("hypercube bound g"));
+    slider(ui, &mut beta, 0.0..=1.0, "viseme weight beta");
+    slider(ui, &mut gamma, 1.0..=4.0, "hypercube bound g");
     ui.horizontal(|ui| {
         let l = ui.label("Seed");
         ui.add(egui::DragValue::new(&mut seed)).labelled_by(l.id);
@@ -462,8 +488,8 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
         },
     );
     ui.checkbox(&mut nv.blinks, "automatic blinks");
-    ui.add(slider(&mut nv.blink_rate_per_min, 1.0..=60.0).text("blinks per minute"));
-    ui.add(slider(&mut nv.head_motion, 0.0..=3.0).text("head motion"));
+    slider(ui, &mut nv.blink_rate_per_min, 1.0..=60.0, "blinks per minute");
+    slider(ui, &mut nv.head_motion, 0.0..=3.0, "head motion");
     ui.checkbox(&mut nv.gaze, "gaze saccades");
     if beta != clip.beta {
         actions.push(InspectorAction::Edit(Box::new(EditCommand::SetBeta(beta)), gesture));
@@ -539,15 +565,15 @@ fn layer_ui(ui: &mut egui::Ui, name: &str, layer: &mut AffectLayer, gamma: f64) 
                         ("agreeableness", agreeableness),
                         ("neuroticism", neuroticism),
                     ] {
-                        ui.add(slider(v, 0.0..=1.0).text(n));
+                        slider(ui, v, 0.0..=1.0, n);
                     }
                 }
                 AffectLayer::Thayer { energy, tension } => {
-                    ui.add(slider(energy, -1.0..=1.0).text("energy"));
-                    ui.add(slider(tension, -1.0..=1.0).text("tension"));
+                    slider(ui, energy, -1.0..=1.0, "energy");
+                    slider(ui, tension, -1.0..=1.0, "tension");
                 }
                 AffectLayer::Formal { level } | AffectLayer::Intimate { level } => {
-                    ui.add(slider(level, 0.0..=1.0).text("level"));
+                    slider(ui, level, 0.0..=1.0, "level");
                 }
                 AffectLayer::Custom { x, y, z, w } => {
                     for (axis, warp) in [(Axis::X, x), (Axis::Y, y), (Axis::Z, z), (Axis::W, w)] {
@@ -590,17 +616,17 @@ fn warp_ui(ui: &mut egui::Ui, axis: Axis, warp: &mut AxisWarp, gamma: f64) {
     });
     match warp {
         AxisWarp::Gain { k } => {
-            ui.add(slider(k, 0.0..=3.0).text("k"));
+            slider(ui, k, 0.0..=3.0, "k");
         }
         AxisWarp::SideGain { positive, negative } => {
-            ui.add(slider(positive, 0.0..=3.0).text(axis.family(true).name()));
-            ui.add(slider(negative, 0.0..=3.0).text(axis.family(false).name()));
+            slider(ui, positive, 0.0..=3.0, axis.family(true).name());
+            slider(ui, negative, 0.0..=3.0, axis.family(false).name());
         }
         AxisWarp::Power { p } => {
-            ui.add(slider(p, 0.2..=5.0).text("p"));
+            slider(ui, p, 0.2..=5.0, "p");
         }
         AxisWarp::Bias { b } => {
-            ui.add(slider(b, -1.0..=1.0).text("b"));
+            slider(ui, b, -1.0..=1.0, "b");
         }
         AxisWarp::Curve { points } => curve_editor_ui(ui, points, gamma),
         AxisWarp::Identity => {}

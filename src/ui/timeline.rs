@@ -21,8 +21,10 @@ use crate::mpeg4::viseme::viseme_for;
 use crate::mpeg4::{FapFrame, FapId, PhoneAlphabet};
 use crate::synth::FrameEmotion;
 
-const HEADER_WIDTH: f32 = 112.0;
-const RULER_HEIGHT: f32 = 22.0;
+/// Width of the row names left of the tracks.
+pub const HEADER_WIDTH: f32 = 112.0;
+/// Height of the time ruler, the top row.
+pub const RULER_HEIGHT: f32 = 22.0;
 const WAVE_HEIGHT: f32 = 44.0;
 const PHONEME_HEIGHT: f32 = 30.0;
 const LANE_HEIGHT: f32 = 30.0;

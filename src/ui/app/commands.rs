@@ -214,10 +214,12 @@ impl DynafexApp {
     pub fn run(&mut self, command: AppCommand) {
         let fps = self.fps();
         let frame_secs = 1.0 / fps;
+        // Every way to a frame (click, step, Home/End) lands on its start, so that the time
+        // readout of a frame is one number.
         let step = |app: &mut DynafexApp, frames: f64| {
             app.transport.pause();
             let i = app.current_frame_index() as f64 + frames;
-            app.transport.seek((i.max(0.0) + 0.5) * frame_secs);
+            app.transport.seek(i.max(0.0) * frame_secs);
         };
         match command {
             AppCommand::New => self.confirm_then(AfterConfirm::New),
@@ -250,7 +252,10 @@ impl DynafexApp {
             AppCommand::BackTen => step(self, -10.0),
             AppCommand::ForwardTen => step(self, 10.0),
             AppCommand::ToStart => self.transport.seek(0.0),
-            AppCommand::ToEnd => self.transport.seek(self.duration_secs()),
+            AppCommand::ToEnd => {
+                let last = (self.duration_secs() / frame_secs - 1e-6).ceil().max(1.0) - 1.0;
+                self.transport.seek(last * frame_secs);
+            }
             AppCommand::ToggleLoop => {
                 if self.transport.loop_secs().is_some() {
                     self.transport.set_loop(None);
