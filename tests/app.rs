@@ -245,6 +245,8 @@ fn an_emotion_set_on_a_range_wins_over_an_episode_starting_inside_it() {
     h.run_steps(2);
     h.get_by_label("Set emotion on range").click();
     h.run_steps(3);
+    // The frames are re-derived off the UI thread; the window shows the old ones meanwhile.
+    assert!(h.state_mut().wait_for_derived(Duration::from_secs(60)));
     let set = h.state().document().clip().episodes.len() - 1;
     assert_eq!(h.state().document().clip().episodes[set].mode, dynafex::emotion::EpisodeMode::Override);
     let f = &h.state().frame_emotions()[100];
@@ -553,6 +555,7 @@ fn a_new_clip_plays_and_a_broken_clip_on_the_command_line_opens_as_a_clear_error
     h.state_mut().run(dynafex::ui::AppCommand::New);
     h.run_steps(2);
     assert_eq!(h.state().document().title(), "untitled");
+    assert!(h.state_mut().wait_for_derived(Duration::from_secs(60)));
     assert_eq!(h.state().frames().len(), 125, "five seconds at 25 fps");
     h.get_by_label("Add episode").click();
     h.run_steps(2);

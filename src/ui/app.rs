@@ -108,6 +108,8 @@ pub struct DynafexApp {
     warnings: Vec<crate::clip::validate::Finding>,
     synth_revision: Option<u64>,
     synth_error: Option<String>,
+    /// The thread that synthesises each revision (none when it could not start).
+    deriver: Option<derived::Deriver>,
     audio: Option<ClipAudio>,
     audio_error: Option<String>,
     /// The clip's audio being decoded on its own thread: its path and the result to come.
@@ -161,6 +163,10 @@ impl DynafexApp {
         };
         let mut app = DynafexApp::bare(options.clone(), settings, backend);
         app.egui_ctx = Some(cc.egui_ctx.clone());
+        let ctx = cc.egui_ctx.clone();
+        if let Ok(d) = derived::Deriver::start(move || ctx.request_repaint()) {
+            app.deriver = Some(d);
+        }
         app.face_override = options.face.clone();
         app.load_wanted_face();
         if options.play {
@@ -191,6 +197,7 @@ impl DynafexApp {
             warnings: Vec::new(),
             synth_revision: None,
             synth_error: None,
+            deriver: derived::Deriver::start(|| {}).ok(),
             audio: None,
             audio_error: None,
             audio_loader: None,
@@ -230,7 +237,8 @@ impl DynafexApp {
             settings,
         };
         app.remember_recent();
-        app.refresh();
+        // The first revision is waited for: the window opens on the clip's frames.
+        app.wait_for_derived(Duration::from_secs(60));
         app
     }
 
@@ -360,6 +368,7 @@ impl eframe::App for DynafexApp {
         self.poll_face();
         self.poll_audio();
         self.poll_job();
+        self.poll_derived();
         self.shortcuts(ctx);
         self.refresh();
         self.autosave();
@@ -370,6 +379,7 @@ impl eframe::App for DynafexApp {
             || self.job.is_some()
             || self.face_loader.is_some()
             || self.audio_loader.is_some()
+            || self.deriving()
         {
             ctx.request_repaint();
         } else if self.doc.is_dirty() && self.doc.revision() != self.autosaved_revision {

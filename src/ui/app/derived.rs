@@ -1,10 +1,132 @@
-//! What the app derives from the document: the synthesiser and its frames, the blinks, the
-//! transport over the clip's audio, the frame on screen; rebuilt when the revision moves.
+//! What the app derives from the document: the synthesiser and its frames, the result track,
+//! the blinks, the lint warnings (built on the `derive` thread from each revision, so that an
+//! edit never makes the UI wait: the last result stays on screen until the next is ready), the
+//! transport over the clip's audio, and the frame on screen.
+
+use std::sync::mpsc::{Sender, SyncSender};
 
 use super::*;
+use crate::clip::Clip;
+use crate::clip::PhonemeSegment;
+use crate::clip::validate::{Finding, validate};
+use crate::synth::FrameEmotion;
+
+/// Everything derived from one revision of the document. Built without egui.
+pub struct Derived {
+    /// The revision it was built from.
+    pub revision: u64,
+    /// The synthesiser, or why the clip does not synthesise.
+    pub synth: Result<Synthesizer, String>,
+    /// Every frame.
+    pub frames: Vec<FapFrame>,
+    /// Each frame's emotion and the episodes that make it.
+    pub emotions: Vec<FrameEmotion>,
+    /// Automatic blink times.
+    pub blinks_secs: Vec<f32>,
+    /// The clip's lint warnings.
+    pub warnings: Vec<Finding>,
+}
+
+/// Builds what the app shows from one revision (the `derive` thread's work).
+pub fn derive(revision: u64, clip: &Clip, phonemes: &[PhonemeSegment]) -> Derived {
+    let warnings = validate(clip).warnings;
+    match Synthesizer::new(clip, phonemes) {
+        Ok(s) => Derived {
+            revision,
+            frames: s.render(),
+            emotions: s.emotion_track(),
+            blinks_secs: s.blink_times_secs().to_vec(),
+            synth: Ok(s),
+            warnings,
+        },
+        Err(e) => Derived {
+            revision,
+            synth: Err(e.to_string()),
+            frames: Vec::new(),
+            emotions: Vec::new(),
+            blinks_secs: Vec::new(),
+            warnings,
+        },
+    }
+}
+
+type Request = (u64, Box<Clip>, Vec<PhonemeSegment>);
+
+/// The `derive` thread: takes the newest revision asked for (older requests still queued are
+/// skipped) and sends back what it derived.
+pub struct Deriver {
+    requests: Sender<Request>,
+    results: Receiver<Derived>,
+    /// The newest revision asked for and not yet received.
+    pending: Option<u64>,
+}
+
+impl Deriver {
+    /// Starts the thread; `wake` is called when a result is ready (the UI repaints).
+    pub fn start(wake: impl Fn() + Send + 'static) -> std::io::Result<Deriver> {
+        let (requests, inbox) = std::sync::mpsc::channel::<Request>();
+        let (outbox, results): (SyncSender<Derived>, _) = std::sync::mpsc::sync_channel(2);
+        std::thread::Builder::new().name("derive".into()).spawn(move || {
+            while let Ok(mut request) = inbox.recv() {
+                while let Ok(newer) = inbox.try_recv() {
+                    request = newer;
+                }
+                let (revision, clip, phonemes) = request;
+                if outbox.send(derive(revision, &clip, &phonemes)).is_err() {
+                    return;
+                }
+                wake();
+            }
+        })?;
+        Ok(Deriver { requests, results, pending: None })
+    }
+
+    /// Asks for a revision to be derived.
+    pub fn request(&mut self, revision: u64, clip: &Clip, phonemes: &[PhonemeSegment]) -> bool {
+        let sent = self.requests.send((revision, Box::new(clip.clone()), phonemes.to_vec())).is_ok();
+        if sent {
+            self.pending = Some(revision);
+        }
+        sent
+    }
+
+    /// Whether a requested revision has not come back yet.
+    pub fn is_pending(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// The newest result ready; with `wait`, waits up to that long for the pending one.
+    pub fn take(&mut self, wait: Option<Duration>) -> Option<Derived> {
+        let mut newest = None;
+        if let Some(timeout) = wait {
+            let deadline = Instant::now() + timeout;
+            while self.pending.is_some() {
+                let left = deadline.saturating_duration_since(Instant::now());
+                match self.results.recv_timeout(left) {
+                    Ok(d) => self.received(d, &mut newest),
+                    Err(_) => break,
+                }
+            }
+        }
+        while let Ok(d) = self.results.try_recv() {
+            self.received(d, &mut newest);
+        }
+        newest
+    }
+
+    fn received(&mut self, d: Derived, newest: &mut Option<Derived>) {
+        if self.pending == Some(d.revision) {
+            self.pending = None;
+        }
+        if newest.as_ref().is_none_or(|n: &Derived| d.revision >= n.revision) {
+            *newest = Some(d);
+        }
+    }
+}
 
 impl DynafexApp {
-    /// Re-synthesises after a change, reloads audio when its file changed.
+    /// After a change: asks the `derive` thread for the new revision's frames, and reloads the
+    /// audio when its file changed.
     pub(super) fn refresh(&mut self) {
         if self.synth_revision == Some(self.doc.revision()) {
             return;
@@ -14,16 +136,14 @@ impl DynafexApp {
             self.seen_revision = self.doc.revision();
             self.last_change = Instant::now();
         }
-        self.warnings = crate::clip::validate::validate(self.doc.clip()).warnings;
-        match Synthesizer::new(self.doc.clip(), self.doc.phonemes()) {
-            Ok(s) => {
-                self.frames = s.render();
-                self.emotions = s.emotion_track();
-                self.blinks = s.blink_times_secs().to_vec();
-                self.synth = Some(s);
-                self.synth_error = None;
-            }
-            Err(e) => self.synth_error = Some(e.to_string()),
+        let asked = match &mut self.deriver {
+            Some(d) => d.request(self.doc.revision(), self.doc.clip(), self.doc.phonemes()),
+            None => false,
+        };
+        if !asked {
+            // No thread (it could not start): derive here rather than show nothing.
+            let derived = derive(self.doc.revision(), self.doc.clip(), self.doc.phonemes());
+            self.install(derived);
         }
         let audio_path = self.doc.audio_path();
         let have = self.audio_loader.as_ref().map(|(p, _)| p).or(self.audio.as_ref().map(|a| &a.path));
@@ -38,6 +158,42 @@ impl DynafexApp {
         }
         if self.egui_ctx.is_some() {
             self.load_wanted_face();
+        }
+    }
+
+    /// Takes a derived revision when it is ready.
+    pub(super) fn poll_derived(&mut self) {
+        if let Some(d) = self.deriver.as_mut().and_then(|d| d.take(None)) {
+            self.install(d);
+        }
+    }
+
+    /// Waits (up to `timeout`) until the frames shown are those of the document's revision;
+    /// exports call it, so that they never write the frames of an older revision.
+    pub fn wait_for_derived(&mut self, timeout: Duration) -> bool {
+        self.refresh();
+        if let Some(d) = self.deriver.as_mut().and_then(|d| d.take(Some(timeout))) {
+            self.install(d);
+        }
+        self.deriver.as_ref().is_none_or(|d| !d.is_pending())
+    }
+
+    /// Whether the frames shown are not yet those of the latest edit.
+    pub(super) fn deriving(&self) -> bool {
+        self.deriver.as_ref().is_some_and(Deriver::is_pending)
+    }
+
+    fn install(&mut self, d: Derived) {
+        self.warnings = d.warnings;
+        match d.synth {
+            Ok(s) => {
+                self.frames = d.frames;
+                self.emotions = d.emotions;
+                self.blinks = d.blinks_secs;
+                self.synth = Some(s);
+                self.synth_error = None;
+            }
+            Err(e) => self.synth_error = Some(e),
         }
         let duration = self.duration_secs();
         if (self.transport.duration_secs() - duration).abs() > 1e-9 {
@@ -106,5 +262,34 @@ impl DynafexApp {
         let i = self.current_frame_index() as usize;
         let frames = self.fap_playback.as_ref().map_or(&self.frames, |f| &f.frames);
         frames.get(i).cloned().unwrap_or(FapFrame::NEUTRAL)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_derive_thread_gives_the_newest_revision_and_the_same_frames_as_here() {
+        let clip = crate::ui::document::Document::open(&crate::assets::demo_clip()).unwrap();
+        let mut deriver = Deriver::start(|| {}).unwrap();
+        let mut older = clip.clip().clone();
+        older.beta = 0.2;
+        assert!(deriver.request(1, &older, clip.phonemes()));
+        assert!(deriver.request(2, clip.clip(), clip.phonemes()));
+        assert!(deriver.is_pending());
+        let got = deriver.take(Some(Duration::from_secs(60))).unwrap();
+        assert_eq!(got.revision, 2, "the newest revision asked for");
+        assert!(!deriver.is_pending());
+        let here = derive(2, clip.clip(), clip.phonemes());
+        assert_eq!(got.frames, here.frames);
+        assert_eq!(got.emotions, here.emotions);
+        assert!(!got.frames.is_empty());
+        // A clip that does not synthesise comes back as its error, not as a panic.
+        let mut broken = clip.clip().clone();
+        broken.fps = 0.0;
+        deriver.request(3, &broken, clip.phonemes());
+        let got = deriver.take(Some(Duration::from_secs(60))).unwrap();
+        assert!(got.synth.is_err() && got.frames.is_empty());
     }
 }

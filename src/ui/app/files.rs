@@ -175,6 +175,7 @@ impl DynafexApp {
     }
 
     pub(super) fn export_fap(&mut self, path: &Path) {
+        self.wait_for_derived(Duration::from_secs(60));
         let Some(synth) = &self.synth else {
             self.fail("Nothing to export: the clip does not synthesise");
             return;
@@ -203,6 +204,7 @@ impl DynafexApp {
     }
 
     pub(super) fn export_video(&mut self, path: &Path) {
+        self.wait_for_derived(Duration::from_secs(60));
         let Some(face) = self.face.clone() else {
             self.fail("No face to render");
             return;
@@ -225,6 +227,7 @@ impl DynafexApp {
     }
 
     pub(super) fn export_animation(&mut self, path: &Path) {
+        self.wait_for_derived(Duration::from_secs(60));
         if self.frames.is_empty() {
             self.fail("No frames to export");
             return;
