@@ -23,8 +23,30 @@ pub struct FaceView {
     file_colours: Option<Vec<[f32; 4]>>,
     /// An unrigged blendshape rig's shapes, kept until a map rigs it.
     unrigged_targets: Vec<crate::face::MorphTarget>,
-    /// The camera framing the face.
+    /// The camera framing the face (renders and exports use it).
     pub camera: Camera,
+    /// The camera framing the whole head above the neck (the editor opens on it).
+    pub head_camera: Camera,
+}
+
+/// A camera on the part of the mesh above `lowest_y` (the head without the neck and shoulders
+/// a bust may have), centred on `face`'s x and z, the front of the face inside the frame.
+fn head_camera(mesh: &ObjMesh, face: [f32; 3], lowest_y: f32, fov_y: f32, background: [f32; 4]) -> Camera {
+    let (mut lo_y, mut hi_y, mut half_w, mut front) = (f32::INFINITY, f32::NEG_INFINITY, 0f32, face[2]);
+    for p in mesh.positions.iter().filter(|p| p[1] >= lowest_y) {
+        lo_y = lo_y.min(p[1]);
+        hi_y = hi_y.max(p[1]);
+        half_w = half_w.max((p[0] - face[0]).abs());
+        front = front.max(p[2]);
+    }
+    if !(hi_y > lo_y) {
+        return Camera { eye: [face[0], face[1], face[2] + 1.0], target: face, fov_y, background };
+    }
+    // Tall enough for the head, and for its width in a window about 1.5 times as wide as high.
+    let height = (hi_y - lo_y).max(2.0 * half_w / 1.5) * 1.1;
+    let target = [face[0], 0.5 * (lo_y + hi_y), face[2]];
+    let distance = 0.5 * height / (0.5 * fov_y).tan() + (front - face[2]);
+    Camera { eye: [target[0], target[1], target[2] + distance], target, fov_y, background }
 }
 
 fn fp(g: u8, i: u8) -> FeaturePointId {
@@ -147,9 +169,20 @@ impl FaceView {
             fov_y,
             background: [0.05, 0.06, 0.08, 1.0],
         };
+        let head_camera = head_camera(mesh, target, chin[1] - 0.35 * (eyes_y - chin[1]), fov_y, camera.background);
         let (triangles, culled) = outward_first(mesh);
         let groups = groups_in_order(mesh, &triangles);
-        Ok(FaceView { rig, triangles, culled, colours, file_colours, unrigged_targets: Vec::new(), camera, groups })
+        Ok(FaceView {
+            rig,
+            triangles,
+            culled,
+            colours,
+            file_colours,
+            unrigged_targets: Vec::new(),
+            camera,
+            head_camera,
+            groups,
+        })
     }
 
     /// A mesh without a feature-point map, drawn in skin colour with a camera on its bounding
@@ -200,6 +233,7 @@ impl FaceView {
             file_colours,
             unrigged_targets: targets,
             camera,
+            head_camera: camera,
             groups,
         }
     }

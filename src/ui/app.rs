@@ -463,7 +463,7 @@ impl eframe::App for DynafexApp {
             }
             self.viewport_rect = response.rect;
             if let (Some(editor), Some(face)) = (&mut self.fp_editor, &face) {
-                let camera = self.settings.orbit.apply(&face.camera);
+                let camera = self.settings.orbit.apply(&face.head_camera);
                 let rect = response.rect;
                 if response.clicked()
                     && let Some(p) = response.interact_pointer_pos()

@@ -204,7 +204,9 @@ pub fn viewport_ui(
     playing: bool,
 ) -> (Option<String>, egui::Response) {
     let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
-    let response = response.on_hover_text("Drag to orbit, scroll to zoom, double-click to reset the view");
+    // The hint sits in the viewport's corner rather than in a tooltip that follows the pointer
+    // over the toolbars around it.
+    let hint = response.hovered() && !response.dragged() && face.is_some();
     if response.dragged() {
         let d = response.drag_delta();
         orbit.yaw -= d.x * 0.01;
@@ -225,12 +227,12 @@ pub fn viewport_ui(
             let ppp = ui.ctx().pixels_per_point();
             let size_px = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
             let callback =
-                FaceCallback { face: face.clone(), frame: *frame, camera: orbit.apply(&face.camera), size_px };
+                FaceCallback { face: face.clone(), frame: *frame, camera: orbit.apply(&face.head_camera), size_px };
             painter.add(egui_wgpu::Callback::new_paint_callback(rect, callback));
             None
         }
         (Some(face), ViewportBackend::Threaded(threaded)) => {
-            threaded.paint(ui, rect, face, frame, orbit.apply(&face.camera), playing)
+            threaded.paint(ui, rect, face, frame, orbit.apply(&face.head_camera), playing)
         }
         (face, backend) => {
             painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
@@ -248,6 +250,15 @@ pub fn viewport_ui(
             None
         }
     };
+    if hint {
+        painter.text(
+            rect.left_bottom() + egui::vec2(8.0, -6.0),
+            egui::Align2::LEFT_BOTTOM,
+            "Drag to orbit, scroll to zoom, double-click to reset",
+            egui::FontId::proportional(11.0),
+            egui::Color32::from_gray(150),
+        );
+    }
     (error, response)
 }
 
