@@ -39,7 +39,7 @@ fn head_camera(mesh: &ObjMesh, face: [f32; 3], lowest_y: f32, fov_y: f32, backgr
         half_w = half_w.max((p[0] - face[0]).abs());
         front = front.max(p[2]);
     }
-    if !(hi_y > lo_y) {
+    if hi_y.partial_cmp(&lo_y) != Some(std::cmp::Ordering::Greater) {
         return Camera { eye: [face[0], face[1], face[2] + 1.0], target: face, fov_y, background };
     }
     // Tall enough for the head, and for its width in a window about 1.5 times as wide as high.
