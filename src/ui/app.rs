@@ -29,7 +29,7 @@ use super::document::Document;
 use super::file_dialog::{DialogResult, FileDialog, FilePurpose};
 use super::inspector::{InspectorAction, InspectorInput, InspectorState};
 use super::jobs::{Job, JobMessage, LipsyncTarget, segments_of, splice_phonemes};
-use super::script_panel::ScriptPanel;
+use super::script_panel::{ScriptPanel, ScriptTable};
 use super::theme::Theme;
 use super::timeline::{
     Selection, TimelineAction, TimelineInput, TimelineState, TimelineView, edited_track, inline_track,
@@ -438,7 +438,14 @@ impl eframe::App for DynafexApp {
         if self.settings.show_script {
             egui::Panel::left("script").frame(tracks).resizable(true).default_size(340.0).show(ui, |ui| {
                 let revision = self.doc.revision();
-                if let Some((command, gesture)) = self.script.ui(ui, self.doc.clip(), revision, !self.fill_panels) {
+                let selected = match self.timeline.selection {
+                    Selection::Episode(i) => Some(ScriptTable::Episode(i)),
+                    Selection::AffectKey(i) => Some(ScriptTable::AffectKey(i)),
+                    _ => None,
+                };
+                if let Some((command, gesture)) =
+                    self.script.ui(ui, self.doc.clip(), revision, !self.fill_panels, selected)
+                {
                     self.edit(command, Some(crate::clip::Gesture::ScriptTyping(gesture)));
                     // The text the user typed stays as typed.
                     self.script.sync(self.doc.clip(), self.doc.revision());

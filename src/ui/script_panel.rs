@@ -13,6 +13,9 @@ use crate::clip::merge::{MergeError, merge_clips};
 use crate::clip::{Clip, EditCommand, parse_clip, write_clip};
 use crate::diagnostics::SourceError;
 
+/// Width of the line-number margin.
+const GUTTER_PX: f32 = 30.0;
+
 /// The script editor's state.
 #[derive(Debug, Default)]
 pub struct ScriptPanel {
@@ -26,6 +29,45 @@ pub struct ScriptPanel {
     conflict: Option<(Box<Clip>, MergeError)>,
     /// Gesture key of typing (consecutive keystrokes merge into one undo step per pause).
     typing_gesture: u64,
+    /// The table last scrolled to for the selection, so that it is scrolled to once.
+    followed: Option<ScriptTable>,
+}
+
+/// A table of the script the selection names: the n-th `[[episodes]]` or `[[character.keys]]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScriptTable {
+    /// An emotion episode, by index.
+    Episode(usize),
+    /// An affect key, by index.
+    AffectKey(usize),
+}
+
+impl ScriptTable {
+    fn header(self) -> (&'static str, usize) {
+        match self {
+            ScriptTable::Episode(i) => ("[[episodes]]", i),
+            ScriptTable::AffectKey(i) => ("[[character.keys]]", i),
+        }
+    }
+}
+
+/// The 1-based lines `[first, last]` of a table in `text`: from its header to the line before
+/// the next header.
+pub fn table_lines(text: &str, table: ScriptTable) -> Option<(usize, usize)> {
+    let (header, index) = table.header();
+    let lines: Vec<&str> = text.lines().collect();
+    let first = lines.iter().enumerate().filter(|(_, l)| l.trim() == header).nth(index)?.0;
+    // Its own sub-tables (`[character.keys.mood]` under `[[character.keys]]`) belong to it.
+    let own = format!("[{}.", header.trim_matches(|c| c == '[' || c == ']'));
+    let next = lines[first + 1..]
+        .iter()
+        .position(|l| l.trim_start().starts_with('[') && !l.trim_start().starts_with(&own))
+        .map_or(lines.len(), |n| first + 1 + n);
+    let mut last = next;
+    while last > first + 1 && lines[last - 1].trim().is_empty() {
+        last -= 1;
+    }
+    Some((first + 1, last))
 }
 
 impl ScriptPanel {
@@ -105,12 +147,15 @@ impl ScriptPanel {
     /// `on_editor_colour` the panel is drawn over a window already cleared to the text area's
     /// colour (`extreme_bg_color`): only the header gets the panel's colour, and the text area
     /// paints no background of its own.
+    /// `selected` is the table the timeline's selection names: it is scrolled to when it changes,
+    /// and shaded. Lines are numbered; the lines with errors are marked.
     pub fn ui(
         &mut self,
         ui: &mut egui::Ui,
         clip: &Clip,
         revision: u64,
         on_editor_colour: bool,
+        selected: Option<ScriptTable>,
     ) -> Option<(EditCommand, u64)> {
         self.sync(clip, revision);
         let mut command = None;
@@ -153,7 +198,12 @@ impl ScriptPanel {
         } else {
             ui.visuals().extreme_bg_color
         };
+        let error_lines: std::collections::HashSet<usize> = self.errors.iter().map(|e| e.line).collect();
+        let selected_lines = selected.and_then(|t| table_lines(&self.text, t));
+        let follow = selected != self.followed;
+        self.followed = selected;
         egui::ScrollArea::vertical().id_salt("script scroll").auto_shrink([false, false]).show(ui, |ui| {
+            let shading = ui.painter().add(egui::Shape::Noop);
             // A fixed id: the error lines above it come and go, and an id from its place would
             // change with them and take the keyboard away mid-edit.
             let editor = egui::TextEdit::multiline(&mut self.text)
@@ -161,9 +211,47 @@ impl ScriptPanel {
                 .code_editor()
                 .desired_width(f32::INFINITY)
                 .desired_rows(30)
-                .background_color(text_background);
-            let response = ui.add(editor);
+                .margin(egui::Margin { left: GUTTER_PX as i8, right: 4, top: 2, bottom: 2 })
+                // Its background is painted under the shading below, not over it.
+                .background_color(egui::Color32::TRANSPARENT);
+            let output = editor.show(ui);
+            let response = output.response.response;
             response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::MultilineTextInput, true, "Clip script"));
+            // Line numbers in the margin, shading under the selected table and the lines in error.
+            let (left, right) = (response.rect.left(), response.rect.right());
+            let mut shades = vec![egui::Shape::rect_filled(response.rect, 2.0, text_background)];
+            let mut selected_rect: Option<egui::Rect> = None;
+            let (mut line, mut starts_line) = (1usize, true);
+            let weak = ui.visuals().weak_text_color();
+            for row in &output.galley.rows {
+                let r = row.rect().translate(output.galley_pos.to_vec2());
+                let band = egui::Rect::from_x_y_ranges(left..=right, r.y_range());
+                if error_lines.contains(&line) {
+                    shades.push(egui::Shape::rect_filled(band, 0.0, ui.visuals().error_fg_color.gamma_multiply(0.25)));
+                } else if selected_lines.is_some_and(|(a, b)| (a..=b).contains(&line)) {
+                    shades.push(egui::Shape::rect_filled(
+                        band,
+                        0.0,
+                        ui.visuals().selection.bg_fill.gamma_multiply(0.35),
+                    ));
+                    selected_rect = Some(selected_rect.map_or(band, |s| s.union(band)));
+                }
+                if starts_line {
+                    ui.painter().text(
+                        egui::pos2(left + GUTTER_PX - 6.0, r.center().y),
+                        egui::Align2::RIGHT_CENTER,
+                        line.to_string(),
+                        egui::FontId::monospace(10.0),
+                        if error_lines.contains(&line) { ui.visuals().error_fg_color } else { weak },
+                    );
+                }
+                starts_line = row.ends_with_newline;
+                line += usize::from(row.ends_with_newline);
+            }
+            ui.painter().set(shading, egui::Shape::Vec(shades));
+            if follow && let Some(r) = selected_rect {
+                ui.scroll_to_rect(r, Some(egui::Align::TOP));
+            }
             if response.changed()
                 && let Some(c) = self.reparse(clip, revision)
             {
@@ -199,6 +287,18 @@ mod tests {
         panel.revert(&clip, 1);
         assert!(panel.errors().is_empty());
         assert_eq!(panel.text(), write_clip(&clip));
+    }
+
+    #[test]
+    fn a_selected_table_is_found_by_its_header_and_ends_before_the_next() {
+        let text = "fps = 25.0\n\n[[episodes]]\nemotion = \"joy\"\n\n[[episodes]]\nemotion = \"fear\"\nintensity = 0.5\n\n[phonemes]\n";
+        assert_eq!(table_lines(text, ScriptTable::Episode(0)), Some((3, 4)));
+        assert_eq!(table_lines(text, ScriptTable::Episode(1)), Some((6, 8)));
+        assert_eq!(table_lines(text, ScriptTable::Episode(2)), None);
+        assert_eq!(table_lines(text, ScriptTable::AffectKey(0)), None);
+        let keys =
+            "[[character.keys]]\ntime_secs = 1.0\n[character.keys.mood]\npreset = \"calm\"\n\n[[character.keys]]\n";
+        assert_eq!(table_lines(keys, ScriptTable::AffectKey(0)), Some((1, 4)));
     }
 
     #[test]
