@@ -900,3 +900,16 @@ fn a_slider_dragged_with_shift_moves_a_tenth_as_fast_and_takes_a_typed_value() {
     h.run_steps(3);
     assert_eq!(intensity(&h), 1.25);
 }
+
+#[test]
+fn the_phoneme_track_is_labelled_with_mouth_shapes_on_request() {
+    let (clip, autosave) = scratch_demo("phoneme-labels");
+    let mut h = harness(&clip, &autosave, false);
+    use dynafex::ui::timeline::PhonemeLabels;
+    assert_eq!(h.state().timeline().view.phoneme_labels, PhonemeLabels::Phones);
+    h.get_by_label("Phonemes as").click();
+    h.run_steps(2);
+    h.get_by_label("mouth shapes").click();
+    h.run_steps(2);
+    assert_eq!(h.state().timeline().view.phoneme_labels, PhonemeLabels::MouthShapes);
+}

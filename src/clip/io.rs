@@ -89,25 +89,31 @@ pub fn resolve_phonemes(clip: &Clip, dir: &Path) -> Result<Vec<PhonemeSegment>, 
 /// A track's phonemes in ARPAbet (as exports write them): festival's silences become `SIL`,
 /// espeak symbols map to their ARPAbet phone (the first, for r-coloured vowels).
 pub fn arpabet_phones(alphabet: PhoneAlphabet, segments: &[PhonemeSegment]) -> Vec<crate::phonemes::TimedPhone> {
-    use crate::mpeg4::viseme::{arpabet_for_espeak, normalize_arpabet};
     segments
         .iter()
-        .map(|p| {
-            let phone = match alphabet {
-                PhoneAlphabet::Arpabet => normalize_arpabet(p.phone()),
-                PhoneAlphabet::Festival => match p.phone().trim() {
-                    "pau" | "h#" | "#" | "brth" => "SIL".to_string(),
-                    "ax" => "AH".to_string(),
-                    "axr" => "ER".to_string(),
-                    other => normalize_arpabet(other),
-                },
-                PhoneAlphabet::Espeak => arpabet_for_espeak(p.phone())
-                    .and_then(|v| v.first().map(|s| s.to_string()))
-                    .unwrap_or_else(|| "SIL".into()),
-            };
-            crate::phonemes::TimedPhone { start_secs: p.start_secs(), end_secs: p.end_secs(), phone }
+        .map(|p| crate::phonemes::TimedPhone {
+            start_secs: p.start_secs(),
+            end_secs: p.end_secs(),
+            phone: arpabet_phone(alphabet, p.phone()),
         })
         .collect()
+}
+
+/// One phone of `alphabet` in ARPAbet, as [`arpabet_phones`] writes it.
+pub fn arpabet_phone(alphabet: PhoneAlphabet, phone: &str) -> String {
+    use crate::mpeg4::viseme::{arpabet_for_espeak, normalize_arpabet};
+    match alphabet {
+        PhoneAlphabet::Arpabet => normalize_arpabet(phone),
+        PhoneAlphabet::Festival => match phone.trim() {
+            "pau" | "h#" | "#" | "brth" => "SIL".to_string(),
+            "ax" => "AH".to_string(),
+            "axr" => "ER".to_string(),
+            other => normalize_arpabet(other),
+        },
+        PhoneAlphabet::Espeak => {
+            arpabet_for_espeak(phone).and_then(|v| v.first().map(|s| s.to_string())).unwrap_or_else(|| "SIL".into())
+        }
+    }
 }
 
 /// Parses a plain `start end phone` phoneme file (tabs or spaces, `#` comments).

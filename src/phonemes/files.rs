@@ -95,7 +95,7 @@ impl PhonemeFormat {
 /// Rhubarb's mouth shape for an ARPAbet phone (A closed MBP, B clenched consonants and EE, C open
 /// EH/AE/AH, D wide AA, E rounded AO/ER, F puckered UW/OW/W, G F/V, H L, X rest); the inverse of
 /// [`rhubarb_phone`] on its representatives.
-fn rhubarb_shape(phone: &str) -> &'static str {
+pub fn rhubarb_shape(phone: &str) -> &'static str {
     match phone {
         "SIL" => "X",
         "M" | "B" | "P" => "A",

@@ -76,18 +76,58 @@ enum Drag {
     AffectKey { index: usize, grab_secs: f64, original: AffectKey },
 }
 
-/// Zoom and scroll, persisted between runs.
+/// Zoom, scroll and how phonemes are labelled, persisted between runs.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimelineView {
     /// Horizontal zoom.
     pub px_per_sec: f32,
     /// Time at the left edge.
     pub scroll_secs: f64,
+    /// What the phoneme track writes on each phoneme.
+    #[serde(default)]
+    pub phoneme_labels: PhonemeLabels,
+}
+
+/// What the phoneme track writes on each phoneme.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum PhonemeLabels {
+    /// The phone as the track has it (`tS`, `AH0`).
+    #[default]
+    Phones,
+    /// Its MPEG-4 viseme (`CH`, `aa`).
+    Visemes,
+    /// Rhubarb's and the Hanna-Barbera mouth shapes animators draw (`A`..`H`, `X` at rest).
+    MouthShapes,
+}
+
+impl PhonemeLabels {
+    /// Every mode, in the order the toolbar offers them.
+    pub const ALL: [PhonemeLabels; 3] = [PhonemeLabels::Phones, PhonemeLabels::Visemes, PhonemeLabels::MouthShapes];
+
+    /// The mode's name in the toolbar.
+    pub fn name(self) -> &'static str {
+        match self {
+            PhonemeLabels::Phones => "phones",
+            PhonemeLabels::Visemes => "visemes",
+            PhonemeLabels::MouthShapes => "mouth shapes",
+        }
+    }
+
+    /// The label of one phone of `alphabet`.
+    pub fn label(self, alphabet: PhoneAlphabet, phone: &str) -> String {
+        match self {
+            PhonemeLabels::Phones => phone.to_string(),
+            PhonemeLabels::Visemes => viseme_for(alphabet, phone).map_or_else(|| "?".into(), |v| v.name().to_string()),
+            PhonemeLabels::MouthShapes => {
+                crate::phonemes::files::rhubarb_shape(&crate::clip::io::arpabet_phone(alphabet, phone)).to_string()
+            }
+        }
+    }
 }
 
 impl Default for TimelineView {
     fn default() -> Self {
-        TimelineView { px_per_sec: 120.0, scroll_secs: 0.0 }
+        TimelineView { px_per_sec: 120.0, scroll_secs: 0.0, phoneme_labels: PhonemeLabels::Phones }
     }
 }
 
@@ -578,7 +618,7 @@ impl TimelineState {
                 content_painter.text(
                     r.center(),
                     Align2::CENTER_CENTER,
-                    seg.phone(),
+                    self.view.phoneme_labels.label(clip.phonemes.alphabet, seg.phone()),
                     FontId::monospace(10.0),
                     theme::ON_DARK,
                 );

@@ -275,6 +275,18 @@ impl DynafexApp {
                 self.run(AppCommand::AddEpisode);
             }
             ui.separator();
+            let labels = ui.label("Phonemes as");
+            let mode = &mut self.timeline.view.phoneme_labels;
+            egui::ComboBox::from_id_salt("phoneme labels")
+                .selected_text(mode.name())
+                .show_ui(ui, |ui| {
+                    for m in crate::ui::timeline::PhonemeLabels::ALL {
+                        ui.selectable_value(mode, m, m.name());
+                    }
+                })
+                .response
+                .labelled_by(labels.id);
+            ui.separator();
             let curves_label = ui.label("FAP curves:");
             let curves = self.timeline.fap_curves.clone();
             for (i, fap) in curves.iter().enumerate() {

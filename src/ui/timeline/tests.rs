@@ -112,3 +112,15 @@ fn an_episode_with_a_label_shows_its_emotion_and_its_height_grows_with_intensity
     let h = |v: f64| envelope_height([v, 0.0, 0.0, 0.0], 2.0);
     assert!(h(0.3) < h(1.0) && h(1.0) < h(2.0) && h(2.0) == 1.0 && h(0.0) > 0.0);
 }
+
+#[test]
+fn phonemes_are_labelled_as_phones_visemes_or_mouth_shapes() {
+    use crate::mpeg4::PhoneAlphabet::{Arpabet, Espeak};
+    assert_eq!(PhonemeLabels::Phones.label(Espeak, "tS"), "tS");
+    assert_eq!(PhonemeLabels::Visemes.label(Espeak, "tS"), "CH");
+    assert_eq!(PhonemeLabels::Visemes.label(Arpabet, "AA1"), "aa");
+    assert_eq!(PhonemeLabels::MouthShapes.label(Arpabet, "M"), "A");
+    assert_eq!(PhonemeLabels::MouthShapes.label(Espeak, "f"), "G");
+    assert_eq!(PhonemeLabels::MouthShapes.label(Arpabet, "SIL"), "X");
+    assert_eq!(PhonemeLabels::MouthShapes.label(Espeak, "_"), "X");
+}
