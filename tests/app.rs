@@ -913,3 +913,46 @@ fn the_phoneme_track_is_labelled_with_mouth_shapes_on_request() {
     h.run_steps(2);
     assert_eq!(h.state().timeline().view.phoneme_labels, PhonemeLabels::MouthShapes);
 }
+
+#[test]
+fn the_emotion_row_is_resized_by_its_edge_and_overlapping_episodes_narrow_their_lanes() {
+    let (clip, autosave) = scratch_demo("lanes");
+    let mut h = harness(&clip, &autosave, false);
+    let before = h.state().timeline().view;
+    // Three more episodes at the playhead: six lanes in a row made for three.
+    for _ in 0..3 {
+        h.key_press(egui::Key::E);
+        h.run_steps(2);
+    }
+    assert_eq!(h.state().timeline().view.emotion_px, before.emotion_px, "the row keeps its height");
+    // Drag the row's lower edge, among the row names, 60 px down.
+    use dynafex::ui::timeline::{HEADER_WIDTH, RULER_HEIGHT};
+    let rect = h.get_by_label_contains("Timeline at").rect();
+    let edge_y = rect.top() + RULER_HEIGHT + 44.0 + 30.0 + before.emotion_px;
+    let from = egui::pos2(rect.left() + HEADER_WIDTH * 0.5, edge_y);
+    h.event(egui::Event::PointerMoved(from));
+    h.run_steps(1);
+    let button = |pressed, pos| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: Default::default(),
+    };
+    h.event(button(true, from));
+    h.run_steps(1);
+    for k in 1..=6 {
+        h.event(egui::Event::PointerMoved(from + egui::vec2(0.0, 10.0 * k as f32)));
+        h.run_steps(1);
+    }
+    h.event(button(false, from + egui::vec2(0.0, 60.0)));
+    h.run_steps(2);
+    let after = h.state().timeline().view;
+    assert!(
+        (after.emotion_px - (before.emotion_px + 60.0)).abs() < 1.0,
+        "{} -> {}",
+        before.emotion_px,
+        after.emotion_px
+    );
+    assert_eq!(after.curves_px, before.curves_px);
+    assert_eq!(h.state().playhead_secs(), 0.0, "resizing is not scrubbing");
+}

@@ -74,6 +74,7 @@ enum Drag {
     Episode { index: usize, part: EpisodePart, grab_secs: f64, original: Episode },
     Boundary { index: usize, original: Vec<PhonemeSegment> },
     AffectKey { index: usize, grab_secs: f64, original: AffectKey },
+    RowHeight { row: ResizableRow, start_px: f32, origin_y: f32 },
 }
 
 /// Zoom, scroll and how phonemes are labelled, persisted between runs.
@@ -86,6 +87,58 @@ pub struct TimelineView {
     /// What the phoneme track writes on each phoneme.
     #[serde(default)]
     pub phoneme_labels: PhonemeLabels,
+    /// Height of the emotion row (drag its lower edge among the row names): lanes narrow to
+    /// fit it, down to [`MIN_LANE_PX`], and then scroll (the wheel over the row's name).
+    #[serde(default = "default_emotion_px")]
+    pub emotion_px: f32,
+    /// Height of the FAP curves row, resized the same way.
+    #[serde(default = "default_curves_px")]
+    pub curves_px: f32,
+}
+
+fn default_emotion_px() -> f32 {
+    3.0 * LANE_HEIGHT
+}
+
+fn default_curves_px() -> f32 {
+    CURVE_HEIGHT
+}
+
+/// The narrowest an emotion lane gets before the lanes scroll instead.
+pub const MIN_LANE_PX: f32 = 20.0;
+/// The range a resizable row's height keeps to.
+const ROW_PX: std::ops::RangeInclusive<f32> = 30.0..=600.0;
+
+/// The timeline rows a drag of their lower edge resizes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ResizableRow {
+    Emotion,
+    Curves,
+}
+
+/// Where the emotion lanes sit: their height, and how far they are scrolled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaneLayout {
+    /// Height of one lane.
+    pub lane_px: f32,
+    /// How far the lanes are scrolled up.
+    pub scroll_px: f32,
+}
+
+impl LaneLayout {
+    /// Lanes in a row `row_px` high: as tall as [`LANE_HEIGHT`] when they fit, narrower down to
+    /// [`MIN_LANE_PX`], and then scrolled by `scroll_px` (kept in range).
+    pub fn new(lane_count: usize, row_px: f32, scroll_px: f32) -> LaneLayout {
+        let n = lane_count.max(1) as f32;
+        let lane_px = (row_px / n).clamp(MIN_LANE_PX, LANE_HEIGHT);
+        let overflow = (lane_px * n - row_px).max(0.0);
+        LaneLayout { lane_px, scroll_px: scroll_px.clamp(0.0, overflow) }
+    }
+
+    /// The top of lane `lane` below the row's top.
+    pub fn top(&self, lane: usize) -> f32 {
+        lane as f32 * self.lane_px - self.scroll_px
+    }
 }
 
 /// What the phoneme track writes on each phoneme.
@@ -127,7 +180,13 @@ impl PhonemeLabels {
 
 impl Default for TimelineView {
     fn default() -> Self {
-        TimelineView { px_per_sec: 120.0, scroll_secs: 0.0, phoneme_labels: PhonemeLabels::Phones }
+        TimelineView {
+            px_per_sec: 120.0,
+            scroll_secs: 0.0,
+            phoneme_labels: PhonemeLabels::Phones,
+            emotion_px: default_emotion_px(),
+            curves_px: default_curves_px(),
+        }
     }
 }
 
@@ -144,6 +203,8 @@ pub struct TimelineState {
     pub fap_curves: Vec<FapId>,
     drag: Option<Drag>,
     gesture_counter: u64,
+    /// How far the emotion lanes are scrolled (see [`LaneLayout`]).
+    lane_scroll_px: f32,
 }
 
 impl Default for TimelineState {
@@ -158,6 +219,7 @@ impl Default for TimelineState {
                 .collect(),
             drag: None,
             gesture_counter: 0,
+            lane_scroll_px: 0.0,
         }
     }
 }
@@ -480,16 +542,20 @@ impl TimelineState {
         let clip = input.clip;
         let fps = clip.fps;
         let (lane_of, lane_count) = lanes(clip);
-        let episodes_height = LANE_HEIGHT * lane_count as f32;
+        self.view.emotion_px = self.view.emotion_px.clamp(*ROW_PX.start(), *ROW_PX.end());
+        self.view.curves_px = self.view.curves_px.clamp(*ROW_PX.start(), *ROW_PX.end());
+        let layout = LaneLayout::new(lane_count, self.view.emotion_px, self.lane_scroll_px);
+        self.lane_scroll_px = layout.scroll_px;
+        let lane_px = layout.lane_px;
         let rows: [(&str, f32); 8] = [
             ("Time", RULER_HEIGHT),
             ("Audio", WAVE_HEIGHT),
             ("Phonemes", PHONEME_HEIGHT),
-            ("Emotion", episodes_height),
+            ("Emotion", self.view.emotion_px),
             ("Result", RESULT_HEIGHT),
             ("Affect", AFFECT_HEIGHT),
             ("Blinks", BLINK_HEIGHT),
-            ("FAP curves", CURVE_HEIGHT),
+            ("FAP curves", self.view.curves_px),
         ];
         let total_height: f32 = rows.iter().map(|r| r.1).sum();
         let (rect, response) =
@@ -628,12 +694,17 @@ impl TimelineState {
         // Episodes: the reaction-curve envelope, coloured and named by the emotion, as tall as
         // it is intense, dimmed where another episode covers it.
         let gamma = clip.gamma;
+        let content_painter_all = content_painter.clone();
+        let content_painter = content_painter_all.with_clip_rect(emo.intersect(content));
         for (i, e) in clip.episodes.iter().enumerate() {
             let Some(k) = episode_knees(e, fps) else { continue };
-            let lane = lane_of.get(i).copied().unwrap_or(0) as f32;
-            let bottom = emo.top() + lane * LANE_HEIGHT + LANE_HEIGHT - 3.0;
+            let lane = lane_of.get(i).copied().unwrap_or(0);
+            let bottom = emo.top() + layout.top(lane) + lane_px - 3.0;
+            if bottom < emo.top() || bottom - lane_px > emo.bottom() {
+                continue;
+            }
             let axes = e.emotion.axes().unwrap_or([0.0; 4]).map(|a| a * e.intensity);
-            let top = bottom - (LANE_HEIGHT - 6.0) * envelope_height(axes, gamma);
+            let top = bottom - (lane_px - 6.0) * envelope_height(axes, gamma);
             let colour = theme::emotion_colour(axes);
             let pts = vec![
                 Pos2::new(axis.x(k[0]), bottom),
@@ -650,7 +721,7 @@ impl TimelineState {
             for p in &pts {
                 content_painter.circle_filled(*p, 2.5, colour);
             }
-            let lane_top = bottom + 3.0 - LANE_HEIGHT;
+            let lane_top = bottom + 3.0 - lane_px;
             for (a, b) in covered_runs(input.emotions, i, k, fps) {
                 let r = Rect::from_x_y_ranges(axis.x(a as f64 / fps)..=axis.x(b as f64 / fps), lane_top..=bottom);
                 content_painter.rect_filled(r, 0.0, visuals.extreme_bg_color.gamma_multiply(0.7));
@@ -659,12 +730,21 @@ impl TimelineState {
                 continue;
             }
             content_painter.text(
-                Pos2::new(axis.x(k[1]).max(content.left()) + 4.0, bottom - 8.0),
+                Pos2::new(axis.x(k[1]).max(content.left()) + 4.0, bottom - (lane_px * 0.27).min(8.0)),
                 Align2::LEFT_CENTER,
                 episode_title(e),
-                FontId::proportional(11.0),
+                FontId::proportional(if lane_px < 24.0 { 9.5 } else { 11.0 }),
                 theme::ON_FILL,
             );
+        }
+        let content_painter = content_painter_all;
+        // More lanes than the row shows: a thumb on the row's right edge says where.
+        let lanes_px = lane_px * lane_count as f32;
+        if lanes_px > emo.height() + 0.5 {
+            let span = emo.height() * emo.height() / lanes_px;
+            let at = emo.top() + self.lane_scroll_px / lanes_px * emo.height();
+            let thumb = Rect::from_x_y_ranges((emo.right() - 5.0)..=(emo.right() - 2.0), at..=(at + span));
+            content_painter.rect_filled(thumb, 1.5, weak);
         }
 
         // The result: the emotion on the face at each frame, coloured by its families, as
@@ -686,7 +766,7 @@ impl TimelineState {
         for run in runs.iter().filter(|r| visible(r.first, r.end) && r.strength > 0.0) {
             let (x0, x1) = (axis.x(run.first as f64 / fps), axis.x(run.end as f64 / fps));
             let text = run_label(run);
-            if x1 - x0 > 7.0 * text.len() as f32 {
+            if x1 - x0 > 5.5 * text.len() as f32 + 8.0 {
                 content_painter.text(
                     Pos2::new(x0.max(content.left()) + 4.0, result.center().y),
                     Align2::LEFT_CENTER,
@@ -769,7 +849,28 @@ impl TimelineState {
         // Input.
         let (modifiers, scroll, zoom_delta) = ui.input(|i| (i.modifiers, i.smooth_scroll_delta, i.zoom_delta()));
         let snap = |t: f64| if modifiers.alt { t.max(0.0) } else { snap_secs(t.max(0.0), fps) };
+        // The lower edges of the resizable rows, among the row names.
+        let row_edge = |p: Pos2| -> Option<ResizableRow> {
+            if p.x >= axis.left {
+                return None;
+            }
+            let near = |y: f32| (p.y - y).abs() <= 4.0;
+            if near(emo.bottom()) {
+                Some(ResizableRow::Emotion)
+            } else if near(curves.bottom()) {
+                Some(ResizableRow::Curves)
+            } else {
+                None
+            }
+        };
         if response.hovered()
+            && let Some(p) = response.hover_pos()
+            && p.x < axis.left
+            && emo.y_range().contains(p.y)
+            && scroll.y != 0.0
+        {
+            self.lane_scroll_px = LaneLayout::new(lane_count, emo.height(), self.lane_scroll_px - scroll.y).scroll_px;
+        } else if response.hovered()
             && let Some(p) = response.hover_pos()
         {
             if modifiers.ctrl || modifiers.command || zoom_delta != 1.0 {
@@ -793,9 +894,9 @@ impl TimelineState {
             if emo.contains(p) {
                 for (i, e) in clip.episodes.iter().enumerate().rev() {
                     let Some(k) = episode_knees(e, fps) else { continue };
-                    let lane = lane_of.get(i).copied().unwrap_or(0) as f32;
-                    let top = emo.top() + lane * LANE_HEIGHT;
-                    if p.y < top || p.y > top + LANE_HEIGHT {
+                    let lane = lane_of.get(i).copied().unwrap_or(0);
+                    let top = emo.top() + layout.top(lane);
+                    if p.y < top || p.y > top + lane_px {
                         continue;
                     }
                     let xs = k.map(|s| axis.x(s));
@@ -854,6 +955,11 @@ impl TimelineState {
             let text = frame_summary(frame, f, clip);
             response.clone().on_hover_text_at_pointer(text);
         }
+        if let Some(p) = response.hover_pos()
+            && (row_edge(p).is_some() || matches!(self.drag, Some(Drag::RowHeight { .. })))
+        {
+            ui.ctx().set_cursor_icon(egui::CursorIcon::ResizeVertical);
+        }
         if let Some(p) = response.hover_pos() {
             let cursor = match hit(p) {
                 Hit::Episode(_, EpisodePart::Body) | Hit::AffectKey(_) => Some(egui::CursorIcon::Grab),
@@ -869,7 +975,13 @@ impl TimelineState {
             && let Some(p) = response.interact_pointer_pos()
         {
             let t = axis.t(p.x);
-            self.drag = match hit(p) {
+            let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(p);
+            let edge = row_edge(origin).map(|row| Drag::RowHeight {
+                row,
+                start_px: if row == ResizableRow::Emotion { self.view.emotion_px } else { self.view.curves_px },
+                origin_y: origin.y,
+            });
+            self.drag = edge.or_else(|| match hit(p) {
                 Hit::Ruler if modifiers.shift => {
                     // From where the button went down, not where the drag was recognised.
                     let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(p);
@@ -887,7 +999,7 @@ impl TimelineState {
                     clip.character.keys.get(index).map(|k| Drag::AffectKey { index, grab_secs: t, original: k.clone() })
                 }
                 _ => Some(Drag::Scrub),
-            };
+            });
             if matches!(self.drag, Some(Drag::Episode { .. } | Drag::Boundary { .. } | Drag::AffectKey { .. })) {
                 self.gesture_counter += 1;
             }
@@ -897,6 +1009,13 @@ impl TimelineState {
             let gesture = Some(crate::clip::Gesture::TimelineDrag(self.gesture_counter));
             match drag {
                 Drag::Scrub => actions.push(TimelineAction::Seek(snap(t))),
+                Drag::RowHeight { row, start_px, origin_y } => {
+                    let px = (start_px + p.y - origin_y).clamp(*ROW_PX.start(), *ROW_PX.end());
+                    match row {
+                        ResizableRow::Emotion => self.view.emotion_px = px,
+                        ResizableRow::Curves => self.view.curves_px = px,
+                    }
+                }
                 Drag::Range { anchor_frame } => {
                     let f = (snap(t) * fps).round().max(0.0) as u64;
                     self.range = Some((anchor_frame.min(f), anchor_frame.max(f).max(anchor_frame.min(f) + 1)));

@@ -124,3 +124,16 @@ fn phonemes_are_labelled_as_phones_visemes_or_mouth_shapes() {
     assert_eq!(PhonemeLabels::MouthShapes.label(Arpabet, "SIL"), "X");
     assert_eq!(PhonemeLabels::MouthShapes.label(Espeak, "_"), "X");
 }
+
+#[test]
+fn lanes_narrow_to_fit_their_row_and_then_scroll() {
+    let fit = LaneLayout::new(3, 90.0, 40.0);
+    assert_eq!((fit.lane_px, fit.scroll_px), (LANE_HEIGHT, 0.0), "three lanes fit 90 px: no scroll");
+    let narrow = LaneLayout::new(4, 90.0, 0.0);
+    assert_eq!(narrow.lane_px, 22.5);
+    let many = LaneLayout::new(12, 90.0, 500.0);
+    assert_eq!(many.lane_px, MIN_LANE_PX);
+    assert_eq!(many.scroll_px, 12.0 * MIN_LANE_PX - 90.0, "scrolled no further than the last lane");
+    assert_eq!(many.top(11) + many.lane_px, 90.0, "the last lane ends at the row's bottom");
+    assert_eq!(LaneLayout::new(12, 90.0, -5.0).scroll_px, 0.0);
+}
