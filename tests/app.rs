@@ -956,3 +956,21 @@ fn the_emotion_row_is_resized_by_its_edge_and_overlapping_episodes_narrow_their_
     assert_eq!(after.curves_px, before.curves_px);
     assert_eq!(h.state().playhead_secs(), 0.0, "resizing is not scrubbing");
 }
+
+#[test]
+fn the_inspector_keeps_its_width_whatever_the_axis_names() {
+    let (clip, autosave) = scratch_demo("inspector-width");
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("Add episode").click();
+    h.run_steps(3);
+    let left = h.get_by_label("Plutchik wheel").rect().left();
+    let index = h.state().document().clip().episodes.len() - 1;
+    for v in [[0.0, -0.5, 0.0, 0.0], [0.0, 0.0, 0.0, -0.5], [-0.4, 0.4, -0.4, 0.4]] {
+        let mut e = h.state().document().clip().episodes[index].clone();
+        e.emotion = dynafex::clip::EmotionSpec::Vector(v);
+        h.state_mut().edit(dynafex::clip::EditCommand::ReplaceEpisode { index, episode: e }, None);
+        h.run_steps(3);
+        // "apprehension", "anticipation": long names in a column of their own width.
+        assert_eq!(h.get_by_label("Plutchik wheel").rect().left(), left, "{v:?}");
+    }
+}

@@ -93,6 +93,9 @@ fn slider(
     response
 }
 
+/// Width of the column of Table 1 names beside the axis sliders.
+const NAME_COLUMN_PX: f32 = 64.0;
+
 /// How much slower a slider moves with Shift held.
 const FINE: f64 = 0.1;
 
@@ -100,11 +103,18 @@ const FINE: f64 = 0.1;
 fn axes_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64) -> Option<[f64; 4]> {
     let mut out = axes;
     let mut changed = false;
-    egui::Grid::new("axes").num_columns(2).show(ui, |ui| {
+    egui::Grid::new("axes").num_columns(3).show(ui, |ui| {
+        // Rails a little shorter than elsewhere: the three columns fit the inspector's width.
+        ui.spacing_mut().slider_width = 72.0;
+        // A value box wide enough for "-2.00", so a sign does not widen it either.
+        ui.spacing_mut().interact_size.x = 52.0;
         for (i, axis) in Axis::ALL.into_iter().enumerate() {
-            ui.label(axis_label(axis));
+            let label = ui.label(axis_label(axis));
+            changed |= slider(ui, &mut out[i], -gamma..=gamma, "").labelled_by(label.id).changed();
+            // The Table 1 name in a column of its own width, so that a long name ("apprehension")
+            // does not widen the inspector.
             let name = axis_value_name(axis, out[i]);
-            changed |= slider(ui, &mut out[i], -gamma..=gamma, name).changed();
+            ui.add_sized([NAME_COLUMN_PX, ui.spacing().interact_size.y], egui::Label::new(name).truncate());
             ui.end_row();
         }
     });
