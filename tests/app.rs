@@ -974,3 +974,23 @@ fn the_inspector_keeps_its_width_whatever_the_axis_names() {
         assert_eq!(h.get_by_label("Plutchik wheel").rect().left(), left, "{v:?}");
     }
 }
+
+#[test]
+fn the_script_scrolls_to_the_episode_selected_in_the_timeline() {
+    let (clip, autosave) = scratch_demo("script-follows");
+    let mut h = harness(&clip, &autosave, false);
+    let top = h.get_by_label("Clip script").rect().top();
+    // The demo's last episode (love, from 7.4 s), clicked in its lane.
+    let last = h.state().document().clip().episodes.len() - 1;
+    let view = h.state().timeline().view;
+    let rect = h.get_by_label_contains("Timeline at").rect();
+    let x = rect.left()
+        + dynafex::ui::timeline::HEADER_WIDTH
+        + ((8.0 - view.scroll_secs) as f32) * view.px_per_sec;
+    let lane_top = rect.top() + dynafex::ui::timeline::RULER_HEIGHT + 44.0 + 30.0;
+    press_release_at(&mut h, egui::pos2(x, lane_top + 20.0));
+    h.run_steps(3);
+    assert_eq!(h.state().selection(), dynafex::ui::timeline::Selection::Episode(last));
+    let scrolled = h.get_by_label("Clip script").rect().top();
+    assert!(scrolled < top - 500.0, "the script moved up to the episode: {top} -> {scrolled}");
+}
