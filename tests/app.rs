@@ -984,9 +984,7 @@ fn the_script_scrolls_to_the_episode_selected_in_the_timeline() {
     let last = h.state().document().clip().episodes.len() - 1;
     let view = h.state().timeline().view;
     let rect = h.get_by_label_contains("Timeline at").rect();
-    let x = rect.left()
-        + dynafex::ui::timeline::HEADER_WIDTH
-        + ((8.0 - view.scroll_secs) as f32) * view.px_per_sec;
+    let x = rect.left() + dynafex::ui::timeline::HEADER_WIDTH + ((8.0 - view.scroll_secs) as f32) * view.px_per_sec;
     let lane_top = rect.top() + dynafex::ui::timeline::RULER_HEIGHT + 44.0 + 30.0;
     press_release_at(&mut h, egui::pos2(x, lane_top + 20.0));
     h.run_steps(3);

@@ -73,6 +73,8 @@ pub fn text_colour(colour: Color32, visuals: &egui::Visuals) -> Color32 {
     if visuals.dark_mode { colour } else { Color32::from_rgb(colour.r() / 2, colour.g() / 2, colour.b() / 2) }
 }
 
+/// The viewport's hint text, grey on the face's dark background in either theme.
+pub const VIEWPORT_HINT: Color32 = Color32::from_gray(150);
 /// Colour of the playhead.
 pub const PLAYHEAD: Color32 = Color32::from_rgb(255, 90, 60);
 /// Colour of a selected item's outline.

@@ -256,7 +256,7 @@ pub fn viewport_ui(
             egui::Align2::LEFT_BOTTOM,
             "Drag to orbit, scroll to zoom, double-click to reset",
             egui::FontId::proportional(11.0),
-            egui::Color32::from_gray(150),
+            super::theme::VIEWPORT_HINT,
         );
     }
     (error, response)

@@ -1,4 +1,6 @@
 use super::*;
+use crate::clip::model::PhonemeTrack;
+use crate::mpeg4::PhoneAlphabet;
 
 fn joy() -> Episode {
     Episode::at(EmotionSpec::Named("joy".into()), 1.0, 0.5, 2.0, 1.0)
