@@ -714,6 +714,40 @@ fn press_release_at(h: &mut Harness<'static, DynafexApp>, pos: egui::Pos2) {
     }
 }
 
+/// A drag as a hand makes it: press at `from`, `steps` moves to `to`, release, with `held`
+/// down throughout; `let_go_first` releases the modifiers one frame before the button.
+fn drag_along(
+    h: &mut Harness<'static, DynafexApp>,
+    from: egui::Pos2,
+    to: egui::Pos2,
+    steps: u32,
+    held: egui::Modifiers,
+    let_go_first: bool,
+) {
+    let button = |pressed, pos| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: held,
+    };
+    h.event(egui::Event::PointerMoved(from));
+    h.event(egui::Event::ModifiersChanged(held));
+    h.run_steps(1);
+    h.event(button(true, from));
+    h.run_steps(1);
+    for k in 1..=steps {
+        h.event(egui::Event::PointerMoved(from + (to - from) * (k as f32 / steps as f32)));
+        h.run_steps(1);
+    }
+    if let_go_first {
+        h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+        h.run_steps(1);
+    }
+    h.event(button(false, to));
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.run_steps(2);
+}
+
 #[test]
 fn an_invalid_script_keeps_the_keyboard_and_a_timeline_edit_made_meanwhile_survives_the_fix() {
     let (clip, autosave) = scratch_demo("script-focus");
@@ -804,29 +838,7 @@ fn a_shift_drag_range_starts_at_the_frame_pressed_and_a_frame_reads_the_same_how
     let (clip, autosave) = scratch_demo("range-drag");
     let mut h = harness(&clip, &autosave, false);
     let (from, to) = (ruler_point(&h, 50), ruler_point(&h, 80));
-    let shift = egui::Modifiers::SHIFT;
-    h.event(egui::Event::PointerMoved(from));
-    h.event(egui::Event::ModifiersChanged(shift));
-    h.run_steps(1);
-    h.event(egui::Event::PointerButton {
-        pos: from,
-        button: egui::PointerButton::Primary,
-        pressed: true,
-        modifiers: shift,
-    });
-    h.run_steps(1);
-    for k in 1..=10 {
-        h.event(egui::Event::PointerMoved(from + (to - from) * (k as f32 / 10.0)));
-        h.run_steps(1);
-    }
-    h.event(egui::Event::PointerButton {
-        pos: to,
-        button: egui::PointerButton::Primary,
-        pressed: false,
-        modifiers: shift,
-    });
-    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
-    h.run_steps(2);
+    drag_along(&mut h, from, to, 10, egui::Modifiers::SHIFT, false);
     assert_eq!(h.state().timeline().range, Some((50, 80)), "the range starts where the button went down");
     // A click in the ruler, a step each way and Home/End all land on a frame's start.
     let at = ruler_point(&h, 40);
@@ -863,26 +875,8 @@ fn a_slider_dragged_with_shift_moves_a_tenth_as_fast_and_takes_a_typed_value() {
     let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "x").rect();
     // The knob of 1.0 on 0..2 sits mid-rail; drag it 40 px right with Shift held.
     let from = egui::pos2(rail.center().x, rail.center().y);
-    h.event(egui::Event::PointerMoved(from));
-    h.event(egui::Event::ModifiersChanged(egui::Modifiers::SHIFT));
-    h.run_steps(1);
-    let press = |pressed, pos| egui::Event::PointerButton {
-        pos,
-        button: egui::PointerButton::Primary,
-        pressed,
-        modifiers: egui::Modifiers::SHIFT,
-    };
-    h.event(press(true, from));
-    h.run_steps(1);
-    for k in 1..=8 {
-        h.event(egui::Event::PointerMoved(from + egui::vec2(5.0 * k as f32, 0.0)));
-        h.run_steps(1);
-    }
     // Shift let go before the button: the drag stays fine to its end.
-    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
-    h.run_steps(1);
-    h.event(press(false, from + egui::vec2(40.0, 0.0)));
-    h.run_steps(2);
+    drag_along(&mut h, from, from + egui::vec2(40.0, 0.0), 8, egui::Modifiers::SHIFT, true);
     let fine = intensity(&h) - 1.0;
     // 40 px of a 100 px rail over a range of 2 is 0.8; a tenth of it is 0.08.
     assert!((fine - 0.08).abs() < 0.02, "moved {fine}");
@@ -930,22 +924,7 @@ fn the_emotion_row_is_resized_by_its_edge_and_overlapping_episodes_narrow_their_
     let rect = h.get_by_label_contains("Timeline at").rect();
     let edge_y = rect.top() + RULER_HEIGHT + 44.0 + 30.0 + before.emotion_px;
     let from = egui::pos2(rect.left() + HEADER_WIDTH * 0.5, edge_y);
-    h.event(egui::Event::PointerMoved(from));
-    h.run_steps(1);
-    let button = |pressed, pos| egui::Event::PointerButton {
-        pos,
-        button: egui::PointerButton::Primary,
-        pressed,
-        modifiers: Default::default(),
-    };
-    h.event(button(true, from));
-    h.run_steps(1);
-    for k in 1..=6 {
-        h.event(egui::Event::PointerMoved(from + egui::vec2(0.0, 10.0 * k as f32)));
-        h.run_steps(1);
-    }
-    h.event(button(false, from + egui::vec2(0.0, 60.0)));
-    h.run_steps(2);
+    drag_along(&mut h, from, from + egui::vec2(0.0, 60.0), 6, egui::Modifiers::NONE, false);
     let after = h.state().timeline().view;
     assert!(
         (after.emotion_px - (before.emotion_px + 60.0)).abs() < 1.0,
