@@ -134,8 +134,19 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
     };
     let invalid = |message: String| GltfError::Invalid { path: path.to_path_buf(), message };
     let bytes = read_bounded(path).map_err(io(path))?;
-    let gltf = gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| GltfError::Invalid { path: path.to_path_buf(), message: e.to_string() })?;
+    // The gltf crate subtracts the header's size from the length the header claims unchecked
+    // (a panic in a debug build, a wrap in a release one): a GLB claiming less is refused here.
+    if let Some(claimed) = bytes.strip_prefix(b"glTF").and_then(|b| b.get(4..8))
+        && let Ok(claimed) = <[u8; 4]>::try_from(claimed).map(u32::from_le_bytes)
+        && claimed < 12
+    {
+        return Err(invalid(format!("the GLB header claims a length of {claimed} bytes, less than the header's 12")));
+    }
+    // The gltf crate's validation indexes some arrays unchecked (a POSITION accessor out of
+    // range panics in 1.4.1): a panic while it reads the file is the file's error, not ours.
+    let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(&bytes))
+        .map_err(|_| invalid("the glTF's JSON refers to something it does not have (the gltf reader failed)".into()))?;
+    let gltf = parsed.map_err(|e| GltfError::Invalid { path: path.to_path_buf(), message: e.to_string() })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut buffers: Vec<Vec<u8>> = Vec::new();
     for buffer in gltf.buffers() {

@@ -9,6 +9,10 @@ use super::frame::{FapFrame, FapMask};
 use crate::diagnostics::SourceError;
 use std::fmt::Write as _;
 
+/// The largest FAP value a file may hold, in FAP units: the plausible ranges stay within a few
+/// thousand, so a larger value is a broken file, refused before it reaches the renderer.
+pub const MAX_FAP_MAGNITUDE: f32 = 1.0e6;
+
 /// FAP 1 fields: `viseme_select1 viseme_select2 viseme_blend viseme_def`.
 pub type VisemeFields = [i32; 4];
 /// FAP 2 fields: `select1 intensity1 select2 intensity2 init_face expression_def`.
@@ -232,6 +236,13 @@ impl FapFile {
                         let v: f32 = tok.parse().ok().filter(|v: &f32| v.is_finite()).ok_or_else(|| {
                             SourceError::new(vline, col, format!("expected a number for {fap}, found '{tok}'"))
                         })?;
+                        if v.abs() > MAX_FAP_MAGNITUDE {
+                            return Err(SourceError::new(
+                                vline,
+                                col,
+                                format!("{fap} is {tok}: FAP values stay within ±{MAX_FAP_MAGNITUDE}"),
+                            ));
+                        }
                         frame.values[fap.index()] = v;
                         k += 1;
                     }
