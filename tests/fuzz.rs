@@ -127,8 +127,14 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
 struct Reader {
     name: &'static str,
     seeds: Vec<Vec<u8>>,
-    read: Box<dyn Fn(&[u8]) -> Result<(), String>>,
+    read: ReadFn,
 }
+
+/// What a reader does with one input.
+type ReadFn = Box<dyn Fn(&[u8]) -> Result<(), String>>;
+
+/// What the watchdog watches: the case running and since when.
+type Busy = Mutex<Option<(String, Instant)>>;
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -302,7 +308,7 @@ fn failure(reader: &str, seed: u64, case: u64, what: &str, input: &[u8]) -> Stri
 }
 
 /// Runs `reader` on one input under the watchdog; `None` when it held.
-fn run_one(reader: &Reader, input: &[u8], busy: &Mutex<Option<(String, Instant)>>, label: String) -> Option<String> {
+fn run_one(reader: &Reader, input: &[u8], busy: &Busy, label: String) -> Option<String> {
     *busy.lock().unwrap() = Some((label, Instant::now()));
     let result = catch_unwind(AssertUnwindSafe(|| (reader.read)(input)));
     *busy.lock().unwrap() = None;
@@ -320,8 +326,8 @@ fn run_one(reader: &Reader, input: &[u8], busy: &Mutex<Option<(String, Instant)>
 }
 
 /// Aborts the process if one input runs past `HANG_SECS`: a hang fails the run, naming the case.
-fn watchdog() -> Arc<Mutex<Option<(String, Instant)>>> {
-    let busy: Arc<Mutex<Option<(String, Instant)>>> = Arc::new(Mutex::new(None));
+fn watchdog() -> Arc<Busy> {
+    let busy: Arc<Busy> = Arc::new(Mutex::new(None));
     let watched = busy.clone();
     std::thread::spawn(move || {
         loop {
