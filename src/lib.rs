@@ -21,4 +21,5 @@ pub mod playback;
 pub mod render;
 pub mod speech;
 pub mod synth;
+pub mod testing;
 pub mod ui;

@@ -58,7 +58,9 @@ fn step_until(h: &mut Harness<'static, DynafexApp>, secs: u64, done: impl Fn(&Dy
 /// Whether PocketSphinx is here for the lip-sync tests (CI must have it).
 fn sphinx_present() -> bool {
     let present = dynafex::speech::sphinx::available();
-    assert!(present || std::env::var_os("CI").is_none(), "CI installs PocketSphinx");
+    if !present {
+        dynafex::testing::skip("PocketSphinx is not installed");
+    }
     present
 }
 
@@ -261,8 +263,8 @@ fn an_emotion_set_on_a_range_wins_over_an_episode_starting_inside_it() {
 
 #[test]
 fn the_editor_window_matches_its_recorded_image() {
-    if dynafex::render::GpuContext::new_headless().is_err() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+    if let Err(e) = dynafex::render::GpuContext::new_headless() {
+        dynafex::testing::skip(&format!("no GPU adapter, not even software Vulkan: {e}"));
         return;
     }
     let (clip, autosave) = scratch_demo("snapshot");
@@ -507,8 +509,8 @@ fn a_selected_range_is_re_recognised_and_only_that_part_of_the_track_changes() {
 
 #[test]
 fn exporting_png_frames_runs_in_the_background_and_writes_every_frame_of_the_range() {
-    if dynafex::render::GpuContext::new_headless().is_err() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+    if let Err(e) = dynafex::render::GpuContext::new_headless() {
+        dynafex::testing::skip(&format!("no GPU adapter, not even software Vulkan: {e}"));
         return;
     }
     let (clip, autosave) = scratch_demo("export");
@@ -535,8 +537,8 @@ fn exporting_png_frames_runs_in_the_background_and_writes_every_frame_of_the_ran
 
 #[test]
 fn the_light_theme_with_an_episode_selected_matches_its_recorded_image() {
-    if dynafex::render::GpuContext::new_headless().is_err() {
-        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+    if let Err(e) = dynafex::render::GpuContext::new_headless() {
+        dynafex::testing::skip(&format!("no GPU adapter, not even software Vulkan: {e}"));
         return;
     }
     let (clip, autosave) = scratch_demo("snapshot-light");

@@ -205,8 +205,7 @@ fn phonemes_export_and_import_through_every_writable_format() {
 fn say_makes_a_clip_that_checks_and_exports() {
     let probe = dynafex(&["say", "probe", "-o", scratch("say-probe").to_str().unwrap()]);
     if probe.status.code() == Some(1) && stderr(&probe).contains("not installed") {
-        assert!(std::env::var_os("CI").is_none(), "espeak-ng must be installed in CI");
-        eprintln!("skipped: espeak-ng is not installed here");
+        dynafex::testing::skip("espeak-ng is not installed");
         return;
     }
     let dir = scratch("say");
@@ -269,7 +268,7 @@ fn say_reproduces_the_dev_sets_espeak_truth() {
     let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lipsync/espeak");
     let probe = dynafex(&["say", "probe", "-o", scratch("say-probe-dev").to_str().unwrap()]);
     if probe.status.code() == Some(1) && stderr(&probe).contains("not installed") {
-        assert!(std::env::var_os("CI").is_none(), "espeak-ng must be installed in CI");
+        dynafex::testing::skip("espeak-ng is not installed");
         return;
     }
     let dir = scratch("say-dev");
@@ -297,7 +296,9 @@ fn say_reproduces_the_dev_sets_espeak_truth() {
 /// acceptable in CI).
 fn sphinx_missing(o: &std::process::Output) -> bool {
     let missing = o.status.code() == Some(1) && stderr(o).contains("not installed");
-    assert!(!missing || std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
+    if missing {
+        dynafex::testing::skip("PocketSphinx is not installed");
+    }
     missing
 }
 
@@ -511,7 +512,7 @@ fn render_writes_a_png_per_frame_of_the_range() {
         .output()
         .unwrap();
     if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
-        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+        dynafex::testing::skip("no GPU adapter, not even software Vulkan");
         return;
     }
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -538,7 +539,7 @@ fn render_to_a_gif_needs_no_ffmpeg_and_keeps_every_frame_of_the_range() {
         .output()
         .unwrap();
     if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
-        assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan");
+        dynafex::testing::skip("no GPU adapter, not even software Vulkan");
         return;
     }
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

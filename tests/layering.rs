@@ -105,6 +105,8 @@ const ROOMS: &[(&str, &[&str])] = &[
         &["audio", "blendshape", "clip", "diagnostics", "face", "files", "mpeg4", "phonemes", "render", "synth"],
     ),
     ("assets", &[]),
+    // The test-skip helper (`testing::skip`) serves every room's tests and imports nothing.
+    ("testing", &[]),
     ("ui", BELOW_THE_SHELL),
     // The CLI may use every room the editor may, and opens the editor itself.
     ("cli", &["ui"]),
@@ -164,7 +166,7 @@ fn every_import_between_rooms_is_in_the_table() {
         for (n, line) in text.lines().enumerate() {
             let code = line.split("//").next().unwrap_or("");
             for named in rooms_named(code) {
-                if named == room {
+                if named == room || named == "testing" {
                     continue;
                 }
                 assert!(

@@ -479,16 +479,16 @@ mod tests {
         }
     }
 
-    fn makehuman() -> Option<(ObjMesh, FeaturePointMap)> {
+    fn makehuman() -> (ObjMesh, FeaturePointMap) {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-        let obj = std::fs::read_to_string(dir.join("makehuman_head.obj")).ok()?;
-        let map = std::fs::read_to_string(dir.join("makehuman_head.fp.json")).ok()?;
-        Some((parse_obj(&obj).unwrap(), FeaturePointMap::parse(&map).unwrap()))
+        let obj = std::fs::read_to_string(dir.join("makehuman_head.obj")).unwrap();
+        let map = std::fs::read_to_string(dir.join("makehuman_head.fp.json")).unwrap();
+        (parse_obj(&obj).unwrap(), FeaturePointMap::parse(&map).unwrap())
     }
 
     #[test]
     fn the_makehuman_head_reads_with_its_groups_and_measures_its_published_fapu() {
-        let Some((mesh, map)) = makehuman() else { return };
+        let (mesh, map) = makehuman();
         assert_eq!(mesh.positions.len(), 5704);
         let groups: Vec<&str> = mesh.groups.iter().map(|g| g.name.as_str()).collect();
         assert_eq!(groups, vec!["head", "teeth_upper", "teeth_lower", "tongue", "eye_l", "eye_r"]);

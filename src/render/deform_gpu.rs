@@ -167,13 +167,12 @@ mod tests {
         let gpu = match GpuContext::new_headless() {
             Ok(g) => g,
             Err(e) => {
-                assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan: {e}");
-                eprintln!("skipped: {e}");
+                crate::testing::skip(&format!("no GPU adapter, not even software Vulkan: {e}"));
                 return;
             }
         };
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
-        let Ok(obj) = std::fs::read_to_string(dir.join("makehuman_head.obj")) else { return };
+        let obj = std::fs::read_to_string(dir.join("makehuman_head.obj")).unwrap();
         let mesh = parse_obj(&obj).unwrap();
         let map =
             FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).unwrap()).unwrap();

@@ -499,7 +499,7 @@ mod tests {
         let gpu = match GpuContext::new_headless() {
             Ok(g) => g,
             Err(e) => {
-                assert!(std::env::var_os("CI").is_none(), "CI installs software Vulkan: {e}");
+                crate::testing::skip(&format!("no GPU adapter, not even software Vulkan: {e}"));
                 return None;
             }
         };
@@ -519,7 +519,7 @@ mod tests {
     #[test]
     fn only_consistently_outward_groups_lose_their_back_faces() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/dynafex");
-        let Ok(text) = std::fs::read_to_string(dir.join("dynafex_head.obj")) else { return };
+        let text = std::fs::read_to_string(dir.join("dynafex_head.obj")).unwrap();
         let mesh = parse_obj(&text).unwrap();
         let (triangles, culled) = outward_first(&mesh);
         assert_eq!(triangles.len(), mesh.triangles.len());

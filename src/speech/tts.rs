@@ -325,9 +325,7 @@ mod tests {
     #[test]
     fn synthesis_gives_audio_and_timed_phonemes_when_espeak_is_installed() {
         if !available() {
-            // CI installs espeak-ng (scripts/setup.sh), so there this cannot be skipped.
-            assert!(std::env::var_os("CI").is_none(), "espeak-ng must be installed in CI");
-            eprintln!("skipped: espeak-ng is not installed here");
+            crate::testing::skip("espeak-ng is not installed");
             return;
         }
         let u = synthesize("Hello there.", "en-us", 0.2).unwrap();

@@ -2,15 +2,16 @@ use super::*;
 use crate::face::obj::parse_obj;
 use std::path::Path;
 
-fn load(folder: &str, stem: &str) -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
+/// A bundled face (in the repository: one that does not load fails the test).
+fn load(folder: &str, stem: &str) -> (ObjMesh, FeaturePointMap, FaceRig) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
-    let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).ok()?).ok()?;
-    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).ok()?).ok()?;
+    let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
     let rig = FaceRig::new(&mesh, &map).unwrap();
-    Some((mesh, map, rig))
+    (mesh, map, rig)
 }
 
-fn rig() -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
+fn rig() -> (ObjMesh, FeaturePointMap, FaceRig) {
     load("makehuman", "makehuman_head")
 }
 
@@ -19,13 +20,16 @@ fn rig() -> Option<(ObjMesh, FeaturePointMap, FaceRig)> {
 fn rigs() -> Vec<(&'static str, ObjMesh, FeaturePointMap, FaceRig)> {
     [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")]
         .into_iter()
-        .filter_map(|(folder, stem)| load(folder, stem).map(|(m, f, r)| (stem, m, f, r)))
+        .map(|(folder, stem)| {
+            let (m, f, r) = load(folder, stem);
+            (stem, m, f, r)
+        })
         .collect()
 }
 
 #[test]
 fn a_rig_written_as_a_map_loads_back_as_the_same_rig_and_hand_edits_take_effect() {
-    let Some((mesh, map, rig)) = rig() else { return };
+    let (mesh, map, rig) = rig();
     let written = rig.to_map(&map);
     assert!(written.parts.contains_key("upper_lip") && written.influences.contains_key(&3));
     let back = FeaturePointMap::parse(&written.to_json()).unwrap();
@@ -54,7 +58,7 @@ fn a_rig_written_as_a_map_loads_back_as_the_same_rig_and_hand_edits_take_effect(
 
 #[test]
 fn a_map_naming_a_missing_vertex_in_a_part_is_a_clear_error() {
-    let Some((mesh, _, _)) = rig() else { return };
+    let (mesh, _, _) = rig();
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman/makehuman_head.fp.json"),
     )

@@ -71,8 +71,7 @@ fn recogniser_or_skip() -> bool {
     if super::super::sphinx::available() {
         return true;
     }
-    assert!(std::env::var_os("CI").is_none(), "PocketSphinx must be installed in CI");
-    eprintln!("skipped: PocketSphinx is not installed here");
+    crate::testing::skip("PocketSphinx is not installed");
     false
 }
 

@@ -45,10 +45,15 @@ fn model_files_of_the_wrong_kind_are_refused_with_the_file_named() {
 }
 
 /// The installed acoustic model, read for scoring; None where PocketSphinx is not installed.
+/// The installed PocketSphinx model; outside CI, `None` (skipped, and said) when it is not there.
 fn installed_model() -> Option<SenoneModel> {
-    let math = LogMath::new().ok()?;
     let dir = Path::new(super::super::sphinx::MODEL_DIR).join("en-us");
-    dir.is_dir().then(|| SenoneModel::read(&dir, &math).expect("the installed model"))
+    if !dir.is_dir() {
+        crate::testing::skip(&format!("no PocketSphinx model at {}", dir.display()));
+        return None;
+    }
+    let math = LogMath::new().expect("sphinxbase's log tables");
+    Some(SenoneModel::read(&dir, &math).expect("the installed model"))
 }
 
 #[test]
