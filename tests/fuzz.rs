@@ -362,7 +362,7 @@ fn every_reader_answers_every_mutated_input_with_a_value_or_an_error() {
     for reader in readers(&scratch) {
         let started = Instant::now();
         let mut rng = Rng(seed ^ reader.name.bytes().fold(0u64, |h, c| h.wrapping_mul(31).wrapping_add(u64::from(c))));
-        let mut n = 0u64;
+        let (mut n, mut found) = (0u64, 0);
         // The seeds themselves first: a valid file must read.
         for s in &reader.seeds {
             if let Some(e) = run_one(&reader, s, &busy, format!("{} seed", reader.name)) {
@@ -374,13 +374,15 @@ fn every_reader_answers_every_mutated_input_with_a_value_or_an_error() {
                 Some(s) => started.elapsed() >= Duration::from_secs(s),
                 None => n >= cases,
             };
-            if done || findings.len() > 20 {
+            // A reader that keeps failing has said enough; the others still get their turn.
+            if done || found >= 5 {
                 break;
             }
             let base = &reader.seeds[rng.below(reader.seeds.len())];
             let input = mutate(base, &mut rng);
             if let Some(e) = run_one(&reader, &input, &busy, format!("{} case {n} of seed {seed:#x}", reader.name)) {
                 findings.push(failure(reader.name, seed, n, &e, &input));
+                found += 1;
             }
             n += 1;
         }

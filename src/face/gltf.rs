@@ -241,6 +241,19 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                 // Primitives of one node that share their vertices (one POSITION accessor, as
                 // DynaFeX writes one- and two-sided halves of a mesh) share them here too.
                 let key = (node.index(), primitive.get(&gltf::Semantic::Positions).map_or(usize::MAX, |a| a.index()));
+                // The gltf crate reaches `unreachable!` on indices that are not unsigned integers.
+                if let Some(a) = primitive.indices()
+                    && !matches!(
+                        a.data_type(),
+                        gltf::accessor::DataType::U8 | gltf::accessor::DataType::U16 | gltf::accessor::DataType::U32
+                    )
+                {
+                    return Err(invalid(format!(
+                        "mesh {}: its indices are {:?}, not unsigned integers",
+                        m.index(),
+                        a.data_type()
+                    )));
+                }
                 let indices = reader.read_indices().map(|i| i.into_u32().collect());
                 if let Some(&base) = shared.get(&key) {
                     push_triangles(mesh, indices, count, base, group_name(&primitive))
