@@ -7,7 +7,7 @@
 //! `scripts/test` runs a short pass (`DYNAFEX_FUZZ_CASES`, default 200 per reader, fixed seed);
 //! `scripts/fuzz [SECONDS]` the long form (`DYNAFEX_FUZZ_SECS` per reader, a fresh seed, and
 //! every failing input saved to `tests/data/regressions/`, which `regressions_stay_fixed` reads
-//! on every run).
+//! on every run; `DYNAFEX_FUZZ_ONLY=fap,glb` picks readers).
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -359,7 +359,12 @@ fn every_reader_answers_every_mutated_input_with_a_value_or_an_error() {
     let total = AtomicU64::new(0);
     let mut findings = Vec::new();
     let mut report = Vec::new();
+    // DYNAFEX_FUZZ_ONLY=fap,glb fuzzes those readers alone.
+    let only: Option<Vec<String>> = std::env::var("DYNAFEX_FUZZ_ONLY").ok().map(|v| v.split(',').map(str::to_string).collect());
     for reader in readers(&scratch) {
+        if only.as_ref().is_some_and(|o| !o.iter().any(|n| n == reader.name)) {
+            continue;
+        }
         let started = Instant::now();
         let mut rng = Rng(seed ^ reader.name.bytes().fold(0u64, |h, c| h.wrapping_mul(31).wrapping_add(u64::from(c))));
         let (mut n, mut found) = (0u64, 0);
