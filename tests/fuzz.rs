@@ -360,7 +360,8 @@ fn every_reader_answers_every_mutated_input_with_a_value_or_an_error() {
     let mut findings = Vec::new();
     let mut report = Vec::new();
     // DYNAFEX_FUZZ_ONLY=fap,glb fuzzes those readers alone.
-    let only: Option<Vec<String>> = std::env::var("DYNAFEX_FUZZ_ONLY").ok().map(|v| v.split(',').map(str::to_string).collect());
+    let only: Option<Vec<String>> =
+        std::env::var("DYNAFEX_FUZZ_ONLY").ok().map(|v| v.split(',').map(str::to_string).collect());
     for reader in readers(&scratch) {
         if only.as_ref().is_some_and(|o| !o.iter().any(|n| n == reader.name)) {
             continue;

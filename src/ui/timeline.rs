@@ -249,7 +249,6 @@ impl TimelineState {
         self.view.curves_px = self.view.curves_px.clamp(*ROW_PX.start(), *ROW_PX.end());
         let layout = LaneLayout::new(lane_count, self.view.emotion_px, self.lane_scroll_px);
         self.lane_scroll_px = layout.scroll_px;
-        let lane_px = layout.lane_px;
         let rows: [(&str, f32); 8] = [
             ("Time", RULER_HEIGHT),
             ("Audio", WAVE_HEIGHT),
@@ -292,262 +291,8 @@ impl TimelineState {
         }
         let [ruler, wave, phon, emo, result, affect, blink, curves] =
             [0, 1, 2, 3, 4, 5, 6, 7].map(|i| row_rects.get(i).copied().unwrap_or(rect));
-        let content_painter = painter.with_clip_rect(content);
-        let text_colour = visuals.text_color();
-        let weak = visuals.weak_text_color();
-
-        // Ruler ticks: about one label every 80 px.
-        let step = [0.04, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 30.0, 60.0]
-            .into_iter()
-            .find(|s| s * f64::from(axis.px_per_sec) >= 80.0)
-            .unwrap_or(120.0);
-        let first = (axis.scroll_secs / step).floor() as i64;
-        let last = (axis.t(rect.right()) / step).ceil() as i64;
-        for k in first..=last {
-            let t = k as f64 * step;
-            let x = axis.x(t);
-            content_painter.line_segment(
-                [Pos2::new(x, ruler.bottom() - 6.0), Pos2::new(x, ruler.bottom())],
-                Stroke::new(1.0, weak),
-            );
-            content_painter.text(
-                Pos2::new(x + 3.0, ruler.top() + 2.0),
-                Align2::LEFT_TOP,
-                format!("{t:.2}s  {}", (t * fps).round() as i64),
-                FontId::monospace(10.0),
-                weak,
-            );
-        }
-        // The end of the clip.
-        let end_x = axis.x(input.duration_secs);
-        content_painter.rect_filled(
-            Rect::from_min_max(Pos2::new(end_x, rect.top()), rect.max),
-            0.0,
-            theme::PAST_THE_END,
-        );
-
-        // Frame range.
-        if let Some((a, b)) = self.range {
-            let r = Rect::from_x_y_ranges(axis.x(a as f64 / fps)..=axis.x(b as f64 / fps), rect.y_range());
-            content_painter.rect_filled(r, 0.0, theme::RANGE_FILL);
-        }
-
-        // Waveform.
-        if let Some(peaks) = input.peaks {
-            let mid = wave.center().y;
-            let half = wave.height() * 0.45;
-            let x0 = content.left().max(axis.x(0.0));
-            let mut x = x0;
-            // One mesh of one-pixel columns (two triangles each) rather than a feathered line
-            // segment per column: on a software rasteriser triangles cost frames per second.
-            let mut mesh = egui::Mesh::default();
-            while x < content.right() {
-                let (t0, t1) = (axis.t(x), axis.t(x + 1.0));
-                let (i0, i1) = (
-                    (t0 / peaks.bucket_secs) as usize,
-                    ((t1 / peaks.bucket_secs) as usize).max((t0 / peaks.bucket_secs) as usize + 1),
-                );
-                if i0 >= peaks.buckets.len() {
-                    break;
-                }
-                let (lo, hi) = peaks.buckets[i0..i1.min(peaks.buckets.len())]
-                    .iter()
-                    .fold((0f32, 0f32), |(l, h), (a, b)| (l.min(*a), h.max(*b)));
-                let (top, bottom) = (mid - hi * half, (mid - lo * half).max(mid - hi * half + 1.0));
-                mesh.add_colored_rect(
-                    Rect::from_min_max(Pos2::new(x.floor(), top), Pos2::new(x.floor() + 1.0, bottom)),
-                    theme::WAVEFORM,
-                );
-                x += 1.0;
-            }
-            content_painter.add(egui::Shape::mesh(mesh));
-        } else {
-            content_painter.text(
-                Pos2::new(axis.left + 8.0, wave.center().y),
-                Align2::LEFT_CENTER,
-                "no audio",
-                FontId::proportional(11.0),
-                weak,
-            );
-        }
-
-        // Phonemes.
-        for (i, seg) in input.phonemes.iter().enumerate() {
-            let (x0, x1) = (axis.x(seg.0), axis.x(seg.1));
-            if x1 < content.left() || x0 > content.right() {
-                continue;
-            }
-            let class = viseme_for(clip.phonemes.alphabet, seg.phone()).map_or(0, |v| v.number());
-            let r = Rect::from_x_y_ranges(x0..=x1, (phon.top() + 3.0)..=(phon.bottom() - 3.0));
-            content_painter.rect_filled(r, 2.0, theme::viseme_colour(class));
-            if self.selection == Selection::Phoneme(i) {
-                content_painter.rect_stroke(r, 2.0, Stroke::new(1.5, theme::SELECTION), StrokeKind::Inside);
-            }
-            if r.width() > 14.0 {
-                content_painter.text(
-                    r.center(),
-                    Align2::CENTER_CENTER,
-                    self.view.phoneme_labels.label(clip.phonemes.alphabet, seg.phone()),
-                    FontId::monospace(10.0),
-                    theme::ON_DARK,
-                );
-            }
-        }
-
-        // Episodes: the reaction-curve envelope, coloured and named by the emotion, as tall as
-        // it is intense, dimmed where another episode covers it.
-        let gamma = clip.gamma;
-        let content_painter_all = content_painter.clone();
-        let content_painter = content_painter_all.with_clip_rect(emo.intersect(content));
-        for (i, e) in clip.episodes.iter().enumerate() {
-            let Some(k) = episode_knees(e, fps) else { continue };
-            let lane = lane_of.get(i).copied().unwrap_or(0);
-            let bottom = emo.top() + layout.top(lane) + lane_px - 3.0;
-            if bottom < emo.top() || bottom - lane_px > emo.bottom() {
-                continue;
-            }
-            let axes = e.emotion.axes().unwrap_or([0.0; 4]).map(|a| a * e.intensity);
-            let top = bottom - (lane_px - 6.0) * envelope_height(axes, gamma);
-            let colour = theme::emotion_colour(axes);
-            let pts = vec![
-                Pos2::new(axis.x(k[0]), bottom),
-                Pos2::new(axis.x(k[1]), top),
-                Pos2::new(axis.x(k[2]), top),
-                Pos2::new(axis.x(k[3]), bottom),
-            ];
-            let selected = self.selection == Selection::Episode(i);
-            content_painter.add(egui::Shape::convex_polygon(
-                pts.clone(),
-                colour.gamma_multiply(0.75),
-                Stroke::new(if selected { 2.0 } else { 1.0 }, if selected { theme::SELECTION } else { colour }),
-            ));
-            for p in &pts {
-                content_painter.circle_filled(*p, 2.5, colour);
-            }
-            let lane_top = bottom + 3.0 - lane_px;
-            for (a, b) in covered_runs(input.emotions, i, k, fps) {
-                let r = Rect::from_x_y_ranges(axis.x(a as f64 / fps)..=axis.x(b as f64 / fps), lane_top..=bottom);
-                content_painter.rect_filled(r, 0.0, visuals.extreme_bg_color.gamma_multiply(0.7));
-            }
-            if axis.x(k[3]) < content.left() + 30.0 {
-                continue;
-            }
-            content_painter.text(
-                Pos2::new(axis.x(k[1]).max(content.left()) + 4.0, bottom - (lane_px * 0.27).min(8.0)),
-                Align2::LEFT_CENTER,
-                episode_title(e),
-                FontId::proportional(if lane_px < 24.0 { 9.5 } else { 11.0 }),
-                theme::ON_FILL,
-            );
-        }
-        let content_painter = content_painter_all;
-        // More lanes than the row shows: a thumb on the row's right edge says where.
-        let lanes_px = lane_px * lane_count as f32;
-        if lanes_px > emo.height() + 0.5 {
-            let span = emo.height() * emo.height() / lanes_px;
-            let at = emo.top() + self.lane_scroll_px / lanes_px * emo.height();
-            let thumb = Rect::from_x_y_ranges((emo.right() - 5.0)..=(emo.right() - 2.0), at..=(at + span));
-            content_painter.rect_filled(thumb, 1.5, weak);
-        }
-
-        // The result: the emotion on the face at each frame, coloured by its families, as
-        // strong as it is intense, named where there is room.
-        let visible = |first: usize, end: usize| {
-            axis.x(end as f64 / fps) >= content.left() && axis.x(first as f64 / fps) <= content.right()
-        };
-        let mut mesh = egui::Mesh::default();
-        let runs = result_runs(input.emotions);
-        for run in runs.iter().filter(|r| visible(r.first, r.end)) {
-            let (x0, x1) = (axis.x(run.first as f64 / fps), axis.x(run.end as f64 / fps));
-            let r = Rect::from_x_y_ranges(x0..=x1, (result.top() + 3.0)..=(result.bottom() - 3.0));
-            if run.strength > 0.0 {
-                let alpha = (0.25 + 0.75 * (run.strength / gamma as f32).min(1.0)).clamp(0.0, 1.0);
-                mesh.add_colored_rect(r, theme::emotion_colour(run.axes).gamma_multiply(alpha));
-            }
-        }
-        content_painter.add(egui::Shape::mesh(mesh));
-        for run in runs.iter().filter(|r| visible(r.first, r.end) && r.strength > 0.0) {
-            let (x0, x1) = (axis.x(run.first as f64 / fps), axis.x(run.end as f64 / fps));
-            let text = run_label(run);
-            if x1 - x0 > 5.5 * text.len() as f32 + 8.0 {
-                content_painter.text(
-                    Pos2::new(x0.max(content.left()) + 4.0, result.center().y),
-                    Align2::LEFT_CENTER,
-                    text,
-                    FontId::proportional(10.0),
-                    theme::ON_FILL,
-                );
-            }
-        }
-
-        // Affect keys.
-        for (i, key) in clip.character.keys.iter().enumerate() {
-            let c = Pos2::new(axis.x(key.time_secs), affect.center().y);
-            let s = 6.0;
-            let selected = self.selection == Selection::AffectKey(i);
-            content_painter.add(egui::Shape::convex_polygon(
-                vec![c + Vec2::new(0.0, -s), c + Vec2::new(s, 0.0), c + Vec2::new(0.0, s), c + Vec2::new(-s, 0.0)],
-                theme::AFFECT_KEY,
-                Stroke::new(if selected { 2.0 } else { 1.0 }, if selected { theme::SELECTION } else { theme::ON_FILL }),
-            ));
-        }
-
-        // Blinks: automatic (grey) and placed by hand (white).
-        for t in input.blinks_secs {
-            let x = axis.x(f64::from(*t));
-            let selected = self.selection == Selection::AutoBlink((f64::from(*t) * 1000.0).round() as u64);
-            content_painter.line_segment(
-                [Pos2::new(x, blink.top() + 4.0), Pos2::new(x, blink.bottom() - 4.0)],
-                Stroke::new(if selected { 3.0 } else { 2.0 }, if selected { theme::SELECTION } else { theme::BLINK }),
-            );
-        }
-        for (i, t) in clip.nonverbal.extra_blinks_secs.iter().enumerate() {
-            let x = axis.x(*t);
-            let selected = self.selection == Selection::ExtraBlink(i);
-            content_painter.circle_filled(
-                Pos2::new(x, blink.center().y),
-                if selected { 5.0 } else { 4.0 },
-                theme::ON_DARK,
-            );
-        }
-
-        // FAP curves of the final frames, each scaled to its own largest value.
-        for (ci, fap) in self.fap_curves.iter().enumerate() {
-            let colour = theme::CURVES[ci % theme::CURVES.len()];
-            let idx = fap.index();
-            let max = input.frames.iter().map(|f| f.values[idx].abs()).fold(1e-6f32, f32::max);
-            let pts: Vec<Pos2> = input
-                .frames
-                .iter()
-                .enumerate()
-                .filter_map(|(i, f)| {
-                    let x = axis.x(i as f64 / fps);
-                    (x >= content.left() - 20.0 && x <= content.right() + 20.0)
-                        .then(|| Pos2::new(x, curves.center().y - f.values[idx] / max * curves.height() * 0.45))
-                })
-                .collect();
-            content_painter.add(egui::Shape::line(pts, Stroke::new(1.5, colour)));
-            let name = fap.info().name;
-            painter.text(
-                Pos2::new(rect.left() + 6.0, curves.top() + 22.0 + ci as f32 * 12.0),
-                Align2::LEFT_CENTER,
-                name,
-                FontId::proportional(10.0),
-                colour,
-            );
-        }
-
-        // Playhead.
-        let px = axis.x(input.playhead_secs);
-        content_painter
-            .line_segment([Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())], Stroke::new(2.0, theme::PLAYHEAD));
-        content_painter.text(
-            Pos2::new(px + 4.0, ruler.bottom() - 2.0),
-            Align2::LEFT_BOTTOM,
-            format!("{}", (input.playhead_secs * fps + 1e-9).floor() as i64),
-            FontId::monospace(10.0),
-            text_colour,
-        );
+        let rows = Rows { rect, content, ruler, wave, phon, emo, result, affect, blink, curves };
+        self.paint(ui, &painter, &rows, axis, (&lane_of, lane_count, layout), input);
 
         // Input.
         let (modifiers, scroll, zoom_delta) = ui.input(|i| (i.modifiers, i.smooth_scroll_delta, i.zoom_delta()));
@@ -758,12 +503,14 @@ impl TimelineState {
 
 mod hit;
 mod layout;
+mod paint;
 use hit::{Geometry, Hit, Row, hit_at};
 pub use layout::{
     LaneLayout, MIN_LANE_PX, PhonemeLabels, ResultRun, covered_runs, drag_episode, edited_track, envelope_height,
     episode_knees, episode_title, frame_summary, inline_track, move_boundary, result_runs, snap_secs,
 };
 use layout::{lanes, run_label};
+use paint::Rows;
 
 #[cfg(test)]
 mod tests;
