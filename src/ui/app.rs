@@ -103,6 +103,8 @@ pub struct DynafexApp {
     frames: Vec<FapFrame>,
     /// Each frame's emotion and the episodes that make it, for the result track.
     emotions: Vec<crate::synth::FrameEmotion>,
+    /// Those frames in runs, for the result track.
+    result_runs: Vec<crate::ui::timeline::ResultRun>,
     blinks: Vec<f32>,
     /// The clip's lint warnings, found when it last changed.
     warnings: Vec<crate::clip::validate::Finding>,
@@ -193,6 +195,7 @@ impl DynafexApp {
             synth: None,
             frames: Vec::new(),
             emotions: Vec::new(),
+            result_runs: Vec::new(),
             blinks: Vec::new(),
             warnings: Vec::new(),
             synth_revision: None,

@@ -223,26 +223,30 @@ impl ScriptPanel {
             let mut selected_rect: Option<egui::Rect> = None;
             let (mut line, mut starts_line) = (1usize, true);
             let weak = ui.visuals().weak_text_color();
+            let visible = ui.clip_rect();
             for row in &output.galley.rows {
                 let r = row.rect().translate(output.galley_pos.to_vec2());
                 let band = egui::Rect::from_x_y_ranges(left..=right, r.y_range());
-                if error_lines.contains(&line) {
+                // Rows off screen are only counted (a long clip's script has thousands of lines);
+                // the selected table's extent is still taken, so that it can be scrolled to.
+                let on_screen = band.intersects(visible);
+                let error = error_lines.contains(&line);
+                if error && on_screen {
                     shades.push(egui::Shape::rect_filled(band, 0.0, ui.visuals().error_fg_color.gamma_multiply(0.25)));
-                } else if selected_lines.is_some_and(|(a, b)| (a..=b).contains(&line)) {
-                    shades.push(egui::Shape::rect_filled(
-                        band,
-                        0.0,
-                        ui.visuals().selection.bg_fill.gamma_multiply(0.35),
-                    ));
+                } else if !error && selected_lines.is_some_and(|(a, b)| (a..=b).contains(&line)) {
+                    if on_screen {
+                        let fill = ui.visuals().selection.bg_fill.gamma_multiply(0.35);
+                        shades.push(egui::Shape::rect_filled(band, 0.0, fill));
+                    }
                     selected_rect = Some(selected_rect.map_or(band, |s| s.union(band)));
                 }
-                if starts_line {
+                if starts_line && on_screen {
                     ui.painter().text(
                         egui::pos2(left + GUTTER_PX - 6.0, r.center().y),
                         egui::Align2::RIGHT_CENTER,
                         line.to_string(),
                         egui::FontId::monospace(10.0),
-                        if error_lines.contains(&line) { ui.visuals().error_fg_color } else { weak },
+                        if error { ui.visuals().error_fg_color } else { weak },
                     );
                 }
                 starts_line = row.ends_with_newline;

@@ -171,6 +171,9 @@ pub struct TimelineInput<'a> {
     pub frames: &'a [FapFrame],
     /// Each frame's emotion and the episodes that make it (empty while a FAP file plays).
     pub emotions: &'a [FrameEmotion],
+    /// Those frames in runs of one emotion and one leading episode ([`result_runs`], made once
+    /// per revision, not per frame drawn).
+    pub result_runs: &'a [ResultRun],
     /// Automatic blink times.
     pub blinks_secs: &'a [f32],
     /// Where the playhead is.

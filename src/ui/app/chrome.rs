@@ -330,6 +330,7 @@ impl DynafexApp {
             peaks: self.audio.as_ref().map(|a| &a.peaks),
             frames: self.fap_playback.as_ref().map_or(&self.frames, |f| &f.frames),
             emotions: if self.fap_playback.is_some() { &[] } else { &self.emotions },
+            result_runs: if self.fap_playback.is_some() { &[] } else { &self.result_runs },
             blinks_secs: &self.blinks,
             playhead_secs: playhead,
             duration_secs,

@@ -21,6 +21,8 @@ pub struct Derived {
     pub frames: Vec<FapFrame>,
     /// Each frame's emotion and the episodes that make it.
     pub emotions: Vec<FrameEmotion>,
+    /// Those frames in runs of one emotion and one leading episode (the result track).
+    pub result_runs: Vec<crate::ui::timeline::ResultRun>,
     /// Automatic blink times.
     pub blinks_secs: Vec<f32>,
     /// The clip's lint warnings.
@@ -31,19 +33,24 @@ pub struct Derived {
 pub fn derive(revision: u64, clip: &Clip, phonemes: &[PhonemeSegment]) -> Derived {
     let warnings = validate(clip).warnings;
     match Synthesizer::new(clip, phonemes) {
-        Ok(s) => Derived {
-            revision,
-            frames: s.render(),
-            emotions: s.emotion_track(),
-            blinks_secs: s.blink_times_secs().to_vec(),
-            synth: Ok(s),
-            warnings,
-        },
+        Ok(s) => {
+            let emotions = s.emotion_track();
+            Derived {
+                revision,
+                frames: s.render(),
+                result_runs: crate::ui::timeline::result_runs(&emotions),
+                emotions,
+                blinks_secs: s.blink_times_secs().to_vec(),
+                synth: Ok(s),
+                warnings,
+            }
+        }
         Err(e) => Derived {
             revision,
             synth: Err(e.to_string()),
             frames: Vec::new(),
             emotions: Vec::new(),
+            result_runs: Vec::new(),
             blinks_secs: Vec::new(),
             warnings,
         },
@@ -189,6 +196,7 @@ impl DynafexApp {
             Ok(s) => {
                 self.frames = d.frames;
                 self.emotions = d.emotions;
+                self.result_runs = d.result_runs;
                 self.blinks = d.blinks_secs;
                 self.synth = Some(s);
                 self.synth_error = None;

@@ -144,6 +144,10 @@ impl TimelineState {
         let content_painter = content_painter_all.with_clip_rect(emo.intersect(content));
         for (i, e) in clip.episodes.iter().enumerate() {
             let Some(k) = episode_knees(e, fps) else { continue };
+            // Off to either side: nothing to draw (a long clip has thousands).
+            if axis.x(k[3]) < content.left() - 4.0 || axis.x(k[0]) > content.right() + 4.0 {
+                continue;
+            }
             let lane = lane_of.get(i).copied().unwrap_or(0);
             let bottom = emo.top() + layout.top(lane) + lane_px - 3.0;
             if bottom < emo.top() || bottom - lane_px > emo.bottom() {
@@ -199,7 +203,7 @@ impl TimelineState {
             axis.x(end as f64 / fps) >= content.left() && axis.x(first as f64 / fps) <= content.right()
         };
         let mut mesh = egui::Mesh::default();
-        let runs = result_runs(input.emotions);
+        let runs = input.result_runs;
         for run in runs.iter().filter(|r| visible(r.first, r.end)) {
             let (x0, x1) = (axis.x(run.first as f64 / fps), axis.x(run.end as f64 / fps));
             let r = Rect::from_x_y_ranges(x0..=x1, (result.top() + 3.0)..=(result.bottom() - 3.0));
@@ -259,16 +263,32 @@ impl TimelineState {
             let colour = theme::CURVES[ci % theme::CURVES.len()];
             let idx = fap.index();
             let max = input.frames.iter().map(|f| f.values[idx].abs()).fold(1e-6f32, f32::max);
-            let pts: Vec<Pos2> = input
-                .frames
-                .iter()
-                .enumerate()
-                .filter_map(|(i, f)| {
-                    let x = axis.x(i as f64 / fps);
-                    (x >= content.left() - 20.0 && x <= content.right() + 20.0)
-                        .then(|| Pos2::new(x, curves.center().y - f.values[idx] / max * curves.height() * 0.45))
-                })
-                .collect();
+            let y = |v: f32| curves.center().y - v / max * curves.height() * 0.45;
+            // Only the frames on screen, and at most a low and a high point a pixel: a long
+            // clip zoomed out has far more frames than pixels.
+            let first = ((axis.t(content.left() - 20.0) * fps).floor().max(0.0) as usize).min(input.frames.len());
+            let end = ((axis.t(content.right() + 20.0) * fps).ceil().max(0.0) as usize + 1).min(input.frames.len());
+            let mut pts: Vec<Pos2> = Vec::new();
+            let mut column: Option<(i64, f32, f32)> = None;
+            for (i, f) in input.frames[first..end].iter().enumerate() {
+                let (x, v) = (axis.x((first + i) as f64 / fps), f.values[idx]);
+                match column {
+                    Some((c, lo, hi)) if c == x.floor() as i64 => column = Some((c, lo.min(v), hi.max(v))),
+                    _ => {
+                        if let Some((c, lo, hi)) = column {
+                            pts.push(Pos2::new(c as f32, y(lo)));
+                            if hi != lo {
+                                pts.push(Pos2::new(c as f32 + 0.5, y(hi)));
+                            }
+                        }
+                        column = Some((x.floor() as i64, v, v));
+                    }
+                }
+            }
+            if let Some((c, lo, hi)) = column {
+                pts.push(Pos2::new(c as f32, y(lo)));
+                pts.push(Pos2::new(c as f32 + 0.5, y(hi)));
+            }
             content_painter.add(egui::Shape::line(pts, Stroke::new(1.5, colour)));
             let name = fap.info().name;
             painter.text(
