@@ -163,12 +163,8 @@ impl DynafexApp {
         } else {
             viewport::ViewportBackend::Unavailable("No GPU renderer to draw the face with".into())
         };
-        let mut app = DynafexApp::bare(options.clone(), settings, backend);
+        let mut app = DynafexApp::bare(options.clone(), settings, backend, cc.egui_ctx.clone());
         app.egui_ctx = Some(cc.egui_ctx.clone());
-        let ctx = cc.egui_ctx.clone();
-        if let Ok(d) = derived::Deriver::start(move || ctx.request_repaint()) {
-            app.deriver = Some(d);
-        }
         app.face_override = options.face.clone();
         app.load_wanted_face();
         if options.play {
@@ -177,8 +173,14 @@ impl DynafexApp {
         app
     }
 
-    /// The app without a window (tests build it through egui_kittest the same way).
-    fn bare(options: AppOptions, settings: Settings, viewport: viewport::ViewportBackend) -> DynafexApp {
+    /// The app before its window is wired (tests build it through egui_kittest the same way);
+    /// `ctx` is repainted when a revision's frames are ready.
+    fn bare(
+        options: AppOptions,
+        settings: Settings,
+        viewport: viewport::ViewportBackend,
+        ctx: egui::Context,
+    ) -> DynafexApp {
         let path = options.clip.clone().unwrap_or_else(demo_clip);
         let mut status = None;
         let doc = match Document::open(&path) {
@@ -200,7 +202,7 @@ impl DynafexApp {
             warnings: Vec::new(),
             synth_revision: None,
             synth_error: None,
-            deriver: derived::Deriver::start(|| {}).ok(),
+            deriver: derived::Deriver::start(move || ctx.request_repaint()).ok(),
             audio: None,
             audio_error: None,
             audio_loader: None,
