@@ -8,12 +8,16 @@ struct Camera {
 }
 
 @group(0) @binding(0) var<uniform> camera: Camera;
+// The colour texture (sRGB, so samples are linear); a white texel where there is none.
+@group(1) @binding(0) var colour_texture: texture_2d<f32>;
+@group(1) @binding(1) var colour_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     // rgb colour, a = shininess (0 skin .. 1 wet)
     @location(2) colour: vec4<f32>,
+    @location(3) uv: vec2<f32>,
 }
 
 struct VertexOut {
@@ -21,6 +25,7 @@ struct VertexOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) colour: vec4<f32>,
+    @location(3) uv: vec2<f32>,
 }
 
 @vertex
@@ -30,6 +35,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.world = v.position;
     out.normal = v.normal;
     out.colour = v.colour;
+    out.uv = v.uv;
     return out;
 }
 
@@ -39,6 +45,8 @@ fn wrap_diffuse(n: vec3<f32>, l: vec3<f32>, wrap: f32) -> f32 {
 
 @fragment
 fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
+    // Sampled before any branch, as derivatives (mip selection) need uniform control flow.
+    let texel = textureSample(colour_texture, colour_sampler, f.uv).rgb;
     var n = normalize(f.normal);
     let view = normalize(camera.eye.xyz - f.world);
     if (dot(n, view) < 0.0) {
@@ -47,7 +55,7 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     let key = normalize(vec3<f32>(0.45, 0.55, 0.7));
     let fill = normalize(vec3<f32>(-0.6, 0.1, 0.6));
     let rim = normalize(vec3<f32>(0.0, 0.4, -0.9));
-    let base = f.colour.rgb;
+    let base = f.colour.rgb * texel;
     var light = 0.18 * vec3<f32>(0.9, 0.95, 1.0);
     light = light + 0.85 * wrap_diffuse(n, key, 0.35) * vec3<f32>(1.0, 0.96, 0.9);
     light = light + 0.35 * wrap_diffuse(n, fill, 0.5) * vec3<f32>(0.8, 0.88, 1.0);

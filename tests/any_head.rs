@@ -92,6 +92,10 @@ fn rigid_part_names_are_read_from_the_words_exporters_use() {
     assert_eq!(group_part("head teeth_bottom"), Some(Part::LowerTeeth));
     assert_eq!(group_part("Tongue"), Some(Part::Tongue));
     assert_eq!(group_part("Skin"), None);
+    // A group's name comes before its material's: the group's side holds.
+    assert_eq!(group_part("eye_r shader_lambert"), Some(Part::Eye(Side::Right)));
+    assert_eq!(group_part("eye_l Material_r"), Some(Part::Eye(Side::Left)));
+    assert_eq!(group_part("EyeR eye_right_mat"), Some(Part::Eye(Side::Right)), "the material says it");
 }
 
 #[test]

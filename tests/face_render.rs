@@ -95,3 +95,66 @@ fn a_draft_image_differs_from_the_antialiased_one_only_at_edges() {
     let inside = differing.iter().filter(|(x, y)| !on_edge(*x, *y)).count();
     assert!(inside * 10 < differing.len(), "{inside} of {} differing pixels are not on an edge", differing.len());
 }
+
+/// Dark-light changes along a row of `img` through the middle of a row of squares.
+fn changes_along_the_middle(img: &image::RgbaImage) -> usize {
+    let y = img.height() / 2 + img.height() / 16;
+    let light: Vec<bool> = (0..img.width()).map(|x| img.get_pixel(x, y)[1] > 128).collect();
+    light.windows(2).filter(|w| w[0] != w[1]).count()
+}
+
+#[test]
+fn a_texture_finer_than_the_mesh_is_drawn_per_pixel_on_an_obj_and_a_glb() {
+    let gpu = match GpuContext::new_headless() {
+        Ok(g) => g,
+        Err(e) => return dynafex::testing::skip(&format!("no GPU adapter, not even software Vulkan: {e}")),
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    // A square of two triangles, its material a checkerboard of 8 x 8 squares.
+    let checker = image::RgbaImage::from_fn(64, 64, |x, y| {
+        image::Rgba(if (x / 8 + y / 8) % 2 == 0 { [250, 250, 250, 255] } else { [10, 10, 10, 255] })
+    });
+    checker.save(tmp.path().join("checker.png")).unwrap();
+    std::fs::write(tmp.path().join("square.mtl"), "newmtl board\nKd 1 1 1\nmap_Kd checker.png\n").unwrap();
+    let obj = "mtllib square.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n\
+               vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl board\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
+    std::fs::write(tmp.path().join("square.obj"), obj).unwrap();
+    let scene = dynafex::face::read_obj_scene(&tmp.path().join("square.obj")).unwrap();
+    assert!(scene.notes.is_empty(), "{:?}", scene.notes);
+    let mut renderer = FaceRenderer::new(&gpu, 256, 256);
+    let textured = FaceView::unrigged_with(&scene.mesh, Vec::new(), scene.look.clone());
+    let image = textured.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
+    // 8 squares across: 7 changes inside the square, and up to 3 more at its lit rims.
+    let changes = changes_along_the_middle(&image);
+    assert!((7..=10).contains(&changes), "the checkerboard drawn per pixel: {changes} changes");
+    // The colours sampled at the four corners alone (what exports carry) show no board.
+    let mut look = scene.look.unwrap();
+    look.textures = None;
+    let per_vertex = FaceView::unrigged_with(&scene.mesh, Vec::new(), Some(look));
+    let flat = per_vertex.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
+    assert!(changes_along_the_middle(&flat) <= 4, "{}", changes_along_the_middle(&flat));
+    // The same square as a GLB, the board its base colour texture.
+    let glb = tmp.path().join("square.glb");
+    let mut png = Vec::new();
+    checker.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    let mut b = dynafex::export::glb::GlbBuilder::default();
+    use dynafex::export::glb::ViewKind;
+    let position =
+        b.floats(&[-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0], 3, ViewKind::Vertices, true);
+    let uv = b.floats(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], 2, ViewKind::Vertices, false);
+    let indices = b.indices(&[0, 1, 2, 0, 2, 3]);
+    let image = b.view(&png, ViewKind::Other);
+    let doc = serde_json::json!({
+        "asset": { "version": "2.0" },
+        "scenes": [{ "nodes": [0] }], "nodes": [{ "mesh": 0 }],
+        "meshes": [{ "primitives": [{ "attributes": { "POSITION": position, "TEXCOORD_0": uv }, "indices": indices, "material": 0 }] }],
+        "materials": [{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }],
+        "textures": [{ "source": 0 }],
+        "images": [{ "bufferView": image, "mimeType": "image/png" }],
+    });
+    std::fs::write(&glb, b.finish(doc)).unwrap();
+    let scene = dynafex::face::read_gltf_scene(&glb).unwrap();
+    let view = FaceView::unrigged_with(&scene.mesh, Vec::new(), scene.look);
+    let image = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
+    assert!((7..=10).contains(&changes_along_the_middle(&image)), "{}", changes_along_the_middle(&image));
+}

@@ -58,9 +58,9 @@ pub struct GltfScene {
     /// Morph targets, those of one name on several meshes merged (a face and its teeth that
     /// share a shape key); displacements turned by the node transforms.
     pub targets: Vec<MorphTarget>,
-    /// Per vertex, the material's base colour factor times the vertex colour (linear RGBA),
-    /// when some primitive has a material or vertex colours.
-    pub colours: Option<Vec<[f32; 4]>>,
+    /// The materials' look (base colour factor times vertex colours times base colour
+    /// texture), when some primitive has a material or vertex colours.
+    pub look: Option<super::Look>,
     /// What was read but is not used (skins, animations, textures), for the user.
     pub notices: Vec<String>,
 }
@@ -186,9 +186,12 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
         scene.notices.push("its animations are ignored".into());
     }
     let mesh = &mut scene.mesh;
-    let mut colours: Vec<[f32; 4]> = Vec::new();
+    let mut colours: Vec<Option<[f32; 4]>> = Vec::new();
     let mut coloured = false;
-    let mut textured = false;
+    let mut textured: Vec<Option<super::TexturedTriangle>> = Vec::new();
+    // Each decoded image's slot among the look's images.
+    let mut slots: std::collections::HashMap<usize, u32> = std::collections::HashMap::new();
+    let mut look_images: Vec<image::RgbaImage> = Vec::new();
     let mut by_name: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     let default_scene = gltf.default_scene().or_else(|| gltf.scenes().next());
     let roots: Vec<gltf::Node> = match default_scene {
@@ -274,38 +277,54 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
                     }
                     mesh.positions.push(world.transform_point3(glam::Vec3::from(p)).to_array());
                 }
+                let first = mesh.triangles.len();
                 push_triangles(mesh, indices, count, base, group_name(&primitive))
                     .map_err(|e| invalid(format!("mesh {} {e}", m.index())))?;
-                // The look: base colour factor times vertex colours.
+                // The look: base colour factor times vertex colours, times the texture.
                 let material = primitive.material();
                 let pbr = material.pbr_metallic_roughness();
                 let factor = pbr.base_color_factor();
-                coloured |= material.index().is_some() || reader.read_colors(0).is_some();
-                textured |= pbr.base_color_texture().is_some();
+                let has_look = material.index().is_some() || reader.read_colors(0).is_some();
+                coloured |= has_look;
                 let mut vertex_colours: Vec<[f32; 4]> = match reader.read_colors(0) {
-                    Some(c) => c.into_rgba_f32().collect(),
-                    None => vec![[1.0; 4]; count as usize],
+                    Some(c) => c.into_rgba_f32().map(|c| std::array::from_fn(|k| c[k] * factor[k])).collect(),
+                    None => vec![factor; count as usize],
                 };
-                // The base colour texture, sampled at each vertex's texture coordinate.
+                vertex_colours.resize(count as usize, factor);
+                textured.resize(mesh.triangles.len(), None);
+                // The base colour texture: sampled at each vertex, and kept per corner to be
+                // drawn per pixel.
                 if let Some(info) = pbr.base_color_texture()
                     && let Some(uvs) = reader.read_tex_coords(info.tex_coord())
                 {
+                    let uvs: Vec<[f32; 2]> = uvs.into_f32().collect();
                     let index = info.texture().source().index();
                     let decoded =
                         images.entry(index).or_insert_with(|| decode_image(&info.texture().source(), &buffers, dir));
-                    if let Ok(image) = decoded {
-                        for (c, uv) in vertex_colours.iter_mut().zip(uvs.into_f32()) {
-                            let t = sample_srgb(image, uv);
+                    if let Ok(image) = decoded
+                        && uvs.len() == count as usize
+                    {
+                        let slot = *slots.entry(index).or_insert_with(|| {
+                            look_images.push(image.clone());
+                            look_images.len() as u32 - 1
+                        });
+                        for (slot_t, tri) in textured[first..].iter_mut().zip(&mesh.triangles[first..]) {
+                            let local = tri.map(|v| (v - base) as usize);
+                            *slot_t = Some(super::TexturedTriangle {
+                                image: slot,
+                                uv: local.map(|v| uvs[v]),
+                                factor: local.map(|v| vertex_colours[v]),
+                            });
+                        }
+                        for (c, uv) in vertex_colours.iter_mut().zip(&uvs) {
+                            let t = sample_srgb(image, *uv);
                             for k in 0..4 {
                                 c[k] *= t[k];
                             }
                         }
                     }
                 }
-                colours.extend((0..count as usize).map(|v| {
-                    let c = vertex_colours.get(v).copied().unwrap_or([1.0; 4]);
-                    std::array::from_fn(|k| c[k] * factor[k])
-                }));
+                colours.extend(vertex_colours.into_iter().map(|c| has_look.then_some(c)));
                 for (k, target) in reader.read_morph_targets().enumerate() {
                     let name = names
                         .get(k)
@@ -344,13 +363,11 @@ pub fn read_gltf_scene(path: &Path) -> Result<GltfScene, GltfError> {
         });
     }
     if coloured {
-        scene.colours = Some(colours);
-    }
-    if textured {
-        scene.notices.push(
-            "its base colour textures are sampled at each vertex (a texture finer than the mesh is drawn blurred)"
-                .into(),
-        );
+        // Primitives that share another's vertices add triangles but no colours.
+        colours.resize(mesh.positions.len(), None);
+        textured.resize(mesh.triangles.len(), None);
+        let textures = (!look_images.is_empty()).then(|| super::Textures::new(look_images, textured));
+        scene.look = Some(super::Look { colours, textures });
     }
     for (index, image) in &images {
         if let Err(e) = image {
@@ -583,7 +600,7 @@ mod tests {
     }
 
     #[test]
-    fn a_base_colour_texture_is_sampled_at_each_vertex() {
+    fn a_base_colour_texture_is_sampled_at_each_vertex_and_kept_for_each_corner() {
         let tmp = tempfile::tempdir().unwrap();
         let (mut doc, mut bin) = triangle_doc();
         // Texture coordinates on a 2x1 image, red on the left, blue on the right.
@@ -616,10 +633,15 @@ mod tests {
         let path = tmp.path().join("tex.glb");
         std::fs::write(&path, glb_of(doc, bin)).unwrap();
         let scene = read_gltf_scene(&path).unwrap();
-        let c = scene.colours.unwrap();
-        assert_eq!(c[0], [1.0, 0.0, 0.0, 1.0], "red texel");
-        assert_eq!(c[1], [0.0, 0.0, 0.5, 1.0], "blue texel times the factor");
-        assert!(scene.notices.iter().any(|n| n.contains("sampled at each vertex")));
+        let look = scene.look.unwrap();
+        let c = &look.colours;
+        assert_eq!(c[0], Some([1.0, 0.0, 0.0, 1.0]), "red texel");
+        assert_eq!(c[1], Some([0.0, 0.0, 0.5, 1.0]), "blue texel times the factor");
+        let textures = look.textures.unwrap();
+        assert_eq!((textures.images.len(), textures.images[0].dimensions()), (1, (2, 1)));
+        let t = textures.triangles[0].unwrap();
+        assert_eq!((t.image, t.uv), (0, [[0.25, 0.5], [0.75, 0.5], [0.25, 0.5]]));
+        assert_eq!(t.factor, [[1.0, 1.0, 0.5, 1.0]; 3], "the factor without the texture");
     }
 
     #[test]

@@ -199,14 +199,15 @@ pub fn parse_obj(text: &str) -> Result<ObjMesh, SourceError> {
 pub struct ObjScene {
     /// The mesh.
     pub mesh: ObjMesh,
-    /// Linear RGBA per vertex from the materials; `None` when the file names no material library.
-    pub colours: Option<Vec<[f32; 4]>>,
+    /// The materials' colours and textures; `None` when the file names no material library.
+    pub look: Option<super::Look>,
     /// What of the file could not be read (a missing library or texture).
     pub notes: Vec<String>,
 }
 
-/// An OBJ and the colours of its materials: each vertex takes its triangles' material's `Kd`
-/// times its `map_Kd` texture at the vertex's texture coordinate (OBJ's origin bottom left).
+/// An OBJ and its materials: each vertex takes its triangles' material's `Kd` times its
+/// `map_Kd` texture at the vertex's texture coordinate (OBJ's origin bottom left), and the
+/// textured triangles keep their corners' coordinates to be drawn per pixel.
 pub fn read_obj_scene(path: &std::path::Path) -> Result<ObjScene, String> {
     let mesh = super::gltf::read_mesh(path)?;
     let mut notes = Vec::new();
@@ -219,26 +220,38 @@ pub fn read_obj_scene(path: &std::path::Path) -> Result<ObjScene, String> {
         }
     }
     if materials.is_empty() {
-        return Ok(ObjScene { mesh, colours: None, notes });
+        return Ok(ObjScene { mesh, look: None, notes });
     }
-    let mut textures: std::collections::HashMap<String, Option<image::RgbaImage>> = std::collections::HashMap::new();
-    let mut colours = vec![[0.62, 0.38, 0.28, 1.0]; mesh.positions.len()];
+    // Each texture file read once: its index among the images, or `None` when unreadable.
+    let mut slots: std::collections::HashMap<String, Option<u32>> = std::collections::HashMap::new();
+    let mut images: Vec<image::RgbaImage> = Vec::new();
+    let mut colours = vec![None; mesh.positions.len()];
+    let mut textured = vec![None; mesh.triangles.len()];
     let mut done = vec![false; mesh.positions.len()];
+    let corner_uv = |t: usize, c: usize| {
+        mesh.triangle_texcoords.get(t).and_then(|tc| tc[c]).and_then(|i| mesh.texcoords.get(i as usize))
+    };
     for group in &mesh.groups {
         let Some((kd, map)) = group.material.as_ref().and_then(|m| materials.get(m)) else { continue };
-        let texture = map.as_ref().and_then(|file| {
-            textures
-                .entry(file.clone())
-                .or_insert_with(|| match super::gltf::read_texture(&dir.join(file)) {
-                    Ok(t) => Some(t),
-                    Err(e) => {
-                        notes.push(format!("texture not read: {e}"));
-                        None
-                    }
-                })
-                .as_ref()
+        let slot = map.as_ref().and_then(|file| {
+            *slots.entry(file.clone()).or_insert_with(|| match super::gltf::read_texture(&dir.join(file)) {
+                Ok(t) => {
+                    images.push(t);
+                    Some(images.len() as u32 - 1)
+                }
+                Err(e) => {
+                    notes.push(format!("texture not read: {e}"));
+                    None
+                }
+            })
         });
         for t in group.triangles.clone() {
+            if let Some(image) = slot
+                && let (Some(a), Some(b), Some(c)) = (corner_uv(t, 0), corner_uv(t, 1), corner_uv(t, 2))
+            {
+                let uv = [[a[0], 1.0 - a[1]], [b[0], 1.0 - b[1]], [c[0], 1.0 - c[1]]];
+                textured[t] = Some(super::TexturedTriangle { image, uv, factor: [[kd[0], kd[1], kd[2], 1.0]; 3] });
+            }
             for c in 0..3 {
                 let v = mesh.triangles[t][c] as usize;
                 if done[v] {
@@ -246,19 +259,18 @@ pub fn read_obj_scene(path: &std::path::Path) -> Result<ObjScene, String> {
                 }
                 done[v] = true;
                 let mut colour = [kd[0], kd[1], kd[2], 1.0];
-                let uv =
-                    mesh.triangle_texcoords.get(t).and_then(|tc| tc[c]).and_then(|i| mesh.texcoords.get(i as usize));
-                if let (Some(texture), Some(uv)) = (texture, uv) {
-                    let texel = super::gltf::sample_srgb(texture, [uv[0], 1.0 - uv[1]]);
+                if let (Some(image), Some(uv)) = (slot, corner_uv(t, c)) {
+                    let texel = super::gltf::sample_srgb(&images[image as usize], [uv[0], 1.0 - uv[1]]);
                     for k in 0..3 {
                         colour[k] *= texel[k];
                     }
                 }
-                colours[v] = colour;
+                colours[v] = Some(colour);
             }
         }
     }
-    Ok(ObjScene { mesh, colours: Some(colours), notes })
+    let textures = (!images.is_empty()).then(|| super::Textures::new(images, textured));
+    Ok(ObjScene { mesh, look: Some(super::Look { colours, textures }), notes })
 }
 
 impl ObjMesh {

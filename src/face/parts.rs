@@ -149,9 +149,20 @@ impl LipLine {
 /// cornea, pupil, but not lashes, brows or lids; `_r`, `.r`, `right` for the face's right, else
 /// its left), teeth (upper unless
 /// the name says lower or bottom) and the tongue. Other groups are skin, split by landmarks.
+/// The name's first word that names a side decides it (a group's name comes before its
+/// material's: "eye_r iris_mat").
 pub fn group_part(name: &str) -> Option<Part> {
     let n = name.to_ascii_lowercase();
-    let right = ["_r", ".r", "-r", " r"].iter().any(|s| n.ends_with(s)) || n.contains("right") || n.contains("_r_");
+    let says = |word: &str, letter: char, full: &str| {
+        word.contains(full)
+            || word == letter.to_string()
+            || ['_', '.', '-'].iter().any(|sep| word.ends_with(&format!("{sep}{letter}")))
+            || word.contains(&format!("_{letter}_"))
+    };
+    let right = n
+        .split_whitespace()
+        .find_map(|w| if says(w, 'r', "right") { Some(true) } else { says(w, 'l', "left").then_some(false) })
+        .unwrap_or(false);
     let side = if right { Side::Right } else { Side::Left };
     let near_the_eye = ["lash", "brow", "lid"].iter().any(|w| n.contains(w));
     if ["eye", "sclera", "iris", "cornea", "pupil"].iter().any(|w| n.contains(w)) && !near_the_eye {

@@ -1,8 +1,9 @@
 //! Drawing a face offscreen: pipelines (`shaders/face.wgsl`) built once, 4x MSAA with a depth
 //! buffer (one sample in draft mode, for playback on a software rasteriser), fed plain
-//! per-frame data (positions, normals, colours) and a camera; the result is read back as an
-//! RGBA image, or left on the GPU for the editor's viewport. Vertex and index
-//! buffers are kept between frames.
+//! per-frame data (positions, normals, colours, texture coordinates) and a camera; the result
+//! is read back as an RGBA image, or left on the GPU for the editor's viewport. Vertex and
+//! index buffers are kept between frames; a face's colour textures are uploaded once, with
+//! their mip levels, and sampled per pixel.
 
 use super::gpu::{GpuContext, RenderError};
 use wgpu::util::DeviceExt as _;
@@ -57,6 +58,101 @@ struct Vertex {
     position: [f32; 3],
     normal: [f32; 3],
     colour: [f32; 4],
+    uv: [f32; 2],
+}
+
+/// A run of triangles drawn with one texture (`None`: the vertex colours alone).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Batch {
+    /// Indices into [`Surface::triangles`].
+    pub triangles: std::ops::Range<usize>,
+    /// Index into [`Surface::images`].
+    pub image: Option<u32>,
+}
+
+/// One frame's plain data to draw.
+#[derive(Clone, Copy)]
+pub struct Surface<'a> {
+    /// Triangles; the first `culled` face outwards consistently and are drawn without their
+    /// back faces, the rest from both sides.
+    pub triangles: &'a [[u32; 3]],
+    /// See `triangles`.
+    pub culled: usize,
+    /// Per vertex, where it is.
+    pub positions: &'a [[f32; 3]],
+    /// Per vertex, its normal.
+    pub normals: &'a [[f32; 3]],
+    /// Per vertex, linear RGB (times the texture where it has one) and the surface's sheen.
+    pub colours: &'a [[f32; 4]],
+    /// Per vertex, where it samples its texture; empty when nothing is textured.
+    pub uvs: &'a [[f32; 2]],
+    /// Runs of triangles and their textures; empty when nothing is textured.
+    pub batches: &'a [Batch],
+    /// The images the batches name (sRGB RGBA8), and an id that tells this set from others,
+    /// so that it is uploaded once.
+    pub images: Option<(u64, &'a [image::RgbaImage])>,
+}
+
+impl<'a> Surface<'a> {
+    /// Untextured triangles with per-vertex colours.
+    pub fn plain(
+        triangles: &'a [[u32; 3]],
+        culled: usize,
+        positions: &'a [[f32; 3]],
+        normals: &'a [[f32; 3]],
+        colours: &'a [[f32; 4]],
+    ) -> Self {
+        Surface { triangles, culled, positions, normals, colours, uvs: &[], batches: &[], images: None }
+    }
+}
+
+/// The images of one face on the GPU, one bind group each.
+struct Uploaded {
+    id: u64,
+    bind_groups: Vec<wgpu::BindGroup>,
+}
+
+/// A texture with its mip chain (each level half the last, averaged on the CPU), no larger
+/// than the device allows.
+fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, image: &image::RgbaImage) -> wgpu::Texture {
+    let max = device.limits().max_texture_dimension_2d.max(1);
+    let mut level = if image.width() > max || image.height() > max {
+        let scale = f64::from(max) / f64::from(image.width().max(image.height()));
+        let (w, h) = ((f64::from(image.width()) * scale) as u32, (f64::from(image.height()) * scale) as u32);
+        image::imageops::resize(image, w.max(1), h.max(1), image::imageops::FilterType::Triangle)
+    } else {
+        image.clone()
+    };
+    let (width, height) = (level.width().max(1), level.height().max(1));
+    let levels = 32 - width.max(height).leading_zeros();
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("face texture"),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for mip in 0..levels {
+        if mip > 0 {
+            let (w, h) = ((level.width() / 2).max(1), (level.height() / 2).max(1));
+            level = image::imageops::resize(&level, w, h, image::imageops::FilterType::Triangle);
+        }
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: mip,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            level.as_raw(),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * level.width()), rows_per_image: None },
+            wgpu::Extent3d { width: level.width(), height: level.height(), depth_or_array_layers: 1 },
+        );
+    }
+    texture
 }
 
 /// Bytes of one image row in a readback buffer (wgpu wants rows padded to 256 bytes).
@@ -141,6 +237,12 @@ pub struct FaceRenderer {
     draft: bool,
     camera: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    texture_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    /// A white texel for what has no texture (made on the first frame, which has the queue).
+    blank: Option<wgpu::BindGroup>,
+    /// The last face's images.
+    uploaded: Option<Uploaded>,
     targets: Targets,
     mesh: Option<MeshBuffers>,
 }
@@ -157,7 +259,7 @@ impl FaceRenderer {
             label: Some("face.wgsl"),
             source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/face.wgsl").into()),
         });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
         // One layout shared by both pipelines, so one bind group serves them.
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("face"),
@@ -172,9 +274,10 @@ impl FaceRenderer {
                 count: None,
             }],
         });
+        let texture_layout = super::gpu::sampled_texture_layout(device, "face texture");
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("face"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&texture_layout)],
             immediate_size: 0,
         });
         let make_pipeline = |cull_mode: Option<wgpu::Face>, samples: u32| {
@@ -232,6 +335,15 @@ impl FaceRenderer {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: camera.as_entire_binding() }],
         });
         let targets = Targets::new(device, width, height);
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("face texture"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
         FaceRenderer {
             pipeline,
             two_sided,
@@ -240,6 +352,10 @@ impl FaceRenderer {
             draft: false,
             camera,
             bind_group,
+            texture_layout,
+            sampler,
+            blank: None,
+            uploaded: None,
             targets,
             mesh: None,
         }
@@ -268,27 +384,61 @@ impl FaceRenderer {
         &self.targets.resolve_view
     }
 
-    /// Uploads one frame of plain data and records its draw into `encoder`. The first
-    /// `culled` triangles face outwards consistently and are drawn without their back faces; the
-    /// rest from both sides.
-    #[allow(clippy::too_many_arguments)]
+    /// A bind group sampling `texture` (all its mip levels).
+    fn texture_bind_group(&self, device: &wgpu::Device, texture: &wgpu::Texture) -> wgpu::BindGroup {
+        let view = texture.create_view(&Default::default());
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("face texture"),
+            layout: &self.texture_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+            ],
+        })
+    }
+
+    /// Uploads the white texel, and `images` unless they are the set already uploaded.
+    fn upload_images(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        images: Option<(u64, &[image::RgbaImage])>,
+    ) {
+        if self.blank.is_none() {
+            let white = image::RgbaImage::from_pixel(1, 1, image::Rgba([255; 4]));
+            self.blank = Some(self.texture_bind_group(device, &upload_texture(device, queue, &white)));
+        }
+        if let Some((id, images)) = images
+            && self.uploaded.as_ref().is_none_or(|u| u.id != id)
+        {
+            let bind_groups =
+                images.iter().map(|i| self.texture_bind_group(device, &upload_texture(device, queue, i))).collect();
+            self.uploaded = Some(Uploaded { id, bind_groups });
+        }
+    }
+
+    /// Uploads one frame of plain data and records its draw into `encoder`.
     pub fn encode(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         camera: &Camera,
-        triangles: &[[u32; 3]],
-        culled: usize,
-        positions: &[[f32; 3]],
-        normals: &[[f32; 3]],
-        colours: &[[f32; 4]],
+        surface: &Surface,
     ) {
+        let Surface { triangles, culled, positions, normals, colours, uvs, .. } = *surface;
+        self.upload_images(device, queue, surface.images);
         let vertices: Vec<Vertex> = positions
             .iter()
             .zip(normals)
             .zip(colours)
-            .map(|((p, n), c)| Vertex { position: *p, normal: *n, colour: *c })
+            .enumerate()
+            .map(|(v, ((p, n), c))| Vertex {
+                position: *p,
+                normal: *n,
+                colour: *c,
+                uv: uvs.get(v).copied().unwrap_or_default(),
+            })
             .collect();
         let fits = self
             .mesh
@@ -344,8 +494,9 @@ impl FaceRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        if let Some(mesh) = &self.mesh {
-            let split = (culled.min(triangles.len()) * 3) as u32;
+        if let (Some(mesh), Some(blank)) = (&self.mesh, &self.blank) {
+            let count = mesh.index_count as usize / 3;
+            let split = culled.min(count);
             pass.set_bind_group(0, &self.bind_group, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -354,35 +505,37 @@ impl FaceRenderer {
             } else {
                 (&self.pipeline, &self.two_sided)
             };
-            if split > 0 {
-                pass.set_pipeline(culling);
-                pass.draw_indexed(0..split, 0, 0..1);
-            }
-            if split < mesh.index_count {
-                pass.set_pipeline(two_sided);
-                pass.draw_indexed(split..mesh.index_count, 0, 0..1);
+            let all = [Batch { triangles: 0..count, image: None }];
+            let batches = if surface.batches.is_empty() { &all[..] } else { surface.batches };
+            let uploaded = self.uploaded.as_ref().filter(|u| surface.images.is_some_and(|(id, _)| id == u.id));
+            for batch in batches {
+                let texture =
+                    batch.image.and_then(|i| uploaded.and_then(|u| u.bind_groups.get(i as usize))).unwrap_or(blank);
+                pass.set_bind_group(1, texture, &[]);
+                // The batch's one-sided part, then its two-sided part.
+                let (start, end) = (batch.triangles.start.min(count), batch.triangles.end.min(count));
+                for (range, pipeline) in [(start..end.min(split), culling), (start.max(split)..end, two_sided)] {
+                    if !range.is_empty() {
+                        pass.set_pipeline(pipeline);
+                        pass.draw_indexed((range.start * 3) as u32..(range.end * 3) as u32, 0, 0..1);
+                    }
+                }
             }
         }
     }
 
-    /// Draws triangles with per-vertex positions, normals and colours (rgb + wetness) and reads
-    /// the image back; `culled` as in [`FaceRenderer::encode`].
-    #[allow(clippy::too_many_arguments)]
+    /// Draws a surface and reads the image back.
     pub fn render(
         &mut self,
         gpu: &GpuContext,
         camera: &Camera,
-        triangles: &[[u32; 3]],
-        culled: usize,
-        positions: &[[f32; 3]],
-        normals: &[[f32; 3]],
-        colours: &[[f32; 4]],
+        surface: &Surface,
     ) -> Result<image::RgbaImage, RenderError> {
         let device = &gpu.device;
         let (width, height) = self.size();
         let bytes_per_row = padded_row_bytes(width);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("face") });
-        self.encode(device, &gpu.queue, &mut encoder, camera, triangles, culled, positions, normals, colours);
+        self.encode(device, &gpu.queue, &mut encoder, camera, surface);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.targets.resolve,

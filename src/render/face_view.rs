@@ -3,9 +3,9 @@
 //! standard defines: the iris spans the neutral lid gap, the pupil a third of it; groups named
 //! for brows in hair colour, a group named for the mouth as its dark inside) and a camera that frames the face from its feature points.
 
-use super::face_renderer::{Camera, FaceRenderer};
+use super::face_renderer::{Batch, Camera, FaceRenderer, Surface};
 use super::gpu::{GpuContext, RenderError};
-use crate::face::{FaceError, FaceRig, FeaturePointMap, ObjMesh, Part};
+use crate::face::{FaceError, FaceRig, FeaturePointMap, Look, ObjMesh, Part, Textures};
 use crate::mpeg4::{FapFrame, FeaturePointId};
 
 /// Mesh, rig, colours and camera of one face.
@@ -14,13 +14,16 @@ pub struct FaceView {
     pub rig: FaceRig,
     /// Triangles, those that may be back-face culled first.
     triangles: Vec<[u32; 3]>,
-    /// How many of `triangles` face outwards consistently (see [`outward_first`]).
+    /// How many of `triangles` face outwards consistently (see [`outward_order`]).
     culled: usize,
     /// The mesh's groups over `triangles` (their names and ranges, in that order).
     groups: Vec<(String, std::ops::Range<usize>)>,
     colours: Vec<[f32; 4]>,
-    /// The colours the file gave (its materials), kept for rigging it again.
-    file_colours: Option<Vec<[f32; 4]>>,
+    /// The look the file gave (its materials), kept for rigging it again.
+    file_look: Option<Look>,
+    /// The triangles again over vertices split where their texture coordinates differ, when
+    /// the file has textures.
+    textured: Option<TexturedDraw>,
     /// An unrigged blendshape rig's shapes, kept until a map rigs it.
     unrigged_targets: Vec<crate::face::MorphTarget>,
     /// The camera framing the face (renders and exports use it).
@@ -49,6 +52,80 @@ fn head_camera(mesh: &ObjMesh, face: [f32; 3], lowest_y: f32, fov_y: f32, backgr
     Camera { eye: [target[0], target[1], target[2] + distance], target, fov_y, background }
 }
 
+/// A textured face's draw: vertices split where the corners that share one differ in texture
+/// or coordinates, each taking a mesh vertex's position and normal.
+struct TexturedDraw {
+    /// Per drawn vertex, the mesh vertex it is.
+    source: Vec<u32>,
+    /// Over the drawn vertices, in [`FaceView::triangles`]' order.
+    triangles: Vec<[u32; 3]>,
+    colours: Vec<[f32; 4]>,
+    uvs: Vec<[f32; 2]>,
+    /// Runs of triangles of one texture.
+    batches: Vec<Batch>,
+    textures: Textures,
+}
+
+/// The draw of `triangles` (the mesh's triangles in `order`) with `textures`, the untextured
+/// corners coloured by `colours` and the textured ones by their factor with `sheen`.
+fn textured_draw(
+    order: &[usize],
+    triangles: &[[u32; 3]],
+    colours: &[[f32; 4]],
+    textures: &Textures,
+    sheen: f32,
+) -> TexturedDraw {
+    let mut draw = TexturedDraw {
+        source: Vec::new(),
+        triangles: Vec::with_capacity(triangles.len()),
+        colours: Vec::new(),
+        uvs: Vec::new(),
+        batches: Vec::new(),
+        textures: textures.clone(),
+    };
+    let mut drawn: std::collections::HashMap<(u32, u32, [u32; 2], [u32; 4]), u32> = std::collections::HashMap::new();
+    for (k, (&t, tri)) in order.iter().zip(triangles).enumerate() {
+        let texture = textures.triangles.get(t).copied().flatten();
+        let corners: [u32; 3] = std::array::from_fn(|c| {
+            let v = tri[c];
+            let (image, uv, colour) = match texture {
+                Some(tt) => {
+                    let f = tt.factor[c];
+                    (tt.image, tt.uv[c], [f[0], f[1], f[2], sheen])
+                }
+                None => (u32::MAX, [0.0; 2], colours.get(v as usize).copied().unwrap_or([1.0; 4])),
+            };
+            let key = (v, image, uv.map(f32::to_bits), colour.map(f32::to_bits));
+            *drawn.entry(key).or_insert_with(|| {
+                draw.source.push(v);
+                draw.uvs.push(uv);
+                draw.colours.push(colour);
+                draw.source.len() as u32 - 1
+            })
+        });
+        draw.triangles.push(corners);
+        let image = texture.map(|tt| tt.image);
+        match draw.batches.last_mut() {
+            Some(b) if b.image == image => b.triangles.end = k + 1,
+            _ => draw.batches.push(Batch { triangles: k..k + 1, image }),
+        }
+    }
+    draw
+}
+
+/// The sheen of a file's own colours: a little less matte than DynaFeX's skin.
+const FILE_SHEEN: f32 = 0.2;
+
+/// `colours` with each vertex that the file gives a colour taking it (with [`FILE_SHEEN`]).
+fn with_file_colours(mut colours: Vec<[f32; 4]>, look: Option<&Look>) -> Vec<[f32; 4]> {
+    for (c, given) in colours.iter_mut().zip(look.map_or(&[][..], |l| &l.colours)) {
+        if let Some(g) = given {
+            *c = [g[0], g[1], g[2], FILE_SHEEN];
+        }
+    }
+    colours
+}
+
 fn fp(g: u8, i: u8) -> FeaturePointId {
     FeaturePointId { group: g, index: i }
 }
@@ -64,19 +141,19 @@ impl FaceView {
     pub fn of_blendshapes(
         mesh: &ObjMesh,
         blend: crate::face::BlendRig,
-        colours: Option<Vec<[f32; 4]>>,
+        look: Option<Look>,
     ) -> Result<FaceView, FaceError> {
         let map = blend.map();
-        FaceView::with_rig(mesh, &map, FaceRig::from_blendshapes(mesh, blend), colours)
+        FaceView::with_rig(mesh, &map, FaceRig::from_blendshapes(mesh, blend), look)
     }
 
-    /// A face drawn with `rig`; `colours` (linear RGBA per vertex, from the file's materials)
-    /// replace the part colours when given.
-    fn with_rig(
+    /// A face drawn with `rig`; `look` (the file's materials: colours, textures) replaces the
+    /// part colours when given.
+    pub fn with_rig(
         mesh: &ObjMesh,
         map: &FeaturePointMap,
         rig: FaceRig,
-        colours: Option<Vec<[f32; 4]>>,
+        look: Option<Look>,
     ) -> Result<FaceView, FaceError> {
         let fapu = map.measure_fapu(mesh)?;
         let pupils = [map.position(mesh, fp(3, 5))?, map.position(mesh, fp(3, 6))?];
@@ -151,12 +228,8 @@ impl FaceView {
                 _ => skin,
             })
             .collect();
-        // The file's own colours (sheen 0.2, a little less matte than skin).
-        let file_colours = colours.filter(|c| c.len() == from_parts.len());
-        let colours = match &file_colours {
-            Some(c) => c.iter().map(|c| [c[0], c[1], c[2], 0.2]).collect(),
-            None => from_parts,
-        };
+        let file_look = look.and_then(|l| l.fitted(mesh.positions.len(), mesh.triangles.len()));
+        let colours = with_file_colours(from_parts, file_look.as_ref());
         let chin = map.position(mesh, fp(2, 1))?;
         let eyes_y = 0.5 * (pupils[0][1] + pupils[1][1]);
         let height = (eyes_y - chin[1]) * 2.1;
@@ -170,14 +243,20 @@ impl FaceView {
             background: [0.05, 0.06, 0.08, 1.0],
         };
         let head_camera = head_camera(mesh, target, chin[1] - 0.35 * (eyes_y - chin[1]), fov_y, camera.background);
-        let (triangles, culled) = outward_first(mesh);
+        let (order, culled) = outward_order(mesh);
+        let triangles: Vec<[u32; 3]> = order.iter().map(|&t| mesh.triangles[t]).collect();
         let groups = groups_in_order(mesh, &triangles);
+        let textured = file_look
+            .as_ref()
+            .and_then(|l| l.textures.as_ref())
+            .map(|t| textured_draw(&order, &triangles, &colours, t, FILE_SHEEN));
         Ok(FaceView {
             rig,
             triangles,
             culled,
             colours,
-            file_colours,
+            file_look,
+            textured,
             unrigged_targets: Vec::new(),
             camera,
             head_camera,
@@ -191,13 +270,9 @@ impl FaceView {
         FaceView::unrigged_with(mesh, Vec::new(), None)
     }
 
-    /// An unrigged mesh that keeps its morph targets and material colours, so that a map
-    /// assigned later ([`Self::rigged_again`]) makes it a blendshape rig.
-    pub fn unrigged_with(
-        mesh: &ObjMesh,
-        targets: Vec<crate::face::MorphTarget>,
-        file_colours: Option<Vec<[f32; 4]>>,
-    ) -> FaceView {
+    /// An unrigged mesh that keeps its morph targets and its file's look, so that a map
+    /// assigned later ([`Self::rigged_again`]) makes it a blendshape rig in the same look.
+    pub fn unrigged_with(mesh: &ObjMesh, targets: Vec<crate::face::MorphTarget>, look: Option<Look>) -> FaceView {
         let rig = FaceRig::unrigged(mesh);
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for p in &mesh.positions {
@@ -219,18 +294,21 @@ impl FaceView {
             fov_y,
             background: [0.05, 0.06, 0.08, 1.0],
         };
-        let file_colours = file_colours.filter(|c| c.len() == mesh.positions.len());
-        let colours = match &file_colours {
-            Some(c) => c.iter().map(|c| [c[0], c[1], c[2], 0.2]).collect(),
-            None => vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()],
-        };
+        let file_look = look.and_then(|l| l.fitted(mesh.positions.len(), mesh.triangles.len()));
+        let colours = with_file_colours(vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()], file_look.as_ref());
         let groups = groups_in_order(mesh, &mesh.triangles);
+        let order: Vec<usize> = (0..mesh.triangles.len()).collect();
+        let textured = file_look
+            .as_ref()
+            .and_then(|l| l.textures.as_ref())
+            .map(|t| textured_draw(&order, &mesh.triangles, &colours, t, FILE_SHEEN));
         FaceView {
             rig,
             triangles: mesh.triangles.clone(),
             culled: 0,
             colours,
-            file_colours,
+            file_look,
+            textured,
             unrigged_targets: targets,
             camera,
             head_camera: camera,
@@ -243,10 +321,10 @@ impl FaceView {
     pub fn rigged_again(&self, mesh: &ObjMesh, map: &FeaturePointMap) -> Result<FaceView, FaceError> {
         let targets = self.rig.blend().map_or(&self.unrigged_targets, |b| &b.targets);
         if targets.is_empty() {
-            return FaceView::new(mesh, map);
+            return FaceView::with_rig(mesh, map, FaceRig::new(mesh, map)?, self.file_look.clone());
         }
         let blend = crate::face::BlendRig::new(mesh, targets.clone(), Some(map))?;
-        FaceView::of_blendshapes(mesh, blend, self.file_colours.clone())
+        FaceView::of_blendshapes(mesh, blend, self.file_look.clone())
     }
 
     /// The triangles, and how many of the first ones face outwards (drawn one-sided).
@@ -276,20 +354,40 @@ impl FaceView {
         camera: &Camera,
         frame: &FapFrame,
     ) {
+        let (positions, normals) = self.deformed(frame);
+        renderer.encode(device, queue, encoder, camera, &self.surface(&positions, &normals));
+    }
+
+    /// The vertices deformed by `frame`, and their normals, for drawing: a textured face's
+    /// split vertices each take their mesh vertex's.
+    fn deformed(&self, frame: &FapFrame) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
         let normals = self.rig.normals(&positions);
-        renderer.encode(
-            device,
-            queue,
-            encoder,
-            camera,
-            &self.triangles,
-            self.culled,
-            &positions,
-            &normals,
-            &self.colours,
-        );
+        match &self.textured {
+            Some(t) => (
+                t.source.iter().map(|&v| positions[v as usize]).collect(),
+                t.source.iter().map(|&v| normals[v as usize]).collect(),
+            ),
+            None => (positions, normals),
+        }
+    }
+
+    /// What the renderer draws, over [`Self::deformed`]'s vertices.
+    fn surface<'a>(&'a self, positions: &'a [[f32; 3]], normals: &'a [[f32; 3]]) -> Surface<'a> {
+        match &self.textured {
+            Some(t) => Surface {
+                triangles: &t.triangles,
+                culled: self.culled,
+                positions,
+                normals,
+                colours: &t.colours,
+                uvs: &t.uvs,
+                batches: &t.batches,
+                images: Some((t.textures.id, &t.textures.images)),
+            },
+            None => Surface::plain(&self.triangles, self.culled, positions, normals, &self.colours),
+        }
     }
 
     /// Deforms the face by `frame` (CPU) and draws it with its framing camera.
@@ -310,10 +408,8 @@ impl FaceView {
         frame: &FapFrame,
         camera: &Camera,
     ) -> Result<image::RgbaImage, RenderError> {
-        let mut positions = Vec::new();
-        self.rig.deform(frame, &mut positions);
-        let normals = self.rig.normals(&positions);
-        renderer.render(gpu, camera, &self.triangles, self.culled, &positions, &normals, &self.colours)
+        let (positions, normals) = self.deformed(frame);
+        renderer.render(gpu, camera, &self.surface(&positions, &normals))
     }
 }
 
@@ -338,12 +434,12 @@ impl FaceView {
         let is_gltf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
         let beside = path.with_extension("fp.json");
         let map_path = map.map(std::path::Path::to_path_buf).or_else(|| beside.exists().then_some(beside));
-        let (mesh, targets, colours, mut notes) = if is_gltf {
+        let (mesh, targets, look, mut notes) = if is_gltf {
             let scene = crate::face::read_gltf_scene(path).map_err(|e| e.to_string())?;
-            (scene.mesh, scene.targets, scene.colours, scene.notices)
+            (scene.mesh, scene.targets, scene.look, scene.notices)
         } else {
             let scene = crate::face::read_obj_scene(path)?;
-            (scene.mesh, Vec::new(), scene.colours, scene.notes)
+            (scene.mesh, Vec::new(), scene.look, scene.notes)
         };
         if mesh.positions.is_empty() || mesh.triangles.is_empty() {
             return Err(format!("{}: the mesh has no triangles", path.display()));
@@ -362,7 +458,7 @@ impl FaceView {
             // A mesh without shapes of its own: DynaFeX's FAP rig moves its vertices.
             Some((m, map)) if targets.is_empty() => {
                 let view = FaceRig::new(&mesh, &map)
-                    .and_then(|rig| FaceView::with_rig(&mesh, &map, rig, colours))
+                    .and_then(|rig| FaceView::with_rig(&mesh, &map, rig, look))
                     .map_err(|e| format!("{}: {e}", m.display()))?;
                 notes.insert(0, format!("rigged by the feature-point map {}", m.display()));
                 Ok(OpenedFace { mesh, map, view, notes })
@@ -392,7 +488,7 @@ impl FaceView {
                     notes.push(format!("it lacks {} ARKit shapes: {}", blend.missing.len(), blend.missing.join(", ")));
                 }
                 let view =
-                    FaceView::of_blendshapes(&mesh, blend, colours).map_err(|e| format!("{}: {e}", path.display()))?;
+                    FaceView::of_blendshapes(&mesh, blend, look).map_err(|e| format!("{}: {e}", path.display()))?;
                 Ok(OpenedFace { mesh, map, view, notes })
             }
         }
@@ -400,7 +496,7 @@ impl FaceView {
 }
 
 /// The groups of `mesh` over `triangles` (the mesh's triangles reordered group by group, as
-/// [`outward_first`] does): runs of triangles of one group, named after it.
+/// [`outward_order`] does): runs of triangles of one group, named after it.
 fn groups_in_order(mesh: &ObjMesh, triangles: &[[u32; 3]]) -> Vec<(String, std::ops::Range<usize>)> {
     let mut group_of: std::collections::HashMap<[u32; 3], usize> = std::collections::HashMap::new();
     for (g, group) in mesh.groups.iter().enumerate() {
@@ -424,12 +520,13 @@ fn groups_in_order(mesh: &ObjMesh, triangles: &[[u32; 3]]) -> Vec<(String, std::
     out
 }
 
-/// The mesh's triangles with those of its consistently outward-facing groups first, and how
+/// The order to draw the mesh's triangles in (indices into them), those of its consistently
+/// outward-facing groups first, and how
 /// many those are. A group qualifies when nearly every edge (98%) two of its triangles share runs in
 /// opposite directions in them (one winding throughout) and its normals point, on average, away
 /// from the mesh's centre; anything else (a mouth cavity seen from inside, a mesh with mixed
 /// winding) is drawn from both sides.
-fn outward_first(mesh: &ObjMesh) -> (Vec<[u32; 3]>, usize) {
+fn outward_order(mesh: &ObjMesh) -> (Vec<usize>, usize) {
     let n = mesh.positions.len().max(1) as f32;
     let centre = mesh.positions.iter().fold([0.0f32; 3], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]);
     let at = |v: u32| mesh.positions.get(v as usize).copied().unwrap_or([0.0; 3]);
@@ -472,12 +569,12 @@ fn outward_first(mesh: &ObjMesh) -> (Vec<[u32; 3]>, usize) {
     };
     let (mut first, mut rest) = (Vec::new(), Vec::new());
     for g in &mesh.groups {
-        let tris = &mesh.triangles[g.triangles.clone()];
-        if outward(tris) { first.extend_from_slice(tris) } else { rest.extend_from_slice(tris) }
+        let range = g.triangles.clone();
+        if outward(&mesh.triangles[range.clone()]) { first.extend(range) } else { rest.extend(range) }
     }
     if first.len() + rest.len() != mesh.triangles.len() {
         // Groups that do not cover the mesh: all of it from both sides.
-        return (mesh.triangles.clone(), 0);
+        return ((0..mesh.triangles.len()).collect(), 0);
     }
     let culled = first.len();
     first.extend(rest);
@@ -521,8 +618,8 @@ mod tests {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/dynafex");
         let text = std::fs::read_to_string(dir.join("dynafex_head.obj")).unwrap();
         let mesh = parse_obj(&text).unwrap();
-        let (triangles, culled) = outward_first(&mesh);
-        assert_eq!(triangles.len(), mesh.triangles.len());
+        let (order, culled) = outward_order(&mesh);
+        assert_eq!(order.len(), mesh.triangles.len());
         let cavity = mesh.groups.iter().find(|g| g.name == "mouth_cavity").unwrap();
         // Everything but the mouth's inside (seen from within) is culled.
         assert_eq!(culled, mesh.triangles.len() - cavity.triangles.len());
@@ -531,7 +628,7 @@ mod tests {
         for t in &mut flipped.triangles {
             t.swap(1, 2);
         }
-        let (_, culled) = outward_first(&flipped);
+        let (_, culled) = outward_order(&flipped);
         assert_eq!(culled, cavity.triangles.len(), "only the cavity now faces away from the centre");
         // Mixed winding within a group: not culled.
         let mut mixed = mesh.clone();
@@ -539,7 +636,7 @@ mod tests {
         for t in mixed.triangles[head].iter_mut().step_by(2) {
             t.swap(1, 2);
         }
-        let (_, culled) = outward_first(&mixed);
+        let (_, culled) = outward_order(&mixed);
         assert!(culled < mesh.triangles.len() / 2, "{culled}");
     }
 

@@ -33,23 +33,19 @@ pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
     };
     let is_gltf = obj.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"));
     // A blendshape rig that its shapes alone cannot place keeps them until a map is assigned.
-    let (mesh, targets, colours) = if is_gltf {
+    let (mesh, targets, look) = if is_gltf {
         let scene = crate::face::read_gltf_scene(obj).map_err(|e| e.to_string())?;
-        (Arc::new(scene.mesh), scene.targets, scene.colours)
+        (Arc::new(scene.mesh), scene.targets, scene.look)
     } else {
-        (Arc::new(crate::face::read_mesh(obj)?), Vec::new(), None)
+        let scene = crate::face::read_obj_scene(obj)?;
+        (Arc::new(scene.mesh), Vec::new(), scene.look)
     };
     if mesh.positions.is_empty() || mesh.triangles.is_empty() {
         return Err(format!("{}: the mesh has no triangles", obj.display()));
     }
     // What of the map there is (a partial one) is where the feature-point editor starts.
     let fp = crate::files::read_text(map).ok().and_then(|t| FeaturePointMap::parse(&t).ok()).unwrap_or_default();
-    Ok(LoadedFace {
-        view: FaceView::unrigged_with(&mesh, targets, colours),
-        mesh,
-        map: fp,
-        unrigged_because: Some(why),
-    })
+    Ok(LoadedFace { view: FaceView::unrigged_with(&mesh, targets, look), mesh, map: fp, unrigged_because: Some(why) })
 }
 
 /// What the loader thread is doing, and what becomes of its result. Every face is read and
