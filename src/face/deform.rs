@@ -113,7 +113,8 @@ pub struct FaceRig {
     /// The part of each vertex.
     pub parts: Vec<Part>,
     columns: Vec<Column>,
-    /// Per FAP index, the range its value is clamped to (see [`teeth_limits`]).
+    /// Per FAP index, the range its value is clamped to (lips stop at the teeth, skin never
+    /// folds over: `limits`).
     limits: Vec<(f32, f32)>,
     turns: Vec<Turn>,
     head_pivot: [f32; 3],
@@ -141,38 +142,6 @@ fn eyeballs_of(mesh: &ObjMesh, parts: &[Part]) -> Vec<Turn> {
         eyes.push(Turn { centre, vertices, part: Part::Eye(side), yaw: (yaw, au), pitch: (pitch, au) });
     }
     eyes
-}
-
-/// How far each FAP may go before it pushes an inner lip (2.2, 2.3) through the front of its
-/// row of teeth: deformation is linear in one FAP's value, so the value at which the lip's
-/// depth meets the teeth's (less a tenth of the neutral gap) is exact. Faces without teeth or
-/// without the lip points get no limits.
-fn teeth_limits(rest: &[[f32; 3]], parts: &[Part], map: &FeaturePointMap, columns: &[Column]) -> Vec<(f32, f32)> {
-    let mut limits = vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT];
-    let front =
-        |part: Part| (0..rest.len()).filter(|v| parts[*v] == part).max_by(|a, b| rest[*a][2].total_cmp(&rest[*b][2]));
-    for (lip, teeth) in [(fp(2, 2), Part::UpperTeeth), (fp(2, 3), Part::LowerTeeth)] {
-        let (Some(&lip), Some(teeth)) = (map.points.get(&lip), front(teeth)) else { continue };
-        let Some(lip_rest) = rest.get(lip as usize) else { continue };
-        let gap = lip_rest[2] - rest[teeth][2];
-        if gap <= 0.0 {
-            continue;
-        }
-        let allowed = 0.9 * gap;
-        let mut relative = [0.0f32; FAP_COUNT];
-        for c in columns {
-            let weight = |i: u32| c.vertices.iter().find(|(v, _)| *v == i).map_or(0.0, |(_, w)| *w);
-            relative[c.fap] += c.step[2] * (weight(lip) - weight(teeth as u32));
-        }
-        for (limit, r) in limits.iter_mut().zip(relative) {
-            if r > 0.0 {
-                limit.0 = limit.0.max(-allowed / r);
-            } else if r < 0.0 {
-                limit.1 = limit.1.min(allowed / -r);
-            }
-        }
-    }
-    limits
 }
 
 impl FaceRig {
@@ -354,7 +323,10 @@ impl FaceRig {
                 }
             }
         };
-        let limits = teeth_limits(&mesh.positions, &parts, map, &columns);
+        let limits = limits::combined(
+            limits::teeth_limits(&mesh.positions, &parts, map, &columns),
+            limits::fold_limits(&mesh.positions, &mesh.triangles, &columns),
+        );
         Ok(FaceRig {
             rest: mesh.positions.clone(),
             triangles: mesh.triangles.clone(),
@@ -843,5 +815,6 @@ fn jaw_weights(mesh: &ObjMesh, map: &FeaturePointMap, parts: &[Part]) -> Result<
         .collect())
 }
 
+mod limits;
 #[cfg(test)]
 mod tests;

@@ -113,6 +113,9 @@ fn textured_draw(
     draw
 }
 
+/// The mouth's dark inside (linear RGB, sheen).
+const INSIDE: [f32; 4] = [0.09, 0.02, 0.02, 0.2];
+
 /// The sheen of a file's own colours: a little less matte than DynaFeX's skin.
 const FILE_SHEEN: f32 = 0.2;
 
@@ -165,7 +168,17 @@ impl FaceView {
         let (corner_l, corner_r) = (map.position(mesh, fp(8, 3))?, map.position(mesh, fp(8, 4))?);
         let centre = [0.5 * (corner_l[0] + corner_r[0]), 0.5 * (top[1] + bottom[1]), 0.5 * (top[2] + bottom[2])];
         let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.1);
-        let inner_z = map.position(mesh, fp(2, 2))?[2] - 0.25 * fapu.mns0;
+        // The lips' front curves back towards the corners with the face; behind that curve the
+        // mouth darkens with depth, so the corners (just behind it) keep the lips' colour and
+        // the cavity (deep) is dark. A flat depth made closed corners black.
+        let front_z = map.position(mesh, fp(2, 2))?[2];
+        let corner_back = (front_z - 0.5 * (corner_l[2] + corner_r[2])).max(0.0);
+        let depth_dark = |p: &[f32; 3]| {
+            let across = ((p[0] - centre[0]) / half_w).clamp(-1.0, 1.0);
+            let behind = (front_z - corner_back * across * across - p[2]) / fapu.mns0.max(1e-6);
+            let t = ((behind - 0.05) / 0.25).clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
+        };
         // A group named for the mouth (its cavity) says exactly what is inside the mouth; without
         // one, the inside is the skin behind the lips' front well within their outline (not at
         // the corners, where the lips themselves curve back).
@@ -219,9 +232,15 @@ impl FaceView {
                 Part::UpperTeeth | Part::LowerTeeth => [0.78, 0.74, 0.62, 0.8],
                 Part::Tongue => [0.45, 0.10, 0.10, 0.6],
                 Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin
-                    if mouth_vertices.as_ref().map_or(p[2] < inner_z && lip_radius(p) <= 0.9, |m| m.contains(&v)) =>
+                    if mouth_vertices.as_ref().is_some_and(|m| m.contains(&v)) =>
                 {
-                    [0.09, 0.02, 0.02, 0.2]
+                    INSIDE
+                }
+                Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin
+                    if mouth_vertices.is_none() && lip_radius(p) <= 0.9 && depth_dark(p) > 0.0 =>
+                {
+                    let (w, lip) = (depth_dark(p), lip_colour(p));
+                    std::array::from_fn(|k| lip[k] + w * (INSIDE[k] - lip[k]))
                 }
                 Part::UpperLip | Part::LowerLip if in_lips(p) => lip_colour(p),
                 _ if brow_vertices.contains(&v) => brow,
@@ -675,7 +694,8 @@ mod tests {
             jaw.set(FapId::new(52).unwrap(), -500.0);
             let open = view.render(&gpu, &mut renderer, &jaw).unwrap();
             // In the mouth's box (between the outer lip corners, from the top of the upper lip to the
-            // chin boss) dark pixels appear as the inside of the mouth shows.
+            // chin boss) the inside of the mouth shows: dark cavity, or the red tongue (MakeHuman
+            // has no cavity; its lips' inner sides keep the lips' colour).
             let (l, r) = (map.position(&mesh, fp(8, 3)).unwrap(), map.position(&mesh, fp(8, 4)).unwrap());
             let (top, low) = (map.position(&mesh, fp(8, 1)).unwrap(), map.position(&mesh, fp(2, 10)).unwrap());
             let (x0, y0) = view.camera.project([r[0], top[1], top[2]], 256, 256);
@@ -686,14 +706,15 @@ mod tests {
                     for x in x0.min(x1) as u32..=x0.max(x1) as u32 {
                         let px = img.get_pixel(x, y);
                         let l = 0.3 * px[0] as f32 + 0.59 * px[1] as f32 + 0.11 * px[2] as f32;
-                        sum += if l < 70.0 { 1.0 } else { 0.0 };
+                        let tongue = f32::from(px[0]) > 1.6 * f32::from(px[1]);
+                        sum += if l < 70.0 || tongue { 1.0 } else { 0.0 };
                         n += 1.0;
                     }
                 }
                 sum / n
             };
             let (shut, gaping) = (mean(&neutral), mean(&open));
-            assert!(gaping > shut + 0.01, "{name}: dark share of the mouth box: {shut} -> {gaping}");
+            assert!(gaping > shut + 0.01, "{name}: the inside's share of the mouth box: {shut} -> {gaping}");
         }
     }
 }

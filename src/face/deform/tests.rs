@@ -302,3 +302,32 @@ fn opening_the_jaw_turns_the_lower_teeth_rigidly_about_the_hinge_down_and_back()
         assert!(rig.rigid_turns().any(|t| t.part == Part::LowerTeeth));
     }
 }
+
+#[test]
+fn a_strong_cheek_raise_bunches_the_skin_under_the_eye_without_folding_it_and_a_blink_still_closes() {
+    for (name, mesh, _, rig) in rigs() {
+        // Greta's joy lifts the cheeks by 400: on MakeHuman that folded the skin between the
+        // cheek and the lower lid over (dark creases from the eye corners).
+        let mut positions = Vec::new();
+        rig.deform(&frame(&[(41, 400.0), (42, 400.0), (31, 300.0), (32, 300.0)]), &mut positions);
+        let normal = |p: &[[f32; 3]], t: &[u32; 3]| {
+            let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+            let (u, v) = (sub(b, a), sub(c, a));
+            [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+        };
+        let folded = mesh
+            .triangles
+            .iter()
+            .filter(|t| t.iter().all(|v| rig.parts[*v as usize] == Part::Skin))
+            .filter(|t| {
+                let (n0, n1) = (normal(&mesh.positions, t), normal(&positions, t));
+                n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.0
+            })
+            .count();
+        assert_eq!(folded, 0, "{name}: skin triangles folded over by cheeks and brows");
+        // The limit keeps each edge at a quarter of its length or more, and lids are not limited.
+        let (lo, hi) = rig.limits[40];
+        assert!(hi < 400.0 || name == "dynafex_head", "{name}: the cheek is limited: {lo}..{hi}");
+        assert_eq!(rig.limits[18], (f32::NEG_INFINITY, f32::INFINITY), "{name}: a blink is never limited");
+    }
+}
