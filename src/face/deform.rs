@@ -296,7 +296,8 @@ impl FaceRig {
             let step = fap_direction(fap_number).map(|d| d * fapu.unit_value(crate::mpeg4::Fapu::Irisd));
             columns.push(Column { fap: fap_number as usize - 1, step, vertices });
         }
-        ride_anchors(&mut columns, &found.riders, mesh.positions.len());
+        ride_anchors(&mut columns, &found.riders, &mesh.triangles, mesh.positions.len());
+        let riders: Vec<u32> = found.riders.iter().map(|(v, _)| *v).collect();
         // Hand-tuned influences from the map replace the computed ones, FAP by FAP.
         for (n, pairs) in &map.influences {
             let index = usize::from(*n) - 1;
@@ -325,7 +326,7 @@ impl FaceRig {
         };
         let limits = limits::combined(
             limits::teeth_limits(&mesh.positions, &parts, map, &columns),
-            limits::fold_limits(&mesh.positions, &mesh.triangles, &columns),
+            limits::fold_limits(&mesh.positions, &mesh.triangles, &parts, &columns, &riders),
         );
         Ok(FaceRig {
             rest: mesh.positions.clone(),
@@ -714,21 +715,49 @@ fn rotation(roll: f32, yaw: f32, pitch: f32) -> [[f32; 3]; 3] {
     mul(rz, mul(ry, rx))
 }
 
-/// Loose pieces that ride the skin (lashes, brows) move as the skin vertex under them does:
-/// each rider takes its anchor's weight in every FAP's column.
-fn ride_anchors(columns: &mut [Column], riders: &[(u32, u32)], vertex_count: usize) {
+/// Loose pieces that ride the skin (lashes, brows) move as the skin under them does: each rider
+/// takes its anchor's weight in every FAP's column, then the weights are smoothed along the
+/// piece itself (neighbouring riders anchored to different skin vertices would otherwise move
+/// unevenly: a jagged brow under a strong raise).
+fn ride_anchors(columns: &mut [Column], riders: &[(u32, u32)], triangles: &[[u32; 3]], vertex_count: usize) {
     if riders.is_empty() {
         return;
     }
-    let is_rider: std::collections::HashSet<u32> = riders.iter().map(|r| r.0).collect();
+    let mut slot = vec![usize::MAX; vertex_count];
+    for (k, (v, _)) in riders.iter().enumerate() {
+        slot[*v as usize] = k;
+    }
+    // The riders' neighbours along their own pieces.
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); riders.len()];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (slot[t[k] as usize], slot[t[(k + 1) % 3] as usize]);
+            if a != usize::MAX && b != usize::MAX {
+                neighbours[a].push(b);
+                neighbours[b].push(a);
+            }
+        }
+    }
     let mut weight = vec![0.0f32; vertex_count];
+    let mut rider_weight = vec![0.0f32; riders.len()];
     for c in columns.iter_mut() {
         for &(v, w) in &c.vertices {
             weight[v as usize] = w;
         }
-        c.vertices.retain(|(v, _)| !is_rider.contains(v));
-        c.vertices
-            .extend(riders.iter().filter(|(_, a)| weight[*a as usize] > 0.0).map(|(v, a)| (*v, weight[*a as usize])));
+        for (k, (_, a)) in riders.iter().enumerate() {
+            rider_weight[k] = weight[*a as usize];
+        }
+        for _ in 0..RIDER_SMOOTHING {
+            let previous = rider_weight.clone();
+            for (k, n) in neighbours.iter().enumerate() {
+                if !n.is_empty() {
+                    let mean = n.iter().map(|j| previous[*j]).sum::<f32>() / n.len() as f32;
+                    rider_weight[k] = 0.5 * (previous[k] + mean);
+                }
+            }
+        }
+        c.vertices.retain(|(v, _)| slot[*v as usize] == usize::MAX);
+        c.vertices.extend(riders.iter().zip(&rider_weight).filter(|(_, w)| **w > 1e-4).map(|((v, _), w)| (*v, *w)));
         c.vertices.sort_by_key(|(v, _)| *v);
         for &(v, _) in &c.vertices {
             weight[v as usize] = 0.0;
@@ -738,6 +767,9 @@ fn ride_anchors(columns: &mut [Column], riders: &[(u32, u32)], vertex_count: usi
         }
     }
 }
+
+/// Rounds of smoothing of the riders' weights along their pieces.
+const RIDER_SMOOTHING: usize = 4;
 
 /// The mean length of the edges at vertex `v`.
 fn mean_edge_at(mesh: &ObjMesh, v: u32) -> f32 {

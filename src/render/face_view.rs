@@ -67,13 +67,14 @@ struct TexturedDraw {
 }
 
 /// The draw of `triangles` (the mesh's triangles in `order`) with `textures`, the untextured
-/// corners coloured by `colours` and the textured ones by their factor with `sheen`.
+/// corners coloured by `colours` and the textured ones by their factor with their image's sheen
+/// (`sheens`, by image).
 fn textured_draw(
     order: &[usize],
     triangles: &[[u32; 3]],
     colours: &[[f32; 4]],
     textures: &Textures,
-    sheen: f32,
+    sheens: &[f32],
 ) -> TexturedDraw {
     let mut draw = TexturedDraw {
         source: Vec::new(),
@@ -91,7 +92,11 @@ fn textured_draw(
             let (image, uv, colour) = match texture {
                 Some(tt) => {
                     let f = tt.factor[c];
-                    (tt.image, tt.uv[c], [f[0], f[1], f[2], sheen])
+                    (
+                        tt.image,
+                        tt.uv[c],
+                        [f[0], f[1], f[2], sheens.get(tt.image as usize).copied().unwrap_or(FILE_SHEEN)],
+                    )
                 }
                 None => (u32::MAX, [0.0; 2], colours.get(v as usize).copied().unwrap_or([1.0; 4])),
             };
@@ -112,6 +117,29 @@ fn textured_draw(
     }
     draw
 }
+
+/// The file's textures, and the teeth texture on the teeth the file gives no look, with each
+/// image's sheen; `None` when nothing is textured.
+fn with_teeth(mesh: &ObjMesh, parts: &[Part], look: Option<&Look>) -> Option<(Textures, Vec<f32>)> {
+    let file = look.and_then(|l| l.textures.as_ref());
+    let given: Vec<bool> = look.map_or_else(Vec::new, |l| l.colours.iter().map(Option::is_some).collect());
+    let mut images: Vec<image::RgbaImage> = file.map_or_else(Vec::new, |t| t.images.to_vec());
+    let teeth = super::teeth::teeth_triangles(mesh, parts, &given, images.len() as u32);
+    if teeth.iter().all(Option::is_none) {
+        return file.map(|t| (t.clone(), vec![FILE_SHEEN; t.images.len()]));
+    }
+    let mut sheens = vec![FILE_SHEEN; images.len()];
+    images.push(super::teeth::teeth_image());
+    sheens.push(TEETH_SHEEN);
+    let triangles = match file {
+        Some(t) => t.triangles.iter().zip(teeth).map(|(f, teeth)| f.or(teeth)).collect(),
+        None => teeth,
+    };
+    Some((Textures::new(images, triangles), sheens))
+}
+
+/// The teeth's sheen: wet enamel.
+const TEETH_SHEEN: f32 = 0.8;
 
 /// The mouth's dark inside (linear RGB, sheen).
 const INSIDE: [f32; 4] = [0.09, 0.02, 0.02, 0.2];
@@ -229,7 +257,7 @@ impl FaceView {
                         [0.75, 0.72, 0.68, 1.0]
                     }
                 }
-                Part::UpperTeeth | Part::LowerTeeth => [0.78, 0.74, 0.62, 0.8],
+                Part::UpperTeeth | Part::LowerTeeth => [0.78, 0.74, 0.62, TEETH_SHEEN],
                 Part::Tongue => [0.45, 0.10, 0.10, 0.6],
                 Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin
                     if mouth_vertices.as_ref().is_some_and(|m| m.contains(&v)) =>
@@ -265,10 +293,8 @@ impl FaceView {
         let (order, culled) = outward_order(mesh);
         let triangles: Vec<[u32; 3]> = order.iter().map(|&t| mesh.triangles[t]).collect();
         let groups = groups_in_order(mesh, &triangles);
-        let textured = file_look
-            .as_ref()
-            .and_then(|l| l.textures.as_ref())
-            .map(|t| textured_draw(&order, &triangles, &colours, t, FILE_SHEEN));
+        let textures = with_teeth(mesh, &rig.parts, file_look.as_ref());
+        let textured = textures.map(|(t, sheens)| textured_draw(&order, &triangles, &colours, &t, &sheens));
         Ok(FaceView {
             rig,
             triangles,
@@ -320,7 +346,7 @@ impl FaceView {
         let textured = file_look
             .as_ref()
             .and_then(|l| l.textures.as_ref())
-            .map(|t| textured_draw(&order, &mesh.triangles, &colours, t, FILE_SHEEN));
+            .map(|t| textured_draw(&order, &mesh.triangles, &colours, t, &vec![FILE_SHEEN; t.images.len()]));
         FaceView {
             rig,
             triangles: mesh.triangles.clone(),
@@ -657,6 +683,26 @@ mod tests {
         }
         let (_, culled) = outward_order(&mixed);
         assert!(culled < mesh.triangles.len() / 2, "{culled}");
+    }
+
+    #[test]
+    fn the_teeth_of_both_bundled_heads_are_drawn_with_the_teeth_texture() {
+        for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
+            let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+            let map =
+                FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
+            let view = FaceView::new(&mesh, &map).unwrap();
+            let teeth = |t: &[u32; 3]| {
+                t.iter().all(|v| matches!(view.rig.parts[*v as usize], Part::UpperTeeth | Part::LowerTeeth))
+            };
+            let draw = view.textured.as_ref().expect("a textured draw");
+            let textured: usize = draw.batches.iter().filter(|b| b.image.is_some()).map(|b| b.triangles.len()).sum();
+            assert_eq!(textured, view.triangles.iter().filter(|t| teeth(t)).count(), "{stem}");
+            assert_eq!(draw.textures.images.len(), 1, "{stem}: the teeth texture alone");
+            // Every drawn vertex is a mesh vertex, and the untextured ones keep their colours.
+            assert!(draw.source.iter().all(|v| (*v as usize) < mesh.positions.len()));
+        }
     }
 
     fn luma(img: &image::RgbaImage, x: f32, y: f32, r: i32) -> f32 {

@@ -6,6 +6,7 @@ pub mod deform_gpu;
 pub mod face_renderer;
 pub mod face_view;
 pub mod gpu;
+pub mod teeth;
 
 pub use deform_gpu::GpuDeformer;
 pub use face_renderer::{Camera, FaceRenderer};

@@ -43,9 +43,9 @@ pub(super) fn teeth_limits(
     limits
 }
 
-/// The share of its length along its rest direction that every edge keeps under a skin FAP
-/// (a bunching short of a fold).
-const KEPT_LENGTH: f32 = 0.25;
+/// The share of the value at which a triangle would turn over that a cheek or brow FAP may
+/// reach: short of the fold, where a triangle stands on edge and shades as a crease.
+const SHORT_OF_FOLD: f32 = 0.8;
 
 /// The FAPs whose skin is kept from folding: brows and cheeks, whose wide falloffs end against
 /// the lids. Lids (they close over the eye) and lips (they press together) are meant to fold;
@@ -54,45 +54,81 @@ fn fold_checked(fap_number: usize) -> bool {
     matches!(fap_number, 31..=42)
 }
 
-/// How far each skin FAP may go before an edge it moves shrinks along its rest direction to
-/// [`KEPT_LENGTH`] of its length: past that the triangles fold over.
-pub(super) fn fold_limits(rest: &[[f32; 3]], triangles: &[[u32; 3]], columns: &[Column]) -> Vec<(f32, f32)> {
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// How far each cheek and brow FAP may go: [`SHORT_OF_FOLD`] of the value at which the first
+/// triangle it moves turns over. A triangle's normal is quadratic in one FAP's value, so its
+/// dot with the rest normal, |n0|^2 + a v + b v^2, says exactly where it turns. Skin
+/// triangles only: loose pieces that ride the skin (`riders`: brows, lashes) follow the skin
+/// under them, and lids and lips fold by design.
+pub(super) fn fold_limits(
+    rest: &[[f32; 3]],
+    triangles: &[[u32; 3]],
+    parts: &[Part],
+    columns: &[Column],
+    riders: &[u32],
+) -> Vec<(f32, f32)> {
     let mut limits = vec![(f32::NEG_INFINITY, f32::INFINITY); FAP_COUNT];
-    let mut edges: Vec<(u32, u32)> = triangles
-        .iter()
-        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-        .map(|(a, b)| (a.min(b), a.max(b)))
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
+    let mut rides = vec![false; rest.len()];
+    for v in riders {
+        if let Some(r) = rides.get_mut(*v as usize) {
+            *r = true;
+        }
+    }
     let mut weight = vec![0.0f32; rest.len()];
+    let at = |v: u32| rest.get(v as usize).map(|p| p.map(f64::from));
     for c in columns.iter().filter(|c| fold_checked(c.fap + 1)) {
         for &(v, w) in &c.vertices {
             if let Some(slot) = weight.get_mut(v as usize) {
                 *slot = w;
             }
         }
-        let limit = &mut limits[c.fap];
-        for &(a, b) in &edges {
-            let (Some(&wa), Some(&wb), Some(pa), Some(pb)) =
-                (weight.get(a as usize), weight.get(b as usize), rest.get(a as usize), rest.get(b as usize))
-            else {
-                continue;
+        let step = c.step.map(f64::from);
+        let moved = |v: u32| f64::from(weight.get(v as usize).copied().unwrap_or(0.0));
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for t in triangles {
+            let (w0, w1, w2) = (moved(t[0]), moved(t[1]), moved(t[2]));
+            let skin = |v: &u32| {
+                parts.get(*v as usize) == Some(&Part::Skin) && !rides.get(*v as usize).copied().unwrap_or(true)
             };
-            if wa == wb {
-                continue;
+            if (w0 == w1 && w1 == w2) || !t.iter().all(skin) {
+                continue; // moved as one (it turns nowhere), or not the skin's own
             }
-            let e = [pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]];
-            let length2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-            // The edge's change per FAP unit, along the edge.
-            let along = (wb - wa) * (c.step[0] * e[0] + c.step[1] * e[1] + c.step[2] * e[2]);
-            let room = (1.0 - KEPT_LENGTH) * length2;
-            if along < 0.0 {
-                limit.1 = limit.1.min(room / -along);
-            } else if along > 0.0 {
-                limit.0 = limit.0.max(-room / along);
+            let (Some(p0), Some(p1), Some(p2)) = (at(t[0]), at(t[1]), at(t[2])) else { continue };
+            let (e1, e2) = (std::array::from_fn(|k| p1[k] - p0[k]), std::array::from_fn(|k| p2[k] - p0[k]));
+            let (d1, d2) = (step.map(|s| s * (w1 - w0)), step.map(|s| s * (w2 - w0)));
+            let n0 = cross(e1, e2);
+            let (c0, a, b) = (dot(n0, n0), dot(n0, cross(e1, d2)) + dot(n0, cross(d1, e2)), dot(n0, cross(d1, d2)));
+            if c0 <= 0.0 {
+                continue; // a degenerate triangle has no side to turn
+            }
+            // The roots of c0 + a v + b v^2 = 0 nearest zero on each side.
+            let roots: Vec<f64> = if b.abs() < 1e-12 * c0 {
+                if a == 0.0 { Vec::new() } else { vec![-c0 / a] }
+            } else {
+                let disc = a * a - 4.0 * b * c0;
+                if disc < 0.0 {
+                    Vec::new()
+                } else {
+                    vec![(-a + disc.sqrt()) / (2.0 * b), (-a - disc.sqrt()) / (2.0 * b)]
+                }
+            };
+            for r in roots {
+                if r > 0.0 {
+                    hi = hi.min(r);
+                } else if r < 0.0 {
+                    lo = lo.max(r);
+                }
             }
         }
+        let share = f64::from(SHORT_OF_FOLD);
+        limits[c.fap] = ((lo * share) as f32, (hi * share) as f32);
         for &(v, _) in &c.vertices {
             if let Some(slot) = weight.get_mut(v as usize) {
                 *slot = 0.0;

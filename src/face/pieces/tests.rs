@@ -139,7 +139,8 @@ fn lashes_ride_the_lid_under_them_and_close_with_it() {
     assert_eq!(rider.role, PieceRole::Rider);
     let middle = lashes[8];
     assert_eq!(found.parts[middle as usize], Part::UpperLid(Side::Left));
-    // A blink carries the lashes' middle down as far as the lid vertex under it.
+    // A blink carries the lashes' middle down about as far as the lid vertex under it (the
+    // riders' weights are smoothed along the strip).
     let anchor = found.riders.iter().find(|(v, _)| *v == middle).unwrap().1;
     let rig = FaceRig::new(&head, &map).unwrap();
     let mut frame = FapFrame::NEUTRAL;
@@ -148,5 +149,5 @@ fn lashes_ride_the_lid_under_them_and_close_with_it() {
     rig.deform(&frame, &mut out);
     let drop = |v: u32| head.positions[v as usize][1] - out[v as usize][1];
     assert!(drop(anchor) > 0.5 * fapu.irisd0, "the lid moves: {}", drop(anchor));
-    assert!((drop(middle) - drop(anchor)).abs() < 1e-6, "{} vs {}", drop(middle), drop(anchor));
+    assert!((drop(middle) - drop(anchor)).abs() < 0.05 * drop(anchor), "{} vs {}", drop(middle), drop(anchor));
 }
