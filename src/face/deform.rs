@@ -227,6 +227,19 @@ impl FaceRig {
                 }
                 _ => 1.0,
             };
+            // Squeezing a brow (37, 38) draws its skin towards the midline, less and less near
+            // it and not past it: the two sides meet in a soft furrow, not a seam.
+            let mid_x = match (n, map.position(mesh, fp(4, 1)), map.position(mesh, fp(4, 2))) {
+                (37 | 38, Ok(l), Ok(r)) => Some((0.5 * (l[0] + r[0]), 0.5 * (l[0] - r[0]).abs())),
+                _ => None,
+            };
+            let midline_taper = |x: &[f32; 3]| match mid_x {
+                Some((m, half)) if half > 0.0 => {
+                    let t = ((x[0] - m) * (centre[0] - m).signum() / half).clamp(0.0, 1.0);
+                    t * t * (3.0 - 2.0 * t)
+                }
+                _ => 1.0,
+            };
             let vertices: Vec<(u32, f32)> = mesh
                 .positions
                 .iter()
@@ -242,7 +255,7 @@ impl FaceRig {
                     } else {
                         dist(*x, centre)
                     };
-                    let w = 0.5 * (1.0 + (std::f32::consts::PI * d / radius).cos()) * lid_taper(x);
+                    let w = 0.5 * (1.0 + (std::f32::consts::PI * d / radius).cos()) * lid_taper(x) * midline_taper(x);
                     (d < radius && w > 1e-4).then_some((v as u32, w))
                 })
                 .collect();

@@ -331,3 +331,20 @@ fn a_strong_cheek_raise_bunches_the_skin_under_the_eye_without_folding_it_and_a_
         assert_eq!(rig.limits[18], (f32::NEG_INFINITY, f32::INFINITY), "{name}: a blink is never limited");
     }
 }
+
+#[test]
+fn a_squeezed_brow_draws_its_skin_towards_the_midline_but_not_past_it() {
+    for (name, mesh, map, rig) in rigs() {
+        let (l, r) = (map.position(&mesh, fp(4, 1)).unwrap(), map.position(&mesh, fp(4, 2)).unwrap());
+        let mid = 0.5 * (l[0] + r[0]);
+        let mut positions = Vec::new();
+        rig.deform(&frame(&[(37, 150.0)]), &mut positions);
+        let moved = |v: usize| dist(positions[v], mesh.positions[v]);
+        let skin = |v: &usize| rig.parts[*v] == Part::Skin;
+        let across = (0..mesh.positions.len()).filter(skin).filter(|v| mesh.positions[*v][0] < mid).map(moved);
+        assert!(across.fold(0.0f32, f32::max) < 1e-6, "{name}: the left squeeze moves the right side");
+        let inner = (0..mesh.positions.len())
+            .min_by(|a, b| dist(mesh.positions[*a], l).total_cmp(&dist(mesh.positions[*b], l)));
+        assert!(moved(inner.unwrap()) > 0.0, "{name}: the inner brow moves");
+    }
+}
