@@ -3,7 +3,8 @@
 //! active; then the same head subdivided once and twice (about 23k and 90k vertices) to show how
 //! the cost grows with vertices x influences; then the built-in head at both densities (about
 //! 12.6k and 102k vertices), on the CPU and on the GPU (lavapipe here). Throughput is reported
-//! in frames.
+//! in frames. `rig_build`: making each head's rig from its map (parts and pieces found, the
+//! influence table, the limits), what loading a head costs after reading it.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -113,6 +114,23 @@ fn bench(c: &mut Criterion) {
         gpu_bench(&mut group, &name, &head);
     }
     group.finish();
+    let mut build = c.benchmark_group("rig_build");
+    build.sample_size(10);
+    let heads = [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head"), ("dynafex", "dynafex_head_100k")];
+    for (folder, stem) in heads {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
+        let (Ok(obj), Ok(map)) = (
+            std::fs::read_to_string(dir.join(format!("{stem}.obj"))),
+            std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))),
+        ) else {
+            continue;
+        };
+        let (mesh, map) = (parse_obj(&obj).unwrap(), FeaturePointMap::parse(&map).unwrap());
+        build.bench_function(format!("{stem}_{}_vertices", mesh.positions.len()), |b| {
+            b.iter(|| black_box(FaceRig::new(black_box(&mesh), &map).unwrap()))
+        });
+    }
+    build.finish();
 }
 
 criterion_group!(benches, bench);
