@@ -118,25 +118,69 @@ fn textured_draw(
     draw
 }
 
-/// The file's textures, and the teeth texture on the teeth the file gives no look, with each
-/// image's sheen; `None` when nothing is textured.
-fn with_teeth(mesh: &ObjMesh, parts: &[Part], look: Option<&Look>) -> Option<(Textures, Vec<f32>)> {
+/// The file's textures; the teeth texture on the teeth the file gives no look; and, on a head
+/// with no brows of its own and no texture, painted brows. With each image's sheen; `None`
+/// when nothing is textured.
+fn with_cues(
+    mesh: &ObjMesh,
+    map: &FeaturePointMap,
+    parts: &[Part],
+    look: Option<&Look>,
+    cues: Cues,
+) -> Option<(Textures, Vec<f32>)> {
     let file = look.and_then(|l| l.textures.as_ref());
     let given: Vec<bool> = look.map_or_else(Vec::new, |l| l.colours.iter().map(Option::is_some).collect());
     let mut images: Vec<image::RgbaImage> = file.map_or_else(Vec::new, |t| t.images.to_vec());
-    let teeth = super::teeth::teeth_triangles(mesh, parts, &given, images.len() as u32);
-    if teeth.iter().all(Option::is_none) {
-        return file.map(|t| (t.clone(), vec![FILE_SHEEN; t.images.len()]));
-    }
     let mut sheens = vec![FILE_SHEEN; images.len()];
-    images.push(super::teeth::teeth_image());
-    sheens.push(TEETH_SHEEN);
-    let triangles = match file {
-        Some(t) => t.triangles.iter().zip(teeth).map(|(f, teeth)| f.or(teeth)).collect(),
-        None => teeth,
+    let mut triangles: Vec<Option<crate::face::TexturedTriangle>> =
+        file.map_or_else(|| vec![None; mesh.triangles.len()], |t| t.triangles.clone());
+    // Adds an image and the triangles that sample it (found given the image's index), where
+    // nothing else textures them.
+    type Find<'a> = &'a dyn Fn(u32) -> Vec<Option<crate::face::TexturedTriangle>>;
+    let mut add = |image: image::RgbaImage, sheen: f32, find: Find| {
+        let found = find(images.len() as u32);
+        if found.iter().any(Option::is_some) {
+            for (t, f) in triangles.iter_mut().zip(found) {
+                if t.is_none() {
+                    *t = f;
+                }
+            }
+            images.push(image);
+            sheens.push(sheen);
+        }
     };
+    add(super::teeth::teeth_image(), TEETH_SHEEN, &|i| super::teeth::teeth_triangles(mesh, parts, &given, i));
+    if cues.paint_brows && file.is_none() {
+        let srgb = |c: [f32; 4]| std::array::from_fn::<u8, 3, _>(|k| (srgb_encode(c[k]) * 255.0).round() as u8);
+        // Painted brows a little lighter than hair strips: drawn flat on the skin, full
+        // strength reads as a frown.
+        let painted: [f32; 4] = std::array::from_fn(|k| BROW[k] + 0.35 * (SKIN[k] - BROW[k]));
+        let image = super::brows::brow_image(srgb(SKIN), srgb(painted));
+        add(image, SKIN[3], &|i| super::brows::brow_triangles(mesh, map, parts, &given, cues.es0, i));
+    }
+    if images.is_empty() {
+        return None;
+    }
     Some((Textures::new(images, triangles), sheens))
 }
+
+/// What [`with_cues`] adds beyond the file's look.
+#[derive(Clone, Copy)]
+struct Cues {
+    /// The head has no brows of its own.
+    paint_brows: bool,
+    es0: f32,
+}
+
+/// Linear to sRGB, as the texture sampler decodes it.
+fn srgb_encode(linear: f32) -> f32 {
+    let c = linear.clamp(0.0, 1.0);
+    if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// Skin and brow hair (linear RGB, sheen).
+const SKIN: [f32; 4] = [0.62, 0.38, 0.28, 0.0];
+const BROW: [f32; 4] = [0.10, 0.065, 0.045, 0.0];
 
 /// The teeth's sheen: wet enamel.
 const TEETH_SHEEN: f32 = 0.8;
@@ -220,9 +264,9 @@ impl FaceView {
             (!groups.is_empty())
                 .then(|| groups.iter().flat_map(|g| mesh.group_vertices(g)).map(|v| v as usize).collect())
         };
-        let skin = [0.62, 0.38, 0.28, 0.0];
+        let skin = SKIN;
         // Groups named for brows (hair strips lying on the skin) are drawn in hair colour.
-        let brow = [0.10, 0.065, 0.045, 0.0];
+        let brow = BROW;
         let brow_vertices: std::collections::HashSet<usize> = mesh
             .groups
             .iter()
@@ -293,7 +337,8 @@ impl FaceView {
         let (order, culled) = outward_order(mesh);
         let triangles: Vec<[u32; 3]> = order.iter().map(|&t| mesh.triangles[t]).collect();
         let groups = groups_in_order(mesh, &triangles);
-        let textures = with_teeth(mesh, &rig.parts, file_look.as_ref());
+        let cues = Cues { paint_brows: brow_vertices.is_empty(), es0: fapu.es0 };
+        let textures = with_cues(mesh, map, &rig.parts, file_look.as_ref(), cues);
         let textured = textures.map(|(t, sheens)| textured_draw(&order, &triangles, &colours, &t, &sheens));
         Ok(FaceView {
             rig,
@@ -686,7 +731,7 @@ mod tests {
     }
 
     #[test]
-    fn the_teeth_of_both_bundled_heads_are_drawn_with_the_teeth_texture() {
+    fn the_teeth_of_both_bundled_heads_are_drawn_with_the_teeth_texture_and_a_head_without_brows_has_them_painted() {
         for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
             let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
@@ -697,9 +742,16 @@ mod tests {
                 t.iter().all(|v| matches!(view.rig.parts[*v as usize], Part::UpperTeeth | Part::LowerTeeth))
             };
             let draw = view.textured.as_ref().expect("a textured draw");
-            let textured: usize = draw.batches.iter().filter(|b| b.image.is_some()).map(|b| b.triangles.len()).sum();
-            assert_eq!(textured, view.triangles.iter().filter(|t| teeth(t)).count(), "{stem}");
-            assert_eq!(draw.textures.images.len(), 1, "{stem}: the teeth texture alone");
+            let drawn_with = |image: u32| -> usize {
+                draw.batches.iter().filter(|b| b.image == Some(image)).map(|b| b.triangles.len()).sum()
+            };
+            assert_eq!(drawn_with(0), view.triangles.iter().filter(|t| teeth(t)).count(), "{stem}");
+            // MakeHuman has no brows: they are painted on its skin. The built-in head has its own.
+            let painted = stem == "makehuman_head";
+            assert_eq!(draw.textures.images.len(), if painted { 2 } else { 1 }, "{stem}");
+            if painted {
+                assert!(drawn_with(1) > 20, "{stem}: brows painted over {} triangles", drawn_with(1));
+            }
             // Every drawn vertex is a mesh vertex, and the untextured ones keep their colours.
             assert!(draw.source.iter().all(|v| (*v as usize) < mesh.positions.len()));
         }

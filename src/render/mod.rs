@@ -2,6 +2,7 @@
 //! there is no GPU), and the face deformation as a compute shader (`shaders/deform.wgsl`) fed by
 //! the CPU rig's tables. Depends on the core (`face`, `mpeg4`); nothing in the core depends on it.
 
+pub mod brows;
 pub mod deform_gpu;
 pub mod face_renderer;
 pub mod face_view;
