@@ -224,7 +224,7 @@ impl FaceView {
 
     /// A face drawn with `rig`; `look` (the file's materials: colours, textures) replaces the
     /// part colours when given.
-    pub fn with_rig(
+    fn with_rig(
         mesh: &ObjMesh,
         map: &FeaturePointMap,
         rig: FaceRig,
@@ -385,7 +385,7 @@ impl FaceView {
             background: [0.05, 0.06, 0.08, 1.0],
         };
         let file_look = look.and_then(|l| l.fitted(mesh.positions.len(), mesh.triangles.len()));
-        let colours = with_file_colours(vec![[0.62, 0.38, 0.28, 0.0]; mesh.positions.len()], file_look.as_ref());
+        let colours = with_file_colours(vec![SKIN; mesh.positions.len()], file_look.as_ref());
         let groups = groups_in_order(mesh, &mesh.triangles);
         let order: Vec<usize> = (0..mesh.triangles.len()).collect();
         let textured = file_look
