@@ -240,6 +240,7 @@ impl FaceRig {
                 }
                 _ => 1.0,
             };
+            let chain = if (31..=36).contains(&n) { brow_chain::BrowChain::of(n, mesh, map) } else { None };
             let vertices: Vec<(u32, f32)> = mesh
                 .positions
                 .iter()
@@ -249,6 +250,10 @@ impl FaceRig {
                     // The forehead rises as a sheet with the brows: above a brow the falloff
                     // reaches twice as far (no ridge under a strong raise); below it, where the
                     // lids are, it keeps its radius.
+                    if let Some(chain) = &chain {
+                        let w = chain.weight(n, x, radius) * lid_taper(x);
+                        return (w > 1e-4).then_some((v as u32, w));
+                    }
                     let d = if (31..=36).contains(&n) && x[1] > centre[1] {
                         let up = 0.5 * (x[1] - centre[1]);
                         ((x[0] - centre[0]).powi(2) + up * up + (x[2] - centre[2]).powi(2)).sqrt()
@@ -860,6 +865,7 @@ fn jaw_weights(mesh: &ObjMesh, map: &FeaturePointMap, parts: &[Part]) -> Result<
         .collect())
 }
 
+mod brow_chain;
 mod limits;
 #[cfg(test)]
 mod tests;
