@@ -1,7 +1,9 @@
 //! The MPEG-4 facial animation standard as data and files: the 68 FAPs, the 84 feature points,
-//! the FAPUs, the 15 viseme classes with their phoneme maps, the 6 expressions, the `FapFrame`
-//! every later stage consumes, and the ASCII `.fap` format. Pure: no I/O beyond strings.
+//! the FAPUs, FACS action units as FAPs, the 15 viseme classes with their phoneme maps, the 6
+//! expressions, the `FapFrame` every later stage consumes, and the ASCII `.fap` format. Pure:
+//! no I/O beyond strings.
 
+pub mod action_units;
 pub mod expression;
 pub mod fap;
 pub mod fap_file;

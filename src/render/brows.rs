@@ -36,14 +36,25 @@ pub fn brow_image(skin: [u8; 3], hair: [u8; 3]) -> image::RgbaImage {
 
 /// Where `p` lies against a brow's line in the front view (inner corner, the top lowered to the
 /// brow's middle, outer corner): how far along it (0 at the inner corner, 1 at the outer, by x)
-/// and how far above the straight pieces between those points. Measured by x and height, so a
-/// sharp turn at the top does not fold the mapping.
+/// and how far above its centre line. The line is an arch from corner to corner that peaks at
+/// the top's height, rounded over it; its peak lies where the top is, but between 0.45 and 0.7
+/// of the way, where brows peak: a map whose top sits near the outer corner would otherwise
+/// bend the tail down in a hook.
 fn along_and_above(line: &[[f32; 2]; 3], p: [f32; 2]) -> (f32, f32) {
-    let span = line[2][0] - line[0][0];
-    let along = if span.abs() < 1e-9 { 0.0 } else { (p[0] - line[0][0]) / span };
-    let (a, b) = if (p[0] - line[1][0]) * span.signum() < 0.0 { (line[0], line[1]) } else { (line[1], line[2]) };
-    let t = if (b[0] - a[0]).abs() < 1e-9 { 0.0 } else { (p[0] - a[0]) / (b[0] - a[0]) };
-    (along, p[1] - (a[1] + t * (b[1] - a[1])))
+    let [inner, top, outer] = *line;
+    let span = outer[0] - inner[0];
+    let by_x = |x: f32| if span.abs() < 1e-9 { 0.0 } else { (x - inner[0]) / span };
+    let along = by_x(p[0]);
+    let peak = by_x(top[0]).clamp(0.45, 0.7);
+    let chord = |t: f32| inner[1] + t * (outer[1] - inner[1]);
+    let rise = top[1] - chord(peak);
+    let t = along.clamp(0.0, 1.0);
+    let bump = if t < peak {
+        (std::f32::consts::FRAC_PI_2 * t / peak).sin()
+    } else {
+        (std::f32::consts::FRAC_PI_2 * (t - peak) / (1.0 - peak)).cos()
+    };
+    (along, p[1] - (chord(t) + rise * bump))
 }
 
 /// Per mesh triangle, where the painted brows lie on skin the file gives no look (`given`),
@@ -100,13 +111,21 @@ mod tests {
 
     #[test]
     fn a_point_is_placed_along_and_above_the_brow_line() {
+        // The arch meets both corners and the top, and rounds over the top.
         let line = [[0.0, 0.0], [1.0, 0.5], [2.0, 0.0]];
+        for (corner, along) in [([0.0, 0.0], 0.0), ([1.0, 0.5], 0.5), ([2.0, 0.0], 1.0)] {
+            let (a, above) = along_and_above(&line, corner);
+            assert!((a - along).abs() < 1e-4 && above.abs() < 1e-4, "{corner:?}: {a} {above}");
+        }
         let (along, above) = along_and_above(&line, [1.5, 0.45]);
-        assert!((along - 0.75).abs() < 1e-4 && (above - 0.2).abs() < 1e-4, "{along} {above}");
-        assert!(along_and_above(&line, [0.5, 0.1]).1 < 0.0, "below the first piece");
+        assert!((along - 0.75).abs() < 1e-4 && (above - (0.45 - 0.5 * 0.5f32.sqrt())).abs() < 1e-4, "{above}");
+        assert!(along_and_above(&line, [0.5, 0.1]).1 < 0.0, "below the arch");
         // The right brow runs the other way (inner to outer is -x): along still grows outwards.
         let right = [[0.0, 0.0], [-1.0, 0.5], [-2.0, 0.0]];
         let (along, above) = along_and_above(&right, [-1.5, 0.45]);
-        assert!((along - 0.75).abs() < 1e-4 && (above - 0.2).abs() < 1e-4, "{along} {above}");
+        assert!((along - 0.75).abs() < 1e-4 && (above - (0.45 - 0.5 * 0.5f32.sqrt())).abs() < 1e-4, "{above}");
+        // A top near the outer corner peaks the arch at 0.7 of the way, not in a hook.
+        let late = [[0.0, 0.0], [1.8, 0.5], [2.0, 0.0]];
+        assert!(along_and_above(&late, [1.4, 0.5]).1.abs() < 1e-4, "the peak at 0.7");
     }
 }

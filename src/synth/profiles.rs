@@ -1,14 +1,20 @@
-//! FAP profiles of the eight basic emotions at intensity 1, and how intensity and derived
-//! emotions turn them into one emotion FAP vector (paper sections 6-7).
+//! FAP profiles of the eight basic emotions, built from FACS action units, and how intensity
+//! and derived emotions turn them into one emotion FAP vector (paper sections 6-7).
 //!
-//! Sources. Joy, sadness, anger, fear, disgust and surprise are Greta's expressions (FACS action
-//! units converted to FAPs with Greta's AU library and its max/min/sum rule; the peak values in
-//! shared/reference/mpeg4-fa.md section 6.2), with the changes noted per profile. Trust and
-//! anticipation have no published profile; they are designed here from how those faces look
-//! (see their comments). Values are in FAPU (AU for angles).
+//! Sources. Each family is a FACS prototype ([`PROTOTYPES`]): joy, sadness, anger, fear,
+//! surprise and disgust are EMFACS's prototypes of the six basic emotions (Ekman and Friesen;
+//! the units per family as listed in Ekman, Friesen and Hager's FACS Investigator's Guide,
+//! 2002), the MPEG-4 standard's descriptions deciding between its variants; trust and
+//! anticipation have none, and are argued from Plutchik's descriptions (acceptance: a calm,
+//! open face; anticipation: the focused, expectant look of vigilance). The units become FAPs
+//! through `mpeg4::action_units` (Greta's AU library, with DynaFeX's AU9 and head units) and
+//! Greta's combination rule. Values are in FAPU (AU for angles).
 //!
-//! Intensity. A family at intensity a uses its profile times |a| (attenuation below 1,
-//! extrapolation above), each FAP clamped to its plausible range (the FAP table's bounds).
+//! Intensity. A prototype has a mild form and a full one. At intensity a the face is
+//! a M + r(a) (F - M), r(a) = max(0, (a - 0.4) / 0.6): low intensities are the mild form scaled
+//! down (subtle), and from 0.4 the units that make the expression unmistakable (the parted lips
+//! of a broad smile, the bared teeth of anger, the dropped jaw of surprise) come in, all there at
+//! 1. Above 1 both extrapolate, each FAP clamped to its plausible range (the FAP table's bounds).
 //!
 //! Derived emotions. `PaperMean`: the plain mean of the scaled profiles of every present axis
 //! (the paper's rule for two; the same mean for three or four). `IntensityWeighted`: the sum of
@@ -17,276 +23,122 @@
 
 use crate::clip::model::DerivedBlend;
 use crate::emotion::{EmotionVector, Family};
+use crate::mpeg4::action_units::combine;
 use crate::mpeg4::fap::{FAP_COUNT, FapId, plausible_range};
 use wide::f32x8;
 
-/// Greta's joy (AU6 cheek raiser + AU12 lip corner puller).
-const JOY: &[(u8, f32)] = &[
-    (4, -74.0),
-    (5, 104.0),
-    (6, 80.0),
-    (7, 101.0),
-    (8, -50.0),
-    (9, -46.0),
-    (10, 130.0),
-    (11, 138.0),
-    (12, 156.0),
-    (13, 130.0),
-    (21, 100.0),
-    (22, 100.0),
-    (39, -50.0),
-    (40, -50.0),
-    (41, 400.0),
-    (42, 400.0),
-    (51, 33.0),
-    (52, 89.0),
-    (53, 150.0),
-    (54, 150.0),
-    (57, 176.0),
-    (58, 189.0),
-    (59, 300.0),
-    (60, 300.0),
-];
-
-/// Greta's sadness (AU1 + AU4 + AU15). Changed: FAP 53 is -20 like 54 (Greta's AU15 has
-/// opposite signs there, a data slip); added upper lids 19/20 = 150 for the standard's
-/// "eyes slightly closed" and head_pitch 48 = 4000 (a slight droop, 2.3 degrees).
-const SADNESS: &[(u8, f32)] = &[
-    (4, 9.0),
-    (5, 18.0),
-    (8, -50.0),
-    (9, -50.0),
-    (10, 100.0),
-    (11, 100.0),
-    (12, -220.0),
-    (13, -220.0),
-    (19, 150.0),
-    (20, 150.0),
-    (31, 175.0),
-    (32, 175.0),
-    (33, 55.0),
-    (34, 55.0),
-    (35, 50.0),
-    (36, 50.0),
-    (37, 150.0),
-    (38, 150.0),
-    (48, 4000.0),
-    (51, 112.0),
-    (52, 167.0),
-    (53, -20.0),
-    (54, -20.0),
-    (55, 150.0),
-    (56, 150.0),
-    (57, 75.0),
-    (58, 75.0),
-    (59, -350.0),
-    (60, -350.0),
-];
-
-/// Greta's anger (AU4 x0.8 + AU5 x0.3 + AU7 x0.3 + AU23), unchanged.
-const ANGER: &[(u8, f32)] = &[
-    (4, -10.0),
-    (5, 162.0),
-    (8, -290.0),
-    (9, -290.0),
-    (10, 182.0),
-    (11, 182.0),
-    (16, -170.0),
-    (17, -330.0),
-    (19, -96.0),
-    (20, -96.0),
-    (21, 195.0),
-    (22, 195.0),
-    (31, -156.0),
-    (32, -156.0),
-    (33, -156.0),
-    (34, -156.0),
-    (37, 120.0),
-    (38, 120.0),
-    (51, 50.0),
-    (52, 330.0),
-    (55, 200.0),
-    (56, 200.0),
-    (57, 609.0),
-    (58, 609.0),
-];
-
-/// Greta's fear (AU1 + AU2 + AU4 + AU5 + AU20 x0.3 + AU26), unchanged.
-const FEAR: &[(u8, f32)] = &[
-    (3, 220.0),
-    (4, -100.0),
-    (5, -557.0),
-    (6, 39.0),
-    (7, 39.0),
-    (8, -55.0),
-    (9, -55.0),
-    (10, -620.0),
-    (11, -620.0),
-    (18, 220.0),
-    (19, -450.0),
-    (20, -450.0),
-    (31, 175.0),
-    (32, 175.0),
-    (33, 115.0),
-    (34, 75.0),
-    (35, 360.0),
-    (36, 360.0),
-    (37, 150.0),
-    (38, 150.0),
-    (41, 220.0),
-    (42, 220.0),
-    (51, -9.0),
-    (52, -361.0),
-    (53, 39.0),
-    (54, 39.0),
-    (55, 12.0),
-    (56, 12.0),
-    (57, -223.0),
-    (58, -223.0),
-    (61, 7.0),
-    (62, 7.0),
-];
-
-/// Greta's disgust (AU6 x0.6 + AU15 + AU16; Greta's library lacks AU9, the nose wrinkler).
-/// Changed: FAP 53 is -20 like 54; added an AU9 of our own from Xface's disgust.fap plateau
-/// (brows 31-34 down, 37/38 squeeze, nostrils 61/62 = 50) plus raise_nose 63 = 120 and the upper
-/// lip raised (4 = -150, 51 = -120, 55/56 = -100 replacing Greta's pull-down).
-const DISGUST: &[(u8, f32)] = &[
-    (4, -150.0),
-    (5, -365.0),
-    (8, -50.0),
-    (9, -50.0),
-    (10, -350.0),
-    (11, -341.0),
-    (12, -220.0),
-    (13, -220.0),
-    (16, 340.0),
-    (21, 60.0),
-    (22, 60.0),
-    (31, -30.0),
-    (32, -30.0),
-    (33, -15.0),
-    (34, -15.0),
-    (37, 30.0),
-    (38, 30.0),
-    (39, -60.0),
-    (40, -60.0),
-    (41, 240.0),
-    (42, 240.0),
-    (51, -120.0),
-    (52, -11.0),
-    (53, -20.0),
-    (54, -20.0),
-    (55, -100.0),
-    (56, -100.0),
-    (57, -239.0),
-    (58, -239.0),
-    (59, -350.0),
-    (60, -350.0),
-    (61, 50.0),
-    (62, 50.0),
-    (63, 120.0),
-];
-
-/// Greta's surprise (AU1 + AU2 + AU5 + AU26), unchanged.
-const SURPRISE: &[(u8, f32)] = &[
-    (3, 220.0),
-    (4, -100.0),
-    (5, -557.0),
-    (8, -55.0),
-    (9, -55.0),
-    (10, -620.0),
-    (11, -620.0),
-    (18, 220.0),
-    (19, -450.0),
-    (20, -450.0),
-    (31, 370.0),
-    (32, 370.0),
-    (33, 310.0),
-    (34, 270.0),
-    (35, 360.0),
-    (36, 360.0),
-    (41, 220.0),
-    (42, 220.0),
-    (51, -24.0),
-    (52, -400.0),
-    (55, -12.0),
-    (56, -12.0),
-    (57, -433.0),
-    (58, -433.0),
-];
-
-/// Trust (designed here): a calm, open, accepting face. A soft closed-mouth smile at about 40% of
-/// joy's corners (12/13, 59/60, a little stretch 6/7, 53/54), relaxed upper lids (19/20 = 100,
-/// slightly lowered), a slight lower-lid and cheek lift of genuine warmth (21/22, 41/42), inner
-/// brows a touch raised as in attentive listening (31/32), and the head tilted a little
-/// (head_roll 50 = 3500, 2 degrees), a familiar sign of openness.
-const TRUST: &[(u8, f32)] = &[
-    (6, 30.0),
-    (7, 30.0),
-    (12, 60.0),
-    (13, 60.0),
-    (19, 100.0),
-    (20, 100.0),
-    (21, 60.0),
-    (22, 60.0),
-    (31, 60.0),
-    (32, 60.0),
-    (33, 30.0),
-    (34, 30.0),
-    (41, 120.0),
-    (42, 120.0),
-    (50, 3500.0),
-    (53, 40.0),
-    (54, 40.0),
-    (59, 80.0),
-    (60, 80.0),
-];
-
-/// Anticipation (designed here): the focused, expectant look of vigilance. Brows lowered a
-/// little and drawn together in concentration (31-34 down, 37/38 squeeze, about half of anger's),
-/// lids narrowed (upper 19/20 = 120 down, lower 21/22 = 180 up, as AU7 does), lips lightly pressed
-/// (4/5, 51/52) and pushed forward a touch (16/17), the head lowered slightly to look out from
-/// under the brows (head_pitch 48 = 3000).
-const ANTICIPATION: &[(u8, f32)] = &[
-    (4, 40.0),
-    (5, 60.0),
-    (16, 60.0),
-    (17, 60.0),
-    (19, 120.0),
-    (20, 120.0),
-    (21, 180.0),
-    (22, 180.0),
-    (31, -80.0),
-    (32, -80.0),
-    (33, -40.0),
-    (34, -40.0),
-    (37, 80.0),
-    (38, 80.0),
-    (48, 3000.0),
-    (51, 30.0),
-    (52, 50.0),
-];
-
-/// The sparse profile of a family at intensity 1.
-pub fn sparse_profile(family: Family) -> &'static [(u8, f32)] {
-    match family {
-        Family::Joy => JOY,
-        Family::Sadness => SADNESS,
-        Family::Anger => ANGER,
-        Family::Fear => FEAR,
-        Family::Disgust => DISGUST,
-        Family::Surprise => SURPRISE,
-        Family::Trust => TRUST,
-        Family::Anticipation => ANTICIPATION,
-    }
+/// A family's face as FACS action units (number, intensity 0-1): its mild and its full form.
+#[derive(Clone, Copy, Debug)]
+pub struct Prototype {
+    /// The family.
+    pub family: Family,
+    /// The units at low intensity, scaled by it.
+    pub mild: &'static [(u8, f32)],
+    /// The units at intensity 1.
+    pub full: &'static [(u8, f32)],
+    /// Where the units come from.
+    pub source: &'static str,
 }
 
-/// The dense profile (68 values) of a family at intensity 1.
+/// The intensity from which a prototype's full form comes in.
+pub const FULL_FROM: f32 = 0.4;
+
+/// How much of the full form's difference from the mild one shows at intensity `a` (>= 0).
+#[inline]
+pub fn full_share(a: f32) -> f32 {
+    ((a - FULL_FROM) / (1.0 - FULL_FROM)).max(0.0)
+}
+
+/// The eight prototypes.
+pub static PROTOTYPES: [Prototype; 8] = [
+    Prototype {
+        family: Family::Joy,
+        mild: &[(6, 1.0), (12, 1.0)],
+        full: &[(6, 1.0), (12, 1.0), (25, 0.6), (10, 0.4)],
+        source: "EMFACS happiness 6+12; a broad smile parts the lips over the upper teeth (25, a \
+                 little 10), as the standard's joy: mouth open, corners pulled back",
+    },
+    Prototype {
+        family: Family::Sadness,
+        mild: &[(1, 1.0), (4, 1.0), (15, 1.0), (43, 0.15)],
+        full: &[(1, 1.0), (4, 1.0), (15, 1.0), (17, 0.5), (43, 0.15), (54, 0.5), (64, 0.15)],
+        source: "EMFACS sadness 1+4+15, with 17 at full; the standard's eyes slightly closed (43 \
+                 slight); head and gaze lowered (54, 64)",
+    },
+    Prototype {
+        family: Family::Anger,
+        mild: &[(4, 0.8), (5, 0.3), (7, 0.3), (23, 1.0)],
+        full: &[(4, 1.0), (5, 1.0), (7, 1.0), (10, 1.0), (23, 0.5), (25, 1.0)],
+        source: "EMFACS anger 4+5+7+23 (lips pressed; Greta's intensities); at full \
+                 4+5+7+10+23+25, the mouth opened to show the teeth (the standard's second form)",
+    },
+    Prototype {
+        family: Family::Fear,
+        mild: &[(1, 1.0), (2, 1.0), (4, 1.0), (5, 0.5), (20, 0.5)],
+        full: &[(1, 1.0), (2, 1.0), (4, 1.0), (5, 1.0), (20, 1.0), (25, 1.0)],
+        source: "EMFACS fear 1+2+4+5+20, with 25 at full (lips stretched apart)",
+    },
+    Prototype {
+        family: Family::Disgust,
+        mild: &[(9, 1.0), (15, 1.0)],
+        full: &[(9, 1.0), (10, 1.0), (15, 1.0), (16, 0.5), (25, 0.5)],
+        source: "EMFACS disgust 9+15+16 and 10+16+25: the nose wrinkled, the upper lip raised",
+    },
+    Prototype {
+        family: Family::Surprise,
+        mild: &[(1, 1.0), (2, 1.0), (5, 0.5)],
+        full: &[(1, 1.0), (2, 1.0), (5, 1.0), (26, 1.0)],
+        source: "EMFACS surprise 1+2+5B+26: brows raised, upper lids wide, the jaw dropped at full",
+    },
+    Prototype {
+        family: Family::Trust,
+        mild: &[(1, 0.2), (6, 0.3), (12, 0.4), (43, 0.1), (55, 0.4)],
+        full: &[(1, 0.2), (6, 0.3), (12, 0.4), (43, 0.1), (55, 0.4)],
+        source: "Plutchik's acceptance: a soft closed smile with a little warmth at the eyes \
+                 (12, 6), relaxed lids (43 slight), inner brows lifted in attention (1), the \
+                 head tilted (55)",
+    },
+    Prototype {
+        family: Family::Anticipation,
+        mild: &[(4, 0.4), (7, 0.3), (24, 0.3), (54, 0.35)],
+        full: &[(4, 0.4), (7, 0.3), (24, 0.3), (54, 0.35)],
+        source: "Plutchik's anticipation (vigilance): brows drawn down in concentration (4), \
+                 lids narrowed (7), lips lightly pressed (24), the head lowered to look out \
+                 from under the brows (54)",
+    },
+];
+
+/// The prototype of a family.
+pub fn prototype(family: Family) -> &'static Prototype {
+    let k = match family {
+        Family::Joy => 0,
+        Family::Sadness => 1,
+        Family::Anger => 2,
+        Family::Fear => 3,
+        Family::Disgust => 4,
+        Family::Surprise => 5,
+        Family::Trust => 6,
+        Family::Anticipation => 7,
+    };
+    &PROTOTYPES[k]
+}
+
+/// The dense profile (68 values) of a family at intensity 1: its full form.
 pub fn profile(family: Family) -> [f32; FAP_COUNT] {
-    let mut v = [0.0; FAP_COUNT];
-    for &(fap, value) in sparse_profile(family) {
-        v[fap as usize - 1] = value;
+    within_ranges(combine(prototype(family).full))
+}
+
+/// The dense mild form of a family (the face per unit of intensity below [`FULL_FROM`]).
+pub fn mild_profile(family: Family) -> [f32; FAP_COUNT] {
+    within_ranges(combine(prototype(family).mild))
+}
+
+/// Each FAP clamped to its plausible range: a few of Greta's rows go past the FAP table's
+/// bounds at full intensity (AU7's lower lids).
+fn within_ranges(mut v: [f32; FAP_COUNT]) -> [f32; FAP_COUNT] {
+    for id in FapId::all() {
+        let (lo, hi) = plausible_range(id);
+        v[id.index()] = v[id.index()].clamp(lo, hi);
     }
     v
 }
@@ -302,9 +154,11 @@ const GAZE_REACH_AU: f32 = 30.0 * 1745.33;
 pub fn working_ranges() -> [(f32, f32); FAP_COUNT] {
     let mut out = [(0.0f32, 0.0f32); FAP_COUNT];
     let mut widen = |k: usize, v: f32| out[k] = (out[k].0.min(v), out[k].1.max(v));
+    // The face at any intensity up to 1 lies between 0, the mild form and the full one.
     for family in Family::ALL {
-        for &(fap, value) in sparse_profile(family) {
-            widen(fap as usize - 1, value);
+        for (k, (m, f)) in mild_profile(family).iter().zip(profile(family)).enumerate() {
+            widen(k, *m);
+            widen(k, f);
         }
     }
     for v in crate::mpeg4::Viseme::ALL {
@@ -341,7 +195,10 @@ fn to_lanes(v: &[f32; FAP_COUNT]) -> Lanes {
 #[derive(Clone, Debug)]
 pub struct ProfileBank {
     /// Index: [axis][0 = positive family, 1 = negative family]; 68 FAPs padded to 9 vectors.
+    /// The mild forms.
     profiles: [[Lanes; 2]; 4],
+    /// Full minus mild, same index; `None` where a family has one form.
+    fuller: [[Option<Lanes>; 2]; 4],
     lo: [f32; FAP_COUNT],
     hi: [f32; FAP_COUNT],
 }
@@ -358,16 +215,21 @@ pub const PRESENT_FROM: f32 = 1e-3;
 impl ProfileBank {
     /// Builds the bank from the built-in profiles.
     pub fn new() -> Self {
-        let profiles = std::array::from_fn(|axis| {
-            let axis = crate::emotion::Axis::ALL[axis];
-            [to_lanes(&profile(axis.family(true))), to_lanes(&profile(axis.family(false)))]
+        let family = |axis: usize, side: usize| crate::emotion::Axis::ALL[axis].family(side == 0);
+        let profiles =
+            std::array::from_fn(|axis| std::array::from_fn(|side| to_lanes(&mild_profile(family(axis, side)))));
+        let fuller = std::array::from_fn(|axis| {
+            std::array::from_fn(|side| {
+                let (mild, full) = (mild_profile(family(axis, side)), profile(family(axis, side)));
+                (mild != full).then(|| to_lanes(&std::array::from_fn(|k| full[k] - mild[k])))
+            })
         });
         let mut lo = [0.0; FAP_COUNT];
         let mut hi = [0.0; FAP_COUNT];
         for f in FapId::all() {
             (lo[f.index()], hi[f.index()]) = plausible_range(f);
         }
-        ProfileBank { profiles, lo, hi }
+        ProfileBank { profiles, fuller, lo, hi }
     }
 
     /// Clamps each FAP into its plausible range.
@@ -415,8 +277,9 @@ impl ProfileBank {
         }
         // Present axes first, then one pass over the FAPs eight at a time (one accumulator
         // live, no spills), each chunk stored straight into the frame.
-        let mut weights = [f32x8::ZERO; 4];
-        let mut profiles: [&Lanes; 4] = [&self.profiles[0][0]; 4];
+        // Up to two terms an axis: its mild form and, above FULL_FROM, the step to the full one.
+        let mut weights = [f32x8::ZERO; 8];
+        let mut profiles: [&Lanes; 8] = [&self.profiles[0][0]; 8];
         let mut present = 0;
         let mut weight_sum = 0.0f32;
         for (axis, &value) in a.iter().enumerate() {
@@ -429,9 +292,16 @@ impl ProfileBank {
                 DerivedBlend::IntensityWeighted => m * m / total,
             };
             weight_sum += w;
+            let side = usize::from(value < 0.0);
             weights[present] = f32x8::splat(w);
-            profiles[present] = &self.profiles[axis][usize::from(value < 0.0)];
+            profiles[present] = &self.profiles[axis][side];
             present += 1;
+            if let (Some(step), true) = (&self.fuller[axis][side], m > FULL_FROM) {
+                // The axis' share of the blend (w / m) times how far its full form has come in.
+                weights[present] = f32x8::splat(w / m * full_share(m));
+                profiles[present] = step;
+                present += 1;
+            }
         }
         for q in 0..9 {
             let mut acc = f32x8::ZERO;
@@ -443,8 +313,9 @@ impl ProfileBank {
             let end = (start + 8).min(FAP_COUNT);
             out[start..end].copy_from_slice(&lanes[..end - start]);
         }
-        // Every profile lies inside the FAP ranges and every range holds 0, so a combination with
-        // weights summing to at most 1 does too: only extrapolation needs the clamp.
+        // Every form lies inside the FAP ranges and every range holds 0; up to intensity 1 an
+        // axis is (a - r) M + r F with r <= a, so a combination with weights summing to at most
+        // 1 does too: only extrapolation needs the clamp.
         if weight_sum > 1.0 {
             self.clamp(out);
         }
@@ -464,13 +335,20 @@ mod tests {
     #[test]
     fn every_family_has_a_profile_with_no_high_level_faps_inside_the_ranges() {
         for f in Family::ALL {
-            let p = sparse_profile(f);
-            assert!(p.len() >= 10, "{f:?}");
-            for &(n, v) in p {
-                let id = FapId::new(n).unwrap();
-                assert!(!id.is_high_level());
-                let (lo, hi) = plausible_range(id);
-                assert!(v >= lo && v <= hi, "{f:?} {id} = {v}");
+            let p = prototype(f);
+            assert_eq!(p.family, f);
+            assert_eq!(PROTOTYPES.iter().filter(|p| p.family == f).count(), 1, "{f:?}: one prototype");
+            for &(au, intensity) in p.mild.iter().chain(p.full) {
+                assert!(crate::mpeg4::action_units::action_unit(au).is_some(), "{f:?}: no AU{au}");
+                assert!((0.0..=1.0).contains(&intensity), "{f:?}: AU{au} x{intensity}");
+            }
+            for form in [mild_profile(f), profile(f)] {
+                assert!(form.iter().filter(|v| **v != 0.0).count() >= 8, "{f:?}");
+                for id in FapId::all() {
+                    let v = form[id.index()];
+                    let (lo, hi) = plausible_range(id);
+                    assert!(v == 0.0 || (!id.is_high_level() && v >= lo && v <= hi), "{f:?} {id} = {v}");
+                }
             }
         }
     }
@@ -493,10 +371,28 @@ mod tests {
         let half = bank.emotion_faps(EmotionVector::from_family(Family::Joy, 0.5), DerivedBlend::PaperMean).unwrap();
         assert_eq!(half[fap(12)], 78.0);
         let huge = bank.emotion_faps(EmotionVector::from_family(Family::Anger, 2.0), DerivedBlend::PaperMean).unwrap();
-        assert_eq!(huge[fap(8)], -580.0);
+        assert_eq!(huge[fap(8)], plausible_range(FapId::new(8).unwrap()).0, "clamped to its range");
         let max = bank.emotion_faps(EmotionVector::from_family(Family::Joy, 3.0), DerivedBlend::PaperMean).unwrap();
         assert_eq!(max[fap(41)], 900.0, "1200 is clamped to lift_l_cheek's range");
         assert!(bank.emotion_faps(EmotionVector::NEUTRAL, DerivedBlend::PaperMean).is_none());
+    }
+
+    #[test]
+    fn low_intensities_scale_the_mild_form_and_the_full_one_comes_in_by_one() {
+        let bank = ProfileBank::new();
+        let at = |f: Family, a: f32| {
+            bank.emotion_faps(EmotionVector::from_family(f, a), DerivedBlend::IntensityWeighted).unwrap()
+        };
+        for f in Family::ALL {
+            let (mild, full) = (mild_profile(f), profile(f));
+            let subtle = at(f, 0.3);
+            assert!(subtle.iter().zip(mild).all(|(v, m)| (v - 0.3 * m).abs() < 1e-3), "{f:?} at 0.3");
+            let whole = at(f, 1.0);
+            assert!(whole.iter().zip(full).all(|(v, m)| (v - m).abs() < 1e-3), "{f:?} at 1");
+        }
+        // Joy's lips part only above FULL_FROM: the lower lip (FAP 5) drops from 0.4 on.
+        let lower_lip = |a: f32| at(Family::Joy, a)[fap(5)];
+        assert!(lower_lip(0.4) > 0.0 && lower_lip(0.7) < lower_lip(0.4) && lower_lip(1.0) < lower_lip(0.7));
     }
 
     #[test]
