@@ -158,3 +158,48 @@ fn a_texture_finer_than_the_mesh_is_drawn_per_pixel_on_an_obj_and_a_glb() {
     let image = view.render(&gpu, &mut renderer, &FapFrame::NEUTRAL).unwrap();
     assert!((7..=10).contains(&changes_along_the_middle(&image)), "{}", changes_along_the_middle(&image));
 }
+
+/// Per vertex, the crease shade of a bundled head posed by `faps`, and the head's mesh and map.
+fn crease_shade(stem: &str, faps: &[(u8, f32)]) -> (Vec<f32>, dynafex::face::ObjMesh, FeaturePointMap) {
+    let folder = if stem == "dynafex_head" { "dynafex" } else { "makehuman" };
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
+    let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+    let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
+    let rig = dynafex::face::FaceRig::new(&mesh, &map).unwrap();
+    let folds = dynafex::render::folds::Folds::new(&mesh.positions, &mesh.triangles, &rig.parts);
+    let mut frame = FapFrame::NEUTRAL;
+    for &(n, v) in faps {
+        frame.set(dynafex::mpeg4::FapId::new(n).unwrap(), v);
+    }
+    let mut positions = Vec::new();
+    rig.deform(&frame, &mut positions);
+    (folds.shade(&positions), mesh, map)
+}
+
+#[test]
+fn skin_creases_only_where_and_while_the_muscles_act() {
+    let fp = |group, index| dynafex::mpeg4::FeaturePointId { group, index };
+    for stem in ["dynafex_head", "makehuman_head"] {
+        let (rest, _, _) = crease_shade(stem, &[]);
+        assert!(rest.iter().all(|s| *s == 1.0), "{stem}: the neutral face has no creases");
+        let height = |mesh, map: &FeaturePointMap, id| map.position(mesh, id).unwrap()[1];
+        // Raised brows (AU1+2) crease the forehead, above the brows, and nothing below the nose.
+        let raise: Vec<(u8, f32)> = (31..=36).map(|n| (n, 300.0)).collect();
+        let (shade, mesh, map) = crease_shade(stem, &raise);
+        let (brow, nose) = (height(&mesh, &map, fp(4, 1)), height(&mesh, &map, fp(9, 3)));
+        let darkest = (0..shade.len()).min_by(|a, b| shade[*a].total_cmp(&shade[*b])).unwrap();
+        assert!(shade[darkest] < 0.92, "{stem}: raised brows crease the forehead ({})", shade[darkest]);
+        assert!(mesh.positions[darkest][1] > brow, "{stem}: the deepest crease is above the brows");
+        let below: Vec<usize> = (0..shade.len()).filter(|v| mesh.positions[*v][1] < nose).collect();
+        assert!(below.iter().all(|v| shade[*v] == 1.0), "{stem}: nothing creases below the nose");
+        // A smile with the cheeks raised (AU6+12) creases under the eyes, not the forehead.
+        let smile = [(12, 156.0), (13, 156.0), (59, 300.0), (60, 300.0), (41, 400.0), (42, 400.0)];
+        let (shade, mesh, map) = crease_shade(stem, &smile);
+        let (pupil, brow) = (height(&mesh, &map, fp(3, 5)), height(&mesh, &map, fp(4, 3)));
+        let darkest = (0..shade.len()).min_by(|a, b| shade[*a].total_cmp(&shade[*b])).unwrap();
+        assert!(shade[darkest] < 0.92, "{stem}: a smile creases the cheeks ({})", shade[darkest]);
+        assert!(mesh.positions[darkest][1] < pupil, "{stem}: the deepest crease is below the eyes");
+        let forehead: Vec<usize> = (0..shade.len()).filter(|v| mesh.positions[*v][1] > brow).collect();
+        assert!(forehead.iter().all(|v| shade[*v] == 1.0), "{stem}: the forehead stays smooth");
+    }
+}

@@ -26,6 +26,8 @@ pub struct FaceView {
     textured: Option<TexturedDraw>,
     /// An unrigged blendshape rig's shapes, kept until a map rigs it.
     unrigged_targets: Vec<crate::face::MorphTarget>,
+    /// The skin's creases, shaded where a frame bunches it (`None` unrigged).
+    folds: Option<super::folds::Folds>,
     /// The camera framing the face (renders and exports use it).
     pub camera: Camera,
     /// The camera framing the whole head above the neck (the editor opens on it).
@@ -50,6 +52,13 @@ fn head_camera(mesh: &ObjMesh, face: [f32; 3], lowest_y: f32, fov_y: f32, backgr
     let target = [face[0], 0.5 * (lo_y + hi_y), face[2]];
     let distance = 0.5 * height / (0.5 * fov_y).tan() + (front - face[2]);
     Camera { eye: [target[0], target[1], target[2] + distance], target, fov_y, background }
+}
+
+/// One frame's vertices for drawing.
+struct Deformed {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    colours: Vec<[f32; 4]>,
 }
 
 /// A textured face's draw: vertices split where the corners that share one differ in texture
@@ -340,6 +349,7 @@ impl FaceView {
         let cues = Cues { paint_brows: brow_vertices.is_empty(), es0: fapu.es0 };
         let textures = with_cues(mesh, map, &rig.parts, file_look.as_ref(), cues);
         let textured = textures.map(|(t, sheens)| textured_draw(&order, &triangles, &colours, &t, &sheens));
+        let folds = Some(super::folds::Folds::new(&mesh.positions, &mesh.triangles, &rig.parts));
         Ok(FaceView {
             rig,
             triangles,
@@ -348,6 +358,7 @@ impl FaceView {
             file_look,
             textured,
             unrigged_targets: Vec::new(),
+            folds,
             camera,
             head_camera,
             groups,
@@ -400,6 +411,7 @@ impl FaceView {
             file_look,
             textured,
             unrigged_targets: targets,
+            folds: None,
             camera,
             head_camera: camera,
             groups,
@@ -444,39 +456,54 @@ impl FaceView {
         camera: &Camera,
         frame: &FapFrame,
     ) {
-        let (positions, normals) = self.deformed(frame);
-        renderer.encode(device, queue, encoder, camera, &self.surface(&positions, &normals));
+        let d = self.deformed(frame);
+        renderer.encode(device, queue, encoder, camera, &self.surface(&d));
     }
 
-    /// The vertices deformed by `frame`, and their normals, for drawing: a textured face's
-    /// split vertices each take their mesh vertex's.
-    fn deformed(&self, frame: &FapFrame) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    /// The vertices deformed by `frame`, their normals and their colours with the skin's
+    /// creases shaded, for drawing: a textured face's split vertices each take their mesh
+    /// vertex's.
+    fn deformed(&self, frame: &FapFrame) -> Deformed {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
         let normals = self.rig.normals(&positions);
+        let shade = self.folds.as_ref().map(|f| f.shade(&positions));
+        let creased = |colours: &[[f32; 4]], source: &dyn Fn(usize) -> usize| -> Vec<[f32; 4]> {
+            let Some(shade) = &shade else { return colours.to_vec() };
+            colours
+                .iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    let s = shade.get(source(k)).copied().unwrap_or(1.0);
+                    [c[0] * s, c[1] * s, c[2] * s, c[3]]
+                })
+                .collect()
+        };
         match &self.textured {
-            Some(t) => (
-                t.source.iter().map(|&v| positions[v as usize]).collect(),
-                t.source.iter().map(|&v| normals[v as usize]).collect(),
-            ),
-            None => (positions, normals),
+            Some(t) => Deformed {
+                colours: creased(&t.colours, &|k| t.source[k] as usize),
+                positions: t.source.iter().map(|&v| positions[v as usize]).collect(),
+                normals: t.source.iter().map(|&v| normals[v as usize]).collect(),
+            },
+            None => Deformed { colours: creased(&self.colours, &|k| k), positions, normals },
         }
     }
 
     /// What the renderer draws, over [`Self::deformed`]'s vertices.
-    fn surface<'a>(&'a self, positions: &'a [[f32; 3]], normals: &'a [[f32; 3]]) -> Surface<'a> {
+    fn surface<'a>(&'a self, d: &'a Deformed) -> Surface<'a> {
+        let (positions, normals, colours) = (&d.positions[..], &d.normals[..], &d.colours[..]);
         match &self.textured {
             Some(t) => Surface {
                 triangles: &t.triangles,
                 culled: self.culled,
                 positions,
                 normals,
-                colours: &t.colours,
+                colours,
                 uvs: &t.uvs,
                 batches: &t.batches,
                 images: Some((t.textures.id, &t.textures.images)),
             },
-            None => Surface::plain(&self.triangles, self.culled, positions, normals, &self.colours),
+            None => Surface::plain(&self.triangles, self.culled, positions, normals, colours),
         }
     }
 
@@ -498,8 +525,8 @@ impl FaceView {
         frame: &FapFrame,
         camera: &Camera,
     ) -> Result<image::RgbaImage, RenderError> {
-        let (positions, normals) = self.deformed(frame);
-        renderer.render(gpu, camera, &self.surface(&positions, &normals))
+        let d = self.deformed(frame);
+        renderer.render(gpu, camera, &self.surface(&d))
     }
 }
 

@@ -6,6 +6,7 @@ pub mod brows;
 pub mod deform_gpu;
 pub mod face_renderer;
 pub mod face_view;
+pub mod folds;
 pub mod gpu;
 pub mod teeth;
 
