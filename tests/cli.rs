@@ -666,3 +666,26 @@ fn export_refuses_an_output_it_cannot_write_with_exit_2() {
     assert!(stderr(&o).contains("use .glb"), "{}", stderr(&o));
     assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "nothing written");
 }
+
+#[test]
+fn a_contact_sheet_at_several_intensities_has_a_row_each_and_bad_rows_are_refused() {
+    let dir = scratch("intensities");
+    let head = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman/makehuman_head.obj");
+    let head = head.to_str().unwrap();
+    let png = dir.join("sheet.png");
+    let png_s = png.to_str().unwrap();
+    let args = ["face-render", head, "--contact-sheet", "--intensities", "0.3,1", "--size", "48x48", "-o", png_s];
+    let o = dynafex(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let sheet = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(sheet.dimensions(), (9 * 48, 2 * 48), "the neutral face and 8 emotions, a row per intensity");
+    // The neutral tiles of both rows are the same face; joy at 1 is not the neutral face.
+    let tile = |c: u32, r: u32| image::imageops::crop_imm(&sheet, c * 48, r * 48, 48, 48).to_image();
+    assert_eq!(tile(0, 0), tile(0, 1));
+    assert_ne!(tile(1, 1), tile(0, 1));
+    for bad in ["0", "0.5,x", "4"] {
+        let o = dynafex(&["face-render", head, "--contact-sheet", "--intensities", bad, "-o", png_s]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(stderr(&o).contains("--intensities"), "{bad}: {}", stderr(&o));
+    }
+}

@@ -210,7 +210,8 @@ pub enum Command {
         output: PathBuf,
     },
     /// Render a face mesh posed by FAPs, an emotion or a clip frame to PNG (wgpu; software Vulkan
-    /// works). `--contact-sheet` draws the eight basic emotions at intensity 1 instead.
+    /// works). `--contact-sheet` draws the eight basic emotions at intensity 1 instead; with
+    /// `--intensities`, one row per intensity: the neutral face, then the eight.
     FaceRender {
         /// The face mesh (OBJ or glTF; a GLB blendshape rig needs no map).
         obj: PathBuf,
@@ -226,6 +227,10 @@ pub enum Command {
         /// The eight basic emotions in a 4x2 sheet.
         #[arg(long)]
         contact_sheet: bool,
+        /// With --contact-sheet: a row per intensity, e.g. "0.3,0.6,1", each the neutral face
+        /// and joy, sadness, anger, fear, disgust, surprise, trust, anticipation.
+        #[arg(long, requires = "contact_sheet")]
+        intensities: Option<String>,
         /// Image size, WxH.
         #[arg(long, default_value = "512x512", value_parser = parse_size)]
         size: (u32, u32),

@@ -1,6 +1,6 @@
 //! Commands on faces: `face-info`, `face-check`, `face-render`, `make-head`, `face-rig`, `face-pose`, `render`.
 
-use super::{Failure, apply_fap_list, emotion_frame, load_face, load_map, load_synth, open_face, write_out};
+use super::{Failure, Sheet, apply_fap_list, emotion_frame, load_face, load_map, load_synth, open_face, write_out};
 use crate::files::read_text;
 use crate::mpeg4::FapFile;
 use anyhow::{Context as _, anyhow};
@@ -85,22 +85,53 @@ pub(super) fn face_render(
     map: Option<&Path>,
     faps: &str,
     emotion: Option<&str>,
-    contact_sheet: bool,
+    sheet: Option<Sheet>,
     (width, height): (u32, u32),
     output: &Path,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
+    use crate::emotion::{EmotionVector, Family};
     use crate::render::{FaceRenderer, GpuContext};
     let view = open_face(obj, map)?.view;
     let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
     let mut renderer = FaceRenderer::new(&gpu, width, height);
-    let image = if contact_sheet {
-        let names = ["joy", "sadness", "anger", "fear", "disgust", "surprise", "trust", "anticipation"];
-        let mut sheet = image::RgbaImage::new(width * 4, height * 2);
-        for (k, name) in names.iter().enumerate() {
-            let tile =
-                view.render(&gpu, &mut renderer, &emotion_frame(name)?).map_err(|e| Failure::runtime(e.into()))?;
-            image::imageops::overlay(&mut sheet, &tile, (k as u32 % 4 * width) as i64, (k as u32 / 4 * height) as i64);
+    let families = [
+        Family::Joy,
+        Family::Sadness,
+        Family::Anger,
+        Family::Fear,
+        Family::Disgust,
+        Family::Surprise,
+        Family::Trust,
+        Family::Anticipation,
+    ];
+    // Columns, rows, and each tile's (column, row, frame).
+    type Tiles = (u32, u32, Vec<(u32, u32, crate::mpeg4::FapFrame)>);
+    let tiles: Option<Tiles> = match &sheet {
+        None => None,
+        Some(Sheet::Emotions) => {
+            let frames =
+                families.iter().enumerate().map(|(k, f)| Ok((k as u32 % 4, k as u32 / 4, emotion_frame(f.name())?)));
+            Some((4, 2, frames.collect::<Result<_, Failure>>()?))
+        }
+        Some(Sheet::Intensities(rows)) => {
+            let mut frames = Vec::new();
+            for (row, &a) in rows.iter().enumerate() {
+                frames.push((0, row as u32, crate::mpeg4::FapFrame::NEUTRAL));
+                for (k, f) in families.iter().enumerate() {
+                    let v = EmotionVector::from_family(*f, a).axes();
+                    let spec = format!("{} {} {} {}", v[0], v[1], v[2], v[3]);
+                    frames.push((k as u32 + 1, row as u32, emotion_frame(&spec)?));
+                }
+            }
+            Some((9, rows.len() as u32, frames))
+        }
+    };
+    let image = if let Some((columns, rows, frames)) = tiles {
+        let mut sheet = image::RgbaImage::new(width * columns, height * rows);
+        for (column, row, frame) in &frames {
+            let tile = view.render(&gpu, &mut renderer, frame).map_err(|e| Failure::runtime(e.into()))?;
+            image::imageops::overlay(&mut sheet, &tile, i64::from(column * width), i64::from(row * height));
         }
         sheet
     } else {
@@ -117,7 +148,11 @@ pub(super) fn face_render(
         .context("encoding the PNG")
         .map_err(Failure::runtime)?;
     crate::files::write_atomic(output, &png)?;
-    let what = if contact_sheet { "8 emotions" } else { "1 pose" };
+    let what = match &sheet {
+        None => "1 pose".to_string(),
+        Some(Sheet::Emotions) => "8 emotions".to_string(),
+        Some(Sheet::Intensities(rows)) => format!("the neutral face and 8 emotions at {} intensities", rows.len()),
+    };
     write_out(out, &format!("wrote {} ({what} on {})\n", output.display(), gpu.adapter_name))
 }
 

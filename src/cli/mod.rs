@@ -141,8 +141,13 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
             let options = crate::ui::AppOptions { clip, face: face.zip(map), play, ..Default::default() };
             crate::ui::run_app(options).map_err(Failure::runtime)
         }
-        Command::FaceRender { obj, map, faps, emotion, contact_sheet, size, output } => {
-            face_render(&obj, map.as_deref(), &faps, emotion.as_deref(), contact_sheet, size, &output, out)
+        Command::FaceRender { obj, map, faps, emotion, contact_sheet, intensities, size, output } => {
+            let sheet = match (contact_sheet, intensities) {
+                (false, _) => None,
+                (true, None) => Some(Sheet::Emotions),
+                (true, Some(list)) => Some(Sheet::Intensities(parse_intensities(&list)?)),
+            };
+            face_render(&obj, map.as_deref(), &faps, emotion.as_deref(), sheet, size, &output, out)
         }
         Command::FacePose { obj, map, faps, emotion, clip, frame, output } => {
             let pose = match (emotion, clip) {
@@ -239,6 +244,30 @@ fn emotion_frame(emotion: &str) -> Result<crate::mpeg4::FapFrame, Failure> {
     clip.episodes.push(Episode::at(spec, 0.0, 0.01, 2.0, 0.01));
     let synth = Synthesizer::new(&clip, &[]).map_err(|e| Failure::bad_input(anyhow!("--emotion: {e}")))?;
     Ok(synth.frame(25))
+}
+
+/// A contact sheet's layout.
+pub(crate) enum Sheet {
+    /// The eight basic emotions at intensity 1, 4x2.
+    Emotions,
+    /// A row per intensity: the neutral face, then the eight.
+    Intensities(Vec<f32>),
+}
+
+/// "0.3,0.6,1": intensities in (0, 3], at most 8.
+fn parse_intensities(list: &str) -> Result<Vec<f32>, Failure> {
+    let values: Vec<f32> = list
+        .split(',')
+        .map(|item| {
+            item.trim().parse::<f32>().ok().filter(|a| *a > 0.0 && *a <= 3.0).ok_or_else(|| {
+                Failure::bad_input(anyhow!("--intensities: '{}' is not an intensity in (0, 3]", item.trim()))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    if values.len() > 8 {
+        return Err(Failure::bad_input(anyhow!("--intensities: at most 8 rows, got {}", values.len())));
+    }
+    Ok(values)
 }
 
 /// Adds "FAP=VALUE,..." settings to a frame.

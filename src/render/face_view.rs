@@ -54,6 +54,32 @@ fn head_camera(mesh: &ObjMesh, face: [f32; 3], lowest_y: f32, fov_y: f32, backgr
     Camera { eye: [target[0], target[1], target[2] + distance], target, fov_y, background }
 }
 
+/// The teeth lit as the arch they stand in, each normal pointing out from the arch's centre:
+/// a head's teeth are often a coarse strip whose faces tilt (MakeHuman's upper row faces the
+/// floor), and teeth shaded by that strip read as a grey slab.
+fn teeth_facing_out(normals: &mut [[f32; 3]], positions: &[[f32; 3]], parts: &[Part]) {
+    for row in [Part::UpperTeeth, Part::LowerTeeth] {
+        let (mut centre, mut n) = ([0.0f32; 3], 0.0f32);
+        for (p, _) in positions.iter().zip(parts).filter(|(_, part)| **part == row) {
+            for k in 0..3 {
+                centre[k] += p[k];
+            }
+            n += 1.0;
+        }
+        if n == 0.0 {
+            continue;
+        }
+        let centre = centre.map(|c| c / n);
+        for ((normal, p), _) in normals.iter_mut().zip(positions).zip(parts).filter(|(_, part)| **part == row) {
+            let out = [p[0] - centre[0], 0.0, p[2] - centre[2]];
+            let length = (out[0] * out[0] + out[2] * out[2]).sqrt();
+            if length > 0.0 {
+                *normal = [out[0] / length, 0.0, out[2] / length];
+            }
+        }
+    }
+}
+
 /// One frame's vertices for drawing.
 struct Deformed {
     positions: Vec<[f32; 3]>,
@@ -466,7 +492,8 @@ impl FaceView {
     fn deformed(&self, frame: &FapFrame) -> Deformed {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
-        let normals = self.rig.normals(&positions);
+        let mut normals = self.rig.normals(&positions);
+        teeth_facing_out(&mut normals, &positions, &self.rig.parts);
         let shade = self.folds.as_ref().map(|f| f.shade(&positions));
         let creased = |colours: &[[f32; 4]], source: &dyn Fn(usize) -> usize| -> Vec<[f32; 4]> {
             let Some(shade) = &shade else { return colours.to_vec() };

@@ -71,7 +71,9 @@ pub fn teeth_triangles(mesh: &ObjMesh, parts: &[Part], given: &[bool], image: u3
         let uv = |v: u32| {
             let p = at(v as usize);
             let from_gum = if gum_up { hi[1] - p[1] } else { p[1] - lo[1] };
-            [(angle(p) - a_lo) / span, from_gum / height]
+            // Short of the image's top and bottom rows: the sampler repeats, and the incisal
+            // edge would blend with the gum's row.
+            [(angle(p) - a_lo) / span, (from_gum / height).clamp(0.03, 0.97)]
         };
         for (t, tri) in mesh.triangles.iter().enumerate() {
             let ours = tri
