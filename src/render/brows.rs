@@ -16,19 +16,31 @@ const BOX_HALF: f32 = 0.14;
 /// The brow texture: u along the brow (0.1 inner corner, 0.9 outer), v across (0 above, 1
 /// below), thick at its inner end and thin at its tail, in `hair`, on `skin` (both sRGB).
 pub fn brow_image(skin: [u8; 3], hair: [u8; 3]) -> image::RgbaImage {
-    image::RgbaImage::from_fn(WIDTH, HEIGHT, |x, y| {
-        let u = (x as f32 + 0.5) / WIDTH as f32;
-        let v = (y as f32 + 0.5) / HEIGHT as f32;
+    painted(WIDTH, HEIGHT, skin, hair, |u, v| {
         let along = ((u - 0.1) / 0.8).clamp(0.0, 1.0);
         let half = 0.15 * (1.0 - 0.55 * along.powf(1.5));
         let ends = ((u - 0.08) / 0.06).clamp(0.0, 1.0) * ((0.94 - u) / 0.08).clamp(0.0, 1.0);
         let inside = ((half - (v - 0.5).abs()) / 0.06).clamp(0.0, 1.0) * ends;
         // Hairs: fine strokes slanting out along the brow.
         let stroke = 0.85 + 0.15 * ((u * 90.0 + v * 14.0) * std::f32::consts::TAU).sin();
-        let w = inside * inside * (3.0 - 2.0 * inside);
+        (inside * inside * (3.0 - 2.0 * inside), stroke)
+    })
+}
+
+/// An image of `ink` on `skin` (sRGB): at each texel's (u, v), `weight` gives how much ink
+/// covers it and how dark the ink is there (a factor on `ink`).
+pub(super) fn painted(
+    width: u32,
+    height: u32,
+    skin: [u8; 3],
+    ink: [u8; 3],
+    weight: impl Fn(f32, f32) -> (f32, f32),
+) -> image::RgbaImage {
+    image::RgbaImage::from_fn(width, height, |x, y| {
+        let (w, shade) = weight((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32);
         let c: [u8; 3] = std::array::from_fn(|k| {
-            let h = f32::from(hair[k]) * stroke;
-            (f32::from(skin[k]) + w * (h - f32::from(skin[k]))).round().clamp(0.0, 255.0) as u8
+            let ink = f32::from(ink[k]) * shade;
+            (f32::from(skin[k]) + w * (ink - f32::from(skin[k]))).round().clamp(0.0, 255.0) as u8
         });
         image::Rgba([c[0], c[1], c[2], 255])
     })
@@ -40,7 +52,7 @@ pub fn brow_image(skin: [u8; 3], hair: [u8; 3]) -> image::RgbaImage {
 /// the top's height, rounded over it; its peak lies where the top is, but between 0.45 and 0.7
 /// of the way, where brows peak: a map whose top sits near the outer corner would otherwise
 /// bend the tail down in a hook.
-fn along_and_above(line: &[[f32; 2]; 3], p: [f32; 2]) -> (f32, f32) {
+pub(super) fn along_and_above(line: &[[f32; 2]; 3], p: [f32; 2]) -> (f32, f32) {
     let [inner, top, outer] = *line;
     let span = outer[0] - inner[0];
     let by_x = |x: f32| if span.abs() < 1e-9 { 0.0 } else { (x - inner[0]) / span };
@@ -72,8 +84,7 @@ pub fn brow_triangles(
     let fp = |g, i| FeaturePointId { group: g, index: i };
     let Ok(pupil) = map.position(mesh, fp(3, 5)) else { return out };
     for ids in [[fp(4, 1), fp(4, 3), fp(4, 5)], [fp(4, 2), fp(4, 4), fp(4, 6)]] {
-        let point = |id| map.position(mesh, id).ok().map(|p| [p[0], p[1]]);
-        let (Some(inner), Some(top), Some(outer)) = (point(ids[0]), point(ids[1]), point(ids[2])) else { continue };
+        let Some([inner, top, outer]) = front_line(mesh, map, ids) else { continue };
         let line = [inner, [top[0], top[1] - 0.04 * es0], outer];
         let uv = |v: u32| -> Option<[f32; 2]> {
             let p = mesh.positions.get(v as usize)?;
@@ -85,13 +96,29 @@ pub fn brow_triangles(
             let (u, v) = (0.1 + 0.8 * along, 0.5 - above / (2.0 * BOX_HALF * es0));
             (ok && (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)).then_some([u, v])
         };
-        for (t, tri) in mesh.triangles.iter().enumerate() {
-            if let (Some(a), Some(b), Some(c)) = (uv(tri[0]), uv(tri[1]), uv(tri[2])) {
-                out[t] = Some(TexturedTriangle { image, uv: [a, b, c], factor: [[1.0; 4]; 3] });
-            }
-        }
+        lay_on(mesh, image, uv, &mut out);
     }
     out
+}
+
+/// Three feature points seen from the front (x, y), when the map has them all.
+pub(super) fn front_line(mesh: &ObjMesh, map: &FeaturePointMap, ids: [FeaturePointId; 3]) -> Option<[[f32; 2]; 3]> {
+    let point = |id| map.position(mesh, id).ok().map(|p| [p[0], p[1]]);
+    Some([point(ids[0])?, point(ids[1])?, point(ids[2])?])
+}
+
+/// Each triangle whose three corners `uv` places in the image drawn with `image` there.
+pub(super) fn lay_on(
+    mesh: &ObjMesh,
+    image: u32,
+    uv: impl Fn(u32) -> Option<[f32; 2]>,
+    out: &mut [Option<TexturedTriangle>],
+) {
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        if let (Some(a), Some(b), Some(c)) = (uv(tri[0]), uv(tri[1]), uv(tri[2])) {
+            out[t] = Some(TexturedTriangle { image, uv: [a, b, c], factor: [[1.0; 4]; 3] });
+        }
+    }
 }
 
 #[cfg(test)]

@@ -153,8 +153,8 @@ fn textured_draw(
     draw
 }
 
-/// The file's textures; the teeth texture on the teeth the file gives no look; and, on a head
-/// with no brows of its own and no texture, painted brows. With each image's sheen; `None`
+/// The file's textures; the teeth texture on the teeth the file gives no look; on a head with
+/// no texture, painted lashes, and painted brows where it has no brows of its own. With each image's sheen; `None`
 /// when nothing is textured.
 fn with_cues(
     mesh: &ObjMesh,
@@ -185,13 +185,17 @@ fn with_cues(
         }
     };
     add(super::teeth::teeth_image(), TEETH_SHEEN, &|i| super::teeth::teeth_triangles(mesh, parts, &given, i));
+    let srgb = |c: [f32; 4]| std::array::from_fn::<u8, 3, _>(|k| (srgb_encode(c[k]) * 255.0).round() as u8);
     if cues.paint_brows && file.is_none() {
-        let srgb = |c: [f32; 4]| std::array::from_fn::<u8, 3, _>(|k| (srgb_encode(c[k]) * 255.0).round() as u8);
         // Painted brows a little lighter than hair strips: drawn flat on the skin, full
         // strength reads as a frown.
         let painted: [f32; 4] = std::array::from_fn(|k| BROW[k] + 0.35 * (SKIN[k] - BROW[k]));
         let image = super::brows::brow_image(srgb(SKIN), srgb(painted));
         add(image, SKIN[3], &|i| super::brows::brow_triangles(mesh, map, parts, &given, cues.es0, i));
+    }
+    if file.is_none() {
+        let image = super::lashes::lash_image(srgb(SKIN), srgb(LASH));
+        add(image, SKIN[3], &|i| super::lashes::lash_triangles(mesh, map, parts, &given, cues.es0, i));
     }
     if images.is_empty() {
         return None;
@@ -216,6 +220,8 @@ fn srgb_encode(linear: f32) -> f32 {
 /// Skin and brow hair (linear RGB, sheen).
 const SKIN: [f32; 4] = [0.62, 0.38, 0.28, 0.0];
 const BROW: [f32; 4] = [0.10, 0.065, 0.045, 0.0];
+/// Lashes (linear RGB): nearly black.
+const LASH: [f32; 4] = [0.018, 0.012, 0.01, 0.0];
 
 /// The teeth's sheen: wet enamel.
 const TEETH_SHEEN: f32 = 0.8;
@@ -785,7 +791,7 @@ mod tests {
     }
 
     #[test]
-    fn the_teeth_of_both_bundled_heads_are_drawn_with_the_teeth_texture_and_a_head_without_brows_has_them_painted() {
+    fn the_teeth_of_both_bundled_heads_are_drawn_with_the_teeth_texture_and_brows_and_lashes_painted_where_missing() {
         for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
             let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
@@ -801,11 +807,14 @@ mod tests {
             };
             assert_eq!(drawn_with(0), view.triangles.iter().filter(|t| teeth(t)).count(), "{stem}");
             // MakeHuman has no brows: they are painted on its skin. The built-in head has its own.
+            // Neither has lashes: both get them painted, last.
             let painted = stem == "makehuman_head";
-            assert_eq!(draw.textures.images.len(), if painted { 2 } else { 1 }, "{stem}");
+            assert_eq!(draw.textures.images.len(), if painted { 3 } else { 2 }, "{stem}");
             if painted {
                 assert!(drawn_with(1) > 20, "{stem}: brows painted over {} triangles", drawn_with(1));
             }
+            let lashes = draw.textures.images.len() as u32 - 1;
+            assert!(drawn_with(lashes) > 20, "{stem}: lashes painted over {} triangles", drawn_with(lashes));
             // Every drawn vertex is a mesh vertex, and the untextured ones keep their colours.
             assert!(draw.source.iter().all(|v| (*v as usize) < mesh.positions.len()));
         }

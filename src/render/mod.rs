@@ -8,6 +8,7 @@ pub mod face_renderer;
 pub mod face_view;
 pub mod folds;
 pub mod gpu;
+pub mod lashes;
 pub mod teeth;
 
 pub use deform_gpu::GpuDeformer;
