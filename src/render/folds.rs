@@ -84,7 +84,7 @@ impl Folds {
 }
 
 fn distance(a: &[f32; 3], b: &[f32; 3]) -> f32 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    glam::Vec3::from(*a).distance(glam::Vec3::from(*b))
 }
 
 #[cfg(test)]

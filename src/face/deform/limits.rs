@@ -5,6 +5,7 @@
 use super::super::feature_map::FeaturePointMap;
 use super::{Column, Part, fp};
 use crate::mpeg4::fap::FAP_COUNT;
+use glam::DVec3;
 
 /// How far each FAP may go before it pushes an inner lip (2.2, 2.3) through the front of its
 /// row of teeth: deformation is linear in one FAP's value, so the value at which the lip's
@@ -54,14 +55,6 @@ fn fold_checked(fap_number: usize) -> bool {
     matches!(fap_number, 31..=42)
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// How far each cheek and brow FAP may go: [`SHORT_OF_FOLD`] of the value at which the first
 /// triangle it moves turns over. A triangle's normal is quadratic in one FAP's value, so its
 /// dot with the rest normal, |n0|^2 + a v + b v^2, says exactly where it turns. Skin
@@ -82,14 +75,14 @@ pub(super) fn fold_limits(
         }
     }
     let mut weight = vec![0.0f32; rest.len()];
-    let at = |v: u32| rest.get(v as usize).map(|p| p.map(f64::from));
+    let at = |v: u32| rest.get(v as usize).map(|p| DVec3::from(p.map(f64::from)));
     for c in columns.iter().filter(|c| fold_checked(c.fap + 1)) {
         for &(v, w) in &c.vertices {
             if let Some(slot) = weight.get_mut(v as usize) {
                 *slot = w;
             }
         }
-        let step = c.step.map(f64::from);
+        let step = DVec3::from(c.step.map(f64::from));
         let moved = |v: u32| f64::from(weight.get(v as usize).copied().unwrap_or(0.0));
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for t in triangles {
@@ -101,10 +94,10 @@ pub(super) fn fold_limits(
                 continue; // moved as one (it turns nowhere), or not the skin's own
             }
             let (Some(p0), Some(p1), Some(p2)) = (at(t[0]), at(t[1]), at(t[2])) else { continue };
-            let (e1, e2) = (std::array::from_fn(|k| p1[k] - p0[k]), std::array::from_fn(|k| p2[k] - p0[k]));
-            let (d1, d2) = (step.map(|s| s * (w1 - w0)), step.map(|s| s * (w2 - w0)));
-            let n0 = cross(e1, e2);
-            let (c0, a, b) = (dot(n0, n0), dot(n0, cross(e1, d2)) + dot(n0, cross(d1, e2)), dot(n0, cross(d1, d2)));
+            let (e1, e2) = (p1 - p0, p2 - p0);
+            let (d1, d2) = (step * (w1 - w0), step * (w2 - w0));
+            let n0 = e1.cross(e2);
+            let (c0, a, b) = (n0.dot(n0), n0.dot(e1.cross(d2)) + n0.dot(d1.cross(e2)), n0.dot(d1.cross(d2)));
             if c0 <= 0.0 {
                 continue; // a degenerate triangle has no side to turn
             }
