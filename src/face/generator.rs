@@ -15,6 +15,7 @@
 use super::feature_map::FeaturePointMap;
 use super::obj::{ObjGroup, ObjMesh};
 use crate::mpeg4::FeaturePointId;
+use glam::Vec3;
 use std::collections::BTreeMap;
 
 /// How fine the built-in head is.
@@ -68,40 +69,24 @@ impl HeadDensity {
     }
 }
 
-type V3 = [f32; 3];
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn len(a: V3) -> f32 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
-fn dot(a: V3, b: V3) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
 /// Approximate distance to an axis-aligned ellipsoid (exact on spheres, good near the surface).
-fn ellipsoid(p: V3, c: V3, r: V3) -> f32 {
-    let q = [(p[0] - c[0]) / r[0], (p[1] - c[1]) / r[1], (p[2] - c[2]) / r[2]];
-    let k0 = len(q);
-    let k1 = len([q[0] / r[0], q[1] / r[1], q[2] / r[2]]);
-    if k1 < 1e-9 { -r[0].min(r[1]).min(r[2]) } else { k0 * (k0 - 1.0) / k1 }
+fn ellipsoid(p: Vec3, c: impl Into<Vec3>, r: impl Into<Vec3>) -> f32 {
+    let (c, r) = (c.into(), r.into());
+    let q = (p - c) / r;
+    let k0 = q.length();
+    let k1 = (q / r).length();
+    if k1 < 1e-9 { -r.min_element() } else { k0 * (k0 - 1.0) / k1 }
 }
 
-fn sphere(p: V3, c: V3, r: f32) -> f32 {
-    len(sub(p, c)) - r
+fn sphere(p: Vec3, c: Vec3, r: f32) -> f32 {
+    (p - c).length() - r
 }
 
-fn capsule(p: V3, a: V3, b: V3, r: f32) -> f32 {
-    let (pa, ba) = (sub(p, a), sub(b, a));
-    let h = (dot(pa, ba) / dot(ba, ba)).clamp(0.0, 1.0);
-    len(sub(pa, [ba[0] * h, ba[1] * h, ba[2] * h])) - r
+fn capsule(p: Vec3, a: impl Into<Vec3>, b: impl Into<Vec3>, r: f32) -> f32 {
+    let (a, b) = (a.into(), b.into());
+    let (pa, ba) = (p - a, b - a);
+    let h = (pa.dot(ba) / ba.dot(ba)).clamp(0.0, 1.0);
+    (pa - ba * h).length() - r
 }
 
 /// Smooth union (polynomial smooth minimum) with blend radius `k`.
@@ -170,11 +155,11 @@ impl Shape {
 }
 
 /// Signed distance to the skin (negative inside the flesh), in millimetres.
-fn skin_sdf(p: V3, shape: Shape) -> f32 {
+fn skin_sdf(p: Vec3, shape: Shape) -> f32 {
     use layout::*;
-    let [x, y, z] = p;
+    let [x, y, z] = p.to_array();
     let ax = x.abs();
-    let q = [ax, y, z];
+    let q = Vec3::new(ax, y, z);
     // Cranium and face.
     let mut d = ellipsoid(q, [0.0, 25.0, -10.0], [75.0, 92.0, 90.0]);
     d = smin(d, ellipsoid(q, [0.0, -30.0, 20.0], [57.0, 70.0, 61.0]), 22.0);
@@ -203,7 +188,7 @@ fn skin_sdf(p: V3, shape: Shape) -> f32 {
     d = smin(d, ear, 5.0);
     d = smax(d, -ellipsoid(q, [82.0, 0.0, -5.0], [5.0, 13.0, 8.0]), 2.0);
     // Lid shells over the eyes, the sockets inside them and the almond openings in front.
-    let e = [EYE[0], EYE[1], EYE[2]];
+    let e = Vec3::from(EYE);
     d = smin(d, sphere(q, e, shape.lid_r_mm), 8.0);
     d = smax(d, -sphere(q, e, SOCKET_R), 1.0);
     let u = ax - e[0];
@@ -219,23 +204,21 @@ fn skin_sdf(p: V3, shape: Shape) -> f32 {
 
 /// Signed distance to the slit between the lips: a slab about the lip line, as wide as the
 /// mouth, from the cavity to the front.
-fn slit_sdf(p: V3, half_mm: f32) -> f32 {
-    let [x, y, z] = p;
+fn slit_sdf(p: Vec3, half_mm: f32) -> f32 {
+    let [x, y, z] = p.to_array();
     let across = ((x / layout::MOUTH_HALF_W).powi(2) + ((z - 76.0) / 46.0).powi(2)).sqrt() - 1.0;
     ((y - layout::LIP_Y).abs() - half_mm).max(across * layout::MOUTH_HALF_W)
 }
 
 /// `p` moved onto the skin along the distance field's gradient.
-fn project_to_skin(p: V3, shape: Shape) -> V3 {
-    let f = |q: V3| skin_sdf(q, shape);
+fn project_to_skin(p: Vec3, shape: Shape) -> Vec3 {
+    let f = |q: Vec3| skin_sdf(q, shape);
     let mut p = p;
     for _ in 0..20 {
         let d = f(p);
         let g = gradient(&f, p, 0.05);
-        let g2 = dot(g, g).max(1e-9);
-        for m in 0..3 {
-            p[m] -= d / g2 * g[m];
-        }
+        let g2 = g.dot(g).max(1e-9);
+        p -= d / g2 * g;
     }
     p
 }
@@ -253,17 +236,17 @@ fn brow_line(s: f32) -> (f32, f32) {
 /// end and tapering outwards, mirrored for the right brow (`side` -1).
 fn brow_strip(side: f32, along: usize, across: usize, shape: Shape) -> Mesh {
     let mut mesh = Mesh::default();
-    let f = |q: V3| skin_sdf(q, shape);
+    let f = |q: Vec3| skin_sdf(q, shape);
     for i in 0..along {
         let s = i as f32 / (along - 1) as f32;
         let (x, y) = brow_line(s);
         let half = 3.6 * (1.0 - 0.75 * s * s) + 0.4;
         for j in 0..across {
             let v = 1.0 - 2.0 * j as f32 / (across - 1) as f32;
-            let p = project_to_skin([x * side, y + v * half, 100.0], shape);
+            let p = project_to_skin(Vec3::new(x * side, y + v * half, 100.0), shape);
             let g = gradient(&f, p, 0.05);
-            let n = 1.0 / len(g).max(1e-9);
-            mesh.positions.push([p[0] + 0.6 * g[0] * n, p[1] + 0.6 * g[1] * n, p[2] + 0.6 * g[2] * n]);
+            let n = 1.0 / g.length().max(1e-9);
+            mesh.positions.push(p + 0.6 * g * n);
         }
     }
     for i in 0..along - 1 {
@@ -273,7 +256,7 @@ fn brow_strip(side: f32, along: usize, across: usize, shape: Shape) -> Mesh {
             let (a, b, c) =
                 (mesh.positions[quad[0] as usize], mesh.positions[quad[1] as usize], mesh.positions[quad[2] as usize]);
             let mut tris = [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]];
-            if cross(sub(b, a), sub(c, a))[2] < 0.0 {
+            if (b - a).cross(c - a).z < 0.0 {
                 for t in &mut tris {
                     t.swap(1, 2);
                 }
@@ -287,28 +270,30 @@ fn brow_strip(side: f32, along: usize, across: usize, shape: Shape) -> Mesh {
 /// A triangle mesh in progress.
 #[derive(Default)]
 struct Mesh {
-    positions: Vec<V3>,
+    positions: Vec<Vec3>,
     triangles: Vec<[u32; 3]>,
 }
 
 /// Central-difference gradient of `f`.
-fn gradient(f: &dyn Fn(V3) -> f32, p: V3, h: f32) -> V3 {
+fn gradient(f: &dyn Fn(Vec3) -> f32, p: Vec3, h: f32) -> Vec3 {
     let d = |k: usize| {
         let (mut a, mut b) = (p, p);
         a[k] += h;
         b[k] -= h;
         (f(a) - f(b)) / (2.0 * h)
     };
-    [d(0), d(1), d(2)]
+    Vec3::new(d(0), d(1), d(2))
 }
 
 /// Surface nets: one vertex per grid cell the surface crosses (the mean of its edge crossings,
 /// then pulled onto the surface along the gradient), one quad per crossed grid edge, oriented
 /// so that normals point out of the solid. The grid's y planes are offset by `y_phase` cells.
-fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
+fn surface_nets(f: &dyn Fn(Vec3) -> f32, lo: impl Into<Vec3>, hi: impl Into<Vec3>, h: f32) -> Mesh {
+    let (lo, hi) = (lo.into(), hi.into());
     let n = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / h).ceil() as usize + 1);
     let at = |i: usize, j: usize, k: usize| (k * n[1] + j) * n[0] + i;
-    let point = |i: usize, j: usize, k: usize| [lo[0] + i as f32 * h, lo[1] + j as f32 * h, lo[2] + k as f32 * h];
+    let point =
+        |i: usize, j: usize, k: usize| Vec3::new(lo[0] + i as f32 * h, lo[1] + j as f32 * h, lo[2] + k as f32 * h);
     let mut values = vec![0f32; n[0] * n[1] * n[2]];
     for k in 0..n[2] {
         for j in 0..n[1] {
@@ -333,7 +318,7 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
                 if inside == 0 || inside == 8 {
                     continue;
                 }
-                let (mut sum, mut count) = ([0.0f32; 3], 0.0f32);
+                let (mut sum, mut count) = (Vec3::ZERO, 0.0f32);
                 for [a, b] in EDGES {
                     if (v[a] < 0.0) != (v[b] < 0.0) {
                         let t = v[a] / (v[a] - v[b]);
@@ -341,14 +326,12 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
                             let c = CORNERS[b];
                             point(i + c[0], j + c[1], k + c[2])
                         });
-                        for m in 0..3 {
-                            sum[m] += pa[m] + t * (pb[m] - pa[m]);
-                        }
+                        sum += pa + t * (pb - pa);
                         count += 1.0;
                     }
                 }
                 cell_vertex[cell_at(i, j, k)] = mesh.positions.len() as u32;
-                mesh.positions.push(sum.map(|s| s / count));
+                mesh.positions.push(sum / count);
             }
         }
     }
@@ -377,8 +360,7 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
                     // Inside -> outside along +axis: the quad faces +axis.
                     let mut tris = [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]];
                     let pa = mesh.positions[quad[0] as usize];
-                    let normal =
-                        cross(sub(mesh.positions[quad[1] as usize], pa), sub(mesh.positions[quad[2] as usize], pa));
+                    let normal = (mesh.positions[quad[1] as usize] - pa).cross(mesh.positions[quad[2] as usize] - pa);
                     let facing = if here { normal[axis] } else { -normal[axis] };
                     if facing < 0.0 {
                         for t in &mut tris {
@@ -394,18 +376,16 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
     // Pull the vertices onto the surface, then even them out: each moves halfway to the mean
     // of its neighbours and back onto the surface (the cells' staircase along sharp features,
     // such as the lid margins, relaxes into smooth lines).
-    let project = |p: &mut V3| {
+    let project = |p: &mut Vec3| {
         for _ in 0..3 {
             let d = f(*p);
             let g = gradient(f, *p, 0.05 * h);
-            let g2 = dot(g, g);
+            let g2 = g.dot(g);
             if g2 < 1e-12 {
                 break;
             }
             let step = (d / g2).clamp(-0.5 * h, 0.5 * h);
-            for m in 0..3 {
-                p[m] -= step * g[m];
-            }
+            *p -= step * g;
         }
     };
     mesh.positions.iter_mut().for_each(project);
@@ -429,15 +409,11 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
             if ns.is_empty() {
                 continue;
             }
-            let mut mean = [0.0f32; 3];
+            let mut mean = Vec3::ZERO;
             for n in ns {
-                for m in 0..3 {
-                    mean[m] += before[*n as usize][m] / ns.len() as f32;
-                }
+                mean += before[*n as usize] / ns.len() as f32;
             }
-            for m in 0..3 {
-                p[m] += 0.5 * (mean[m] - p[m]);
-            }
+            *p += 0.5 * (mean - *p);
             project(p);
         }
     }
@@ -445,8 +421,8 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
     // triangle now lies (a quad's cell-average corners can misjudge a thin feature).
     for t in &mut mesh.triangles {
         let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-        let centroid = [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0);
-        if dot(cross(sub(b, a), sub(c, a)), gradient(f, centroid, 0.05 * h)) < 0.0 {
+        let centroid = (a + b + c) / 3.0;
+        if (b - a).cross(c - a).dot(gradient(f, centroid, 0.05 * h)) < 0.0 {
             t.swap(1, 2);
         }
     }
@@ -457,21 +433,22 @@ fn surface_nets(f: &dyn Fn(V3) -> f32, lo: V3, hi: V3, h: f32) -> Mesh {
 const RELAX_ROUNDS: usize = 3;
 
 /// A UV sphere (ellipsoid) about `c` with radii `r`, poles along +z/-z; vertex 0 is the front pole.
-fn uv_ellipsoid(c: V3, r: V3, rings: usize, segments: usize) -> Mesh {
+fn uv_ellipsoid(c: impl Into<Vec3>, r: impl Into<Vec3>, rings: usize, segments: usize) -> Mesh {
+    let (c, r) = (c.into(), r.into());
     let mut mesh = Mesh::default();
-    mesh.positions.push([c[0], c[1], c[2] + r[2]]);
+    mesh.positions.push(Vec3::new(c[0], c[1], c[2] + r[2]));
     for ring in 1..rings {
         let theta = std::f32::consts::PI * ring as f32 / rings as f32;
         for s in 0..segments {
             let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            mesh.positions.push([
+            mesh.positions.push(Vec3::new(
                 c[0] + r[0] * theta.sin() * phi.cos(),
                 c[1] + r[1] * theta.sin() * phi.sin(),
                 c[2] + r[2] * theta.cos(),
-            ]);
+            ));
         }
     }
-    mesh.positions.push([c[0], c[1], c[2] - r[2]]);
+    mesh.positions.push(Vec3::new(c[0], c[1], c[2] - r[2]));
     let back = (mesh.positions.len() - 1) as u32;
     let at = |ring: usize, s: usize| (1 + (ring - 1) * segments + s % segments) as u32;
     for s in 0..segments {
@@ -488,8 +465,8 @@ fn uv_ellipsoid(c: V3, r: V3, rings: usize, segments: usize) -> Mesh {
 
 /// Signed distance to one row of teeth: a rounded band along the dental arch (a parabola in
 /// x-z, front at z = 72), `top`..`bottom` high, with a shallow notch between teeth.
-fn teeth_sdf(p: V3, upper: bool) -> f32 {
-    let [x, y, z] = p;
+fn teeth_sdf(p: Vec3, upper: bool) -> f32 {
+    let [x, y, z] = p.to_array();
     let arch = |t: f32| [21.0 * t, 72.0 - 23.0 * t * t];
     // Nearest point of the arch, by a coarse search refined once.
     let mut best = (f32::INFINITY, 0.0f32);
@@ -529,7 +506,7 @@ fn teeth_sdf(p: V3, upper: bool) -> f32 {
 fn append(out: &mut ObjMesh, part: Mesh, name: &str) -> u32 {
     let offset = out.positions.len() as u32;
     let first = out.triangles.len();
-    out.positions.extend(part.positions);
+    out.positions.extend(part.positions.iter().map(|p| p.to_array()));
     out.triangles.extend(part.triangles.into_iter().map(|t| t.map(|v| v + offset)));
     out.groups.push(ObjGroup { name: name.to_string(), material: None, triangles: first..out.triangles.len() });
     offset
@@ -543,7 +520,7 @@ pub fn generate_head(density: HeadDensity) -> (ObjMesh, FeaturePointMap) {
     // grid points either side of it outside the flesh and the two lips come out apart.
     let shape = Shape::for_cell(h);
     let slit_half = shape.slit_half_mm;
-    let skin = move |p: V3| skin_sdf(p, shape);
+    let skin = move |p: Vec3| skin_sdf(p, shape);
     // Cells are centred on x = 0 too, so the mesh is symmetric and has vertices on the midline.
     let lo_y = LIP_Y - h * (((LIP_Y - NECK_BOTTOM_Y + 4.0) / h).ceil() + 0.5);
     let lo_x = -h * ((95.0 / h).ceil() + 0.5);
@@ -552,7 +529,7 @@ pub fn generate_head(density: HeadDensity) -> (ObjMesh, FeaturePointMap) {
     let mut slit = Vec::new();
     for (v, p) in skin_mesh.positions.iter_mut().enumerate() {
         let off = p[1] - LIP_Y;
-        if off.abs() <= slit_half * 1.05 && slit_sdf([p[0], LIP_Y, p[2]], slit_half) < 0.5 * h {
+        if off.abs() <= slit_half * 1.05 && slit_sdf(Vec3::new(p[0], LIP_Y, p[2]), slit_half) < 0.5 * h {
             p[1] = LIP_Y + off.signum() * 0.05;
             slit.push(v as u32);
         }
@@ -561,7 +538,7 @@ pub fn generate_head(density: HeadDensity) -> (ObjMesh, FeaturePointMap) {
     // mouth (the lips' inner faces stay lips).
     let (cavity, skin_only): (Vec<[u32; 3]>, Vec<[u32; 3]>) = skin_mesh.triangles.iter().partition(|t| {
         let c = [0, 1, 2].map(|k| t.iter().map(|v| skin_mesh.positions[*v as usize][k]).sum::<f32>() / 3.0);
-        ellipsoid([c[0].abs(), c[1], c[2]], CAVITY_C, CAVITY_R) < 0.5 * h
+        ellipsoid(Vec3::new(c[0].abs(), c[1], c[2]), CAVITY_C, CAVITY_R) < 0.5 * h
     });
     let mut mesh = ObjMesh::default();
     let cavity_mesh = Mesh { positions: Vec::new(), triangles: cavity };
@@ -625,15 +602,17 @@ fn place_feature_points(
     let teeth_lower = group_range("teeth_lower");
     let tongue_range = group_range("tongue");
     let positions = mesh.positions.clone();
-    let nearest = |range: (u32, u32), target: V3| -> u32 {
+    let nearest = |range: (u32, u32), target: [f32; 3]| -> u32 {
+        let target = Vec3::from(target);
         (range.0..=range.1)
             .min_by(|a, b| {
-                len(sub(positions[*a as usize], target)).total_cmp(&len(sub(positions[*b as usize], target)))
+                let from = |v: u32| (Vec3::from(positions[v as usize]) - target).length();
+                from(*a).total_cmp(&from(*b))
             })
             .unwrap_or(range.0)
     };
     // Skin points: the model's landmark pulled onto the skin surface, then the nearest vertex.
-    let on_skin = |target: V3| nearest(skin_range, project_to_skin(target, shape));
+    let on_skin = |target: [f32; 3]| nearest(skin_range, project_to_skin(target.into(), shape).to_array());
     // The vertices of the closed slit (the skin comes first, so its numbers stand): the inner
     // lip contour is its front edge.
     let inner_lip = |upper: bool, x: f32| -> u32 {
@@ -710,7 +689,7 @@ fn place_feature_points(
     put(5, 4, on_skin([-47.0, -14.0, 75.0]));
     // Group 6: tongue.
     let tongue_vs: Vec<u32> = (tongue_range.0..=tongue_range.1).collect();
-    let extreme = |key: &dyn Fn(V3) -> f32| {
+    let extreme = |key: &dyn Fn([f32; 3]) -> f32| {
         tongue_vs.iter().copied().max_by(|a, b| key(positions[*a as usize]).total_cmp(&key(positions[*b as usize])))
     };
     put(6, 1, tongue_first);
