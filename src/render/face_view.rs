@@ -28,6 +28,8 @@ pub struct FaceView {
     unrigged_targets: Vec<crate::face::MorphTarget>,
     /// The skin's creases, shaded where a frame bunches it (`None` unrigged).
     folds: Option<super::folds::Folds>,
+    /// The upper and lower teeth's vertices, lit as their arches each frame.
+    teeth: [Vec<u32>; 2],
     /// The camera framing the face (renders and exports use it).
     pub camera: Camera,
     /// The camera framing the whole head above the neck (the editor opens on it).
@@ -57,27 +59,30 @@ fn head_camera(mesh: &ObjMesh, face: [f32; 3], lowest_y: f32, fov_y: f32, backgr
 /// The teeth lit as the arch they stand in, each normal pointing out from the arch's centre:
 /// a head's teeth are often a coarse strip whose faces tilt (MakeHuman's upper row faces the
 /// floor), and teeth shaded by that strip read as a grey slab.
-fn teeth_facing_out(normals: &mut [[f32; 3]], positions: &[[f32; 3]], parts: &[Part]) {
-    for row in [Part::UpperTeeth, Part::LowerTeeth] {
-        let (mut centre, mut n) = ([0.0f32; 3], 0.0f32);
-        for (p, _) in positions.iter().zip(parts).filter(|(_, part)| **part == row) {
+fn teeth_facing_out(normals: &mut [[f32; 3]], positions: &[[f32; 3]], rows: &[Vec<u32>; 2]) {
+    for row in rows.iter().filter(|r| !r.is_empty()) {
+        let mut centre = [0.0f32; 3];
+        for &v in row {
             for k in 0..3 {
-                centre[k] += p[k];
+                centre[k] += positions[v as usize][k];
             }
-            n += 1.0;
         }
-        if n == 0.0 {
-            continue;
-        }
-        let centre = centre.map(|c| c / n);
-        for ((normal, p), _) in normals.iter_mut().zip(positions).zip(parts).filter(|(_, part)| **part == row) {
+        let centre = centre.map(|c| c / row.len() as f32);
+        for &v in row {
+            let p = positions[v as usize];
             let out = [p[0] - centre[0], 0.0, p[2] - centre[2]];
             let length = (out[0] * out[0] + out[2] * out[2]).sqrt();
             if length > 0.0 {
-                *normal = [out[0] / length, 0.0, out[2] / length];
+                normals[v as usize] = [out[0] / length, 0.0, out[2] / length];
             }
         }
     }
+}
+
+/// The vertices of the upper and the lower teeth.
+fn teeth_rows(parts: &[Part]) -> [Vec<u32>; 2] {
+    [Part::UpperTeeth, Part::LowerTeeth]
+        .map(|row| (0..parts.len() as u32).filter(|v| parts[*v as usize] == row).collect())
 }
 
 /// One frame's vertices for drawing.
@@ -382,6 +387,7 @@ impl FaceView {
         let textures = with_cues(mesh, map, &rig.parts, file_look.as_ref(), cues);
         let textured = textures.map(|(t, sheens)| textured_draw(&order, &triangles, &colours, &t, &sheens));
         let folds = Some(super::folds::Folds::new(&mesh.positions, &mesh.triangles, &rig.parts));
+        let teeth = teeth_rows(&rig.parts);
         Ok(FaceView {
             rig,
             triangles,
@@ -391,6 +397,7 @@ impl FaceView {
             textured,
             unrigged_targets: Vec::new(),
             folds,
+            teeth,
             camera,
             head_camera,
             groups,
@@ -444,6 +451,7 @@ impl FaceView {
             textured,
             unrigged_targets: targets,
             folds: None,
+            teeth: [Vec::new(), Vec::new()],
             camera,
             head_camera: camera,
             groups,
@@ -499,7 +507,7 @@ impl FaceView {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
         let mut normals = self.rig.normals(&positions);
-        teeth_facing_out(&mut normals, &positions, &self.rig.parts);
+        teeth_facing_out(&mut normals, &positions, &self.teeth);
         let shade = self.folds.as_ref().map(|f| f.shade(&positions));
         let creased = |colours: &[[f32; 4]], source: &dyn Fn(usize) -> usize| -> Vec<[f32; 4]> {
             let Some(shade) = &shade else { return colours.to_vec() };

@@ -49,6 +49,10 @@ pub fn full_share(a: f32) -> f32 {
     ((a - FULL_FROM) / (1.0 - FULL_FROM)).max(0.0)
 }
 
+/// Trust and anticipation have one form: no published prototype says what strengthens them.
+const TRUST: &[(u8, f32)] = &[(1, 0.2), (6, 0.3), (12, 0.4), (43, 0.1), (55, 0.4)];
+const ANTICIPATION: &[(u8, f32)] = &[(4, 0.4), (7, 0.3), (24, 0.3), (54, 0.35)];
+
 /// The eight prototypes.
 pub static PROTOTYPES: [Prototype; 8] = [
     Prototype {
@@ -92,16 +96,16 @@ pub static PROTOTYPES: [Prototype; 8] = [
     },
     Prototype {
         family: Family::Trust,
-        mild: &[(1, 0.2), (6, 0.3), (12, 0.4), (43, 0.1), (55, 0.4)],
-        full: &[(1, 0.2), (6, 0.3), (12, 0.4), (43, 0.1), (55, 0.4)],
+        mild: TRUST,
+        full: TRUST,
         source: "Plutchik's acceptance: a soft closed smile with a little warmth at the eyes \
                  (12, 6), relaxed lids (43 slight), inner brows lifted in attention (1), the \
                  head tilted (55)",
     },
     Prototype {
         family: Family::Anticipation,
-        mild: &[(4, 0.4), (7, 0.3), (24, 0.3), (54, 0.35)],
-        full: &[(4, 0.4), (7, 0.3), (24, 0.3), (54, 0.35)],
+        mild: ANTICIPATION,
+        full: ANTICIPATION,
         source: "Plutchik's anticipation (vigilance): brows drawn down in concentration (4), \
                  lids narrowed (7), lips lightly pressed (24), the head lowered to look out \
                  from under the brows (54)",
