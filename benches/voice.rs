@@ -7,14 +7,15 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use dynafex::audio::read_for_analysis;
-use dynafex::speech::align::{Worker, voice_features};
+use dynafex::speech::align::{Recognizer, voice_features};
 use std::hint::black_box;
 use std::path::Path;
 
 fn voice(c: &mut Criterion) {
     let wav = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo/demo.wav");
     let samples = read_for_analysis(&wav).unwrap();
-    let features = match voice_features(&samples, Worker::plain(0)) {
+    let recognizer = Recognizer::new();
+    let features = match voice_features(&samples, recognizer.worker(0)) {
         Ok(f) => f,
         Err(e) => {
             eprintln!("voice bench skipped: {e}");
@@ -25,7 +26,7 @@ fn voice(c: &mut Criterion) {
     let mut group = c.benchmark_group("voice");
     group.sample_size(20);
     group.throughput(Throughput::Elements((secs * 100.0) as u64));
-    group.bench_function(format!("estimate from {secs:.1} s"), |b| b.iter(|| black_box(features.voice())));
+    group.bench_function(format!("estimate from {secs:.1} s"), |b| b.iter(|| black_box(features.voice(&recognizer))));
     group.finish();
 }
 

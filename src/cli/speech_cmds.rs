@@ -196,7 +196,8 @@ pub(super) fn lipsync_cmd(
 ) -> Result<(), Failure> {
     let format = phoneme_format(output)?;
     let started = std::time::Instant::now();
-    crate::speech::align::preload(transcript.is_some());
+    let recognizer = std::sync::Arc::new(crate::speech::recognizer::Recognizer::new());
+    recognizer.preload(transcript.is_some());
     let samples = crate::audio::read_for_analysis(audio).map_err(|e| match e {
         crate::audio::AudioError::Io { .. } => Failure::runtime(e.into()),
         _ => Failure::bad_input(e.into()),
@@ -204,7 +205,7 @@ pub(super) fn lipsync_cmd(
     let secs = samples.len() as f64 / crate::audio::ANALYSIS_RATE as f64;
     // A background job with a progress bar (shown on a terminal only); Ctrl-C cancels it and
     // nothing is written.
-    let job = crate::speech::lipsync::LipsyncJob::spawn(samples, transcript, options)
+    let job = crate::speech::lipsync::LipsyncJob::spawn(recognizer, samples, transcript, options)
         .context("cannot start the lip-sync thread")
         .map_err(Failure::runtime)?;
     let flag = job.cancel_flag();
@@ -266,6 +267,8 @@ pub(super) fn eval_lipsync_cmd(
         other => return Err(Failure::bad_input(anyhow!("--mode {other}: expected transcript, recognition or both"))),
     };
     let wavs = crate::speech::evaluate::recordings(dir).map_err(evaluate_failure)?;
+    // One recogniser for every file, given them in order, so that the figures repeat.
+    let recognizer = crate::speech::recognizer::Recognizer::new();
     let mut report = String::from(
         "| mode | set | files | viseme frame accuracy | silence accuracy | median boundary error (ms) | RTF |\n|---|---|---|---|---|---|---|\n",
     );
@@ -285,8 +288,8 @@ pub(super) fn eval_lipsync_cmd(
         let mode_name = if with_text { "transcript" } else { "recognition" };
         let mut groups: std::collections::BTreeMap<String, (Score, f64, f64, usize)> = Default::default();
         for wav in &wavs {
-            let scored =
-                crate::speech::evaluate::score_recording(dir, wav, with_text, options).map_err(evaluate_failure)?;
+            let scored = crate::speech::evaluate::score_recording(&recognizer, dir, wav, with_text, options)
+                .map_err(evaluate_failure)?;
             let (s, elapsed, audio_secs, name, hyp) =
                 (&scored.score, scored.secs, scored.audio_secs, &scored.name, &scored.hypothesis);
             if let Some(save_dir) = save_hypotheses {

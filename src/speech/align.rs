@@ -13,21 +13,21 @@ use super::boundaries::{
     CLOSURE_PHONES, MAX_ABSORBED_SILENCE_SECS, MAX_CODA_L_SECS, absorb_short_silences, shift_boundaries_by_kind,
     shorten_coda_laterals,
 };
-use super::lexicon::phone_dictionary;
 pub use super::lexicon::{number_words, pronunciations, transcript_words, transcript_words_and_pauses};
+use super::recognize::no_scoring_model;
 pub(super) use super::recognize::silence_track;
 pub use super::recognize::{
-    MIN_ADAPTATION_SECS, Voice, VoiceFeatures, Worker, preload, recognize, recognize_in, recognize_phones_in,
-    recognize_with_words_in, recognize_words_in, voice_features,
+    MIN_ADAPTATION_SECS, Voice, VoiceFeatures, recognize, recognize_phones, recognize_with_words, recognize_words,
+    voice_features,
 };
+pub use super::recognizer::{DECODER_SLOTS, Recognizer, Worker};
+use super::recognizer::{Searcher, lock};
 use super::refine::FrameEnergies;
 use super::scoring::{Codebooks, Mixture, SenoneModel};
-use super::sphinx::{Decoder, LogMath, MODEL_DIR, Segment, SphinxError};
+use super::sphinx::{ScoreDecoder, Segment, SphinxError};
 use crate::mpeg4::viseme::{ARPABET, normalize_arpabet};
 use crate::phonemes::TimedPhone;
 use std::collections::HashMap;
-use std::path::Path;
-use std::sync::{Mutex, OnceLock};
 
 /// Marks the last phone of a word in the alignment grammar (`t_` is T ending a word).
 pub(super) const WORD_END: char = '_';
@@ -252,73 +252,23 @@ fn segments_to_track_at(
     out
 }
 
-/// How many decoders of each kind a process may hold: one per worker of a lip-sync job
-/// ([`super::lipsync`] runs the pieces of a long file on up to this many cores).
-pub const DECODER_SLOTS: usize = 2;
-
-/// A decoder loaded once per process, or why it could not be.
-type DecoderCell = OnceLock<Result<Mutex<Decoder>, String>>;
-type DecoderSlots = [DecoderCell; DECODER_SLOTS];
-
-/// The aligners, default beams and wide beams, per worker slot.
-pub(super) static ALIGN_DECODERS: [DecoderSlots; 2] = [const { [const { OnceLock::new() }; DECODER_SLOTS] }; 2];
-/// The word recognisers per worker slot.
-pub(super) static WORD_DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS];
-/// The phone recognisers per worker slot.
-pub(super) static PHONE_DECODERS: DecoderSlots = [const { OnceLock::new() }; DECODER_SLOTS];
-
-/// The aligners, loaded once per process and worker slot (loading the acoustic model costs more
-/// than aligning a line): default beams, and wide beams for a grammar path the pruning lost.
-pub(super) fn align_decoder(wide: bool, slot: usize) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    loaded_once(&ALIGN_DECODERS[usize::from(wide)][slot.min(DECODER_SLOTS - 1)], || {
-        let dict = phone_dictionary().map_err(|e| e.to_string())?.to_string_lossy().into_owned();
-        let (beam, wbeam) = if wide { ("1e-80", "1e-60") } else { ("1e-48", "7e-29") };
-        Decoder::new(&[
-            ("-dict", &dict),
-            ("-remove_silence", "no"),
-            ("-samprate", "16000"),
-            ("-beam", beam),
-            ("-pbeam", beam),
-            ("-wbeam", wbeam),
-            ("-frate", "200"),
-            // No phone-loop lookahead: the grammar search does not use it.
-            ("-pl_window", "0"),
-        ])
-        .map_err(|e| e.to_string())
-    })
-}
-
-/// The decoder held in `cell`, made by `make` the first time it is asked for; a failure to make
-/// it is kept, and reported to every later caller.
-pub(super) fn loaded_once(
-    cell: &'static DecoderCell,
-    make: impl FnOnce() -> Result<Decoder, String>,
-) -> Result<&'static Mutex<Decoder>, SphinxError> {
-    cell.get_or_init(|| make().map(Mutex::new)).as_ref().map_err(|e| SphinxError::NotInstalled(e.clone()))
-}
-
-/// Forced alignment of `transcript` to 16 kHz mono `samples`.
-pub fn align(samples: &[f32], transcript: &str) -> Result<Vec<TimedPhone>, SphinxError> {
-    align_in(samples, transcript, 0)
-}
-
-/// [`align`] on the decoders of a `worker`.
-pub fn align_in(samples: &[f32], transcript: &str, slot: usize) -> Result<Vec<TimedPhone>, SphinxError> {
+/// Forced alignment of `transcript` to 16 kHz mono `samples`, on the aligners of `worker`.
+pub fn align(samples: &[f32], transcript: &str, worker: Worker) -> Result<Vec<TimedPhone>, SphinxError> {
     let words = transcript_words_and_pauses(transcript);
     if words.is_empty() {
-        return recognize_in(samples, Worker::plain(slot));
+        return recognize(samples, worker);
     }
-    Ok(align_window_in(samples, &words, words.len(), slot)?.0)
+    Ok(align_window(samples, &words, words.len(), worker)?.0)
 }
 
 /// Forced alignment of the start of a long transcript: `words[..required]` (with their pause
 /// marks) must be spoken in `samples`, then as many of the following words, in order, as the
 /// audio holds. Returns the track and how many words it took.
-pub fn align_window_in(
+pub fn align_window(
     samples: &[f32],
     words: &[(String, bool)],
     required: usize,
-    slot: usize,
+    worker: Worker,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     let duration = samples.len() as f64 / 16_000.0;
     if super::chunks::is_silent(samples) {
@@ -329,20 +279,24 @@ pub fn align_window_in(
     }
     let grammar = alignment_grammar(words, required.min(words.len()));
     let pcm = to_i16(samples);
+    let model = worker.recognizer.senone_model();
     let mut scoring: Option<Scoring> = None;
     for wide in [false, true] {
         // The aligners are never adapted to a voice (see `Voice`).
-        let mut decoder = align_decoder(wide, slot)?.lock().unwrap_or_else(|p| p.into_inner());
+        let mut aligner = lock(worker.recognizer.aligner(wide, worker.slot)?);
         // A search of the same name replaces the previous line's grammar.
-        decoder.set_jsgf("align", &grammar)?;
-        // The features are kept for the wide pass, which scores them again (it is rare, and the
-        // scores are never all held at once).
-        if scoring.is_none() {
-            scoring = grammar_scoring(&mut decoder, samples, &pcm, &grammar);
-        }
-        let mut segments = match &scoring {
-            Some(scoring) if decoder.takes_scores() => scoring.decode(&mut decoder)?,
-            _ => decoder.decode(&pcm)?,
+        aligner.set_jsgf("align", &grammar)?;
+        let mut segments = match &mut *aligner {
+            Searcher::Scores(decoder) => {
+                // The features are kept for the wide pass, which scores them again (it is rare,
+                // and the scores are never all held at once).
+                if scoring.is_none() {
+                    let model = model.ok_or_else(no_scoring_model)?;
+                    scoring = Some(grammar_scoring(decoder, model, samples, &pcm, &grammar)?);
+                }
+                scoring.as_ref().ok_or_else(no_scoring_model)?.decode(decoder)?
+            }
+            Searcher::Audio(decoder) => decoder.decode(&pcm)?,
         };
         let is_phone = |s: &Segment| {
             let (phone, _) = segment_phone(&s.word);
@@ -355,11 +309,12 @@ pub fn align_window_in(
             let over_sound = silences_over_sound(&segments, &energies);
             if !over_sound.is_empty() {
                 let without = alignment_grammar_without(words, required.min(words.len()), &over_sound);
-                let again = decoder.set_jsgf("align", &without).and_then(|()| {
-                    match grammar_scoring(&mut decoder, samples, &pcm, &without) {
-                        Some(scoring) if decoder.takes_scores() => scoring.decode(&mut decoder),
-                        _ => decoder.decode(&pcm),
+                let again = aligner.set_jsgf("align", &without).and_then(|()| match &mut *aligner {
+                    Searcher::Scores(decoder) => {
+                        let model = model.ok_or_else(no_scoring_model)?;
+                        grammar_scoring(decoder, model, samples, &pcm, &without)?.decode(decoder)
                     }
+                    Searcher::Audio(decoder) => decoder.decode(&pcm),
                 });
                 if let Ok(again) = again
                     && again.iter().any(is_phone)
@@ -398,17 +353,6 @@ pub fn align_window_in(
     )))
 }
 
-/// The acoustic model laid out for scoring outside the decoder, read once per process.
-pub(super) fn senone_model() -> Option<&'static SenoneModel> {
-    static MODEL: OnceLock<Option<SenoneModel>> = OnceLock::new();
-    MODEL
-        .get_or_init(|| {
-            let math = LogMath::new().ok()?;
-            SenoneModel::read(&Path::new(MODEL_DIR).join("en-us"), &math).ok()
-        })
-        .as_ref()
-}
-
 /// What the senone scores a decoder is fed are computed from: the model, the features of the
 /// audio as the decoder's front end sees them, and the codebooks its search can use (an
 /// alignment's grammar's phones, or every one for the word recogniser).
@@ -442,9 +386,9 @@ impl<'m> Scoring<'m> {
     }
 
     /// Decodes on `decoder` from the scores of the searched frames, computed on all cores while
-    /// it searches ([`SenoneModel::write_scores`], [`Decoder::decode_scores_from`]); the
+    /// it searches ([`SenoneModel::write_scores`], [`ScoreDecoder::decode_scores_from`]); the
     /// segments' frames count from the start of the audio.
-    pub(super) fn decode(&self, decoder: &mut Decoder) -> Result<Vec<Segment>, SphinxError> {
+    pub(super) fn decode(&self, decoder: &mut ScoreDecoder) -> Result<Vec<Segment>, SphinxError> {
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let dims = self.model.frame_dims();
         let features = &self.features[self.searched.start * dims..self.searched.end * dims];
@@ -466,21 +410,21 @@ impl<'m> Scoring<'m> {
 /// second keeps a margin for a faint first or last sound.
 const SEARCHED_SILENCE_SECS: f64 = 0.1;
 
-/// How an alignment to `grammar` of the audio `pcm` is scored outside `decoder`; None when
-/// the model cannot be read this way or the decoder cannot take scores
-/// ([`Decoder::takes_scores`]), and the decoder then scores the audio itself.
-fn grammar_scoring(decoder: &mut Decoder, samples: &[f32], pcm: &[i16], grammar: &str) -> Option<Scoring<'static>> {
-    let model = senone_model()?;
-    if !decoder.takes_scores() {
-        return None;
-    }
+/// How an alignment to `grammar` of the audio `pcm` is scored outside `decoder`, with `model`.
+fn grammar_scoring<'m>(
+    decoder: &mut ScoreDecoder,
+    model: &'m SenoneModel,
+    samples: &[f32],
+    pcm: &[i16],
+    grammar: &str,
+) -> Result<Scoring<'m>, SphinxError> {
     let codebooks = match grammar_contexts(grammar) {
         Some(contexts) => model.codebooks_in_contexts(contexts.iter().map(|[b, l, r]| [b.as_str(), l, r])),
         None => model.codebooks_of(grammar.split_whitespace().map(|t| t.trim_end_matches(WORD_END))),
     };
-    let features = decoder.features(pcm, model.frame_dims(), true).ok()?;
+    let features = decoder.features(pcm, model.frame_dims(), true)?;
     let mixture = if codebooks.senones(model) <= WIDE_MAX_SENONES { Mixture::Wide } else { Mixture::Decoder };
-    Some(Scoring::new(model, features, codebooks, mixture).searching_sound_of(samples, ALIGN_FRAME_SECS))
+    Ok(Scoring::new(model, features, codebooks, mixture).searching_sound_of(samples, ALIGN_FRAME_SECS))
 }
 
 /// The most senones an alignment scores with [`Mixture::Wide`]; with more, the decoder's own
@@ -493,17 +437,17 @@ const WIDE_MAX_SENONES: usize = 1000;
 /// holds: all of it when it fits, else the longest start of it that does (the script was pasted
 /// whole, the take holds its first line). Returns the track and how many words it placed; when
 /// not even a start fits, the error of the whole transcript.
-pub fn align_as_much_in(
+pub fn align_as_much(
     samples: &[f32],
     words: &[(String, bool)],
-    slot: usize,
+    worker: Worker,
 ) -> Result<(Vec<TimedPhone>, usize), SphinxError> {
     if words.is_empty() {
-        return Ok((recognize_in(samples, Worker::plain(slot))?, 0));
+        return Ok((recognize(samples, worker)?, 0));
     }
-    match align_window_in(samples, words, words.len(), slot) {
+    match align_window(samples, words, words.len(), worker) {
         Err(SphinxError::Decode(whole)) => {
-            align_window_in(samples, words, 1, slot).map_err(|_| SphinxError::Decode(whole))
+            align_window(samples, words, 1, worker).map_err(|_| SphinxError::Decode(whole))
         }
         result => result,
     }

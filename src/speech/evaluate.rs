@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use super::lipsync::{LipsyncError, LipsyncOptions, lipsync_with};
+use super::recognizer::Recognizer;
 use crate::phonemes::eval::{Score, score};
 use crate::phonemes::{PhonemeFormat, TimedPhone, import_phonemes};
 use thiserror::Error;
@@ -76,8 +77,10 @@ pub fn recordings(dir: &Path) -> Result<Vec<PathBuf>, EvaluateError> {
     Ok(wavs)
 }
 
-/// Lip-syncs `wav` (with its transcript when `with_text`) and scores it against its truth.
+/// Lip-syncs `wav` on `recognizer` (with its transcript when `with_text`) and scores it
+/// against its truth.
 pub fn score_recording(
+    recognizer: &Recognizer,
     dir: &Path,
     wav: &Path,
     with_text: bool,
@@ -91,7 +94,7 @@ pub fn score_recording(
     let started = std::time::Instant::now();
     let samples = crate::audio::read_for_analysis(wav)?;
     let never = std::sync::atomic::AtomicBool::new(false);
-    let hypothesis = lipsync_with(&samples, transcript.as_deref(), options, &mut |_| {}, &never)?.phones;
+    let hypothesis = lipsync_with(recognizer, &samples, transcript.as_deref(), options, &mut |_| {}, &never)?.phones;
     let secs = started.elapsed().as_secs_f64();
     let set = wav.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(Scored {

@@ -5,8 +5,8 @@
 //! taking the next words of the transcript, as many as its audio holds (`align_windows`).
 
 use super::align::{
-    DECODER_SLOTS, VoiceFeatures, Worker, align_as_much_in, align_window_in, recognize_in, recognize_phones_in,
-    recognize_with_words_in, silence_track, transcript_words_and_pauses, voice_features,
+    DECODER_SLOTS, Recognizer, VoiceFeatures, Worker, align_as_much, align_window, recognize, recognize_phones,
+    recognize_with_words, silence_track, transcript_words_and_pauses, voice_features,
 };
 use super::chunks::{loud_frames_before, pause_pieces, sound_frames_before, split_at_pauses};
 use super::sphinx::SphinxError;
@@ -205,21 +205,24 @@ impl Default for LipsyncOptions {
 /// (a sentence of 2-3 s already gives most of the gain), little work next to recognising it.
 pub const ADAPTATION_SECS: f64 = 60.0;
 
-/// Lip-syncs 16 kHz mono samples, with or without a transcript, with the default options.
+/// Lip-syncs 16 kHz mono samples on `recognizer`, with or without a transcript, with the
+/// default options.
 pub fn lipsync(
+    recognizer: &Recognizer,
     samples: &[f32],
     transcript: Option<&str>,
     progress: &mut dyn FnMut(Progress),
     cancel: &AtomicBool,
 ) -> Result<Lipsync, LipsyncError> {
-    lipsync_with(samples, transcript, LipsyncOptions::default(), progress, cancel)
+    lipsync_with(recognizer, samples, transcript, LipsyncOptions::default(), progress, cancel)
 }
 
-/// Lip-syncs 16 kHz mono samples, with or without a transcript. Without one, the voice is
+/// Lip-syncs 16 kHz mono samples on `recognizer`, with or without a transcript. Without one, the voice is
 /// measured on the first pieces, then the pieces of a long file are recognised on as many
 /// cores as there are decoder slots; with one, they are aligned in order on one core. Progress
 /// counts audio seconds done.
 pub fn lipsync_with(
+    recognizer: &Recognizer,
     samples: &[f32],
     transcript: Option<&str>,
     options: LipsyncOptions,
@@ -247,12 +250,12 @@ pub fn lipsync_with(
     if let Some(t) = transcript {
         let words = transcript_words_and_pauses(t);
         let (phones, placed) = if pieces.len() > 1 {
-            align_windows(samples, &pieces, &pause, &words, cancel, &mut report)?
+            align_windows(recognizer.worker(0), samples, &pieces, &pause, &words, cancel, &mut report)?
         } else {
             if cancel.load(Ordering::Relaxed) {
                 return Err(LipsyncError::Cancelled);
             }
-            let (phones, placed) = align_as_much_in(samples, &words, 0)?;
+            let (phones, placed) = align_as_much(samples, &words, recognizer.worker(0))?;
             report(0);
             (vec![phones], placed)
         };
@@ -266,7 +269,7 @@ pub fn lipsync_with(
         if pause[k] {
             return Ok((silence_track(piece_secs(k)), Vec::new()));
         }
-        let (track, words) = recognize_with_words_in(audio, worker)?;
+        let (track, words) = recognize_with_words(audio, worker)?;
         Ok((fill_unrecognised_speech(track, audio, worker), words))
     };
     let mut features = VoiceFeatures::default();
@@ -274,14 +277,14 @@ pub fn lipsync_with(
     // features are degenerate when silent) say nothing about it.
     let measured = run_pieces(first_pieces, workers, cancel, &mut |_| {}, |k, slot| {
         let audio = &samples[pieces[k].clone()];
-        Ok(if pause[k] { None } else { voice_features(audio, Worker::plain(slot)).ok() })
+        Ok(if pause[k] { None } else { voice_features(audio, recognizer.worker(slot)).ok() })
     })?;
     for piece in measured.into_iter().flatten() {
         features.extend(&piece);
     }
-    let voice = features.voice();
+    let voice = features.voice(recognizer);
     let recognised = run_pieces(pieces.len(), workers, cancel, &mut report, |k, slot| {
-        recognise(k, Worker { slot, voice: voice.as_ref() })
+        recognise(k, recognizer.worker(slot).adapted_to(voice.as_ref()))
     })?;
     let (phones, words): (Vec<_>, Vec<_>) = recognised.into_iter().unzip();
     Ok(Lipsync {
@@ -309,7 +312,7 @@ fn fill_unrecognised_speech(track: Vec<TimedPhone>, samples: &[f32], worker: Wor
         }
         let (a, b) = ((p.start_secs * 16_000.0) as usize, ((p.end_secs * 16_000.0) as usize).min(samples.len()));
         // A stretch the phone recogniser cannot decode keeps what the word recogniser gave.
-        let Ok(phones) = recognize_phones_in(&samples[a..b], worker) else {
+        let Ok(phones) = recognize_phones(&samples[a..b], worker) else {
             push_merging_silence(&mut out, p);
             continue;
         };
@@ -352,6 +355,7 @@ fn join_pieces(pieces: &[Range<usize>], phones: Vec<Vec<TimedPhone>>) -> Vec<Tim
 /// recognised instead and takes its estimated share of words; the last piece with sound takes
 /// as many of the rest as it holds. Returns the pieces' tracks and how many words were placed.
 fn align_windows(
+    worker: Worker,
     samples: &[f32],
     pieces: &[Range<usize>],
     pause: &[bool],
@@ -389,12 +393,12 @@ fn align_windows(
             ((expected * 0.5) as usize, ((expected * 1.5).ceil() as usize + 4).min(left.len()))
         };
         let phones = if window == 0 {
-            recognize_in(audio, Worker::plain(0))?
+            recognize(audio, worker)?
         } else {
             let aligned = if last {
-                align_as_much_in(audio, left, 0)
+                align_as_much(audio, left, worker)
             } else {
-                align_window_in(audio, &left[..window], required.min(window), 0)
+                align_window(audio, &left[..window], required.min(window), worker)
             };
             match aligned {
                 Ok((phones, used)) => {
@@ -403,7 +407,7 @@ fn align_windows(
                 }
                 Err(_) => {
                     next += expected.round() as usize;
-                    recognize_in(audio, Worker::plain(0))?
+                    recognize(audio, worker)?
                 }
             }
         };
@@ -430,8 +434,9 @@ pub struct LipsyncJob {
 }
 
 impl LipsyncJob {
-    /// Starts lip-syncing `samples` (16 kHz mono).
+    /// Starts lip-syncing `samples` (16 kHz mono) on `recognizer`.
     pub fn spawn(
+        recognizer: Arc<Recognizer>,
         samples: Vec<f32>,
         transcript: Option<String>,
         options: LipsyncOptions,
@@ -444,7 +449,7 @@ impl LipsyncJob {
                 // Progress may be dropped when the receiver lags; the result never is.
                 let _ = tx.try_send(JobEvent::Progress(p));
             };
-            let result = lipsync_with(&samples, transcript.as_deref(), options, &mut report, &flag);
+            let result = lipsync_with(&recognizer, &samples, transcript.as_deref(), options, &mut report, &flag);
             let _ = tx.send(JobEvent::Done(result));
         })?;
         Ok(LipsyncJob { events, cancel })
@@ -464,6 +469,7 @@ impl LipsyncJob {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::speech::recognizer::tests::{rec, shared_recognizer};
 
     #[test]
     fn pieces_run_on_two_workers_come_back_in_order_and_stop_at_an_error() {
@@ -495,7 +501,7 @@ mod tests {
     #[test]
     fn a_cancelled_job_stops_with_cancelled() {
         let flag = AtomicBool::new(true);
-        let r = lipsync(&vec![0.0; 16_000 * 40], None, &mut |_| {}, &flag);
+        let r = lipsync(rec(), &vec![0.0; 16_000 * 40], None, &mut |_| {}, &flag);
         assert!(matches!(r, Err(LipsyncError::Cancelled)));
     }
 
@@ -520,7 +526,7 @@ mod tests {
         let never = AtomicBool::new(false);
         let plain = LipsyncOptions { adapt_to_voice: false };
         let accuracy = |options: LipsyncOptions| {
-            let track = lipsync_with(&samples, None, options, &mut |_| {}, &never).unwrap().phones;
+            let track = lipsync_with(rec(), &samples, None, options, &mut |_| {}, &never).unwrap().phones;
             crate::phonemes::eval::score(&truth, &track).accuracy()
         };
         let before = accuracy(plain);
@@ -545,24 +551,24 @@ mod tests {
             TimedPhone::new(0.4, 0.45, "AH"),
             TimedPhone::new(0.45, secs, "SIL"),
         ];
-        let filled = fill_unrecognised_speech(track.clone(), &samples, Worker::plain(0));
+        let filled = fill_unrecognised_speech(track.clone(), &samples, rec().worker(0));
         assert_eq!(&filled[..3], &track[..3]);
         let spoken = filled.iter().skip(3).filter(|p| p.phone != "SIL").count();
         assert!(spoken > 15, "{filled:?}");
         assert!(filled.windows(2).all(|w| (w[0].end_secs - w[1].start_secs).abs() < 1e-9), "{filled:?}");
         assert_eq!(filled.last().map(|p| p.end_secs), Some(secs));
         // A track that explains the speech is left as it is.
-        let recognised = lipsync(&samples, None, &mut |_| {}, &AtomicBool::new(false)).unwrap().phones;
-        assert_eq!(fill_unrecognised_speech(recognised.clone(), &samples, Worker::plain(0)), recognised);
+        let recognised = lipsync(rec(), &samples, None, &mut |_| {}, &AtomicBool::new(false)).unwrap().phones;
+        assert_eq!(fill_unrecognised_speech(recognised.clone(), &samples, rec().worker(0)), recognised);
     }
 
     #[test]
     fn silent_audio_is_silence_and_a_silent_stretch_takes_no_words() {
         let never = AtomicBool::new(false);
         let silence = vec![0.0f32; 32_000];
-        let track = lipsync(&silence, None, &mut |_| {}, &never).unwrap().phones;
+        let track = lipsync(rec(), &silence, None, &mut |_| {}, &never).unwrap().phones;
         assert_eq!(track, vec![TimedPhone { start_secs: 0.0, end_secs: 2.0, phone: "SIL".into() }]);
-        let err = lipsync(&silence, Some("hello"), &mut |_| {}, &never).unwrap_err();
+        let err = lipsync(rec(), &silence, Some("hello"), &mut |_| {}, &never).unwrap_err();
         assert!(err.to_string().contains("no sound"), "{err}");
         let Some(dir) = festival_dev_set() else { return };
         // Three sentences, 65 s of digital silence (a piece of its own), three more sentences.
@@ -580,7 +586,7 @@ mod tests {
             text.push_str(&std::fs::read_to_string(base.with_extension("txt")).unwrap());
             text.push(' ');
         }
-        let track = lipsync(&samples, Some(&text), &mut |_| {}, &never).unwrap().phones;
+        let track = lipsync(rec(), &samples, Some(&text), &mut |_| {}, &never).unwrap().phones;
         let spoken = |range: std::ops::Range<f64>| {
             track.iter().filter(|p| p.phone != "SIL" && p.start_secs >= range.start && p.end_secs <= range.end).count()
         };
@@ -600,7 +606,7 @@ mod tests {
         samples.extend(std::iter::repeat_n(0.0f32, 16_000 * 65));
         samples.extend(read(2));
         let never = AtomicBool::new(false);
-        let result = lipsync(&samples, None, &mut |_| {}, &never).unwrap();
+        let result = lipsync(rec(), &samples, None, &mut |_| {}, &never).unwrap();
         let heard = result.words_heard.join(" ");
         // "The birch canoe slid on the smooth planks." and "Glue the sheet to the dark blue
         // background." (heard alone as "the birch canoe slid on those with blanks" and "blew
@@ -609,7 +615,7 @@ mod tests {
         assert!(first.is_some() && second.is_some() && first < second, "{heard}");
         // With a transcript, nothing is heard.
         let text = "The birch canoe slid on the smooth planks. Glue the sheet to the dark blue background.";
-        assert!(lipsync(&samples, Some(text), &mut |_| {}, &never).unwrap().words_heard.is_empty());
+        assert!(lipsync(rec(), &samples, Some(text), &mut |_| {}, &never).unwrap().words_heard.is_empty());
     }
 
     #[test]
@@ -620,7 +626,7 @@ mod tests {
         // The first line was recorded; the script goes on with the second.
         let script = format!("{} {}", read("s01", "txt"), read("s02", "txt"));
         let never = AtomicBool::new(false);
-        let result = lipsync(&samples, Some(&script), &mut |_| {}, &never).unwrap();
+        let result = lipsync(rec(), &samples, Some(&script), &mut |_| {}, &never).unwrap();
         let second = crate::speech::align::transcript_words(&read("s02", "txt"));
         assert_eq!(result.words_left_out, second, "exactly the unspoken line is left out");
         let note = result.note().unwrap();
@@ -634,12 +640,12 @@ mod tests {
         .unwrap();
         let accuracy = crate::phonemes::eval::score(&truth, &result.phones).accuracy();
         assert!(accuracy > 0.85, "the spoken line is aligned as well as alone: {accuracy}");
-        let whole = lipsync(&samples, Some(&read("s01", "txt")), &mut |_| {}, &never).unwrap();
+        let whole = lipsync(rec(), &samples, Some(&read("s01", "txt")), &mut |_| {}, &never).unwrap();
         assert!(whole.words_left_out.is_empty() && whole.note().is_none());
         // The other way round: the transcript holds only part of what is said, and the aligner
         // leaves the rest silent ("smooth planks") or holds one phone over it ("The birch canoe").
         for part in ["smooth planks", "The birch canoe"] {
-            let partial = lipsync(&samples, Some(part), &mut |_| {}, &never).unwrap();
+            let partial = lipsync(rec(), &samples, Some(part), &mut |_| {}, &never).unwrap();
             assert!(partial.words_left_out.is_empty());
             let unscripted: f64 = partial.unscripted_sound.iter().map(|(a, b)| b - a).sum();
             assert!(unscripted > 0.6, "{part}: {:?}", partial.unscripted_sound);
@@ -669,7 +675,8 @@ mod tests {
                 );
             }
         }
-        let job = LipsyncJob::spawn(samples.clone(), Some(text), LipsyncOptions::default()).unwrap();
+        let job =
+            LipsyncJob::spawn(shared_recognizer(), samples.clone(), Some(text), LipsyncOptions::default()).unwrap();
         let mut updates = 0;
         let track = loop {
             match job.events.recv().unwrap() {

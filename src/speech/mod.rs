@@ -2,7 +2,8 @@
 //! comes decoded from the `audio` room and phones leave in the `phonemes` room's model.
 //! PocketSphinx (`sphinx`) with our own senone scorer (`scoring`) and voice adaptation (`adapt`);
 //! text to phones (`lexicon`); forced alignment (`align`) and the rules after it (`boundaries`,
-//! `refine`); recognition without a transcript (`recognize`); the lip-sync job cut at pauses
+//! `refine`); recognition without a transcript (`recognize`); the decoders and model
+//! a caller owns (`recognizer`); the lip-sync job cut at pauses
 //! (`lipsync`, `chunks`) and its scoring on a folder of recordings (`evaluate`); text to speech
 //! (`tts`).
 
@@ -14,6 +15,7 @@ pub mod evaluate;
 mod lexicon;
 pub mod lipsync;
 mod recognize;
+pub mod recognizer;
 pub mod refine;
 pub mod scoring;
 pub mod sphinx;

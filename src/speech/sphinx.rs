@@ -1,6 +1,7 @@
 //! PocketSphinx (Debian's 0.8+5prealpha: `libpocketsphinx.so.3`, `libsphinxbase.so.3`, the
 //! `pocketsphinx-en-us` model), loaded at run time behind a small safe wrapper: a `Decoder` built
-//! from command-line style options, fed 16 kHz mono audio as one utterance, giving timed segments.
+//! from command-line style options, fed one utterance of 16 kHz mono audio (`AudioDecoder`) or
+//! of senone scores (`ScoreDecoder`), giving timed segments.
 //! Loading at run time keeps the crate building on machines without it.
 #![allow(unsafe_code)] // FFI to PocketSphinx: every unsafe block states what it relies on.
 
@@ -261,24 +262,42 @@ impl Drop for LogMath {
     }
 }
 
-/// A configured decoder. Not shared between threads; make one per job.
-pub struct Decoder {
+/// What a [`Decoder`] is fed: 16 kHz audio, scored by its own front end and acoustic model.
+#[derive(Debug)]
+pub enum Audio {}
+
+/// What a [`Decoder`] is fed: senone scores computed outside it ([`super::scoring`]).
+///
+/// A decoder fed scores never decodes audio: PocketSphinx 0.8+5prealpha grows its feature
+/// buffer for a long utterance of audio but not the table of frame positions that reading
+/// scores writes into, so scores read after such an utterance would write past that table (a
+/// heap corruption, seen as a crash). Reading scores grows both.
+#[derive(Debug)]
+pub enum Scores {}
+
+/// A decoder fed audio.
+pub type AudioDecoder = Decoder<Audio>;
+/// A decoder fed senone scores.
+pub type ScoreDecoder = Decoder<Scores>;
+
+/// A configured decoder, fed one kind of input (`Input`: [`Audio`] or [`Scores`]). Used by one
+/// thread at a time.
+pub struct Decoder<Input> {
     api: &'static Api,
     config: *mut c_void,
     ps: *mut c_void,
     /// The MLLR transform in use (its text), None while the model's own means are.
     transform: Option<String>,
-    /// Whether it has decoded audio (see [`Decoder::takes_scores`]).
-    decoded_audio: bool,
+    input: std::marker::PhantomData<Input>,
 }
 
 // SAFETY: a decoder is used by one thread at a time (methods take &mut self); PocketSphinx keeps
 // no thread-local state in it.
-unsafe impl Send for Decoder {}
+unsafe impl<Input> Send for Decoder<Input> {}
 
-impl Decoder {
+impl<Input> Decoder<Input> {
     /// A decoder from `-name value` options (the model path is added when absent).
-    pub fn new(options: &[(&str, &str)]) -> Result<Decoder, SphinxError> {
+    pub fn new(options: &[(&str, &str)]) -> Result<Decoder<Input>, SphinxError> {
         let api = api()?;
         if !std::path::Path::new(MODEL_DIR).join("en-us").is_dir() {
             return Err(SphinxError::NotInstalled(format!("no acoustic model in {MODEL_DIR}")));
@@ -311,7 +330,7 @@ impl Decoder {
             unsafe { (api.cmd_ln_free_r)(config) };
             return Err(SphinxError::Config("ps_init failed (missing model files?)".into()));
         }
-        Ok(Decoder { api, config, ps, transform: None, decoded_audio: false })
+        Ok(Decoder { api, config, ps, transform: None, input: std::marker::PhantomData })
     }
 
     /// Adds a JSGF grammar search under `name` and makes it active.
@@ -330,9 +349,30 @@ impl Decoder {
         Ok(())
     }
 
+    /// The best path's segments of the utterance decoded last.
+    fn segments(&mut self) -> Result<Vec<Segment>, SphinxError> {
+        let mut out = Vec::new();
+        // SAFETY: self.ps is a live decoder; the segment iterator is walked to its end (which
+        // frees it), and each word pointer is copied before the next call.
+        unsafe {
+            let mut seg = (self.api.ps_seg_iter)(self.ps);
+            while !seg.is_null() {
+                let word = (self.api.ps_seg_word)(seg);
+                let word =
+                    if word.is_null() { String::new() } else { CStr::from_ptr(word).to_string_lossy().into_owned() };
+                let (mut sf, mut ef) = (0, 0);
+                (self.api.ps_seg_frames)(seg, &mut sf, &mut ef);
+                out.push(Segment { word, start_frame: sf, end_frame: ef });
+                seg = (self.api.ps_seg_next)(seg);
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl Decoder<Audio> {
     /// Decodes 16 kHz mono samples as one utterance and returns the best path's segments.
     pub fn decode(&mut self, samples: &[i16]) -> Result<Vec<Segment>, SphinxError> {
-        self.decoded_audio = true;
         // SAFETY: self.ps is a live decoder; `samples` is valid for its length during the call.
         unsafe {
             // A new stream: the front end's noise estimate starts afresh instead of carrying
@@ -350,19 +390,11 @@ impl Decoder {
         }
         self.segments()
     }
+}
 
-    /// Whether senone scores may be decoded ([`Decoder::decode_scores_from`]): only while the
-    /// decoder has decoded no audio. PocketSphinx 0.8+5prealpha grows its feature buffer for a
-    /// long utterance of audio but not the table of frame positions that reading scores writes
-    /// into, so scores read after such an utterance would write past that table (a heap
-    /// corruption, seen as a crash). Reading scores grows both.
-    pub fn takes_scores(&self) -> bool {
-        !self.decoded_audio
-    }
-
+impl Decoder<Scores> {
     /// Decodes one utterance from its senone scores (PocketSphinx's senone dump format: a
-    /// header, then per frame the active senones and their scores) instead of audio. Refused
-    /// once the decoder has decoded audio ([`Decoder::takes_scores`]).
+    /// header, then per frame the active senones and their scores) instead of audio.
     #[cfg(test)]
     pub fn decode_scores(&mut self, senones: usize, dump: &[u8]) -> Result<Vec<Segment>, SphinxError> {
         self.decode_scores_from(senones, |out| out.write_all(dump))
@@ -372,19 +404,12 @@ impl Decoder {
     /// format, every frame holding all `senones` scores) instead of audio, read while they are
     /// written (on a thread of their own): the decoder searches the first frames while the later
     /// ones are computed, and only the last few frames are kept ([`ScoreStream`], which also lets
-    /// the phone-loop lookahead read frames again). Refused once the decoder has
-    /// decoded audio ([`Decoder::takes_scores`]).
+    /// the phone-loop lookahead read frames again).
     pub fn decode_scores_from(
         &mut self,
         senones: usize,
         write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()> + Send,
     ) -> Result<Vec<Segment>, SphinxError> {
-        if self.decoded_audio {
-            return Err(SphinxError::Decode(
-                "this decoder has decoded audio, so it cannot safely decode senone scores; use a decoder of its own"
-                    .into(),
-            ));
-        }
         let failed = |what: &str| SphinxError::Decode(format!("decoding the senone scores failed: {what}"));
         let (send, receive) = std::sync::mpsc::sync_channel::<Vec<u8>>(4);
         let stream = Box::into_raw(Box::new(ScoreStream::new(receive, senones)));
@@ -436,29 +461,9 @@ impl Decoder {
         }
         self.segments()
     }
-
-    /// The best path's segments of the utterance decoded last.
-    fn segments(&mut self) -> Result<Vec<Segment>, SphinxError> {
-        let mut out = Vec::new();
-        // SAFETY: self.ps is a live decoder; the segment iterator is walked to its end (which
-        // frees it), and each word pointer is copied before the next call.
-        unsafe {
-            let mut seg = (self.api.ps_seg_iter)(self.ps);
-            while !seg.is_null() {
-                let word = (self.api.ps_seg_word)(seg);
-                let word =
-                    if word.is_null() { String::new() } else { CStr::from_ptr(word).to_string_lossy().into_owned() };
-                let (mut sf, mut ef) = (0, 0);
-                (self.api.ps_seg_frames)(seg, &mut sf, &mut ef);
-                out.push(Segment { word, start_frame: sf, end_frame: ef });
-                seg = (self.api.ps_seg_next)(seg);
-            }
-        }
-        Ok(out)
-    }
 }
 
-impl Decoder {
+impl<Input> Decoder<Input> {
     /// The features the acoustic model scores, computed by the decoder's own front end from 16 kHz
     /// mono `samples` as one utterance: `dims` values a frame (cepstra after the utterance's mean
     /// is removed, then their first and second differences), frames one after the other.
@@ -527,7 +532,9 @@ impl Decoder {
             Ok(out)
         }
     }
+}
 
+impl Decoder<Audio> {
     /// The MLLR transform in use, as [`Decoder::set_transform`] got it; None while the model's
     /// own means are in use.
     pub fn transform(&self) -> Option<&str> {
@@ -762,7 +769,7 @@ impl std::io::Write for BlockWriter {
     }
 }
 
-impl Drop for Decoder {
+impl<Input> Drop for Decoder<Input> {
     fn drop(&mut self) {
         // SAFETY: ps and config were created in `new` and are freed exactly once here.
         unsafe {

@@ -137,6 +137,8 @@ pub struct DynafexApp {
     confirm: Option<AfterConfirm>,
     recovery: Vec<Recovery>,
     job: Option<Job>,
+    /// The speech decoders, loaded by the first lip-sync and kept for the next.
+    recognizer: Arc<crate::speech::recognizer::Recognizer>,
     status: Option<Status>,
     autosave_dir: PathBuf,
     autosaved_revision: u64,
@@ -226,6 +228,7 @@ impl DynafexApp {
             confirm: None,
             recovery,
             job: None,
+            recognizer: Arc::default(),
             status,
             autosave_dir,
             autosaved_revision: 0,

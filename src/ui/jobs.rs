@@ -11,6 +11,7 @@ use crate::clip::PhonemeSegment;
 use crate::mpeg4::FapFrame;
 use crate::phonemes::TimedPhone;
 use crate::render::{FaceView, GpuContext};
+use crate::speech::recognizer::Recognizer;
 
 /// What a job reports.
 #[derive(Debug)]
@@ -78,8 +79,13 @@ impl Job {
     }
 
     /// Lip-syncs `audio` (optionally only `[start, end)` seconds of it) with an optional
-    /// transcript.
-    pub fn lipsync(audio: PathBuf, transcript: Option<String>, target: LipsyncTarget) -> std::io::Result<Job> {
+    /// transcript, on `recognizer`.
+    pub fn lipsync(
+        recognizer: Arc<Recognizer>,
+        audio: PathBuf,
+        transcript: Option<String>,
+        target: LipsyncTarget,
+    ) -> std::io::Result<Job> {
         let label =
             format!("Lip-sync {}", audio.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()));
         let range = match &target {
@@ -88,7 +94,7 @@ impl Job {
         };
         Job::spawn("lipsync", label, Some(target), move |tx, cancel| {
             let result = (|| {
-                crate::speech::align::preload(transcript.is_some());
+                recognizer.preload(transcript.is_some());
                 let mut samples = crate::audio::read_for_analysis(&audio).map_err(|e| e.to_string())?;
                 if let Some((a, b)) = range {
                     let rate = crate::audio::ANALYSIS_RATE as f64;
@@ -98,7 +104,7 @@ impl Job {
                 let mut report = |p: crate::speech::lipsync::Progress| {
                     tx.try_send(JobMessage::Progress((p.done_secs / p.total_secs.max(1e-9)) as f32)).ok();
                 };
-                crate::speech::lipsync::lipsync(&samples, transcript.as_deref(), &mut report, cancel)
+                crate::speech::lipsync::lipsync(&recognizer, &samples, transcript.as_deref(), &mut report, cancel)
                     .map_err(|e| e.to_string())
             })();
             tx.send(JobMessage::Lipsync(result)).ok();

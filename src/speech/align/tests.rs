@@ -1,8 +1,9 @@
 use super::*;
+use crate::speech::lexicon::phone_dictionary;
 use crate::speech::lexicon::{cmudict, write_cached};
-use crate::speech::recognize::{
-    cache_dir, decode_words_from_scores, model_gaussians, new_word_decoder, word_dictionary,
-};
+use crate::speech::recognize::{cache_dir, decode_words_from_scores, word_dictionary};
+use crate::speech::recognizer::tests::rec;
+use crate::speech::sphinx::{Audio, AudioDecoder, MODEL_DIR, ScoreDecoder, Scores};
 use std::path::PathBuf;
 
 #[test]
@@ -95,8 +96,8 @@ fn what_a_decoder_did_before_does_not_change_what_it_makes_of_audio() {
     }
     let ((first, _, _), (other, _, _)) = (eval_file("espeak/s04"), eval_file("festival_kal/s07"));
     let (first, other) = (to_i16(&first), to_i16(&other));
-    let mut decoder = new_word_decoder(&[]).unwrap();
-    let dims = model_gaussians().unwrap().frame_dims();
+    let mut decoder = rec().new_word_decoder::<Audio>(&[]).unwrap();
+    let dims = rec().gaussians().unwrap().frame_dims();
     let features = decoder.features(&first, dims, true).unwrap();
     let words = decoder.decode(&first).unwrap();
     // Other audio in between: the front end's noise estimate would carry it over.
@@ -111,20 +112,20 @@ fn the_word_recogniser_fed_scores_finds_the_words_it_finds_in_the_audio() {
     if !recogniser_or_skip() {
         return;
     }
-    let model = senone_model().expect("the installed model reads as a tied-phone model");
+    let model = rec().senone_model().expect("the installed model reads as a tied-phone model");
     for name in ["espeak/s03", "festival_kal/s05"] {
         let (samples, text, _) = eval_file(name);
         let pcm = to_i16(&samples);
-        let from_audio = new_word_decoder(&[]).unwrap().decode(&pcm).unwrap();
+        let from_audio = rec().new_word_decoder::<Audio>(&[]).unwrap().decode(&pcm).unwrap();
         // With the phone-loop lookahead (the default `-pl_window`), which reads frames
         // again: the same words, at the same frames.
-        let mut decoder = new_word_decoder(&[]).unwrap();
+        let mut decoder = rec().new_word_decoder::<Scores>(&[]).unwrap();
         let features = decoder.features(&pcm, model.frame_dims(), true).unwrap();
         let whole = Scoring::new(model, features, model.all_codebooks(), Mixture::Decoder);
         assert_eq!(whole.decode(&mut decoder).unwrap(), from_audio, "{name}");
         // Searching only the sound and a little silence around it: the same words, in
         // audio time.
-        let sound = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), model, &samples, &pcm).unwrap();
+        let sound = decode_words_from_scores(&mut rec().new_word_decoder(&[]).unwrap(), model, &samples, &pcm).unwrap();
         let words = |segments: &[Segment]| -> Vec<String> {
             segments.iter().map(|s| s.word.clone()).filter(|w| !w.starts_with('<') && w != "<sil>").collect()
         };
@@ -138,25 +139,25 @@ fn the_word_recogniser_fed_scores_finds_the_words_it_finds_in_the_audio() {
         );
         // A lookahead longer than the frames the score stream keeps is an error, not a
         // search on the wrong frames.
-        let mut far = new_word_decoder(&[("-pl_window", "40")]).unwrap();
+        let mut far = rec().new_word_decoder(&[("-pl_window", "40")]).unwrap();
         let error = decode_words_from_scores(&mut far, model, &samples, &pcm).unwrap_err().to_string();
         assert!(error.contains("no longer kept"), "{error}");
         // Adapted to the voice: the adapted model's scores are those of the decoder adapted
         // the same way, and they give the sentence's words, mostly.
         let mut features = VoiceFeatures::default();
-        features.extend(&voice_features(&samples, Worker::plain(0)).unwrap());
-        let voice = features.voice().expect("a sentence is enough to adapt to");
+        features.extend(&voice_features(&samples, rec().worker(0)).unwrap());
+        let voice = features.voice(rec()).expect("a sentence is enough to adapt to");
         let log_dir = tempfile::tempdir().unwrap();
         let log = log_dir.path().to_string_lossy().into_owned();
         // (Without the lookahead, which would log each frame twice.)
         let logging = [("-compallsen", "yes"), ("-senlogdir", &log), ("-pl_window", "0")];
-        let mut adapted = new_word_decoder(&logging).unwrap();
+        let mut adapted = rec().new_word_decoder::<Audio>(&logging).unwrap();
         adapted.set_transform(&voice.transform, &cache_dir()).unwrap();
         adapted.decode(&pcm).unwrap();
         let logged = std::fs::read_dir(log_dir.path()).unwrap().next().unwrap().unwrap().path();
         let theirs = dump_frames(&std::fs::read(&logged).unwrap(), model.senones());
         let voice_model = voice.model.as_deref().expect("the adapted model");
-        let frames = new_word_decoder(&[]).unwrap().features(&pcm, model.frame_dims(), true).unwrap();
+        let frames = rec().new_word_decoder::<Audio>(&[]).unwrap().features(&pcm, model.frame_dims(), true).unwrap();
         let ours =
             dump_frames(&voice_model.score_dump(&frames, &model.all_codebooks(), Mixture::Decoder, 2), model.senones());
         let (same, near, all) = agreement(&ours, &theirs);
@@ -164,7 +165,8 @@ fn the_word_recogniser_fed_scores_finds_the_words_it_finds_in_the_audio() {
             same as f64 >= 0.5 * all as f64 && near as f64 >= 0.99 * all as f64,
             "{name}: {same} / {near} of {all}"
         );
-        let found = decode_words_from_scores(&mut new_word_decoder(&[]).unwrap(), voice_model, &samples, &pcm).unwrap();
+        let found =
+            decode_words_from_scores(&mut rec().new_word_decoder(&[]).unwrap(), voice_model, &samples, &pcm).unwrap();
         let found: Vec<&str> = found.iter().map(|s| s.word.split('(').next().unwrap_or("")).collect();
         let said = transcript_words(&text);
         let right = said.iter().filter(|w| found.contains(&w.as_str())).count();
@@ -193,12 +195,12 @@ fn senone_scores_computed_here_match_the_decoders_own() {
         return;
     }
     let (samples, text, _) = eval_file("espeak/s02");
-    let model = senone_model().expect("the installed model reads as a tied-phone model");
+    let model = rec().senone_model().expect("the installed model reads as a tied-phone model");
     let log_dir = tempfile::tempdir().unwrap();
     let dict = phone_dictionary().unwrap().to_string_lossy().into_owned();
     let log = log_dir.path().to_string_lossy().into_owned();
     // The aligner's configuration, every senone scored, and its scores logged.
-    let mut decoder = Decoder::new(&[
+    let mut decoder = AudioDecoder::new(&[
         ("-dict", &dict),
         ("-remove_silence", "no"),
         ("-samprate", "16000"),
@@ -216,7 +218,7 @@ fn senone_scores_computed_here_match_the_decoders_own() {
     // The features as another decoder's front end computes them (each utterance starts a
     // new stream, so any front end computes the same).
     let mut fresh =
-        Decoder::new(&[("-dict", &dict), ("-remove_silence", "no"), ("-samprate", "16000"), ("-frate", "200")])
+        AudioDecoder::new(&[("-dict", &dict), ("-remove_silence", "no"), ("-samprate", "16000"), ("-frate", "200")])
             .unwrap();
     let features = fresh.features(&pcm, model.frame_dims(), true).unwrap();
     let logged = std::fs::read_dir(log_dir.path()).unwrap().next().unwrap().unwrap().path();
@@ -235,27 +237,22 @@ fn senone_scores_computed_here_match_the_decoders_own() {
     assert!(same as f64 >= 0.6 * all as f64, "{same} of {all} scores the same");
     assert!(near as f64 >= 0.99 * all as f64, "{near} of {all} scores within 2");
     // Decoded from these scores by the aligner, the alignment is the audio's.
+    let options = [
+        ("-dict", dict.as_str()),
+        ("-remove_silence", "no"),
+        ("-samprate", "16000"),
+        ("-frate", "200"),
+        ("-pl_window", "0"),
+    ];
     let aligner = || {
-        let mut d = Decoder::new(&[
-            ("-dict", &dict),
-            ("-remove_silence", "no"),
-            ("-samprate", "16000"),
-            ("-frate", "200"),
-            ("-pl_window", "0"),
-        ])
-        .unwrap();
+        let mut d = ScoreDecoder::new(&options).unwrap();
         d.set_jsgf("align", &grammar).unwrap();
         d
     };
-    let mut audio_aligner = aligner();
-    assert!(audio_aligner.takes_scores());
+    let mut audio_aligner = AudioDecoder::new(&options).unwrap();
+    audio_aligner.set_jsgf("align", &grammar).unwrap();
     let from_audio = audio_aligner.decode(&pcm).unwrap();
     assert!(from_audio.len() > 10);
-    // A decoder that has decoded audio refuses scores (PocketSphinx would write past its
-    // table of frame positions), with a clear error instead of a crash.
-    assert!(!audio_aligner.takes_scores());
-    let refused = audio_aligner.decode_scores(model.senones(), &dump).unwrap_err().to_string();
-    assert!(refused.contains("decoded audio"), "{refused}");
     assert_eq!(aligner().decode_scores(model.senones(), &dump).unwrap(), from_audio);
     // Scores streamed while they are computed: the same; a writer that fails half way is
     // reported, and the decoder is not left waiting.
@@ -329,14 +326,14 @@ fn alignment_follows_the_transcript_and_recognition_works_without_one() {
         return;
     }
     let (samples, text, truth) = eval_file("festival_kal/s02");
-    let aligned = align(&samples, &text).unwrap();
+    let aligned = align(&samples, &text, rec().worker(0)).unwrap();
     let s = crate::phonemes::eval::score(&truth, &aligned);
     assert!(s.accuracy() > 0.8, "aligned accuracy {}", s.accuracy());
     assert!(s.median_boundary_error_secs() < 0.03);
-    let recognised = recognize(&samples).unwrap();
+    let recognised = recognize(&samples, rec().worker(0)).unwrap();
     let r = crate::phonemes::eval::score(&truth, &recognised);
     assert!(r.accuracy() > 0.6, "recognised accuracy {}", r.accuracy());
-    let phones = recognize_phones_in(&samples, Worker::plain(0)).unwrap();
+    let phones = recognize_phones(&samples, rec().worker(0)).unwrap();
     assert!(crate::phonemes::eval::score(&truth, &phones).accuracy() > 0.5);
     // The track covers the whole file, contiguously.
     assert_eq!(aligned.first().map(|p| p.start_secs), Some(0.0));
@@ -354,7 +351,7 @@ fn a_window_of_a_long_transcript_takes_the_words_its_audio_holds() {
     let samples: Vec<f32> = a.0.iter().chain(&b.0).copied().collect();
     let words = transcript_words_and_pauses(&format!("{} {} {}", a.1, b.1, c.1));
     let (first, second) = (transcript_words(&a.1).len(), transcript_words(&b.1).len());
-    let (track, used) = align_window_in(&samples, &words, first, 0).unwrap();
+    let (track, used) = align_window(&samples, &words, first, rec().worker(0)).unwrap();
     assert_eq!(used, first + second, "{track:?}");
     assert!((track.last().unwrap().end_secs - samples.len() as f64 / 16_000.0).abs() < 1e-6);
 }
@@ -366,7 +363,7 @@ fn a_transcript_with_unknown_words_and_numbers_still_aligns() {
     }
     let (samples, _, _) = eval_file("espeak/s01");
     // Not what is said, but alignable: out-of-dictionary words get a pronunciation.
-    let track = align(&samples, "The birchwoodx canoe slid on 2 smooth planks.").unwrap();
+    let track = align(&samples, "The birchwoodx canoe slid on 2 smooth planks.", rec().worker(0)).unwrap();
     assert!(track.iter().filter(|p| p.phone != "SIL").count() > 15);
 }
 
@@ -561,7 +558,7 @@ fn a_vowel_between_two_silent_closures_is_not_taken_for_a_pause() {
     };
     let mono: Vec<f32> = u.samples.iter().map(|x| *x as f32 / 32_768.0).collect();
     let samples = crate::audio::resample(&mono, u.sample_rate, 16_000);
-    let track = align(&samples, "A small creek cut across the field.").unwrap();
+    let track = align(&samples, "A small creek cut across the field.", rec().worker(0)).unwrap();
     let phones: Vec<&str> = track.iter().map(|p| p.phone.as_str()).collect();
     let cut = phones.windows(5).position(|w| w == ["K", "AH", "T", "AH", "K"]);
     assert!(cut.is_some(), "no silence between \"cut\" and \"across\": {track:?}");

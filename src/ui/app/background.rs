@@ -104,6 +104,11 @@ impl DynafexApp {
             return;
         };
         let fps = self.fps();
-        self.start_job(Job::lipsync(audio, None, LipsyncTarget::Range(a as f64 / fps, b as f64 / fps)));
+        self.start_job(Job::lipsync(
+            self.recognizer.clone(),
+            audio,
+            None,
+            LipsyncTarget::Range(a as f64 / fps, b as f64 / fps),
+        ));
     }
 }

@@ -435,7 +435,7 @@ impl DynafexApp {
                 let transcript = (!p.transcript.trim().is_empty()).then(|| p.transcript.clone());
                 let audio = p.audio.clone();
                 let target = LipsyncTarget::Whole { audio: audio.clone(), transcript: transcript.clone() };
-                self.start_job(Job::lipsync(audio, transcript, target));
+                self.start_job(Job::lipsync(self.recognizer.clone(), audio, transcript, target));
             }
         }
         if !self.recovery.is_empty() {
