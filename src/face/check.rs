@@ -6,9 +6,10 @@
 use super::deform::{FaceRig, Part};
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::obj::ObjMesh;
-use super::parts::{dist, fp};
+use super::parts::fp;
 use crate::mpeg4::fap::{FAP_COUNT, FapId};
 use crate::mpeg4::{FapFrame, FapuDistances, FeaturePointId};
+use glam::Vec3;
 
 /// An edge longer than this many times its rest length is reported (a warning: creases and the
 /// mouth's inside stretch that far in good rigs).
@@ -143,11 +144,11 @@ impl Compare<'_> {
             }
             let rigid = self.rigid[t[0] as usize] && self.rigid[t[1] as usize] && self.rigid[t[2] as usize];
             for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                let r = dist(self.rest[a as usize], self.rest[b as usize]);
+                let r = Vec3::from(self.rest[a as usize]).distance(Vec3::from(self.rest[b as usize]));
                 if r <= 0.0 {
                     continue;
                 }
-                let ratio = dist(posed[a as usize], posed[b as usize]) / r;
+                let ratio = Vec3::from(posed[a as usize]).distance(Vec3::from(posed[b as usize])) / r;
                 if rigid {
                     strain = strain.max((ratio - 1.0).abs());
                 } else {
@@ -184,8 +185,8 @@ impl Compare<'_> {
             .filter(|t| t.iter().all(|v| self.rest[*v as usize][2] > front_z))
             .filter(|t| {
                 [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])].iter().any(|(a, b)| {
-                    let r = dist(self.rest[*a as usize], self.rest[*b as usize]);
-                    r > 0.0 && dist(posed[*a as usize], posed[*b as usize]) > 2.0 * r
+                    let r = Vec3::from(self.rest[*a as usize]).distance(Vec3::from(self.rest[*b as usize]));
+                    r > 0.0 && Vec3::from(posed[*a as usize]).distance(Vec3::from(posed[*b as usize])) > 2.0 * r
                 })
             })
             .count()
@@ -292,7 +293,7 @@ pub fn check_face(
             // FAP rig is a warning there, unless it is gross (a misnamed shape).
             let blend = rig.blend().is_some();
             let name = format!("FAP {} {} at {value:.0}", fap.number(), info.name);
-            let moved = |v: u32| dist(rest[v as usize], posed[v as usize]);
+            let moved = |v: u32| Vec3::from(rest[v as usize]).distance(Vec3::from(posed[v as usize]));
             let at = point.and_then(|p| map.points.get(&p).copied()).filter(|v| (*v as usize) < rest.len());
             let expected = info.unit.map(|u| fapu.unit_value(u) * value.abs()).unwrap_or(0.0);
             let point_motion = match at {
@@ -317,7 +318,9 @@ pub fn check_face(
                 (Some(radius), Some(v)) if reach > 0.0 => {
                     let centre = rest[v as usize];
                     (0..rest.len() as u32)
-                        .filter(|u| dist(rest[*u as usize], centre) > radius && !below_mouth(*u))
+                        .filter(|u| {
+                            Vec3::from(rest[*u as usize]).distance(Vec3::from(centre)) > radius && !below_mouth(*u)
+                        })
                         .map(|u| (u, moved(u) / reach))
                         .max_by(|a, b| a.1.total_cmp(&b.1))
                 }

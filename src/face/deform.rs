@@ -20,10 +20,11 @@
 use super::blend_rig::BlendRig;
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::obj::ObjMesh;
-use super::parts::{LID_RADIUS, LipLine, dist, fp, group_part, sub};
+use super::parts::{LID_RADIUS, LipLine, fp, group_part};
 pub use super::parts::{Part, Side, derive_parts};
 use crate::mpeg4::fap::{FAP_COUNT, FapId};
 use crate::mpeg4::{FapFrame, FapuDistances, FeaturePointId};
+use glam::{Mat3, Vec3};
 
 fn lid_radius(
     map: &FeaturePointMap,
@@ -33,7 +34,7 @@ fn lid_radius(
     f: &FapuDistances,
 ) -> Option<f32> {
     let p = map.position(mesh, pupil).ok()?;
-    Some((LID_RADIUS * f.es0 - dist(centre, p)).max(0.05 * f.es0))
+    Some((LID_RADIUS * f.es0 - Vec3::from(centre).distance(Vec3::from(p))).max(0.05 * f.es0))
 }
 
 /// Xface's direction of a positive FAP value (model axes: +x the face's left, +y up, +z out).
@@ -258,7 +259,7 @@ impl FaceRig {
                         let up = 0.5 * (x[1] - centre[1]);
                         ((x[0] - centre[0]).powi(2) + up * up + (x[2] - centre[2]).powi(2)).sqrt()
                     } else {
-                        dist(*x, centre)
+                        Vec3::from(*x).distance(Vec3::from(centre))
                     };
                     let w = 0.5 * (1.0 + (std::f32::consts::PI * d / radius).cos()) * lid_taper(x) * midline_taper(x);
                     (d < radius && w > 1e-4).then_some((v as u32, w))
@@ -295,7 +296,7 @@ impl FaceRig {
                 _ => 0.2 * fapu.es0,
             };
             let part = if upper { Part::UpperLid(side) } else { Part::LowerLid(side) };
-            let inner = dist(m, pupil);
+            let inner = Vec3::from(m).distance(Vec3::from(pupil));
             let edge = LID_RADIUS * fapu.es0;
             let rc = |t: f32| 0.5 * (1.0 + (std::f32::consts::PI * t.clamp(0.0, 1.0)).cos());
             let vertices: Vec<(u32, f32)> = mesh
@@ -306,7 +307,7 @@ impl FaceRig {
                 .filter_map(|(v, x)| {
                     // Flat across 92% of the eye (a blink closes nearly to the corners), then down to 0.
                     let across = ((x[0] - m[0]).abs() - 0.92 * half_width).max(0.0) / (0.3 * half_width);
-                    let away = (dist(*x, pupil) - inner).max(0.0) / (edge - inner).max(1e-6);
+                    let away = (Vec3::from(*x).distance(Vec3::from(pupil)) - inner).max(0.0) / (edge - inner).max(1e-6);
                     let w = rc(across) * rc(away);
                     (w > 1e-4).then_some((v as u32, w))
                 })
@@ -510,8 +511,8 @@ impl FaceRig {
         for e in self.turns.iter().filter(|e| matches!(e.part, Part::LowerTeeth | Part::Tongue)) {
             for v in &e.vertices {
                 if let Some(&k) = slot.get(v) {
-                    let r = sub(self.rest[*v as usize], e.centre);
-                    out[k].push((e.pitch.0, [0.0, -r[2] * e.pitch.1, r[1] * e.pitch.1]));
+                    let r = Vec3::from(self.rest[*v as usize]) - Vec3::from(e.centre);
+                    out[k].push((e.pitch.0, [0.0, -r.z * e.pitch.1, r.y * e.pitch.1]));
                 }
             }
         }
@@ -605,31 +606,24 @@ impl FaceRig {
             if yaw == 0.0 && pitch == 0.0 {
                 continue;
             }
-            let (sy, cy) = yaw.sin_cos();
-            let (sp, cp) = pitch.sin_cos();
+            // Pitch down: +z turns toward -y. Yaw left: +z turns toward +x.
+            let (pitch, yaw) = (Mat3::from_rotation_x(pitch), Mat3::from_rotation_y(yaw));
+            let centre = Vec3::from(e.centre);
             for &i in &e.vertices {
-                let r = sub(out[i as usize], e.centre);
-                // Pitch down: +z turns toward -y.
-                let r = [r[0], r[1] * cp - r[2] * sp, r[1] * sp + r[2] * cp];
-                // Yaw left: +z turns toward +x.
-                let r = [r[0] * cy + r[2] * sy, r[1], -r[0] * sy + r[2] * cy];
-                out[i as usize] = [e.centre[0] + r[0], e.centre[1] + r[1], e.centre[2] + r[2]];
+                let r = Vec3::from(out[i as usize]) - centre;
+                out[i as usize] = (centre + yaw * (pitch * r)).to_array();
             }
         }
         let (pitch, yaw, roll) = (values[47], values[48], values[49]);
         if pitch != 0.0 || yaw != 0.0 || roll != 0.0 {
             let a = crate::mpeg4::fapu::AU_RAD;
-            let (sp, cp) = (pitch * a).sin_cos();
-            let (sy, cy) = (yaw * a).sin_cos();
-            let (sr, cr) = (roll * a).sin_cos();
-            let c = self.head_pivot;
+            // Roll toward the face's right: +y turns toward -x.
+            let (pitch, yaw, roll) =
+                (Mat3::from_rotation_x(pitch * a), Mat3::from_rotation_y(yaw * a), Mat3::from_rotation_z(roll * a));
+            let c = Vec3::from(self.head_pivot);
             for p in out.iter_mut() {
-                let r = sub(*p, c);
-                let r = [r[0], r[1] * cp - r[2] * sp, r[1] * sp + r[2] * cp];
-                let r = [r[0] * cy + r[2] * sy, r[1], -r[0] * sy + r[2] * cy];
-                // Roll toward the face's right: +y turns toward -x.
-                let r = [r[0] * cr - r[1] * sr, r[0] * sr + r[1] * cr, r[2]];
-                *p = [c[0] + r[0], c[1] + r[1], c[2] + r[2]];
+                let r = Vec3::from(*p) - c;
+                *p = (c + roll * (yaw * (pitch * r))).to_array();
             }
         }
     }
@@ -796,7 +790,7 @@ fn mean_edge_at(mesh: &ObjMesh, v: u32) -> f32 {
         if let Some(k) = t.iter().position(|x| *x == v) {
             for other in [t[(k + 1) % 3], t[(k + 2) % 3]] {
                 if let (Some(a), Some(b)) = (mesh.positions.get(v as usize), mesh.positions.get(other as usize)) {
-                    sum += dist(*a, *b);
+                    sum += Vec3::from(*a).distance(Vec3::from(*b));
                     n += 1.0;
                 }
             }

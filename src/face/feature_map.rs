@@ -10,6 +10,7 @@
 use super::obj::ObjMesh;
 use crate::diagnostics::SourceError;
 use crate::mpeg4::{FapuDistances, FeaturePointId};
+use glam::Vec3;
 use std::collections::BTreeMap;
 use thiserror::Error;
 
@@ -243,7 +244,7 @@ impl FeaturePointMap {
                 self.points
                     .get(id)
                     .and_then(|v| mesh.positions.get(*v as usize))
-                    .is_some_and(|q| super::parts::dist(*p, *q) <= 1e-5 * size)
+                    .is_some_and(|q| Vec3::from(*p).distance(Vec3::from(*q)) <= 1e-5 * size)
             });
         if fits {
             self.validate(mesh)?;

@@ -17,6 +17,7 @@ use super::parts::Part;
 use super::parts::fp;
 use super::pieces::{bounds, connected_pieces, fit_sphere};
 use crate::mpeg4::FeaturePointId;
+use glam::Vec3;
 
 /// A guess: the map, and per point how it was placed.
 #[derive(Clone, Debug)]
@@ -172,7 +173,7 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
         if fit.rms > 0.1 * fit.radius || !solid || fit.radius > 0.15 * height || fit.radius < 0.01 * height {
             continue;
         }
-        match balls.iter_mut().find(|b| super::parts::dist(b.0, fit.centre) < 0.5 * fit.radius.max(b.1)) {
+        match balls.iter_mut().find(|b| Vec3::from(b.0).distance(Vec3::from(fit.centre)) < 0.5 * fit.radius.max(b.1)) {
             Some(b) => b.2.push(k),
             None => balls.push((fit.centre, fit.radius, vec![k])),
         }
@@ -678,7 +679,7 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
                     c[1] > pupil[1] && c[1] < pupil[1] + ens0 && (c[0] - pupil[0]).abs() < 0.4 * es0
                 })
                 .min_by(|a, b| {
-                    let d = |p: &Vec<[f32; 3]>| super::parts::dist(super::pieces::centroid(p), pupil);
+                    let d = |p: &Vec<[f32; 3]>| Vec3::from(super::pieces::centroid(p)).distance(Vec3::from(pupil));
                     d(a).total_cmp(&d(b))
                 });
             let Some(brow) = brow else { continue };
@@ -765,7 +766,7 @@ pub fn compare(mesh: &ObjMesh, guess: &FeaturePointMap, hand: &FeaturePointMap) 
         .filter_map(|(id, v)| {
             let g = guess.points.get(id)?;
             let (a, b) = (mesh.positions.get(*v as usize)?, mesh.positions.get(*g as usize)?);
-            Some((*id, super::parts::dist(*a, *b) / hand_fapu.ens0))
+            Some((*id, Vec3::from(*a).distance(Vec3::from(*b)) / hand_fapu.ens0))
         })
         .collect();
     distances.sort_by(|a, b| a.1.total_cmp(&b.1));

@@ -10,6 +10,7 @@ use super::feature_map::{FaceError, FeaturePointMap};
 use super::obj::ObjMesh;
 use super::pieces::{FoundPiece, PieceRole, classify_pieces, rider_anchors};
 use crate::mpeg4::{FapuDistances, FeaturePointId};
+use glam::Vec3;
 
 /// Eyelids are the skin within this many ES0 of the pupil.
 pub(super) const LID_RADIUS: f32 = 0.3;
@@ -93,15 +94,6 @@ pub enum Side {
 
 pub(super) fn fp(g: u8, i: u8) -> FeaturePointId {
     FeaturePointId { group: g, index: i }
-}
-
-pub(super) fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(super) fn dist(a: [f32; 3], b: [f32; 3]) -> f32 {
-    let d = sub(a, b);
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
 /// The line between the lips: at each x, halfway between the inner upper and inner lower lip
@@ -231,7 +223,7 @@ pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances)
         }
         let x = mesh.positions[v];
         let lip_y = line.y_at(x[0]);
-        if dist(x, mouth) < 0.6 * fapu.mw0 && x[1] > chin[1] {
+        if Vec3::from(x).distance(Vec3::from(mouth)) < 0.6 * fapu.mw0 && x[1] > chin[1] {
             *part = if x[1] >= lip_y { Part::UpperLip } else { Part::LowerLip };
             continue;
         }
@@ -240,7 +232,7 @@ pub fn derive_parts(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances)
             continue;
         }
         for (side, pupil) in pupils {
-            if dist(x, pupil) < LID_RADIUS * fapu.es0 {
+            if Vec3::from(x).distance(Vec3::from(pupil)) < LID_RADIUS * fapu.es0 {
                 *part = if x[1] >= pupil[1] { Part::UpperLid(side) } else { Part::LowerLid(side) };
             }
         }

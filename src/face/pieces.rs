@@ -9,8 +9,9 @@
 use super::feature_map::FeaturePointMap;
 use super::nearest::VertexTree;
 use super::obj::ObjMesh;
-use super::parts::{LipLine, Part, Side, dist, fp};
+use super::parts::{LipLine, Part, Side, fp};
 use crate::mpeg4::{FapuDistances, FeaturePointId};
+use glam::Vec3;
 
 /// What a piece was found to be, and by which rule.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -215,9 +216,11 @@ fn eyeball_at(points: &[[f32; 3]], pupils: &[(Side, [f32; 3])], fapu: &FapuDista
     if (0..3).any(|k| hi[k] - lo[k] < 0.25 * fit.radius) {
         return None;
     }
-    let (side, _) = pupils.iter().min_by(|a, b| dist(fit.centre, a.1).total_cmp(&dist(fit.centre, b.1)))?;
+    let (side, _) = pupils.iter().min_by(|a, b| {
+        Vec3::from(fit.centre).distance(Vec3::from(a.1)).total_cmp(&Vec3::from(fit.centre).distance(Vec3::from(b.1)))
+    })?;
     let pupil = pupils.iter().find(|p| p.0 == *side)?.1;
-    points.iter().all(|p| dist(*p, pupil) < 0.5 * fapu.es0).then_some(*side)
+    points.iter().all(|p| Vec3::from(*p).distance(Vec3::from(pupil)) < 0.5 * fapu.es0).then_some(*side)
 }
 
 /// Teeth or gums, when a piece lies in the mouth: its centre within 0.7 MW0 of the mouth's and
@@ -225,7 +228,7 @@ fn eyeball_at(points: &[[f32; 3]], pupils: &[(Side, [f32; 3])], fapu: &FapuDista
 fn inside_mouth(points: &[[f32; 3]], line: &LipLine, mouth: [f32; 3], fapu: &FapuDistances) -> Option<Part> {
     let c = centroid(points);
     let near = (c[0] - mouth[0]).abs() < 0.7 * fapu.mw0 && (c[1] - mouth[1]).abs() < 0.7 * fapu.mw0;
-    if !near || c[2] >= mouth[2] || points.iter().any(|p| dist(*p, mouth) > 2.0 * fapu.mw0) {
+    if !near || c[2] >= mouth[2] || points.iter().any(|p| Vec3::from(*p).distance(Vec3::from(mouth)) > 2.0 * fapu.mw0) {
         return None;
     }
     Some(if c[1] >= line.y_at(c[0]) { Part::UpperTeeth } else { Part::LowerTeeth })

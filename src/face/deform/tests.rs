@@ -114,7 +114,7 @@ fn moved(rig: &FaceRig, map: &FeaturePointMap, f: &FapFrame, point: &str) -> [f3
     let mut out = Vec::new();
     rig.deform(f, &mut out);
     let v = map.points[&point.parse::<FeaturePointId>().unwrap()] as usize;
-    sub(out[v], rig.rest()[v])
+    (Vec3::from(out[v]) - Vec3::from(rig.rest()[v])).to_array()
 }
 
 #[test]
@@ -163,7 +163,10 @@ fn a_smile_raises_the_lip_corners_and_eyes_turn_about_their_centres() {
         rig.deform(&look, &mut out);
         let e = &rig.turns[0];
         for &v in e.vertices.iter().take(50) {
-            let (a, b) = (dist(rig.rest()[v as usize], e.centre), dist(out[v as usize], e.centre));
+            let (a, b) = (
+                Vec3::from(rig.rest()[v as usize]).distance(Vec3::from(e.centre)),
+                Vec3::from(out[v as usize]).distance(Vec3::from(e.centre)),
+            );
             assert!((a - b).abs() < 1e-5, "rotation keeps the radius");
         }
     }
@@ -220,9 +223,8 @@ fn at_the_extremes_of_every_fap_the_skin_does_not_tear_and_the_lips_stay_before_
                 // A spike or a tear: a vertex whose movement is far from the mean of its
                 // neighbours' (a smooth falloff keeps them close).
                 let turned = (48..=50).contains(&info.number);
-                let moved = |v: usize| sub(out[v], rest[v]);
-                let len = |d: [f32; 3]| dist(d, [0.0; 3]);
-                let full = (0..rest.len()).map(|v| len(moved(v))).fold(0.0f32, f32::max);
+                let moved = |v: usize| Vec3::from(out[v]) - Vec3::from(rest[v]);
+                let full = (0..rest.len()).map(|v| moved(v).length()).fold(0.0f32, f32::max);
                 if full < 1e-6 || turned {
                     continue;
                 }
@@ -230,14 +232,8 @@ fn at_the_extremes_of_every_fap_the_skin_does_not_tear_and_the_lips_stay_before_
                     if ns.is_empty() {
                         continue;
                     }
-                    let mut mean = [0.0f32; 3];
-                    for n in ns {
-                        let d = moved(*n);
-                        for k in 0..3 {
-                            mean[k] += d[k] / ns.len() as f32;
-                        }
-                    }
-                    let off = len(sub(moved(v), mean)) / full;
+                    let mean = ns.iter().map(|n| moved(*n) / ns.len() as f32).sum::<Vec3>();
+                    let off = (moved(v) - mean).length() / full;
                     if off > worst.0 {
                         worst = (off, info.number);
                     }
@@ -269,7 +265,7 @@ fn deformed_normals_stay_unit_length() {
         let mut out = Vec::new();
         rig.deform(&frame(&[(3, 800.0), (48, 5000.0)]), &mut out);
         let n = rig.normals(&out);
-        assert!(n.iter().all(|v| ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-4));
+        assert!(n.iter().all(|v| (Vec3::from(*v).length() - 1.0).abs() < 1e-4));
     }
 }
 
@@ -284,7 +280,10 @@ fn opening_the_jaw_turns_the_lower_teeth_rigidly_about_the_hinge_down_and_back()
         // Rigid: distances between the teeth's vertices kept.
         for pair in teeth.windows(2).step_by(7) {
             let (a, b) = (pair[0] as usize, pair[1] as usize);
-            let (rest, now) = (dist(mesh.positions[a], mesh.positions[b]), dist(out[a], out[b]));
+            let (rest, now) = (
+                Vec3::from(mesh.positions[a]).distance(Vec3::from(mesh.positions[b])),
+                Vec3::from(out[a]).distance(Vec3::from(out[b])),
+            );
             assert!((rest - now).abs() < 1e-5 * rest.max(1e-3), "{stem}: {rest} -> {now}");
         }
         // The front teeth move down, and back (a turn about a hinge behind and above them).
@@ -312,7 +311,7 @@ fn a_strong_cheek_raise_bunches_the_skin_under_the_eye_without_folding_it_and_a_
         rig.deform(&frame(&[(41, 400.0), (42, 400.0), (31, 300.0), (32, 300.0)]), &mut positions);
         let normal = |p: &[[f32; 3]], t: &[u32; 3]| {
             let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
-            let (u, v) = (sub(b, a), sub(c, a));
+            let (u, v) = ((Vec3::from(b) - Vec3::from(a)), (Vec3::from(c) - Vec3::from(a)));
             [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
         };
         let folded = mesh
@@ -339,12 +338,15 @@ fn a_squeezed_brow_draws_its_skin_towards_the_midline_but_not_past_it() {
         let mid = 0.5 * (l[0] + r[0]);
         let mut positions = Vec::new();
         rig.deform(&frame(&[(37, 150.0)]), &mut positions);
-        let moved = |v: usize| dist(positions[v], mesh.positions[v]);
+        let moved = |v: usize| Vec3::from(positions[v]).distance(Vec3::from(mesh.positions[v]));
         let skin = |v: &usize| rig.parts[*v] == Part::Skin;
         let across = (0..mesh.positions.len()).filter(skin).filter(|v| mesh.positions[*v][0] < mid).map(moved);
         assert!(across.fold(0.0f32, f32::max) < 1e-6, "{name}: the left squeeze moves the right side");
-        let inner = (0..mesh.positions.len())
-            .min_by(|a, b| dist(mesh.positions[*a], l).total_cmp(&dist(mesh.positions[*b], l)));
+        let inner = (0..mesh.positions.len()).min_by(|a, b| {
+            Vec3::from(mesh.positions[*a])
+                .distance(Vec3::from(l))
+                .total_cmp(&Vec3::from(mesh.positions[*b]).distance(Vec3::from(l)))
+        });
         assert!(moved(inner.unwrap()) > 0.0, "{name}: the inner brow moves");
     }
 }

@@ -72,7 +72,10 @@ fn a_sphere_is_fitted_from_a_cap_of_it_and_a_plane_has_none() {
     // The front third of the ball, as a cornea or an eyeball's visible cap is modelled.
     let cap: Vec<[f32; 3]> = positions.into_iter().filter(|p| p[2] > 3.2).collect();
     let fit = fit_sphere(&cap).unwrap();
-    assert!(dist(fit.centre, [1.0, 2.0, 3.0]) < 1e-3 && (fit.radius - 0.5).abs() < 1e-3, "{fit:?}");
+    assert!(
+        Vec3::from(fit.centre).distance(Vec3::from([1.0, 2.0, 3.0])) < 1e-3 && (fit.radius - 0.5).abs() < 1e-3,
+        "{fit:?}"
+    );
     assert!(fit.rms < 1e-4);
     let plane: Vec<[f32; 3]> = (0..25).map(|k| [(k % 5) as f32, (k / 5) as f32, 0.0]).collect();
     assert!(fit_sphere(&plane).is_none());
