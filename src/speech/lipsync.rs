@@ -190,8 +190,7 @@ fn push_merging_silence(track: &mut Vec<TimedPhone>, p: TimedPhone) {
 pub struct LipsyncOptions {
     /// Without a transcript: adapt the acoustic model to the voice (an MLLR transform
     /// estimated from the first [`ADAPTATION_SECS`] of audio, [`super::adapt`]) before
-    /// recognising. On the held-out sentences 0.691 -> 0.757 viseme accuracy, for about a
-    /// fifth more time.
+    /// recognising: more accurate on unusual voices, for about a fifth more time.
     pub adapt_to_voice: bool,
 }
 

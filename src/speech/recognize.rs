@@ -13,10 +13,9 @@ use std::sync::Arc;
 
 /// The word recogniser's dictionary: the CMU dictionary's entries for the words the language
 /// model knows (79,000 of 134,000; the search skips the others anyway, so the words recognised
-/// are the same), written once to the cache folder and read from there after. Loading the
-/// recogniser takes about a quarter less time with it (a sentence's `dynafex lipsync` without a
-/// transcript 0.90-0.97 s -> 0.81-0.82 s, 144 -> 128 MB). Falls back to the whole dictionary when
-/// the file cannot be made in `cache`.
+/// are the same), written once to the cache folder and read from there after: the recogniser
+/// loads in about a quarter less time. Falls back to the whole dictionary when the file cannot
+/// be made in `cache`.
 pub(super) fn word_dictionary(cache: &Path, lm: &Path, dict: &Path) -> PathBuf {
     let stamp = |p: &Path| {
         std::fs::metadata(p).ok().map(|m| {

@@ -615,8 +615,7 @@ struct ScoreStream {
 const SCORE_BUFFER_BYTES: usize = 1 << 16;
 
 /// Frames kept behind the last read, for PocketSphinx to read again: six times what its
-/// phone-loop lookahead goes back (`-pl_window`, 5 by default). Keeping 256 instead cost the
-/// 256 s file's recognition 36 MB more.
+/// phone-loop lookahead goes back (`-pl_window`, 5 by default); more only costs memory.
 const KEPT_FRAMES: u64 = 32;
 
 impl ScoreStream {
