@@ -60,7 +60,10 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     light = light + 0.85 * wrap_diffuse(n, key, 0.35) * vec3<f32>(1.0, 0.96, 0.9);
     light = light + 0.35 * wrap_diffuse(n, fill, 0.5) * vec3<f32>(0.8, 0.88, 1.0);
     let rim_term = pow(1.0 - max(dot(n, view), 0.0), 3.0) * max(dot(n, rim) + 0.6, 0.0);
-    var colour = base * light + 0.25 * rim_term * vec3<f32>(1.0, 0.95, 0.9);
+    // Dark surfaces (the mouth's inside, hair) catch little of the rim light: the cavity seen
+    // edge-on at the lip corners would otherwise glow.
+    let catches_rim = min(1.0, 3.0 * dot(base, vec3<f32>(0.2126, 0.7152, 0.0722)));
+    var colour = base * light + 0.25 * catches_rim * rim_term * vec3<f32>(1.0, 0.95, 0.9);
     let h = normalize(key + view);
     let shininess = mix(12.0, 90.0, f.colour.a);
     let spec = pow(max(dot(n, h), 0.0), shininess) * mix(0.06, 0.6, f.colour.a);

@@ -86,7 +86,7 @@ fn teeth_a_hand_tuned_influence_bends_are_a_defect() {
 }
 
 #[test]
-fn a_blendshape_rig_whose_blink_stops_halfway_is_told_its_lids_do_not_close() {
+fn a_blendshape_rig_whose_blink_stops_halfway_or_whose_shape_is_misnamed_is_told_so() {
     let tmp = tempfile::tempdir().unwrap();
     let glb = tmp.path().join("arkit.glb");
     let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
@@ -117,4 +117,17 @@ fn a_blendshape_rig_whose_blink_stops_halfway_is_told_its_lids_do_not_close() {
     let defects = check_face(&scene.mesh, &map, &rig, &ranges, &closed_lips()).unwrap().defects();
     assert!(defects.iter().any(|d| d.starts_with("the left lids do not close")), "{defects:?}");
     assert!(!defects.iter().any(|d| d.starts_with("the right lids")), "{defects:?}");
+    // A misnamed shape: the left nose sneer that opens the jaw instead moves the chin far more
+    // than the nose.
+    let jaw = scene.targets.iter().find(|t| t.name == "jawOpen").map(|t| t.deltas.clone()).unwrap();
+    for t in &mut scene.targets {
+        if t.name == "noseSneerLeft" {
+            t.deltas = jaw.clone();
+        }
+    }
+    let blend = BlendRig::new(&scene.mesh, scene.targets.clone(), None).unwrap();
+    let map = blend.map();
+    let rig = FaceRig::from_blendshapes(&scene.mesh, blend);
+    let defects = check_face(&scene.mesh, &map, &rig, &ranges, &closed_lips()).unwrap().defects();
+    assert!(defects.iter().any(|d| d.contains("far from its point")), "{defects:?}");
 }

@@ -27,6 +27,10 @@ pub const NOT_MODELLED: [u8; 5] = [27, 28, 29, 30, 47];
 pub const MAX_RIGID_STRAIN: f32 = 0.01;
 /// Motion far from a FAP's region, as a fraction of its feature point's, that is a defect.
 pub const MAX_STRAY: f32 = 0.15;
+/// Stray motion that is a defect even on a blendshape rig: a misnamed shape moves skin far away
+/// several times as much as its point. A well-made shape carries its whole action unit (a nose
+/// sneer lifts the upper lip about as far as it wrinkles the nose).
+pub const GROSS_BLEND_STRAY: f32 = 1.5;
 /// A FAP that moves its point by less than this fraction of its value has no effect to speak of.
 pub const MIN_POINT_MOTION: f32 = 0.2;
 /// Lids and lips are closed when their gap is under this fraction of IRISD0 / MNS0.
@@ -329,7 +333,7 @@ pub fn check_face(
             if let Some((u, s)) = stray
                 && s > MAX_STRAY
             {
-                let list = if blend && s <= 1.0 { &mut notes } else { &mut defects };
+                let list = if blend && s <= GROSS_BLEND_STRAY { &mut notes } else { &mut defects };
                 list.push(format!(
                     "{name} moves vertex {u}, far from its point, by {:.0}% of the point's motion",
                     100.0 * s

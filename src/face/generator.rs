@@ -181,7 +181,7 @@ fn skin_sdf(p: Vec3, shape: Shape) -> f32 {
     d = smax(d, -ellipsoid(q, [6.0, -40.5, 87.0], [3.0, 2.2, 4.5]), 1.0);
     // Lips.
     let lips =
-        ellipsoid(q, [0.0, -56.0, 79.5], [25.0, 6.5, 7.5]).min(ellipsoid(q, [0.0, -68.0, 77.5], [23.0, 7.0, 7.5]));
+        ellipsoid(q, [0.0, -56.5, 77.5], [25.0, 6.0, 7.5]).min(ellipsoid(q, [0.0, -67.5, 75.5], [23.0, 6.5, 7.5]));
     d = smin(d, lips, 4.0);
     // Ears, with a shallow bowl.
     let ear = ellipsoid(q, [73.0, 4.0, -8.0], [9.0, 30.0, 17.0]);

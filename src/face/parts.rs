@@ -106,7 +106,8 @@ pub struct LipLine {
 }
 
 impl LipLine {
-    pub(super) fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<LipLine, FaceError> {
+    /// The line of `mesh` at rest, from the inner lip feature points of `map`.
+    pub fn new(mesh: &ObjMesh, map: &FeaturePointMap) -> Result<LipLine, FaceError> {
         let p = |id| map.position(mesh, id);
         let mid = |a: [f32; 3], b: [f32; 3]| (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]));
         let mut points = vec![
@@ -123,7 +124,8 @@ impl LipLine {
         Ok(LipLine { points })
     }
 
-    pub(super) fn y_at(&self, x: f32) -> f32 {
+    /// The line's height at `x`.
+    pub fn y_at(&self, x: f32) -> f32 {
         let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else { return 0.0 };
         if x <= first.0 {
             return first.1;

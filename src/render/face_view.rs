@@ -30,6 +30,9 @@ pub struct FaceView {
     folds: Option<super::folds::Folds>,
     /// The upper and lower teeth's vertices, lit as their arches each frame.
     teeth: [Vec<u32>; 2],
+    /// The inner lips' middles (2.2, 2.3) and the gap between them at which the teeth are
+    /// fully lit: behind lips barely apart the teeth are in the mouth's shadow.
+    lip_gap: Option<([u32; 2], f32)>,
     /// The camera framing the face (renders and exports use it).
     pub camera: Camera,
     /// The camera framing the whole head above the neck (the editor opens on it).
@@ -228,11 +231,20 @@ const BROW: [f32; 4] = [0.10, 0.065, 0.045, 0.0];
 /// Lashes (linear RGB): nearly black.
 const LASH: [f32; 4] = [0.018, 0.012, 0.01, 0.0];
 
+/// How lit the teeth are behind closed lips, and the gap between the lips (in MNS0) from which
+/// they are fully lit.
+const TEETH_SHADOW: f32 = 0.12;
+const TEETH_LIT_GAP_MNS: f32 = 0.25;
+
 /// The teeth's sheen: wet enamel.
 const TEETH_SHEEN: f32 = 0.8;
 
-/// The mouth's dark inside (linear RGB, sheen).
-const INSIDE: [f32; 4] = [0.09, 0.02, 0.02, 0.2];
+/// How much darker the lips are where they meet.
+const CONTACT_SHADOW: f32 = 0.55;
+
+/// The mouth's dark inside (linear RGB, sheen): matte, so that the cavity seen edge-on at the
+/// corners stays dark.
+const INSIDE: [f32; 4] = [0.09, 0.02, 0.02, 0.0];
 
 /// The sheen of a file's own colours: a little less matte than DynaFeX's skin.
 const FILE_SHEEN: f32 = 0.2;
@@ -285,7 +297,7 @@ impl FaceView {
         let (top, bottom) = (map.position(mesh, fp(8, 1))?, map.position(mesh, fp(8, 2))?);
         let (corner_l, corner_r) = (map.position(mesh, fp(8, 3))?, map.position(mesh, fp(8, 4))?);
         let centre = [0.5 * (corner_l[0] + corner_r[0]), 0.5 * (top[1] + bottom[1]), 0.5 * (top[2] + bottom[2])];
-        let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.1);
+        let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.2);
         // The lips' front curves back towards the corners with the face; behind that curve the
         // mouth darkens with depth, so the corners (just behind it) keep the lips' colour and
         // the cavity (deep) is dark. A flat depth made closed corners black.
@@ -324,11 +336,19 @@ impl FaceView {
         let in_lips = |p: &[f32; 3]| lip_radius(p) <= 1.0;
         // Lip colour fades into the skin over the outer quarter of the outline, so the border
         // follows the outline rather than the mesh's vertices.
-        let lip = [0.50, 0.22, 0.19, 0.35];
+        let lip = [0.47, 0.18, 0.16, 0.2];
         let lip_colour = |p: &[f32; 3]| {
             let t = ((1.0 - lip_radius(p).sqrt()) / 0.25).clamp(0.0, 1.0);
             let w = t * t * (3.0 - 2.0 * t);
             std::array::from_fn::<f32, 4, _>(|k| skin[k] + w * (lip[k] - skin[k]))
+        };
+        // Where closed lips meet, each shades the other: darker towards the lip line.
+        let lip_line = crate::face::parts::LipLine::new(mesh, map)?;
+        let contact_band = 0.35 * half_h;
+        let contact_shade = |c: [f32; 4], p: &[f32; 3]| {
+            let t = (1.0 - (p[1] - lip_line.y_at(p[0])).abs() / contact_band).clamp(0.0, 1.0);
+            let dark = 1.0 - CONTACT_SHADOW * t * t;
+            [c[0] * dark, c[1] * dark, c[2] * dark, c[3]]
         };
         let from_parts: Vec<[f32; 4]> = rig
             .parts
@@ -358,9 +378,12 @@ impl FaceView {
                     if mouth_vertices.is_none() && lip_radius(p) <= 0.9 && depth_dark(p) > 0.0 =>
                 {
                     let (w, lip) = (depth_dark(p), lip_colour(p));
-                    std::array::from_fn(|k| lip[k] + w * (INSIDE[k] - lip[k]))
+                    contact_shade(std::array::from_fn(|k| lip[k] + w * (INSIDE[k] - lip[k])), p)
                 }
-                Part::UpperLip | Part::LowerLip if in_lips(p) => lip_colour(p),
+                // By the outline, not the parts, so that the border is smooth on a coarse mesh.
+                Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin if in_lips(p) => {
+                    contact_shade(lip_colour(p), p)
+                }
                 _ if brow_vertices.contains(&v) => brow,
                 _ => skin,
             })
@@ -388,6 +411,10 @@ impl FaceView {
         let textured = textures.map(|(t, sheens)| textured_draw(&order, &triangles, &colours, &t, &sheens));
         let folds = Some(super::folds::Folds::new(&mesh.positions, &mesh.triangles, &rig.parts));
         let teeth = teeth_rows(&rig.parts);
+        let lip_gap = match (map.points.get(&fp(2, 2)), map.points.get(&fp(2, 3))) {
+            (Some(&upper), Some(&lower)) => Some(([upper, lower], TEETH_LIT_GAP_MNS * fapu.mns0)),
+            _ => None,
+        };
         Ok(FaceView {
             rig,
             triangles,
@@ -398,6 +425,7 @@ impl FaceView {
             unrigged_targets: Vec::new(),
             folds,
             teeth,
+            lip_gap,
             camera,
             head_camera,
             groups,
@@ -452,6 +480,7 @@ impl FaceView {
             unrigged_targets: targets,
             folds: None,
             teeth: [Vec::new(), Vec::new()],
+            lip_gap: None,
             camera,
             head_camera: camera,
             groups,
@@ -508,7 +537,20 @@ impl FaceView {
         self.rig.deform(frame, &mut positions);
         let mut normals = self.rig.normals(&positions);
         teeth_facing_out(&mut normals, &positions, &self.teeth);
-        let shade = self.folds.as_ref().map(|f| f.shade(&positions));
+        let mut shade = self.folds.as_ref().map(|f| f.shade(&positions));
+        if let (Some(shade), Some(([upper, lower], lit_gap))) = (&mut shade, self.lip_gap) {
+            let gap = positions
+                .get(upper as usize)
+                .zip(positions.get(lower as usize))
+                .map_or(lit_gap, |(a, b)| (a[1] - b[1]).max(0.0));
+            let t = (gap / lit_gap.max(1e-9)).clamp(0.0, 1.0);
+            let light = TEETH_SHADOW + (1.0 - TEETH_SHADOW) * t * t * (3.0 - 2.0 * t);
+            for &v in self.teeth.iter().flatten() {
+                if let Some(s) = shade.get_mut(v as usize) {
+                    *s *= light;
+                }
+            }
+        }
         let creased = |colours: &[[f32; 4]], source: &dyn Fn(usize) -> usize| -> Vec<[f32; 4]> {
             let Some(shade) = &shade else { return colours.to_vec() };
             colours
@@ -516,7 +558,8 @@ impl FaceView {
                 .enumerate()
                 .map(|(k, c)| {
                     let s = shade.get(source(k)).copied().unwrap_or(1.0);
-                    [c[0] * s, c[1] * s, c[2] * s, c[3]]
+                    // Shaded skin and teeth shine less too: less light reaches them.
+                    [c[0] * s, c[1] * s, c[2] * s, c[3] * s]
                 })
                 .collect()
         };

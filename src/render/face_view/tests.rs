@@ -141,3 +141,32 @@ fn a_blink_covers_the_pupil_and_an_open_jaw_darkens_the_mouth() {
         assert!(gaping > shut + 0.01, "{name}: the inside's share of the mouth box: {shut} -> {gaping}");
     }
 }
+
+#[test]
+fn teeth_behind_closed_lips_are_in_shadow_and_lit_once_the_lips_part() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces");
+    for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
+        let dir = root.join(folder);
+        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+        let map =
+            FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
+        let view = FaceView::new(&mesh, &map).unwrap();
+        let teeth: std::collections::HashSet<u32> = view.teeth.iter().flatten().copied().collect();
+        let teeth_light = |frame: &FapFrame| {
+            let d = view.deformed(frame);
+            let source = |k: usize| view.textured.as_ref().map_or(k as u32, |t| t.source[k]);
+            let lit: Vec<f32> = (0..d.colours.len())
+                .filter(|k| teeth.contains(&source(*k)))
+                .map(|k| d.colours[k][0] + d.colours[k][1] + d.colours[k][2])
+                .collect();
+            assert!(!lit.is_empty(), "{stem}: teeth drawn");
+            lit.iter().sum::<f32>() / lit.len() as f32
+        };
+        let closed = teeth_light(&FapFrame::NEUTRAL);
+        let mut open = FapFrame::NEUTRAL;
+        open.set(FapId::new(3).unwrap(), 600.0);
+        open.set(FapId::new(4).unwrap(), -300.0);
+        let open = teeth_light(&open);
+        assert!(closed < 0.5 * open, "{stem}: closed {closed} against open {open}");
+    }
+}
