@@ -18,6 +18,8 @@ struct VertexIn {
     // rgb colour, a = shininess (0 skin .. 1 wet)
     @location(2) colour: vec4<f32>,
     @location(3) uv: vec2<f32>,
+    // x = depth of the skin's lines here (0 none), y = where it lies across them
+    @location(4) furrow: vec2<f32>,
 }
 
 struct VertexOut {
@@ -26,6 +28,7 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) colour: vec4<f32>,
     @location(3) uv: vec2<f32>,
+    @location(4) furrow: vec2<f32>,
 }
 
 @vertex
@@ -36,6 +39,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.normal = v.normal;
     out.colour = v.colour;
     out.uv = v.uv;
+    out.furrow = v.furrow;
     return out;
 }
 
@@ -55,7 +59,9 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     let key = normalize(vec3<f32>(0.45, 0.55, 0.7));
     let fill = normalize(vec3<f32>(-0.6, 0.1, 0.6));
     let rim = normalize(vec3<f32>(0.0, 0.4, -0.9));
-    let base = f.colour.rgb * texel;
+    // A line's groove each whole step across the lines, narrow, its depth from the FAPs.
+    let groove = pow(0.5 + 0.5 * cos(6.2831853 * f.furrow.y), 6.0);
+    let base = f.colour.rgb * texel * (1.0 - 0.4 * f.furrow.x * groove);
     var light = 0.18 * vec3<f32>(0.9, 0.95, 1.0);
     light = light + 0.85 * wrap_diffuse(n, key, 0.35) * vec3<f32>(1.0, 0.96, 0.9);
     light = light + 0.35 * wrap_diffuse(n, fill, 0.5) * vec3<f32>(0.8, 0.88, 1.0);

@@ -75,7 +75,9 @@ fn reach(fap: u8, f: &FapuDistances) -> Option<(&'static [Part], f32)> {
         39..=42 => (&[Skin, Jaw, UpperLip, LowerLip, LowerLid(Side::Left), LowerLid(Side::Right)], 0.45 * f.es0),
         43..=46 => (&[Tongue], 0.6 * f.mw0),
         // The nose's wings carry the top of the upper lip below them.
-        61..=64 => (&[Skin, UpperLip], 0.2 * f.ens0),
+        61 | 62 | 64 => (&[Skin, UpperLip], 0.2 * f.ens0),
+        // The tip rises with the whole lower nose: a small reach pinched a kink into the bridge.
+        63 => (&[Skin, UpperLip], 0.45 * f.ens0),
         65..=68 => (SKIN, 0.35 * f.ens0),
         _ => return None,
     })

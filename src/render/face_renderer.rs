@@ -59,6 +59,7 @@ struct Vertex {
     normal: [f32; 3],
     colour: [f32; 4],
     uv: [f32; 2],
+    furrow: [f32; 2],
 }
 
 /// A run of triangles drawn with one texture (`None`: the vertex colours alone).
@@ -86,6 +87,9 @@ pub struct Surface<'a> {
     pub colours: &'a [[f32; 4]],
     /// Per vertex, where it samples its texture; empty when nothing is textured.
     pub uvs: &'a [[f32; 2]],
+    /// Per vertex, the depth of the lines drawn across the skin there and where the vertex lies
+    /// across them (`folds::ForeheadLines`); empty for none.
+    pub furrows: &'a [[f32; 2]],
     /// Runs of triangles and their textures; empty when nothing is textured.
     pub batches: &'a [Batch],
     /// The images the batches name (sRGB RGBA8), and an id that tells this set from others,
@@ -102,7 +106,7 @@ impl<'a> Surface<'a> {
         normals: &'a [[f32; 3]],
         colours: &'a [[f32; 4]],
     ) -> Self {
-        Surface { triangles, culled, positions, normals, colours, uvs: &[], batches: &[], images: None }
+        Surface { triangles, culled, positions, normals, colours, uvs: &[], furrows: &[], batches: &[], images: None }
     }
 }
 
@@ -259,7 +263,8 @@ impl FaceRenderer {
             label: Some("face.wgsl"),
             source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/face.wgsl").into()),
         });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
+        let attributes =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2, 4 => Float32x2];
         // One layout shared by both pipelines, so one bind group serves them.
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("face"),
@@ -426,7 +431,7 @@ impl FaceRenderer {
         camera: &Camera,
         surface: &Surface,
     ) {
-        let Surface { triangles, culled, positions, normals, colours, uvs, .. } = *surface;
+        let Surface { triangles, culled, positions, normals, colours, uvs, furrows, .. } = *surface;
         self.upload_images(device, queue, surface.images);
         let vertices: Vec<Vertex> = positions
             .iter()
@@ -438,6 +443,7 @@ impl FaceRenderer {
                 normal: *n,
                 colour: *c,
                 uv: uvs.get(v).copied().unwrap_or_default(),
+                furrow: furrows.get(v).copied().unwrap_or_default(),
             })
             .collect();
         let fits = self

@@ -5,6 +5,7 @@
 
 use super::face_renderer::{Batch, Camera, FaceRenderer, Surface};
 use super::gpu::{GpuContext, RenderError};
+use super::teeth::TeethLight;
 use crate::face::{FaceError, FaceRig, FeaturePointMap, Look, ObjMesh, Part, Textures};
 use crate::mpeg4::{FapFrame, FeaturePointId};
 
@@ -28,11 +29,10 @@ pub struct FaceView {
     unrigged_targets: Vec<crate::face::MorphTarget>,
     /// The skin's creases, shaded where a frame bunches it (`None` unrigged).
     folds: Option<super::folds::Folds>,
-    /// The upper and lower teeth's vertices, lit as their arches each frame.
-    teeth: [Vec<u32>; 2],
-    /// The inner lips' middles (2.2, 2.3) and the gap between them at which the teeth are
-    /// fully lit: behind lips barely apart the teeth are in the mouth's shadow.
-    lip_gap: Option<([u32; 2], f32)>,
+    /// The lines raised brows draw across the forehead (`None` unrigged, or without brows).
+    forehead: Option<super::folds::ForeheadLines>,
+    /// How the teeth are lit each frame.
+    teeth: TeethLight,
     /// The camera framing the face (renders and exports use it).
     pub camera: Camera,
     /// The camera framing the whole head above the neck (the editor opens on it).
@@ -59,33 +59,19 @@ fn head_camera(mesh: &ObjMesh, face: [f32; 3], lowest_y: f32, fov_y: f32, backgr
     Camera { eye: [target[0], target[1], target[2] + distance], target, fov_y, background }
 }
 
-/// The teeth lit as the arch they stand in, each normal pointing out from the arch's centre:
-/// a head's teeth are often a coarse strip whose faces tilt (MakeHuman's upper row faces the
-/// floor), and teeth shaded by that strip read as a grey slab.
-fn teeth_facing_out(normals: &mut [[f32; 3]], positions: &[[f32; 3]], rows: &[Vec<u32>; 2]) {
-    for row in rows.iter().filter(|r| !r.is_empty()) {
-        let mut centre = [0.0f32; 3];
-        for &v in row {
-            for k in 0..3 {
-                centre[k] += positions[v as usize][k];
-            }
-        }
-        let centre = centre.map(|c| c / row.len() as f32);
-        for &v in row {
-            let p = positions[v as usize];
-            let out = [p[0] - centre[0], 0.0, p[2] - centre[2]];
-            let length = (out[0] * out[0] + out[2] * out[2]).sqrt();
-            if length > 0.0 {
-                normals[v as usize] = [out[0] / length, 0.0, out[2] / length];
-            }
-        }
-    }
-}
-
-/// The vertices of the upper and the lower teeth.
-fn teeth_rows(parts: &[Part]) -> [Vec<u32>; 2] {
-    [Part::UpperTeeth, Part::LowerTeeth]
-        .map(|row| (0..parts.len() as u32).filter(|v| parts[*v as usize] == row).collect())
+/// Where `mesh`'s forehead lies, from the brows' points of `map`; None without them.
+fn forehead_of(mesh: &ObjMesh, map: &FeaturePointMap, ens0: f32) -> Option<super::folds::Forehead> {
+    let brows: Vec<[f32; 3]> = (1..=6).map(|i| map.position(mesh, fp(4, i))).collect::<Result<_, _>>().ok()?;
+    let (inner_l, inner_r, outer_l, outer_r) = (brows[0], brows[1], brows[4], brows[5]);
+    let centre_x = 0.5 * (inner_l[0] + inner_r[0]);
+    Some(super::folds::Forehead {
+        brow_top_y: brows.iter().map(|p| p[1]).fold(f32::NEG_INFINITY, f32::max),
+        centre_x,
+        half_width: 0.5 * (outer_l[0] - outer_r[0]).abs() * 1.05,
+        spacing: 0.3 * ens0,
+        front_z: brows.iter().map(|p| p[2]).fold(f32::INFINITY, f32::min) - 0.6 * ens0,
+        left_x_sign: (inner_l[0] - centre_x).signum(),
+    })
 }
 
 /// One frame's vertices for drawing.
@@ -93,6 +79,7 @@ struct Deformed {
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
     colours: Vec<[f32; 4]>,
+    furrows: Vec<[f32; 2]>,
 }
 
 /// A textured face's draw: vertices split where the corners that share one differ in texture
@@ -230,11 +217,6 @@ const SKIN: [f32; 4] = [0.62, 0.38, 0.28, 0.0];
 const BROW: [f32; 4] = [0.10, 0.065, 0.045, 0.0];
 /// Lashes (linear RGB): nearly black.
 const LASH: [f32; 4] = [0.018, 0.012, 0.01, 0.0];
-
-/// How lit the teeth are behind closed lips, and the gap between the lips (in MNS0) from which
-/// they are fully lit.
-const TEETH_SHADOW: f32 = 0.12;
-const TEETH_LIT_GAP_MNS: f32 = 0.25;
 
 /// The teeth's sheen: wet enamel.
 const TEETH_SHEEN: f32 = 0.8;
@@ -410,11 +392,9 @@ impl FaceView {
         let textures = with_cues(mesh, map, &rig.parts, file_look.as_ref(), cues);
         let textured = textures.map(|(t, sheens)| textured_draw(&order, &triangles, &colours, &t, &sheens));
         let folds = Some(super::folds::Folds::new(&mesh.positions, &mesh.triangles, &rig.parts));
-        let teeth = teeth_rows(&rig.parts);
-        let lip_gap = match (map.points.get(&fp(2, 2)), map.points.get(&fp(2, 3))) {
-            (Some(&upper), Some(&lower)) => Some(([upper, lower], TEETH_LIT_GAP_MNS * fapu.mns0)),
-            _ => None,
-        };
+        let forehead = forehead_of(mesh, map, fapu.ens0)
+            .map(|f| super::folds::ForeheadLines::new(&mesh.positions, &rig.parts, &f));
+        let teeth = TeethLight::new(&rig.parts, map, &fapu);
         Ok(FaceView {
             rig,
             triangles,
@@ -424,8 +404,8 @@ impl FaceView {
             textured,
             unrigged_targets: Vec::new(),
             folds,
+            forehead,
             teeth,
-            lip_gap,
             camera,
             head_camera,
             groups,
@@ -479,8 +459,8 @@ impl FaceView {
             textured,
             unrigged_targets: targets,
             folds: None,
-            teeth: [Vec::new(), Vec::new()],
-            lip_gap: None,
+            forehead: None,
+            teeth: TeethLight::default(),
             camera,
             head_camera: camera,
             groups,
@@ -536,20 +516,10 @@ impl FaceView {
         let mut positions = Vec::new();
         self.rig.deform(frame, &mut positions);
         let mut normals = self.rig.normals(&positions);
-        teeth_facing_out(&mut normals, &positions, &self.teeth);
+        self.teeth.face_out(&mut normals, &positions);
         let mut shade = self.folds.as_ref().map(|f| f.shade(&positions));
-        if let (Some(shade), Some(([upper, lower], lit_gap))) = (&mut shade, self.lip_gap) {
-            let gap = positions
-                .get(upper as usize)
-                .zip(positions.get(lower as usize))
-                .map_or(lit_gap, |(a, b)| (a[1] - b[1]).max(0.0));
-            let t = (gap / lit_gap.max(1e-9)).clamp(0.0, 1.0);
-            let light = TEETH_SHADOW + (1.0 - TEETH_SHADOW) * t * t * (3.0 - 2.0 * t);
-            for &v in self.teeth.iter().flatten() {
-                if let Some(s) = shade.get_mut(v as usize) {
-                    *s *= light;
-                }
-            }
+        if let Some(shade) = &mut shade {
+            self.teeth.shade(&positions, shade);
         }
         let creased = |colours: &[[f32; 4]], source: &dyn Fn(usize) -> usize| -> Vec<[f32; 4]> {
             let Some(shade) = &shade else { return colours.to_vec() };
@@ -563,13 +533,19 @@ impl FaceView {
                 })
                 .collect()
         };
+        let furrows = self.forehead.as_ref().map_or_else(Vec::new, |f| f.at(frame));
         match &self.textured {
             Some(t) => Deformed {
                 colours: creased(&t.colours, &|k| t.source[k] as usize),
                 positions: t.source.iter().map(|&v| positions[v as usize]).collect(),
                 normals: t.source.iter().map(|&v| normals[v as usize]).collect(),
+                furrows: if furrows.is_empty() {
+                    furrows
+                } else {
+                    t.source.iter().map(|&v| furrows[v as usize]).collect()
+                },
             },
-            None => Deformed { colours: creased(&self.colours, &|k| k), positions, normals },
+            None => Deformed { colours: creased(&self.colours, &|k| k), positions, normals, furrows },
         }
     }
 
@@ -584,10 +560,14 @@ impl FaceView {
                 normals,
                 colours,
                 uvs: &t.uvs,
+                furrows: &d.furrows,
                 batches: &t.batches,
                 images: Some((t.textures.id, &t.textures.images)),
             },
-            None => Surface::plain(&self.triangles, self.culled, positions, normals, colours),
+            None => Surface {
+                furrows: &d.furrows,
+                ..Surface::plain(&self.triangles, self.culled, positions, normals, colours)
+            },
         }
     }
 

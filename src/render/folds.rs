@@ -4,9 +4,11 @@
 //! appear only while the muscles act, where they act, on any head: the forehead under raised
 //! brows (AU1/2), the glabella between drawn brows (AU4), the lower lids and the eye's outer
 //! corners under a cheek raise (AU6), the cheeks above a smile's corners (AU12), the nose's
-//! sides when it wrinkles (AU9).
+//! sides when it wrinkles (AU9). Raised brows also draw fine lines across the forehead
+//! (`ForeheadLines`), per pixel, attached to the skin.
 
 use crate::face::Part;
+use crate::mpeg4::{FapFrame, FapId};
 
 /// The compression (the share an edge has shrunk by, averaged about a vertex) at which a crease
 /// is at its darkest.
@@ -80,6 +82,78 @@ impl Folds {
                 1.0 - CREASE_DARKENING * t * t * (3.0 - 2.0 * t)
             })
             .collect()
+    }
+}
+
+/// Where a face's forehead lies, for its lines (the mesh's units).
+#[derive(Clone, Copy, Debug)]
+pub struct Forehead {
+    /// The top of the brows (the highest of 4.1-4.6).
+    pub brow_top_y: f32,
+    /// The face's middle (x).
+    pub centre_x: f32,
+    /// Half the brows' span (x).
+    pub half_width: f32,
+    /// The distance between two lines.
+    pub spacing: f32,
+    /// Skin behind this depth is not forehead (the sides and back of the head).
+    pub front_z: f32,
+    /// The sign of x on the face's left (the side of 4.1).
+    pub left_x_sign: f32,
+}
+
+/// How many lines, above the brows.
+const FOREHEAD_LINES: f32 = 3.0;
+/// The mean raise of a side's brow (FAP units) at which its lines are at their deepest.
+const FULL_LINES_RAISE: f32 = 150.0;
+/// The first line's distance above the brows, in spacings.
+const FIRST_LINE: f32 = 0.5;
+
+/// Forehead lines (AU1/AU2): while a side's brow is raised, fine furrows across the forehead
+/// above it. Each forehead vertex carries where it lies across the lines at rest, so the
+/// shader's lines move with the skin; their depth follows the brow-raise FAPs.
+#[derive(Clone, Debug)]
+pub struct ForeheadLines {
+    /// Per vertex: where it lies across the lines (in spacings), how far inside the forehead
+    /// (0 off it, 1 well inside) and whether it is on the face's left.
+    across: Vec<(f32, f32, bool)>,
+}
+
+impl ForeheadLines {
+    /// The lines of a face at `rest` with `parts`; only skin lines.
+    pub fn new(rest: &[[f32; 3]], parts: &[Part], forehead: &Forehead) -> ForeheadLines {
+        let smooth = |t: f32| {
+            let t = t.clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let across = rest
+            .iter()
+            .zip(parts)
+            .map(|(p, part)| {
+                let u = (p[0] - forehead.centre_x) / forehead.half_width.max(1e-9);
+                // The lines arc up a little towards the temples, as over the brows' arch.
+                let phase = (p[1] - forehead.brow_top_y) / forehead.spacing.max(1e-9) - 0.35 * u * u;
+                let rising = smooth((phase - 0.1) / (FIRST_LINE + 0.3));
+                let falling = smooth((FOREHEAD_LINES + 0.5 - phase) / 1.0);
+                let sideways = smooth((1.15 - u.abs()) / 0.35);
+                let skin = *part == Part::Skin && p[2] > forehead.front_z;
+                let reach = if skin { rising * falling * sideways } else { 0.0 };
+                (phase - FIRST_LINE, reach, u * forehead.left_x_sign > 0.0)
+            })
+            .collect();
+        ForeheadLines { across }
+    }
+
+    /// Per vertex, the lines' depth (0 none, 1 deepest) and where the vertex lies across them,
+    /// for `frame`.
+    pub fn at(&self, frame: &FapFrame) -> Vec<[f32; 2]> {
+        let raise = |faps: [u8; 3]| {
+            let sum: f32 = faps.iter().filter_map(|n| FapId::new(*n)).map(|f| frame.value(f)).sum();
+            let t = (sum / 3.0 / FULL_LINES_RAISE).clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let (left, right) = (raise([31, 33, 35]), raise([32, 34, 36]));
+        self.across.iter().map(|&(phase, reach, on_left)| [reach * if on_left { left } else { right }, phase]).collect()
     }
 }
 

@@ -1,9 +1,11 @@
 //! Teeth drawn as teeth: a small texture of separate teeth (ivory crowns, dark gaps between
 //! them, the gum's edge and a greyer biting edge) laid along each row's arch, so an open mouth
 //! shows a row of teeth rather than one white slab. Used where the file gives the teeth no
-//! look of its own.
+//! look of its own. Each frame the teeth are lit as their arch, and shaded by the lips: behind
+//! lips barely apart they are in the mouth's shadow.
 
-use crate::face::{ObjMesh, Part, TexturedTriangle};
+use crate::face::{FeaturePointMap, ObjMesh, Part, TexturedTriangle};
+use crate::mpeg4::{FapuDistances, FeaturePointId};
 
 /// Teeth across the texture, so across the visible arch.
 const TEETH_ACROSS: u32 = 14;
@@ -104,5 +106,63 @@ mod tests {
         assert!(luma(tooth, middle) < 120.0, "the gap between two teeth is dark");
         let top = image.get_pixel(tooth / 2, 1);
         assert!(top[0] > top[1] + 50, "the gum's edge is pink: {top:?}");
+    }
+}
+
+/// How lit the teeth are behind closed lips.
+const TEETH_SHADOW: f32 = 0.12;
+/// The gap between the lips, in MNS0, from which the teeth are fully lit.
+const TEETH_LIT_GAP_MNS: f32 = 0.25;
+
+/// How a face's teeth are lit each frame.
+#[derive(Clone, Debug, Default)]
+pub struct TeethLight {
+    /// The upper and lower teeth's vertices.
+    pub rows: [Vec<u32>; 2],
+    /// The inner lips' middles (2.2, 2.3) and the gap between them from which the teeth are
+    /// fully lit.
+    lip_gap: Option<([u32; 2], f32)>,
+}
+
+impl TeethLight {
+    /// The teeth of a face whose vertices are `parts`, its lips found by `map`.
+    pub fn new(parts: &[Part], map: &FeaturePointMap, fapu: &FapuDistances) -> TeethLight {
+        let rows = [Part::UpperTeeth, Part::LowerTeeth]
+            .map(|row| (0..parts.len() as u32).filter(|v| parts[*v as usize] == row).collect());
+        let point = |index| map.points.get(&FeaturePointId { group: 2, index }).copied();
+        let lip_gap = point(2).zip(point(3)).map(|(upper, lower)| ([upper, lower], TEETH_LIT_GAP_MNS * fapu.mns0));
+        TeethLight { rows, lip_gap }
+    }
+
+    /// The teeth lit as the arch they stand in, each normal pointing out from the arch's
+    /// centre: a head's teeth are often a coarse strip whose faces tilt (MakeHuman's upper row
+    /// faces the floor), and teeth shaded by that strip read as a grey slab.
+    pub fn face_out(&self, normals: &mut [[f32; 3]], positions: &[[f32; 3]]) {
+        for row in self.rows.iter().filter(|r| !r.is_empty()) {
+            let at = |v: u32| glam::Vec3::from(positions[v as usize]);
+            let centre = row.iter().map(|&v| at(v)).sum::<glam::Vec3>() / row.len() as f32;
+            for &v in row {
+                let out = (at(v) - centre) * glam::Vec3::new(1.0, 0.0, 1.0);
+                if out.length() > 0.0 {
+                    normals[v as usize] = out.normalize().to_array();
+                }
+            }
+        }
+    }
+
+    /// Multiplies the teeth's `shade` by how far the lips at `positions` let light in.
+    pub fn shade(&self, positions: &[[f32; 3]], shade: &mut [f32]) {
+        let Some(([upper, lower], lit_gap)) = self.lip_gap else { return };
+        let gap = positions
+            .get(upper as usize)
+            .zip(positions.get(lower as usize))
+            .map_or(lit_gap, |(a, b)| (a[1] - b[1]).max(0.0));
+        let t = (gap / lit_gap.max(1e-9)).clamp(0.0, 1.0);
+        let light = TEETH_SHADOW + (1.0 - TEETH_SHADOW) * t * t * (3.0 - 2.0 * t);
+        for &v in self.rows.iter().flatten() {
+            if let Some(s) = shade.get_mut(v as usize) {
+                *s *= light;
+            }
+        }
     }
 }

@@ -151,7 +151,7 @@ fn teeth_behind_closed_lips_are_in_shadow_and_lit_once_the_lips_part() {
         let map =
             FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
         let view = FaceView::new(&mesh, &map).unwrap();
-        let teeth: std::collections::HashSet<u32> = view.teeth.iter().flatten().copied().collect();
+        let teeth: std::collections::HashSet<u32> = view.teeth.rows.iter().flatten().copied().collect();
         let teeth_light = |frame: &FapFrame| {
             let d = view.deformed(frame);
             let source = |k: usize| view.textured.as_ref().map_or(k as u32, |t| t.source[k]);
@@ -168,5 +168,36 @@ fn teeth_behind_closed_lips_are_in_shadow_and_lit_once_the_lips_part() {
         open.set(FapId::new(4).unwrap(), -300.0);
         let open = teeth_light(&open);
         assert!(closed < 0.5 * open, "{stem}: closed {closed} against open {open}");
+    }
+}
+
+#[test]
+fn raised_brows_line_the_forehead_above_them_and_nowhere_else() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces");
+    for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
+        let dir = root.join(folder);
+        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+        let map =
+            FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
+        let view = FaceView::new(&mesh, &map).unwrap();
+        let lines = view.forehead.as_ref().expect("both heads have brows");
+        assert!(lines.at(&FapFrame::NEUTRAL).iter().all(|l| l[0] == 0.0), "{stem}: no lines at rest");
+        let brow_top = (1..=6).map(|i| map.position(&mesh, fp(4, i)).unwrap()[1]).fold(f32::MIN, f32::max);
+        // The left brow raised: lines on the left of the forehead only.
+        let mut raised = FapFrame::NEUTRAL;
+        for n in [31, 33, 35] {
+            raised.set(FapId::new(n).unwrap(), 200.0);
+        }
+        let at = lines.at(&raised);
+        let left = (map.position(&mesh, fp(4, 1)).unwrap()[0] - map.position(&mesh, fp(4, 2)).unwrap()[0]).signum();
+        let centre = 0.5 * (map.position(&mesh, fp(4, 1)).unwrap()[0] + map.position(&mesh, fp(4, 2)).unwrap()[0]);
+        let lined: Vec<usize> = (0..at.len()).filter(|v| at[*v][0] > 0.0).collect();
+        assert!(lined.iter().any(|v| at[*v][0] > 0.5), "{stem}: deep lines on the left");
+        for v in lined {
+            let p = mesh.positions[v];
+            assert!(p[1] > brow_top, "{stem}: vertex {v} lined below the brows");
+            assert!((p[0] - centre) * left > 0.0, "{stem}: vertex {v} lined on the right");
+            assert_eq!(view.rig.parts[v], Part::Skin, "{stem}: vertex {v}");
+        }
     }
 }
