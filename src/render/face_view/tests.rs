@@ -15,16 +15,22 @@ fn setup() -> Option<(GpuContext, Vec<TestFace>)> {
             return None;
         }
     };
+    Some((gpu, bundled_faces()))
+}
+
+/// Both bundled faces, ready to draw.
+fn bundled_faces() -> Vec<TestFace> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces");
     let mut faces = Vec::new();
     for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
         let dir = root.join(folder);
-        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).ok()?).ok()?;
-        let map = FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).ok()?).ok()?;
+        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
+        let map =
+            FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
         let view = FaceView::new(&mesh, &map).unwrap();
         faces.push((stem, view, mesh, map));
     }
-    Some((gpu, faces))
+    faces
 }
 
 #[test]
@@ -144,13 +150,7 @@ fn a_blink_covers_the_pupil_and_an_open_jaw_darkens_the_mouth() {
 
 #[test]
 fn teeth_behind_closed_lips_are_in_shadow_and_lit_once_the_lips_part() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces");
-    for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
-        let dir = root.join(folder);
-        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
-        let map =
-            FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
-        let view = FaceView::new(&mesh, &map).unwrap();
+    for (stem, view, _, _) in bundled_faces() {
         let teeth: std::collections::HashSet<u32> = view.teeth.rows.iter().flatten().copied().collect();
         let teeth_light = |frame: &FapFrame| {
             let d = view.deformed(frame);
@@ -173,13 +173,7 @@ fn teeth_behind_closed_lips_are_in_shadow_and_lit_once_the_lips_part() {
 
 #[test]
 fn raised_brows_line_the_forehead_above_them_and_nowhere_else() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces");
-    for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
-        let dir = root.join(folder);
-        let mesh = parse_obj(&std::fs::read_to_string(dir.join(format!("{stem}.obj"))).unwrap()).unwrap();
-        let map =
-            FeaturePointMap::parse(&std::fs::read_to_string(dir.join(format!("{stem}.fp.json"))).unwrap()).unwrap();
-        let view = FaceView::new(&mesh, &map).unwrap();
+    for (stem, view, mesh, map) in bundled_faces() {
         let lines = view.forehead.as_ref().expect("both heads have brows");
         assert!(lines.at(&FapFrame::NEUTRAL).iter().all(|l| l[0] == 0.0), "{stem}: no lines at rest");
         let brow_top = (1..=6).map(|i| map.position(&mesh, fp(4, i)).unwrap()[1]).fold(f32::MIN, f32::max);
