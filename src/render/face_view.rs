@@ -222,7 +222,7 @@ const LASH: [f32; 4] = [0.018, 0.012, 0.01, 0.0];
 const TEETH_SHEEN: f32 = 0.8;
 
 /// How much darker the lips are where they meet.
-const CONTACT_SHADOW: f32 = 0.55;
+const CONTACT_SHADOW: f32 = 0.35;
 
 /// The mouth's dark inside (linear RGB, sheen): matte, so that the cavity seen edge-on at the
 /// corners stays dark.
@@ -279,7 +279,7 @@ impl FaceView {
         let (top, bottom) = (map.position(mesh, fp(8, 1))?, map.position(mesh, fp(8, 2))?);
         let (corner_l, corner_r) = (map.position(mesh, fp(8, 3))?, map.position(mesh, fp(8, 4))?);
         let centre = [0.5 * (corner_l[0] + corner_r[0]), 0.5 * (top[1] + bottom[1]), 0.5 * (top[2] + bottom[2])];
-        let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.2);
+        let (half_w, half_h) = (0.5 * (corner_l[0] - corner_r[0]).abs() * 1.05, 0.5 * (top[1] - bottom[1]).abs() * 1.1);
         // The lips' front curves back towards the corners with the face; behind that curve the
         // mouth darkens with depth, so the corners (just behind it) keep the lips' colour and
         // the cavity (deep) is dark. A flat depth made closed corners black.
@@ -318,7 +318,7 @@ impl FaceView {
         let in_lips = |p: &[f32; 3]| lip_radius(p) <= 1.0;
         // Lip colour fades into the skin over the outer quarter of the outline, so the border
         // follows the outline rather than the mesh's vertices.
-        let lip = [0.47, 0.18, 0.16, 0.2];
+        let lip = [0.50, 0.22, 0.19, 0.2];
         let lip_colour = |p: &[f32; 3]| {
             let t = ((1.0 - lip_radius(p).sqrt()) / 0.25).clamp(0.0, 1.0);
             let w = t * t * (3.0 - 2.0 * t);
@@ -362,10 +362,10 @@ impl FaceView {
                     let (w, lip) = (depth_dark(p), lip_colour(p));
                     contact_shade(std::array::from_fn(|k| lip[k] + w * (INSIDE[k] - lip[k])), p)
                 }
-                // By the outline, not the parts, so that the border is smooth on a coarse mesh.
-                Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin if in_lips(p) => {
-                    contact_shade(lip_colour(p), p)
-                }
+                // Skin well inside the outline is lip too: on a coarse mesh the lips' parts end
+                // in steps.
+                Part::UpperLip | Part::LowerLip if in_lips(p) => contact_shade(lip_colour(p), p),
+                Part::Jaw | Part::Skin if in_lips(p) => contact_shade(lip_colour(p), p),
                 _ if brow_vertices.contains(&v) => brow,
                 _ => skin,
             })
