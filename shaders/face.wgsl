@@ -59,9 +59,15 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     let key = normalize(vec3<f32>(0.45, 0.55, 0.7));
     let fill = normalize(vec3<f32>(-0.6, 0.1, 0.6));
     let rim = normalize(vec3<f32>(0.0, 0.4, -0.9));
-    // A line's groove each whole step across the lines, narrow, its depth from the FAPs.
-    let groove = pow(0.5 + 0.5 * cos(6.2831853 * f.furrow.y), 6.0);
-    let base = f.colour.rgb * texel * (1.0 - 0.4 * f.furrow.x * groove);
+    // A line's groove each whole step across the lines, narrow, its depth from the FAPs
+    // (worked out only where there are lines).
+    var lined = 1.0;
+    if (f.furrow.x > 0.0) {
+        let c = 0.5 + 0.5 * cos(6.2831853 * f.furrow.y);
+        let c2 = c * c;
+        lined = 1.0 - 0.4 * f.furrow.x * c2 * c2 * c2;
+    }
+    let base = f.colour.rgb * texel * lined;
     var light = 0.18 * vec3<f32>(0.9, 0.95, 1.0);
     light = light + 0.85 * wrap_diffuse(n, key, 0.35) * vec3<f32>(1.0, 0.96, 0.9);
     light = light + 0.35 * wrap_diffuse(n, fill, 0.5) * vec3<f32>(0.8, 0.88, 1.0);
