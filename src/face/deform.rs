@@ -225,8 +225,7 @@ impl FaceRig {
             };
             let lid_taper = |x: &[f32; 3]| match pupil_y {
                 Some(py) if (x[1] - centre[1]) * (py - centre[1]) > 0.0 => {
-                    let t = ((x[1] - py) / (centre[1] - py)).clamp(0.0, 1.0);
-                    t * t * (3.0 - 2.0 * t)
+                    super::smoothstep((x[1] - py) / (centre[1] - py))
                 }
                 _ => 1.0,
             };
@@ -237,10 +236,7 @@ impl FaceRig {
                 _ => None,
             };
             let midline_taper = |x: &[f32; 3]| match mid_x {
-                Some((m, half)) if half > 0.0 => {
-                    let t = ((x[0] - m) * (centre[0] - m).signum() / half).clamp(0.0, 1.0);
-                    t * t * (3.0 - 2.0 * t)
-                }
+                Some((m, half)) if half > 0.0 => super::smoothstep((x[0] - m) * (centre[0] - m).signum() / half),
                 _ => 1.0,
             };
             let chain = if (31..=36).contains(&n) { brow_chain::BrowChain::of(n, mesh, map) } else { None };
@@ -836,8 +832,7 @@ fn jaw_weights(mesh: &ObjMesh, map: &FeaturePointMap, parts: &[Part]) -> Result<
         if !ear_z.is_finite() {
             return 1.0;
         }
-        let t = ((z - ear_z) / (0.4 * fapu.mw0)).clamp(0.0, 1.0);
-        t * t * (3.0 - 2.0 * t)
+        super::smoothstep((z - ear_z) / (0.4 * fapu.mw0))
     };
     let chin_point = map.position(mesh, fp(2, 1))?;
     let chin = chin_point[1];

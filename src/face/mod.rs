@@ -23,3 +23,9 @@ pub use feature_map::{FaceError, FeaturePointMap};
 pub use gltf::{GltfScene, MorphTarget, read_gltf, read_gltf_scene, read_mesh};
 pub use look::{Look, TexturedTriangle, Textures};
 pub use obj::{ObjMesh, ObjScene, parse_obj, read_obj_scene};
+
+/// 0 at or below 0, 1 at or above 1, flat at both ends: the falloff of every soft edge.
+pub fn smoothstep(t: f32) -> f32 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}

@@ -288,8 +288,7 @@ impl FaceView {
         let depth_dark = |p: &[f32; 3]| {
             let across = ((p[0] - centre[0]) / half_w).clamp(-1.0, 1.0);
             let behind = (front_z - corner_back * across * across - p[2]) / fapu.mns0.max(1e-6);
-            let t = ((behind - 0.05) / 0.25).clamp(0.0, 1.0);
-            t * t * (3.0 - 2.0 * t)
+            crate::face::smoothstep((behind - 0.05) / 0.25)
         };
         // A group named for the mouth (its cavity) says exactly what is inside the mouth; without
         // one, the inside is the skin behind the lips' front well within their outline (not at
@@ -320,8 +319,7 @@ impl FaceView {
         // follows the outline rather than the mesh's vertices.
         let lip = [0.50, 0.22, 0.19, 0.2];
         let lip_colour = |p: &[f32; 3]| {
-            let t = ((1.0 - lip_radius(p).sqrt()) / 0.25).clamp(0.0, 1.0);
-            let w = t * t * (3.0 - 2.0 * t);
+            let w = crate::face::smoothstep((1.0 - lip_radius(p).sqrt()) / 0.25);
             std::array::from_fn::<f32, 4, _>(|k| skin[k] + w * (lip[k] - skin[k]))
         };
         // Where closed lips meet, each shades the other: darker towards the lip line.
@@ -362,10 +360,11 @@ impl FaceView {
                     let (w, lip) = (depth_dark(p), lip_colour(p));
                     contact_shade(std::array::from_fn(|k| lip[k] + w * (INSIDE[k] - lip[k])), p)
                 }
-                // Skin well inside the outline is lip too: on a coarse mesh the lips' parts end
-                // in steps.
-                Part::UpperLip | Part::LowerLip if in_lips(p) => contact_shade(lip_colour(p), p),
-                Part::Jaw | Part::Skin if in_lips(p) => contact_shade(lip_colour(p), p),
+                // Skin inside the outline is lip too: on a coarse mesh the lips' parts end in
+                // steps.
+                Part::UpperLip | Part::LowerLip | Part::Jaw | Part::Skin if in_lips(p) => {
+                    contact_shade(lip_colour(p), p)
+                }
                 _ if brow_vertices.contains(&v) => brow,
                 _ => skin,
             })

@@ -7,7 +7,7 @@
 //! sides when it wrinkles (AU9). Raised brows also draw fine lines across the forehead
 //! (`ForeheadLines`), per pixel, attached to the skin.
 
-use crate::face::Part;
+use crate::face::{Part, smoothstep};
 use crate::mpeg4::{FapFrame, FapId};
 
 /// The compression (the share an edge has shrunk by, averaged about a vertex) at which a crease
@@ -78,8 +78,7 @@ impl Folds {
                     return 1.0;
                 }
                 let c = s / (1.0 + f32::from(n));
-                let t = ((c - CREASE_FROM) / (FULL_CREASE - CREASE_FROM)).clamp(0.0, 1.0);
-                1.0 - CREASE_DARKENING * t * t * (3.0 - 2.0 * t)
+                1.0 - CREASE_DARKENING * smoothstep((c - CREASE_FROM) / (FULL_CREASE - CREASE_FROM))
             })
             .collect()
     }
@@ -122,10 +121,6 @@ pub struct ForeheadLines {
 impl ForeheadLines {
     /// The lines of a face at `rest` with `parts`; only skin lines.
     pub fn new(rest: &[[f32; 3]], parts: &[Part], forehead: &Forehead) -> ForeheadLines {
-        let smooth = |t: f32| {
-            let t = t.clamp(0.0, 1.0);
-            t * t * (3.0 - 2.0 * t)
-        };
         let across = rest
             .iter()
             .zip(parts)
@@ -133,9 +128,9 @@ impl ForeheadLines {
                 let u = (p[0] - forehead.centre_x) / forehead.half_width.max(1e-9);
                 // The lines arc up a little towards the temples, as over the brows' arch.
                 let phase = (p[1] - forehead.brow_top_y) / forehead.spacing.max(1e-9) - 0.35 * u * u;
-                let rising = smooth((phase - 0.1) / (FIRST_LINE + 0.3));
-                let falling = smooth((FOREHEAD_LINES + 0.5 - phase) / 1.0);
-                let sideways = smooth((1.15 - u.abs()) / 0.35);
+                let rising = smoothstep((phase - 0.1) / (FIRST_LINE + 0.3));
+                let falling = smoothstep((FOREHEAD_LINES + 0.5 - phase) / 1.0);
+                let sideways = smoothstep((1.15 - u.abs()) / 0.35);
                 let skin = *part == Part::Skin && p[2] > forehead.front_z;
                 let reach = if skin { rising * falling * sideways } else { 0.0 };
                 (phase - FIRST_LINE, reach, u * forehead.left_x_sign > 0.0)
@@ -149,10 +144,13 @@ impl ForeheadLines {
     pub fn at(&self, frame: &FapFrame) -> Vec<[f32; 2]> {
         let raise = |faps: [u8; 3]| {
             let sum: f32 = faps.iter().filter_map(|n| FapId::new(*n)).map(|f| frame.value(f)).sum();
-            let t = (sum / 3.0 / FULL_LINES_RAISE).clamp(0.0, 1.0);
-            t * t * (3.0 - 2.0 * t)
+            smoothstep(sum / 3.0 / FULL_LINES_RAISE)
         };
         let (left, right) = (raise([31, 33, 35]), raise([32, 34, 36]));
+        // Most frames raise no brow: no lines, and nothing to hand the shader.
+        if left == 0.0 && right == 0.0 {
+            return Vec::new();
+        }
         self.across.iter().map(|&(phase, reach, on_left)| [reach * if on_left { left } else { right }, phase]).collect()
     }
 }

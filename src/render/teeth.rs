@@ -157,8 +157,7 @@ impl TeethLight {
             .get(upper as usize)
             .zip(positions.get(lower as usize))
             .map_or(lit_gap, |(a, b)| (a[1] - b[1]).max(0.0));
-        let t = (gap / lit_gap.max(1e-9)).clamp(0.0, 1.0);
-        let light = TEETH_SHADOW + (1.0 - TEETH_SHADOW) * t * t * (3.0 - 2.0 * t);
+        let light = TEETH_SHADOW + (1.0 - TEETH_SHADOW) * crate::face::smoothstep(gap / lit_gap.max(1e-9));
         for &v in self.rows.iter().flatten() {
             if let Some(s) = shade.get_mut(v as usize) {
                 *s *= light;

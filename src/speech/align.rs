@@ -290,11 +290,14 @@ pub fn align_window(
             Searcher::Scores(decoder) => {
                 // The features are kept for the wide pass, which scores them again (it is rare,
                 // and the scores are never all held at once).
-                if scoring.is_none() {
-                    let model = model.ok_or_else(no_scoring_model)?;
-                    scoring = Some(grammar_scoring(decoder, model, samples, &pcm, &grammar)?);
-                }
-                scoring.as_ref().ok_or_else(no_scoring_model)?.decode(decoder)?
+                let scoring = match &mut scoring {
+                    Some(scoring) => scoring,
+                    None => {
+                        let model = model.ok_or_else(no_scoring_model)?;
+                        scoring.insert(grammar_scoring(decoder, model, samples, &pcm, &grammar)?)
+                    }
+                };
+                scoring.decode(decoder)?
             }
             Searcher::Audio(decoder) => decoder.decode(&pcm)?,
         };

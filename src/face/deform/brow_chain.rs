@@ -9,6 +9,7 @@
 use super::super::feature_map::FeaturePointMap;
 use super::super::obj::ObjMesh;
 use super::super::parts::fp;
+use crate::face::smoothstep;
 
 /// One side's brow: its three points' outward distance from the midline, height and depth.
 #[derive(Clone, Copy, Debug)]
@@ -18,12 +19,6 @@ pub(super) struct BrowChain {
     outward: f32,
     /// Inner, middle, outer: (outward distance, y, z).
     points: [(f32, f32, f32); 3],
-}
-
-/// 0 at 0, 1 at 1, flat at both ends.
-fn smoothstep(t: f32) -> f32 {
-    let t = t.clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
 }
 
 impl BrowChain {
