@@ -82,8 +82,10 @@ pub enum AxisWarp {
         /// The exponent p.
         p: f64,
     },
-    /// f(a) = a + b (g^2 - a^2) / (2 g), |b| <= 1: leans the axis toward one family while keeping
-    /// f(+-g) = +-g and f' = 1 - b a / g >= 0. b > 0 leans positive.
+    /// f(a) = a + b |a| (g - |a|) / g, |b| <= 1: leans the axis toward one family (b > 0 feels
+    /// the positive family more and the negative one less) while keeping f(0) = 0, f(+-g) = +-g
+    /// and f' between 1 - |b| and 1 + |b|. A lean never makes an emotion the author did not set:
+    /// f(0) = 0, so a mood cannot rename an authored joy by adding disgust to it.
     Bias {
         /// The lean b.
         b: f64,
@@ -170,7 +172,7 @@ impl AxisWarp {
                 }
             }
             AxisWarp::Power { p } => a.signum() * gamma * (a.abs() / gamma).powf(*p as f32),
-            AxisWarp::Bias { b } => a + *b as f32 * (gamma * gamma - a * a) / (2.0 * gamma),
+            AxisWarp::Bias { b } => lean(a, *b as f32, gamma),
             AxisWarp::Curve { points } => piecewise(points, a),
         };
         out.clamp(-gamma, gamma)
@@ -180,6 +182,12 @@ impl AxisWarp {
     pub fn is_identity(&self) -> bool {
         matches!(self, AxisWarp::Identity)
     }
+}
+
+/// The bias family's lean (see [`AxisWarp::Bias`]).
+#[inline(always)]
+fn lean(a: f32, b: f32, gamma: f32) -> f32 {
+    a + b * a.abs() * (gamma - a.abs()) / gamma
 }
 
 fn piecewise(points: &[[f64; 2]], a: f32) -> f32 {
@@ -277,7 +285,7 @@ impl FastWarp {
         let out = match self {
             FastWarp::Identity => return a,
             FastWarp::Linear { positive, negative } => a * if a >= 0.0 { *positive } else { *negative },
-            FastWarp::Bias { b } => a + b * (gamma * gamma - a * a) / (2.0 * gamma),
+            FastWarp::Bias { b } => lean(a, *b, gamma),
             other => other.apply_rare(a, gamma),
         };
         let out = if out < -gamma { -gamma } else { out };
@@ -306,7 +314,7 @@ impl FastWarp {
             }
             FastWarp::Identity => a,
             FastWarp::Linear { positive, negative } => a * if a >= 0.0 { *positive } else { *negative },
-            FastWarp::Bias { b } => a + b * (gamma * gamma - a * a) / (2.0 * gamma),
+            FastWarp::Bias { b } => lean(a, *b, gamma),
         }
     }
 }
@@ -370,7 +378,8 @@ impl CompiledPattern {
         }
         let g = f32x4::splat(gamma);
         let k = u.simd_lt(f32x4::ZERO).bitselect(self.negative, self.positive);
-        let out = u * k + self.bias * (g * g - u * u) * f32x4::splat(0.5 / gamma);
+        let m = u.abs();
+        let out = u * k + self.bias * m * (g - m) * f32x4::splat(1.0 / gamma);
         out.max(-g).min(g)
     }
 
@@ -448,9 +457,11 @@ mod tests {
     }
 
     #[test]
-    fn bias_leans_toward_a_family_but_keeps_the_ends() {
+    fn bias_leans_toward_a_family_but_keeps_the_ends_and_neutral() {
         let w = AxisWarp::Bias { b: 0.5 };
-        assert!(w.apply(0.0, 2.0) > 0.0);
+        assert_eq!(w.apply(0.0, 2.0), 0.0, "a lean adds no emotion to an axis at rest");
+        assert!(w.apply(1.0, 2.0) > 1.0, "the favoured family is felt more");
+        assert!(w.apply(-1.0, 2.0) > -1.0, "the other one less");
         assert!((w.apply(2.0, 2.0) - 2.0).abs() < 1e-6);
         assert!((w.apply(-2.0, 2.0) + 2.0).abs() < 1e-6);
     }

@@ -223,9 +223,14 @@ mod tests {
     }
 
     #[test]
-    fn a_calm_energetic_mood_leans_to_joy() {
+    fn a_calm_energetic_mood_leans_to_joy_and_leaves_a_neutral_face_neutral() {
         let mood = AffectLayer::Thayer { energy: 1.0, tension: -1.0 }.pattern(2.0).unwrap();
-        assert!(mood.apply(EmotionVector::NEUTRAL, 2.0).axes()[0] > 0.0);
+        assert_eq!(mood.apply(EmotionVector::NEUTRAL, 2.0), EmotionVector::NEUTRAL);
+        assert!(mood.apply(EmotionVector([1.0, 0.0, 0.0, 0.0]), 2.0).axes()[0] > 1.0, "joy felt more");
+        assert!(mood.apply(EmotionVector([-1.0, 0.0, 0.0, 0.0]), 2.0).axes()[0] > -1.0, "sadness felt less");
+        // A tense mood leans trust/disgust toward disgust, but adds none to an authored joy.
+        let tense = AffectLayer::Thayer { energy: 0.0, tension: 1.0 }.pattern(2.0).unwrap();
+        assert_eq!(tense.apply(EmotionVector([1.2, 0.0, 0.0, 0.0]), 2.0).axes()[2], 0.0);
     }
 
     #[test]

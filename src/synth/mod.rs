@@ -11,6 +11,7 @@
 
 pub mod blend;
 pub mod coarticulation;
+mod felt;
 pub mod nonverbal;
 pub mod profiles;
 pub mod simd;
@@ -31,6 +32,8 @@ use nonverbal::{NonVerbalCursor, NonVerbalSettings, NonVerbalTrack};
 use profiles::ProfileBank;
 use thiserror::Error;
 
+pub use felt::{FrameEmotion, WarpStep};
+
 /// Why a clip cannot be synthesised.
 #[derive(Debug, Error, PartialEq)]
 pub enum SynthError {
@@ -47,6 +50,8 @@ pub enum SynthError {
 /// One layer's patterns over time: (time, pattern) keys, the first at time 0.
 #[derive(Clone, Debug)]
 struct LayerTrack {
+    /// "personality", "mood" or "environment".
+    name: &'static str,
     keys: Vec<(f32, CompiledPattern)>,
 }
 
@@ -97,7 +102,7 @@ impl AffectTimeline {
                     }
                 }
             }
-            let track = LayerTrack { keys };
+            let track = LayerTrack { name, keys };
             if !track.is_identity() {
                 layers.push(track);
             }
@@ -107,6 +112,20 @@ impl AffectTimeline {
 
     fn apply(&self, u: EmotionVector, t: f32, gamma: f32) -> EmotionVector {
         self.layers.iter().fold(u, |u, layer| layer.apply(u, t, gamma))
+    }
+
+    /// What each layer does to `u` at `t`, in order (the last step's `after` is `apply`'s result).
+    fn steps(&self, u: EmotionVector, t: f32, gamma: f32) -> Vec<WarpStep> {
+        let mut before = u;
+        self.layers
+            .iter()
+            .map(|layer| {
+                let after = layer.apply(before, t, gamma);
+                let step = WarpStep { layer: layer.name, before, after };
+                before = after;
+                step
+            })
+            .collect()
     }
 }
 
@@ -145,24 +164,6 @@ pub struct FrameDetail {
     pub emotion: EmotionVector,
     /// The final frame.
     pub frame: FapFrame,
-}
-
-/// What one frame's emotion is made of, for the editor's result track.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FrameEmotion {
-    /// u~(t): the emotion on the face, after the affective pattern.
-    pub emotion: EmotionVector,
-    /// The episodes felt, by their index in the clip, with the share of each that shows
-    /// (1 in full; less where a later blend or an override covers it), the one that moves the
-    /// face most first.
-    pub episodes: Vec<(usize, f32)>,
-}
-
-impl FrameEmotion {
-    /// The episode that shapes the frame most, if any is felt.
-    pub fn lead(&self) -> Option<usize> {
-        self.episodes.first().map(|e| e.0)
-    }
 }
 
 impl Synthesizer {
@@ -363,7 +364,8 @@ impl Synthesizer {
         (0..self.frame_count)
             .map(|i| {
                 let t = self.frame_time_secs(i) as f32;
-                let (_, emotion) = self.emotion_at_with(t, &mut cursor);
+                let (authored, emotion) = self.emotion_at_with(t, &mut cursor);
+                let warp = self.affect.steps(authored, t, self.cube.gamma());
                 let (from, upto) = cursor.episodes;
                 let mut felt = Vec::new();
                 for_each_weight(&self.episodes[from..upto], t, self.transition_secs, |e, weight, envelope| {
@@ -374,7 +376,8 @@ impl Synthesizer {
                     }
                 });
                 felt.sort_by(|a, b| b.1.total_cmp(&a.1));
-                FrameEmotion { emotion, episodes: felt.into_iter().map(|(i, _, share)| (i, share)).collect() }
+                let episodes = felt.into_iter().map(|(i, _, share)| (i, share)).collect();
+                FrameEmotion { emotion, authored, warp, episodes }
             })
             .collect()
     }

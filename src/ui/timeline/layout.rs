@@ -255,10 +255,15 @@ pub(super) fn run_label(run: &ResultRun) -> String {
     }
 }
 
-/// The result track's tooltip for one frame: the emotion, its intensity, and every episode felt.
+/// The result track's tooltip for one frame: the emotion, its intensity, what the character's
+/// personality, mood and environment make of the authored emotion, and every episode felt.
 pub fn frame_summary(frame: u64, f: &FrameEmotion, clip: &Clip) -> String {
     let strength = f.emotion.axes().iter().fold(0.0f32, |m, a| m.max(a.abs()));
     let mut text = format!("Frame {frame}: {} ({strength:.2})", name_of(f.emotion));
+    // Why the face shows something other than what the episodes author.
+    if let Some(why) = f.warp_words() {
+        text.push_str(&format!("\n{why} ({:.0}% of it is the character's)", f.warp_share() * 100.0));
+    }
     for (i, share) in &f.episodes {
         let mode = clip.episodes.get(*i).map_or(String::new(), |e| format!("{:?}", e.mode).to_lowercase());
         text.push_str(&format!("\nepisode {} ({mode}): {:.0}% shows", i + 1, share * 100.0));

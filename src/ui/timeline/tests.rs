@@ -139,3 +139,33 @@ fn lanes_narrow_to_fit_their_row_and_then_scroll() {
     assert_eq!(many.top(11) + many.lane_px, 90.0, "the last lane ends at the row's bottom");
     assert_eq!(LaneLayout::new(12, 90.0, -5.0).scroll_px, 0.0);
 }
+
+#[test]
+fn the_demo_s_result_track_keeps_the_authored_families_and_the_hover_says_what_the_character_does() {
+    let doc = crate::ui::document::Document::open(&crate::assets::demo_clip()).unwrap();
+    let clip = doc.clip();
+    let emotions = crate::synth::Synthesizer::new(clip, doc.phonemes()).unwrap().emotion_track();
+    let families = |v: crate::emotion::EmotionVector| {
+        let name = crate::emotion::name_of(v);
+        let mut f: Vec<_> = name.primary.iter().chain(&name.rest).map(|c| c.family).collect();
+        f.sort_by_key(|f| f.name());
+        f
+    };
+    let mut checked = 0;
+    for (i, f) in emotions.iter().enumerate() {
+        // A gain may lift an axis fading through the naming threshold; those frames are not
+        // what a newcomer reads.
+        if f.authored.axes().iter().any(|a| (0.02..0.2).contains(&a.abs())) {
+            continue;
+        }
+        // Only what the author set shows: the character's mood adds no family of its own.
+        assert_eq!(families(f.emotion), families(f.authored), "frame {i}: {f:?}");
+        checked += usize::from(!families(f.authored).is_empty());
+    }
+    assert!(checked > 150, "{checked} frames with an emotion");
+    // The first line's joy, strengthened by the extravert's personality: the hover says so.
+    let summary = frame_summary(40, &emotions[40], clip);
+    assert!(summary.contains("authored joy"), "{summary}");
+    assert!(summary.contains("the character's personality strengthens joy"), "{summary}");
+    assert!(summary.contains("% of it is the character's"), "{summary}");
+}
