@@ -320,6 +320,21 @@ impl DynafexApp {
         self.recovery.len()
     }
 
+    /// Whether the window is closing (Quit, with unsaved changes dealt with).
+    pub fn is_closing(&self) -> bool {
+        self.allow_close
+    }
+
+    /// Whether the unsaved-changes question is showing.
+    pub fn is_asking_to_save(&self) -> bool {
+        self.confirm.is_some()
+    }
+
+    /// Whether the keyboard-shortcut window is open.
+    pub fn shows_shortcuts(&self) -> bool {
+        self.show_shortcuts
+    }
+
     /// Where the face viewport is on screen.
     pub fn viewport_rect(&self) -> egui::Rect {
         self.viewport_rect

@@ -33,7 +33,13 @@ pub struct Document {
     resolved_track: PhonemeTrack,
     history: History,
     revision: u64,
-    saved_revision: u64,
+    /// The clip as last opened or saved: the document is dirty while the clip differs from it,
+    /// so undoing every edit makes it clean again.
+    saved_clip: Clip,
+    /// Whether a change that no edit holds (a recovered autosave) is unsaved.
+    forced_dirty: bool,
+    /// Whether the clip differs from `saved_clip`, found when it changes.
+    dirty: bool,
     /// Problems found while resolving the phoneme file (shown, not fatal).
     pub phoneme_error: Option<String>,
 }
@@ -57,12 +63,14 @@ impl Document {
     fn unresolved(clip: Clip, path: Option<PathBuf>) -> Document {
         Document {
             resolved_track: clip.phonemes.clone(),
+            saved_clip: clip.clone(),
+            forced_dirty: false,
+            dirty: false,
             clip,
             path,
             phonemes: Vec::new(),
             history: History::default(),
             revision: 0,
-            saved_revision: 0,
             phoneme_error: None,
         }
     }
@@ -128,12 +136,19 @@ impl Document {
 
     /// Whether there are unsaved changes.
     pub fn is_dirty(&self) -> bool {
-        self.revision != self.saved_revision
+        self.dirty || self.forced_dirty
     }
 
     /// Marks the document changed without an edit (a recovered autosave).
     pub fn mark_dirty(&mut self) {
         self.revision += 1;
+        self.forced_dirty = true;
+    }
+
+    fn mark_saved(&mut self) {
+        self.saved_clip = self.clip.clone();
+        self.forced_dirty = false;
+        self.dirty = false;
     }
 
     /// The window title: the file name, with a star when unsaved.
@@ -148,6 +163,7 @@ impl Document {
 
     fn changed(&mut self) {
         self.revision += 1;
+        self.dirty = self.clip != self.saved_clip;
         if self.clip.phonemes != self.resolved_track {
             self.resolve();
         }
@@ -215,7 +231,7 @@ impl Document {
     pub fn save(&mut self) -> Result<(), DocumentError> {
         let path = self.path.clone().ok_or(DocumentError::Untitled)?;
         save_clip(&path, &self.clip)?;
-        self.saved_revision = self.revision;
+        self.mark_saved();
         Ok(())
     }
 
@@ -243,7 +259,7 @@ impl Document {
         }
         self.path = Some(path.to_path_buf());
         self.changed();
-        self.saved_revision = self.revision;
+        self.mark_saved();
         Ok(())
     }
 }
@@ -287,6 +303,28 @@ mod tests {
         doc.undo().unwrap();
         assert!(doc.is_dirty());
         assert!(doc.clip().episodes.is_empty());
+    }
+
+    #[test]
+    fn undoing_every_edit_since_the_save_makes_the_document_clean_again() {
+        let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo/demo.toml");
+        let mut doc = Document::open(&demo).unwrap();
+        let ep = Episode::at(EmotionSpec::Named("fear".into()), 1.0, 0.2, 1.0, 0.3);
+        doc.apply(EditCommand::AddEpisode { index: 0, episode: ep }).unwrap();
+        doc.apply(EditCommand::RemoveEpisode { index: 1 }).unwrap();
+        assert!(doc.is_dirty());
+        assert!(doc.title().starts_with('*'));
+        doc.undo().unwrap();
+        assert!(doc.is_dirty(), "one edit is still there");
+        doc.undo().unwrap();
+        assert!(!doc.is_dirty(), "every edit undone");
+        assert_eq!(doc.title(), "demo.toml");
+        doc.redo().unwrap();
+        assert!(doc.is_dirty());
+        // A recovered autosave is unsaved though no edit holds it.
+        doc.undo().unwrap();
+        doc.mark_dirty();
+        assert!(doc.is_dirty());
     }
 
     #[test]

@@ -96,6 +96,8 @@ impl DynafexApp {
                 ] {
                     item(ui, c, true, &mut run);
                 }
+                ui.separator();
+                item(ui, AppCommand::Quit, true, &mut run);
             });
             ui.menu_button("Edit", |ui| {
                 item(ui, AppCommand::Undo, self.doc.can_undo(), &mut run);

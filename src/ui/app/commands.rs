@@ -15,6 +15,8 @@ pub enum AppCommand {
     Save,
     /// Save under a new name.
     SaveAs,
+    /// Close the window (asking about unsaved changes first).
+    Quit,
     /// Undo the last edit.
     Undo,
     /// Redo.
@@ -94,6 +96,7 @@ impl AppCommand {
             AppCommand::Open => S::new(M::COMMAND, Key::O),
             AppCommand::Save => S::new(M::COMMAND, Key::S),
             AppCommand::SaveAs => S::new(cs, Key::S),
+            AppCommand::Quit => S::new(M::COMMAND, Key::Q),
             AppCommand::Undo => S::new(M::COMMAND, Key::Z),
             AppCommand::Redo => S::new(cs, Key::Z),
             AppCommand::PlayPause => S::new(M::NONE, Key::Space),
@@ -125,11 +128,12 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 37] = [
+    pub const ALL: [AppCommand; 38] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
         AppCommand::SaveAs,
+        AppCommand::Quit,
         AppCommand::Undo,
         AppCommand::Redo,
         AppCommand::PlayPause,
@@ -172,6 +176,7 @@ impl AppCommand {
             AppCommand::Open => "Open…",
             AppCommand::Save => "Save",
             AppCommand::SaveAs => "Save As…",
+            AppCommand::Quit => "Quit",
             AppCommand::Undo => "Undo",
             AppCommand::Redo => "Redo",
             AppCommand::PlayPause => "Play/Pause",
@@ -225,6 +230,7 @@ impl DynafexApp {
             AppCommand::New => self.confirm_then(AfterConfirm::New),
             AppCommand::Open => self.open_dialog(FilePurpose::Open, ""),
             AppCommand::Save => self.save(),
+            AppCommand::Quit => self.confirm_then(AfterConfirm::Quit),
             AppCommand::SaveAs => {
                 let name = self
                     .doc
@@ -350,7 +356,10 @@ impl DynafexApp {
             if typing && matches!(command, AppCommand::Undo | AppCommand::Redo) {
                 continue;
             }
-            if ctx.input_mut(|i| i.consume_shortcut(&shortcut)) {
+            // Every press counts: presses queued in one frame (a slow frame, key repeat) each
+            // run the command, so 13 presses of Right step 13 frames.
+            let presses = ctx.input_mut(|i| i.count_and_consume_key(shortcut.modifiers, shortcut.logical_key));
+            for _ in 0..presses {
                 self.run(command);
             }
         }
