@@ -64,9 +64,11 @@ pub fn axis_value_name(axis: Axis, value: f64) -> &'static str {
 }
 
 /// A slider that never changes a value the user did not touch (egui's default clamps and
-/// rounds to the shown decimals on every frame: a silent edit of a value read from the file),
-/// with fine control: Shift while dragging moves a tenth as fast. The value box beside it takes
-/// a typed value.
+/// rounds to the shown decimals on every frame: a silent edit of a value read from the file).
+/// A click on the rail places the value there; a drag moves it by the pointer's travel, scaled
+/// to the range (the whole range over [`DRAG_SPAN_PX`], whatever the rail's width: a 72 px rail
+/// would move 1.3 units for 24 px), and Shift moves it a tenth as fast. The value box beside it
+/// takes a typed value.
 fn slider(
     ui: &mut egui::Ui,
     value: &mut f64,
@@ -76,22 +78,37 @@ fn slider(
     let before = *value;
     let (lo, hi) = (*range.start(), *range.end());
     let response = ui.add(egui::Slider::new(value, range).clamping(egui::SliderClamping::Edits).text(text));
-    // A fine drag keeps the value and the pointer's x where the button went down, and stays
-    // fine until the button is up (on the release frame too), even if Shift is let go first.
-    let id = response.id.with("fine start");
-    let started = ui.data(|d| d.get_temp::<(f64, f32)>(id));
-    let shift = ui.input(|i| i.modifiers.shift_only());
+    // The value and the pointer's x where the button went down, whether Shift was held then
+    // (a drag stays fine or not as it started, to the release frame, even if Shift is let go
+    // first), and whether the pointer has moved far enough to be a drag.
+    let id = response.id.with("drag start");
+    let started = ui.data(|d| d.get_temp::<(f64, f32, bool, bool)>(id));
+    let (shift, released) = ui.input(|i| (i.modifiers.shift_only(), i.pointer.any_released()));
     let origin = ui.input(|i| i.pointer.press_origin()).map(|p| p.x);
-    match (started.or(origin.filter(|_| shift).map(|x| (before, x))), response.interact_pointer_pos()) {
-        (Some((start, origin_x)), Some(at)) => {
-            ui.data_mut(|d| d.insert_temp(id, (start, origin_x)));
-            let rail_px = f64::from(ui.spacing().slider_width.max(1.0));
-            *value = (start + f64::from(at.x - origin_x) / rail_px * (hi - lo) * FINE).clamp(lo, hi);
+    match (started.or(origin.map(|x| (before, x, shift, false))), response.interact_pointer_pos()) {
+        (Some((start, origin_x, fine, moved)), Some(at)) => {
+            let moved = moved || (at.x - origin_x).abs() > CLICK_SLOP_PX;
+            if moved {
+                let per_px = (hi - lo) / DRAG_SPAN_PX * if fine { FINE } else { 1.0 };
+                *value = (start + f64::from(at.x - origin_x) * per_px).clamp(lo, hi);
+            } else if !released {
+                // Held still: nothing yet; a release here is a click, which places the value.
+                *value = start;
+            }
+            ui.data_mut(|d| d.insert_temp(id, (start, origin_x, fine, moved)));
         }
-        _ => ui.data_mut(|d| d.remove::<(f64, f32)>(id)),
+        _ => ui.data_mut(|d| d.remove::<(f64, f32, bool, bool)>(id)),
     }
     response
 }
+
+/// How far the pointer may move between press and release for a click (which places the value
+/// under it) rather than a drag.
+const CLICK_SLOP_PX: f32 = 3.0;
+
+/// The pointer's travel that drags a slider across its whole range (so an axis of [-2, 2]
+/// moves 0.01 a pixel).
+const DRAG_SPAN_PX: f64 = 400.0;
 
 /// Width of the column of Table 1 names beside the axis sliders.
 const NAME_COLUMN_PX: f32 = 64.0;

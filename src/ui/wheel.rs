@@ -69,6 +69,44 @@ pub fn position_of(axes: [f64; 4], gamma: f64) -> Vec2 {
     p.normalized() * (strongest / gamma).min(1.0) as f32
 }
 
+/// Where the wheel marks a vector: one dot for its strongest family, drawn toward its
+/// strongest neighbour petal when that is present too (as [`position_of`], exact there), and a
+/// dot of its own for every other family present. The sum of petal directions of families that
+/// are not neighbours points at a petal that has nothing to do with them (anger + trust would
+/// sit on joy), so those are never summed. The first mark is the main one.
+pub fn marks_of(axes: [f64; 4], gamma: f64) -> Vec<Vec2> {
+    let strength = |i: usize| -> f64 {
+        let u = unit(PETALS[i]);
+        (0..4).map(|j| axes[j] * u[j]).sum::<f64>()
+    };
+    let mut present: Vec<(usize, f64)> = (0..8)
+        .map(|i| (i, strength(i)))
+        .filter(|(_, v)| *v >= f64::from(crate::emotion::names::ABSENT_BELOW))
+        .collect();
+    // Strongest first; ties keep petal order.
+    present.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let Some(&(main, _)) = present.first() else { return vec![position_of(axes, gamma)] };
+    let neighbour = present.iter().skip(1).find(|(i, _)| (i + 1) % 8 == main || (main + 1) % 8 == *i).map(|p| p.0);
+    let on_petals = |petals: &[usize]| -> [f64; 4] {
+        let mut v = [0.0; 4];
+        for &i in petals {
+            let u = unit(PETALS[i]);
+            for j in 0..4 {
+                v[j] += u[j] * strength(i);
+            }
+        }
+        v
+    };
+    let main_petals: Vec<usize> = std::iter::once(main).chain(neighbour).collect();
+    let mut marks = vec![position_of(on_petals(&main_petals), gamma)];
+    for (i, v) in &present {
+        if !main_petals.contains(i) {
+            marks.push(petal_dir(*i) * (v / gamma).min(1.0) as f32);
+        }
+    }
+    marks
+}
+
 /// The names a pick snaps to, with their places on the wheel: those the wheel shows where it
 /// makes them (a dyad of two petals apart would sit on the petal between and is left out).
 fn snap_targets(gamma: f64) -> Vec<(String, Vec2)> {
@@ -126,8 +164,12 @@ pub fn wheel_ui(ui: &mut egui::Ui, axes: [f64; 4], gamma: f64, diameter: f32) ->
     for (k, w) in [(0.7, 0.5), (1.0, 1.0), (1.3, 0.5)] {
         painter.circle_stroke(c, radius * (k / gamma) as f32, Stroke::new(w, ui.visuals().weak_text_color()));
     }
-    let marker = c + position_of(axes, gamma) * radius;
-    painter.circle(marker, 5.0, theme::SELECTION, Stroke::new(1.5, theme::ON_FILL));
+    let marks = marks_of(axes, gamma);
+    // The other families present as hollow rings, the main dot over them.
+    for m in marks.iter().skip(1) {
+        painter.circle_stroke(c + *m * radius, 4.0, Stroke::new(2.0, theme::SELECTION));
+    }
+    painter.circle(c + marks[0] * radius, 5.0, theme::SELECTION, Stroke::new(1.5, theme::ON_FILL));
     if let Some(p) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
         let free = ui.input(|i| i.modifiers.shift);
         let spec = pick_at((p - c) / radius, gamma, free);
@@ -182,6 +224,29 @@ mod tests {
             }
         }
         assert!(targets.len() >= 1 + 24 + 24, "{}", targets.len());
+    }
+
+    #[test]
+    fn families_that_are_not_neighbours_each_get_their_own_mark_never_an_unrelated_petal() {
+        let at_petal = |m: Vec2| {
+            let angle = m.x.atan2(-m.y).rem_euclid(std::f32::consts::TAU);
+            PETALS[(angle / (std::f32::consts::TAU / 8.0)).round() as usize % 8]
+        };
+        // Anger + trust: three petals apart; their summed directions point at joy.
+        let anger_trust = [0.0, 1.0, 1.0, 0.0];
+        assert_eq!(at_petal(position_of(anger_trust, 2.0)), Family::Joy, "the sum the wheel used to show");
+        let marks = marks_of(anger_trust, 2.0);
+        let petals: Vec<Family> = marks.iter().map(|m| at_petal(*m)).collect();
+        assert_eq!(petals.len(), 2, "{marks:?}");
+        assert!(petals.contains(&Family::Anger) && petals.contains(&Family::Trust), "{petals:?}");
+        assert!(marks.iter().all(|m| (m.length() - 0.5).abs() < 1e-4), "intensity 1 of 2: half-way out");
+        // The stronger family is the main dot.
+        assert_eq!(at_petal(marks_of([0.0, 1.5, 0.8, 0.0], 2.0)[0]), Family::Anger);
+        // Neighbours stay one dot between them, as picked (love between joy and trust).
+        let love = marks_of([1.0, 0.0, 1.0, 0.0], 2.0);
+        assert_eq!(love.len(), 1);
+        assert!((love[0] - position_of([1.0, 0.0, 1.0, 0.0], 2.0)).length() < 1e-6);
+        assert_eq!(marks_of([0.0; 4], 2.0), vec![Vec2::ZERO]);
     }
 
     #[test]
