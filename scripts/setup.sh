@@ -7,8 +7,9 @@
 # app runs without a sound card all the same) and libopus (Ogg Opus audio) are linked at build
 # time. espeak-ng (text to speech, `dynafex say`) and PocketSphinx with its US English model (`dynafex lipsync`) are loaded at
 # run time, so the crate builds without them; the tests and the app use them. Mesa's software Vulkan (lavapipe)
-# gives the GPU tests an adapter on machines without a GPU.
-DYNAFEX_DEB_PACKAGES=(libasound2-dev libopus-dev pkg-config libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us mesa-vulkan-drivers libvulkan1 ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
+# gives the GPU tests an adapter on machines without a GPU. ffmpeg writes MP4 exports, and its
+# ffprobe checks them in the tests.
+DYNAFEX_DEB_PACKAGES=(libasound2-dev libopus-dev pkg-config libespeak-ng1 espeak-ng-data libpocketsphinx3 pocketsphinx-en-us mesa-vulkan-drivers libvulkan1 ffmpeg ${DYNAFEX_DEB_PACKAGES_EXTRA:-})
 
 # Khronos glTF-Validator (npm), which tests/gltf_export.rs runs on every kind of GLB the
 # project writes; installed under tools/gltf-check from its lock file.

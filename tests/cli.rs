@@ -525,6 +525,61 @@ fn render_writes_a_png_per_frame_of_the_range() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A stream's or the container's duration as ffprobe reads it.
+fn ffprobe_duration_secs(file: &Path, stream: Option<&str>) -> f64 {
+    let mut cmd = Command::new("ffprobe");
+    cmd.args(["-v", "error", "-of", "default=noprint_wrappers=1:nokey=1"]);
+    match stream {
+        Some(s) => cmd.args(["-select_streams", s, "-show_entries", "stream=duration"]),
+        None => cmd.args(["-show_entries", "format=duration"]),
+    };
+    let o = cmd.arg(file).output().unwrap();
+    assert!(o.status.success(), "ffprobe: {}", stderr(&o));
+    stdout(&o).trim().parse().unwrap_or_else(|e| panic!("ffprobe said {:?}: {e}", stdout(&o)))
+}
+
+#[test]
+fn an_mp4_of_a_clip_longer_than_its_audio_runs_the_clip_s_full_length() {
+    if Command::new("ffmpeg").arg("-version").output().is_err()
+        || Command::new("ffprobe").arg("-version").output().is_err()
+    {
+        dynafex::testing::skip("ffmpeg and ffprobe are not installed");
+        return;
+    }
+    let dir = scratch("mp4-long");
+    let demo_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo");
+    std::fs::copy(demo_dir.join("demo.wav"), dir.join("demo.wav")).unwrap();
+    std::fs::copy(demo_dir.join("demo.phonemes.tsv"), dir.join("demo.phonemes.tsv")).unwrap();
+    // The demo's audio is 9.13 s long; the clip runs 2 s past it.
+    let text = std::fs::read_to_string(demo_dir.join("demo.toml")).unwrap();
+    let clip = dir.join("long.toml");
+    std::fs::write(&clip, text.replacen("duration_secs = 9.134", "duration_secs = 11.134", 1)).unwrap();
+    let mp4 = dir.join("long.mp4");
+    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
+        .arg("render")
+        .arg(&clip)
+        .args(["--size", "64x64", "-o"])
+        .arg(&mp4)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
+        dynafex::testing::skip("no GPU adapter, not even software Vulkan");
+        return;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!dir.join("long.partial.mp4").exists());
+    // 279 frames at 25 fps: 11.16 s, the audio padded with silence to the same length.
+    let frames_secs = 279.0 / 25.0;
+    let video = ffprobe_duration_secs(&mp4, Some("v:0"));
+    let audio = ffprobe_duration_secs(&mp4, Some("a:0"));
+    let whole = ffprobe_duration_secs(&mp4, None);
+    assert!((video - frames_secs).abs() < 0.05, "video {video} s, frames {frames_secs} s");
+    assert!((audio - frames_secs).abs() < 0.1, "audio {audio} s, frames {frames_secs} s");
+    assert!((whole - frames_secs).abs() < 0.1, "file {whole} s, frames {frames_secs} s");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn render_to_a_gif_needs_no_ffmpeg_and_keeps_every_frame_of_the_range() {
     use image::AnimationDecoder as _;

@@ -135,11 +135,16 @@ pub fn export_video(
             .arg(job.fps.to_string())
             .args(["-i", "-"]);
         if let Some(audio) = job.audio {
-            cmd.arg("-ss").arg(format!("{}", a as f64 / job.fps)).arg("-i").arg(audio).args([
-                "-shortest",
-                "-c:a",
-                "aac",
-            ]);
+            // The video runs the range's full length: audio that ends first is padded with
+            // silence (apad) and audio that runs on is cut (-t); `-shortest` would end ffmpeg
+            // with the audio while frames are still being written.
+            let duration_secs = total as f64 / job.fps;
+            cmd.arg("-ss")
+                .arg(format!("{}", a as f64 / job.fps))
+                .arg("-i")
+                .arg(audio)
+                .args(["-af", "apad", "-c:a", "aac", "-t"])
+                .arg(format!("{duration_secs}"));
         }
         cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p", "-movflags", "+faststart"]).arg(&tmp);
         let mut child = cmd.stdin(std::process::Stdio::piped()).spawn().map_err(|e| {
