@@ -12,6 +12,14 @@ pub fn bundled(relative: &str) -> PathBuf {
     beside_exe.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(relative))
 }
 
+/// Whether `path` lies inside the bundled assets (the installed application's files, or the
+/// source tree's `assets/`): a place to read from, never to save into.
+pub fn is_bundled(path: &Path) -> bool {
+    let root = bundled("");
+    let canonical = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| std::path::absolute(p).unwrap_or_default());
+    canonical(path).starts_with(canonical(&root))
+}
+
 /// The bundled demo clip.
 pub fn demo_clip() -> PathBuf {
     bundled("demo/demo.toml")

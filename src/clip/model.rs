@@ -109,6 +109,32 @@ impl Clip {
     }
 }
 
+impl Clip {
+    /// The clip retimed to last `new_secs` instead of `old_secs` (fitting it to new speech):
+    /// every episode (start, onset, sustain, decay, or its frame range), affect key and
+    /// hand-placed or removed blink moves and stretches by `new_secs / old_secs`, and the length
+    /// is set to `new_secs`. The phoneme track is left as it is (it is the new speech).
+    pub fn stretched(&self, old_secs: f64, new_secs: f64) -> Clip {
+        let k = if old_secs > 0.0 && new_secs > 0.0 { new_secs / old_secs } else { 1.0 };
+        let mut clip = self.clone();
+        for e in &mut clip.episodes {
+            e.start_secs = e.start_secs.map(|t| t * k);
+            e.sustain_secs = e.sustain_secs.map(|t| t * k);
+            e.frames = e.frames.map(|f| f.map(|i| (i as f64 * k).round() as u64));
+            e.onset_secs *= k;
+            e.decay_secs *= k;
+        }
+        for key in &mut clip.character.keys {
+            key.time_secs *= k;
+        }
+        for t in clip.nonverbal.extra_blinks_secs.iter_mut().chain(&mut clip.nonverbal.removed_blinks_secs) {
+            *t *= k;
+        }
+        clip.duration_secs = Some(new_secs);
+        clip
+    }
+}
+
 /// How derived emotions combine into one FAP vector.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -407,5 +433,29 @@ impl Default for NonVerbal {
             head_motion: 1.0,
             gaze: true,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clip_stretched_to_new_speech_keeps_its_episodes_in_proportion() {
+        let mut clip = Clip::new(25.0);
+        clip.episodes.push(Episode::at(EmotionSpec::Named("joy".into()), 1.0, 0.5, 2.0, 1.0));
+        let mut framed = Episode::at(EmotionSpec::Named("fear".into()), 0.0, 0.2, 0.0, 0.2);
+        (framed.start_secs, framed.sustain_secs, framed.frames) = (None, None, Some([100, 150]));
+        clip.episodes.push(framed);
+        clip.character.keys.push(AffectKey { time_secs: 4.0, personality: None, mood: None, environment: None });
+        clip.nonverbal.extra_blinks_secs = vec![6.0];
+        let short = clip.stretched(8.0, 4.0);
+        assert_eq!(short.duration_secs, Some(4.0));
+        let e = &short.episodes[0];
+        assert_eq!((e.start_secs, e.onset_secs, e.sustain_secs, e.decay_secs), (Some(0.5), 0.25, Some(1.0), 0.5));
+        assert_eq!(short.episodes[1].frames, Some([50, 75]));
+        assert_eq!(short.character.keys[0].time_secs, 2.0);
+        assert_eq!(short.nonverbal.extra_blinks_secs, vec![3.0]);
+        assert_eq!(clip.stretched(0.0, 4.0).episodes, clip.episodes, "no old length: nothing to scale by");
     }
 }

@@ -81,6 +81,14 @@ struct PendingImport {
     prefilled: bool,
 }
 
+/// After new speech was imported: the clip's length before it and the new speech's, for the
+/// offer to fit the clip (its episodes, affect keys and blinks) to the speech.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FitOffer {
+    old_secs: f64,
+    new_secs: f64,
+}
+
 /// A `.fap` file being played instead of the clip.
 struct FapPlayback {
     name: String,
@@ -134,6 +142,7 @@ pub struct DynafexApp {
     settings: Settings,
     dialog: Option<FileDialog>,
     pending_import: Option<PendingImport>,
+    fit_offer: Option<FitOffer>,
     confirm: Option<AfterConfirm>,
     recovery: Vec<Recovery>,
     job: Option<Job>,
@@ -225,6 +234,7 @@ impl DynafexApp {
             script: ScriptPanel::default(),
             dialog: None,
             pending_import: None,
+            fit_offer: None,
             confirm: None,
             recovery,
             job: None,
@@ -330,6 +340,26 @@ impl DynafexApp {
         self.confirm.is_some()
     }
 
+    /// The offer to fit the clip to newly imported speech: (the clip's length, the speech's).
+    pub fn fit_offer(&self) -> Option<(f64, f64)> {
+        self.fit_offer.map(|f| (f.old_secs, f.new_secs))
+    }
+
+    /// The path the open file dialog would choose now (its folder and the name filled in).
+    pub fn dialog_path(&self) -> Option<PathBuf> {
+        self.dialog.as_ref().map(FileDialog::path)
+    }
+
+    /// Selects an item of the timeline (as a click on it does).
+    pub fn select(&mut self, selection: Selection) {
+        self.timeline.selection = selection;
+    }
+
+    /// The automatic and hand-placed blinks' start times, as the Blinks row draws them.
+    pub fn blink_times_secs(&self) -> &[f32] {
+        &self.blinks
+    }
+
     /// Whether the keyboard-shortcut window is open.
     pub fn shows_shortcuts(&self) -> bool {
         self.show_shortcuts
@@ -394,6 +424,11 @@ impl eframe::App for DynafexApp {
         self.poll_derived();
         self.shortcuts(ctx);
         self.refresh();
+        // Playback that ran to the end rests on the last frame's start (the clock stops at the
+        // clip's end, a frame later), so the time shown is the frame's.
+        if !self.transport.is_playing() && self.transport.position_secs() > self.last_frame_secs() + 1e-9 {
+            self.transport.seek(self.last_frame_secs());
+        }
         self.autosave();
         if !ctx.input(|i| i.pointer.any_down()) {
             self.doc.seal();

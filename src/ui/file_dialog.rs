@@ -6,6 +6,17 @@ use std::path::{Path, PathBuf};
 
 use eframe::egui;
 
+/// The user's documents folder (`XDG_DOCUMENTS_DIR`, else `~/Documents`), else the home
+/// folder, else the working folder: where dialogs start with nothing better to go on.
+pub fn documents_dir() -> PathBuf {
+    let home = std::env::var_os("HOME").map(PathBuf::from);
+    [std::env::var_os("XDG_DOCUMENTS_DIR").map(PathBuf::from), home.as_ref().map(|h| h.join("Documents")), home]
+        .into_iter()
+        .flatten()
+        .find(|d| d.is_dir())
+        .unwrap_or_else(|| std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")))
+}
+
 /// What the chosen path is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FilePurpose {
@@ -145,6 +156,11 @@ impl FileDialog {
             }
             Err(e) => self.error = Some(format!("cannot list {}: {e}", self.dir.display())),
         }
+    }
+
+    /// The folder shown.
+    pub fn dir(&self) -> &Path {
+        &self.dir
     }
 
     /// The path the dialog would choose now.

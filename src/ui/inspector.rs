@@ -49,6 +49,8 @@ pub struct InspectorInput<'a> {
     pub range: Option<(u64, u64)>,
     /// The playhead.
     pub playhead_secs: f64,
+    /// Each frame's emotion on the face and what it is made of (the Result track's).
+    pub emotions: &'a [crate::synth::FrameEmotion],
 }
 
 fn axis_label(axis: Axis) -> String {
@@ -110,6 +112,25 @@ const CLICK_SLOP_PX: f32 = 3.0;
 /// moves 0.01 a pixel).
 const DRAG_SPAN_PX: f64 = 400.0;
 
+/// What the face shows at the episode's peak, when the character's personality, mood or
+/// environment make it something other than the episode's emotion: the warp in words and its
+/// share of what shows.
+fn on_the_face_ui(ui: &mut egui::Ui, input: &InspectorInput<'_>, index: usize, e: &Episode) {
+    let fps = input.clip.fps;
+    let Some((start, sustain)) = e.start_and_sustain(fps) else { return };
+    let peak_secs = start + e.onset_secs + 0.5 * sustain;
+    let Some(f) = input.emotions.get((peak_secs * fps).floor().max(0.0) as usize) else { return };
+    if f.lead() != Some(index) {
+        return;
+    }
+    let Some(why) = f.warp_words() else { return };
+    ui.separator();
+    ui.label(format!("On the face at its peak: {}", name_of(f.emotion)));
+    ui.label(why);
+    ui.label(format!("The character's share of it: {:.0}%", f.warp_share() * 100.0))
+        .on_hover_text("How far the character's personality, mood and environment move the authored emotion, against the emotion shown");
+}
+
 /// Width of the column of Table 1 names beside the axis sliders.
 const NAME_COLUMN_PX: f32 = 64.0;
 
@@ -155,6 +176,7 @@ impl InspectorState {
                 Selection::Episode(i) => match input.clip.episodes.get(i) {
                     Some(e) => {
                         ui.push_id("episode", |ui| self.episode_ui(ui, input.clip, i, e, &mut actions));
+                        on_the_face_ui(ui, input, i, e);
                     }
                     None => clip_ui(ui, input.clip, &mut actions),
                 },

@@ -194,6 +194,11 @@ pub enum TimelineAction {
     Edit(Box<EditCommand>, Option<crate::clip::Gesture>),
 }
 
+/// The seconds a timeline `width_px` wide shows at a zoom.
+fn visible_secs(px_per_sec: f32, width_px: f32) -> f64 {
+    f64::from((width_px - HEADER_WIDTH).max(50.0) / px_per_sec)
+}
+
 /// Time to x and back.
 #[derive(Clone, Copy)]
 struct Axis {
@@ -234,12 +239,21 @@ impl TimelineState {
         self.view.scroll_secs = 0.0;
     }
 
-    /// Keeps the playhead visible while playing.
-    pub fn follow(&mut self, t: f64, width_px: f32) {
-        let visible = f64::from((width_px - HEADER_WIDTH).max(50.0) / self.view.px_per_sec);
+    /// Keeps the playhead visible while playing, never scrolling past the clip's end.
+    pub fn follow(&mut self, t: f64, width_px: f32, duration_secs: f64) {
+        let visible = visible_secs(self.view.px_per_sec, width_px);
         if t < self.view.scroll_secs || t > self.view.scroll_secs + visible * 0.95 {
             self.view.scroll_secs = (t - visible * 0.1).max(0.0);
         }
+        self.keep_in_clip(duration_secs, width_px);
+    }
+
+    /// Scrolls back so that the view shows no empty time past the clip's end beyond a margin
+    /// (the end sits at 95% of the width at most): a view of empty time shows nothing to click.
+    pub fn keep_in_clip(&mut self, duration_secs: f64, width_px: f32) {
+        let visible = visible_secs(self.view.px_per_sec, width_px);
+        let last = (duration_secs - visible * 0.95).max(0.0);
+        self.view.scroll_secs = self.view.scroll_secs.clamp(0.0, last);
     }
 
     /// Draws the timeline and returns what the user did.
@@ -265,6 +279,7 @@ impl TimelineState {
         let total_height: f32 = rows.iter().map(|r| r.1).sum();
         let (rect, response) =
             ui.allocate_exact_size(Vec2::new(ui.available_width(), total_height), Sense::click_and_drag());
+        self.keep_in_clip(input.duration_secs, rect.width());
         let painter = ui.painter_at(rect);
         let visuals = ui.visuals().clone();
         if input.paint_background {

@@ -47,8 +47,15 @@ impl DynafexApp {
                     None => None,
                 };
                 let n = phones.len();
+                // A whole new take: the clip's episodes were timed to the old one.
+                let fit = matches!(edit, Some(EditCommand::ApplyLipsync { .. }))
+                    .then(|| (self.duration_secs(), phones.last().map_or(0.0, |p| p.end_secs)))
+                    .filter(|(old, new)| *new > 0.0 && (old - new).abs() >= 1.0 / self.fps());
                 if let Some(edit) = edit {
                     self.edit(edit, None);
+                }
+                if let Some((old_secs, new_secs)) = fit {
+                    self.fit_offer = Some(FitOffer { old_secs, new_secs });
                 }
                 let mut message = format!("Lip-sync done: {n} phonemes");
                 if let Some(note) = result.note() {

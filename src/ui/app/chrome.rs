@@ -319,7 +319,7 @@ impl DynafexApp {
     pub(super) fn timeline_ui(&mut self, ui: &mut egui::Ui) {
         let playhead = self.transport.position_secs();
         if self.transport.is_playing() {
-            self.timeline.follow(playhead, ui.available_width());
+            self.timeline.follow(playhead, ui.available_width(), self.duration_secs());
         }
         if self.fit_pending {
             self.timeline.fit(self.duration_secs(), ui.available_width());
@@ -355,6 +355,7 @@ impl DynafexApp {
             selection: self.timeline.selection,
             range: self.timeline.range,
             playhead_secs: self.transport.position_secs(),
+            emotions: if self.fap_playback.is_some() { &[] } else { &self.emotions },
         };
         let actions = self.inspector.ui(ui, &input);
         for a in actions {
@@ -438,6 +439,35 @@ impl DynafexApp {
                 let audio = p.audio.clone();
                 let target = LipsyncTarget::Whole { audio: audio.clone(), transcript: transcript.clone() };
                 self.start_job(Job::lipsync(self.recognizer.clone(), audio, transcript, target));
+            }
+        }
+        if let Some(offer) = self.fit_offer {
+            let mut fit = None;
+            egui::Modal::new(egui::Id::unique("fit to speech")).show(ctx, |ui| {
+                ui.heading("Fit the clip to the new speech?");
+                ui.label(format!(
+                    "The new speech lasts {:.2} s; the clip was {:.2} s long, its {} episode(s) timed to the old take.",
+                    offer.new_secs,
+                    offer.old_secs,
+                    self.doc.clip().episodes.len()
+                ));
+                ui.label("Fitting moves and stretches the episodes, affect keys and blinks in proportion.");
+                ui.horizontal(|ui| {
+                    if ui.button("Fit clip to speech").clicked() {
+                        fit = Some(true);
+                    }
+                    if ui.button("Keep as it is").clicked() {
+                        fit = Some(false);
+                    }
+                });
+            });
+            if let Some(fit) = fit {
+                self.fit_offer = None;
+                if fit {
+                    let fitted = self.doc.clip().stretched(offer.old_secs, offer.new_secs);
+                    self.edit(EditCommand::ReplaceClip(Box::new(fitted)), None);
+                    self.say(format!("The clip now lasts {:.2} s, as the speech does", offer.new_secs));
+                }
             }
         }
         if !self.recovery.is_empty() {

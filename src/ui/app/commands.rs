@@ -251,17 +251,20 @@ impl DynafexApp {
                 }
                 self.refresh();
             }
-            AppCommand::PlayPause => self.transport.toggle(),
+            AppCommand::PlayPause => {
+                // Play on the last frame starts over, as playing at the clip's end does.
+                if !self.transport.is_playing() && self.transport.position_secs() >= self.last_frame_secs() - 1e-9 {
+                    self.transport.seek(0.0);
+                }
+                self.transport.toggle();
+            }
             AppCommand::Stop => self.transport.stop(),
             AppCommand::PreviousFrame => step(self, -1.0),
             AppCommand::NextFrame => step(self, 1.0),
             AppCommand::BackTen => step(self, -10.0),
             AppCommand::ForwardTen => step(self, 10.0),
             AppCommand::ToStart => self.transport.seek(0.0),
-            AppCommand::ToEnd => {
-                let last = (self.duration_secs() / frame_secs - 1e-6).ceil().max(1.0) - 1.0;
-                self.transport.seek(last * frame_secs);
-            }
+            AppCommand::ToEnd => self.transport.seek(self.last_frame_secs()),
             AppCommand::ToggleLoop => {
                 if self.transport.loop_secs().is_some() {
                     self.transport.set_loop(None);
@@ -336,9 +339,19 @@ impl DynafexApp {
         }
     }
 
+    /// The start of the clip's last frame: where To end lands and where playback that ran to the
+    /// end rests, so that the time shown and the frame agree.
+    pub(super) fn last_frame_secs(&self) -> f64 {
+        let frame_secs = 1.0 / self.fps();
+        ((self.duration_secs() / frame_secs - 1e-6).ceil().max(1.0) - 1.0) * frame_secs
+    }
+
     pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
         let typing = ctx.memory(|m| m.focused().is_some()) && ctx.egui_wants_keyboard_input();
-        let blocked = self.dialog.is_some() || self.confirm.is_some() || self.pending_import.is_some();
+        let blocked = self.dialog.is_some()
+            || self.confirm.is_some()
+            || self.pending_import.is_some()
+            || self.fit_offer.is_some();
         if blocked {
             return;
         }

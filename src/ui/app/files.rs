@@ -26,7 +26,21 @@ impl DynafexApp {
     }
 
     pub(super) fn open_dialog(&mut self, purpose: FilePurpose, name: &str) {
-        self.dialog = Some(FileDialog::new(purpose, &self.doc.dir(), name));
+        self.dialog = Some(FileDialog::new(purpose, &self.dialog_dir(), name));
+    }
+
+    /// Where a file dialog starts: the clip's folder when the clip is the user's own, else the
+    /// last folder a dialog chose, else the user's documents; never the installed assets (the
+    /// bundled demo's folder), which are the application's and may not be writable.
+    pub(super) fn dialog_dir(&self) -> PathBuf {
+        let usable = |d: &Path| d.is_dir() && !crate::assets::is_bundled(d);
+        if self.doc.path().is_some() && usable(&self.doc.dir()) {
+            return self.doc.dir();
+        }
+        match &self.settings.last_dir {
+            Some(d) if usable(d) => d.clone(),
+            _ => crate::ui::file_dialog::documents_dir(),
+        }
     }
 
     pub(super) fn save(&mut self) {
@@ -81,6 +95,7 @@ impl DynafexApp {
         self.fap_playback = None;
         self.transport.stop();
         self.fit_pending = true;
+        self.fit_offer = None;
         self.refresh();
     }
 
@@ -109,6 +124,9 @@ impl DynafexApp {
 
     /// Acts on a chosen file.
     pub fn file_chosen(&mut self, purpose: FilePurpose, path: &Path) {
+        if let Some(dir) = path.parent().filter(|d| d.is_dir()) {
+            self.settings.last_dir = Some(std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf()));
+        }
         match purpose {
             FilePurpose::Open => self.confirm_then(AfterConfirm::Open(path.to_path_buf())),
             FilePurpose::SaveAs => self.save_as(path),

@@ -21,6 +21,9 @@ pub struct Settings {
     pub export_size_px: (u32, u32),
     /// Show the UI's frame rate in the status bar.
     pub show_fps: bool,
+    /// The folder the last file dialog chose in (where the next one starts when the clip has
+    /// no folder of the user's own).
+    pub last_dir: Option<PathBuf>,
 }
 
 impl Default for Settings {
@@ -33,6 +36,7 @@ impl Default for Settings {
             orbit: Orbit::default(),
             export_size_px: (512, 512),
             show_fps: false,
+            last_dir: None,
         }
     }
 }
