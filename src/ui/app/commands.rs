@@ -122,9 +122,28 @@ impl AppCommand {
         })
     }
 
-    /// Whether the shortcut is a plain key that a focused text field should get instead.
+    /// Whether the shortcut is a plain key that a focused text field should get instead. Function
+    /// keys type nothing, so F1 works while the script has the keyboard.
     fn is_plain_key(self) -> bool {
-        self.shortcut().is_some_and(|s| s.modifiers.is_none() || s.modifiers == egui::Modifiers::SHIFT)
+        use egui::Key;
+        self.shortcut().is_some_and(|s| {
+            let function_key = matches!(
+                s.logical_key,
+                Key::F1
+                    | Key::F2
+                    | Key::F3
+                    | Key::F4
+                    | Key::F5
+                    | Key::F6
+                    | Key::F7
+                    | Key::F8
+                    | Key::F9
+                    | Key::F10
+                    | Key::F11
+                    | Key::F12
+            );
+            !function_key && (s.modifiers.is_none() || s.modifiers == egui::Modifiers::SHIFT)
+        })
     }
 
     /// All commands, for the shortcut list.
