@@ -676,11 +676,29 @@ fn a_head_with_no_map_gets_its_feature_points_guessed_in_the_editor_and_rigged()
     h.run_steps(2);
     let status = h.state().status_text().unwrap_or_default().to_string();
     assert!(status.starts_with("Guessed 8") || status.starts_with("Guessed 7"), "{status}");
+    // How many of the 84 are placed, and the ones left to click named (the spine's top, the hair).
+    let guessed = status.split_whitespace().nth(1).unwrap_or_default();
+    assert!(status.contains(&format!(": {guessed} of 84 placed; still unassigned: ")), "{status}");
+    assert!(
+        status.contains("7.1 (top of spine, centre of head rotation)")
+            && status.contains("11.5 (hair thickness over 11.4)")
+            && status.ends_with("Click them on the face, then Apply"),
+        "{status}"
+    );
+    // The editor names them too, each a link to select it.
+    assert!(h.query_by_label("Still unassigned:").is_some(), "the editor lists the unassigned points");
+    assert!(h.query_by_label("7.1").is_some() && h.query_by_label("11.5").is_some(), "{status}");
     h.get_by_label("Apply to face").click();
     h.run_steps(2);
     assert!(h.state_mut().wait_for_face(Duration::from_secs(60)), "rigged on the loader thread");
     h.run_steps(2);
     assert!(h.state().face().unwrap().rig.is_rigged(), "{:?}", h.state().status_text());
+    // Check face flags no guessed point off its part (the tongue's 6.2 once sat on the lip).
+    h.get_by_label("Check face").click();
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("Check: ").is_some(), "the check ran");
+    let off: Vec<String> = h.query_all_by_label_contains(": place it on ").filter_map(|n| n.value()).collect();
+    assert!(off.is_empty(), "{off:?}");
 }
 
 #[test]
@@ -972,4 +990,264 @@ fn the_script_scrolls_to_the_episode_selected_in_the_timeline() {
     assert_eq!(h.state().selection(), dynafex::ui::timeline::Selection::Episode(last));
     let scrolled = h.get_by_label("Clip script").rect().top();
     assert!(scrolled < top - 500.0, "the script moved up to the episode: {top} -> {scrolled}");
+}
+
+#[test]
+fn f1_and_the_help_menu_open_the_keyboard_shortcuts() {
+    let (clip, autosave) = scratch_demo("shortcuts");
+    let mut h = harness(&clip, &autosave, false);
+    assert!(h.query_by_label("Orbit / zoom / reset the face").is_none());
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    assert!(h.state().shows_shortcuts());
+    assert!(h.query_by_label("Orbit / zoom / reset the face").is_some(), "the window shows after F1");
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    assert!(h.query_by_label("Orbit / zoom / reset the face").is_none(), "F1 again closes it");
+    // With the script panel holding the keyboard (as after a click in it): F1 types nothing, so
+    // it still opens the shortcuts.
+    h.get_by_label("Clip script").focus();
+    h.run_steps(1);
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    assert!(h.query_by_label("Orbit / zoom / reset the face").is_some(), "F1 while the script has the keyboard");
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    h.get_by_label("Help").click();
+    h.run_steps(2);
+    // The menu item reads "Keyboard shortcuts F1" (label and shortcut).
+    h.get_by_label_contains("Keyboard shortcuts").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("Orbit / zoom / reset the face").is_some(), "the window shows from the Help menu");
+}
+
+#[test]
+fn quitting_asks_about_unsaved_changes_and_undoing_every_edit_leaves_nothing_unsaved() {
+    let (clip, autosave) = scratch_demo("quit");
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("Add episode").click();
+    h.run_steps(3);
+    assert!(h.state().document().is_dirty());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
+    h.run_steps(2);
+    assert!(h.state().is_asking_to_save(), "Ctrl+Q with unsaved changes asks");
+    assert!(!h.state().is_closing());
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert!(!h.state().is_asking_to_save() && !h.state().is_closing(), "Cancel keeps the window");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert!(!h.state().document().is_dirty(), "every edit undone: nothing unsaved");
+    assert!(!h.state().document().title().starts_with('*'), "{}", h.state().document().title());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
+    h.run_steps(2);
+    assert!(h.state().is_closing(), "nothing unsaved: Ctrl+Q quits at once");
+    // With changes, Discard quits.
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("Add episode").click();
+    h.run_steps(3);
+    h.get_by_label("File").click();
+    h.run_steps(2);
+    h.get_by_label_contains("Quit").click();
+    h.run_steps(2);
+    h.get_by_label("Discard").click();
+    h.run_steps(2);
+    assert!(h.state().is_closing());
+}
+
+#[test]
+fn every_press_of_a_key_runs_its_command_even_when_presses_queue_in_one_frame() {
+    let (clip, autosave) = scratch_demo("key-presses");
+    let mut h = harness(&clip, &autosave, false);
+    h.key_press(egui::Key::Home);
+    h.run_steps(2);
+    assert_eq!(h.state().current_frame_index(), 0);
+    // A slow frame: 13 presses arrive before the app draws again.
+    for _ in 0..13 {
+        for pressed in [true, false] {
+            h.event(egui::Event::Key {
+                key: egui::Key::ArrowRight,
+                physical_key: None,
+                pressed,
+                repeat: false,
+                modifiers: Default::default(),
+            });
+        }
+    }
+    h.run_steps(1);
+    assert_eq!(h.state().current_frame_index(), 13);
+}
+
+#[test]
+fn playback_run_to_the_end_rests_on_the_last_frame_and_the_ruler_still_seeks() {
+    let (clip, autosave) = scratch_demo("play-to-end");
+    let mut h = harness(&clip, &autosave, false);
+    let last = h.state().frames().len() as u64 - 1;
+    h.key_press(egui::Key::End);
+    h.run_steps(1);
+    for _ in 0..6 {
+        h.key_press(egui::Key::ArrowLeft);
+    }
+    h.run_steps(1);
+    assert_eq!(h.state().current_frame_index(), last - 6);
+    h.key_press(egui::Key::Space);
+    h.run_steps(1);
+    step_until(&mut h, 10, |app| app.playhead_secs() >= 9.12);
+    h.run_steps(3);
+    assert!(!h.state_mut().is_playing(), "stopped at the end");
+    let (t, f) = (h.state().playhead_secs(), h.state().current_frame_index());
+    assert_eq!(f, last);
+    assert!((t - f as f64 / 25.0).abs() < 1e-9, "frame {f} reads {t} s");
+    let readout = format!("{t:7.3} s   frame {f:>5} / {last}");
+    assert!(h.query_by_label(&readout).is_some(), "the transport reads {readout:?}");
+    // The view followed the playhead no further than the clip: its end shows near the right edge.
+    let timeline = h.get_by_label_contains("Timeline at").rect();
+    let end_x = ruler_point(&h, last + 1).x;
+    assert!(
+        end_x <= timeline.right() && end_x >= timeline.right() - 0.1 * timeline.width(),
+        "the end at {end_x} in {timeline:?}"
+    );
+    let at = ruler_point(&h, 50);
+    press_release_at(&mut h, at);
+    assert_eq!(h.state().current_frame_index(), 50, "a click in the ruler seeks");
+    // Play from the last frame starts over.
+    h.key_press(egui::Key::End);
+    h.key_press(egui::Key::Space);
+    h.run_steps(1);
+    assert!(h.state().playhead_secs() < 1.0, "{}", h.state().playhead_secs());
+}
+
+#[test]
+fn an_axis_slider_drags_at_a_pace_scaled_to_its_range() {
+    let (clip, autosave) = scratch_demo("axis-slider");
+    let mut h = harness(&clip, &autosave, false);
+    h.get_by_label("Add episode").click();
+    h.run_steps(3);
+    let index = h.state().document().clip().episodes.len() - 1;
+    let z = |h: &Harness<'static, DynafexApp>| h.state().document().clip().episodes[index].emotion.axes().unwrap()[2];
+    assert_eq!(z(&h), 0.0);
+    let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "z trust / disgust").rect();
+    // The knob of 0 on [-2, 2] sits mid-rail; 24 px right is 0.24 (the range over 400 px).
+    let from = rail.center();
+    drag_along(&mut h, from, from + egui::vec2(24.0, 0.0), 6, egui::Modifiers::NONE, false);
+    assert!((z(&h) - 0.24).abs() < 0.02, "moved {}", z(&h));
+    // Shift: a tenth as fast.
+    let before = z(&h);
+    let knob = h.get_by_role_and_label(egui::accesskit::Role::Slider, "z trust / disgust").rect().center();
+    drag_along(&mut h, knob, knob + egui::vec2(-50.0, 0.0), 6, egui::Modifiers::SHIFT, false);
+    assert!((z(&h) - (before - 0.05)).abs() < 0.01, "moved {} from {before}", z(&h));
+}
+
+#[test]
+fn save_as_on_the_bundled_demo_starts_outside_the_installed_assets_and_a_map_is_saved_beside_its_head() {
+    let (clip, autosave) = scratch_demo("dialog-dirs");
+    let demo = dynafex::ui::app::demo_clip();
+    let mut h = harness(&demo, &autosave, false);
+    h.state_mut().run(dynafex::ui::AppCommand::SaveAs);
+    h.run_steps(1);
+    let path = h.state().dialog_path().unwrap();
+    assert!(!dynafex::assets::is_bundled(&path), "Save As suggests {}", path.display());
+    assert_eq!(path.parent().unwrap(), dynafex::ui::file_dialog::documents_dir(), "the user's documents");
+    assert_eq!(path.file_name().unwrap(), "demo.toml");
+    h.key_press(egui::Key::Escape);
+    h.run_steps(1);
+    // A folder chosen once is where the next dialog starts.
+    let dir = clip.parent().unwrap().to_path_buf();
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ExportFap, &dir.join("demo.fap"));
+    h.run_steps(1);
+    h.state_mut().run(dynafex::ui::AppCommand::SaveAs);
+    h.run_steps(1);
+    assert_eq!(h.state().dialog_path().unwrap(), std::path::absolute(dir.join("demo.toml")).unwrap());
+    h.key_press(egui::Key::Escape);
+    h.run_steps(1);
+    // The feature-point map of a head is offered as HEAD.fp.json beside HEAD.obj, where loading
+    // the head finds it again.
+    let head = dir.join("my_head.obj");
+    std::fs::copy(rigs::root().join("assets/faces/dynafex/dynafex_head.obj"), &head).unwrap();
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::LoadFace, &head);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)));
+    h.run_steps(2);
+    h.state_mut().run(dynafex::ui::AppCommand::AssignFeaturePoints);
+    h.run_steps(2);
+    h.get_by_label("Save map…").click();
+    h.run_steps(2);
+    assert_eq!(h.state().dialog_path().unwrap(), std::path::absolute(dir.join("my_head.fp.json")).unwrap());
+}
+
+#[test]
+fn the_inspector_says_what_the_character_makes_of_an_episode_s_emotion() {
+    let (clip, autosave) = scratch_demo("warp-share");
+    let mut h = harness(&clip, &autosave, false);
+    // The demo's first line: joy, which the extravert feels more strongly.
+    h.state_mut().select(dynafex::ui::timeline::Selection::Episode(0));
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("On the face at its peak: ecstasy").is_some());
+    assert!(h.query_by_label_contains("the character's personality strengthens joy").is_some());
+    assert!(h.query_by_label_contains("The character's share of it:").is_some());
+}
+
+#[test]
+fn automatic_blinks_stay_put_when_an_episode_changes() {
+    let (clip, autosave) = scratch_demo("blinks-stay");
+    let mut h = harness(&clip, &autosave, false);
+    let before = h.state().blink_times_secs().to_vec();
+    assert!(before.len() >= 2, "{before:?}");
+    // The last episode, made stronger: blinks before it keep their times.
+    let mut doc_clip = h.state().document().clip().clone();
+    let last = doc_clip.episodes.len() - 1;
+    let start = doc_clip.episodes[last].start_and_sustain(25.0).unwrap().0;
+    doc_clip.episodes[last].intensity = 1.5;
+    let episode = doc_clip.episodes[last].clone();
+    h.state_mut().edit(dynafex::clip::EditCommand::ReplaceEpisode { index: last, episode }, None);
+    h.state_mut().wait_for_derived(Duration::from_secs(30));
+    h.run_steps(2);
+    let after = h.state().blink_times_secs().to_vec();
+    let early = |b: &[f32]| b.iter().copied().filter(|t| f64::from(*t) < start - 0.5).collect::<Vec<_>>();
+    assert!(!early(&before).is_empty());
+    assert_eq!(early(&after), early(&before), "blinks before the edited episode stay put");
+}
+
+#[test]
+fn importing_a_shorter_take_offers_to_fit_the_clip_to_the_speech() {
+    if !sphinx_present() {
+        return;
+    }
+    let (clip, autosave) = scratch_demo("fit-speech");
+    // The demo's first 3.5 s as a new take.
+    let take = clip.with_file_name("take2.wav");
+    let mut reader = hound::WavReader::open(clip.with_file_name("demo.wav")).unwrap();
+    let spec = reader.spec();
+    let keep = (3.5 * f64::from(spec.sample_rate)) as usize * usize::from(spec.channels);
+    let samples: Vec<i16> = reader.samples::<i16>().take(keep).map(Result::unwrap).collect();
+    let mut writer = hound::WavWriter::create(&take, spec).unwrap();
+    for s in samples {
+        writer.write_sample(s).unwrap();
+    }
+    writer.finalize().unwrap();
+    let mut h = harness(&clip, &autosave, false);
+    let before = h.state().document().clip().clone();
+    h.state_mut().file_chosen(dynafex::ui::file_dialog::FilePurpose::ImportAudio, &take);
+    h.run_steps(2);
+    let status = lip_sync_and_wait(&mut h);
+    assert!(status.starts_with("Lip-sync done"), "{status}");
+    let (old_secs, new_secs) = h.state().fit_offer().expect("the clip is offered a fit to the new speech");
+    h.run_steps(2);
+    assert!((old_secs - 9.16).abs() < 0.05 && (new_secs - 3.5).abs() < 0.05, "{old_secs} -> {new_secs}");
+    h.get_by_label("Fit clip to speech").click();
+    h.run_steps(2);
+    assert!(h.state().fit_offer().is_none());
+    let fitted = h.state().document().clip().clone();
+    assert_eq!(fitted.duration_secs, Some(new_secs));
+    let k = new_secs / old_secs;
+    for (a, b) in before.episodes.iter().zip(&fitted.episodes) {
+        let (sa, sb) = (a.start_and_sustain(25.0).unwrap(), b.start_and_sustain(25.0).unwrap());
+        // Within a frame: an episode timed in frames stays on whole frames.
+        assert!((sb.0 - sa.0 * k).abs() <= 0.04 && (sb.1 - sa.1 * k).abs() <= 0.04, "{a:?} -> {b:?}");
+    }
+    assert_eq!(fitted.audio.as_deref(), Some("take2.wav"));
+    // One undo takes the fit back and keeps the new take.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().document().clip().episodes, before.episodes);
+    assert_eq!(h.state().document().clip().audio.as_deref(), Some("take2.wav"));
 }

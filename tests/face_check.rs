@@ -131,3 +131,30 @@ fn a_blendshape_rig_whose_blink_stops_halfway_or_whose_shape_is_misnamed_is_told
     let defects = check_face(&scene.mesh, &map, &rig, &ranges, &closed_lips()).unwrap().defects();
     assert!(defects.iter().any(|d| d.contains("far from its point")), "{defects:?}");
 }
+
+#[test]
+fn a_feature_point_off_its_part_is_a_defect_that_says_where_to_place_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = faces().join("makehuman");
+    let mesh = read_mesh(&dir.join("makehuman_head.obj")).unwrap();
+    let mut map =
+        FeaturePointMap::parse(&std::fs::read_to_string(dir.join("makehuman_head.fp.json")).unwrap()).unwrap();
+    // The tongue's centre (6.2) on the nose tip's vertex: skin, not tongue.
+    let id = |s: &str| s.parse::<dynafex::mpeg4::FeaturePointId>().unwrap();
+    let nose = map.points[&id("9.3")];
+    map.points.insert(id("6.2"), nose);
+    let map = map.with_positions(&mesh);
+    let rig = FaceRig::new(&mesh, &map).unwrap();
+    let report = check_face(&mesh, &map, &rig, &dynafex::synth::profiles::working_ranges(), &closed_lips()).unwrap();
+    let defects = report.defects();
+    let said =
+        "feature point 6.2 (centre of the tongue body) lies on the skin, not on the tongue: place it on the tongue";
+    assert!(defects.iter().any(|d| d == said), "{defects:?}");
+    assert_eq!(report.off_their_parts.len(), 1, "{:?}", report.off_their_parts);
+    // face-check prints it and exits 1.
+    let moved = tmp.path().join("moved.fp.json");
+    std::fs::write(&moved, map.to_json()).unwrap();
+    let (code, out) = face_check(&dir.join("makehuman_head.obj"), Some(&moved));
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains(said), "{out}");
+}

@@ -8,7 +8,7 @@ use std::process::Command;
 
 use dynafex::face::guess::{compare, guess_feature_points};
 use dynafex::face::obj::ObjGroup;
-use dynafex::face::{FaceRig, FeaturePointMap, read_mesh};
+use dynafex::face::{FaceRig, FeaturePointMap, Part, Side, read_mesh};
 
 fn head(folder: &str, stem: &str) -> (dynafex::face::ObjMesh, FeaturePointMap, PathBuf) {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/faces").join(folder);
@@ -69,6 +69,11 @@ fn face_guess_writes_a_map_and_measures_it_against_the_hand_placed_one() {
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(stdout.contains("9.3   vertex") && stdout.contains("the front-most point of the midline"), "{stdout}");
     assert!(stdout.contains("7.1   left out: the top of the spine is inside the head"), "{stdout}");
+    assert!(
+        stdout.contains(" of 84 placed; still unassigned: ")
+            && stdout.contains("7.1 (top of spine, centre of head rotation)"),
+        "{stdout}"
+    );
     assert!(stdout.contains("median") && stdout.contains("MW0"), "{stdout}");
     let saved = FeaturePointMap::parse(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(saved.positions.len(), saved.points.len(), "saved with positions");
@@ -80,4 +85,79 @@ fn face_guess_writes_a_map_and_measures_it_against_the_hand_placed_one() {
         Command::new(env!("CARGO_BIN_EXE_dynafex")).arg("face-guess").arg(&bad).arg("-o").arg(&out).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot guess the feature points"));
+}
+
+/// The part each point of a part must lie on: the pupils on their eyeballs, the tongue's on
+/// the tongue, the teeth's on their row.
+fn part_of(id: dynafex::mpeg4::FeaturePointId) -> Option<Part> {
+    Some(match (id.group, id.index) {
+        (3, 5) => Part::Eye(Side::Left),
+        (3, 6) => Part::Eye(Side::Right),
+        (6, _) => Part::Tongue,
+        (9, 8 | 10) => Part::UpperTeeth,
+        (9, 9 | 11) => Part::LowerTeeth,
+        _ => return None,
+    })
+}
+
+/// The points of `map` off their parts, as the rig finds the parts.
+fn off_their_parts(mesh: &dynafex::face::ObjMesh, map: &FeaturePointMap) -> Vec<String> {
+    let rig = FaceRig::new(mesh, map).unwrap();
+    map.points
+        .iter()
+        .filter_map(|(id, v)| {
+            let on = rig.parts[*v as usize];
+            match part_of(*id) {
+                Some(part) if on != part => Some(format!("{id} on {} (not {})", on.name(), part.name())),
+                // A skin point on an eyeball, a tooth or the tongue is off the skin.
+                None if matches!(on, Part::Eye(_) | Part::UpperTeeth | Part::LowerTeeth | Part::Tongue)
+                    && !matches!((id.group, id.index), (7, 1) | (11, 5)) =>
+                {
+                    Some(format!("{id} on {} (not the skin)", on.name()))
+                }
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn every_guessed_point_of_a_part_lies_on_that_part() {
+    for (folder, stem) in
+        [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head"), ("dynafex", "dynafex_head_100k")]
+    {
+        let (mesh, hand, _) = head(folder, stem);
+        assert_eq!(off_their_parts(&mesh, &hand), Vec::<String>::new(), "{stem}: the hand-placed map");
+        // As the file names its parts, and with no names (the parts found from the pieces).
+        let nameless = dynafex::face::ObjMesh {
+            groups: vec![ObjGroup { name: "default".into(), material: None, triangles: 0..mesh.triangles.len() }],
+            ..mesh.clone()
+        };
+        for (how, mesh) in [("named", &mesh), ("nameless", &nameless)] {
+            let guess = guess_feature_points(mesh).unwrap();
+            assert_eq!(off_their_parts(mesh, &guess.map), Vec::<String>::new(), "{stem} ({how}): the guess");
+            for id in [(6, 1), (6, 2), (6, 3), (6, 4), (9, 8), (9, 9), (9, 10), (9, 11)] {
+                let id = dynafex::mpeg4::FeaturePointId { group: id.0, index: id.1 };
+                assert!(guess.map.points.contains_key(&id), "{stem} ({how}): {id} guessed");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_guess_says_how_many_of_the_84_are_placed_and_names_the_rest() {
+    for (folder, stem) in [("makehuman", "makehuman_head"), ("dynafex", "dynafex_head")] {
+        let (mesh, _, _) = head(folder, stem);
+        let guess = guess_feature_points(&mesh).unwrap();
+        // Said as the editor and face-guess say it: how many of the 84 are placed, and which not.
+        let said = dynafex::face::guess::placement_summary(&guess.map);
+        assert!(said.starts_with(&format!("{} of 84 placed; still unassigned: ", guess.map.points.len())), "{said}");
+        assert!(said.contains("7.1 (top of spine, centre of head rotation)"), "{said}");
+        assert!(said.contains("11.5 (hair thickness over 11.4)"), "{said}");
+        let all = FeaturePointMap {
+            points: dynafex::mpeg4::FEATURE_POINTS.iter().map(|f| (f.id, 0)).collect(),
+            ..FeaturePointMap::default()
+        };
+        assert_eq!(dynafex::face::guess::placement_summary(&all), "all 84 placed");
+    }
 }

@@ -291,8 +291,9 @@ pub(super) fn render_cmd(
     )
 }
 
-/// `face-guess`: the guessed map written, each point with how it was placed; with `compare`,
-/// the guess measured against a hand-placed map (ENS0 distances, FAPU).
+/// `face-guess`: the guessed map written, how many of the 84 it places and which it leaves
+/// unassigned, each point with how it was placed; with `compare`, the guess measured against a
+/// hand-placed map (ENS0 distances, FAPU).
 pub(super) fn face_guess(
     head: &Path,
     output: &Path,
@@ -304,10 +305,11 @@ pub(super) fn face_guess(
         .map_err(|e| Failure::bad_input(anyhow!("{}: {e}", head.display())))?;
     crate::files::write_atomic(output, guess.map.to_json().as_bytes())?;
     let mut s = format!(
-        "{}: guessed {} of 84 feature points, written to {}\n",
+        "{}: guessed {} of 84 feature points, written to {}\n  {}\n",
         head.display(),
         guess.map.points.len(),
-        output.display()
+        output.display(),
+        crate::face::guess::placement_summary(&guess.map)
     );
     for (id, how) in &guess.how {
         s.push_str(&format!("  {:<5} vertex {:>7}  {how}\n", id.to_string(), guess.map.points[id]));

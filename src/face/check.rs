@@ -1,12 +1,13 @@
 //! A rigged head checked before anyone animates it: every low-level FAP at the ends of the
 //! range animation drives it over (the worst triangle stretch, triangles folded over, rigid parts that bent, whether it
-//! moved its feature point and nothing far from it), and whether the lids and the lips close.
-//! What `face-check` prints and the feature-point editor shows.
+//! moved its feature point and nothing far from it), whether the lids and the lips close, and
+//! whether each feature point lies on its part (`parts::feature_point_part`: the tongue's on the
+//! tongue). What `face-check` prints and the feature-point editor shows.
 
 use super::deform::{FaceRig, Part};
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::obj::ObjMesh;
-use super::parts::fp;
+use super::parts::{PointPart, feature_point_part, fp};
 use crate::mpeg4::fap::{FAP_COUNT, FapId};
 use crate::mpeg4::{FapFrame, FapuDistances, FeaturePointId};
 use glam::Vec3;
@@ -82,6 +83,8 @@ pub struct FaceReport {
     pub closures: Vec<Closure>,
     /// The FAPs that move nothing on this head.
     pub still: Vec<u8>,
+    /// Feature points off the part they mark, in words (a defect each).
+    pub off_their_parts: Vec<String>,
 }
 
 impl FaceReport {
@@ -112,7 +115,8 @@ impl FaceReport {
 
     /// Every defect, one line each.
     pub fn defects(&self) -> Vec<String> {
-        let mut out: Vec<String> = self.faps.iter().flat_map(|f| f.defects.iter().cloned()).collect();
+        let mut out = self.off_their_parts.clone();
+        out.extend(self.faps.iter().flat_map(|f| f.defects.iter().cloned()));
         out.extend(self.closures.iter().filter(|c| !c.closed).map(|c| {
             let gaps: Vec<String> = c.gaps.iter().map(|(at, g)| format!("{at} {g:.2}")).collect();
             format!("the {} do not close (gaps left: {})", c.what, gaps.join(", "))
@@ -370,7 +374,29 @@ pub fn check_face(
         }
     }
     let closures = closures(map, rig, &fapu, closed_lips, &mut posed);
-    Ok(FaceReport { faps, closures, still })
+    Ok(FaceReport { faps, closures, still, off_their_parts: off_their_parts(map, &rig.parts) })
+}
+
+/// The feature points of `map` that lie off their part (`parts`: each vertex's, as the rig
+/// found them), where the mesh has that part: a tongue point on the lip moves with the lip.
+pub fn off_their_parts(map: &FeaturePointMap, parts: &[Part]) -> Vec<String> {
+    map.points
+        .iter()
+        .filter_map(|(id, v)| {
+            let on = *parts.get(*v as usize)?;
+            let belongs = feature_point_part(*id);
+            let present = match belongs {
+                PointPart::On(own) => parts.contains(&own),
+                PointPart::Skin | PointPart::Anywhere => true,
+            };
+            if !present || belongs.admits(on) {
+                return None;
+            }
+            let what = crate::mpeg4::FEATURE_POINTS.iter().find(|f| f.id == *id).map_or("", |f| f.description);
+            let part = belongs.said();
+            Some(format!("feature point {id} ({what}) lies on {}, not on {part}: place it on {part}", on.said()))
+        })
+        .collect()
 }
 
 /// The lids closed by a blink (upper lids down one iris, FAPs 19/20 at 1024) and the lips by

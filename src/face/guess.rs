@@ -6,15 +6,15 @@
 //! followed sideways to the mouth's corners; the teeth and tongue
 //! from the pieces inside the mouth; ears, hairline and jaw from the head's extremes and the
 //! face's proportions (brows, cheeks, the nose's sides, the hairline). Each point says how it
-//! was placed.
+//! was placed, and each lies on its part (`parts::feature_point_part`: the tongue's on the
+//! tongue, the teeth's on their row, the others on the skin).
 
 use std::collections::BTreeMap;
 
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::nearest::VertexTree;
 use super::obj::ObjMesh;
-use super::parts::Part;
-use super::parts::fp;
+use super::parts::{Part, feature_point_part, fp};
 use super::pieces::{bounds, connected_pieces, fit_sphere};
 use crate::mpeg4::FeaturePointId;
 use glam::Vec3;
@@ -154,7 +154,6 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
     let x_mid = 0.5 * (lo[0] + hi[0]);
     let view = FrontView::new(mesh, &piece_of, lo, hi);
     let skin_tree = VertexTree::of(&mesh.positions, skin_piece.iter().copied());
-    let all_tree = VertexTree::all(&mesh.positions);
     let mut g = Guess { map: FeaturePointMap::default(), how: BTreeMap::new(), missing: Vec::new() };
     let put = |g: &mut Guess, id: FeaturePointId, tree: &VertexTree, p: [f32; 3], how: &'static str| {
         if let Some((v, _)) = tree.nearest(p) {
@@ -640,9 +639,17 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
     let provisional = g.map.clone();
     if let Ok(found) = provisional.measure_fapu(mesh).and_then(|f| super::parts::derive_parts(mesh, &provisional, &f)) {
         // The parts the file's names or the pieces inside the mouth give.
-        let of = |part: Part| -> Vec<[f32; 3]> {
-            (0..found.parts.len()).filter(|v| found.parts[*v] == part).map(|v| mesh.positions[v]).collect()
+        let vertices_of = |part: Part| -> Vec<u32> {
+            (0..found.parts.len() as u32).filter(|v| found.parts[*v as usize] == part).collect()
         };
+        let of =
+            |part: Part| -> Vec<[f32; 3]> { vertices_of(part).iter().map(|v| mesh.positions[*v as usize]).collect() };
+        // A part's point goes on a vertex of that part: the nearest of any piece can be another's.
+        let (upper_tree, lower_tree, tongue_tree) = (
+            VertexTree::of(&mesh.positions, vertices_of(Part::UpperTeeth)),
+            VertexTree::of(&mesh.positions, vertices_of(Part::LowerTeeth)),
+            VertexTree::of(&mesh.positions, vertices_of(Part::Tongue)),
+        );
         let near_mid = |p: &[f32; 3]| (p[0] - x_mid).abs() < 0.1 * mw0;
         let extreme = |points: &[[f32; 3]], key: &dyn Fn(&[f32; 3]) -> f32| {
             points.iter().copied().filter(near_mid).max_by(|a, b| key(a).total_cmp(&key(b)))
@@ -654,14 +661,20 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
             points.iter().copied().filter(|p| p[2] > z - 0.05 * mw0).collect::<Vec<_>>()
         };
         let (uf, lf) = (front_band(&upper), front_band(&lower));
-        for (id, points, key, how) in [
-            (fp(9, 8), &uf, &(|p: &[f32; 3]| p[1]) as &dyn Fn(&[f32; 3]) -> f32, "the upper teeth's top at the front"),
-            (fp(9, 10), &uf, &|p: &[f32; 3]| -p[1], "the upper teeth's bottom at the front"),
-            (fp(9, 11), &lf, &|p: &[f32; 3]| p[1], "the lower teeth's top at the front"),
-            (fp(9, 9), &lf, &|p: &[f32; 3]| -p[1], "the lower teeth's bottom at the front"),
+        for (id, points, tree, key, how) in [
+            (
+                fp(9, 8),
+                &uf,
+                &upper_tree,
+                &(|p: &[f32; 3]| p[1]) as &dyn Fn(&[f32; 3]) -> f32,
+                "the upper teeth's top at the front",
+            ),
+            (fp(9, 10), &uf, &upper_tree, &|p: &[f32; 3]| -p[1], "the upper teeth's bottom at the front"),
+            (fp(9, 11), &lf, &lower_tree, &|p: &[f32; 3]| p[1], "the lower teeth's top at the front"),
+            (fp(9, 9), &lf, &lower_tree, &|p: &[f32; 3]| -p[1], "the lower teeth's bottom at the front"),
         ] {
             if let Some(p) = extreme(points, key) {
-                put(&mut g, id, &all_tree, p, how);
+                put(&mut g, id, tree, p, how);
             }
         }
         // Brows as loose pieces (riders) above the eyes: their ends and top, on the skin under
@@ -705,12 +718,12 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
             let c = super::pieces::centroid(&tongue);
             let tip = tongue.iter().copied().max_by(|a, b| a[2].total_cmp(&b[2]));
             if let Some(p) = tip {
-                put(&mut g, fp(6, 1), &all_tree, p, "the tongue's front-most point");
+                put(&mut g, fp(6, 1), &tongue_tree, p, "the tongue's front-most point");
             }
-            put(&mut g, fp(6, 2), &all_tree, c, "the tongue's centre");
+            put(&mut g, fp(6, 2), &tongue_tree, c, "the tongue's vertex nearest its centre");
             for (id, sign) in [(fp(6, 3), 1.0f32), (fp(6, 4), -1.0)] {
                 if let Some(p) = tongue.iter().copied().max_by(|a, b| (sign * a[0]).total_cmp(&(sign * b[0]))) {
-                    put(&mut g, id, &all_tree, p, "the tongue's side");
+                    put(&mut g, id, &tongue_tree, p, "the tongue's side");
                 }
             }
         }
@@ -729,8 +742,51 @@ pub fn guess_feature_points(mesh: &ObjMesh) -> Result<Guess, FaceError> {
             g.missing.push((f.id, "not found on this mesh"));
         }
     }
+    settle_on_parts(mesh, &mut g);
     g.map = g.map.with_positions(mesh);
     Ok(g)
+}
+
+/// Moves every point that lies off its part (as the rig finds the parts with the guessed map)
+/// onto that part's vertex nearest it: a point placed by proportion or a nearest vertex can land
+/// on a neighbouring piece, and `face-check` flags it there.
+fn settle_on_parts(mesh: &ObjMesh, g: &mut Guess) {
+    let Ok(fapu) = g.map.measure_fapu(mesh) else { return };
+    let Ok(found) = super::parts::derive_parts(mesh, &g.map, &fapu) else { return };
+    let moves: Vec<(FeaturePointId, u32)> = g
+        .map
+        .points
+        .iter()
+        .filter_map(|(id, v)| {
+            let belongs = feature_point_part(*id);
+            if belongs.admits(*found.parts.get(*v as usize)?) {
+                return None;
+            }
+            let fits = (0..found.parts.len() as u32).filter(|u| belongs.admits(found.parts[*u as usize]));
+            let (to, _) = VertexTree::of(&mesh.positions, fits).nearest(*mesh.positions.get(*v as usize)?)?;
+            Some((*id, to))
+        })
+        .collect();
+    for (id, to) in moves {
+        g.map.points.insert(id, to);
+    }
+}
+
+/// The feature points `map` has no vertex for, by group then index.
+pub fn unassigned(map: &FeaturePointMap) -> Vec<&'static crate::mpeg4::feature_points::FeaturePoint> {
+    crate::mpeg4::FEATURE_POINTS.iter().filter(|f| !map.points.contains_key(&f.id)).collect()
+}
+
+/// How much of the set `map` places, as the editor and `face-guess` say it: "82 of 84 placed;
+/// still unassigned: 7.1 (top of spine, ...), 11.5 (...)", or "all 84 placed".
+pub fn placement_summary(map: &FeaturePointMap) -> String {
+    let left = unassigned(map);
+    let total = crate::mpeg4::FEATURE_POINTS.len();
+    if left.is_empty() {
+        return format!("all {total} placed");
+    }
+    let named: Vec<String> = left.iter().map(|f| format!("{} ({})", f.id, f.description)).collect();
+    format!("{} of {total} placed; still unassigned: {}", total - left.len(), named.join(", "))
 }
 
 /// A guess measured against a hand-placed map of the same mesh.

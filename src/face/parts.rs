@@ -4,7 +4,8 @@
 //! by the face's landmarks: the upper and lower lips are the skin within 0.6 MW0 of the mouth
 //! centre, above and below the lip line (the height of the inner lip corners 2.4/2.5); the jaw is
 //! the skin below the lip line and in front of the ears; eyelids are the skin within 0.3 ES0 of
-//! each pupil, above or below it.
+//! each pupil, above or below it. Each feature point lies on a part (`feature_point_part`): the
+//! pupils on their eyeballs, the tongue's and the teeth's on theirs, the rest on the skin.
 
 use super::feature_map::{FaceError, FeaturePointMap};
 use super::obj::ObjMesh;
@@ -80,6 +81,75 @@ impl Part {
         ]
         .into_iter()
         .find(|p| p.name() == name)
+    }
+
+    /// Whether the part is skin (any of it: lips, jaw, lids).
+    pub fn is_skin(self) -> bool {
+        matches!(self, Part::Skin | Part::UpperLip | Part::LowerLip | Part::Jaw | Part::UpperLid(_) | Part::LowerLid(_))
+    }
+
+    /// The part in words ("the tongue"), for messages.
+    pub fn said(self) -> &'static str {
+        match self {
+            Part::Skin => "the skin",
+            Part::UpperLip => "the upper lip",
+            Part::LowerLip => "the lower lip",
+            Part::Jaw => "the jaw",
+            Part::UpperLid(Side::Left) => "the left upper lid",
+            Part::UpperLid(Side::Right) => "the right upper lid",
+            Part::LowerLid(Side::Left) => "the left lower lid",
+            Part::LowerLid(Side::Right) => "the right lower lid",
+            Part::Eye(Side::Left) => "the left eyeball",
+            Part::Eye(Side::Right) => "the right eyeball",
+            Part::UpperTeeth => "the upper teeth",
+            Part::LowerTeeth => "the lower teeth",
+            Part::Tongue => "the tongue",
+        }
+    }
+}
+
+/// Where a feature point lies on a face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointPart {
+    /// On this part: the pupils on their eyeballs, the tongue's points on the tongue, the
+    /// teeth's on their row.
+    On(Part),
+    /// On the skin (any skin part: lips, jaw, lids).
+    Skin,
+    /// Anywhere: the top of the spine is inside the head, the hair's thickness above it.
+    Anywhere,
+}
+
+impl PointPart {
+    /// Whether a vertex of `part` is where the point may lie.
+    pub fn admits(self, part: Part) -> bool {
+        match self {
+            PointPart::On(own) => part == own,
+            PointPart::Skin => part.is_skin(),
+            PointPart::Anywhere => true,
+        }
+    }
+
+    /// The part in words ("the tongue", "the skin").
+    pub fn said(self) -> &'static str {
+        match self {
+            PointPart::On(own) => own.said(),
+            PointPart::Skin => "the skin",
+            PointPart::Anywhere => "the mesh",
+        }
+    }
+}
+
+/// The part feature point `id` lies on (see [`PointPart`]).
+pub fn feature_point_part(id: FeaturePointId) -> PointPart {
+    match (id.group, id.index) {
+        (3, 5) => PointPart::On(Part::Eye(Side::Left)),
+        (3, 6) => PointPart::On(Part::Eye(Side::Right)),
+        (6, _) => PointPart::On(Part::Tongue),
+        (9, 8 | 10) => PointPart::On(Part::UpperTeeth),
+        (9, 9 | 11) => PointPart::On(Part::LowerTeeth),
+        (7, _) | (11, 5) => PointPart::Anywhere,
+        _ => PointPart::Skin,
     }
 }
 

@@ -4,6 +4,7 @@
 //! with the new map (so the FAPs move it at once), "Save map" writes the `.fp.json` file (the
 //! format of `shared/faces`). Picking is pure and tested: of the vertices within a few pixels of
 //! the click, the one nearest the camera wins, so a click never lands on the back of the head.
+//! Once some points are assigned, the ones still unassigned are named above the list.
 
 use std::sync::Arc;
 
@@ -14,6 +15,8 @@ use crate::mpeg4::{FEATURE_POINTS, FeaturePointId};
 use crate::render::Camera;
 
 const PICK_RADIUS_PX: f32 = 10.0;
+/// The unassigned points named above the list; more are counted.
+const UNASSIGNED_SHOWN: usize = 12;
 
 /// What the editor asks the app to do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -106,6 +109,27 @@ impl FeaturePointEditor {
         }
     }
 
+    /// The points still unassigned once some are (after a guess, say), each a link that selects
+    /// it: the ones left to click on the face.
+    fn unassigned_ui(&mut self, ui: &mut egui::Ui) {
+        let left = crate::face::guess::unassigned(&self.map);
+        // With none assigned yet the whole list is the one below.
+        if left.is_empty() || self.map.points.is_empty() {
+            return;
+        }
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Still unassigned:");
+            for f in left.iter().take(UNASSIGNED_SHOWN) {
+                if ui.link(f.id.to_string()).on_hover_text(f.description).clicked() {
+                    self.selected = f.id;
+                }
+            }
+            if left.len() > UNASSIGNED_SHOWN {
+                ui.label(format!("and {} more", left.len() - UNASSIGNED_SHOWN));
+            }
+        });
+    }
+
     /// The editor's window.
     pub fn window_ui(&mut self, ctx: &egui::Context) -> EditorRequest {
         let mut request = EditorRequest::None;
@@ -118,6 +142,7 @@ impl FeaturePointEditor {
                     self.map.points.len(),
                     FEATURE_POINTS.len()
                 ));
+                self.unassigned_ui(ui);
                 ui.horizontal(|ui| {
                     let l = ui.label("Find");
                     ui.text_edit_singleline(&mut self.filter).labelled_by(l.id);

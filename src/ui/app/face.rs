@@ -191,8 +191,18 @@ impl DynafexApp {
             crate::ui::fp_editor::EditorRequest::None => {}
             crate::ui::fp_editor::EditorRequest::Close => self.fp_editor = None,
             crate::ui::fp_editor::EditorRequest::Save => {
-                let name = "face.fp.json".to_string();
-                self.open_dialog(FilePurpose::SaveMap, &name);
+                // HEAD.fp.json beside HEAD.obj is where loading the head looks for its map.
+                let map = self.face_requested.as_ref().map(|(_, map)| map.clone());
+                let name = map
+                    .as_deref()
+                    .and_then(Path::file_name)
+                    .map_or_else(|| "face.fp.json".to_string(), |n| n.to_string_lossy().into_owned());
+                let dir = map
+                    .as_deref()
+                    .and_then(Path::parent)
+                    .filter(|d| d.is_dir() && !crate::assets::is_bundled(d))
+                    .map_or_else(|| self.dialog_dir(), Path::to_path_buf);
+                self.dialog = Some(FileDialog::new(FilePurpose::SaveMap, &dir, &name));
             }
             crate::ui::fp_editor::EditorRequest::Guess => {
                 match crate::face::guess::guess_feature_points(&editor.mesh) {
@@ -202,9 +212,17 @@ impl DynafexApp {
                             editor.map.points.entry(id).or_insert(v);
                         }
                         let placed = editor.map.points.len() - before;
-                        self.say(format!(
-                            "Guessed {placed} feature points from the head's shape: check them, then Apply"
-                        ));
+                        let summary = crate::face::guess::placement_summary(&editor.map);
+                        // The next click assigns the first point still unassigned.
+                        let left = crate::face::guess::unassigned(&editor.map);
+                        let next = match left.first() {
+                            Some(f) => {
+                                editor.selected = f.id;
+                                "Click them on the face, then Apply"
+                            }
+                            None => "Check them, then Apply",
+                        };
+                        self.say(format!("Guessed {placed} feature points from the head's shape: {summary}. {next}"));
                     }
                     Err(e) => self.fail(e.to_string()),
                 }
