@@ -1,10 +1,11 @@
-//! Whole-clip synthesis: never NaN, always in range (property test over generated clips), and
-//! the demo clip's export matches the recorded `.fap` (re-record with UPDATE_SNAPSHOTS=1).
+//! Whole-clip synthesis: never NaN, always in range (property test over generated clips), the
+//! demo clip's export matches the recorded `.fap` (re-record with UPDATE_SNAPSHOTS=1), and an
+//! episode edit leaves the automatic blinks elsewhere where they were.
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
 mod common;
 
-use dynafex::clip::load_clip;
+use dynafex::clip::{EmotionSpec, load_clip};
 use dynafex::mpeg4::fap::plausible_range;
 use dynafex::mpeg4::{FapFile, FapId};
 use dynafex::synth::Synthesizer;
@@ -53,4 +54,29 @@ fn the_demo_export_matches_the_recording() {
     let parsed = FapFile::parse(&recorded).unwrap();
     assert_eq!(parsed.frames.len() as u64, synth.frame_count());
     assert_eq!(parsed.fps, 25.0);
+}
+
+#[test]
+fn editing_one_episode_of_the_demo_keeps_the_blinks_outside_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let loaded = load_clip(&root.join("assets/demo/demo.toml")).unwrap();
+    let mut clip = loaded.clip.clone();
+    // A minute of clip so that many blinks follow the episodes.
+    clip.duration_secs = Some(60.0);
+    let before = Synthesizer::new(&clip, &loaded.phonemes).unwrap();
+    let episode = &mut clip.episodes[0];
+    episode.emotion = EmotionSpec::Named("fear".into());
+    let (start, end) = (episode.start_secs.unwrap(), episode.end_secs(clip.fps).unwrap());
+    let after = Synthesizer::new(&clip, &loaded.phonemes).unwrap();
+    // The crossfade into and out of the episode is the only time around it that it touches.
+    let margin = clip.synthesis.transition_secs + 0.05;
+    let outside = |s: &Synthesizer| -> Vec<f32> {
+        s.blink_times_secs()
+            .iter()
+            .copied()
+            .filter(|t| !((start - margin) as f32..(end + margin) as f32).contains(t))
+            .collect()
+    };
+    assert!(outside(&before).len() > 10, "{:?}", before.blink_times_secs());
+    assert_eq!(outside(&after), outside(&before));
 }

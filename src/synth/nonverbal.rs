@@ -1,12 +1,17 @@
 //! Non-verbal motion (paper section 5, g: (H, t) -> F): blinks, gaze saccades and idle head
 //! motion, all deterministic from the clip's seed and modulated by the emotion.
 //!
-//! - Blinks: a schedule made once per clip. Each interval is the mean interval (60 / rate)
-//!   times a uniform factor in [0.4, 1.6], at least 0.8 s; the rate is scaled by the emotion at
-//!   that moment: x (1 + 0.6 fear + 0.3 anger + 0.2 sadness - 0.4 surprise - 0.4 anticipation),
-//!   clamped to [0.3, 2.5] (people blink more when anxious or aroused, less when staring or
-//!   concentrating). A blink closes in 80 ms, stays shut 40 ms and opens in 150 ms; the upper
-//!   lid travels to meet the lower lid wherever the emotion put it.
+//! - Blinks: a schedule made once per clip by thinning seeded candidates. The candidates depend
+//!   on the seed and the rate alone: gaps of 60 / (2.5 rate), the fastest any emotion blinks,
+//!   times a uniform factor in [0.4, 1.6], at least 0.8 s. Each candidate draws its own uniform
+//!   number and is a blink when that number is below factor x rate x (mean candidate gap) / 60,
+//!   with the emotion's factor at the candidate's time: 1 + 0.6 fear + 0.3 anger + 0.2 sadness -
+//!   0.4 surprise - 0.4 anticipation, clamped to [0.3, 2.5] (people blink more when anxious or
+//!   aroused, less when staring or concentrating). So the rate is rate x factor on average,
+//!   blinks are at least 0.8 s apart, and an emotion edit only adds or drops blinks where it
+//!   changes the emotion: every other blink keeps its exact time. A blink closes in 80 ms, stays
+//!   shut 40 ms and opens in 150 ms; the upper lid travels to meet the lower lid wherever the
+//!   emotion put it.
 //! - Gaze: fixations of mean 1.6 s (x 0.5 with fear, x 1.8 with anticipation), 60% of them back
 //!   near the listener (within 2 degrees), the others within 7 degrees left/right and 4 up/down;
 //!   sadness looks down. Saccades take 40 ms.
@@ -57,6 +62,10 @@ pub const BLINK_HOLD_SECS: f32 = 0.04;
 /// Time to open again.
 pub const BLINK_OPEN_SECS: f32 = 0.15;
 const BLINK_SECS: f32 = BLINK_CLOSE_SECS + BLINK_HOLD_SECS + BLINK_OPEN_SECS;
+/// The shortest time between two automatic blinks (also between their candidates).
+const MIN_BLINK_GAP_SECS: f32 = 0.8;
+/// The largest [`blink_rate_factor`]: the candidates come this much faster than the calm rate.
+const MAX_BLINK_RATE_FACTOR: f32 = 2.5;
 const SACCADE_SECS: f32 = 0.04;
 
 /// Smooth deterministic noise: a Catmull-Rom spline through random knots in [-amp, amp].
@@ -127,7 +136,49 @@ pub struct NonVerbalSettings {
 pub fn blink_rate_factor(u: EmotionVector) -> f32 {
     let [x, y, _, w] = u.axes();
     (1.0 + 0.6 * (-y).max(0.0) + 0.3 * y.max(0.0) + 0.2 * (-x).max(0.0) - 0.4 * w.max(0.0) - 0.4 * (-w).max(0.0))
-        .clamp(0.3, 2.5)
+        .clamp(0.3, MAX_BLINK_RATE_FACTOR)
+}
+
+/// E[max(floor, mean U)] with U uniform in [0.4, 1.6]: the mean gap between blink candidates.
+fn floored_mean_gap(mean: f32, floor: f32) -> f32 {
+    let (lo, hi) = (0.4 * mean, 1.6 * mean);
+    if floor <= lo {
+        mean
+    } else if floor >= hi {
+        floor
+    } else {
+        (floor * (floor - lo) + 0.5 * (hi * hi - floor * floor)) / (hi - lo)
+    }
+}
+
+/// Automatic blink times over [0, duration): seeded candidates kept with a probability set by
+/// the emotion at each one alone (module docs), so no blink depends on the emotion elsewhere.
+fn automatic_blinks(
+    settings: &NonVerbalSettings,
+    duration_secs: f32,
+    emotion_at: impl Fn(f32) -> EmotionVector,
+) -> Vec<f32> {
+    let mut blinks = Vec::new();
+    let on = settings.blinks && settings.blink_rate_per_min > 0.0;
+    if !on {
+        return blinks;
+    }
+    let mut rng = SplitMix64::new(settings.seed, 1);
+    let fastest_mean = 60.0 / (settings.blink_rate_per_min * MAX_BLINK_RATE_FACTOR);
+    // The chance a calm (factor 1) candidate is a blink: calm rate x mean candidate gap.
+    let calm_keep = settings.blink_rate_per_min * floored_mean_gap(fastest_mean, MIN_BLINK_GAP_SECS) / 60.0;
+    let mut t = rng.range(0.3, 1.0) * fastest_mean;
+    while t < duration_secs {
+        // Both numbers are drawn for every candidate, so later candidates never depend on this one.
+        let keep = rng.unit();
+        let gap = (fastest_mean * rng.range(0.4, 1.6)).max(MIN_BLINK_GAP_SECS);
+        let removed = settings.removed_blinks_secs.iter().any(|r| (r - t).abs() < 0.2);
+        if keep < calm_keep * blink_rate_factor(emotion_at(t)) && !removed {
+            blinks.push(t);
+        }
+        t += gap;
+    }
+    blinks
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,20 +208,7 @@ pub struct NonVerbalCursor {
 impl NonVerbalTrack {
     /// Builds the schedules over [0, duration) given the emotion over time.
     pub fn new(settings: &NonVerbalSettings, duration_secs: f32, emotion_at: impl Fn(f32) -> EmotionVector) -> Self {
-        let mut blink_starts = Vec::new();
-        if settings.blinks && settings.blink_rate_per_min > 0.0 {
-            let mut rng = SplitMix64::new(settings.seed, 1);
-            let mean = 60.0 / settings.blink_rate_per_min;
-            let mut t = rng.range(0.3, 1.0) * mean;
-            while t < duration_secs {
-                let removed = settings.removed_blinks_secs.iter().any(|r| (r - t).abs() < 0.2);
-                if !removed {
-                    blink_starts.push(t);
-                }
-                let rate = blink_rate_factor(emotion_at(t));
-                t += (mean / rate * rng.range(0.4, 1.6)).max(0.8);
-            }
-        }
+        let mut blink_starts = automatic_blinks(settings, duration_secs, &emotion_at);
         blink_starts.extend(settings.extra_blinks_secs.iter().copied().filter(|t| t.is_finite()));
         blink_starts.sort_by(f32::total_cmp);
         blink_starts.dedup_by(|a, b| (*a - *b).abs() < BLINK_SECS * 0.5);
@@ -340,6 +378,30 @@ mod tests {
     }
 
     #[test]
+    fn an_emotion_change_moves_no_automatic_blink_outside_the_time_it_covers() {
+        use crate::emotion::Family;
+        let (a, b) = (40.0, 55.0);
+        for family in [Family::Fear, Family::Surprise, Family::Anger] {
+            let mut changed = 0;
+            for seed in [1, 7, 2026, 99] {
+                let mut s = settings();
+                s.seed = seed;
+                let calm = NonVerbalTrack::new(&s, 120.0, |_| EmotionVector::NEUTRAL);
+                let edited = NonVerbalTrack::new(&s, 120.0, |t| {
+                    if (a..b).contains(&t) { EmotionVector::from_family(family, 1.0) } else { EmotionVector::NEUTRAL }
+                });
+                let outside = |track: &NonVerbalTrack| -> Vec<f32> {
+                    track.blinks().iter().copied().filter(|t| !(a - 0.01..b + 0.01).contains(t)).collect()
+                };
+                assert_eq!(outside(&edited), outside(&calm), "seed {seed}, {family:?} on [{a}, {b})");
+                changed += usize::from(edited.blinks() != calm.blinks());
+            }
+            // The edit does reach the blinks inside the time it covers.
+            assert!(changed >= 2, "{family:?} changed the blinks of {changed} seeds");
+        }
+    }
+
+    #[test]
     fn removed_blinks_are_dropped() {
         let all = NonVerbalTrack::new(&settings(), 30.0, |_| EmotionVector::NEUTRAL);
         let first = all.blinks()[0];
@@ -347,5 +409,19 @@ mod tests {
         s.removed_blinks_secs = vec![first];
         let fewer = NonVerbalTrack::new(&s, 30.0, |_| EmotionVector::NEUTRAL);
         assert!(!fewer.blinks().contains(&first));
+        assert_eq!(fewer.blinks(), &all.blinks()[1..], "the other blinks stay put");
+    }
+
+    #[test]
+    fn automatic_blinks_stay_apart_and_follow_the_rate_setting() {
+        let fear = EmotionVector::from_family(crate::emotion::Family::Fear, 1.0);
+        for rate in [5.0, 17.0, 40.0] {
+            let mut s = settings();
+            s.blink_rate_per_min = rate;
+            let track = NonVerbalTrack::new(&s, 600.0, |t| if t < 300.0 { EmotionVector::NEUTRAL } else { fear });
+            assert!(track.blinks().windows(2).all(|w| w[1] - w[0] >= MIN_BLINK_GAP_SECS - 1e-4), "{rate}/min");
+            let calm = track.blinks().iter().filter(|t| **t < 300.0).count() as f32 / 5.0;
+            assert!((calm / rate - 1.0).abs() < 0.25, "{calm} blinks/min calm at {rate}/min");
+        }
     }
 }
