@@ -898,8 +898,8 @@ fn a_slider_dragged_with_shift_moves_a_tenth_as_fast_and_takes_a_typed_value() {
     // Shift let go before the button: the drag stays fine to its end.
     drag_along(&mut h, from, from + egui::vec2(40.0, 0.0), 8, egui::Modifiers::SHIFT, true);
     let fine = intensity(&h) - 1.0;
-    // 40 px of a 100 px rail over a range of 2 is 0.8; a tenth of it is 0.08.
-    assert!((fine - 0.08).abs() < 0.02, "moved {fine}");
+    // 40 px over a range of 2 (the whole range over 400 px) is 0.2; a tenth of it is 0.02.
+    assert!((fine - 0.02).abs() < 0.005, "moved {fine}");
     // The value box beside the rail takes a typed value.
     let value_box = h
         .get_all_by_role(egui::accesskit::Role::SpinButton)

@@ -3,6 +3,9 @@
 
 use super::*;
 
+/// A new take this much longer or shorter than the clip is offered a fit.
+const FIT_OFFER_FROM_SECS: f64 = 0.1;
+
 impl DynafexApp {
     pub(super) fn poll_job(&mut self) {
         let Some(job) = &mut self.job else { return };
@@ -47,10 +50,13 @@ impl DynafexApp {
                     None => None,
                 };
                 let n = phones.len();
-                // A whole new take: the clip's episodes were timed to the old one.
-                let fit = matches!(edit, Some(EditCommand::ApplyLipsync { .. }))
+                // A new take (not the clip's own audio again): the clip's episodes were timed to
+                // the old one.
+                let new_take =
+                    matches!(&edit, Some(EditCommand::ApplyLipsync { audio, .. }) if *audio != self.doc.clip().audio);
+                let fit = new_take
                     .then(|| (self.duration_secs(), phones.last().map_or(0.0, |p| p.end_secs)))
-                    .filter(|(old, new)| *new > 0.0 && (old - new).abs() >= 1.0 / self.fps());
+                    .filter(|(old, new)| *new > 0.0 && (old - new).abs() >= FIT_OFFER_FROM_SECS);
                 if let Some(edit) = edit {
                     self.edit(edit, None);
                 }
