@@ -4,6 +4,7 @@
 
 pub mod command;
 pub mod io;
+pub mod layers;
 pub mod merge;
 pub mod model;
 pub mod script;

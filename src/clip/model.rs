@@ -85,6 +85,9 @@ pub struct Clip {
     /// Blinks, head and gaze motion.
     #[serde(default)]
     pub nonverbal: NonVerbal,
+    /// Channel layers keyed by hand over the synthesis, applied in order (`clip::layers`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub layers: Vec<super::layers::Layer>,
 }
 
 impl Clip {
@@ -105,6 +108,7 @@ impl Clip {
             episodes: Vec::new(),
             phonemes: PhonemeTrack::default(),
             nonverbal: NonVerbal::default(),
+            layers: Vec::new(),
         }
     }
 }

@@ -81,10 +81,54 @@ pub fn write_clip(clip: &Clip) -> String {
             None => format!("{line}\n"),
         })
         .collect();
+    let body = inline_keys(&body);
     format!(
         "# DynaFeX clip script (format version {}). Times are in seconds unless a key says frames.\n{body}",
         clip.format_version
     )
+}
+
+/// The sections of the curves' keys (`[[layers.curves.keys]]`, `[[layers.weight_keys]]`), one
+/// key a line as inline tables: `keys = [\n    { time_secs = 1.0, value = 120.0 },\n]`. Keys
+/// are a curve's last field and weight keys come before any curve, so the array sits in its
+/// own table.
+fn inline_keys(body: &str) -> String {
+    let mut out = String::with_capacity(body.len());
+    let mut lines = body.lines().peekable();
+    while let Some(line) = lines.next() {
+        let field = match line {
+            "[[layers.curves.keys]]" => "keys",
+            "[[layers.weight_keys]]" => "weight_keys",
+            _ => {
+                out.push_str(line);
+                out.push('\n');
+                continue;
+            }
+        };
+        out.push_str(&format!("{field} = [\n"));
+        let mut header = Some(line);
+        while let Some(h) = header {
+            let mut fields = Vec::new();
+            while let Some(l) = lines.peek().filter(|l| !l.is_empty() && !l.starts_with('[')) {
+                fields.push(l.to_string());
+                lines.next();
+            }
+            out.push_str(&format!("    {{ {} }},\n", fields.join(", ")));
+            // A blank line, then the same header again: the next key of this array.
+            header = None;
+            if lines.peek() == Some(&"") {
+                let mut ahead = lines.clone();
+                ahead.next();
+                if ahead.peek() == Some(&h) {
+                    lines.next();
+                    lines.next();
+                    header = Some(h);
+                }
+            }
+        }
+        out.push_str("]\n");
+    }
+    out
 }
 
 #[cfg(test)]
@@ -131,5 +175,65 @@ mod tests {
         let e = parse_clip("format_version = 1\nfps = 25\nbetta = 0.5\n").unwrap_err();
         assert_eq!(e[0].line, 3);
         assert!(e[0].message.contains("betta"), "{}", e[0]);
+    }
+}
+
+#[cfg(test)]
+mod layer_tests {
+    use super::*;
+    use crate::clip::layers::{Interp, Key, Layer, LayerMode};
+
+    fn with_layers() -> Clip {
+        let mut clip = parse_clip("format_version = 1\nfps = 25\nduration_secs = 3.0\n").unwrap().clip;
+        let mut hand = Layer::new("hand");
+        hand.set_key("raise_l_i_eyebrow", Key::new(1.0, 0.0));
+        hand.set_key(
+            "raise_l_i_eyebrow",
+            Key { interp: Interp::Bezier, right: Some([0.1, 0.0]), ..Key::new(1.2, 120.0) },
+        );
+        hand.set_key("head_pitch", Key::new(0.5, -3000.0));
+        let mut whisper = Layer::new("whisper");
+        whisper.mode = LayerMode::Override;
+        whisper.weight_keys = vec![Key::new(0.0, 0.5), Key::new(2.0, 1.0)];
+        whisper.set_key("open_jaw", Key { interp: Interp::Linear, ..Key::new(0.25, -120.5) });
+        clip.layers = vec![hand, whisper];
+        clip
+    }
+
+    #[test]
+    fn layers_are_written_a_key_a_line_and_read_back_exactly() {
+        let clip = with_layers();
+        let text = write_clip(&clip);
+        assert!(text.contains("keys = [\n    { time_secs = 1.0, value = 0.0, interp = \"auto\" },\n"), "{text}");
+        assert!(text.contains("weight_keys = [\n    { time_secs = 0.0, value = 0.5"), "{text}");
+        assert!(!text.contains("[[layers.curves.keys]]"), "{text}");
+        let back = parse_clip(&text).unwrap().clip;
+        assert_eq!(back, clip);
+        assert_eq!(write_clip(&back), text, "canonical");
+    }
+
+    #[test]
+    fn bad_layers_are_errors_at_their_line_and_column() {
+        let text = write_clip(&with_layers());
+        let located = |from: &str, to: &str| {
+            let bad = text.replacen(from, to, 1);
+            let e = parse_clip(&bad).expect_err(to);
+            let line = bad.lines().position(|l| l.contains(to)).unwrap() + 1;
+            (e[0].line, line, e[0].message.clone())
+        };
+        for (from, to, says) in [
+            ("\"head_pitch\"", "\"head_pitchh\"", "unknown channel 'head_pitchh'"),
+            ("time_secs = 0.5,", "time_secs = 9.5,", "outside the clip"),
+            ("value = -3000.0", "value = nan", "finite"),
+            ("time_secs = 1.2, value = 120.0", "time_secs = 1.0, value = 120.0", "two keys at 1 s"),
+            ("value = 0.5", "value = 1.5", "weight key"),
+        ] {
+            let (got, want, message) = located(from, to);
+            assert_eq!(got, want, "{to}: {message}");
+            assert!(message.contains(says), "{to}: {message}");
+        }
+        let weight = text.replacen("mode = \"override\"", "mode = \"override\"\nweight = 2.0", 1);
+        let e = parse_clip(&weight).unwrap_err();
+        assert!(e[0].message.contains("weight must lie in [0, 1]"), "{}", e[0]);
     }
 }

@@ -117,6 +117,101 @@ impl Checker<'_> {
     }
 }
 
+/// Checks a curve's keys at `path` (`keys` under it): finite times from 0 (within the clip's
+/// stated length), strictly increasing (two keys at one time are an error), finite values within
+/// `values`, Bezier handles pointing the right way in time.
+fn check_keys(
+    c: &mut Checker<'_>,
+    path: &[PathPart],
+    keys: &[super::layers::Key],
+    length_secs: Option<f64>,
+    values: Option<(f64, f64)>,
+) {
+    let mut last = f64::NEG_INFINITY;
+    for (i, k) in keys.iter().enumerate() {
+        let mut kp = path.to_vec();
+        kp.push(PathPart::Index(i));
+        c.finite_at_least(at(&kp, "time_secs"), k.time_secs, 0.0, "a key's time_secs");
+        if let Some(len) = length_secs.filter(|l| l.is_finite())
+            && k.time_secs > len + 1e-9
+        {
+            c.report.errors.push(Finding::new(
+                at(&kp, "time_secs"),
+                format!("a key at {} s lies outside the clip, which ends at {len} s", k.time_secs),
+            ));
+        }
+        if super::layers::same_time(k.time_secs, last) {
+            c.report.errors.push(Finding::new(
+                at(&kp, "time_secs"),
+                format!("two keys at {} s on one curve: a curve has one value at a time", k.time_secs),
+            ));
+        } else if k.time_secs < last {
+            c.report.errors.push(Finding::new(at(&kp, "time_secs"), "keys must be in increasing time order"));
+        }
+        last = k.time_secs;
+        match values {
+            Some((lo, hi)) => c.within(at(&kp, "value"), k.value, lo, hi, "a weight key's value"),
+            None if !k.value.is_finite() => c.report.errors.push(Finding::new(
+                at(&kp, "value"),
+                format!("a key's value must be a finite number, got {}", k.value),
+            )),
+            None => {}
+        }
+        for (name, handle, sign) in [("left", k.left, -1.0), ("right", k.right, 1.0)] {
+            if let Some([dt, dv]) = handle
+                && (!dt.is_finite() || !dv.is_finite() || dt * sign < 0.0)
+            {
+                let side = if sign < 0.0 { "before" } else { "after" };
+                c.report.errors.push(Finding::new(
+                    at(&kp, name),
+                    format!("a {name} handle is [seconds, value] {side} its key, finite; got [{dt}, {dv}]"),
+                ));
+            }
+        }
+    }
+}
+
+/// Checks the channel layers: unique names, weights in 0..=1, known channels once per layer,
+/// and their keys.
+fn check_layers(c: &mut Checker<'_>, clip: &Clip) {
+    let mut names: Vec<&str> = Vec::new();
+    for (i, layer) in clip.layers.iter().enumerate() {
+        let lp = vec![key("layers"), PathPart::Index(i)];
+        if layer.name.trim().is_empty() {
+            c.report.errors.push(Finding::new(at(&lp, "name"), "a layer needs a name"));
+        } else if names.contains(&layer.name.as_str()) {
+            c.report.errors.push(Finding::new(
+                at(&lp, "name"),
+                format!("two layers are named '{}': a layer's name is unique in the clip", layer.name),
+            ));
+        }
+        names.push(&layer.name);
+        c.within(at(&lp, "weight"), layer.weight, 0.0, 1.0, "a layer's weight");
+        c.finite_at_least(at(&lp, "blend_secs"), layer.blend_secs, 0.0, "blend_secs");
+        check_keys(c, &at(&lp, "weight_keys"), &layer.weight_keys, clip.duration_secs, Some((0.0, 1.0)));
+        let mut channels: Vec<&str> = Vec::new();
+        for (j, curve) in layer.curves.iter().enumerate() {
+            let cp = [lp.clone(), vec![key("curves"), PathPart::Index(j)]].concat();
+            if super::layers::Channel::parse(&curve.channel).is_none() {
+                c.report.errors.push(Finding::new(
+                    at(&cp, "channel"),
+                    format!(
+                        "unknown channel '{}': a FAP's standard name (open_jaw, raise_l_i_eyebrow, head_yaw ...), fapN, gaze_yaw or gaze_pitch",
+                        curve.channel
+                    ),
+                ));
+            } else if channels.contains(&curve.channel.as_str()) {
+                c.report.errors.push(Finding::new(
+                    at(&cp, "channel"),
+                    format!("layer '{}' has two curves on {}: keep one", layer.name, curve.channel),
+                ));
+            }
+            channels.push(&curve.channel);
+            check_keys(c, &at(&cp, "keys"), &curve.keys, clip.duration_secs, None);
+        }
+    }
+}
+
 /// Validates a clip. Segments loaded from `phonemes.file` are checked where they are read.
 pub fn validate(clip: &Clip) -> Report {
     let mut report = Report::default();
@@ -234,6 +329,8 @@ pub fn validate(clip: &Clip) -> Report {
             c.finite_at_least(p, *t, 0.0, "a blink time");
         }
     }
+
+    check_layers(&mut c, clip);
 
     // Length: a clip longer than this is not a clip (and would not fit in memory as frames).
     if clip.fps.is_finite() && clip.fps > 0.0 {

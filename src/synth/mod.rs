@@ -12,6 +12,7 @@
 pub mod blend;
 pub mod coarticulation;
 mod felt;
+pub mod layers;
 pub mod nonverbal;
 pub mod profiles;
 pub mod simd;
@@ -153,6 +154,8 @@ pub struct Synthesizer {
     bank: ProfileBank,
     speech: CoarticulatedTrack,
     nonverbal: NonVerbalTrack,
+    /// The channel layers over it all (the clip's `layers`, as picked).
+    layers: layers::LayerStack,
 }
 
 /// Everything computed for one frame, for inspection (the UI's curve view, tests).
@@ -232,6 +235,7 @@ impl Synthesizer {
             bank: ProfileBank::new(),
             speech,
             nonverbal: NonVerbalTrack::default(),
+            layers: layers::LayerStack::new(&clip.layers, &layers::LayerPick::Shown),
         };
         let nv = &clip.nonverbal;
         let settings = NonVerbalSettings {
@@ -246,6 +250,12 @@ impl Synthesizer {
         synth.nonverbal =
             NonVerbalTrack::new(&settings, (frame_count as f64 / clip.fps) as f32, |t| synth.emotion_at(t).1);
         Ok(synth)
+    }
+
+    /// The same synthesis carrying the layers `pick` chooses (an export's `--layers`).
+    pub fn with_layers(mut self, clip: &Clip, pick: &layers::LayerPick) -> Synthesizer {
+        self.layers = layers::LayerStack::new(&clip.layers, pick);
+        self
     }
 
     /// Frames per second.
@@ -322,6 +332,8 @@ impl Synthesizer {
         // Emotion FAPs come clamped and every blend is a convex combination of in-range values,
         // so only the FAPs non-verbal motion adds to (lids, eyes, head) can leave their range.
         self.bank.clamp_nonverbal(&mut out.values);
+        // The animator's layers last, then the limits of each FAP they touch.
+        self.layers.apply(t_secs, out);
         (raw, u)
     }
 

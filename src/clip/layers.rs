@@ -1,0 +1,267 @@
+//! Channel layers: the animator's hand on top of the synthesis. A layer has a name, a mode
+//! (additive, or override with an ease in and out), a weight (itself keyable), mute and solo,
+//! and keyed curves on channels: any of the 68 FAPs by its standard name (`open_jaw`,
+//! `raise_l_i_eyebrow`, `head_yaw`; values in FAPU as the standard defines them) or the gaze of
+//! both eyes (`gaze_yaw`, `gaze_pitch`). This module owns the authored form and its edits;
+//! `synth::layers` evaluates it.
+
+use crate::mpeg4::FapId;
+use serde::{Deserialize, Serialize};
+
+fn default_weight() -> f64 {
+    1.0
+}
+fn default_blend() -> f64 {
+    0.1
+}
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+fn is_default_blend(b: &f64) -> bool {
+    *b == default_blend()
+}
+fn is_one(w: &f64) -> bool {
+    *w == 1.0
+}
+
+/// How a layer combines with what lies under it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LayerMode {
+    /// Added to the value below, times the layer's weight.
+    #[default]
+    Additive,
+    /// Replaces the value below from a channel's first key to its last (eased in and out over
+    /// the layer's blend time), times the weight; the value below shows outside that.
+    Override,
+}
+
+impl LayerMode {
+    /// The script's word for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            LayerMode::Additive => "additive",
+            LayerMode::Override => "override",
+        }
+    }
+}
+
+/// How a curve runs from a key to the next one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Interp {
+    /// Holds the key's value until the next key.
+    Constant,
+    /// A straight line to the next key.
+    Linear,
+    /// A cubic Bezier through the key's right handle and the next key's left handle.
+    Bezier,
+    /// A smooth curve through the keys that never overshoots them (monotone cubic).
+    #[default]
+    Auto,
+}
+
+impl Interp {
+    /// Every interpolation, by its script word.
+    pub const ALL: [Interp; 4] = [Interp::Constant, Interp::Linear, Interp::Bezier, Interp::Auto];
+
+    /// The script's word for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interp::Constant => "constant",
+            Interp::Linear => "linear",
+            Interp::Bezier => "bezier",
+            Interp::Auto => "auto",
+        }
+    }
+
+    /// The interpolation a word names.
+    pub fn from_name(name: &str) -> Option<Interp> {
+        Interp::ALL.into_iter().find(|i| i.name() == name)
+    }
+}
+
+/// One key of a curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Key {
+    /// When.
+    pub time_secs: f64,
+    /// The value: FAPU for a FAP channel, 0..1 for a layer's weight.
+    pub value: f64,
+    /// How the curve runs from this key to the next.
+    #[serde(default)]
+    pub interp: Interp,
+    /// Bezier handle before the key: (seconds, value) from the key; a third of the way to the
+    /// previous key, flat, when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left: Option<[f64; 2]>,
+    /// Bezier handle after the key, likewise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right: Option<[f64; 2]>,
+}
+
+impl Key {
+    /// A key with the default (auto) interpolation and no handles.
+    pub fn new(time_secs: f64, value: f64) -> Key {
+        Key { time_secs, value, interp: Interp::default(), left: None, right: None }
+    }
+}
+
+/// A keyed curve on one channel.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Curve {
+    /// The channel: a FAP's standard name (`open_jaw`), `gaze_yaw` or `gaze_pitch`.
+    pub channel: String,
+    /// The keys, in time order, at most one per time.
+    pub keys: Vec<Key>,
+}
+
+/// One channel layer.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Layer {
+    /// Its name, unique in the clip.
+    pub name: String,
+    /// Additive (the default) or override.
+    #[serde(default)]
+    pub mode: LayerMode,
+    /// How much of it shows, 0..=1, when its weight is not keyed.
+    #[serde(default = "default_weight", skip_serializing_if = "is_one")]
+    pub weight: f64,
+    /// The weight over time (0..=1); when given, it replaces `weight`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub weight_keys: Vec<Key>,
+    /// An override layer's ease in before a channel's first key and out after its last.
+    #[serde(default = "default_blend", skip_serializing_if = "is_default_blend")]
+    pub blend_secs: f64,
+    /// Left out of the face.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub mute: bool,
+    /// When any layer is soloed, only soloed layers show.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub solo: bool,
+    /// Its keyed curves, one per channel.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub curves: Vec<Curve>,
+}
+
+impl Layer {
+    /// A new layer: additive, weight 1, unmuted, no curves.
+    pub fn new(name: &str) -> Layer {
+        Layer {
+            name: name.to_string(),
+            mode: LayerMode::Additive,
+            weight: 1.0,
+            weight_keys: Vec::new(),
+            blend_secs: default_blend(),
+            mute: false,
+            solo: false,
+            curves: Vec::new(),
+        }
+    }
+
+    /// Adds a key, or moves the key already at that time on that channel to the new value.
+    pub fn set_key(&mut self, channel: &str, key: Key) {
+        let curve = match self.curves.iter().position(|c| c.channel == channel) {
+            Some(i) => &mut self.curves[i],
+            None => {
+                self.curves.push(Curve { channel: channel.to_string(), keys: Vec::new() });
+                let last = self.curves.len() - 1;
+                &mut self.curves[last]
+            }
+        };
+        match curve.keys.iter().position(|k| same_time(k.time_secs, key.time_secs)) {
+            Some(i) => curve.keys[i] = key,
+            None => {
+                let at = curve.keys.partition_point(|k| k.time_secs < key.time_secs);
+                curve.keys.insert(at, key);
+            }
+        }
+    }
+
+    /// Removes the key at `time_secs` on `channel` (a channel left with no key goes too);
+    /// whether there was one.
+    pub fn remove_key(&mut self, channel: &str, time_secs: f64) -> bool {
+        let Some(c) = self.curves.iter().position(|c| c.channel == channel) else { return false };
+        let Some(k) = self.curves[c].keys.iter().position(|k| same_time(k.time_secs, time_secs)) else {
+            return false;
+        };
+        self.curves[c].keys.remove(k);
+        if self.curves[c].keys.is_empty() {
+            self.curves.remove(c);
+        }
+        true
+    }
+}
+
+/// Two key times closer than a microsecond are one time.
+pub fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-6
+}
+
+/// What a channel name drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Channel {
+    /// One FAP.
+    Fap(FapId),
+    /// Both eyes' yaw (FAPs 23 and 24) together.
+    GazeYaw,
+    /// Both eyes' pitch (FAPs 25 and 26) together.
+    GazePitch,
+}
+
+impl Channel {
+    /// The channel a name means: a FAP's standard name (`open_jaw`) or number (`fap3`),
+    /// `gaze_yaw` or `gaze_pitch`.
+    pub fn parse(name: &str) -> Option<Channel> {
+        match name {
+            "gaze_yaw" => Some(Channel::GazeYaw),
+            "gaze_pitch" => Some(Channel::GazePitch),
+            _ => FapId::from_name(name)
+                .or_else(|| name.strip_prefix("fap").and_then(|n| n.parse().ok()).and_then(FapId::new))
+                .filter(|f| !f.is_high_level())
+                .map(Channel::Fap),
+        }
+    }
+
+    /// The FAPs it drives.
+    pub fn faps(self) -> Vec<FapId> {
+        let fap = |n| FapId::new(n).into_iter();
+        match self {
+            Channel::Fap(f) => vec![f],
+            Channel::GazeYaw => fap(23).chain(fap(24)).collect(),
+            Channel::GazePitch => fap(25).chain(fap(26)).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_set_in_time_order_moved_in_place_and_removed() {
+        let mut layer = Layer::new("hand");
+        layer.set_key("open_jaw", Key::new(1.0, 100.0));
+        layer.set_key("open_jaw", Key::new(0.5, 50.0));
+        layer.set_key("open_jaw", Key::new(1.0, -20.0));
+        let times: Vec<(f64, f64)> = layer.curves[0].keys.iter().map(|k| (k.time_secs, k.value)).collect();
+        assert_eq!(times, vec![(0.5, 50.0), (1.0, -20.0)], "a key at the same time moves");
+        assert!(layer.remove_key("open_jaw", 0.5));
+        assert!(!layer.remove_key("open_jaw", 0.7));
+        assert!(layer.remove_key("open_jaw", 1.0));
+        assert!(layer.curves.is_empty(), "a channel with no key left goes");
+    }
+
+    #[test]
+    fn channels_are_named_as_the_standard_names_faps() {
+        assert_eq!(Channel::parse("open_jaw"), FapId::new(3).map(Channel::Fap));
+        assert_eq!(Channel::parse("fap49"), Channel::parse("head_yaw"));
+        assert_eq!(Channel::parse("gaze_yaw").map(Channel::faps).map(|f| f.len()), Some(2));
+        assert_eq!(Channel::parse("viseme"), None, "the high-level FAPs are not channels");
+        assert_eq!(Channel::parse("open_jaws"), None);
+        assert_eq!(Channel::parse("fap69"), None);
+    }
+}
