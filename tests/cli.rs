@@ -744,3 +744,113 @@ fn a_contact_sheet_at_several_intensities_has_a_row_each_and_bad_rows_are_refuse
         assert!(stderr(&o).contains("--intensities"), "{bad}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn key_adds_moves_and_removes_keys_on_a_layer_and_refuses_bad_ones_leaving_the_clip_alone() {
+    let dir = scratch("key");
+    let demo_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo");
+    for f in ["demo.toml", "demo.wav", "demo.phonemes.tsv"] {
+        std::fs::copy(demo_dir.join(f), dir.join(f)).unwrap();
+    }
+    let clip = dir.join("demo.toml");
+    let c = clip.to_str().unwrap();
+    let key = |extra: &[&str]| {
+        let mut args = vec!["key", c, "--layer", "brow", "--channel", "raise_l_i_eyebrow"];
+        args.extend_from_slice(extra);
+        dynafex(&args)
+    };
+    // One brow raised on one word: up at 1.2 s, back by 1.6 s.
+    for extra in [
+        &["--at", "1.0", "--value", "0"][..],
+        &["--at", "1.2", "--value=180", "--interp", "bezier"],
+        &["--at", "1.6", "--value", "0"],
+    ] {
+        let o = key(extra);
+        assert_eq!(o.status.code(), Some(0), "{extra:?}: {}", stderr(&o));
+    }
+    // Negative numbers, both ways of writing them; a head nod on its own layer, as an override.
+    let o = dynafex(&[
+        "key",
+        c,
+        "--layer",
+        "nod",
+        "--mode",
+        "override",
+        "--channel",
+        "head_pitch",
+        "--at",
+        "2.0",
+        "--value",
+        "-120",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = key(&["--at", "1.2", "--value=-40"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("moved the key"), "{}", stdout(&o));
+    let info = stdout(&dynafex(&["info", c]));
+    assert!(info.contains("layers: 2"), "{info}");
+    assert!(info.contains("brow (additive, weight 1)"), "{info}");
+    assert!(info.contains("nod (override, weight 1)"), "{info}");
+    assert!(info.contains("raise_l_i_eyebrow      3 keys 1.00-1.60 s"), "{info}");
+    let loaded = dynafex::clip::io::load_clip(&clip).unwrap().clip;
+    let brow = &loaded.layers[0].curves[0].keys;
+    assert_eq!((brow[1].time_secs, brow[1].value), (1.2, -40.0));
+    assert_eq!(brow[1].interp, dynafex::clip::layers::Interp::Bezier, "a moved key keeps its interpolation");
+
+    // Refused: the file stays byte for byte.
+    let before = std::fs::read(&clip).unwrap();
+    for (args, says) in [
+        (
+            vec!["key", c, "--layer", "brow", "--channel", "raise_eyebrowz", "--at", "1", "--value", "1"],
+            "unknown channel",
+        ),
+        (vec!["key", c, "--layer", "brow", "--channel", "open_jaw", "--at", "99", "--value", "1"], "outside the clip"),
+        (vec!["key", c, "--layer", "brow", "--channel", "open_jaw", "--at", "1", "--value", "nan"], "finite"),
+        (
+            vec![
+                "key",
+                c,
+                "--layer",
+                "brow",
+                "--channel",
+                "open_jaw",
+                "--at",
+                "1",
+                "--value",
+                "1",
+                "--interp",
+                "cubic",
+            ],
+            "not an interpolation",
+        ),
+        (vec!["key", c, "--layer", "brow", "--channel", "open_jaw", "--at", "3", "--remove"], "no key"),
+    ] {
+        let o = dynafex(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+        assert_eq!(std::fs::read(&clip).unwrap(), before, "{args:?} left the clip alone");
+    }
+
+    // Exports carry the layers, or not, as --layers says.
+    let fap_with = dir.join("with.fap");
+    let fap_none = dir.join("none.fap");
+    let fap_nod = dir.join("nod.fap");
+    for (layers, out) in [("all", &fap_with), ("none", &fap_none), ("nod", &fap_nod)] {
+        let o = dynafex(&["export-fap", c, "--layers", layers, "-o", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let frames = |p: &Path| dynafex::mpeg4::FapFile::parse(&std::fs::read_to_string(p).unwrap()).unwrap().frames;
+    let (with, none, nod) = (frames(&fap_with), frames(&fap_none), frames(&fap_nod));
+    let brow_fap = dynafex::mpeg4::FapId::from_name("raise_l_i_eyebrow").unwrap();
+    let pitch = dynafex::mpeg4::FapId::from_name("head_pitch").unwrap();
+    // Frame 30 is 1.2 s: the synthesis minus 40 (the .fap's integer precision).
+    let (w, n) = (with[30].frame.value(brow_fap), none[30].frame.value(brow_fap));
+    assert!((w - (n - 40.0)).abs() <= 1.0, "with {w}, without {n}");
+    assert_eq!(nod[30].frame.value(brow_fap), n, "--layers nod leaves the brow layer out");
+    assert_eq!(with[50].frame.value(pitch), -120.0, "the nod's override at 2.0 s");
+    assert_eq!(nod[50].frame.value(pitch), -120.0);
+    let o = dynafex(&["export-fap", c, "--layers", "brow,nope", "-o", fap_none.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no layer named nope"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -37,6 +37,39 @@ pub enum Command {
         /// Only frames A..B (end exclusive), e.g. 0..250.
         #[arg(long, value_parser = parse_range)]
         frames: Option<(u64, u64)>,
+        /// Which channel layers the frames carry: `all` (as the editor shows them: unmuted, or
+        /// only the soloed), `none` (the synthesis alone) or layer names, comma-separated.
+        #[arg(long, default_value = "all")]
+        layers: String,
+    },
+    /// Add or move a key on a channel layer (made on its first key), or remove one (--remove).
+    /// The clip is rewritten atomically, and left untouched when the key is refused.
+    #[command(allow_negative_numbers = true)]
+    Key {
+        /// The clip script.
+        clip: PathBuf,
+        /// The layer's name.
+        #[arg(long)]
+        layer: String,
+        /// The layer's mode: additive (a new layer's default) or override.
+        #[arg(long)]
+        mode: Option<String>,
+        /// The channel: a FAP's standard name (open_jaw, raise_l_i_eyebrow, head_yaw ...), fapN,
+        /// gaze_yaw or gaze_pitch.
+        #[arg(long)]
+        channel: String,
+        /// The key's time in seconds.
+        #[arg(long)]
+        at: f64,
+        /// The key's value (FAPU for a FAP).
+        #[arg(long, required_unless_present = "remove")]
+        value: Option<f64>,
+        /// How the curve runs from this key: constant, linear, bezier or auto (the default).
+        #[arg(long)]
+        interp: Option<String>,
+        /// Remove the key at --at instead.
+        #[arg(long, conflicts_with_all = ["value", "interp"])]
+        remove: bool,
     },
     /// Name an emotion vector ("emotion 0.8 0 1 0") or give the vector of a name ("emotion love").
     #[command(allow_negative_numbers = true)]
@@ -258,6 +291,10 @@ pub enum Command {
         /// Render this .fap file instead of synthesising the clip (its frame rate is used).
         #[arg(long)]
         fap: Option<PathBuf>,
+        /// Which channel layers the frames carry: `all` (as the editor shows them: unmuted, or
+        /// only the soloed), `none` (the synthesis alone) or layer names, comma-separated.
+        #[arg(long, default_value = "all")]
+        layers: String,
     },
     /// Export a clip's animation for other tools, by OUT's extension: .glb (the face with a morph
     /// target per FAP direction, eyes and head as turning nodes, one animation; the clip's audio
@@ -271,6 +308,10 @@ pub enum Command {
         /// The face (.json and .csv curves are solved on it when it is a blendshape rig).
         #[command(flatten)]
         face: FaceArgs,
+        /// Which channel layers the frames carry: `all` (as the editor shows them: unmuted, or
+        /// only the soloed), `none` (the synthesis alone) or layer names, comma-separated.
+        #[arg(long, default_value = "all")]
+        layers: String,
     },
     /// Bake an MPEG-4 face (its FAP rig) into the 52 ARKit blendshapes as a GLB, so that any
     /// ARKit tool (and DynaFeX, as a blendshape rig) can drive it.

@@ -1,6 +1,6 @@
-//! Commands on clips and emotions: `export-fap`, `emotion`, `info`, `check`.
+//! Commands on clips and emotions: `export-fap`, `emotion`, `info`, `check`, `key`.
 
-use super::{Failure, fap_records, load_synth, write_out};
+use super::{Failure, fap_records, load_synth, load_synth_layers, write_out};
 use crate::emotion::{Axis, EmotionVector, Hypercube, name_of, names, parse_name};
 use crate::files::{read_text, write_atomic_with};
 use crate::mpeg4::{FapFile, FapId, FapWriter};
@@ -11,9 +11,10 @@ pub(super) fn export_fap(
     clip: &Path,
     output: &Path,
     frames: Option<(u64, u64)>,
+    layers: &str,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
-    let (loaded, synth) = load_synth(clip)?;
+    let (loaded, synth) = load_synth_layers(clip, layers)?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
@@ -160,8 +161,136 @@ pub(super) fn info(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Fail
         loaded.phonemes.len(),
         synth.blink_times_secs().len()
     ));
+    s.push_str(&format!("  layers: {}\n", c.layers.len()));
+    for (i, l) in c.layers.iter().enumerate() {
+        let weight = if l.weight_keys.is_empty() { format!("{}", l.weight) } else { "keyed".to_string() };
+        let state = match (l.mute, l.solo) {
+            (true, _) => ", muted",
+            (false, true) => ", solo",
+            _ => "",
+        };
+        s.push_str(&format!("    [{i}] {} ({}, weight {weight}{state})\n", l.name, l.mode.name()));
+        for curve in &l.curves {
+            let (a, b) =
+                (curve.keys.first().map_or(0.0, |k| k.time_secs), curve.keys.last().map_or(0.0, |k| k.time_secs));
+            let n = curve.keys.len();
+            s.push_str(&format!(
+                "        {:<22} {n} key{} {a:.2}-{b:.2} s\n",
+                curve.channel,
+                if n == 1 { "" } else { "s" }
+            ));
+        }
+    }
     s.push_str(&format!("  warnings: {}\n", loaded.warnings.len()));
     write_out(out, &s)
+}
+
+/// What `dynafex key` is asked to do.
+pub(super) struct KeyEdit {
+    /// The layer's name.
+    pub layer: String,
+    /// Its mode, when given.
+    pub mode: Option<String>,
+    /// The channel's name.
+    pub channel: String,
+    /// When.
+    pub at_secs: f64,
+    /// The value (none with `remove`).
+    pub value: Option<f64>,
+    /// The interpolation's name, when given.
+    pub interp: Option<String>,
+    /// Remove the key instead.
+    pub remove: bool,
+}
+
+/// Adds, moves or removes one key of a channel layer and rewrites the clip atomically; a
+/// refused key (an unknown channel, a time outside the clip, a value that is not a number)
+/// leaves the file as it was.
+pub(super) fn key(path: &Path, edit: &KeyEdit, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+    use crate::clip::layers::{Channel, Interp, Key, Layer, LayerMode};
+    use crate::clip::{EditCommand, History};
+    let bad = |m: String| Failure::bad_input(anyhow!(m));
+    if Channel::parse(&edit.channel).is_none() {
+        return Err(bad(format!(
+            "--channel: unknown channel '{}': a FAP's standard name (open_jaw, raise_l_i_eyebrow, head_yaw ...), fapN, gaze_yaw or gaze_pitch",
+            edit.channel
+        )));
+    }
+    let mode = match edit.mode.as_deref() {
+        None => None,
+        Some("additive") => Some(LayerMode::Additive),
+        Some("override") => Some(LayerMode::Override),
+        Some(other) => return Err(bad(format!("--mode: '{other}' is not a mode: additive or override"))),
+    };
+    let interp = match edit.interp.as_deref() {
+        None => None,
+        Some(name) => Some(Interp::from_name(name).ok_or_else(|| {
+            bad(format!("--interp: '{name}' is not an interpolation: constant, linear, bezier or auto"))
+        })?),
+    };
+    if !edit.at_secs.is_finite() || edit.at_secs < 0.0 {
+        return Err(bad(format!("--at: a key's time is a number of seconds from 0, got {}", edit.at_secs)));
+    }
+    if let Some(v) = edit.value.filter(|v| !v.is_finite()) {
+        return Err(bad(format!("--value: a key's value must be a finite number, got {v}")));
+    }
+    let (mut loaded, synth) = load_synth(path)?;
+    let length_secs = synth.duration_secs();
+    if edit.at_secs > length_secs + 1e-9 {
+        return Err(bad(format!("--at: {} s lies outside the clip, which runs 0-{length_secs:.3} s", edit.at_secs)));
+    }
+    let mut layers = loaded.clip.layers.clone();
+    let index = match layers.iter().position(|l| l.name == edit.layer) {
+        Some(i) => i,
+        None if edit.remove => return Err(bad(format!("--layer: the clip has no layer named '{}'", edit.layer))),
+        None => {
+            layers.push(Layer::new(&edit.layer));
+            layers.len() - 1
+        }
+    };
+    let layer = &mut layers[index];
+    if let Some(m) = mode {
+        layer.mode = m;
+    }
+    let said = if edit.remove {
+        if !layer.remove_key(&edit.channel, edit.at_secs) {
+            return Err(bad(format!(
+                "--remove: layer '{}' has no key on {} at {} s",
+                edit.layer, edit.channel, edit.at_secs
+            )));
+        }
+        format!("removed the key on {} at {} s from layer '{}'", edit.channel, edit.at_secs, edit.layer)
+    } else {
+        let value = edit.value.unwrap_or_default();
+        let old = layer
+            .curves
+            .iter()
+            .find(|c| c.channel == edit.channel)
+            .and_then(|c| c.keys.iter().find(|k| crate::clip::layers::same_time(k.time_secs, edit.at_secs)));
+        let key = match old {
+            Some(k) => Key { value, interp: interp.unwrap_or(k.interp), ..k.clone() },
+            None => Key { interp: interp.unwrap_or_default(), ..Key::new(edit.at_secs, value) },
+        };
+        let moved = old.is_some();
+        layer.set_key(&edit.channel, key);
+        format!(
+            "{} {} = {value} at {} s on layer '{}'",
+            if moved { "moved the key of" } else { "keyed" },
+            edit.channel,
+            edit.at_secs,
+            edit.layer
+        )
+    };
+    History::default()
+        .apply(&mut loaded.clip, EditCommand::SetLayers(layers))
+        .map_err(|e| Failure::bad_input(anyhow::Error::new(e).context(format!("cannot key {}", path.display()))))?;
+    // The clip as it would be saved must still be valid; else the file stays as it was.
+    let report = crate::clip::validate::validate(&loaded.clip);
+    if let Some(first) = report.errors.first() {
+        return Err(bad(format!("the key is refused: {}: {}", first.path_text(), first.message)));
+    }
+    crate::clip::save_clip(path, &loaded.clip)?;
+    write_out(out, &format!("{said}\n"))
 }
 
 pub(super) fn check(path: &Path, out: &mut dyn std::io::Write) -> Result<(), Failure> {

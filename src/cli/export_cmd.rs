@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::anyhow;
 
-use super::{Failure, load_face, load_synth, open_face, write_out};
+use super::{Failure, load_face, open_face, write_out};
 use crate::export::ExportError;
 use crate::export::animation::{AnimationExport, AnimationFormat, export_animation};
 
@@ -17,6 +17,7 @@ pub fn export(
     output: &Path,
     (face, map): (PathBuf, Option<PathBuf>),
     given: bool,
+    layers: &str,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
     let Some(format) = AnimationFormat::from_path(output) else {
@@ -25,7 +26,7 @@ pub fn export(
             output.display()
         )));
     };
-    let (loaded, synth) = load_synth(clip)?;
+    let (loaded, synth) = super::load_synth_layers(clip, layers)?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }

@@ -1,6 +1,6 @@
 //! Commands on faces: `face-info`, `face-check`, `face-render`, `make-head`, `face-rig`, `face-pose`, `render`.
 
-use super::{Failure, Sheet, apply_fap_list, emotion_frame, load_face, load_map, load_synth, open_face, write_out};
+use super::{Failure, Sheet, apply_fap_list, emotion_frame, load_face, load_map, open_face, write_out};
 use crate::files::read_text;
 use crate::mpeg4::FapFile;
 use anyhow::{Context as _, anyhow};
@@ -239,11 +239,12 @@ pub(super) fn render_cmd(
     (width, height): (u32, u32),
     frames: Option<(u64, u64)>,
     fap: Option<&Path>,
+    layers: &str,
     out: &mut dyn std::io::Write,
 ) -> Result<(), Failure> {
     use crate::render::GpuContext;
     use std::sync::atomic::{AtomicBool, Ordering};
-    let (loaded, synth) = load_synth(clip)?;
+    let (loaded, synth) = super::load_synth_layers(clip, layers)?;
     // Frames come from the clip, or from a .fap file made by any MPEG-4 system.
     let fap_file = match fap {
         Some(p) => Some(FapFile::parse(&read_text(p)?).map_err(|e| Failure::bad_input(e.with_path(p).into()))?),

@@ -95,7 +95,11 @@ fn error_chain(error: &anyhow::Error) -> String {
 /// Runs one command, writing results to `out`.
 pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure> {
     match command {
-        Command::ExportFap { clip, output, frames } => export_fap(&clip, &output, frames, out),
+        Command::ExportFap { clip, output, frames, layers } => export_fap(&clip, &output, frames, &layers, out),
+        Command::Key { clip, layer, mode, channel, at, value, interp, remove } => {
+            let edit = clip_cmds::KeyEdit { layer, mode, channel, at_secs: at, value, interp, remove };
+            clip_cmds::key(&clip, &edit, out)
+        }
         Command::Emotion { input, gamma, list } => emotion(&input, gamma, list, out),
         Command::Info { file } => info(&file, out),
         Command::Check { clip } => check(&clip, out),
@@ -122,14 +126,14 @@ pub fn run(command: Command, out: &mut dyn std::io::Write) -> Result<(), Failure
         Command::FaceInfo { obj, map } => face_info(&obj, map.as_deref(), out),
         Command::FaceCheck { head, map, all } => face_check(&head, map.as_deref(), all, out),
         Command::FaceGuess { head, output, compare } => face_guess(&head, &output, compare.as_deref(), out),
-        Command::Render { clip, output, face: FaceArgs { face, map }, size, frames, fap } => {
+        Command::Render { clip, output, face: FaceArgs { face, map }, size, frames, fap, layers } => {
             let (face, map) = face_of_clip(&clip, face, map)?;
-            render_cmd(&clip, &output, &face, map.as_deref(), size, frames, fap.as_deref(), out)
+            render_cmd(&clip, &output, &face, map.as_deref(), size, frames, fap.as_deref(), &layers, out)
         }
-        Command::Export { clip, output, face: FaceArgs { face, map } } => {
+        Command::Export { clip, output, face: FaceArgs { face, map }, layers } => {
             let given = face.is_some();
             let face = face_of_clip(&clip, face, map)?;
-            export_cmd::export(&clip, &output, face, given, out)
+            export_cmd::export(&clip, &output, face, given, &layers, out)
         }
         Command::FaceRig { obj, map, output } => face_rig(&obj, &map, &output, out),
         Command::ExportHead { head, map, arkit: _, output } => {
@@ -216,6 +220,26 @@ pub fn load_synth(path: &Path) -> Result<(LoadedClip, Synthesizer), Failure> {
     let synth = Synthesizer::new(&loaded.clip, &loaded.phonemes)
         .with_context(|| format!("cannot synthesise {}", path.display()))
         .map_err(Failure::bad_input)?;
+    Ok((loaded, synth))
+}
+
+/// Loads and compiles a clip carrying the layers a `--layers` argument picks (`all`, `none` or
+/// names); a name the clip lacks is bad input.
+pub fn load_synth_layers(path: &Path, layers: &str) -> Result<(LoadedClip, Synthesizer), Failure> {
+    use crate::synth::layers::LayerPick;
+    let (loaded, synth) = load_synth(path)?;
+    let pick = LayerPick::parse(layers);
+    let missing = pick.missing(&loaded.clip.layers);
+    if !missing.is_empty() {
+        let have: Vec<&str> = loaded.clip.layers.iter().map(|l| l.name.as_str()).collect();
+        return Err(Failure::bad_input(anyhow!(
+            "--layers: {} has no layer named {} (its layers: {})",
+            path.display(),
+            missing.join(", "),
+            if have.is_empty() { "none".to_string() } else { have.join(", ") }
+        )));
+    }
+    let synth = synth.with_layers(&loaded.clip, &pick);
     Ok((loaded, synth))
 }
 

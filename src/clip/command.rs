@@ -42,6 +42,8 @@ pub enum EditCommand {
     SetCharacter(Character),
     /// Replace the non-verbal settings.
     SetNonVerbal(NonVerbal),
+    /// Replace the channel layers (a key added, moved or removed; a layer's settings).
+    SetLayers(Vec<super::layers::Layer>),
     /// Set the clip's length (`None`: the end of its last episode or phoneme).
     SetDuration(Option<f64>),
     /// Set the audio file (relative to the clip file).
@@ -118,6 +120,7 @@ impl EditCommand {
             EditCommand::SetPhonemes(p) => EditCommand::SetPhonemes(std::mem::replace(&mut clip.phonemes, p)),
             EditCommand::SetCharacter(c) => EditCommand::SetCharacter(std::mem::replace(&mut clip.character, c)),
             EditCommand::SetNonVerbal(n) => EditCommand::SetNonVerbal(std::mem::replace(&mut clip.nonverbal, n)),
+            EditCommand::SetLayers(l) => EditCommand::SetLayers(std::mem::replace(&mut clip.layers, l)),
             EditCommand::SetDuration(d) => EditCommand::SetDuration(std::mem::replace(&mut clip.duration_secs, d)),
             EditCommand::SetAudio(a) => EditCommand::SetAudio(std::mem::replace(&mut clip.audio, a)),
             EditCommand::SetFace(f) => EditCommand::SetFace(std::mem::replace(&mut clip.face, f)),

@@ -115,8 +115,8 @@ impl Clip {
 
 impl Clip {
     /// The clip retimed to last `new_secs` instead of `old_secs` (fitting it to new speech):
-    /// every episode (start, onset, sustain, decay, or its frame range), affect key and
-    /// hand-placed or removed blink moves and stretches by `new_secs / old_secs`, and the length
+    /// every episode (start, onset, sustain, decay, or its frame range), affect key, hand-placed
+    /// or removed blink and layer key moves and stretches by `new_secs / old_secs`, and the length
     /// is set to `new_secs`. The phoneme track is left as it is (it is the new speech).
     pub fn stretched(&self, old_secs: f64, new_secs: f64) -> Clip {
         let k = if old_secs > 0.0 && new_secs > 0.0 { new_secs / old_secs } else { 1.0 };
@@ -133,6 +133,16 @@ impl Clip {
         }
         for t in clip.nonverbal.extra_blinks_secs.iter_mut().chain(&mut clip.nonverbal.removed_blinks_secs) {
             *t *= k;
+        }
+        // Keys made by hand move with what they were keyed to.
+        for layer in &mut clip.layers {
+            let curves = layer.curves.iter_mut().map(|c| &mut c.keys);
+            for key in std::iter::once(&mut layer.weight_keys).chain(curves).flatten() {
+                key.time_secs *= k;
+                for handle in [&mut key.left, &mut key.right].into_iter().flatten() {
+                    handle[0] *= k;
+                }
+            }
         }
         clip.duration_secs = Some(new_secs);
         clip
@@ -453,7 +463,15 @@ mod tests {
         clip.episodes.push(framed);
         clip.character.keys.push(AffectKey { time_secs: 4.0, personality: None, mood: None, environment: None });
         clip.nonverbal.extra_blinks_secs = vec![6.0];
+        let mut hand = super::super::layers::Layer::new("hand");
+        hand.set_key(
+            "open_jaw",
+            super::super::layers::Key { right: Some([0.2, 5.0]), ..super::super::layers::Key::new(6.0, 10.0) },
+        );
+        clip.layers.push(hand);
         let short = clip.stretched(8.0, 4.0);
+        let key = &short.layers[0].curves[0].keys[0];
+        assert_eq!((key.time_secs, key.value, key.right), (3.0, 10.0, Some([0.1, 5.0])), "layer keys move too");
         assert_eq!(short.duration_secs, Some(4.0));
         let e = &short.episodes[0];
         assert_eq!((e.start_secs, e.onset_secs, e.sustain_secs, e.decay_secs), (Some(0.5), 0.25, Some(1.0), 0.5));

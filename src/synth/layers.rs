@@ -65,10 +65,11 @@ enum Segment {
         m0: f32,
         m1: f32,
     },
-    /// Cubic Bezier with the inner control points as offsets from the segment's start.
+    /// Cubic Bezier from the segment's start, as polynomials in its parameter s:
+    /// time x(s) = ((ax s + bx) s + cx) s and value y(s) = ((ay s + by) s + cy) s.
     Bezier {
-        p1: [f32; 2],
-        p2: [f32; 2],
+        x: [f32; 3],
+        y: [f32; 3],
     },
 }
 
@@ -115,7 +116,7 @@ impl CompiledCurve {
                     let [rt, rv] = keys[i].right.map_or([h / 3.0, 0.0], |[t, v]| [t as f32, v as f32]);
                     let [lt, lv] = keys[i + 1].left.map_or([-h / 3.0, 0.0], |[t, v]| [t as f32, v as f32]);
                     // Handles inside the span keep time running forward along the curve.
-                    Segment::Bezier { p1: [rt.clamp(0.0, h), rv], p2: [h + lt.clamp(-h, 0.0), dv + lv] }
+                    bezier_segment([rt.clamp(0.0, h), rv], [h + lt.clamp(-h, 0.0), dv + lv], [h, dv])
                 }
             })
             .collect();
@@ -129,6 +130,12 @@ impl CompiledCurve {
 
     /// The value at `t`: the first key's before it, the last key's after it.
     pub fn value_at(&self, t: f32) -> f32 {
+        self.value_from(t, &mut 0)
+    }
+
+    /// The value at `t`, starting the search for its segment at `hint` and leaving the segment
+    /// found there: sampling frames in order finds each in a step or two.
+    pub fn value_from(&self, t: f32, hint: &mut u32) -> f32 {
         let n = self.times.len();
         match n {
             0 => return 0.0,
@@ -136,7 +143,14 @@ impl CompiledCurve {
             _ if t >= self.times[n - 1] => return self.values[n - 1],
             _ => {}
         }
-        let i = self.times.partition_point(|&k| k <= t) - 1;
+        let mut i = (*hint as usize).min(n - 2);
+        if self.times[i] > t || self.times[i + 1] <= t {
+            i += 1;
+            if i + 1 >= n || self.times[i] > t || self.times[i + 1] <= t {
+                i = self.times.partition_point(|&k| k <= t) - 1;
+            }
+        }
+        *hint = i as u32;
         let (t0, v0) = (self.times[i], self.values[i]);
         let (h, dv) = (self.times[i + 1] - t0, self.values[i + 1] - v0);
         let u = (t - t0) / h;
@@ -147,29 +161,44 @@ impl CompiledCurve {
                 let (u2, u3) = (u * u, u * u * u);
                 v0 + (u3 - 2.0 * u2 + u) * h * m0 + (3.0 * u2 - 2.0 * u3) * dv + (u3 - u2) * h * m1
             }
-            Segment::Bezier { p1, p2 } => v0 + bezier_value_at(t - t0, h, dv, p1, p2),
+            Segment::Bezier { x, y } => v0 + bezier_value_at(t - t0, u, x, y),
         }
     }
 }
 
-/// The value (from the segment's start) of a cubic Bezier from (0, 0) to (`h`, `dv`) through
-/// `p1` and `p2`, where its time is `x`: the curve parameter found by bisection, since the time
-/// along it never runs backwards.
-fn bezier_value_at(x: f32, h: f32, dv: f32, p1: [f32; 2], p2: [f32; 2]) -> f32 {
-    let cubic = |s: f32, a: f32, b: f32, c: f32| {
-        let r = 1.0 - s;
-        3.0 * r * r * s * a + 3.0 * r * s * s * b + s * s * s * c
+/// A cubic Bezier from (0, 0) through `p1` and `p2` to `p3`, as its polynomial coefficients.
+fn bezier_segment(p1: [f32; 2], p2: [f32; 2], p3: [f32; 2]) -> Segment {
+    let coefficients = |k: usize| {
+        let c = 3.0 * p1[k];
+        let b = 3.0 * (p2[k] - p1[k]) - c;
+        [p3[k] - c - b, b, c]
     };
+    Segment::Bezier { x: coefficients(0), y: coefficients(1) }
+}
+
+/// The value (from the segment's start) of a Bezier segment where its time is `x`: the curve's
+/// parameter found by Newton's method from the straight-line guess `u`, kept inside a bracket
+/// that bisection narrows when a step would leave it (the time along the curve never runs
+/// backwards).
+fn bezier_value_at(x: f32, u: f32, [ax, bx, cx]: [f32; 3], [ay, by, cy]: [f32; 3]) -> f32 {
+    let time = |s: f32| ((ax * s + bx) * s + cx) * s;
+    let mut s = u.clamp(0.0, 1.0);
     let (mut lo, mut hi) = (0.0f32, 1.0f32);
-    for _ in 0..24 {
-        let mid = 0.5 * (lo + hi);
-        if cubic(mid, p1[0], p2[0], h) < x {
-            lo = mid;
-        } else {
-            hi = mid;
+    for _ in 0..12 {
+        let err = time(s) - x;
+        if err.abs() < 1e-6 {
+            break;
         }
+        if err > 0.0 {
+            hi = s;
+        } else {
+            lo = s;
+        }
+        let slope = (3.0 * ax * s + 2.0 * bx) * s + cx;
+        let next = s - err / slope;
+        s = if slope.abs() > 1e-9 && next > lo && next < hi { next } else { 0.5 * (lo + hi) };
     }
-    cubic(0.5 * (lo + hi), p1[1], p2[1], dv)
+    ((ay * s + by) * s + cy) * s
 }
 
 /// One channel of a layer, compiled.
@@ -190,10 +219,6 @@ struct CompiledLayer {
 }
 
 impl CompiledLayer {
-    fn weight_at(&self, t: f32) -> f32 {
-        self.weight_curve.as_ref().map_or(self.weight, |c| c.value_at(t)).clamp(0.0, 1.0)
-    }
-
     /// An override's ease at `t` for a channel keyed over `[a, b]`: 1 inside, a smoothstep
     /// over the blend time before and after, 0 beyond.
     fn ease(&self, t: f32, (a, b): (f32, f32)) -> f32 {
@@ -203,6 +228,12 @@ impl CompiledLayer {
         let away = if t < a { a - t } else { t - b };
         if self.blend_secs <= 0.0 { 0.0 } else { CurveShape::Smoothstep.ramp(1.0 - away / self.blend_secs) }
     }
+}
+
+/// Where each curve of a [`LayerStack`] was last sampled.
+#[derive(Clone, Debug, Default)]
+pub struct LayerCursor {
+    hints: Vec<u32>,
 }
 
 /// The layers a frame carries, compiled.
@@ -247,14 +278,29 @@ impl LayerStack {
     /// Applies the layers at `t` to a synthesised frame, then clamps every FAP they touched to
     /// its plausible range. A touched FAP takes part in the frame (its mask bit is set).
     pub fn apply(&self, t: f32, frame: &mut FapFrame) {
+        self.apply_from(t, frame, &mut LayerCursor::default());
+    }
+
+    /// [`apply`](Self::apply), with a cursor that remembers each curve's segment between calls
+    /// (the same frames, found faster in time order).
+    pub fn apply_from(&self, t: f32, frame: &mut FapFrame, cursor: &mut LayerCursor) {
         if self.layers.is_empty() {
             return;
         }
+        let curves: usize = self.layers.iter().map(|l| l.channels.len() + 1).sum();
+        if cursor.hints.len() != curves {
+            cursor.hints = vec![0; curves];
+        }
+        let mut hints = cursor.hints.iter_mut();
         let mut touched = [false; FAP_COUNT];
         for layer in &self.layers {
-            let w = layer.weight_at(t);
-            for ch in &layer.channels {
-                let v = ch.curve.value_at(t);
+            let weight_hint = hints.next();
+            let w = match (&layer.weight_curve, weight_hint) {
+                (Some(c), Some(hint)) => c.value_from(t, hint).clamp(0.0, 1.0),
+                _ => layer.weight,
+            };
+            for (ch, hint) in layer.channels.iter().zip(&mut hints) {
+                let v = ch.curve.value_from(t, hint);
                 let share = match (layer.mode, ch.curve.span_secs()) {
                     (LayerMode::Additive, _) => w,
                     (LayerMode::Override, Some(span)) => w * layer.ease(t, span),

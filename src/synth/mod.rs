@@ -131,11 +131,12 @@ impl AffectTimeline {
 }
 
 /// Cursors that make sequential sampling O(1) per frame. Any cursor gives the same frames.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct FrameCursor {
     phoneme: usize,
     episodes: (usize, usize),
     nonverbal: NonVerbalCursor,
+    layers: layers::LayerCursor,
 }
 
 /// A compiled clip that samples frames.
@@ -333,7 +334,7 @@ impl Synthesizer {
         // so only the FAPs non-verbal motion adds to (lids, eyes, head) can leave their range.
         self.bank.clamp_nonverbal(&mut out.values);
         // The animator's layers last, then the limits of each FAP they touch.
-        self.layers.apply(t_secs, out);
+        self.layers.apply_from(t_secs, out, &mut cursor.layers);
         (raw, u)
     }
 
