@@ -196,6 +196,42 @@ impl Layer {
     }
 }
 
+/// How strongly speech is articulated, JALI's two axes: the jaw's and the lips' share of each
+/// viseme, from 0 (mumbled) through 1 (as synthesised) to past 1 (hyper-articulated), for the
+/// whole clip or keyed over time (a softer jaw on a whispered line). Emotion keeps its own mouth.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Articulation {
+    /// The jaw's share (open_jaw, thrust_jaw, shift_jaw) when not keyed.
+    #[serde(default = "default_weight")]
+    pub jaw: f64,
+    /// The lips' share (every other mouth FAP) when not keyed.
+    #[serde(default = "default_weight")]
+    pub lips: f64,
+    /// The jaw's share over time; when given, it replaces `jaw`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub jaw_keys: Vec<Key>,
+    /// The lips' share over time; when given, it replaces `lips`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lips_keys: Vec<Key>,
+}
+
+impl Default for Articulation {
+    fn default() -> Self {
+        Articulation { jaw: 1.0, lips: 1.0, jaw_keys: Vec::new(), lips_keys: Vec::new() }
+    }
+}
+
+impl Articulation {
+    /// The largest share a clip may ask for.
+    pub const MAX: f64 = 3.0;
+
+    /// Whether it leaves speech as synthesised.
+    pub fn is_default(&self) -> bool {
+        *self == Articulation::default()
+    }
+}
+
 /// Two key times closer than a microsecond are one time.
 pub fn same_time(a: f64, b: f64) -> bool {
     (a - b).abs() < 1e-6

@@ -85,6 +85,9 @@ pub struct Clip {
     /// Blinks, head and gaze motion.
     #[serde(default)]
     pub nonverbal: NonVerbal,
+    /// How strongly speech is articulated: the jaw's and the lips' share of the visemes.
+    #[serde(default, skip_serializing_if = "super::layers::Articulation::is_default")]
+    pub articulation: super::layers::Articulation,
     /// Channel layers keyed by hand over the synthesis, applied in order (`clip::layers`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub layers: Vec<super::layers::Layer>,
@@ -108,6 +111,7 @@ impl Clip {
             episodes: Vec::new(),
             phonemes: PhonemeTrack::default(),
             nonverbal: NonVerbal::default(),
+            articulation: super::layers::Articulation::default(),
             layers: Vec::new(),
         }
     }
@@ -135,6 +139,9 @@ impl Clip {
             *t *= k;
         }
         // Keys made by hand move with what they were keyed to.
+        for key in clip.articulation.jaw_keys.iter_mut().chain(&mut clip.articulation.lips_keys) {
+            key.time_secs *= k;
+        }
         for layer in &mut clip.layers {
             let curves = layer.curves.iter_mut().map(|c| &mut c.keys);
             for key in std::iter::once(&mut layer.weight_keys).chain(curves).flatten() {

@@ -99,12 +99,18 @@ fn inline_keys(body: &str) -> String {
         let field = match line {
             "[[layers.curves.keys]]" => "keys",
             "[[layers.weight_keys]]" => "weight_keys",
+            "[[articulation.jaw_keys]]" => "jaw_keys",
+            "[[articulation.lips_keys]]" => "lips_keys",
             _ => {
                 out.push_str(line);
                 out.push('\n');
                 continue;
             }
         };
+        // In the table it belongs to: no blank line before it.
+        if out.ends_with("\n\n") {
+            out.pop();
+        }
         out.push_str(&format!("{field} = [\n"));
         let mut header = Some(line);
         while let Some(h) = header {
@@ -197,6 +203,9 @@ mod layer_tests {
         whisper.weight_keys = vec![Key::new(0.0, 0.5), Key::new(2.0, 1.0)];
         whisper.set_key("open_jaw", Key { interp: Interp::Linear, ..Key::new(0.25, -120.5) });
         clip.layers = vec![hand, whisper];
+        clip.articulation.lips = 1.5;
+        clip.articulation.jaw_keys = vec![Key::new(0.5, 1.0), Key::new(1.0, 0.4)];
+        clip.articulation.lips_keys = vec![Key::new(2.0, 1.2)];
         clip
     }
 
@@ -206,6 +215,7 @@ mod layer_tests {
         let text = write_clip(&clip);
         assert!(text.contains("keys = [\n    { time_secs = 1.0, value = 0.0, interp = \"auto\" },\n"), "{text}");
         assert!(text.contains("weight_keys = [\n    { time_secs = 0.0, value = 0.5"), "{text}");
+        assert!(text.contains("[articulation]\njaw = 1.0\nlips = 1.5\njaw_keys = [\n"), "{text}");
         assert!(!text.contains("[[layers.curves.keys]]"), "{text}");
         let back = parse_clip(&text).unwrap().clip;
         assert_eq!(back, clip);
@@ -227,6 +237,7 @@ mod layer_tests {
             ("value = -3000.0", "value = nan", "finite"),
             ("time_secs = 1.2, value = 120.0", "time_secs = 1.0, value = 120.0", "two keys at 1 s"),
             ("value = 0.5", "value = 1.5", "weight key"),
+            ("lips = 1.5", "lips = 4.5", "the lips' share must lie in [0, 3]"),
         ] {
             let (got, want, message) = located(from, to);
             assert_eq!(got, want, "{to}: {message}");

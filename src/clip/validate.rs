@@ -150,7 +150,7 @@ fn check_keys(
         }
         last = k.time_secs;
         match values {
-            Some((lo, hi)) => c.within(at(&kp, "value"), k.value, lo, hi, "a weight key's value"),
+            Some((lo, hi)) => c.within(at(&kp, "value"), k.value, lo, hi, "a share or weight key's value"),
             None if !k.value.is_finite() => c.report.errors.push(Finding::new(
                 at(&kp, "value"),
                 format!("a key's value must be a finite number, got {}", k.value),
@@ -169,6 +169,17 @@ fn check_keys(
             }
         }
     }
+}
+
+/// Checks the articulation's shares (0..=3) and their keys.
+fn check_articulation(c: &mut Checker<'_>, clip: &Clip) {
+    let a = &clip.articulation;
+    let ap = vec![key("articulation")];
+    let max = super::layers::Articulation::MAX;
+    c.within(at(&ap, "jaw"), a.jaw, 0.0, max, "the jaw's share");
+    c.within(at(&ap, "lips"), a.lips, 0.0, max, "the lips' share");
+    check_keys(c, &at(&ap, "jaw_keys"), &a.jaw_keys, clip.duration_secs, Some((0.0, max)));
+    check_keys(c, &at(&ap, "lips_keys"), &a.lips_keys, clip.duration_secs, Some((0.0, max)));
 }
 
 /// Checks the channel layers: unique names, weights in 0..=1, known channels once per layer,
@@ -330,6 +341,7 @@ pub fn validate(clip: &Clip) -> Report {
         }
     }
 
+    check_articulation(&mut c, clip);
     check_layers(&mut c, clip);
 
     // Length: a clip longer than this is not a clip (and would not fit in memory as frames).

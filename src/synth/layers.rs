@@ -5,7 +5,7 @@
 //! export may pick its own ([`LayerPick`]). Curves are compiled once: times and values as f32,
 //! auto tangents worked out (monotone, so no overshoot), Bezier handles kept inside their span.
 
-use crate::clip::layers::{Channel, Interp, Key, Layer, LayerMode};
+use crate::clip::layers::{Articulation, Channel, Interp, Key, Layer, LayerMode};
 use crate::emotion::CurveShape;
 use crate::mpeg4::fap::{FAP_COUNT, FapId, plausible_range};
 use crate::mpeg4::frame::FapFrame;
@@ -227,6 +227,30 @@ impl CompiledLayer {
         }
         let away = if t < a { a - t } else { t - b };
         if self.blend_secs <= 0.0 { 0.0 } else { CurveShape::Smoothstep.ramp(1.0 - away / self.blend_secs) }
+    }
+}
+
+/// The articulation compiled: the jaw's and the lips' share of the visemes at a time.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CompiledArticulation {
+    /// `None` when speech is left as synthesised.
+    shares: Option<[(f32, Option<CompiledCurve>); 2]>,
+}
+
+impl CompiledArticulation {
+    /// Compiles a (validated) articulation.
+    pub fn new(a: &Articulation) -> CompiledArticulation {
+        let share = |value: f64, keys: &[Key]| (value as f32, (!keys.is_empty()).then(|| CompiledCurve::new(keys)));
+        CompiledArticulation {
+            shares: (!a.is_default()).then(|| [share(a.jaw, &a.jaw_keys), share(a.lips, &a.lips_keys)]),
+        }
+    }
+
+    /// (jaw, lips) at `t`; `None` when speech is left as synthesised.
+    pub fn at(&self, t: f32) -> Option<(f32, f32)> {
+        let [jaw, lips] = self.shares.as_ref()?;
+        let value = |(v, curve): &(f32, Option<CompiledCurve>)| curve.as_ref().map_or(*v, |c| c.value_at(t)).max(0.0);
+        Some((value(jaw), value(lips)))
     }
 }
 

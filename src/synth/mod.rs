@@ -25,7 +25,7 @@ use crate::emotion::dynamics::{
 };
 use crate::emotion::pattern::CompiledPattern;
 use crate::emotion::{EmotionVector, Hypercube};
-use crate::mpeg4::fap::{FAP_COUNT, MOUTH_FAPS};
+use crate::mpeg4::fap::{FAP_COUNT, FapId, MOUTH_FAPS};
 use crate::mpeg4::frame::FapFrame;
 use crate::mpeg4::viseme::viseme_for;
 use coarticulation::{CoarticulatedTrack, SpeechMouth};
@@ -34,6 +34,10 @@ use profiles::ProfileBank;
 use thiserror::Error;
 
 pub use felt::{FrameEmotion, WarpStep};
+
+/// The mouth FAPs that move the jaw (open_jaw, thrust_jaw, shift_jaw): the articulation's jaw
+/// share scales them, its lips share the other mouth FAPs.
+const JAW_FAPS: [u8; 3] = [3, 14, 15];
 
 /// Why a clip cannot be synthesised.
 #[derive(Debug, Error, PartialEq)]
@@ -157,6 +161,8 @@ pub struct Synthesizer {
     nonverbal: NonVerbalTrack,
     /// The channel layers over it all (the clip's `layers`, as picked).
     layers: layers::LayerStack,
+    /// The jaw's and the lips' share of the visemes.
+    articulation: layers::CompiledArticulation,
 }
 
 /// Everything computed for one frame, for inspection (the UI's curve view, tests).
@@ -237,6 +243,7 @@ impl Synthesizer {
             speech,
             nonverbal: NonVerbalTrack::default(),
             layers: layers::LayerStack::new(&clip.layers, &layers::LayerPick::Shown),
+            articulation: layers::CompiledArticulation::new(&clip.articulation),
         };
         let nv = &clip.nonverbal;
         let settings = NonVerbalSettings {
@@ -308,7 +315,14 @@ impl Synthesizer {
         let present = self.bank.emotion_faps_into(u, self.derived_blend, &mut out.values);
         blend::stage1_in_place(present, out);
         let mut sampled = SpeechMouth::SILENT;
-        let mouth = self.speech.sample_into(t_secs, &mut cursor.phoneme, &mut sampled).then_some(&sampled);
+        let spoken = self.speech.sample_into(t_secs, &mut cursor.phoneme, &mut sampled);
+        if spoken && let Some((jaw, lips)) = self.articulation.at(t_secs) {
+            // The viseme's jaw and lips, each by its share (the emotion's mouth is left alone).
+            for (k, &fap) in MOUTH_FAPS.iter().enumerate() {
+                sampled.sum[k] *= if JAW_FAPS.contains(&fap) { jaw } else { lips };
+            }
+        }
+        let mouth = spoken.then_some(&sampled);
         let speech_weight = mouth.map_or(0.0, SpeechMouth::speech_weight);
         match self.blend_rule {
             BlendRule::Paper => {
@@ -326,6 +340,15 @@ impl Synthesizer {
                 let strength = u.axes().iter().fold(0.0f32, |a, x| a.max(x.abs()));
                 if let Some(m) = mouth {
                     blend::blend_mouth(out, &m.sum, m.inv_speech(), speech_weight, self.beta, strength);
+                }
+            }
+        }
+        if spoken && self.articulation.at(t_secs).is_some() {
+            // A hyper-articulated viseme may pass a mouth FAP's limits.
+            for &fap in &MOUTH_FAPS {
+                if let Some(f) = FapId::new(fap) {
+                    let (lo, hi) = crate::mpeg4::fap::plausible_range(f);
+                    out.values[f.index()] = out.values[f.index()].clamp(lo, hi);
                 }
             }
         }
@@ -407,7 +430,6 @@ impl Synthesizer {
 mod tests {
     use super::*;
     use crate::clip::model::{EmotionSpec, Episode};
-    use crate::mpeg4::FapId;
 
     fn fap(n: u8) -> usize {
         FapId::new(n).unwrap().index()
@@ -419,6 +441,52 @@ mod tests {
         c.nonverbal.gaze = false;
         c.nonverbal.head_motion = 0.0;
         c
+    }
+
+    #[test]
+    fn the_articulation_scales_the_visemes_jaw_and_lips_by_their_shares_and_keys() {
+        use crate::clip::layers::Key;
+        let doc = crate::clip::load_clip(&crate::assets::demo_clip()).unwrap();
+        let mut c = clip();
+        c.fps = 25.0;
+        c.phonemes.alphabet = doc.clip.phonemes.alphabet;
+        let phonemes = doc.phonemes;
+        let frames = |c: &Clip| Synthesizer::new(c, &phonemes).unwrap().render();
+        let plain = frames(&c);
+        let (jaw, corner) = (fap(3), fap(6));
+        let spoken: Vec<usize> = (0..plain.len()).filter(|&i| plain[i].values[jaw].abs() > 50.0).collect();
+        assert!(spoken.len() > 20);
+        c.articulation.jaw = 0.5;
+        let soft = frames(&c);
+        for &i in &spoken {
+            assert!((soft[i].values[jaw] - 0.5 * plain[i].values[jaw]).abs() <= 1.0, "frame {i}: half the jaw");
+            assert_eq!(soft[i].values[corner], plain[i].values[corner], "frame {i}: the lips as they were");
+        }
+        c.articulation.jaw = 1.0;
+        c.articulation.lips = 0.0;
+        let mumbled = frames(&c);
+        assert!(spoken.iter().all(|&i| mumbled[i].values[jaw] == plain[i].values[jaw]));
+        assert!(spoken.iter().all(|&i| mumbled[i].values[corner].abs() < 1e-3), "no lip motion at 0");
+        // Keyed: full early, none from 5 s on.
+        c.articulation.lips = 1.0;
+        c.articulation.jaw_keys = vec![Key::new(4.0, 1.0), Key::new(5.0, 0.0)];
+        let keyed = frames(&c);
+        for &i in &spoken {
+            let want = if i < 100 {
+                plain[i].values[jaw]
+            } else if i >= 125 {
+                0.0
+            } else {
+                continue;
+            };
+            assert!((keyed[i].values[jaw] - want).abs() <= 1.0, "frame {i}");
+        }
+        // Past 1 the jaw opens wider, never past its limit.
+        c.articulation.jaw_keys.clear();
+        c.articulation.jaw = 3.0;
+        let (_, hi) = crate::mpeg4::fap::plausible_range(FapId::new(3).unwrap());
+        let strong = frames(&c);
+        assert!(spoken.iter().all(|&i| strong[i].values[jaw] >= plain[i].values[jaw] && strong[i].values[jaw] <= hi));
     }
 
     #[test]
