@@ -189,3 +189,41 @@ fn targets_carry_fap_names_and_weights_stay_within_zero_to_one() {
         }
     }
 }
+
+#[test]
+fn the_animator_s_hand_reaches_the_glb_a_brow_a_nod_and_a_softer_jaw() {
+    use dynafex::clip::layers::{Key, Layer, LayerMode};
+    let loaded = dynafex::clip::io::load_clip(&root().join("assets/demo/demo.toml")).unwrap();
+    let mut clip = loaded.clip.clone();
+    let mut brow = Layer::new("brow");
+    for (t, v) in [(1.0, 0.0), (1.2, 250.0), (1.6, 0.0)] {
+        brow.set_key("raise_l_i_eyebrow", Key::new(t, v));
+    }
+    let mut nod = Layer { mode: LayerMode::Override, ..Layer::new("nod") };
+    for (t, v) in [(2.0, 0.0), (2.25, 14000.0), (2.5, -4000.0), (2.75, 0.0)] {
+        nod.set_key("head_pitch", Key::new(t, v));
+    }
+    clip.layers = vec![brow, nod];
+    clip.articulation.jaw_keys = vec![Key::new(6.4, 1.0), Key::new(6.8, 0.3)];
+    let synth = |c: &dynafex::clip::Clip| dynafex::synth::Synthesizer::new(c, &loaded.phonemes).unwrap().render();
+    let (hand, plain) = (synth(&clip), synth(&loaded.clip));
+    let value =
+        |frames: &[FapFrame], k: usize, fap: &str| frames[k].value(dynafex::mpeg4::FapId::from_name(fap).unwrap());
+    assert!(value(&hand, 30, "raise_l_i_eyebrow") > value(&plain, 30, "raise_l_i_eyebrow") + 200.0);
+    assert_eq!(value(&hand, 30, "raise_r_i_eyebrow"), value(&plain, 30, "raise_r_i_eyebrow"), "one brow");
+    // Frame 56 is 2.24 s, a hundredth before the nod's deepest key.
+    assert!((value(&hand, 56, "head_pitch") - 14000.0).abs() < 100.0, "the nod overrides the head's sway");
+    let jaw = |f: &[FapFrame]| (170..228).map(|k| value(f, k, "open_jaw").abs()).sum::<f32>();
+    assert!(jaw(&hand) < 0.6 * jaw(&plain), "a softer jaw on the last line: {} against {}", jaw(&hand), jaw(&plain));
+    // The GLB plays exactly what the rig does with the hand's frames, and validates.
+    let view = face("makehuman", "makehuman_head");
+    let bytes = check_exact(&view, 25.0, &hand);
+    let nodded = evaluate(&bytes, 56);
+    let still = evaluate(&dynafex::export::gltf::glb_of_frames(&view, 25.0, "demo", &plain), 56);
+    let moved = nodded.iter().zip(&still).map(|(a, b)| a.0.distance(b.0)).fold(0.0f32, f32::max);
+    assert!(moved > 0.01, "the nod turns the head in the GLB: {moved}");
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("hand.glb");
+    std::fs::write(&path, bytes).unwrap();
+    validate(&[path.as_path()]);
+}
