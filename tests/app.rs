@@ -1251,3 +1251,50 @@ fn importing_a_shorter_take_offers_to_fit_the_clip_to_the_speech() {
     assert_eq!(h.state().document().clip().episodes, before.episodes);
     assert_eq!(h.state().document().clip().audio.as_deref(), Some("take2.wav"));
 }
+
+#[test]
+fn a_layer_is_muted_and_the_jaw_softened_from_the_inspector_each_one_undo_step() {
+    use dynafex::clip::layers::{Key, Layer};
+    let (clip, autosave) = scratch_demo("layers-panel");
+    let mut h = harness(&clip, &autosave, false);
+    let mut brow = Layer::new("brow");
+    brow.set_key("raise_l_i_eyebrow", Key::new(1.2, 250.0));
+    h.state_mut().edit(dynafex::clip::EditCommand::SetLayers(vec![brow]), None);
+    h.state_mut().wait_for_derived(Duration::from_secs(30));
+    h.run_steps(2);
+    let brow_at_30 = |h: &Harness<'static, DynafexApp>| h.state().frames()[30].values[30];
+    let raised = brow_at_30(&h);
+    assert!(
+        h.query_by_label_contains("raise_l_i_eyebrow: 1 key").is_some(),
+        "the clip panel lists the layer's channels"
+    );
+    // The clip panel is long: bring the layer into view first (the scroll animates over a few
+    // frames), as a hand scrolls to it.
+    h.get_by_label("mute").scroll_to_me();
+    h.run_steps(10);
+    h.get_by_label("mute").click();
+    h.run_steps(2);
+    h.state_mut().wait_for_derived(Duration::from_secs(30));
+    h.run_steps(2);
+    assert!(h.state().document().clip().layers[0].mute);
+    assert!(brow_at_30(&h) < raised - 200.0, "muted: the brow as synthesised");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert!(!h.state().document().clip().layers[0].mute, "one undo step unmutes it");
+    // The articulation's jaw share, typed into its box.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "jaw").scroll_to_me();
+    h.run_steps(10);
+    let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "jaw").rect();
+    let value_box = h
+        .get_all_by_role(egui::accesskit::Role::SpinButton)
+        .map(|n| n.rect())
+        .find(|r| (r.center().y - rail.center().y).abs() < 4.0 && r.left() >= rail.right())
+        .unwrap();
+    press_release_at(&mut h, value_box.center());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.event(egui::Event::Text("0.4".into()));
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(h.state().document().clip().articulation.jaw, 0.4);
+}

@@ -44,6 +44,8 @@ pub enum EditCommand {
     SetNonVerbal(NonVerbal),
     /// Replace the channel layers (a key added, moved or removed; a layer's settings).
     SetLayers(Vec<super::layers::Layer>),
+    /// Replace the articulation (the jaw's and the lips' share of the visemes).
+    SetArticulation(super::layers::Articulation),
     /// Set the clip's length (`None`: the end of its last episode or phoneme).
     SetDuration(Option<f64>),
     /// Set the audio file (relative to the clip file).
@@ -121,6 +123,9 @@ impl EditCommand {
             EditCommand::SetCharacter(c) => EditCommand::SetCharacter(std::mem::replace(&mut clip.character, c)),
             EditCommand::SetNonVerbal(n) => EditCommand::SetNonVerbal(std::mem::replace(&mut clip.nonverbal, n)),
             EditCommand::SetLayers(l) => EditCommand::SetLayers(std::mem::replace(&mut clip.layers, l)),
+            EditCommand::SetArticulation(a) => {
+                EditCommand::SetArticulation(std::mem::replace(&mut clip.articulation, a))
+            }
             EditCommand::SetDuration(d) => EditCommand::SetDuration(std::mem::replace(&mut clip.duration_secs, d)),
             EditCommand::SetAudio(a) => EditCommand::SetAudio(std::mem::replace(&mut clip.audio, a)),
             EditCommand::SetFace(f) => EditCommand::SetFace(std::mem::replace(&mut clip.face, f)),

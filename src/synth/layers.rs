@@ -7,7 +7,7 @@
 
 use crate::clip::layers::{Articulation, Channel, Interp, Key, Layer, LayerMode};
 use crate::emotion::CurveShape;
-use crate::mpeg4::fap::{FAP_COUNT, FapId, plausible_range};
+use crate::mpeg4::fap::{FAP_COUNT, FapId, MOUTH_FAPS, plausible_range};
 use crate::mpeg4::frame::FapFrame;
 
 /// Which layers a frame carries.
@@ -230,6 +230,10 @@ impl CompiledLayer {
     }
 }
 
+/// The mouth FAPs that move the jaw (open_jaw, thrust_jaw, shift_jaw): the articulation's jaw
+/// share scales them, its lips share the other mouth FAPs.
+const JAW_FAPS: [u8; 3] = [3, 14, 15];
+
 /// The articulation compiled: the jaw's and the lips' share of the visemes at a time.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CompiledArticulation {
@@ -243,6 +247,34 @@ impl CompiledArticulation {
         let share = |value: f64, keys: &[Key]| (value as f32, (!keys.is_empty()).then(|| CompiledCurve::new(keys)));
         CompiledArticulation {
             shares: (!a.is_default()).then(|| [share(a.jaw, &a.jaw_keys), share(a.lips, &a.lips_keys)]),
+        }
+    }
+
+    /// Whether it changes speech at all.
+    #[inline]
+    pub fn is_active(&self) -> bool {
+        self.shares.is_some()
+    }
+
+    /// Scales a coarticulated viseme sum (in `MOUTH_FAPS` order) by the jaw's share on the jaw
+    /// FAPs and the lips' on the others; the emotion's mouth is left alone.
+    #[cold]
+    #[inline(never)]
+    pub fn scale_viseme(&self, t: f32, sum: &mut [f32; 32]) {
+        if let Some((jaw, lips)) = self.at(t) {
+            for (k, &fap) in MOUTH_FAPS.iter().enumerate() {
+                sum[k] *= if JAW_FAPS.contains(&fap) { jaw } else { lips };
+            }
+        }
+    }
+
+    /// Clamps the mouth FAPs to their ranges (a hyper-articulated viseme may pass them).
+    #[cold]
+    #[inline(never)]
+    pub fn clamp_mouth(frame: &mut FapFrame) {
+        for fap in MOUTH_FAPS.iter().filter_map(|&n| FapId::new(n)) {
+            let (lo, hi) = plausible_range(fap);
+            frame.values[fap.index()] = frame.values[fap.index()].clamp(lo, hi);
         }
     }
 

@@ -25,7 +25,7 @@ use crate::emotion::dynamics::{
 };
 use crate::emotion::pattern::CompiledPattern;
 use crate::emotion::{EmotionVector, Hypercube};
-use crate::mpeg4::fap::{FAP_COUNT, FapId, MOUTH_FAPS};
+use crate::mpeg4::fap::{FAP_COUNT, MOUTH_FAPS};
 use crate::mpeg4::frame::FapFrame;
 use crate::mpeg4::viseme::viseme_for;
 use coarticulation::{CoarticulatedTrack, SpeechMouth};
@@ -34,10 +34,6 @@ use profiles::ProfileBank;
 use thiserror::Error;
 
 pub use felt::{FrameEmotion, WarpStep};
-
-/// The mouth FAPs that move the jaw (open_jaw, thrust_jaw, shift_jaw): the articulation's jaw
-/// share scales them, its lips share the other mouth FAPs.
-const JAW_FAPS: [u8; 3] = [3, 14, 15];
 
 /// Why a clip cannot be synthesised.
 #[derive(Debug, Error, PartialEq)]
@@ -316,11 +312,9 @@ impl Synthesizer {
         blend::stage1_in_place(present, out);
         let mut sampled = SpeechMouth::SILENT;
         let spoken = self.speech.sample_into(t_secs, &mut cursor.phoneme, &mut sampled);
-        if spoken && let Some((jaw, lips)) = self.articulation.at(t_secs) {
-            // The viseme's jaw and lips, each by its share (the emotion's mouth is left alone).
-            for (k, &fap) in MOUTH_FAPS.iter().enumerate() {
-                sampled.sum[k] *= if JAW_FAPS.contains(&fap) { jaw } else { lips };
-            }
+        let articulated = spoken && self.articulation.is_active();
+        if articulated {
+            self.articulation.scale_viseme(t_secs, &mut sampled.sum);
         }
         let mouth = spoken.then_some(&sampled);
         let speech_weight = mouth.map_or(0.0, SpeechMouth::speech_weight);
@@ -343,21 +337,17 @@ impl Synthesizer {
                 }
             }
         }
-        if spoken && self.articulation.at(t_secs).is_some() {
-            // A hyper-articulated viseme may pass a mouth FAP's limits.
-            for &fap in &MOUTH_FAPS {
-                if let Some(f) = FapId::new(fap) {
-                    let (lo, hi) = crate::mpeg4::fap::plausible_range(f);
-                    out.values[f.index()] = out.values[f.index()].clamp(lo, hi);
-                }
-            }
+        if articulated {
+            layers::CompiledArticulation::clamp_mouth(out);
         }
         self.nonverbal.apply(out, t_secs, u, speech_weight, &mut cursor.nonverbal);
         // Emotion FAPs come clamped and every blend is a convex combination of in-range values,
         // so only the FAPs non-verbal motion adds to (lids, eyes, head) can leave their range.
         self.bank.clamp_nonverbal(&mut out.values);
         // The animator's layers last, then the limits of each FAP they touch.
-        self.layers.apply_from(t_secs, out, &mut cursor.layers);
+        if !self.layers.is_empty() {
+            self.layers.apply_from(t_secs, out, &mut cursor.layers);
+        }
         (raw, u)
     }
 
@@ -430,6 +420,7 @@ impl Synthesizer {
 mod tests {
     use super::*;
     use crate::clip::model::{EmotionSpec, Episode};
+    use crate::mpeg4::FapId;
 
     fn fap(n: u8) -> usize {
         FapId::new(n).unwrap().index()

@@ -503,6 +503,68 @@ fn affect_key_ui(ui: &mut egui::Ui, clip: &Clip, index: usize, key: &AffectKey, 
 }
 
 /// The clip's settings and its character (shown when nothing is selected).
+/// The articulation's two shares and the clip's channel layers: each layer's mode, weight, mute
+/// and solo, and its channels with their keys (the keys themselves are made in the script or
+/// with `dynafex key`). A keyed share or weight shows as keyed, not as a slider.
+fn layers_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
+    use crate::clip::layers::{Articulation, LayerMode};
+    ui.separator();
+    ui.heading("Articulation");
+    let mut art = clip.articulation.clone();
+    for (keys, value, what) in [(&art.jaw_keys, &mut art.jaw, "jaw"), (&art.lips_keys, &mut art.lips, "lips")] {
+        if keys.is_empty() {
+            slider(ui, value, 0.0..=Articulation::MAX, what)
+                .on_hover_text("0 mumbled, 1 as synthesised, past 1 hyper-articulated");
+        } else {
+            ui.label(format!("{what}: keyed ({} keys)", keys.len()));
+        }
+    }
+    if art != clip.articulation {
+        actions.push(InspectorAction::Edit(
+            Box::new(EditCommand::SetArticulation(art)),
+            Some(crate::clip::Gesture::ClipSettings),
+        ));
+    }
+    ui.separator();
+    ui.heading("Channel layers");
+    if clip.layers.is_empty() {
+        ui.weak("None yet: key a channel with `dynafex key` or in the script ([[layers]]).");
+        return;
+    }
+    let mut layers = clip.layers.clone();
+    for (i, layer) in layers.iter_mut().enumerate() {
+        ui.push_id(("layer", i), |ui| {
+            ui.horizontal(|ui| {
+                ui.strong(&layer.name);
+                egui::ComboBox::from_id_salt("mode").selected_text(layer.mode.name()).show_ui(ui, |ui| {
+                    for m in [LayerMode::Additive, LayerMode::Override] {
+                        ui.selectable_value(&mut layer.mode, m, m.name());
+                    }
+                });
+                ui.checkbox(&mut layer.mute, "mute");
+                ui.checkbox(&mut layer.solo, "solo");
+            });
+            if layer.weight_keys.is_empty() {
+                slider(ui, &mut layer.weight, 0.0..=1.0, "weight");
+            } else {
+                ui.label(format!("weight: keyed ({} keys)", layer.weight_keys.len()));
+            }
+            for curve in &layer.curves {
+                let n = curve.keys.len();
+                let (a, b) =
+                    (curve.keys.first().map_or(0.0, |k| k.time_secs), curve.keys.last().map_or(0.0, |k| k.time_secs));
+                ui.weak(format!("{}: {n} key{} {a:.2}-{b:.2} s", curve.channel, if n == 1 { "" } else { "s" }));
+            }
+        });
+    }
+    if layers != clip.layers {
+        actions.push(InspectorAction::Edit(
+            Box::new(EditCommand::SetLayers(layers)),
+            Some(crate::clip::Gesture::ClipSettings),
+        ));
+    }
+}
+
 fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
     ui.heading("Clip");
     let gesture = Some(crate::clip::Gesture::ClipSettings);
@@ -555,6 +617,7 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
     if nv != clip.nonverbal {
         actions.push(InspectorAction::Edit(Box::new(EditCommand::SetNonVerbal(nv)), gesture));
     }
+    layers_ui(ui, clip, actions);
     ui.separator();
     ui.heading("Character");
     let mut character: Character = clip.character.clone();
