@@ -901,18 +901,24 @@ fn a_slider_dragged_with_shift_moves_a_tenth_as_fast_and_takes_a_typed_value() {
     // 40 px over a range of 2 (the whole range over 400 px) is 0.2; a tenth of it is 0.02.
     assert!((fine - 0.02).abs() < 0.005, "moved {fine}");
     // The value box beside the rail takes a typed value.
+    type_beside(&mut h, rail, "1.25");
+    assert_eq!(intensity(&h), 1.25);
+}
+
+/// Types `text` into the value box beside a slider's rail, as a hand does: click it, select
+/// all, type, Enter.
+fn type_beside(h: &mut Harness<'static, DynafexApp>, rail: egui::Rect, text: &str) {
     let value_box = h
         .get_all_by_role(egui::accesskit::Role::SpinButton)
         .map(|n| n.rect())
         .find(|r| (r.center().y - rail.center().y).abs() < 4.0 && r.left() >= rail.right())
         .unwrap();
-    press_release_at(&mut h, value_box.center());
+    press_release_at(h, value_box.center());
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.event(egui::Event::Text("1.25".into()));
+    h.event(egui::Event::Text(text.into()));
     h.run_steps(1);
     h.key_press(egui::Key::Enter);
     h.run_steps(3);
-    assert_eq!(intensity(&h), 1.25);
 }
 
 #[test]
@@ -1285,16 +1291,6 @@ fn a_layer_is_muted_and_the_jaw_softened_from_the_inspector_each_one_undo_step()
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "jaw").scroll_to_me();
     h.run_steps(10);
     let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "jaw").rect();
-    let value_box = h
-        .get_all_by_role(egui::accesskit::Role::SpinButton)
-        .map(|n| n.rect())
-        .find(|r| (r.center().y - rail.center().y).abs() < 4.0 && r.left() >= rail.right())
-        .unwrap();
-    press_release_at(&mut h, value_box.center());
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.event(egui::Event::Text("0.4".into()));
-    h.run_steps(1);
-    h.key_press(egui::Key::Enter);
-    h.run_steps(3);
+    type_beside(&mut h, rail, "0.4");
     assert_eq!(h.state().document().clip().articulation.jaw, 0.4);
 }
