@@ -437,7 +437,9 @@ mod tests {
     #[test]
     fn the_articulation_scales_the_visemes_jaw_and_lips_by_their_shares_and_keys() {
         use crate::clip::layers::Key;
-        let doc = crate::clip::load_clip(&crate::assets::demo_clip()).unwrap();
+        let doc =
+            crate::clip::load_clip(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo/demo.toml"))
+                .unwrap();
         let mut c = clip();
         c.fps = 25.0;
         c.phonemes.alphabet = doc.clip.phonemes.alphabet;
