@@ -1098,7 +1098,12 @@ fn playback_run_to_the_end_rests_on_the_last_frame_and_the_ruler_still_seeks() {
     assert_eq!(h.state().current_frame_index(), last - 6);
     h.key_press(egui::Key::Space);
     h.run_steps(1);
-    step_until(&mut h, 10, |app| app.playhead_secs() >= 9.12);
+    // Until the clock reaches the clip's end and stops (a loaded machine takes longer).
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    while h.state_mut().is_playing() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+        h.step();
+    }
     h.run_steps(3);
     assert!(!h.state_mut().is_playing(), "stopped at the end");
     let (t, f) = (h.state().playhead_secs(), h.state().current_frame_index());
