@@ -286,11 +286,13 @@ impl ProfileBank {
         let mut profiles: [&Lanes; 8] = [&self.profiles[0][0]; 8];
         let mut present = 0;
         let mut weight_sum = 0.0f32;
+        let mut extrapolated = false;
         for (axis, &value) in a.iter().enumerate() {
             let m = value.abs();
             if m < PRESENT_FROM {
                 continue;
             }
+            extrapolated |= m > 1.0;
             let w = match blend {
                 DerivedBlend::PaperMean => m / count as f32,
                 DerivedBlend::IntensityWeighted => m * m / total,
@@ -319,8 +321,9 @@ impl ProfileBank {
         }
         // Every form lies inside the FAP ranges and every range holds 0; up to intensity 1 an
         // axis is (a - r) M + r F with r <= a, so a combination with weights summing to at most
-        // 1 does too: only extrapolation needs the clamp.
-        if weight_sum > 1.0 {
+        // 1 does too: only extrapolation needs the clamp (past 1 the full form's share r can
+        // outgrow a, so even a small weight can leave a range).
+        if extrapolated || weight_sum > 1.0 {
             self.clamp(out);
         }
         true
@@ -334,6 +337,33 @@ mod tests {
 
     fn fap(n: u8) -> usize {
         n as usize - 1
+    }
+
+    #[test]
+    fn extrapolated_axes_with_a_small_share_stay_inside_the_ranges() {
+        // Past intensity 1 the full form's share r(a) outgrows a, so an extrapolated axis whose
+        // weight is small (the paper's mean over several axes) could leave a FAP's range.
+        let bank = ProfileBank::new();
+        let mut out = [0.0; FAP_COUNT];
+        for blend in [DerivedBlend::PaperMean, DerivedBlend::IntensityWeighted] {
+            for i in 0..=40 {
+                for j in -10..=10 {
+                    for axis in 0..4 {
+                        let mut u = [0.0f32, 0.0, 0.0, 0.0];
+                        u[axis] = 1.0 + i as f32 * 0.05;
+                        u[(axis + 2) % 4] = j as f32 * 0.1;
+                        for sign in [1.0f32, -1.0] {
+                            u[axis] = u[axis].abs() * sign;
+                            bank.emotion_faps_into(EmotionVector(u), blend, &mut out);
+                            for (f, v) in out.iter().enumerate() {
+                                let (lo, hi) = crate::mpeg4::fap::plausible_range(FapId::from_index(f).unwrap());
+                                assert!(*v >= lo && *v <= hi, "{u:?} {blend:?}: FAP {} = {v}", f + 1);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
