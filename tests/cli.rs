@@ -20,6 +20,18 @@ fn demo() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/demo/demo.toml").display().to_string()
 }
 
+/// Runs a render command; false (the test skipped, failing under CI) when no GPU adapter is
+/// here, not even software Vulkan. It must succeed otherwise.
+fn rendered(cmd: &mut Command) -> bool {
+    let o = cmd.env("XDG_RUNTIME_DIR", std::env::temp_dir()).output().unwrap();
+    if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
+        dynafex::testing::skip("no GPU adapter, not even software Vulkan");
+        return false;
+    }
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    true
+}
+
 fn scratch(name: &str) -> PathBuf {
     // Under target/tmp, emptied at each run, so test runs leave nothing in the system's /tmp.
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}"));
@@ -501,21 +513,17 @@ fn face_pose_with_an_emotion_moves_the_face_the_right_way() {
 fn render_writes_a_png_per_frame_of_the_range() {
     let head = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/faces/makehuman");
     let dir = scratch("render");
-    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
-        .args(["render", &demo(), "--face"])
-        .arg(head.join("makehuman_head.obj"))
-        .arg("--map")
-        .arg(head.join("makehuman_head.fp.json"))
-        .args(["--size", "64x64", "--frames", "10..13", "-o"])
-        .arg(&dir)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
-    if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
-        dynafex::testing::skip("no GPU adapter, not even software Vulkan");
+    if !rendered(
+        Command::new(env!("CARGO_BIN_EXE_dynafex"))
+            .args(["render", &demo(), "--face"])
+            .arg(head.join("makehuman_head.obj"))
+            .arg("--map")
+            .arg(head.join("makehuman_head.fp.json"))
+            .args(["--size", "64x64", "--frames", "10..13", "-o"])
+            .arg(&dir),
+    ) {
         return;
     }
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let mut names: Vec<String> =
         std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
@@ -555,19 +563,11 @@ fn an_mp4_of_a_clip_longer_than_its_audio_runs_the_clip_s_full_length() {
     let clip = dir.join("long.toml");
     std::fs::write(&clip, text.replacen("duration_secs = 9.134", "duration_secs = 11.134", 1)).unwrap();
     let mp4 = dir.join("long.mp4");
-    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
-        .arg("render")
-        .arg(&clip)
-        .args(["--size", "64x64", "-o"])
-        .arg(&mp4)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
-    if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
-        dynafex::testing::skip("no GPU adapter, not even software Vulkan");
+    if !rendered(
+        Command::new(env!("CARGO_BIN_EXE_dynafex")).arg("render").arg(&clip).args(["--size", "64x64", "-o"]).arg(&mp4),
+    ) {
         return;
     }
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(!dir.join("long.partial.mp4").exists());
     // 279 frames at 25 fps: 11.16 s, the audio padded with silence to the same length.
     let frames_secs = 279.0 / 25.0;
@@ -586,18 +586,14 @@ fn render_to_a_gif_needs_no_ffmpeg_and_keeps_every_frame_of_the_range() {
     let dir = scratch("gif");
     let gif = dir.join("demo.gif");
     // No --face: the bundled head.
-    let o = Command::new(env!("CARGO_BIN_EXE_dynafex"))
-        .args(["render", &demo(), "--size", "96x96", "--frames", "20..25", "-o"])
-        .arg(&gif)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .env("PATH", "/nonexistent")
-        .output()
-        .unwrap();
-    if o.status.code() == Some(1) && stderr(&o).contains("no GPU adapter") {
-        dynafex::testing::skip("no GPU adapter, not even software Vulkan");
+    if !rendered(
+        Command::new(env!("CARGO_BIN_EXE_dynafex"))
+            .args(["render", &demo(), "--size", "96x96", "--frames", "20..25", "-o"])
+            .arg(&gif)
+            .env("PATH", "/nonexistent"),
+    ) {
         return;
     }
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let decoder =
         image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap())).unwrap();
     let frames = decoder.into_frames().collect_frames().unwrap();
