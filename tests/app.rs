@@ -29,6 +29,11 @@ fn scratch_demo(name: &str) -> (PathBuf, PathBuf) {
 }
 
 fn harness(clip: &Path, autosave: &Path, wgpu: bool) -> Harness<'static, DynafexApp> {
+    harness_stepping(clip, autosave, wgpu, 0.25)
+}
+
+/// [`harness`] with frames `step_secs` apart (a double-click needs two clicks within 0.3 s).
+fn harness_stepping(clip: &Path, autosave: &Path, wgpu: bool, step_secs: f32) -> Harness<'static, DynafexApp> {
     let options = AppOptions {
         clip: Some(clip.to_path_buf()),
         autosave_dir: Some(autosave.to_path_buf()),
@@ -36,7 +41,7 @@ fn harness(clip: &Path, autosave: &Path, wgpu: bool) -> Harness<'static, Dynafex
         fill_panels: true,
         ..Default::default()
     };
-    let mut builder = Harness::builder().with_size([1280.0, 800.0]).with_max_steps(50);
+    let mut builder = Harness::builder().with_size([1280.0, 800.0]).with_max_steps(50).with_step_dt(step_secs);
     if wgpu {
         builder = builder.wgpu();
     }
@@ -892,6 +897,9 @@ fn a_slider_dragged_with_shift_moves_a_tenth_as_fast_and_takes_a_typed_value() {
     let index = h.state().document().clip().episodes.len() - 1;
     let intensity = |h: &Harness<'static, DynafexApp>| h.state().document().clip().episodes[index].intensity;
     assert_eq!(intensity(&h), 1.0);
+    // Bring the slider into view first (the scroll animates over a few frames).
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "x").scroll_to_me();
+    h.run_steps(10);
     let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "x").rect();
     // The knob of 1.0 on 0..2 sits mid-rail; drag it 40 px right with Shift held.
     let from = egui::pos2(rail.center().x, rail.center().y);
@@ -1298,4 +1306,204 @@ fn a_layer_is_muted_and_the_jaw_softened_from_the_inspector_each_one_undo_step()
     let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "jaw").rect();
     type_beside(&mut h, rail, "0.4");
     assert_eq!(h.state().document().clip().articulation.jaw, 0.4);
+}
+
+/// The demo with one additive layer "hand" raising the left inner brow: 0 at 1.0 s, 300 at
+/// 1.3 s (Bezier) and 0 at 1.8 s.
+fn with_brow_layer(name: &str) -> (Harness<'static, DynafexApp>, dynafex::clip::layers::Layer) {
+    use dynafex::clip::layers::{Interp, Key, Layer};
+    let (clip, autosave) = scratch_demo(name);
+    let mut h = harness_stepping(&clip, &autosave, false, 0.05);
+    let mut hand = Layer::new("hand");
+    hand.set_key("raise_l_i_eyebrow", Key::new(1.0, 0.0));
+    hand.set_key("raise_l_i_eyebrow", Key { interp: Interp::Bezier, ..Key::new(1.3, 300.0) });
+    hand.set_key("raise_l_i_eyebrow", Key::new(1.8, 0.0));
+    h.state_mut().edit(dynafex::clip::EditCommand::SetLayers(vec![hand.clone()]), None);
+    h.state_mut().wait_for_derived(Duration::from_secs(30));
+    h.run_steps(3);
+    (h, hand)
+}
+
+/// Where the curves row drew a key of the active layer in the last frame.
+fn drawn_key(h: &Harness<'static, DynafexApp>, channel: &str, t: f64) -> egui::Pos2 {
+    let drawn = &h.state().timeline().curve_editor.drawn;
+    drawn.iter().find(|(k, _)| k.channel == channel && (k.time_secs - t).abs() < 1e-6).map(|(_, p)| *p).unwrap_or_else(
+        || {
+            panic!(
+                "no key of {channel} at {t} s drawn: {:?}",
+                drawn.iter().map(|(k, _)| k.time_secs).collect::<Vec<_>>()
+            )
+        },
+    )
+}
+
+fn layers_of(h: &Harness<'static, DynafexApp>) -> Vec<dynafex::clip::layers::Layer> {
+    h.state().document().clip().layers.clone()
+}
+
+fn undo(h: &mut Harness<'static, DynafexApp>) {
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+}
+
+#[test]
+fn a_key_dragged_in_the_curves_row_moves_in_time_and_value_snapped_to_frames_as_one_undo_step() {
+    use dynafex::clip::layers::Interp;
+    let (mut h, hand) = with_brow_layer("curve-drag");
+    assert_eq!(h.state().timeline().curve_editor.layer.as_deref(), Some("hand"), "the clip's layer is active");
+    let peak = drawn_key(&h, "raise_l_i_eyebrow", 1.3);
+    let px_per_sec = h.state().timeline().view.px_per_sec;
+    // 0.2 s later (and a pixel, which the frame snap takes away) and 20 px up.
+    drag_along(&mut h, peak, peak + egui::vec2(0.2 * px_per_sec + 1.0, -20.0), 8, egui::Modifiers::NONE, false);
+    let keys = layers_of(&h)[0].curves[0].keys.clone();
+    assert_eq!(keys.len(), 3);
+    let on_frame = |t: f64| (t * 25.0 - (t * 25.0).round()).abs() < 1e-6;
+    assert!(on_frame(keys[1].time_secs) && (keys[1].time_secs - 1.5).abs() < 0.03, "on a frame: {}", keys[1].time_secs);
+    assert!(keys[1].value > 310.0, "raised: {}", keys[1].value);
+    assert_eq!(keys[1].interp, Interp::Bezier, "a moved key keeps its interpolation");
+    assert_eq!(h.state().selection(), dynafex::ui::timeline::Selection::Keys);
+    assert_eq!(h.state().playhead_secs(), 0.0, "dragging a key is not scrubbing");
+    // Alt frees the time from the frames.
+    let moved = drawn_key(&h, "raise_l_i_eyebrow", keys[1].time_secs);
+    drag_along(&mut h, moved, moved + egui::vec2(2.3 * px_per_sec / 25.0, 0.0), 4, egui::Modifiers::ALT, false);
+    let t = layers_of(&h)[0].curves[0].keys[1].time_secs;
+    assert!((t - keys[1].time_secs - 0.092).abs() < 0.01 && !on_frame(t), "off the frames with Alt: {t}");
+    undo(&mut h);
+    undo(&mut h);
+    assert_eq!(layers_of(&h), vec![hand], "each drag was one undo step");
+}
+
+#[test]
+fn keys_are_box_selected_scaled_copied_pasted_at_the_playhead_and_deleted() {
+    let (mut h, hand) = with_brow_layer("curve-box");
+    let (first, peak, last) = (
+        drawn_key(&h, "raise_l_i_eyebrow", 1.0),
+        drawn_key(&h, "raise_l_i_eyebrow", 1.3),
+        drawn_key(&h, "raise_l_i_eyebrow", 1.8),
+    );
+    // A box from empty space around the three keys selects them.
+    let (from, to) = (egui::pos2(first.x - 12.0, peak.y - 3.0), egui::pos2(last.x + 12.0, first.y + 8.0));
+    drag_along(&mut h, from, to, 6, egui::Modifiers::NONE, false);
+    assert_eq!(h.state().timeline().curve_editor.selected.len(), 3, "the box takes all three");
+    assert_eq!(layers_of(&h), vec![hand.clone()], "selecting changes nothing");
+    // Ctrl-drag the last key twice as far from the first: the three keys' times scale about it.
+    let px_per_sec = h.state().timeline().view.px_per_sec;
+    drag_along(&mut h, last, last + egui::vec2(0.8 * px_per_sec, 0.0), 8, egui::Modifiers::COMMAND, false);
+    let times: Vec<f64> = layers_of(&h)[0].curves[0].keys.iter().map(|k| k.time_secs).collect();
+    assert_eq!(times.len(), 3);
+    assert!(
+        (times[0] - 1.0).abs() < 1e-9 && (times[1] - 1.6).abs() < 0.041 && (times[2] - 2.6).abs() < 0.041,
+        "{times:?}"
+    );
+    undo(&mut h);
+    assert_eq!(layers_of(&h), vec![hand.clone()]);
+    // Select the three again (the scaled keys' times are gone with the undo).
+    drag_along(&mut h, from, to, 6, egui::Modifiers::NONE, false);
+    assert_eq!(h.state().timeline().curve_editor.selected.len(), 3);
+    // Copy, move the playhead to frame 125 (5 s), paste: the three keys again from there.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::C);
+    h.run_steps(2);
+    let at = ruler_point(&h, 125);
+    press_release_at(&mut h, at);
+    assert!((h.state().playhead_secs() - 5.0).abs() < 1e-9);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::V);
+    h.run_steps(2);
+    let keys = layers_of(&h)[0].curves[0].keys.clone();
+    let pasted: Vec<(f64, f64)> =
+        keys[3..].iter().map(|k| ((k.time_secs * 1000.0).round() / 1000.0, k.value)).collect();
+    assert_eq!(pasted, vec![(5.0, 0.0), (5.3, 300.0), (5.8, 0.0)]);
+    assert_eq!(keys[4].interp, hand.curves[0].keys[1].interp, "a pasted key keeps its interpolation");
+    // Delete takes the pasted (now selected) keys away; one undo brings them back.
+    h.key_press(egui::Key::Delete);
+    h.run_steps(2);
+    assert_eq!(layers_of(&h), vec![hand.clone()]);
+    undo(&mut h);
+    assert_eq!(layers_of(&h)[0].curves[0].keys.len(), 6);
+}
+
+#[test]
+fn a_key_is_added_by_double_click_and_at_the_playhead_on_a_channel_found_by_search() {
+    let (mut h, _) = with_brow_layer("curve-add");
+    // Focus the brow channel by clicking its key, then double-click empty space at 3 s.
+    let peak = drawn_key(&h, "raise_l_i_eyebrow", 1.3);
+    press_release_at(&mut h, peak);
+    let first = drawn_key(&h, "raise_l_i_eyebrow", 1.0);
+    let px_per_sec = h.state().timeline().view.px_per_sec;
+    let spot = egui::pos2(first.x + 2.0 * px_per_sec, first.y);
+    h.event(egui::Event::PointerMoved(spot));
+    // Long enough after the click on the key for the two clicks not to make a triple click.
+    h.run_steps(12);
+    // Two clicks, frames 0.05 s apart here: inside a double-click's 0.3 s.
+    for pressed in [true, false, true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: spot,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        });
+        h.step();
+    }
+    h.run_steps(2);
+    let keys = layers_of(&h)[0].curves[0].keys.clone();
+    assert_eq!(keys.len(), 4, "double-click adds a key");
+    assert!((keys[3].time_secs - 3.0).abs() < 1e-9, "at the time under the pointer: {}", keys[3].time_secs);
+    assert!(keys[3].value.abs() < 10.0, "at the value under the pointer (the zero line): {}", keys[3].value);
+    // Pick open_jaw from the searchable channel list and key it at the playhead (frame 50).
+    let at = ruler_point(&h, 50);
+    press_release_at(&mut h, at);
+    h.get_by_label("Channel").click();
+    h.run_steps(2);
+    h.event(egui::Event::Text("open_j".into()));
+    h.run_steps(2);
+    assert!(h.query_by_label("4 raise_b_midlip").is_none(), "the list is filtered");
+    h.get_by_label("3 open_jaw").click();
+    h.run_steps(2);
+    assert_eq!(h.state().timeline().curve_editor.channel.as_deref(), Some("open_jaw"));
+    h.key_press(egui::Key::K);
+    h.run_steps(2);
+    let layer = &layers_of(&h)[0];
+    let jaw = layer.curve("open_jaw").expect("a curve on open_jaw");
+    assert_eq!(jaw.keys.len(), 1);
+    assert!((jaw.keys[0].time_secs - 2.0).abs() < 1e-9);
+    assert_eq!(jaw.keys[0].value, 0.0, "an additive key at the playhead leaves the face as it is");
+}
+
+#[test]
+fn the_inspector_edits_a_selected_key_s_value_and_interpolation_and_a_bezier_handle_drags() {
+    use dynafex::clip::layers::Interp;
+    let (mut h, _) = with_brow_layer("curve-inspector");
+    let peak = drawn_key(&h, "raise_l_i_eyebrow", 1.3);
+    press_release_at(&mut h, peak);
+    assert!(h.query_by_label("Channel: raise_l_i_eyebrow").is_some(), "the inspector shows the key");
+    // Type a value.
+    let row = h.get_by_label("Value (FAPU)").rect();
+    let value_box = h
+        .get_all_by_role(egui::accesskit::Role::SpinButton)
+        .map(|n| n.rect())
+        .find(|r| (r.center().y - row.center().y).abs() < 6.0 && r.left() > row.left())
+        .unwrap();
+    press_release_at(&mut h, value_box.center());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.event(egui::Event::Text("-150".into()));
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(layers_of(&h)[0].curves[0].keys[1].value, -150.0);
+    // Drag the peak's right handle (a third of the way to the next key, flat) 30 px up.
+    h.state_mut().wait_for_derived(Duration::from_secs(30));
+    h.run_steps(2);
+    let peak = drawn_key(&h, "raise_l_i_eyebrow", 1.3);
+    let px_per_sec = h.state().timeline().view.px_per_sec;
+    let handle = peak + egui::vec2(0.5 / 3.0 * px_per_sec, 0.0);
+    drag_along(&mut h, handle, handle + egui::vec2(0.0, -30.0), 6, egui::Modifiers::NONE, false);
+    let key = layers_of(&h)[0].curves[0].keys[1].clone();
+    let [dt, dv] = key.right.expect("the handle is set");
+    assert!((dt - 0.5 / 3.0).abs() < 0.02 && dv > 10.0, "handle {dt} s, {dv}");
+    assert_eq!(key.time_secs, 1.3, "the key itself stays");
+    // Interpolation from the inspector's list.
+    h.get_by_label("Interpolation").click();
+    h.run_steps(2);
+    h.get_by_label("linear").click();
+    h.run_steps(2);
+    assert_eq!(layers_of(&h)[0].curves[0].keys[1].interp, Interp::Linear);
 }

@@ -153,6 +153,8 @@ pub enum Gesture {
     AffectKeyFields(usize),
     /// The clip's own settings in the inspector.
     ClipSettings,
+    /// The fields of the selected curve keys in the inspector.
+    KeyFields,
     /// One stretch of typing in the script panel (numbered anew after a pause).
     ScriptTyping(u64),
 }

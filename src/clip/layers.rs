@@ -196,6 +196,52 @@ impl Layer {
     }
 }
 
+/// One key of a layer, named by its channel and its time (a curve has one key a time): what the
+/// timeline's curve editor selects, copies and moves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyRef {
+    /// The key's channel.
+    pub channel: String,
+    /// Its time.
+    pub time_secs: f64,
+}
+
+impl Layer {
+    /// The curve on a channel.
+    pub fn curve(&self, channel: &str) -> Option<&Curve> {
+        self.curves.iter().find(|c| c.channel == channel)
+    }
+
+    /// The key a reference names.
+    pub fn key(&self, at: &KeyRef) -> Option<&Key> {
+        self.curve(&at.channel)?.keys.iter().find(|k| same_time(k.time_secs, at.time_secs))
+    }
+
+    /// The layer with the keys `from` taken out and the keys `to` put in (a key put where an
+    /// unmoved one stands takes its place, as a moved key does in Blender's and Maya's curve
+    /// editors); curves keep their order and a curve left with no key goes. `None` when two
+    /// of the new keys fall at one time on one channel (a scale to nothing): the gesture keeps
+    /// its last good state rather than losing a key.
+    pub fn with_keys_replaced(&self, from: &[KeyRef], to: &[(String, Key)]) -> Option<Layer> {
+        for (i, (channel, key)) in to.iter().enumerate() {
+            if to[..i].iter().any(|(c, k)| c == channel && same_time(k.time_secs, key.time_secs)) {
+                return None;
+            }
+        }
+        let mut layer = self.clone();
+        for r in from {
+            if let Some(curve) = layer.curves.iter_mut().find(|c| c.channel == r.channel) {
+                curve.keys.retain(|k| !same_time(k.time_secs, r.time_secs));
+            }
+        }
+        for (channel, key) in to {
+            layer.set_key(channel, key.clone());
+        }
+        layer.curves.retain(|c| !c.keys.is_empty());
+        Some(layer)
+    }
+}
+
 /// How strongly speech is articulated, JALI's two axes: the jaw's and the lips' share of each
 /// viseme, from 0 (mumbled) through 1 (as synthesised) to past 1 (hyper-articulated), for the
 /// whole clip or keyed over time (a softer jaw on a whispered line). Emotion keeps its own mouth.
@@ -289,6 +335,35 @@ mod tests {
         assert!(!layer.remove_key("open_jaw", 0.7));
         assert!(layer.remove_key("open_jaw", 1.0));
         assert!(layer.curves.is_empty(), "a channel with no key left goes");
+    }
+
+    #[test]
+    fn replaced_keys_move_together_take_an_unmoved_key_s_place_and_never_merge_among_themselves() {
+        let mut layer = Layer::new("hand");
+        for (t, v) in [(0.0, 0.0), (0.5, 10.0), (1.0, 20.0)] {
+            layer.set_key("open_jaw", Key::new(t, v));
+        }
+        layer.set_key("raise_l_i_eyebrow", Key::new(0.5, 5.0));
+        let at = |c: &str, t| KeyRef { channel: c.into(), time_secs: t };
+        // Move the first jaw key onto the second: it takes its place.
+        let moved = layer.with_keys_replaced(&[at("open_jaw", 0.0)], &[("open_jaw".into(), Key::new(0.5, 7.0))]);
+        let jaw: Vec<(f64, f64)> = moved
+            .as_ref()
+            .map(|l| l.curves[0].keys.iter().map(|k| (k.time_secs, k.value)).collect())
+            .unwrap_or_default();
+        assert_eq!(jaw, vec![(0.5, 7.0), (1.0, 20.0)]);
+        // Two moved keys at one time: refused.
+        let both = [at("open_jaw", 0.0), at("open_jaw", 1.0)];
+        let onto_one = [("open_jaw".to_string(), Key::new(0.2, 1.0)), ("open_jaw".to_string(), Key::new(0.2, 2.0))];
+        assert_eq!(layer.with_keys_replaced(&both, &onto_one), None);
+        // Taking every key of the first curve away drops it; the other curve stays first.
+        let all = [at("open_jaw", 0.0), at("open_jaw", 0.5), at("open_jaw", 1.0)];
+        let gone = layer.with_keys_replaced(&all, &[]);
+        assert_eq!(
+            gone.map(|l| l.curves.iter().map(|c| c.channel.clone()).collect::<Vec<_>>()),
+            Some(vec!["raise_l_i_eyebrow".to_string()])
+        );
+        assert_eq!(layer.key(&at("raise_l_i_eyebrow", 0.5)).map(|k| k.value), Some(5.0));
     }
 
     #[test]

@@ -109,6 +109,8 @@ pub struct DynafexApp {
     doc: Document,
     synth: Option<Synthesizer>,
     frames: Vec<FapFrame>,
+    /// The frames without the channel layers (empty when the clip has none).
+    base_frames: Vec<FapFrame>,
     /// Each frame's emotion and the episodes that make it, for the result track.
     emotions: Vec<crate::synth::FrameEmotion>,
     /// Those frames in runs, for the result track.
@@ -207,6 +209,7 @@ impl DynafexApp {
             doc,
             synth: None,
             frames: Vec::new(),
+            base_frames: Vec::new(),
             emotions: Vec::new(),
             result_runs: Vec::new(),
             blinks: Vec::new(),
@@ -485,7 +488,7 @@ impl eframe::App for DynafexApp {
         egui::Panel::bottom("timeline")
             .frame(tracks)
             .resizable(true)
-            .default_size(310.0)
+            .default_size(350.0)
             .show(ui, |ui| self.timeline_ui(ui));
         egui::Panel::bottom("timeline toolbar").frame(side).show(ui, |ui| self.timeline_toolbar_ui(ui));
         egui::Panel::right("inspector")

@@ -10,6 +10,7 @@ use eframe::egui::{self, Pos2, Sense, Stroke, Vec2};
 
 use super::timeline::{Selection, edited_track};
 use super::{theme, wheel};
+use crate::clip::layers::{Interp, KeyRef};
 use crate::clip::model::{AffectKey, BlendRule, Character, DerivedBlend};
 use crate::clip::{Clip, EditCommand, EmotionSpec, Episode, PhonemeSegment};
 use crate::emotion::names::table1_name;
@@ -25,6 +26,8 @@ pub enum InspectorAction {
     Select(Selection),
     /// Clear the frame range.
     ClearRange,
+    /// Select these keys of the active layer (a key whose time was typed has a new name).
+    SelectKeys(Vec<KeyRef>),
 }
 
 /// Inspector state between frames.
@@ -51,6 +54,10 @@ pub struct InspectorInput<'a> {
     pub playhead_secs: f64,
     /// Each frame's emotion on the face and what it is made of (the Result track's).
     pub emotions: &'a [crate::synth::FrameEmotion],
+    /// The curve editor's active layer and its selected keys.
+    pub keys: (Option<&'a str>, &'a [KeyRef]),
+    /// Length of the clip.
+    pub duration_secs: f64,
 }
 
 fn axis_label(axis: Axis) -> String {
@@ -211,6 +218,11 @@ impl InspectorState {
                         nv.removed_blinks_secs.push(t);
                         actions.push(InspectorAction::Edit(Box::new(EditCommand::SetNonVerbal(nv)), None));
                         actions.push(InspectorAction::Select(Selection::None));
+                    }
+                }
+                Selection::Keys => {
+                    if !keys_ui(ui, input, &mut actions) {
+                        clip_ui(ui, input.clip, &mut actions);
                     }
                 }
                 Selection::None => clip_ui(ui, input.clip, &mut actions),
@@ -632,6 +644,76 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
         actions.push(InspectorAction::Edit(Box::new(EditCommand::SetCharacter(character)), gesture));
     }
     ui.label("Double-click the Affect track to add a key that changes these over time.");
+}
+
+/// The selected keys of the active layer: for one key its channel, time and value (typed, or
+/// dragged as one undo step), and every selected key's interpolation. False when none of them
+/// is in the clip any more.
+fn keys_ui(ui: &mut egui::Ui, input: &InspectorInput<'_>, actions: &mut Vec<InspectorAction>) -> bool {
+    let clip = input.clip;
+    let (Some(name), selected) = input.keys else { return false };
+    let Some((li, layer)) = clip.layers.iter().enumerate().find(|(_, l)| l.name == name) else { return false };
+    let keys: Vec<(KeyRef, crate::clip::layers::Key)> =
+        selected.iter().filter_map(|r| layer.key(r).map(|k| (r.clone(), k.clone()))).collect();
+    if keys.is_empty() {
+        return false;
+    }
+    ui.heading(if keys.len() == 1 { "Key".to_string() } else { format!("{} keys", keys.len()) });
+    ui.label(format!("Layer '{}' ({})", layer.name, layer.mode.name()));
+    let mut to: Vec<(String, crate::clip::layers::Key)> =
+        keys.iter().map(|(r, k)| (r.channel.clone(), k.clone())).collect();
+    if let [(r, _)] = keys.as_slice() {
+        let unit = if crate::clip::layers::Channel::parse(&r.channel).is_some() { "FAPU" } else { "" };
+        ui.label(format!("Channel: {}", r.channel));
+        egui::Grid::new("key fields").num_columns(2).show(ui, |ui| {
+            let step = 1.0 / clip.fps;
+            ui.label("Time (s)");
+            ui.add(
+                egui::DragValue::new(&mut to[0].1.time_secs)
+                    .speed(step)
+                    .range(0.0..=input.duration_secs)
+                    .max_decimals(4),
+            );
+            ui.end_row();
+            ui.label(format!("Value ({unit})"));
+            ui.add(egui::DragValue::new(&mut to[0].1.value).speed(1.0).max_decimals(3));
+            ui.end_row();
+        });
+    } else {
+        let channels: std::collections::BTreeSet<&str> = keys.iter().map(|(r, _)| r.channel.as_str()).collect();
+        ui.label(format!("On {}", channels.into_iter().collect::<Vec<_>>().join(", ")));
+    }
+    let first = keys[0].1.interp;
+    let shown = if keys.iter().all(|(_, k)| k.interp == first) { first.name() } else { "mixed" };
+    let interp_label = ui.label("Interpolation");
+    egui::ComboBox::from_id_salt("key interp")
+        .selected_text(shown)
+        .show_ui(ui, |ui| {
+            for i in Interp::ALL {
+                if ui.selectable_label(shown == i.name(), i.name()).clicked() {
+                    for (_, k) in &mut to {
+                        k.interp = i;
+                    }
+                }
+            }
+        })
+        .response
+        .labelled_by(interp_label.id);
+    ui.weak("Bezier keys show their handles in the curves row: drag them to shape the curve.");
+    let changed = to.iter().zip(&keys).any(|((_, a), (_, b))| a != b);
+    let from: Vec<KeyRef> = keys.iter().map(|(r, _)| r.clone()).collect();
+    if changed && let Some(new) = layer.with_keys_replaced(&from, &to) {
+        let mut layers = clip.layers.clone();
+        layers[li] = new;
+        actions.push(InspectorAction::Edit(
+            Box::new(EditCommand::SetLayers(layers)),
+            Some(crate::clip::Gesture::KeyFields),
+        ));
+        actions.push(InspectorAction::SelectKeys(
+            to.iter().map(|(c, k)| KeyRef { channel: c.clone(), time_secs: k.time_secs }).collect(),
+        ));
+    }
+    true
 }
 
 /// Editor of one affect layer: preset, parameters, and its warp curves.

@@ -38,6 +38,8 @@ pub const AFFECT_KEY: Color32 = Color32::from_rgb(200, 170, 90);
 pub const BLINK: Color32 = Color32::from_gray(150);
 /// The feature point the next click assigns, and the other assigned ones.
 pub const FP_SELECTED: Color32 = Color32::from_rgb(255, 220, 0);
+/// Selected keys and their handles in the curve editor.
+pub const KEY_SELECTED: Color32 = Color32::from_rgb(255, 220, 0);
 /// A feature point already assigned.
 pub const FP_ASSIGNED: Color32 = Color32::from_rgb(80, 220, 255);
 

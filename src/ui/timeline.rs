@@ -14,6 +14,7 @@ use eframe::egui::{self, Align2, FontId, Pos2, Rect, Sense, Stroke, StrokeKind, 
 
 use super::theme;
 use crate::audio::Peaks;
+use crate::clip::layers::{Key, KeyRef, Layer, same_time};
 use crate::clip::model::AffectKey;
 use crate::clip::{Clip, EditCommand, EmotionSpec, Episode, PhonemeSegment};
 use crate::mpeg4::viseme::viseme_for;
@@ -49,6 +50,8 @@ pub enum Selection {
     ExtraBlink(usize),
     /// An automatic blink, by its time in milliseconds.
     AutoBlink(u64),
+    /// Keys of the active channel layer ([`CurveEditor::selected`]).
+    Keys,
 }
 
 /// Which part of an episode a drag holds.
@@ -69,11 +72,52 @@ pub enum EpisodePart {
 #[derive(Clone, Debug)]
 enum Drag {
     Scrub,
-    Range { anchor_frame: u64 },
-    Episode { index: usize, part: EpisodePart, grab_secs: f64, original: Episode },
-    Boundary { index: usize, original: Vec<PhonemeSegment> },
-    AffectKey { index: usize, grab_secs: f64, original: AffectKey },
-    RowHeight { row: ResizableRow, start_px: f32, origin_y: f32 },
+    Range {
+        anchor_frame: u64,
+    },
+    Episode {
+        index: usize,
+        part: EpisodePart,
+        grab_secs: f64,
+        original: Episode,
+    },
+    Boundary {
+        index: usize,
+        original: Vec<PhonemeSegment>,
+    },
+    AffectKey {
+        index: usize,
+        grab_secs: f64,
+        original: AffectKey,
+    },
+    RowHeight {
+        row: ResizableRow,
+        start_px: f32,
+        origin_y: f32,
+    },
+    /// Keys of the active layer held: moved, or scaled with Ctrl.
+    Keys {
+        layer: usize,
+        original: Layer,
+        grabbed: KeyRef,
+        grab: Pos2,
+        scale: bool,
+        selected: Vec<KeyRef>,
+    },
+    /// A Bezier handle held.
+    Handle {
+        layer: usize,
+        original: Layer,
+        curve: usize,
+        key: usize,
+        side: Side,
+    },
+    /// A box drawn to select keys, added to `before`.
+    BoxSelect {
+        origin: Pos2,
+        now: Pos2,
+        before: Vec<KeyRef>,
+    },
 }
 
 /// Zoom, scroll and how phonemes are labelled, persisted between runs.
@@ -136,6 +180,8 @@ pub struct TimelineState {
     pub range: Option<(u64, u64)>,
     /// FAPs plotted in the curve track.
     pub fap_curves: Vec<FapId>,
+    /// The curve editor of that track: the active layer, its selected keys, the clipboard.
+    pub curve_editor: CurveEditor,
     drag: Option<Drag>,
     gesture_counter: u64,
     /// How far the emotion lanes are scrolled (see [`LaneLayout`]).
@@ -152,6 +198,7 @@ impl Default for TimelineState {
                 .iter()
                 .filter_map(|n| FapId::from_name(n))
                 .collect(),
+            curve_editor: CurveEditor::default(),
             drag: None,
             gesture_counter: 0,
             lane_scroll_px: 0.0,
@@ -169,6 +216,9 @@ pub struct TimelineInput<'a> {
     pub peaks: Option<&'a Peaks>,
     /// The synthesized frames.
     pub frames: &'a [FapFrame],
+    /// The frames as synthesised without the channel layers (empty when the clip has none):
+    /// drawn faint under the keyed curves.
+    pub base_frames: &'a [FapFrame],
     /// Each frame's emotion and the episodes that make it (empty while a FAP file plays).
     pub emotions: &'a [FrameEmotion],
     /// Those frames in runs of one emotion and one leading episode ([`result_runs`], made once
@@ -261,6 +311,7 @@ impl TimelineState {
         let mut actions = Vec::new();
         let clip = input.clip;
         let fps = clip.fps;
+        self.curve_editor.keep_active(clip);
         let (lane_of, lane_count) = lanes(clip);
         self.view.emotion_px = self.view.emotion_px.clamp(*ROW_PX.start(), *ROW_PX.end());
         self.view.curves_px = self.view.curves_px.clamp(*ROW_PX.start(), *ROW_PX.end());
@@ -309,8 +360,10 @@ impl TimelineState {
         }
         let [ruler, wave, phon, emo, result, affect, blink, curves] =
             [0, 1, 2, 3, 4, 5, 6, 7].map(|i| row_rects.get(i).copied().unwrap_or(rect));
-        let rows = Rows { rect, content, ruler, wave, phon, emo, result, affect, blink, curves };
-        self.paint(ui, &painter, &rows, axis, (&lane_of, lane_count, layout), input);
+        let rows = Rows { rect, content, ruler, wave, phon, emo, result, affect, blink };
+        let plot = self.curve_editor.plot(&self.fap_curves, (curves, rect.left()), axis, input);
+        self.curve_editor.drawn = self.curve_editor.active(clip).map(|(_, l)| plot.key_points(l)).unwrap_or_default();
+        self.paint(ui, &painter, &rows, axis, (&lane_of, lane_count, layout), (input, &plot));
 
         // Input.
         let (modifiers, scroll, zoom_delta) = ui.input(|i| (i.modifiers, i.smooth_scroll_delta, i.zoom_delta()));
@@ -338,6 +391,15 @@ impl TimelineState {
             self.lane_scroll_px = LaneLayout::new(lane_count, emo.height(), self.lane_scroll_px - scroll.y).scroll_px;
         } else if response.hovered()
             && let Some(p) = response.hover_pos()
+            && p.x < axis.left
+            && curves.y_range().contains(p.y)
+            && scroll.y != 0.0
+        {
+            // The wheel over the curves row's names zooms its value axis.
+            let zoom = self.curve_editor.value_zoom * (scroll.y * 0.005).exp();
+            self.curve_editor.value_zoom = zoom.clamp(0.05, 50.0);
+        } else if response.hovered()
+            && let Some(p) = response.hover_pos()
         {
             if modifiers.ctrl || modifiers.command || zoom_delta != 1.0 {
                 let factor = if zoom_delta != 1.0 { zoom_delta } else { (scroll.y * 0.005).exp() };
@@ -350,7 +412,22 @@ impl TimelineState {
             }
         }
         let geometry = Geometry { axis, ruler, phon, emo, affect, blink, lane_of: &lane_of, layout, fps };
-        let hit = |p: Pos2| hit_at(&geometry, input, p);
+        let active = self.curve_editor.active(clip);
+        let selected_keys = self.curve_editor.selected.clone();
+        let hit = |p: Pos2| -> Hit {
+            if p.x >= axis.left && curves.contains(p) {
+                return match curve_hit(&plot, active.map(|(_, l)| l), &selected_keys, p) {
+                    Some(CurveHit::Key { curve, key }) => Hit::CurveKey(curve, key),
+                    Some(CurveHit::Handle { curve, key, side }) => Hit::CurveHandle(curve, key, side),
+                    None => Hit::Empty(Row::Curves, axis.t(p.x)),
+                };
+            }
+            hit_at(&geometry, input, p)
+        };
+        let key_ref = |curve: usize, key: usize| -> Option<KeyRef> {
+            let c = active?.1.curves.get(curve)?;
+            Some(KeyRef { channel: c.channel.clone(), time_secs: c.keys.get(key)?.time_secs })
+        };
 
         if let Some(p) = response.hover_pos()
             && result.contains(p)
@@ -367,7 +444,10 @@ impl TimelineState {
         }
         if let Some(p) = response.hover_pos() {
             let cursor = match hit(p) {
-                Hit::Episode(_, EpisodePart::Body) | Hit::AffectKey(_) => Some(egui::CursorIcon::Grab),
+                Hit::Episode(_, EpisodePart::Body) | Hit::AffectKey(_) | Hit::CurveKey(..) => {
+                    Some(egui::CursorIcon::Grab)
+                }
+                Hit::CurveHandle(..) => Some(egui::CursorIcon::Crosshair),
                 Hit::Episode(..) | Hit::Boundary(_) => Some(egui::CursorIcon::ResizeHorizontal),
                 _ => None,
             };
@@ -386,7 +466,7 @@ impl TimelineState {
                 start_px: if row == ResizableRow::Emotion { self.view.emotion_px } else { self.view.curves_px },
                 origin_y: origin.y,
             });
-            self.drag = edge.or_else(|| match hit(p) {
+            self.drag = edge.or_else(|| match hit(origin) {
                 Hit::Ruler if modifiers.shift => {
                     // From where the button went down, not where the drag was recognised.
                     let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(p);
@@ -403,10 +483,53 @@ impl TimelineState {
                     self.selection = Selection::AffectKey(index);
                     clip.character.keys.get(index).map(|k| Drag::AffectKey { index, grab_secs: t, original: k.clone() })
                 }
+                Hit::CurveKey(curve, key) => {
+                    let (layer, original) = active?;
+                    let grabbed = key_ref(curve, key)?;
+                    let editor = &mut self.curve_editor;
+                    if self.selection != Selection::Keys {
+                        editor.selected.clear();
+                    }
+                    if !editor.is_selected(&grabbed.channel, grabbed.time_secs) {
+                        if !modifiers.shift {
+                            editor.selected.clear();
+                        }
+                        editor.selected.push(grabbed.clone());
+                    }
+                    editor.channel = Some(grabbed.channel.clone());
+                    self.selection = Selection::Keys;
+                    let scale = modifiers.ctrl || modifiers.command;
+                    let selected = editor.selected.clone();
+                    Some(Drag::Keys { layer, original: original.clone(), grabbed, grab: origin, scale, selected })
+                }
+                Hit::CurveHandle(curve, key, side) => {
+                    let (layer, original) = active?;
+                    Some(Drag::Handle { layer, original: original.clone(), curve, key, side })
+                }
+                Hit::Empty(Row::Curves, _) if active.is_some() => {
+                    let before = if modifiers.shift && self.selection == Selection::Keys {
+                        self.curve_editor.selected.clone()
+                    } else {
+                        Vec::new()
+                    };
+                    Some(Drag::BoxSelect { origin, now: p, before })
+                }
                 _ => Some(Drag::Scrub),
             });
-            if matches!(self.drag, Some(Drag::Episode { .. } | Drag::Boundary { .. } | Drag::AffectKey { .. })) {
+            if matches!(
+                self.drag,
+                Some(
+                    Drag::Episode { .. }
+                        | Drag::Boundary { .. }
+                        | Drag::AffectKey { .. }
+                        | Drag::Keys { .. }
+                        | Drag::Handle { .. }
+                )
+            ) {
                 self.gesture_counter += 1;
+            }
+            if matches!(self.drag, Some(Drag::Keys { .. } | Drag::Handle { .. })) {
+                self.curve_editor.freeze(Some(&plot));
             }
         }
         if let (Some(drag), Some(p)) = (self.drag.clone(), response.interact_pointer_pos()) {
@@ -441,6 +564,34 @@ impl TimelineState {
                         actions.push(TimelineAction::Edit(Box::new(EditCommand::SetPhonemes(track)), gesture));
                     }
                 }
+                Drag::Keys { layer, original, grabbed, grab, scale, selected } => {
+                    let moved = self.curve_editor.moved(
+                        &plot,
+                        &original,
+                        (&selected, &grabbed),
+                        (axis.t(grab.x), t),
+                        (grab.y, p.y),
+                        scale,
+                        snap,
+                        input.duration_secs,
+                    );
+                    if let Some((moved, now)) = moved {
+                        self.curve_editor.selected = now;
+                        push_layer(&mut actions, clip, layer, moved, gesture);
+                    }
+                }
+                Drag::Handle { layer, original, curve, key, side } => {
+                    if let Some(moved) = with_handle(&plot, &original, curve, key, side, p) {
+                        push_layer(&mut actions, clip, layer, moved, gesture);
+                    }
+                }
+                Drag::BoxSelect { origin, before, .. } => {
+                    if let Some((_, layer)) = active {
+                        self.curve_editor.box_select(&plot, layer, Rect::from_two_pos(origin, p), &before);
+                        self.selection = Selection::Keys;
+                    }
+                    self.drag = Some(Drag::BoxSelect { origin, now: p, before });
+                }
                 Drag::AffectKey { index, grab_secs, original } => {
                     let mut character = clip.character.clone();
                     if let Some(k) = character.keys.get_mut(index) {
@@ -455,6 +606,7 @@ impl TimelineState {
         }
         if response.drag_stopped() {
             self.drag = None;
+            self.curve_editor.freeze(None);
         }
         if response.clicked()
             && let Some(p) = response.interact_pointer_pos()
@@ -470,7 +622,25 @@ impl TimelineState {
                 Hit::AffectKey(i) => self.selection = Selection::AffectKey(i),
                 Hit::ExtraBlink(i) => self.selection = Selection::ExtraBlink(i),
                 Hit::AutoBlink(b) => self.selection = Selection::AutoBlink((b * 1000.0).round() as u64),
+                Hit::CurveKey(curve, key) => {
+                    if let Some(r) = key_ref(curve, key) {
+                        let editor = &mut self.curve_editor;
+                        if self.selection != Selection::Keys || !modifiers.shift {
+                            editor.selected.clear();
+                        }
+                        if editor.is_selected(&r.channel, r.time_secs) {
+                            editor
+                                .selected
+                                .retain(|s| !(s.channel == r.channel && same_time(s.time_secs, r.time_secs)));
+                        } else {
+                            editor.channel = Some(r.channel.clone());
+                            editor.selected.push(r);
+                        }
+                        self.selection = Selection::Keys;
+                    }
+                }
                 Hit::Empty(..) | Hit::Boundary(_) => {
+                    self.curve_editor.selected.clear();
                     self.selection = Selection::None;
                     actions.push(TimelineAction::Seek(snap(t)));
                 }
@@ -508,6 +678,15 @@ impl TimelineState {
                     nv.extra_blinks_secs.sort_by(f64::total_cmp);
                     actions.push(TimelineAction::Edit(Box::new(EditCommand::SetNonVerbal(nv)), None));
                 }
+                Row::Curves => {
+                    let channel = self.curve_editor.target_channel(&plot);
+                    if let Some(s) = channel.and_then(|c| plot.shown.iter().find(|s| s.channel == c)) {
+                        let key = Key::new(t.min(input.duration_secs), plot.value(s, p.y));
+                        let layers = self.curve_editor.with_key(clip, &s.channel, key);
+                        actions.push(TimelineAction::Edit(Box::new(EditCommand::SetLayers(layers)), None));
+                        self.selection = Selection::Keys;
+                    }
+                }
                 Row::Phonemes | Row::Other => {}
             }
         }
@@ -519,9 +698,27 @@ impl TimelineState {
     }
 }
 
+/// Puts a changed layer in place of layer `index` as an edit of one gesture.
+fn push_layer(
+    actions: &mut Vec<TimelineAction>,
+    clip: &Clip,
+    index: usize,
+    layer: Layer,
+    gesture: Option<crate::clip::Gesture>,
+) {
+    if clip.layers.get(index).is_some_and(|l| *l != layer) {
+        let mut layers = clip.layers.clone();
+        layers[index] = layer;
+        actions.push(TimelineAction::Edit(Box::new(EditCommand::SetLayers(layers)), gesture));
+    }
+}
+
+mod curves;
 mod hit;
 mod layout;
 mod paint;
+pub use curves::{CurveEditor, Side};
+use curves::{CurveHit, curve_hit, with_handle};
 use hit::{Geometry, Hit, Row, hit_at};
 pub use layout::{
     LaneLayout, MIN_LANE_PX, PhonemeLabels, ResultRun, covered_runs, drag_episode, edited_track, envelope_height,

@@ -104,6 +104,10 @@ impl DynafexApp {
                 item(ui, AppCommand::Redo, self.doc.can_redo(), &mut run);
                 ui.separator();
                 item(ui, AppCommand::AddEpisode, true, &mut run);
+                item(ui, AppCommand::KeyAtPlayhead, self.timeline.curve_editor.channel.is_some(), &mut run);
+                let keys = self.timeline.selection == Selection::Keys;
+                item(ui, AppCommand::CopyKeys, keys, &mut run);
+                item(ui, AppCommand::PasteKeys, true, &mut run);
                 item(ui, AppCommand::Delete, self.timeline.selection != Selection::None, &mut run);
                 item(ui, AppCommand::RelipsyncRange, self.timeline.range.is_some() && self.audio.is_some(), &mut run);
             });
@@ -263,7 +267,7 @@ impl DynafexApp {
     }
 
     pub(super) fn timeline_toolbar_ui(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             if ui.button("-").on_hover_text("Zoom out (-)").clicked() {
                 self.run(AppCommand::ZoomOut);
             }
@@ -289,31 +293,102 @@ impl DynafexApp {
                 .response
                 .labelled_by(labels.id);
             ui.separator();
-            let curves_label = ui.label("FAP curves:");
-            let curves = self.timeline.fap_curves.clone();
-            for (i, fap) in curves.iter().enumerate() {
-                if ui.small_button(format!("{} x", fap.info().name)).clicked() {
-                    self.timeline.fap_curves.remove(i);
-                }
-            }
-            egui::ComboBox::from_id_salt("add curve")
-                .selected_text("add…")
+            self.curve_tools_ui(ui);
+            ui.separator();
+            let watch_label = ui.label("Watch");
+            let watched = &mut self.timeline.fap_curves;
+            let filter = &mut self.timeline.curve_editor.watch_filter;
+            egui::ComboBox::from_id_salt("watch curves")
+                .selected_text(format!("{} FAPs", watched.len()))
                 .show_ui(ui, |ui| {
+                    ui.add(egui::TextEdit::singleline(filter).hint_text("search: name or number")).request_focus();
+                    let needle = filter.trim().to_lowercase();
                     for fap in FapId::all().filter(|f| !f.is_high_level()) {
-                        if ui.selectable_label(false, format!("{} {}", fap.number(), fap.info().name)).clicked()
-                            && !self.timeline.fap_curves.contains(&fap)
-                        {
-                            self.timeline.fap_curves.push(fap);
+                        let label = format!("{} {}", fap.number(), fap.info().name);
+                        if !label.to_lowercase().contains(&needle) {
+                            continue;
+                        }
+                        let mut on = watched.contains(&fap);
+                        if ui.checkbox(&mut on, label).changed() {
+                            if on {
+                                watched.push(fap);
+                            } else {
+                                watched.retain(|f| *f != fap);
+                            }
                         }
                     }
                 })
                 .response
-                .labelled_by(curves_label.id);
+                .on_hover_text("The FAPs drawn in the curves row besides the layer's")
+                .labelled_by(watch_label.id);
             if let Some((a, b)) = self.timeline.range {
                 ui.separator();
                 ui.label(format!("Range {a}..{b}"));
             }
         });
+    }
+
+    /// The curve editor's tools: the active layer (or a new one), the channel keys go on (a
+    /// searchable list of the FAPs by name and number and the gaze), and Key at the playhead.
+    fn curve_tools_ui(&mut self, ui: &mut egui::Ui) {
+        let clip = self.doc.clip();
+        let editor = &mut self.timeline.curve_editor;
+        let active = editor.active(clip).map(|(_, l)| l.name.clone());
+        let mut new_layer = false;
+        let layer_label = ui.label("Layer");
+        egui::ComboBox::from_id_salt("curve layer")
+            .selected_text(active.as_deref().unwrap_or("none"))
+            .show_ui(ui, |ui| {
+                if ui.selectable_label(active.is_none(), "none").clicked() {
+                    editor.layer = None;
+                    editor.none_chosen = true;
+                    editor.selected.clear();
+                }
+                for l in &clip.layers {
+                    if ui.selectable_label(active.as_deref() == Some(l.name.as_str()), &l.name).clicked() {
+                        editor.layer = Some(l.name.clone());
+                        editor.none_chosen = false;
+                        editor.selected.clear();
+                    }
+                }
+                new_layer = ui.selectable_label(false, "New layer").clicked();
+            })
+            .response
+            .labelled_by(layer_label.id);
+        let channel_label = ui.label("Channel");
+        egui::ComboBox::from_id_salt("curve channel")
+            .selected_text(editor.channel.as_deref().unwrap_or("pick…"))
+            .width(150.0)
+            .show_ui(ui, |ui| {
+                let search = ui.add(egui::TextEdit::singleline(&mut editor.filter).hint_text("search: name or number"));
+                search.request_focus();
+                let filter = editor.filter.trim().to_lowercase();
+                let channels = FapId::all()
+                    .filter(|f| !f.is_high_level())
+                    .map(|f| (f.info().name.to_string(), format!("{} {}", f.number(), f.info().name)))
+                    .chain(["gaze_yaw", "gaze_pitch"].map(|g| (g.to_string(), format!("gaze: {g}"))));
+                for (name, label) in channels.filter(|(_, label)| label.to_lowercase().contains(&filter)) {
+                    if ui.selectable_label(editor.channel.as_deref() == Some(name.as_str()), label).clicked() {
+                        editor.channel = Some(name);
+                    }
+                }
+            })
+            .response
+            .labelled_by(channel_label.id);
+        if ui.button("Key").on_hover_text("Key the channel at the playhead (K)").clicked() {
+            self.run(AppCommand::KeyAtPlayhead);
+        }
+        if new_layer {
+            let mut layers = self.doc.clip().layers.clone();
+            let name = (1..).map(|n| format!("Layer {n}")).find(|n| !layers.iter().any(|l| l.name == *n));
+            if let Some(name) = name {
+                layers.push(crate::clip::layers::Layer::new(&name));
+                self.timeline.curve_editor.layer = Some(name);
+                self.timeline.curve_editor.none_chosen = false;
+                self.timeline.curve_editor.selected.clear();
+                self.edit(EditCommand::SetLayers(layers), None);
+            }
+        }
     }
 
     pub(super) fn timeline_ui(&mut self, ui: &mut egui::Ui) {
@@ -331,6 +406,7 @@ impl DynafexApp {
             phonemes: self.doc.phonemes(),
             peaks: self.audio.as_ref().map(|a| &a.peaks),
             frames: self.fap_playback.as_ref().map_or(&self.frames, |f| &f.frames),
+            base_frames: if self.fap_playback.is_some() { &[] } else { &self.base_frames },
             emotions: if self.fap_playback.is_some() { &[] } else { &self.emotions },
             result_runs: if self.fap_playback.is_some() { &[] } else { &self.result_runs },
             blinks_secs: &self.blinks,
@@ -356,6 +432,8 @@ impl DynafexApp {
             range: self.timeline.range,
             playhead_secs: self.transport.position_secs(),
             emotions: if self.fap_playback.is_some() { &[] } else { &self.emotions },
+            keys: (self.timeline.curve_editor.layer.as_deref(), &self.timeline.curve_editor.selected),
+            duration_secs: self.duration_secs(),
         };
         let actions = self.inspector.ui(ui, &input);
         for a in actions {
@@ -363,6 +441,7 @@ impl DynafexApp {
                 InspectorAction::Edit(c, g) => self.edit(*c, g),
                 InspectorAction::Select(s) => self.timeline.selection = s,
                 InspectorAction::ClearRange => self.timeline.range = None,
+                InspectorAction::SelectKeys(keys) => self.timeline.curve_editor.selected = keys,
             }
         }
     }

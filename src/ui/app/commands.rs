@@ -49,6 +49,12 @@ pub enum AppCommand {
     Delete,
     /// Add an emotion episode at the playhead.
     AddEpisode,
+    /// Key the curve editor's channel at the playhead, leaving the face as it is.
+    KeyAtPlayhead,
+    /// Copy the selected keys.
+    CopyKeys,
+    /// Paste the copied keys at the playhead.
+    PasteKeys,
     /// Import audio and lip-sync it.
     ImportAudio,
     /// Lip-sync the clip's audio again with a transcript, starting from the words its phoneme
@@ -113,6 +119,9 @@ impl AppCommand {
             AppCommand::ZoomFit => S::new(M::NONE, Key::F),
             AppCommand::Delete => S::new(M::NONE, Key::Delete),
             AppCommand::AddEpisode => S::new(M::NONE, Key::E),
+            AppCommand::KeyAtPlayhead => S::new(M::NONE, Key::K),
+            AppCommand::CopyKeys => S::new(M::COMMAND, Key::C),
+            AppCommand::PasteKeys => S::new(M::COMMAND, Key::V),
             AppCommand::ImportAudio => S::new(M::COMMAND, Key::I),
             AppCommand::LipsyncAgain => S::new(cs, Key::I),
             AppCommand::ExportFap => S::new(M::COMMAND, Key::E),
@@ -147,7 +156,7 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 38] = [
+    pub const ALL: [AppCommand; 41] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
@@ -169,6 +178,9 @@ impl AppCommand {
         AppCommand::ZoomFit,
         AppCommand::Delete,
         AppCommand::AddEpisode,
+        AppCommand::KeyAtPlayhead,
+        AppCommand::CopyKeys,
+        AppCommand::PasteKeys,
         AppCommand::ImportAudio,
         AppCommand::LipsyncAgain,
         AppCommand::RelipsyncRange,
@@ -212,6 +224,9 @@ impl AppCommand {
             AppCommand::ZoomFit => "Fit clip",
             AppCommand::Delete => "Delete selected",
             AppCommand::AddEpisode => "Add episode at playhead",
+            AppCommand::KeyAtPlayhead => "Key channel at playhead",
+            AppCommand::CopyKeys => "Copy keys",
+            AppCommand::PasteKeys => "Paste keys at playhead",
             AppCommand::ImportAudio => "Import audio…",
             AppCommand::LipsyncAgain => "Lip-sync again with a transcript…",
             AppCommand::RelipsyncRange => "Re-run lip-sync on range",
@@ -307,6 +322,16 @@ impl DynafexApp {
                 self.edit(EditCommand::AddEpisode { index, episode }, None);
                 self.timeline.selection = Selection::Episode(index);
             }
+            AppCommand::KeyAtPlayhead => self.key_at_playhead(),
+            AppCommand::CopyKeys => {
+                let n = self.timeline.curve_editor.copy(self.doc.clip());
+                self.say(if n == 0 {
+                    "Select keys in the FAP curves row to copy".to_string()
+                } else {
+                    format!("Copied {n} keys")
+                });
+            }
+            AppCommand::PasteKeys => self.paste_keys(),
             AppCommand::ImportAudio => self.open_dialog(FilePurpose::ImportAudio, ""),
             AppCommand::LipsyncAgain => self.lipsync_again(),
             AppCommand::RelipsyncRange => self.relipsync_range(),
@@ -384,8 +409,10 @@ impl DynafexApp {
             if typing && command.is_plain_key() {
                 continue;
             }
-            // Undo/redo while typing in the script go to the text field.
-            if typing && matches!(command, AppCommand::Undo | AppCommand::Redo) {
+            // Undo/redo and copy/paste while typing in the script go to the text field.
+            if typing
+                && matches!(command, AppCommand::Undo | AppCommand::Redo | AppCommand::CopyKeys | AppCommand::PasteKeys)
+            {
                 continue;
             }
             // Every press counts: presses queued in one frame (a slow frame, key repeat) each
@@ -394,6 +421,48 @@ impl DynafexApp {
             for _ in 0..presses {
                 self.run(command);
             }
+        }
+        // The window system turns Ctrl+C and Ctrl+V into copy and paste events, not keys.
+        if !typing {
+            let (copies, pastes) = ctx.input(|i| {
+                let copies = i.events.iter().filter(|e| matches!(e, egui::Event::Copy)).count();
+                (copies, i.events.iter().filter(|e| matches!(e, egui::Event::Paste(_))).count())
+            });
+            for (command, n) in [(AppCommand::CopyKeys, copies), (AppCommand::PasteKeys, pastes)] {
+                for _ in 0..n {
+                    self.run(command);
+                }
+            }
+        }
+    }
+
+    /// Keys the curve editor's channel at the playhead (K).
+    fn key_at_playhead(&mut self) {
+        let t = self.transport.position_secs();
+        let clip = self.doc.clip().clone();
+        let frames = if self.base_frames.is_empty() { &self.frames } else { &self.base_frames };
+        match self.timeline.curve_editor.key_at_playhead(&clip, frames, t) {
+            Some(layers) => {
+                self.edit(EditCommand::SetLayers(layers), None);
+                self.timeline.selection = Selection::Keys;
+            }
+            None => self.say("Pick a channel to key first (Channel, in the timeline's toolbar)"),
+        }
+    }
+
+    /// Pastes the copied keys at the playhead (Ctrl+V).
+    fn paste_keys(&mut self) {
+        let (t, duration) = (self.transport.position_secs(), self.duration_secs());
+        let clip = self.doc.clip().clone();
+        match self.timeline.curve_editor.paste(&clip, t, duration) {
+            Some((layers, past)) => {
+                self.edit(EditCommand::SetLayers(layers), None);
+                self.timeline.selection = Selection::Keys;
+                if past > 0 {
+                    self.say(format!("{past} pasted keys would fall past the clip's end and were left out"));
+                }
+            }
+            None => self.say("Copy keys first (select them in the FAP curves row, then Ctrl+C)"),
         }
     }
 
@@ -416,6 +485,7 @@ impl DynafexApp {
                 nv.extra_blinks_secs.remove(index);
                 Some(EditCommand::SetNonVerbal(nv))
             }
+            Selection::Keys => self.timeline.curve_editor.delete_selected(&clip).map(EditCommand::SetLayers),
             Selection::AutoBlink(ms) => {
                 let mut nv = clip.nonverbal.clone();
                 nv.removed_blinks_secs.push(ms as f64 / 1000.0);

@@ -19,6 +19,9 @@ pub struct Derived {
     pub synth: Result<Synthesizer, String>,
     /// Every frame.
     pub frames: Vec<FapFrame>,
+    /// Every frame without the channel layers (empty when the clip has none): the curve
+    /// editor's faint synthesised curves.
+    pub base_frames: Vec<FapFrame>,
     /// Each frame's emotion and the episodes that make it.
     pub emotions: Vec<FrameEmotion>,
     /// Those frames in runs of one emotion and one leading episode (the result track).
@@ -35,9 +38,15 @@ pub fn derive(revision: u64, clip: &Clip, phonemes: &[PhonemeSegment]) -> Derive
     match Synthesizer::new(clip, phonemes) {
         Ok(s) => {
             let emotions = s.emotion_track();
+            let base_frames = if clip.layers.is_empty() {
+                Vec::new()
+            } else {
+                s.clone().with_layers(clip, &crate::synth::layers::LayerPick::None).render()
+            };
             Derived {
                 revision,
                 frames: s.render(),
+                base_frames,
                 result_runs: crate::ui::timeline::result_runs(&emotions),
                 emotions,
                 blinks_secs: s.blink_times_secs().to_vec(),
@@ -49,6 +58,7 @@ pub fn derive(revision: u64, clip: &Clip, phonemes: &[PhonemeSegment]) -> Derive
             revision,
             synth: Err(e.to_string()),
             frames: Vec::new(),
+            base_frames: Vec::new(),
             emotions: Vec::new(),
             result_runs: Vec::new(),
             blinks_secs: Vec::new(),
@@ -195,6 +205,7 @@ impl DynafexApp {
         match d.synth {
             Ok(s) => {
                 self.frames = d.frames;
+                self.base_frames = d.base_frames;
                 self.emotions = d.emotions;
                 self.result_runs = d.result_runs;
                 self.blinks = d.blinks_secs;

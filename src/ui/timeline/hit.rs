@@ -24,6 +24,7 @@ pub(super) enum Row {
     Phonemes,
     Affect,
     Blinks,
+    Curves,
     Other,
 }
 
@@ -37,6 +38,10 @@ pub(super) enum Hit {
     AffectKey(usize),
     ExtraBlink(usize),
     AutoBlink(f64),
+    /// Key `.1` of curve `.0` of the active layer.
+    CurveKey(usize, usize),
+    /// A handle of that key.
+    CurveHandle(usize, usize, super::Side),
     Empty(Row, f64),
 }
 

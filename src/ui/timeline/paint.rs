@@ -16,7 +16,6 @@ pub(super) struct Rows {
     pub result: Rect,
     pub affect: Rect,
     pub blink: Rect,
-    pub curves: Rect,
 }
 
 impl TimelineState {
@@ -28,9 +27,9 @@ impl TimelineState {
         rows: &Rows,
         axis: Axis,
         (lane_of, lane_count, layout): (&[usize], usize, LaneLayout),
-        input: &TimelineInput<'_>,
+        (input, plot): (&TimelineInput<'_>, &super::curves::Plot),
     ) {
-        let Rows { rect, content, ruler, wave, phon, emo, result, affect, blink, curves } = *rows;
+        let Rows { rect, content, ruler, wave, phon, emo, result, affect, blink } = *rows;
         let clip = input.clip;
         let fps = clip.fps;
         let visuals = ui.visuals().clone();
@@ -258,47 +257,7 @@ impl TimelineState {
             );
         }
 
-        // FAP curves of the final frames, each scaled to its own largest value.
-        for (ci, fap) in self.fap_curves.iter().enumerate() {
-            let colour = theme::CURVES[ci % theme::CURVES.len()];
-            let idx = fap.index();
-            let max = input.frames.iter().map(|f| f.values[idx].abs()).fold(1e-6f32, f32::max);
-            let y = |v: f32| curves.center().y - v / max * curves.height() * 0.45;
-            // Only the frames on screen, and at most a low and a high point a pixel: a long
-            // clip zoomed out has far more frames than pixels.
-            let first = ((axis.t(content.left() - 20.0) * fps).floor().max(0.0) as usize).min(input.frames.len());
-            let end = ((axis.t(content.right() + 20.0) * fps).ceil().max(0.0) as usize + 1).min(input.frames.len());
-            let mut pts: Vec<Pos2> = Vec::new();
-            let mut column: Option<(i64, f32, f32)> = None;
-            for (i, f) in input.frames[first..end].iter().enumerate() {
-                let (x, v) = (axis.x((first + i) as f64 / fps), f.values[idx]);
-                match column {
-                    Some((c, lo, hi)) if c == x.floor() as i64 => column = Some((c, lo.min(v), hi.max(v))),
-                    _ => {
-                        if let Some((c, lo, hi)) = column {
-                            pts.push(Pos2::new(c as f32, y(lo)));
-                            if hi != lo {
-                                pts.push(Pos2::new(c as f32 + 0.5, y(hi)));
-                            }
-                        }
-                        column = Some((x.floor() as i64, v, v));
-                    }
-                }
-            }
-            if let Some((c, lo, hi)) = column {
-                pts.push(Pos2::new(c as f32, y(lo)));
-                pts.push(Pos2::new(c as f32 + 0.5, y(hi)));
-            }
-            content_painter.add(egui::Shape::line(pts, Stroke::new(1.5, colour)));
-            let name = fap.info().name;
-            painter.text(
-                Pos2::new(rect.left() + 6.0, curves.top() + 22.0 + ci as f32 * 12.0),
-                Align2::LEFT_CENTER,
-                name,
-                FontId::proportional(10.0),
-                colour,
-            );
-        }
+        self.paint_curves(painter, &content_painter, plot, input, &visuals);
 
         // Playhead.
         let px = axis.x(input.playhead_secs);
