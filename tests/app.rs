@@ -1507,3 +1507,31 @@ fn the_inspector_edits_a_selected_key_s_value_and_interpolation_and_a_bezier_han
     h.run_steps(2);
     assert_eq!(layers_of(&h)[0].curves[0].keys[1].interp, Interp::Linear);
 }
+
+#[test]
+fn a_phoneme_hits_harder_and_a_whispered_range_softens_the_jaw_from_the_inspector() {
+    let (clip, autosave) = scratch_demo("articulation-range");
+    let mut h = harness(&clip, &autosave, false);
+    // The third phoneme's strength, typed into its slider's box.
+    h.state_mut().select(dynafex::ui::timeline::Selection::Phoneme(2));
+    h.run_steps(2);
+    let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "strength").rect();
+    type_beside(&mut h, rail, "2");
+    let segment = h.state().document().phonemes()[2].clone();
+    assert_eq!(h.state().document().clip().phonemes.strength_of(&segment), 2.0, "kept on the phoneme track");
+    // Frames 50..75 (2 s to 3 s) get a jaw share of 0.3.
+    h.state_mut().select_range(Some((50, 75)));
+    h.run_steps(2);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "range jaw").scroll_to_me();
+    h.run_steps(10);
+    let rail = h.get_by_role_and_label(egui::accesskit::Role::Slider, "range jaw").rect();
+    type_beside(&mut h, rail, "0.3");
+    h.get_by_label("Set articulation on range").click();
+    h.run_steps(2);
+    let a = h.state().document().clip().articulation.clone();
+    let keys: Vec<(f64, f64)> = a.jaw_keys.iter().map(|k| (k.time_secs, k.value)).collect();
+    assert_eq!(keys, vec![(1.9, 1.0), (2.0, 0.3), (3.0, 0.3), (3.1, 1.0)], "eased in and out over 0.1 s");
+    assert!(a.lips_keys.iter().all(|k| k.value == 1.0));
+    undo(&mut h);
+    assert!(h.state().document().clip().articulation.jaw_keys.is_empty(), "one undo step");
+}

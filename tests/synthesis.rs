@@ -80,3 +80,45 @@ fn editing_one_episode_of_the_demo_keeps_the_blinks_outside_it() {
     assert!(outside(&before).len() > 10, "{:?}", before.blink_times_secs());
     assert_eq!(outside(&after), outside(&before));
 }
+
+#[test]
+fn one_phoneme_hits_harder_or_mumbles_by_its_strength_and_the_rest_stay_as_synthesised() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let loaded = load_clip(&root.join("assets/demo/demo.toml")).unwrap();
+    let render = |clip: &dynafex::clip::Clip| Synthesizer::new(clip, &loaded.phonemes).unwrap().render();
+    let plain = render(&loaded.clip);
+    let jaw = FapId::from_name("open_jaw").unwrap().index();
+    // The first open vowel: the jaw's widest phoneme, "a" in espeak's alphabet.
+    let vowel =
+        loaded.phonemes.iter().find(|p| p.phone() == "a" && p.end_secs() - p.start_secs() > 0.06).unwrap().clone();
+    let centre = (0.5 * (vowel.start_secs() + vowel.end_secs()) * loaded.clip.fps).floor() as usize;
+    let with = |strength: f64| {
+        let mut clip = loaded.clip.clone();
+        clip.phonemes = clip.phonemes.with_strength(&vowel, strength);
+        assert_eq!(clip.phonemes.strength_of(&vowel), strength);
+        render(&clip)
+    };
+    let (hard, mumbled) = (with(2.0), with(0.0));
+    let open = |frames: &[dynafex::mpeg4::FapFrame]| frames[centre].values[jaw];
+    assert!(open(&hard) > open(&plain) * 1.3, "harder: {} vs {}", open(&hard), open(&plain));
+    assert!(open(&mumbled) < open(&plain) * 0.7, "mumbled: {} vs {}", open(&mumbled), open(&plain));
+    let (lo, hi) = plausible_range(FapId::from_name("open_jaw").unwrap());
+    assert!(hard.iter().all(|f| f.values[jaw] >= lo && f.values[jaw] <= hi), "kept in range");
+    // Two seconds away the face is as synthesised.
+    let far = centre + 50;
+    assert_eq!(hard[far].values, plain[far].values);
+    // The strength is written on the phoneme track, one line, and reads back.
+    let mut clip = loaded.clip.clone();
+    clip.phonemes = clip.phonemes.with_strength(&vowel, 2.0);
+    let text = dynafex::clip::script::write_clip(&clip);
+    assert!(text.contains("strengths = [\n    { time_secs = "), "{text}");
+    let back = dynafex::clip::script::parse_clip(&text).unwrap().clip;
+    assert_eq!(back.phonemes.strengths, clip.phonemes.strengths);
+    assert_eq!(dynafex::clip::script::write_clip(&back), text, "canonical: the same text again");
+    // Out of range, it is an error at its line.
+    let bad = text.replace("strength = 2.0", "strength = 5.0");
+    let errors = dynafex::clip::script::parse_clip(&bad).unwrap_err();
+    let line = bad.lines().position(|l| l.contains("strength = 5.0")).unwrap() + 1;
+    let message = errors.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n");
+    assert!(message.contains("strength") && message.contains(&format!("{line}:")), "{message}");
+}

@@ -35,6 +35,7 @@ pub(super) fn import_phonemes_cmd(
     let track = PhonemeTrack {
         alphabet: crate::mpeg4::PhoneAlphabet::Arpabet,
         segments: phones.iter().map(|p| PhonemeSegment(p.start_secs, p.end_secs, p.phone.clone())).collect(),
+        strengths: loaded.clip.phonemes.strengths.clone(),
         ..PhonemeTrack::default()
     };
     match History::default().apply(&mut loaded.clip, EditCommand::SetPhonemes(track)) {

@@ -418,6 +418,44 @@ pub struct PhonemeTrack {
     /// Inline segments, in time order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<PhonemeSegment>,
+    /// How hard single phonemes hit ("make this p hit harder"), each naming the phoneme under
+    /// its time; kept when the track is lip-synced again or edited.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub strengths: Vec<PhonemeStrength>,
+}
+
+/// One phoneme's articulation strength: its viseme's share of the mouth times `strength`
+/// (0 mumbles it, 1 as synthesised, up to [`crate::clip::layers::Articulation::MAX`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhonemeStrength {
+    /// A time inside the phoneme (the editor writes its middle).
+    pub time_secs: f64,
+    /// The strength.
+    pub strength: f64,
+}
+
+impl PhonemeTrack {
+    /// The strength of the phoneme `segment` (1 when none is set).
+    pub fn strength_of(&self, segment: &PhonemeSegment) -> f64 {
+        self.strengths
+            .iter()
+            .rev()
+            .find(|s| s.time_secs >= segment.start_secs() && s.time_secs < segment.end_secs())
+            .map_or(1.0, |s| s.strength)
+    }
+
+    /// The track with phoneme `segment`'s strength set (1 takes the setting away).
+    pub fn with_strength(&self, segment: &PhonemeSegment, strength: f64) -> PhonemeTrack {
+        let mut track = self.clone();
+        track.strengths.retain(|s| !(s.time_secs >= segment.start_secs() && s.time_secs < segment.end_secs()));
+        if strength != 1.0 {
+            let time_secs = 0.5 * (segment.start_secs() + segment.end_secs());
+            let at = track.strengths.partition_point(|s| s.time_secs < time_secs);
+            track.strengths.insert(at, PhonemeStrength { time_secs, strength });
+        }
+        track
+    }
 }
 
 /// Non-verbal motion settings. All motion is deterministic from the clip's seed.

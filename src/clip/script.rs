@@ -101,6 +101,7 @@ fn inline_keys(body: &str) -> String {
             "[[layers.weight_keys]]" => "weight_keys",
             "[[articulation.jaw_keys]]" => "jaw_keys",
             "[[articulation.lips_keys]]" => "lips_keys",
+            "[[phonemes.strengths]]" => "strengths",
             _ => {
                 out.push_str(line);
                 out.push('\n');

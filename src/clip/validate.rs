@@ -180,6 +180,11 @@ fn check_articulation(c: &mut Checker<'_>, clip: &Clip) {
     c.within(at(&ap, "lips"), a.lips, 0.0, max, "the lips' share");
     check_keys(c, &at(&ap, "jaw_keys"), &a.jaw_keys, clip.duration_secs, Some((0.0, max)));
     check_keys(c, &at(&ap, "lips_keys"), &a.lips_keys, clip.duration_secs, Some((0.0, max)));
+    for (i, s) in clip.phonemes.strengths.iter().enumerate() {
+        let sp = vec![key("phonemes"), key("strengths"), PathPart::Index(i)];
+        c.finite_at_least(at(&sp, "time_secs"), s.time_secs, 0.0, "a phoneme strength's time_secs");
+        c.within(at(&sp, "strength"), s.strength, 0.0, max, "a phoneme's strength");
+    }
 }
 
 /// Checks the channel layers: unique names, weights in 0..=1, known channels once per layer,

@@ -50,6 +50,8 @@ struct Segment {
     rate_before: f32,
     rate_after: f32,
     viseme: u8,
+    /// The phoneme's articulation strength: its shape's share of the mouth is scaled by it.
+    strength: f32,
 }
 
 /// A mouth shape padded to 32 lanes: four 8-lane vectors.
@@ -147,9 +149,14 @@ pub struct CoarticulatedTrack {
 impl CoarticulatedTrack {
     /// Compiles (start, end, viseme) segments, in time order.
     pub fn new(segments: impl IntoIterator<Item = (f32, f32, Viseme)>) -> Self {
+        Self::with_strengths(segments.into_iter().map(|(a, b, v)| (a, b, v, 1.0)))
+    }
+
+    /// Compiles (start, end, viseme, strength) segments, in time order.
+    pub fn with_strengths(segments: impl IntoIterator<Item = (f32, f32, Viseme, f32)>) -> Self {
         let segments = segments
             .into_iter()
-            .map(|(start, end, v)| {
+            .map(|(start, end, v, strength)| {
                 let (alpha, rate_before, rate_after) = DOMINANCE[v as usize];
                 Segment {
                     start,
@@ -160,6 +167,7 @@ impl CoarticulatedTrack {
                     rate_before,
                     rate_after,
                     viseme: v.number(),
+                    strength,
                 }
             })
             .collect();
@@ -184,6 +192,11 @@ impl CoarticulatedTrack {
             speech: pad(&|s| if s.viseme != 0 { 1.0 } else { 0.0 }, 0.0),
         };
         CoarticulatedTrack { segments, columns, shapes }
+    }
+
+    /// Whether any phoneme's strength is not 1 (the mouth then needs clamping to its ranges).
+    pub fn has_strengths(&self) -> bool {
+        self.segments.iter().any(|s| s.strength != 1.0)
     }
 
     /// Whether there are no segments.
@@ -251,7 +264,7 @@ impl CoarticulatedTrack {
         let mut num: Lanes = [f32x8::ZERO; 4];
         for (s, &w) in self.segments[lo..hi].iter().zip(&weights) {
             let shape = &self.shapes[s.viseme as usize];
-            let w = f32x8::splat(w);
+            let w = f32x8::splat(w * s.strength);
             for (n, x) in num.iter_mut().zip(shape) {
                 *n += w * *x;
             }

@@ -201,6 +201,42 @@ fn bezier_value_at(x: f32, u: f32, [ax, bx, cx]: [f32; 3], [ay, by, cy]: [f32; 3
     ((ay * s + by) * s + cy) * s
 }
 
+/// The articulation with the jaw's and the lips' shares set to `jaw` and `lips` over
+/// `[a, b]` seconds (a whispered line, a shouted word), easing from and back to what was there
+/// over `ramp_secs` on each side (kept inside the clip's `[0, end_secs]`): the shares become
+/// keyed where they were not, and keys that fell inside the span and its ramps give way.
+pub fn articulation_over_range(
+    articulation: &Articulation,
+    (a, b): (f64, f64),
+    (jaw, lips): (f64, f64),
+    ramp_secs: f64,
+    end_secs: f64,
+) -> Articulation {
+    let ranged = |keys: &[Key], constant: f64, value: f64| -> Vec<Key> {
+        let old = (!keys.is_empty()).then(|| CompiledCurve::new(keys));
+        let at = |t: f64| old.as_ref().map_or(constant, |c| f64::from(c.value_at(t as f32)));
+        let (before, after) = ((a - ramp_secs).max(0.0), (b + ramp_secs).min(end_secs));
+        let mut out: Vec<Key> = keys.iter().filter(|k| k.time_secs < before - 1e-6).cloned().collect();
+        if before < a - 1e-6 {
+            out.push(Key::new(before, at(before)));
+        }
+        out.push(Key::new(a, value));
+        if b > a + 1e-6 {
+            out.push(Key::new(b, value));
+        }
+        if after > b + 1e-6 {
+            out.push(Key::new(after, at(after)));
+        }
+        out.extend(keys.iter().filter(|k| k.time_secs > after + 1e-6).cloned());
+        out
+    };
+    Articulation {
+        jaw_keys: ranged(&articulation.jaw_keys, articulation.jaw, jaw),
+        lips_keys: ranged(&articulation.lips_keys, articulation.lips, lips),
+        ..articulation.clone()
+    }
+}
+
 /// One channel of a layer, compiled.
 #[derive(Clone, Debug, PartialEq)]
 struct CompiledChannel {
@@ -404,6 +440,25 @@ mod tests {
         let mut f = FapFrame::NEUTRAL;
         f.values[2] = jaw_value;
         f
+    }
+
+    #[test]
+    fn a_range_s_articulation_holds_over_it_and_eases_back_to_what_was_there() {
+        let whole = Articulation { jaw: 0.8, ..Articulation::default() };
+        let soft = articulation_over_range(&whole, (2.0, 3.0), (0.3, 1.0), 0.1, 9.0);
+        let jaw = CompiledCurve::new(&soft.jaw_keys);
+        for (t, want) in [(1.0, 0.8), (1.9, 0.8), (2.0, 0.3), (2.5, 0.3), (3.0, 0.3), (3.1, 0.8), (8.0, 0.8)] {
+            assert!((f64::from(jaw.value_at(t as f32)) - want).abs() < 1e-5, "jaw at {t}: {}", jaw.value_at(t as f32));
+        }
+        assert!(soft.lips_keys.iter().all(|k| k.value == 1.0), "the lips as they were");
+        // A second range over part of the first keeps the first's keys outside it.
+        let both = articulation_over_range(&soft, (2.6, 2.8), (1.5, 1.0), 0.1, 9.0);
+        let jaw = CompiledCurve::new(&both.jaw_keys);
+        assert!((jaw.value_at(2.2) - 0.3).abs() < 1e-5 && (jaw.value_at(2.7) - 1.5).abs() < 1e-5);
+        assert!((jaw.value_at(3.2) - 0.8).abs() < 1e-5);
+        // A range at the clip's start has no ramp before it.
+        let start = articulation_over_range(&whole, (0.0, 1.0), (0.5, 0.5), 0.1, 9.0);
+        assert_eq!(start.jaw_keys.first().map(|k| (k.time_secs, k.value)), Some((0.0, 0.5)));
     }
 
     #[test]

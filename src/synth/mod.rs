@@ -159,6 +159,8 @@ pub struct Synthesizer {
     layers: layers::LayerStack,
     /// The jaw's and the lips' share of the visemes.
     articulation: layers::CompiledArticulation,
+    /// Some phoneme has a strength of its own (the mouth is then clamped to its ranges).
+    strengths: bool,
 }
 
 /// Everything computed for one frame, for inspection (the UI's curve view, tests).
@@ -215,11 +217,12 @@ impl Synthesizer {
         episodes.sort_by(|a, b| a.start_secs.total_cmp(&b.start_secs));
 
         let alphabet = clip.phonemes.alphabet;
-        let speech =
-            CoarticulatedTrack::new(phonemes.iter().filter_map(|p| {
-                viseme_for(alphabet, p.phone()).map(|v| (p.start_secs() as f32, p.end_secs() as f32, v))
-            }));
+        let speech = CoarticulatedTrack::with_strengths(phonemes.iter().filter_map(|p| {
+            let strength = clip.phonemes.strength_of(p) as f32;
+            viseme_for(alphabet, p.phone()).map(|v| (p.start_secs() as f32, p.end_secs() as f32, v, strength))
+        }));
 
+        let strengths = speech.has_strengths();
         let content_end = episodes.iter().map(TimedEpisode::end_secs).fold(speech.end_secs(), f32::max) as f64;
         let duration = clip.duration_secs.unwrap_or(content_end).max(0.0);
         let frame_count = ((duration * clip.fps - 1e-6).ceil() as u64).max(1);
@@ -240,6 +243,7 @@ impl Synthesizer {
             nonverbal: NonVerbalTrack::default(),
             layers: layers::LayerStack::new(&clip.layers, &layers::LayerPick::Shown),
             articulation: layers::CompiledArticulation::new(&clip.articulation),
+            strengths,
         };
         let nv = &clip.nonverbal;
         let settings = NonVerbalSettings {
@@ -312,8 +316,8 @@ impl Synthesizer {
         blend::stage1_in_place(present, out);
         let mut sampled = SpeechMouth::SILENT;
         let spoken = self.speech.sample_into(t_secs, &mut cursor.phoneme, &mut sampled);
-        let articulated = spoken && self.articulation.is_active();
-        if articulated {
+        let articulated = spoken && (self.articulation.is_active() || self.strengths);
+        if spoken && self.articulation.is_active() {
             self.articulation.scale_viseme(t_secs, &mut sampled.sum);
         }
         let mouth = spoken.then_some(&sampled);

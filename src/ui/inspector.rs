@@ -38,6 +38,8 @@ pub struct InspectorState {
     name_for: Option<usize>,
     /// The emotion the range tool paints.
     pub range_emotion: Option<EmotionSpec>,
+    /// The jaw's and the lips' shares the range tool sets, and the range they were read for.
+    range_articulation: Option<((u64, u64), f64, f64)>,
 }
 
 /// What the inspector reads.
@@ -288,6 +290,47 @@ impl InspectorState {
                 actions.push(InspectorAction::ClearRange);
             }
         });
+        self.range_articulation_ui(ui, input, (a, b), actions);
+    }
+
+    /// The articulation of the selected range (JALI's jaw and lips axes for a whispered line,
+    /// a shouted word): two shares, read from the clip at the range's start, and a button that
+    /// keys them over the range with a short ease on each side.
+    fn range_articulation_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        input: &InspectorInput<'_>,
+        (a, b): (u64, u64),
+        actions: &mut Vec<InspectorAction>,
+    ) {
+        let clip = input.clip;
+        let fps = clip.fps;
+        let (start, end) = (a as f64 / fps, b as f64 / fps);
+        let (mut jaw, mut lips) = match self.range_articulation {
+            Some((range, jaw, lips)) if range == (a, b) => (jaw, lips),
+            _ => {
+                let now = crate::synth::layers::CompiledArticulation::new(&clip.articulation).at(start as f32);
+                now.map_or((1.0, 1.0), |(j, l)| (f64::from(j), f64::from(l)))
+            }
+        };
+        ui.separator();
+        ui.label("Articulation on the range");
+        let max = crate::clip::layers::Articulation::MAX;
+        slider(ui, &mut jaw, 0.0..=max, "range jaw")
+            .on_hover_text("The jaw's share of the visemes here: below 1 softer (a whisper), above 1 wider");
+        slider(ui, &mut lips, 0.0..=max, "range lips").on_hover_text("The lips' share of the visemes here");
+        self.range_articulation = Some(((a, b), jaw, lips));
+        if ui.button("Set articulation on range").clicked() {
+            let ramp = ((end - start) / 4.0).min(0.1);
+            let articulation = crate::synth::layers::articulation_over_range(
+                &clip.articulation,
+                (start, end),
+                (jaw, lips),
+                ramp,
+                input.duration_secs,
+            );
+            actions.push(InspectorAction::Edit(Box::new(EditCommand::SetArticulation(articulation)), None));
+        }
     }
 
     fn episode_ui(
@@ -450,6 +493,17 @@ fn phoneme_ui(
         None => format!("'{}' is not a {:?} phoneme", p.2, clip.phonemes.alphabet),
     });
     ui.label(format!("{:.3} s to {:.3} s", p.0, p.1));
+    // How hard it hits: its viseme's share of the mouth, kept on the phoneme track.
+    let before = clip.phonemes.strength_of(p);
+    let mut strength = before;
+    slider(ui, &mut strength, 0.0..=crate::clip::layers::Articulation::MAX, "strength")
+        .on_hover_text("How hard this phoneme is articulated: 0 mumbles it, 1 as synthesised, more hits harder");
+    if strength != before {
+        actions.push(InspectorAction::Edit(
+            Box::new(EditCommand::SetPhonemes(clip.phonemes.with_strength(p, strength))),
+            Some(crate::clip::Gesture::PhonemeStrength(index)),
+        ));
+    }
     let mut remove = false;
     let mut split = false;
     ui.horizontal(|ui| {

@@ -31,6 +31,8 @@ impl DynafexApp {
                         let mut phonemes = inline_track(PhoneAlphabet::Arpabet, segments_of(phones));
                         // The words the track follows, kept with it for lip-syncing again.
                         phonemes.words = heard.clone().or(transcript).filter(|w| !w.trim().is_empty());
+                        // Strengths set by hand stay on the phonemes now at their times.
+                        phonemes.strengths = self.doc.clip().phonemes.strengths.clone();
                         Some(EditCommand::ApplyLipsync {
                             audio: Some(crate::ui::document::relative_to(&audio, &self.doc.dir())),
                             phonemes,
@@ -44,6 +46,7 @@ impl DynafexApp {
                         // The words the track was made from stay with it.
                         Some(EditCommand::SetPhonemes(PhonemeTrack {
                             words: self.doc.clip().phonemes.words.clone(),
+                            strengths: self.doc.clip().phonemes.strengths.clone(),
                             ..inline_track(PhoneAlphabet::Arpabet, merged)
                         }))
                     }

@@ -170,7 +170,11 @@ pub fn inline_track(alphabet: PhoneAlphabet, segments: Vec<PhonemeSegment>) -> P
 /// `track` after a hand edit gave it `segments`: inline, in the track's alphabet, and still
 /// holding the words it was made from (a moved boundary does not change what was said).
 pub fn edited_track(track: &PhonemeTrack, segments: Vec<PhonemeSegment>) -> PhonemeTrack {
-    PhonemeTrack { words: track.words.clone(), ..inline_track(track.alphabet, segments) }
+    PhonemeTrack {
+        words: track.words.clone(),
+        strengths: track.strengths.clone(),
+        ..inline_track(track.alphabet, segments)
+    }
 }
 
 /// How much of its lane an episode's envelope fills: the square root of its strongest axis over

@@ -125,14 +125,23 @@ impl TimelineState {
             if self.selection == Selection::Phoneme(i) {
                 content_painter.rect_stroke(r, 2.0, Stroke::new(1.5, theme::SELECTION), StrokeKind::Inside);
             }
-            if r.width() > 14.0 {
-                content_painter.text(
-                    r.center(),
-                    Align2::CENTER_CENTER,
-                    self.view.phoneme_labels.label(clip.phonemes.alphabet, seg.phone()),
-                    FontId::monospace(10.0),
-                    theme::ON_DARK,
+            // A strength set by hand: a bar along the bottom, as long as the strength's share of
+            // the most there is, and the factor beside the label where it fits.
+            let strength = if clip.phonemes.strengths.is_empty() { 1.0 } else { clip.phonemes.strength_of(seg) };
+            let mut label = self.view.phoneme_labels.label(clip.phonemes.alphabet, seg.phone()).to_string();
+            if strength != 1.0 {
+                let share = (strength / crate::clip::layers::Articulation::MAX) as f32;
+                let bar = Rect::from_min_max(
+                    Pos2::new(r.left(), r.bottom() - 3.0),
+                    Pos2::new(r.left() + r.width() * share, r.bottom()),
                 );
+                content_painter.rect_filled(bar, 0.0, theme::KEY_SELECTED);
+                if r.width() > 44.0 {
+                    label = format!("{label} x{strength:.1}");
+                }
+            }
+            if r.width() > 14.0 {
+                content_painter.text(r.center(), Align2::CENTER_CENTER, label, FontId::monospace(10.0), theme::ON_DARK);
             }
         }
 

@@ -43,14 +43,17 @@ fn a_phoneme_boundary_moves_within_its_two_segments() {
     assert_eq!((moved[0].1, moved[1].0), (0.3, 0.3));
     let clamped = move_boundary(&segs, 0, 9.0);
     assert!(clamped[0].1 < 0.5 && clamped[1].0 == clamped[0].1);
-    // A hand edit inlines the track and keeps the words it was made from.
+    // A hand edit inlines the track and keeps the words it was made from and the strengths.
+    let strengths = vec![crate::clip::model::PhonemeStrength { time_secs: 0.2, strength: 1.8 }];
     let track = PhonemeTrack {
         alphabet: PhoneAlphabet::Espeak,
         file: Some("speech.tsv".into()),
         words: Some("ha".into()),
         segments: Vec::new(),
+        strengths: strengths.clone(),
     };
     let edited = edited_track(&track, moved.clone());
+    assert_eq!(edited.strengths, strengths);
     assert_eq!(
         (edited.alphabet, edited.file, edited.words, edited.segments),
         (PhoneAlphabet::Espeak, None, Some("ha".into()), moved)
