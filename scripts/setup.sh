@@ -28,6 +28,17 @@ dynafex_setup_gltf_validator() {
     (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
 }
 
+# three.js (npm `three`: GLTFLoader and AnimationMixer), which tests/threejs.rs runs headless in
+# Node on an exported GLB; installed under tools/threejs-check from its lock file. It needs the
+# npm that dynafex_setup_gltf_validator installs.
+dynafex_setup_threejs() {
+    local dir
+    dir="$(dirname "${BASH_SOURCE[0]}")/../tools/threejs-check"
+    [ -d "$dir/node_modules/three" ] && return 0
+    dynafex_setup_gltf_validator || return 1
+    (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
+}
+
 dynafex_setup() {
     # Mesa wants a private runtime folder; without one it warns on every GPU test.
     if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
@@ -65,4 +76,5 @@ dynafex_setup() {
         fi
     fi
     dynafex_setup_gltf_validator
+    dynafex_setup_threejs
 }
