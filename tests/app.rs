@@ -1453,9 +1453,10 @@ fn a_key_is_added_by_double_click_and_at_the_playhead_on_a_channel_found_by_sear
     press_release_at(&mut h, at);
     h.get_by_label("Channel").click();
     h.run_steps(2);
+    assert!(h.query_by_label("5 raise_b_midlip").is_some(), "the whole list before a search");
     h.event(egui::Event::Text("open_j".into()));
     h.run_steps(2);
-    assert!(h.query_by_label("4 raise_b_midlip").is_none(), "the list is filtered");
+    assert!(h.query_by_label("5 raise_b_midlip").is_none(), "the list is filtered");
     h.get_by_label("3 open_jaw").click();
     h.run_steps(2);
     assert_eq!(h.state().timeline().curve_editor.channel.as_deref(), Some("open_jaw"));
@@ -1534,4 +1535,31 @@ fn a_phoneme_hits_harder_and_a_whispered_range_softens_the_jaw_from_the_inspecto
     assert!(a.lips_keys.iter().all(|k| k.value == 1.0));
     undo(&mut h);
     assert!(h.state().document().clip().articulation.jaw_keys.is_empty(), "one undo step");
+}
+
+#[test]
+fn keys_copied_as_clipboard_text_paste_into_another_clip_through_the_window_system_s_paste() {
+    use dynafex::clip::layers::{Key, keys_to_text};
+    let (clip, autosave) = scratch_demo("curve-clipboard");
+    let mut h = harness(&clip, &autosave, false);
+    assert!(layers_of(&h).is_empty());
+    // What another window's Ctrl+C put on the clipboard: a brow raise, 0.3 s from its start.
+    let text = keys_to_text(&[
+        ("raise_l_i_eyebrow".to_string(), Key::new(0.0, 0.0)),
+        ("raise_l_i_eyebrow".to_string(), Key::new(0.3, 200.0)),
+    ]);
+    let at = ruler_point(&h, 50);
+    press_release_at(&mut h, at);
+    h.event(egui::Event::Paste(text));
+    h.run_steps(2);
+    let layers = layers_of(&h);
+    assert_eq!(layers.len(), 1, "a layer is made for them");
+    let keys: Vec<(f64, f64)> = layers[0]
+        .curve("raise_l_i_eyebrow")
+        .unwrap()
+        .keys
+        .iter()
+        .map(|k| ((k.time_secs * 1e6).round() / 1e6, k.value))
+        .collect();
+    assert_eq!(keys, vec![(2.0, 0.0), (2.3, 200.0)], "pasted at the playhead");
 }

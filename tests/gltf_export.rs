@@ -4,6 +4,7 @@
 //! warning (scripts/test installs it under tools/gltf-check).
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
+mod glb;
 mod validator;
 
 use std::path::PathBuf;
@@ -165,15 +166,7 @@ fn targets_carry_fap_names_and_weights_stay_within_zero_to_one() {
     let view = face("makehuman", "makehuman_head");
     let bytes = dynafex::export::gltf::glb_of_frames(&view, fps, "demo", &frames);
     let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
-    // The `gltf` crate is built without extras: read the JSON chunk itself.
-    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let document: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
-    let names: Vec<String> = document["meshes"][0]["extras"]["targetNames"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap().to_string())
-        .collect();
+    let names = glb::target_names(&bytes);
     assert!(names.contains(&"open_jaw".to_string()), "{names:?}");
     assert!(names.iter().all(|n| n.trim_end_matches("_neg").chars().all(|c| c.is_ascii_lowercase() || c == '_')));
     let blob = gltf.blob.clone().unwrap();

@@ -8,6 +8,8 @@
 //! scripts/test installs three under tools/threejs-check.
 #![allow(clippy::unwrap_used)] // tests unwrap what they build themselves
 
+mod glb;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -71,14 +73,7 @@ struct Reading {
 fn read(bytes: &[u8]) -> Reading {
     let gltf = gltf::Gltf::from_slice(bytes).unwrap();
     let blob = gltf.blob.clone().unwrap();
-    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let document: Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
-    let names: Vec<String> = document["meshes"][0]["extras"]["targetNames"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap().to_string())
-        .collect();
+    let names = glb::target_names(bytes);
     let mut reading = Reading { times: Vec::new(), names, weights: Vec::new(), rotations: BTreeMap::new() };
     let anim = gltf.animations().next().unwrap();
     for ch in anim.channels() {

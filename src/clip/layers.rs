@@ -242,6 +242,43 @@ impl Layer {
     }
 }
 
+/// A name no layer of `layers` has: "Layer 1", or the next free number.
+pub fn new_layer_name(layers: &[Layer]) -> String {
+    (1..).map(|n| format!("Layer {n}")).find(|n| !layers.iter().any(|l| l.name == *n)).unwrap_or_default()
+}
+
+/// Copied keys as the system clipboard carries them: curves as a layer writes them, under
+/// their own key, so they paste into another clip or another window.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KeysText {
+    dynafex_keys: Vec<Curve>,
+}
+
+/// Copied keys (their channel, and their time from the first) as clipboard text.
+pub fn keys_to_text(keys: &[(String, Key)]) -> String {
+    let mut curves: Vec<Curve> = Vec::new();
+    for (channel, key) in keys {
+        match curves.iter_mut().find(|c| c.channel == *channel) {
+            Some(c) => c.keys.push(key.clone()),
+            None => curves.push(Curve { channel: channel.clone(), keys: vec![key.clone()] }),
+        }
+    }
+    toml::to_string(&KeysText { dynafex_keys: curves }).unwrap_or_default()
+}
+
+/// The keys clipboard text carries; `None` for any other text, or keys that name no channel or
+/// have a time or value that is not a finite number.
+pub fn keys_from_text(text: &str) -> Option<Vec<(String, Key)>> {
+    let parsed: KeysText = toml::from_str(text).ok()?;
+    let keys: Vec<(String, Key)> =
+        parsed.dynafex_keys.into_iter().flat_map(|c| c.keys.into_iter().map(move |k| (c.channel.clone(), k))).collect();
+    let fine = |(c, k): &(String, Key)| {
+        Channel::parse(c).is_some() && k.time_secs.is_finite() && k.time_secs >= 0.0 && k.value.is_finite()
+    };
+    (!keys.is_empty() && keys.iter().all(fine)).then_some(keys)
+}
+
 /// How strongly speech is articulated, JALI's two axes: the jaw's and the lips' share of each
 /// viseme, from 0 (mumbled) through 1 (as synthesised) to past 1 (hyper-articulated), for the
 /// whole clip or keyed over time (a softer jaw on a whispered line). Emotion keeps its own mouth.
@@ -364,6 +401,25 @@ mod tests {
             Some(vec!["raise_l_i_eyebrow".to_string()])
         );
         assert_eq!(layer.key(&at("raise_l_i_eyebrow", 0.5)).map(|k| k.value), Some(5.0));
+    }
+
+    #[test]
+    fn copied_keys_go_through_clipboard_text_and_other_text_is_not_keys() {
+        let keys = vec![
+            ("open_jaw".to_string(), Key::new(0.0, 10.0)),
+            (
+                "raise_l_i_eyebrow".to_string(),
+                Key { interp: Interp::Bezier, right: Some([0.1, 5.0]), ..Key::new(0.3, -20.0) },
+            ),
+            ("open_jaw".to_string(), Key::new(0.5, 0.0)),
+        ];
+        let text = keys_to_text(&keys);
+        let mut back = keys_from_text(&text).unwrap();
+        back.sort_by(|a, b| a.1.time_secs.total_cmp(&b.1.time_secs));
+        assert_eq!(back, keys);
+        assert_eq!(keys_from_text("hello"), None);
+        assert_eq!(keys_from_text(&text.replace("open_jaw", "open_jaws")), None, "an unknown channel");
+        assert_eq!(new_layer_name(&[Layer::new("Layer 1"), Layer::new("hand")]), "Layer 2");
     }
 
     #[test]

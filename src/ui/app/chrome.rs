@@ -380,14 +380,12 @@ impl DynafexApp {
         }
         if new_layer {
             let mut layers = self.doc.clip().layers.clone();
-            let name = (1..).map(|n| format!("Layer {n}")).find(|n| !layers.iter().any(|l| l.name == *n));
-            if let Some(name) = name {
-                layers.push(crate::clip::layers::Layer::new(&name));
-                self.timeline.curve_editor.layer = Some(name);
-                self.timeline.curve_editor.none_chosen = false;
-                self.timeline.curve_editor.selected.clear();
-                self.edit(EditCommand::SetLayers(layers), None);
-            }
+            let name = crate::clip::layers::new_layer_name(&layers);
+            layers.push(crate::clip::layers::Layer::new(&name));
+            self.timeline.curve_editor.layer = Some(name);
+            self.timeline.curve_editor.none_chosen = false;
+            self.timeline.curve_editor.selected.clear();
+            self.edit(EditCommand::SetLayers(layers), None);
         }
     }
 

@@ -323,14 +323,17 @@ impl DynafexApp {
                 self.timeline.selection = Selection::Episode(index);
             }
             AppCommand::KeyAtPlayhead => self.key_at_playhead(),
-            AppCommand::CopyKeys => {
-                let n = self.timeline.curve_editor.copy(self.doc.clip());
-                self.say(if n == 0 {
-                    "Select keys in the FAP curves row to copy".to_string()
-                } else {
-                    format!("Copied {n} keys")
-                });
-            }
+            AppCommand::CopyKeys => match self.timeline.curve_editor.copy(self.doc.clip()) {
+                Some((n, text)) => {
+                    // On the system clipboard too: another window pastes them, and the window
+                    // system sends Ctrl+V to the app only when the clipboard holds text.
+                    if let Some(ctx) = &self.egui_ctx {
+                        ctx.copy_text(text);
+                    }
+                    self.say(format!("Copied {n} keys"));
+                }
+                None => self.say("Select keys in the FAP curves row to copy"),
+            },
             AppCommand::PasteKeys => self.paste_keys(),
             AppCommand::ImportAudio => self.open_dialog(FilePurpose::ImportAudio, ""),
             AppCommand::LipsyncAgain => self.lipsync_again(),
@@ -422,15 +425,19 @@ impl DynafexApp {
                 self.run(command);
             }
         }
-        // The window system turns Ctrl+C and Ctrl+V into copy and paste events, not keys.
+        // The window system turns Ctrl+C and Ctrl+V into copy and paste events, not keys; a
+        // paste brings the clipboard's text, which holds keys when they were copied as keys.
         if !typing {
-            let (copies, pastes) = ctx.input(|i| {
-                let copies = i.events.iter().filter(|e| matches!(e, egui::Event::Copy)).count();
-                (copies, i.events.iter().filter(|e| matches!(e, egui::Event::Paste(_))).count())
+            let events: Vec<egui::Event> = ctx.input(|i| {
+                i.events.iter().filter(|e| matches!(e, egui::Event::Copy | egui::Event::Paste(_))).cloned().collect()
             });
-            for (command, n) in [(AppCommand::CopyKeys, copies), (AppCommand::PasteKeys, pastes)] {
-                for _ in 0..n {
-                    self.run(command);
+            for event in events {
+                match event {
+                    egui::Event::Paste(text) => {
+                        self.timeline.curve_editor.clipboard_from_text(&text);
+                        self.run(AppCommand::PasteKeys);
+                    }
+                    _ => self.run(AppCommand::CopyKeys),
                 }
             }
         }

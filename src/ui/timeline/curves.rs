@@ -9,7 +9,9 @@
 use eframe::egui::{Color32, Painter};
 
 use super::*;
-use crate::clip::layers::{Channel, Interp, Key, KeyRef, Layer, LayerMode, same_time};
+use crate::clip::layers::{
+    Channel, Interp, Key, KeyRef, Layer, LayerMode, keys_from_text, keys_to_text, new_layer_name, same_time,
+};
 use crate::synth::layers::CompiledCurve;
 
 /// How close to a key or handle, in pixels, a press takes hold of it.
@@ -249,8 +251,7 @@ impl CurveEditor {
         let index = match self.active(clip) {
             Some((i, _)) => i,
             None => {
-                let name = (1..).map(|n| format!("Layer {n}")).find(|n| !layers.iter().any(|l| l.name == *n));
-                let name = name.unwrap_or_else(|| "Layer".into());
+                let name = new_layer_name(&layers);
                 layers.push(Layer::new(&name));
                 self.layer = Some(name);
                 self.none_chosen = false;
@@ -294,14 +295,27 @@ impl CurveEditor {
         Some(layers)
     }
 
-    /// Copies the selected keys; how many.
-    pub fn copy(&mut self, clip: &Clip) -> usize {
-        let Some((_, layer)) = self.active(clip) else { return 0 };
+    /// Copies the selected keys: how many, and the text for the system clipboard (`None` when
+    /// no key is selected).
+    pub fn copy(&mut self, clip: &Clip) -> Option<(usize, String)> {
+        let (_, layer) = self.active(clip)?;
         let keys: Vec<(String, Key)> =
             self.selected.iter().filter_map(|r| layer.key(r).map(|k| (r.channel.clone(), k.clone()))).collect();
-        let Some(first) = keys.iter().map(|(_, k)| k.time_secs).min_by(f64::total_cmp) else { return 0 };
+        let first = keys.iter().map(|(_, k)| k.time_secs).min_by(f64::total_cmp)?;
         self.clipboard = keys.into_iter().map(|(c, k)| (c, Key { time_secs: k.time_secs - first, ..k })).collect();
-        self.clipboard.len()
+        Some((self.clipboard.len(), keys_to_text(&self.clipboard)))
+    }
+
+    /// Takes keys from the system clipboard's text (copied in another window, or before the
+    /// app started); whether the text was keys.
+    pub fn clipboard_from_text(&mut self, text: &str) -> bool {
+        match keys_from_text(text) {
+            Some(keys) => {
+                self.clipboard = keys;
+                true
+            }
+            None => false,
+        }
     }
 
     /// The layers with the copied keys pasted at `t_secs` into the active layer (made when
@@ -456,6 +470,12 @@ fn frame_line(plot: &Plot, s: &Shown, frames: &[FapFrame], fps: f64) -> Vec<Pos2
     pts
 }
 
+/// A key's mark: a diamond `r` px from its centre to each corner.
+fn diamond(c: Pos2, r: f32, fill: Color32, stroke: Stroke) -> egui::Shape {
+    let corners = [Vec2::new(0.0, -r), Vec2::new(r, 0.0), Vec2::new(0.0, r), Vec2::new(-r, 0.0)];
+    egui::Shape::convex_polygon(corners.map(|d| c + d).to_vec(), fill, stroke)
+}
+
 impl TimelineState {
     /// Paints the curves row: a zero line, each channel's synthesised curve faint and its final
     /// curve, the active layer's keyed curves with their keys (the selected ones filled) and
@@ -514,16 +534,7 @@ impl TimelineState {
                 let p = plot.key_pos(s, k);
                 let selected = keys_selected && self.curve_editor.is_selected(&s.channel, k.time_secs);
                 let fill = if selected { theme::KEY_SELECTED } else { s.colour };
-                content.add(egui::Shape::convex_polygon(
-                    vec![
-                        p + Vec2::new(0.0, -5.0),
-                        p + Vec2::new(5.0, 0.0),
-                        p + Vec2::new(0.0, 5.0),
-                        p + Vec2::new(-5.0, 0.0),
-                    ],
-                    fill,
-                    Stroke::new(1.0, theme::ON_FILL),
-                ));
+                content.add(diamond(p, 5.0, fill, Stroke::new(1.0, theme::ON_FILL)));
                 if selected && self.curve_editor.selected.len() == 1 {
                     for h in plot.handles(s, &curve.keys, ki).into_iter().flatten() {
                         content.line_segment([p, h], Stroke::new(1.0, theme::KEY_SELECTED));
@@ -554,17 +565,7 @@ impl TimelineState {
                 break;
             }
             if s.curve.is_some() {
-                let c = Pos2::new(plot.header_left + 9.0, y);
-                painter.add(egui::Shape::convex_polygon(
-                    vec![
-                        c + Vec2::new(0.0, -3.5),
-                        c + Vec2::new(3.5, 0.0),
-                        c + Vec2::new(0.0, 3.5),
-                        c + Vec2::new(-3.5, 0.0),
-                    ],
-                    s.colour,
-                    Stroke::NONE,
-                ));
+                painter.add(diamond(Pos2::new(plot.header_left + 9.0, y), 3.5, s.colour, Stroke::NONE));
             }
             painter.text(
                 Pos2::new(plot.header_left + 16.0, y),
