@@ -1563,3 +1563,41 @@ fn keys_copied_as_clipboard_text_paste_into_another_clip_through_the_window_syst
         .collect();
     assert_eq!(keys, vec![(2.0, 0.0), (2.3, 200.0)], "pasted at the playhead");
 }
+
+#[test]
+fn dragging_a_brow_point_with_pose_on_keys_the_faps_that_move_it_so_that_it_follows_the_pointer() {
+    let (clip, autosave) = scratch_demo("pose");
+    let mut h = harness(&clip, &autosave, false);
+    let at = ruler_point(&h, 30);
+    press_release_at(&mut h, at);
+    h.get_by_label("Pose").click();
+    h.run_steps(2);
+    let brow = |h: &mut Harness<'static, DynafexApp>| {
+        h.state_mut().pose_handles().into_iter().find(|p| p.point.to_string() == "4.1").expect("the left inner brow")
+    };
+    let before = brow(&mut h);
+    assert_eq!(
+        before.faps.iter().map(|f| f.info().name).collect::<Vec<_>>(),
+        ["raise_l_i_eyebrow", "squeeze_l_eyebrow"]
+    );
+    drag_along(&mut h, before.at, before.at + egui::vec2(0.0, -15.0), 6, egui::Modifiers::NONE, false);
+    let layers = layers_of(&h);
+    assert_eq!(layers.len(), 1, "a layer is made for the pose");
+    let raise = layers[0].curve("raise_l_i_eyebrow").expect("the brow's raise is keyed");
+    assert_eq!(raise.keys.len(), 1);
+    assert!((raise.keys[0].time_secs - 1.2).abs() < 1e-9, "at the playhead: {}", raise.keys[0].time_secs);
+    assert!(raise.keys[0].value > 20.0, "raised: {}", raise.keys[0].value);
+    assert_eq!(h.state().playhead_secs(), 1.2, "posing is not scrubbing");
+    // The face now puts the point where the pointer let go of it.
+    h.state_mut().wait_for_derived(Duration::from_secs(30));
+    h.run_steps(2);
+    let after = brow(&mut h);
+    assert!(
+        (after.at.y - (before.at.y - 15.0)).abs() < 3.0 && (after.at.x - before.at.x).abs() < 3.0,
+        "{:?} -> {:?}",
+        before.at,
+        after.at
+    );
+    undo(&mut h);
+    assert!(layers_of(&h).is_empty(), "the drag was one undo step");
+}

@@ -155,6 +155,8 @@ pub enum Gesture {
     ClipSettings,
     /// The fields of the selected curve keys in the inspector.
     KeyFields,
+    /// One drag of the pose tool in the viewport (each drag numbered anew).
+    Pose(u64),
     /// The strength of one phoneme in the inspector.
     PhonemeStrength(usize),
     /// One stretch of typing in the script panel (numbered anew after a pause).

@@ -305,9 +305,7 @@ fn standard_response(mesh: &ObjMesh, map: &FeaturePointMap, fapu: &FapuDistances
     let mut per_point: BTreeMap<FeaturePointId, Vec<(usize, [f32; 3])>> = BTreeMap::new();
     for fap in FapId::all().filter(|f| !f.is_high_level()) {
         let info = fap.info();
-        let (Some(unit), Some(point)) =
-            (info.unit, info.feature_point.split_whitespace().next().and_then(|s| s.parse::<FeaturePointId>().ok()))
-        else {
+        let (Some(unit), Some(point)) = (info.unit, info.feature_point_id()) else {
             continue;
         };
         let step = fap_direction(fap.number()).map(|d| d * fapu.unit_value(unit));

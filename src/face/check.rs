@@ -258,7 +258,7 @@ pub fn check_face(
         let info = fap.info();
         let (lo, hi) = ranges[fap.index()];
         let ends: Vec<f32> = [lo, hi].into_iter().filter(|v| *v != 0.0).collect();
-        let point: Option<FeaturePointId> = info.feature_point.split_whitespace().next().and_then(|s| s.parse().ok());
+        let point = info.feature_point_id();
         let turns = (23..=26).contains(&fap.number());
         let jaw = matches!(fap.number(), 3 | 14 | 15);
         for end in ends {

@@ -201,7 +201,7 @@ impl FaceRig {
                 continue; // eyelids turn about the eyeballs, below
             }
             let Some((allowed, radius)) = reach(n, &fapu) else { continue };
-            let Some(point) = fap.info().feature_point.split_whitespace().next().and_then(|s| s.parse().ok()) else {
+            let Some(point) = fap.info().feature_point_id() else {
                 continue;
             };
             let Ok(centre) = map.position(mesh, point) else { continue };

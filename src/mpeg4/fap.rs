@@ -97,6 +97,13 @@ pub struct FapInfo {
     pub max_magnitude: f32,
 }
 
+impl FapInfo {
+    /// The feature point it moves (the first named), `None` for FAPs 1 and 2.
+    pub fn feature_point_id(&self) -> Option<super::FeaturePointId> {
+        self.feature_point.split_whitespace().next().and_then(|s| s.parse().ok())
+    }
+}
+
 #[allow(clippy::too_many_arguments)] // one argument per table column
 const fn row(
     number: u8,

@@ -10,6 +10,7 @@ mod commands;
 mod derived;
 mod face;
 mod files;
+mod posing;
 mod settings;
 
 use chrome::TimingLog;
@@ -133,6 +134,10 @@ pub struct DynafexApp {
     face_loader: Option<face::FaceLoader>,
     face_source: Option<(Arc<crate::face::ObjMesh>, FeaturePointMap)>,
     fp_editor: Option<super::fp_editor::FeaturePointEditor>,
+    /// The pose tool: handles on the face that key the FAPs moving them.
+    pose: super::pose::PoseTool,
+    /// Each pose drag's gesture number, the time it keys and the values it started from.
+    pose_gesture: (u64, f64, Vec<f64>),
     viewport_rect: egui::Rect,
     egui_ctx: Option<egui::Context>,
     face_override: Option<(PathBuf, PathBuf)>,
@@ -227,6 +232,8 @@ impl DynafexApp {
             face_loader: None,
             face_source: None,
             fp_editor: None,
+            pose: super::pose::PoseTool::default(),
+            pose_gesture: (0, 0.0, Vec::new()),
             viewport_rect: egui::Rect::NOTHING,
             egui_ctx: None,
             face_override: None,
@@ -517,11 +524,15 @@ impl eframe::App for DynafexApp {
             // Feature points are assigned on the neutral face.
             let frame = if self.fp_editor.is_some() { FapFrame::NEUTRAL } else { self.frame_on_screen() };
             let face = self.face.clone();
+            self.pose_press(ui.ctx(), &frame);
+            // While a handle is held the camera stays where it is.
+            let mut held_still = self.settings.orbit;
+            let orbit = if self.pose.drag.is_some() { &mut held_still } else { &mut self.settings.orbit };
             let (error, response) = viewport::viewport_ui(
                 ui,
                 face.as_ref(),
                 &frame,
-                &mut self.settings.orbit,
+                orbit,
                 &mut self.viewport,
                 self.face_note.as_deref(),
                 self.transport.is_playing(),
@@ -530,6 +541,7 @@ impl eframe::App for DynafexApp {
                 self.fail(format!("Drawing the face failed: {e}"));
             }
             self.viewport_rect = response.rect;
+            self.pose_ui(ui, &response, &frame);
             if let (Some(editor), Some(face)) = (&mut self.fp_editor, &face) {
                 let camera = self.settings.orbit.apply(&face.head_camera);
                 let rect = response.rect;

@@ -8,6 +8,7 @@ pub mod file_dialog;
 pub mod fp_editor;
 pub mod inspector;
 pub mod jobs;
+pub mod pose;
 pub mod script_panel;
 pub mod theme;
 pub mod threaded_viewport;

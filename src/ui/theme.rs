@@ -40,6 +40,8 @@ pub const BLINK: Color32 = Color32::from_gray(150);
 pub const FP_SELECTED: Color32 = Color32::from_rgb(255, 220, 0);
 /// Selected keys and their handles in the curve editor.
 pub const KEY_SELECTED: Color32 = Color32::from_rgb(255, 220, 0);
+/// The pose tool's handles on the face.
+pub const POSE_HANDLE: Color32 = Color32::from_rgb(120, 230, 160);
 /// A feature point already assigned.
 pub const FP_ASSIGNED: Color32 = Color32::from_rgb(80, 220, 255);
 

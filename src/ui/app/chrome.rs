@@ -108,6 +108,7 @@ impl DynafexApp {
                 let keys = self.timeline.selection == Selection::Keys;
                 item(ui, AppCommand::CopyKeys, keys, &mut run);
                 item(ui, AppCommand::PasteKeys, true, &mut run);
+                item(ui, AppCommand::TogglePose, true, &mut run);
                 item(ui, AppCommand::Delete, self.timeline.selection != Selection::None, &mut run);
                 item(ui, AppCommand::RelipsyncRange, self.timeline.range.is_some() && self.audio.is_some(), &mut run);
             });
@@ -377,6 +378,14 @@ impl DynafexApp {
             .labelled_by(channel_label.id);
         if ui.button("Key").on_hover_text("Key the channel at the playhead (K)").clicked() {
             self.run(AppCommand::KeyAtPlayhead);
+        }
+        let mut posing = self.pose.on;
+        if ui
+            .checkbox(&mut posing, "Pose")
+            .on_hover_text("Drag a point on the face to key the FAPs that move it (P)")
+            .changed()
+        {
+            self.run(AppCommand::TogglePose);
         }
         if new_layer {
             let mut layers = self.doc.clip().layers.clone();

@@ -55,6 +55,8 @@ pub enum AppCommand {
     CopyKeys,
     /// Paste the copied keys at the playhead.
     PasteKeys,
+    /// The pose tool on or off: drag a point on the face to key the FAPs that move it.
+    TogglePose,
     /// Import audio and lip-sync it.
     ImportAudio,
     /// Lip-sync the clip's audio again with a transcript, starting from the words its phoneme
@@ -122,6 +124,7 @@ impl AppCommand {
             AppCommand::KeyAtPlayhead => S::new(M::NONE, Key::K),
             AppCommand::CopyKeys => S::new(M::COMMAND, Key::C),
             AppCommand::PasteKeys => S::new(M::COMMAND, Key::V),
+            AppCommand::TogglePose => S::new(M::NONE, Key::P),
             AppCommand::ImportAudio => S::new(M::COMMAND, Key::I),
             AppCommand::LipsyncAgain => S::new(cs, Key::I),
             AppCommand::ExportFap => S::new(M::COMMAND, Key::E),
@@ -156,7 +159,7 @@ impl AppCommand {
     }
 
     /// All commands, for the shortcut list.
-    pub const ALL: [AppCommand; 41] = [
+    pub const ALL: [AppCommand; 42] = [
         AppCommand::New,
         AppCommand::Open,
         AppCommand::Save,
@@ -181,6 +184,7 @@ impl AppCommand {
         AppCommand::KeyAtPlayhead,
         AppCommand::CopyKeys,
         AppCommand::PasteKeys,
+        AppCommand::TogglePose,
         AppCommand::ImportAudio,
         AppCommand::LipsyncAgain,
         AppCommand::RelipsyncRange,
@@ -227,6 +231,7 @@ impl AppCommand {
             AppCommand::KeyAtPlayhead => "Key channel at playhead",
             AppCommand::CopyKeys => "Copy keys",
             AppCommand::PasteKeys => "Paste keys at playhead",
+            AppCommand::TogglePose => "Pose tool",
             AppCommand::ImportAudio => "Import audio…",
             AppCommand::LipsyncAgain => "Lip-sync again with a transcript…",
             AppCommand::RelipsyncRange => "Re-run lip-sync on range",
@@ -335,6 +340,12 @@ impl DynafexApp {
                 None => self.say("Select keys in the FAP curves row to copy"),
             },
             AppCommand::PasteKeys => self.paste_keys(),
+            AppCommand::TogglePose => {
+                self.pose.on = !self.pose.on;
+                if self.pose.on {
+                    self.say("Pose: drag a point on the face to key the FAPs that move it");
+                }
+            }
             AppCommand::ImportAudio => self.open_dialog(FilePurpose::ImportAudio, ""),
             AppCommand::LipsyncAgain => self.lipsync_again(),
             AppCommand::RelipsyncRange => self.relipsync_range(),

@@ -269,17 +269,37 @@ impl CurveEditor {
     /// added (additive) or the synthesised value (override). `None` without a channel.
     pub fn key_at_playhead(&mut self, clip: &Clip, base_frames: &[FapFrame], t_secs: f64) -> Option<Vec<Layer>> {
         let channel = self.channel.clone()?;
+        let value = self.value_at(clip, base_frames, &channel, t_secs);
+        Some(self.with_key(clip, &channel, Key::new(t_secs, value)))
+    }
+
+    /// The value a key on `channel` at `t_secs` in the active layer takes to leave the face as
+    /// it is: the layer's own value there, or on a channel it has no key on, 0 (additive) or
+    /// the synthesised value (override).
+    pub fn value_at(&self, clip: &Clip, base_frames: &[FapFrame], channel: &str, t_secs: f64) -> f64 {
         let layer = self.active(clip).map(|(_, l)| l);
-        let value = match layer.and_then(|l| l.curve(&channel)) {
+        match layer.and_then(|l| l.curve(channel)) {
             Some(c) => f64::from(CompiledCurve::new(&c.keys).value_at(t_secs as f32)),
             None if layer.is_some_and(|l| l.mode == LayerMode::Override) => {
-                let fap = Channel::parse(&channel).and_then(|c| c.faps().first().copied());
+                let fap = Channel::parse(channel).and_then(|c| c.faps().first().copied());
                 let frame = base_frames.get((t_secs * clip.fps).floor().max(0.0) as usize);
                 f64::from(fap.zip(frame).map_or(0.0, |(f, fr)| fr.values[f.index()]))
             }
             None => 0.0,
-        };
-        Some(self.with_key(clip, &channel, Key::new(t_secs, value)))
+        }
+    }
+
+    /// The layers with `keys` set in the active layer (made when there is none), and those keys
+    /// selected; `None` for no keys.
+    pub fn with_keys(&mut self, clip: &Clip, keys: &[(String, Key)]) -> Option<Vec<Layer>> {
+        let (channel, key) = keys.first()?;
+        let mut layers = self.with_key(clip, channel, key.clone());
+        let index = layers.iter().position(|l| Some(&l.name) == self.layer.as_ref())?;
+        for (c, k) in &keys[1..] {
+            layers[index].set_key(c, k.clone());
+        }
+        self.selected = keys.iter().map(|(c, k)| KeyRef { channel: c.clone(), time_secs: k.time_secs }).collect();
+        Some(layers)
     }
 
     /// The layers without the selected keys (`None` when none is selected).
@@ -331,14 +351,7 @@ impl CurveEditor {
             .iter()
             .map(|(c, k)| (onto(c), Key { time_secs: t_secs + k.time_secs, ..k.clone() }))
             .partition(|(_, k)| k.time_secs <= duration_secs + 1e-9);
-        let (first_channel, first_key) = fit.first().cloned()?;
-        let mut layers = self.with_key(clip, &first_channel, first_key);
-        let index = layers.iter().position(|l| Some(&l.name) == self.layer.as_ref())?;
-        for (c, k) in &fit[1..] {
-            layers[index].set_key(c, k.clone());
-        }
-        self.selected = fit.iter().map(|(c, k)| KeyRef { channel: c.clone(), time_secs: k.time_secs }).collect();
-        Some((layers, past.len()))
+        Some((self.with_keys(clip, &fit)?, past.len()))
     }
 
     /// The keys `selected` (of `original`, as the drag began) moved by `dt_secs` (each snapped by `snap`) and by `dy_px` on screen,
