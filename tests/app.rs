@@ -1601,3 +1601,29 @@ fn dragging_a_brow_point_with_pose_on_keys_the_faps_that_move_it_so_that_it_foll
     undo(&mut h);
     assert!(layers_of(&h).is_empty(), "the drag was one undo step");
 }
+
+#[test]
+fn a_face_that_does_not_move_a_keyed_channel_keeps_the_key_and_names_it() {
+    use dynafex::clip::layers::{Key, Layer};
+    let (clip, autosave) = scratch_demo("unmoved-channel");
+    let dir = clip.parent().unwrap().to_path_buf();
+    rigs::arkit_glb(&dir);
+    let mut h = harness(&clip, &autosave, false);
+    let mut hand = Layer::new("hand");
+    hand.set_key("raise_l_ear", Key::new(1.0, 200.0));
+    h.state_mut().edit(dynafex::clip::EditCommand::SetLayers(vec![hand.clone()]), None);
+    h.run_steps(2);
+    assert!(h.query_by_label("layer 'hand': raise_l_ear").is_none(), "the built-in head moves its ears");
+    // ARKit's 52 shapes have none for the ears.
+    h.state_mut().edit(dynafex::clip::EditCommand::SetFace(Some("arkit.glb".into())), None);
+    h.run_steps(2);
+    assert!(h.state_mut().wait_for_face(Duration::from_secs(60)), "the rig loads");
+    h.run_steps(3);
+    assert_eq!(
+        h.get_all_by_label_contains("this face does not move").count(),
+        2,
+        "in the status bar and the inspector"
+    );
+    assert!(h.query_by_label("layer 'hand': raise_l_ear").is_some(), "the inspector names the key");
+    assert_eq!(layers_of(&h), vec![hand], "and keeps it");
+}

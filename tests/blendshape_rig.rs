@@ -285,3 +285,33 @@ fn the_makehuman_head_baked_to_arkit_is_found_again_with_no_map() {
     assert!(info.contains("as a blendshape rig: 27 feature points found"), "{info}");
     assert!(info.contains("2.1   vertex") && info.contains("the bottom of what jawOpen moves"), "{info}");
 }
+
+#[test]
+fn keys_on_channels_a_rig_does_not_move_are_kept_and_named_in_a_warning() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rig = arkit_glb(tmp.path());
+    for f in ["demo.toml", "demo.wav", "demo.phonemes.tsv"] {
+        std::fs::copy(root().join("assets/demo").join(f), tmp.path().join(f)).unwrap();
+    }
+    let clip = tmp.path().join("demo.toml");
+    let clip_s = clip.to_str().unwrap();
+    for channel in ["raise_l_ear", "raise_l_i_eyebrow"] {
+        let o = dynafex(&["key", clip_s, "--layer", "hand", "--channel", channel, "--at", "1.0", "--value", "200"]);
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    // ARKit has no ear shapes: the ear's key is named, the brow's is not.
+    let csv = tmp.path().join("on_rig.csv");
+    let o = dynafex(&["export", clip_s, "--face", rig.to_str().unwrap(), "-o", csv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("warning: layer 'hand': raise_l_ear: this face does not move it"), "{stderr}");
+    assert!(!stderr.contains("raise_l_i_eyebrow"), "{stderr}");
+    let text = std::fs::read_to_string(&clip).unwrap();
+    assert!(text.contains("raise_l_ear"), "the key is kept in the clip");
+    // The FAP rig of the built-in head moves its brows, jaw, eyeballs and head.
+    let (mesh, map) = builtin();
+    let moved = FaceRig::new(&mesh, &map).unwrap().moved_faps();
+    for name in ["raise_l_i_eyebrow", "open_jaw", "yaw_l_eyeball", "head_pitch"] {
+        assert!(moved[dynafex::mpeg4::FapId::from_name(name).unwrap().index()], "{name}");
+    }
+}

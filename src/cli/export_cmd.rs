@@ -36,6 +36,9 @@ pub fn export(
         _ if given => Some(open_face(&face, map.as_deref())?.view),
         _ => None,
     };
+    if let Some(view) = &view {
+        super::warn_unmoved(&loaded.clip.layers, view);
+    }
     let frames = synth.render();
     let name = if loaded.clip.name.is_empty() { "dynafex".to_string() } else { loaded.clip.name.clone() };
     let audio = loaded.audio_path().filter(|p| p.exists());

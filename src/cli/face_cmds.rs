@@ -260,6 +260,7 @@ pub(super) fn render_cmd(
         return Err(Failure::bad_input(anyhow!("no frames to render in {a}..{b} (the clip has {total})")));
     }
     let view = open_face(face, map)?.view;
+    super::warn_unmoved(&loaded.clip.layers, &view);
     let gpu = GpuContext::new_headless().map_err(|e| Failure::runtime(e.into()))?;
     let cancel = std::sync::Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();

@@ -210,6 +210,14 @@ fn open_face(face: &Path, map: Option<&Path>) -> Result<crate::render::OpenedFac
     Ok(opened)
 }
 
+/// Names, on standard error, the layers' channels a face does not move: the keys stay in the
+/// clip (another face may move them), but this face will not show them.
+fn warn_unmoved(layers: &[crate::clip::layers::Layer], view: &crate::render::FaceView) {
+    for channel in crate::clip::layers::channels_not_moved(layers, &view.rig.moved_faps()) {
+        eprintln!("warning: {channel}: this face does not move it (the keys are kept)");
+    }
+}
+
 fn write_out(out: &mut dyn std::io::Write, text: &str) -> Result<(), Failure> {
     out.write_all(text.as_bytes()).context("could not write to standard output").map_err(Failure::runtime)
 }

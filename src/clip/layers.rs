@@ -242,6 +242,21 @@ impl Layer {
     }
 }
 
+/// The channels of `layers` a face does not move, as "layer 'NAME': CHANNEL" (`moved`: per FAP
+/// index, whether the face moves it); a channel moves when any of the FAPs it drives does.
+pub fn channels_not_moved(layers: &[Layer], moved: &[bool]) -> Vec<String> {
+    let mut out = Vec::new();
+    for layer in layers {
+        for curve in &layer.curves {
+            let Some(channel) = Channel::parse(&curve.channel) else { continue };
+            if !channel.faps().iter().any(|f| moved.get(f.index()).copied().unwrap_or(false)) {
+                out.push(format!("layer '{}': {}", layer.name, curve.channel));
+            }
+        }
+    }
+    out
+}
+
 /// A name no layer of `layers` has: "Layer 1", or the next free number.
 pub fn new_layer_name(layers: &[Layer]) -> String {
     (1..).map(|n| format!("Layer {n}")).find(|n| !layers.iter().any(|l| l.name == *n)).unwrap_or_default()
@@ -420,6 +435,19 @@ mod tests {
         assert_eq!(keys_from_text("hello"), None);
         assert_eq!(keys_from_text(&text.replace("open_jaw", "open_jaws")), None, "an unknown channel");
         assert_eq!(new_layer_name(&[Layer::new("Layer 1"), Layer::new("hand")]), "Layer 2");
+    }
+
+    #[test]
+    fn the_channels_a_face_does_not_move_are_named_with_their_layer() {
+        let mut hand = Layer::new("hand");
+        hand.set_key("raise_l_ear", Key::new(1.0, 50.0));
+        hand.set_key("open_jaw", Key::new(1.0, 50.0));
+        hand.set_key("gaze_yaw", Key::new(1.0, 50.0));
+        let mut moved = vec![true; 68];
+        assert!(channels_not_moved(std::slice::from_ref(&hand), &moved).is_empty());
+        moved[64] = false; // raise_l_ear
+        moved[22] = false; // the left eye's yaw: the right one still turns
+        assert_eq!(channels_not_moved(&[hand], &moved), vec!["layer 'hand': raise_l_ear".to_string()]);
     }
 
     #[test]

@@ -391,6 +391,42 @@ impl FaceRig {
         }
     }
 
+    /// Per FAP index, whether this face moves anything by it: its displacement fields, its
+    /// eyeballs' and jaw's turns and the head's turn, or for a blendshape rig, whether any of
+    /// its shapes' weights answer to the FAP at either end of its range. A layer keying a FAP
+    /// this face does not move is named in a warning rather than dropped.
+    pub fn moved_faps(&self) -> Vec<bool> {
+        let mut moved = vec![false; FAP_COUNT];
+        if !self.is_rigged() {
+            return moved;
+        }
+        // The head turns as a whole on every rig (47 to 49: pitch, yaw, roll).
+        moved[47..=49].fill(true);
+        match &self.blend {
+            Some(b) => {
+                let rest = b.weights(&FapFrame::NEUTRAL);
+                for f in FapId::all().filter(|f| !f.is_high_level()) {
+                    moved[f.index()] |= [1.0f32, -1.0].iter().any(|sign| {
+                        let mut frame = FapFrame::NEUTRAL;
+                        frame.values[f.index()] = sign * f.info().max_magnitude;
+                        frame.mask.set(f, true);
+                        b.weights(&frame).iter().zip(&rest).any(|(a, r)| (a - r).abs() > 1e-4)
+                    });
+                }
+            }
+            None => {
+                for c in &self.columns {
+                    moved[c.fap] = true;
+                }
+                for t in &self.turns {
+                    moved[t.pitch.0] = true;
+                    moved[t.yaw.0] |= t.yaw.1 != 0.0;
+                }
+            }
+        }
+        moved
+    }
+
     /// Whether FAPs move it (false for [`FaceRig::unrigged`]).
     pub fn is_rigged(&self) -> bool {
         !self.columns.is_empty() || self.blend.is_some()

@@ -134,6 +134,8 @@ pub struct DynafexApp {
     face_loader: Option<face::FaceLoader>,
     face_source: Option<(Arc<crate::face::ObjMesh>, FeaturePointMap)>,
     fp_editor: Option<super::fp_editor::FeaturePointEditor>,
+    /// Per FAP index, whether the face on screen moves anything by it (all, with no face).
+    moved_faps: Vec<bool>,
     /// The pose tool: handles on the face that key the FAPs moving them.
     pose: super::pose::PoseTool,
     /// Each pose drag's gesture number, the time it keys and the values it started from.
@@ -232,6 +234,7 @@ impl DynafexApp {
             face_loader: None,
             face_source: None,
             fp_editor: None,
+            moved_faps: vec![true; crate::mpeg4::fap::FAP_COUNT],
             pose: super::pose::PoseTool::default(),
             pose_gesture: (0, 0.0, Vec::new()),
             viewport_rect: egui::Rect::NOTHING,

@@ -60,6 +60,8 @@ pub struct InspectorInput<'a> {
     pub keys: (Option<&'a str>, &'a [KeyRef]),
     /// Length of the clip.
     pub duration_secs: f64,
+    /// The layers' channels the face on screen does not move ("layer 'NAME': CHANNEL").
+    pub unmoved: &'a [String],
 }
 
 fn axis_label(axis: Axis) -> String {
@@ -187,15 +189,15 @@ impl InspectorState {
                         ui.push_id("episode", |ui| self.episode_ui(ui, input.clip, i, e, &mut actions));
                         on_the_face_ui(ui, input, i, e);
                     }
-                    None => clip_ui(ui, input.clip, &mut actions),
+                    None => clip_ui(ui, input, &mut actions),
                 },
                 Selection::Phoneme(i) => match input.phonemes.get(i) {
                     Some(p) => phoneme_ui(ui, input, i, p, &mut actions),
-                    None => clip_ui(ui, input.clip, &mut actions),
+                    None => clip_ui(ui, input, &mut actions),
                 },
                 Selection::AffectKey(i) => match input.clip.character.keys.get(i) {
                     Some(k) => affect_key_ui(ui, input.clip, i, k, &mut actions),
-                    None => clip_ui(ui, input.clip, &mut actions),
+                    None => clip_ui(ui, input, &mut actions),
                 },
                 Selection::ExtraBlink(i) => {
                     ui.heading("Blink");
@@ -224,10 +226,10 @@ impl InspectorState {
                 }
                 Selection::Keys => {
                     if !keys_ui(ui, input, &mut actions) {
-                        clip_ui(ui, input.clip, &mut actions);
+                        clip_ui(ui, input, &mut actions);
                     }
                 }
-                Selection::None => clip_ui(ui, input.clip, &mut actions),
+                Selection::None => clip_ui(ui, input, &mut actions),
             }
         });
         actions
@@ -631,7 +633,8 @@ fn layers_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>)
     }
 }
 
-fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
+fn clip_ui(ui: &mut egui::Ui, input: &InspectorInput<'_>, actions: &mut Vec<InspectorAction>) {
+    let clip = input.clip;
     ui.heading("Clip");
     let gesture = Some(crate::clip::Gesture::ClipSettings);
     let mut name = clip.name.clone();
@@ -684,6 +687,13 @@ fn clip_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>) {
         actions.push(InspectorAction::Edit(Box::new(EditCommand::SetNonVerbal(nv)), gesture));
     }
     layers_ui(ui, clip, actions);
+    if !input.unmoved.is_empty() {
+        ui.colored_label(ui.visuals().warn_fg_color, "Kept, but this face does not move:")
+            .on_hover_text("The keys stay in the clip and in the exports; a face that moves these channels shows them");
+        for channel in input.unmoved {
+            ui.colored_label(ui.visuals().warn_fg_color, channel);
+        }
+    }
     ui.separator();
     ui.heading("Character");
     let mut character: Character = clip.character.clone();

@@ -441,6 +441,7 @@ impl DynafexApp {
             emotions: if self.fap_playback.is_some() { &[] } else { &self.emotions },
             keys: (self.timeline.curve_editor.layer.as_deref(), &self.timeline.curve_editor.selected),
             duration_secs: self.duration_secs(),
+            unmoved: &crate::clip::layers::channels_not_moved(&self.doc.clip().layers, &self.moved_faps),
         };
         let actions = self.inspector.ui(ui, &input);
         for a in actions {

@@ -13,6 +13,21 @@ pub struct LoadedFace {
     pub view: FaceView,
     /// Why the face is not rigged, when it is not.
     pub unrigged_because: Option<String>,
+    /// Per FAP index, whether the face moves anything by it (measured on the loader thread: a
+    /// blendshape rig's solver is asked about each FAP).
+    pub moved_faps: Vec<bool>,
+}
+
+impl LoadedFace {
+    fn new(
+        mesh: Arc<crate::face::ObjMesh>,
+        map: FeaturePointMap,
+        view: FaceView,
+        unrigged_because: Option<String>,
+    ) -> LoadedFace {
+        let moved_faps = view.rig.moved_faps();
+        LoadedFace { mesh, map, view, unrigged_because, moved_faps }
+    }
 }
 
 /// Reads a face and rigs it: by its map, or (a glTF with morph targets and no map) as a
@@ -22,12 +37,7 @@ pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
     let given = map.exists().then_some(map);
     let why = match FaceView::open(obj, given) {
         Ok(opened) => {
-            return Ok(LoadedFace {
-                mesh: Arc::new(opened.mesh),
-                map: opened.map,
-                view: opened.view,
-                unrigged_because: None,
-            });
+            return Ok(LoadedFace::new(Arc::new(opened.mesh), opened.map, opened.view, None));
         }
         Err(why) => why,
     };
@@ -45,7 +55,8 @@ pub fn load_face(obj: &Path, map: &Path) -> Result<LoadedFace, String> {
     }
     // What of the map there is (a partial one) is where the feature-point editor starts.
     let fp = crate::files::read_text(map).ok().and_then(|t| FeaturePointMap::parse(&t).ok()).unwrap_or_default();
-    Ok(LoadedFace { view: FaceView::unrigged_with(&mesh, targets, look), mesh, map: fp, unrigged_because: Some(why) })
+    let view = FaceView::unrigged_with(&mesh, targets, look);
+    Ok(LoadedFace::new(mesh, fp, view, Some(why)))
 }
 
 /// What the loader thread is doing, and what becomes of its result. Every face is read and
@@ -183,6 +194,11 @@ impl DynafexApp {
         self.face = Some(Arc::new(face.view));
         self.face_source = Some((face.mesh, face.map));
         self.face_note = None;
+        self.moved_faps = face.moved_faps;
+        let unmoved = crate::clip::layers::channels_not_moved(&self.doc.clip().layers, &self.moved_faps);
+        if !unmoved.is_empty() {
+            self.say(format!("Kept, but this face does not move: {}", unmoved.join(", ")));
+        }
     }
 
     pub(super) fn fp_editor_ui(&mut self, ctx: &egui::Context) {
@@ -248,7 +264,7 @@ impl DynafexApp {
                         None => FaceView::new(&mesh, &map),
                     }
                     .map_err(|e| e.to_string())?;
-                    Ok(LoadedFace { mesh, map, view, unrigged_because: None })
+                    Ok(LoadedFace::new(mesh, map, view, None))
                 });
             }
         }
