@@ -12,6 +12,7 @@ use super::*;
 use crate::clip::layers::{
     Channel, Interp, Key, KeyRef, Layer, LayerMode, keys_from_text, keys_to_text, new_layer_name, same_time,
 };
+use crate::mpeg4::fap::FAP_COUNT;
 use crate::synth::layers::CompiledCurve;
 
 /// How close to a key or handle, in pixels, a press takes hold of it.
@@ -39,6 +40,9 @@ pub struct CurveEditor {
     /// Where each key of the active layer was drawn in the last frame (for tests and tools
     /// that find a key on screen).
     pub drawn: Vec<(KeyRef, Pos2)>,
+    /// Each FAP's largest magnitude in the frames drawn, and which frames (their buffers'
+    /// addresses and lengths: a new revision's frames are a new buffer).
+    largest: Option<([usize; 4], [f32; FAP_COUNT])>,
     /// Each channel's scale, held still while a drag runs (a key dragged past the largest
     /// value would otherwise rescale the row under the pointer).
     frozen_spans: Option<Vec<(String, f32)>>,
@@ -56,6 +60,7 @@ impl Default for CurveEditor {
             none_chosen: false,
             clipboard: Vec::new(),
             drawn: Vec::new(),
+            largest: None,
             frozen_spans: None,
         }
     }
@@ -162,12 +167,13 @@ impl CurveEditor {
     /// The channels the row draws: the active layer's curves, the focused channel, then the
     /// watched FAPs (each once, however it is named).
     pub(super) fn plot(
-        &self,
+        &mut self,
         watched: &[FapId],
         (rect, header_left): (Rect, f32),
         axis: Axis,
         input: &TimelineInput<'_>,
     ) -> Plot {
+        let largest = self.largest_values(input);
         let layer = self.active(input.clip).map(|(_, l)| l);
         let mut names: Vec<(String, Option<usize>)> = Vec::new();
         let mut push = |name: String, curve: Option<usize>| {
@@ -194,13 +200,7 @@ impl CurveEditor {
                 let span = match frozen {
                     Some((_, s)) => *s,
                     None => {
-                        let mut m = 0.0f32;
-                        if let Some(f) = fap {
-                            let idx = f.index();
-                            for frame in input.frames.iter().chain(input.base_frames) {
-                                m = m.max(frame.values[idx].abs());
-                            }
-                        }
+                        let mut m = fap.map_or(0.0, |f| largest[f.index()]);
                         for k in curve.and_then(|c| layer?.curves.get(c)).into_iter().flat_map(|c| &c.keys) {
                             m = m.max(k.value.abs() as f32);
                         }
@@ -211,6 +211,30 @@ impl CurveEditor {
             })
             .collect();
         Plot { rect, header_left, axis, shown }
+    }
+
+    /// Each FAP's largest magnitude over the frames and the frames without layers, found once
+    /// for each set of frames (not per frame drawn: an hour is 90,000 frames a FAP).
+    fn largest_values(&mut self, input: &TimelineInput<'_>) -> [f32; FAP_COUNT] {
+        let key = [
+            input.frames.as_ptr() as usize,
+            input.frames.len(),
+            input.base_frames.as_ptr() as usize,
+            input.base_frames.len(),
+        ];
+        match &self.largest {
+            Some((k, largest)) if *k == key => *largest,
+            _ => {
+                let mut largest = [0.0f32; FAP_COUNT];
+                for frame in input.frames.iter().chain(input.base_frames) {
+                    for (m, v) in largest.iter_mut().zip(&frame.values) {
+                        *m = m.max(v.abs());
+                    }
+                }
+                self.largest = Some((key, largest));
+                largest
+            }
+        }
     }
 
     /// Freezes each channel's scale for a drag (or lets it go again with `None`).
