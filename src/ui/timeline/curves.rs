@@ -15,6 +15,10 @@ use crate::clip::layers::{
 use crate::mpeg4::fap::FAP_COUNT;
 use crate::synth::layers::CompiledCurve;
 
+/// More channels than this in the row, and only the chosen one and the watched FAPs draw their
+/// final and synthesised curves (the others their keys and keyed curve).
+const BUSY_CHANNELS: usize = 8;
+
 /// How close to a key or handle, in pixels, a press takes hold of it.
 const GRAB_PX: f32 = 6.0;
 
@@ -533,16 +537,28 @@ impl TimelineState {
         );
         let layer = self.curve_editor.active(input.clip).map(|(_, l)| l);
         let keys_selected = self.selection == Selection::Keys;
+        // A layer keying many channels would bury its keys under two frame curves each (and
+        // cost a software renderer most of a frame): past BUSY_CHANNELS, only the chosen
+        // channel and the watched FAPs draw them.
+        let busy = plot.shown.len() > BUSY_CHANNELS;
         for s in &plot.shown {
             let keyed = s.curve.and_then(|c| layer?.curves.get(c));
-            if !input.base_frames.is_empty() {
+            let chosen = self.curve_editor.channel.as_deref() == Some(s.channel.as_str());
+            let frame_curves = !busy || keyed.is_none() || chosen;
+            // The others, in a busy row, draw lighter: a thinner curve, sampled every 4 px, and
+            // keys as dots.
+            let light = busy && !chosen;
+            if frame_curves && !input.base_frames.is_empty() {
                 content.add(egui::Shape::line(
                     frame_line(plot, s, input.base_frames, fps),
                     Stroke::new(1.0, s.colour.gamma_multiply(0.35)),
                 ));
             }
             let final_width = if keyed.is_some() { 1.0 } else { 1.5 };
-            content.add(egui::Shape::line(frame_line(plot, s, input.frames, fps), Stroke::new(final_width, s.colour)));
+            if frame_curves {
+                content
+                    .add(egui::Shape::line(frame_line(plot, s, input.frames, fps), Stroke::new(final_width, s.colour)));
+            }
             let (Some(curve), Some(layer)) = (keyed, layer) else { continue };
             // The layer's own curve, sampled every 2 px over its keys; an additive layer holds
             // its end values beyond them, drawn thin (an override lets the synthesis through).
@@ -559,18 +575,26 @@ impl TimelineState {
                 }
             }
             let (a, b) = (rect.left().max(first_x), rect.right().min(last_x));
+            let (step, width) = if light { (4.0, 1.0) } else { (2.0, 2.0) };
             let mut pts = Vec::new();
             let mut x = a;
-            while x < b + 2.0 {
+            while x < b + step {
                 let x_at = x.min(b);
                 pts.push(Pos2::new(x_at, plot.y(s, f64::from(compiled.value_at(plot.axis.t(x_at) as f32)))));
-                x += 2.0;
+                x += step;
             }
-            content.add(egui::Shape::line(pts, Stroke::new(2.0, s.colour)));
+            content.add(egui::Shape::line(pts, Stroke::new(width, s.colour)));
             for (ki, k) in curve.keys.iter().enumerate() {
                 let p = plot.key_pos(s, k);
+                if !content.clip_rect().expand(6.0).contains(p) {
+                    continue;
+                }
                 let selected = keys_selected && self.curve_editor.is_selected(&s.channel, k.time_secs);
                 let fill = if selected { theme::KEY_SELECTED } else { s.colour };
+                if light && !selected {
+                    content.rect_filled(Rect::from_center_size(p, Vec2::splat(3.0)), 0.0, fill);
+                    continue;
+                }
                 content.add(diamond(p, 5.0, fill, Stroke::new(1.0, theme::ON_FILL)));
                 if selected && self.curve_editor.selected.len() == 1 {
                     for h in plot.handles(s, &curve.keys, ki).into_iter().flatten() {
