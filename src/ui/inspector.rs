@@ -142,6 +142,9 @@ fn on_the_face_ui(ui: &mut egui::Ui, input: &InspectorInput<'_>, index: usize, e
         .on_hover_text("How far the character's personality, mood and environment move the authored emotion, against the emotion shown");
 }
 
+/// A layer with more channels than this lists them folded in the clip panel.
+const FOLDED_CHANNELS: usize = 8;
+
 /// Width of the column of Table 1 names beside the axis sliders.
 const NAME_COLUMN_PX: f32 = 64.0;
 
@@ -617,11 +620,23 @@ fn layers_ui(ui: &mut egui::Ui, clip: &Clip, actions: &mut Vec<InspectorAction>)
             } else {
                 ui.label(format!("weight: keyed ({} keys)", layer.weight_keys.len()));
             }
-            for curve in &layer.curves {
-                let n = curve.keys.len();
-                let (a, b) =
-                    (curve.keys.first().map_or(0.0, |k| k.time_secs), curve.keys.last().map_or(0.0, |k| k.time_secs));
-                ui.weak(format!("{}: {n} key{} {a:.2}-{b:.2} s", curve.channel, if n == 1 { "" } else { "s" }));
+            let list = |ui: &mut egui::Ui| {
+                for curve in &layer.curves {
+                    let n = curve.keys.len();
+                    let (a, b) = (
+                        curve.keys.first().map_or(0.0, |k| k.time_secs),
+                        curve.keys.last().map_or(0.0, |k| k.time_secs),
+                    );
+                    ui.weak(format!("{}: {n} key{} {a:.2}-{b:.2} s", curve.channel, if n == 1 { "" } else { "s" }));
+                }
+            };
+            // A long list folds (a layer on every FAP would be 68 lines each).
+            if layer.curves.len() <= FOLDED_CHANNELS {
+                list(ui);
+            } else {
+                egui::CollapsingHeader::new(format!("{} channels", layer.curves.len()))
+                    .default_open(false)
+                    .show(ui, list);
             }
         });
     }
